@@ -1,0 +1,141 @@
+"""Patch the `modelDescription.xml` that pythonfmu 0.7 writes, so the FMU is complete and valid.
+
+pythonfmu 0.7 writes no units, no ModelStructure/InitialUnknowns (fmpy validate then fails) and a random
+GUID at every build. From the FMU's variable table this module adds `UnitDefinitions` with display units,
+a `unit` (and `displayUnit`) on every Real, `min`/`max` where declared, `InitialUnknowns` for every output,
+a GUID fixed per model name and version, and the version string. The archive is rewritten atomically.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import uuid
+import zipfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from fmu_common.variables import Causality, Kind, Var
+
+# SI unit -> (base-unit exponents, {display unit: factor}); display value = factor * SI value.
+UNITS: dict[str, tuple[dict[str, int], dict[str, float]]] = {
+    "m": ({"m": 1}, {"ft": 1.0 / 0.3048}),
+    "s": ({"s": 1}, {}),
+    "rad": ({"rad": 1}, {"deg": 180.0 / 3.141592653589793}),
+    "m/s": ({"m": 1, "s": -1}, {"ft/s": 1.0 / 0.3048, "kn": 1.0 / 0.514444}),
+    "rad/s": ({"rad": 1, "s": -1}, {"deg/s": 180.0 / 3.141592653589793}),
+    "N": ({"kg": 1, "m": 1, "s": -2}, {}),
+    "N.m": ({"kg": 1, "m": 2, "s": -2}, {}),
+    "kg": ({"kg": 1}, {}),
+    "Hz": ({"s": -1}, {}),
+    "1": ({}, {}),
+}
+
+# Order of the top-level elements in an FMI 2.0 model description (schema sequence).
+_ORDER = ["CoSimulation", "ModelExchange", "UnitDefinitions", "TypeDefinitions", "LogCategories",
+          "DefaultExperiment", "VendorAnnotations", "ModelVariables", "ModelStructure"]
+
+
+def fixed_guid(model_name: str, version: str) -> str:
+    """A GUID that depends only on the model name and version: rebuilding the same version gives the same."""
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"urn:submarine-autopilot:{model_name}:{version}")) + "}"
+
+
+def patch_model_description(xml_text: str, table: tuple[Var, ...], version: str) -> str:
+    """Return the patched XML text (see module docstring)."""
+    root = ET.fromstring(xml_text)
+    model_name = root.get("modelName")
+    root.set("guid", fixed_guid(model_name, version))
+    root.set("version", version)
+    # pythonfmu stamps the build time; a reproducible build does not.
+    root.attrib.pop("generationDateAndTime", None)
+
+    rows = {v.name: v for v in table}
+    used_units = []
+    variables = root.find("ModelVariables")
+    index_of = {}
+    for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+        name = sv.get("name")
+        index_of[name] = index
+        var = rows.get(name)
+        if var is None:
+            raise ValueError(f"modelDescription variable {name!r} is not in the FMU's variable table")
+        typed = sv.find(var.kind.value)
+        if typed is None:
+            raise ValueError(f"variable {name!r}: expected a <{var.kind.value}> element")
+        if var.kind is Kind.REAL and var.unit:
+            if var.unit not in UNITS:
+                raise ValueError(f"variable {name!r}: unit {var.unit!r} is not defined in UNITS")
+            typed.set("unit", var.unit)
+            if var.display:
+                if var.display not in UNITS[var.unit][1]:
+                    raise ValueError(f"variable {name!r}: {var.display!r} is no display unit of {var.unit!r}")
+                typed.set("displayUnit", var.display)
+            if var.unit not in used_units:
+                used_units.append(var.unit)
+        if var.kind in (Kind.REAL, Kind.INTEGER):
+            if var.minimum is not None:
+                typed.set("min", repr(var.minimum) if var.kind is Kind.REAL else str(int(var.minimum)))
+            if var.maximum is not None:
+                typed.set("max", repr(var.maximum) if var.kind is Kind.REAL else str(int(var.maximum)))
+    missing = set(rows) - set(index_of)
+    if missing:
+        raise ValueError(f"variables in the table but not registered: {sorted(missing)}")
+
+    for old in root.findall("UnitDefinitions"):
+        root.remove(old)
+    if used_units:
+        unit_defs = ET.Element("UnitDefinitions")
+        for unit in used_units:
+            base, displays = UNITS[unit]
+            el = ET.SubElement(unit_defs, "Unit", name=unit)
+            ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in base.items()})
+            for dname, factor in displays.items():
+                ET.SubElement(el, "DisplayUnit", name=dname, factor=repr(factor))
+        root.append(unit_defs)
+
+    structure = root.find("ModelStructure")
+    if structure is None:
+        structure = ET.SubElement(root, "ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    outputs = [index_of[v.name] for v in table if v.causality is Causality.OUTPUT]
+    if outputs:
+        out_el = ET.SubElement(structure, "Outputs")
+        init_el = ET.Element("InitialUnknowns")
+        for i in sorted(outputs):
+            ET.SubElement(out_el, "Unknown", index=str(i))
+            ET.SubElement(init_el, "Unknown", index=str(i))
+        structure.append(init_el)
+
+    children = list(root)
+    for child in children:
+        root.remove(child)
+    children.sort(key=lambda el: _ORDER.index(el.tag) if el.tag in _ORDER else len(_ORDER))
+    root.extend(children)
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def patch_fmu(fmu_path: Path, table: tuple[Var, ...], version: str,
+              extra_files: dict[str, bytes] | None = None) -> None:
+    """Rewrite the FMU archive with a patched model description (and optional extra resource files)."""
+    fmu_path = Path(fmu_path)
+    with zipfile.ZipFile(fmu_path) as src:
+        entries = [(info, src.read(info)) for info in src.infolist()]
+    fd, tmp = tempfile.mkstemp(suffix=".fmu", dir=fmu_path.parent)
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
+            for info, data in entries:
+                if info.filename == "modelDescription.xml":
+                    data = patch_model_description(data.decode("utf-8"), table, version).encode("utf-8")
+                if extra_files and info.filename in extra_files:
+                    continue
+                dst.writestr(info.filename, data)
+            for name, data in (extra_files or {}).items():
+                dst.writestr(name, data)
+        os.replace(tmp, fmu_path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

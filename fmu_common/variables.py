@@ -1,0 +1,124 @@
+"""One table of FMU variables: name, type, causality, unit and start value, declared once.
+
+Each FMU keeps a tuple of :class:`Var` rows. The same rows register the variables with pythonfmu, drive the
+`modelDescription.xml` patch (units, display units, InitialUnknowns), the orchestrator's default connection
+map and the variable tables in the docs, so the five can never disagree.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any, Callable
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, String
+
+from fmu_common.errors import InputError
+
+
+class Kind(Enum):
+    REAL = "Real"
+    INTEGER = "Integer"
+    BOOLEAN = "Boolean"
+    STRING = "String"
+
+
+class Causality(Enum):
+    PARAMETER = "parameter"
+    INPUT = "input"
+    OUTPUT = "output"
+
+
+@dataclass(frozen=True)
+class Var:
+    """One FMU variable. `unit` is an SI unit from fmu_common.units; `display` a display unit of it."""
+
+    name: str
+    kind: Kind
+    causality: Causality
+    start: Any
+    description: str
+    unit: str | None = None
+    display: str | None = None
+    tunable: bool = False  # parameters only: may change during the run
+    minimum: float | None = None
+    maximum: float | None = None
+
+    @property
+    def variability(self) -> Fmi2Variability:
+        if self.causality is Causality.PARAMETER:
+            return Fmi2Variability.tunable if self.tunable else Fmi2Variability.fixed
+        if self.kind is Kind.REAL:
+            return Fmi2Variability.continuous
+        return Fmi2Variability.discrete
+
+    def check(self, value: Any) -> Any:
+        """The value converted to the variable's type, or an InputError naming the variable."""
+        if self.kind is Kind.REAL:
+            value = float(value)
+            if not math.isfinite(value):
+                raise InputError(f"{self.causality.value} '{self.name}' must be finite, got {value!r}")
+            if self.minimum is not None and value < self.minimum:
+                raise InputError(f"{self.causality.value} '{self.name}' = {value!r} {self.unit or ''} "
+                                 f"is below its minimum {self.minimum!r}")
+            if self.maximum is not None and value > self.maximum:
+                raise InputError(f"{self.causality.value} '{self.name}' = {value!r} {self.unit or ''} "
+                                 f"is above its maximum {self.maximum!r}")
+            return value
+        if self.kind is Kind.INTEGER:
+            return int(value)
+        if self.kind is Kind.BOOLEAN:
+            return bool(value)
+        return str(value)
+
+
+_PYTHONFMU_TYPE = {Kind.REAL: Real, Kind.INTEGER: Integer, Kind.BOOLEAN: Boolean, Kind.STRING: String}
+_PYTHONFMU_CAUSALITY = {Causality.PARAMETER: Fmi2Causality.parameter, Causality.INPUT: Fmi2Causality.input,
+                        Causality.OUTPUT: Fmi2Causality.output}
+
+
+def register(slave, table: tuple[Var, ...], on_error: Callable[[str], None]) -> None:
+    """Register every row of `table` on a pythonfmu slave whose attributes carry the same names.
+
+    Inputs and parameters are checked on every set: a bad value is refused (the attribute keeps its last
+    good value), reported through `on_error`, and raised, which pythonfmu 0.7 turns into an fmi2Fatal status
+    (it has no fmi2Error path from Python); the instance stays consistent.
+    """
+    for var in table:
+        if not hasattr(slave, var.name):
+            setattr(slave, var.name, var.start)
+        setter = None
+        if var.causality is not Causality.OUTPUT:
+            setter = _checked_setter(slave, var, on_error)
+        cls = _PYTHONFMU_TYPE[var.kind]
+        slave.register_variable(cls(var.name, causality=_PYTHONFMU_CAUSALITY[var.causality],
+                                    variability=var.variability, description=var.description,
+                                    setter=setter))
+
+
+def _checked_setter(slave, var: Var, on_error: Callable[[str], None]):
+    def setter(value):
+        try:
+            checked = var.check(value)
+        except (InputError, TypeError, ValueError) as exc:
+            on_error(str(exc))
+            raise
+        setattr(slave, var.name, checked)
+    return setter
+
+
+def by_name(table: tuple[Var, ...]) -> dict[str, Var]:
+    return {v.name: v for v in table}
+
+
+def markdown_table(table: tuple[Var, ...]) -> str:
+    """The variable table as Markdown, for the docs."""
+    lines = ["| name | causality | type | unit | start | description |", "|---|---|---|---|---|---|"]
+    for v in table:
+        unit = v.unit or ""
+        if v.display:
+            unit += f" (shown in {v.display})"
+        lines.append(f"| `{v.name}` | {v.causality.value} | {v.kind.value} | {unit} | {v.start!r} | "
+                     f"{v.description} |")
+    return "\n".join(lines)

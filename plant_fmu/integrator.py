@@ -1,0 +1,69 @@
+"""Fixed-step integration of the plant over one communication step: actuators exactly, body by RK4.
+
+Within a communication step the orders and the command speed are constant (FMI co-simulation inputs are
+held). The step is cut into n = ceil(step / h) equal substeps (h = the `integration_step` parameter); in
+each substep the surfaces move exactly (piecewise linear, plant_fmu.actuators) and the 12 body states
+advance by the classical fourth-order Runge-Kutta method with the surface positions evaluated at the RK
+stage times.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from plant_fmu.actuators import plan_motion
+from plant_fmu.dynamics import N_STATES, PlantModel, derivatives
+
+
+@dataclass(frozen=True)
+class ActuatorSettings:
+    """Actuator data in SI: rates (rad/s) of stern plane, bow plane and rudder; limit (rad) or None."""
+
+    rates: tuple[float, float, float]
+    dead_zone: float
+    limit: float | None
+
+
+@dataclass
+class PlantState:
+    """Everything that evolves: 12 body states and 3 surface positions (rad)."""
+
+    body: list[float] = field(default_factory=lambda: [0.0] * N_STATES)
+    surfaces: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+    def copy(self) -> "PlantState":
+        return PlantState(list(self.body), list(self.surfaces))
+
+
+def substeps(step: float, h: float) -> int:
+    """Number of equal substeps no longer than h (a tiny tolerance avoids 1.0000000001 -> 2)."""
+    return max(1, math.ceil(step / h - 1e-9))
+
+
+def advance(state: PlantState, step: float, orders: tuple[float, float, float], command_speed: float,
+            model: PlantModel, actuators: ActuatorSettings, h: float, t0: float = 0.0) -> PlantState:
+    """The state after `step` s from `state` with the given orders (rad) and command speed (m/s)."""
+    n = substeps(step, h)
+    dt = step / n
+    x = list(state.body)
+    surf = list(state.surfaces)
+    half = 0.5 * dt
+    for k in range(n):
+        t = t0 + k * dt
+        motions = [plan_motion(surf[i], orders[i], actuators.rates[i], actuators.dead_zone,
+                               actuators.limit, dt) for i in range(3)]
+        s_mid = (motions[0].at(half), motions[1].at(half), motions[2].at(half), command_speed)
+        s_end = (motions[0].end, motions[1].end, motions[2].end, command_speed)
+        s_start = (motions[0].start, motions[1].start, motions[2].start, command_speed)
+        k1 = derivatives(t, x, s_start, model)
+        x2 = [x[i] + half * k1[i] for i in range(N_STATES)]
+        k2 = derivatives(t + half, x2, s_mid, model)
+        x3 = [x[i] + half * k2[i] for i in range(N_STATES)]
+        k3 = derivatives(t + half, x3, s_mid, model)
+        x4 = [x[i] + dt * k3[i] for i in range(N_STATES)]
+        k4 = derivatives(t + dt, x4, s_end, model)
+        sixth = dt / 6.0
+        x = [x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) for i in range(N_STATES)]
+        surf = [s_end[0], s_end[1], s_end[2]]
+    return PlantState(x, surf)
