@@ -93,9 +93,9 @@ def test_listing_and_symbol_files(tmp_path: Path) -> None:
     assert result.image_path.read_bytes() == result.image == bytes.fromhex("210900 7E D8 CD0000 76 07")
     assert json.loads(result.symbols_path.read_text()) == {"START": 0, "DATA": 9}
     rows = result.listing_path.read_text().splitlines()
-    t_column = [row.split()[-3] if "DB" not in row else None for row in rows[2:7]]
-    assert t_column == ["10", "7", "11/5", "17", "7"]
-    assert rows[7].split()[:3] == ["7", "0009", "07"]  # DB line: no T-states
+    # columns: line 0-4, address 6-9, bytes 12-23, T-states 25-30, source from 32
+    assert [row[25:31].strip() for row in rows[2:8]] == ["10", "7", "11/5", "17", "7", ""]  # DB: none
+    assert rows[7][:24].split() == ["7", "0009", "07"] and rows[7][32:] == "DATA:\tDB\t7"
 
 
 def test_error_leaves_previous_outputs_untouched(tmp_path: Path) -> None:
