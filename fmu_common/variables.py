@@ -78,33 +78,33 @@ _PYTHONFMU_CAUSALITY = {Causality.PARAMETER: Fmi2Causality.parameter, Causality.
                         Causality.OUTPUT: Fmi2Causality.output}
 
 
-def register(slave, table: tuple[Var, ...], on_error: Callable[[str], None]) -> None:
+def register(slave, table: tuple[Var, ...], refuse: Callable[[str, str | None], None]) -> None:
     """Register every row of `table` on a pythonfmu slave whose attributes carry the same names.
 
-    Inputs and parameters are checked on every set: a bad value is refused (the attribute keeps its last
-    good value), reported through `on_error`, and raised, which pythonfmu 0.7 turns into an fmi2Fatal status
-    (it has no fmi2Error path from Python); the instance stays consistent.
+    Inputs and parameters are checked on every set. A bad value is refused: the attribute keeps its last
+    good value and `refuse(name, message)` is called; a good value calls `refuse(name, None)`. Nothing is
+    raised (see fmu_common.slave_base for why).
     """
     for var in table:
-        if not hasattr(slave, var.name):
-            setattr(slave, var.name, var.start)
+        setattr(slave, var.name, var.start)
         setter = None
         if var.causality is not Causality.OUTPUT:
-            setter = _checked_setter(slave, var, on_error)
+            setter = _checked_setter(slave, var, refuse)
         cls = _PYTHONFMU_TYPE[var.kind]
         slave.register_variable(cls(var.name, causality=_PYTHONFMU_CAUSALITY[var.causality],
                                     variability=var.variability, description=var.description,
                                     setter=setter))
 
 
-def _checked_setter(slave, var: Var, on_error: Callable[[str], None]):
+def _checked_setter(slave, var: Var, refuse: Callable[[str, str | None], None]):
     def setter(value):
         try:
             checked = var.check(value)
         except (InputError, TypeError, ValueError) as exc:
-            on_error(str(exc))
-            raise
+            refuse(var.name, str(exc))
+            return
         setattr(slave, var.name, checked)
+        refuse(var.name, None)
     return setter
 
 

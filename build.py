@@ -1,0 +1,48 @@
+"""Build every FMU of the project into fmus/ and validate each with fmpy.
+
+    python build.py            # all FMUs into fmus/
+    python build.py --out DIR  # somewhere else
+
+Fails (exit 1) with fmpy's validation messages if any FMU has a problem; a failed build leaves no
+half-written FMU behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+sys.path.insert(0, str(ROOT))
+
+from fmu_common.errors import ProjectError  # noqa: E402
+from fmu_common.fmu_build import build_fmu, project_version  # noqa: E402
+from plant_fmu.fmu_spec import PLANT_SPEC  # noqa: E402
+
+
+def specs():
+    """Every FMU the project builds, in build order."""
+    return [PLANT_SPEC]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "fmus", help="output folder (default: fmus/)")
+    args = parser.parse_args(argv)
+    version = project_version()
+    try:
+        for spec in specs():
+            start = time.perf_counter()
+            path = build_fmu(spec, args.out, version)
+            print(f"built {path} ({path.stat().st_size / 1024:.0f} KiB, version {version}, "
+                  f"{time.perf_counter() - start:.1f} s): fmpy validate: no problems")
+    except ProjectError as exc:
+        print(f"build.py: error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""Build one FMU with pythonfmu, patch its model description, add resources, validate it.
+
+What both FMUs need lives here once; each FMU describes itself with an :class:`FmuSpec`.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from fmpy.validation import validate_fmu
+from pythonfmu.builder import FmuBuilder
+
+from fmu_common.errors import ProjectError
+from fmu_common.model_description import patch_fmu
+from fmu_common.variables import Var
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+class BuildError(ProjectError):
+    """An FMU could not be built or does not validate."""
+
+
+@dataclass(frozen=True)
+class FmuSpec:
+    """What it takes to build one FMU."""
+
+    model_name: str
+    script: Path                        # the pythonfmu slave script (unique module name)
+    packages: tuple[Path, ...]          # project packages copied into resources/
+    variables: tuple[Var, ...]
+    requirements: tuple[str, ...]       # third-party packages for resources/requirements.txt
+    extra_resources: Callable[[], dict[str, bytes]] = field(default=lambda: {})  # name -> bytes
+
+
+def project_version() -> str:
+    """The package version, stamped with the git commit (and '.dirty' for uncommitted changes)."""
+    base = "0.1.0"
+    try:
+        sha = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty=.dirty"],
+                             capture_output=True, text=True, check=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return base
+    return f"{base}+g{sha}" if sha else base
+
+
+def build_fmu(spec: FmuSpec, out_dir: Path, version: str | None = None) -> Path:
+    """Build `spec` into out_dir/<model_name>.fmu; raise BuildError with fmpy's messages if invalid.
+
+    The FMU is assembled under a temporary name and moved into place only once it validates, so a failed
+    build leaves no half-written FMU (an older good one stays).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    version = version or project_version()
+    final = out_dir / f"{spec.model_name}.fmu"
+    with tempfile.TemporaryDirectory(prefix=f"build-{spec.model_name}-") as tmp:
+        built = FmuBuilder.build_FMU(
+            spec.script, dest=tmp, project_files=list(spec.packages),
+            canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        resources = {
+            f"resources/{name}": data for name, data in spec.extra_resources().items()}
+        resources["resources/requirements.txt"] = ("\n".join(spec.requirements) + "\n").encode()
+        patch_fmu(Path(built), spec.variables, version, resources)
+        problems = validate_fmu(str(built))
+        if problems:
+            raise BuildError(f"{spec.model_name}: fmpy validate found problems:\n  " + "\n  ".join(problems))
+        fd, staged = tempfile.mkstemp(suffix=".fmu", dir=out_dir)
+        os.close(fd)
+        try:
+            Path(staged).write_bytes(Path(built).read_bytes())
+            os.replace(staged, final)
+        except BaseException:
+            Path(staged).unlink(missing_ok=True)
+            raise
+    return final

@@ -1,0 +1,158 @@
+"""One FMI 2.0 co-simulation FMU instance driven through fmpy's low-level API, addressed by variable name.
+
+It keeps the FMU's log messages (so an error can be reported with what the FMU said), converts values by
+the variable's declared type, and turns fmpy's FMICallException into an FmuCallError that names the FMU,
+the call and the simulation time.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any, Iterable
+
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.fmi2 import calloc, free
+
+from fmu_common.errors import ProjectError
+
+
+class FmuCallError(ProjectError):
+    """An FMI call failed; the message names the FMU instance, the call, the time and the FMU's log."""
+
+
+class FmuInstance:
+    """An instantiated co-simulation FMU. Use as a context manager, or call close()."""
+
+    def __init__(self, fmu_path: str | Path, instance_name: str | None = None, logging_on: bool = True):
+        self.path = Path(fmu_path)
+        if not self.path.is_file():
+            raise FmuCallError(f"FMU {str(self.path)!r} does not exist")
+        self.description = read_model_description(str(self.path))
+        if self.description.coSimulation is None:
+            raise FmuCallError(f"{self.path}: not a co-simulation FMU")
+        self.name = instance_name or self.description.modelName
+        self.variables = {v.name: v for v in self.description.modelVariables}
+        self.messages: list[tuple[int, str]] = []
+        self.time = 0.0
+        self._unzip = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix=f"{self.name}-"))
+        self._fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self._unzip,
+                              modelIdentifier=self.description.coSimulation.modelIdentifier,
+                              instanceName=self.name)
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._open = False
+        self._call("instantiate", lambda: self._fmu.instantiate(callbacks=self._callbacks,
+                                                               loggingOn=logging_on))
+        self._open = True
+
+    # ----- logging -----
+    def _log(self, component, instance_name, status, category, message):
+        self.messages.append((int(status), message.decode("utf-8", "replace")))
+
+    def errors(self) -> list[str]:
+        """Log messages with status error or fatal."""
+        return [m for s, m in self.messages if s >= 3]
+
+    def _call(self, what: str, fn):
+        try:
+            return fn()
+        except FMICallException as exc:
+            said = "; ".join(m for s, m in self.messages[-5:] if s >= 2) or "no log message"
+            raise FmuCallError(f"{self.name}: {what} at t = {self.time:.6g} s failed ({exc}): {said}") \
+                from None
+
+    # ----- values by name -----
+    def vr(self, name: str) -> int:
+        try:
+            return self.variables[name].valueReference
+        except KeyError:
+            raise FmuCallError(f"{self.name}: no variable named {name!r}") from None
+
+    def set(self, name: str, value: Any) -> None:
+        var = self.variables.get(name)
+        if var is None:
+            raise FmuCallError(f"{self.name}: no variable named {name!r}")
+        vr = [var.valueReference]
+        kind = var.type
+        if kind == "Real":
+            self._call(f"setReal({name})", lambda: self._fmu.setReal(vr, [float(value)]))
+        elif kind in ("Integer", "Enumeration"):
+            self._call(f"setInteger({name})", lambda: self._fmu.setInteger(vr, [int(value)]))
+        elif kind == "Boolean":
+            self._call(f"setBoolean({name})", lambda: self._fmu.setBoolean(vr, [bool(value)]))
+        else:
+            self._call(f"setString({name})", lambda: self._fmu.setString(vr, [str(value)]))
+
+    def get(self, name: str) -> Any:
+        var = self.variables.get(name)
+        if var is None:
+            raise FmuCallError(f"{self.name}: no variable named {name!r}")
+        vr = [var.valueReference]
+        kind = var.type
+        if kind == "Real":
+            return self._call(f"getReal({name})", lambda: self._fmu.getReal(vr))[0]
+        if kind in ("Integer", "Enumeration"):
+            return self._call(f"getInteger({name})", lambda: self._fmu.getInteger(vr))[0]
+        if kind == "Boolean":
+            return self._call(f"getBoolean({name})", lambda: self._fmu.getBoolean(vr))[0]
+        raw = self._call(f"getString({name})", lambda: self._fmu.getString(vr))[0]
+        return raw.decode("utf-8") if isinstance(raw, bytes) else raw
+
+    def get_reals(self, vrs: list[int]) -> list[float]:
+        """Fast path: many Real values by value reference in one call."""
+        return self._call("getReal", lambda: self._fmu.getReal(vrs))
+
+    def set_reals(self, vrs: list[int], values: Iterable[float]) -> None:
+        values = list(values)
+        self._call("setReal", lambda: self._fmu.setReal(vrs, values))
+
+    # ----- life cycle -----
+    def initialize(self, start_time: float = 0.0, stop_time: float | None = None,
+                   parameters: dict[str, Any] | None = None) -> None:
+        """setupExperiment, parameters, enterInitializationMode, exitInitializationMode."""
+        self.time = start_time
+        self._call("setupExperiment", lambda: self._fmu.setupExperiment(startTime=start_time,
+                                                                        stopTime=stop_time))
+        for name, value in (parameters or {}).items():
+            self.set(name, value)
+        self._call("enterInitializationMode", self._fmu.enterInitializationMode)
+        self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+
+    def do_step(self, time: float, step: float) -> None:
+        self.time = time
+        self._call("doStep", lambda: self._fmu.doStep(currentCommunicationPoint=time,
+                                                      communicationStepSize=step))
+        self.time = time + step
+
+    def get_state(self):
+        return self._call("getFMUstate", self._fmu.getFMUState)
+
+    def set_state(self, state) -> None:
+        self._call("setFMUstate", lambda: self._fmu.setFMUState(state))
+
+    def free_state(self, state) -> None:
+        self._call("freeFMUstate", lambda: self._fmu.freeFMUState(state))
+
+    def close(self) -> None:
+        if self._open:
+            self._open = False
+            try:
+                self._fmu.terminate()
+            except FMICallException:
+                pass  # terminating an instance that already failed: nothing more to report
+            self._fmu.freeInstance()
+        shutil.rmtree(self._unzip, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -1,0 +1,91 @@
+"""SubmarinePlant: the nonlinear Gertler-Hagen submarine with its actuators, as a pythonfmu slave.
+
+This file is the FMU's slave script (its module name must differ from every other FMU's, or two FMUs
+cannot load in one process). The physics lives in plant_fmu.dynamics/integrator; this class only moves
+values between the FMI interface and the integrator and keeps the state restorable. Error handling
+(refused values, fmi2Discard, never an exception across the FMI boundary): fmu_common.slave_base.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pythonfmu.default_experiment import DefaultExperiment
+
+from fmu_common.errors import ProjectError
+from fmu_common.slave_base import GuardedSlave
+from plant_fmu.dynamics import PlantModel
+from plant_fmu.integrator import ActuatorSettings, PlantState, advance
+from plant_fmu.variables import PLANT_VARIABLES
+from plant_fmu.vehicle import Vehicle, load_vehicle
+
+
+class SubmarinePlant(GuardedSlave):
+    """Nonlinear 6-DOF submarine (Gertler-Hagen), plane/rudder actuators (thesis PLGEN) and propulsion."""
+
+    author = "submarine-autopilot-fmus"
+    description = ("Nonlinear six-degree-of-freedom submarine (Gertler-Hagen standard equations as in "
+                   "Dockhorn 1976, App. A), PLGEN plane and rudder actuators, propulsion (Fx)_P")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=300.0, step_size=0.5)
+    variables_table = PLANT_VARIABLES
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._model: PlantModel | None = None
+        self._actuators: ActuatorSettings | None = None
+        self._state = PlantState()
+
+    def initialize(self) -> None:
+        vehicle = load_vehicle(self.vehicle)
+        self._model = PlantModel.from_vehicle(vehicle)
+        self._actuators = self._actuator_settings(vehicle)
+        state = PlantState()
+        state.body[0] = self.initial_speed
+        state.body[8] = self.initial_depth
+        state.body[11] = self.initial_heading
+        self._state = state
+        self._publish()
+
+    def step(self, current_time: float, step_size: float) -> None:
+        orders = (self.stern_plane_order, self.bow_plane_order, self.rudder_order)
+        new = advance(self._state, step_size, orders, self.command_speed, self._model, self._actuators,
+                      self.integration_step, current_time)
+        if not all(math.isfinite(x) for x in new.body):
+            raise ProjectError("the state became non-finite; the step is discarded and the state left "
+                               "as it was")
+        self._state = new
+        self._publish()
+
+    # ----- state get/set: the integrator state travels with the variables -----
+    def _get_fmu_state(self):
+        state = super()._get_fmu_state()
+        state["_plant_body"] = list(self._state.body)
+        state["_plant_surfaces"] = list(self._state.surfaces)
+        return state
+
+    def _set_fmu_state(self, state):
+        state = dict(state)
+        body = state.pop("_plant_body", None)
+        surfaces = state.pop("_plant_surfaces", None)
+        super()._set_fmu_state(state)
+        if body is not None:
+            self._state = PlantState(list(body), list(surfaces))
+            self._publish()
+
+    # ----- helpers -----
+    def _actuator_settings(self, vehicle: Vehicle) -> ActuatorSettings:
+        def chosen(parameter: float, from_file: float) -> float:
+            return from_file if parameter < 0 else parameter
+        rates = (chosen(self.plane_rate, vehicle.stern_plane_rate),
+                 chosen(self.plane_rate, vehicle.bow_plane_rate),
+                 chosen(self.rudder_rate, vehicle.rudder_rate))
+        limit = chosen(self.plane_limit, vehicle.plane_limit) if self.plane_limits else None
+        return ActuatorSettings(rates, chosen(self.dead_zone, vehicle.dead_zone), limit)
+
+    def _publish(self) -> None:
+        b = self._state.body
+        self.u, self.v, self.w, self.p, self.q, self.r = b[0], b[1], b[2], b[3], b[4], b[5]
+        self.north, self.east, self.depth = b[6], b[7], b[8]
+        self.roll, self.pitch, self.heading = b[9], b[10], b[11]
+        self.speed, self.heave_velocity, self.pitch_rate = b[0], b[2], b[4]
+        self.stern_plane, self.bow_plane, self.rudder = self._state.surfaces

@@ -1,0 +1,63 @@
+"""The SubmarinePlant FMU's variables, declared once (names and units as in shared/CONVENTIONS.md)."""
+
+from __future__ import annotations
+
+from fmu_common.variables import Causality, Kind, Var
+
+FT = 0.3048  # m
+DEFAULT_SPEED = 25.34 * FT  # m/s: the thesis's 15 kn demonstration speed, 25.34 ft/s
+DEFAULT_DEPTH = 100.0 * FT  # m: 100 ft keel depth at the start of the thesis-like runs (our choice)
+DEFAULT_STEP = 0.05  # s: internal RK4 step; 0.05 s resolves the fastest plant mode (heave-pitch, ~1 s)
+
+P, I, O = Causality.PARAMETER, Causality.INPUT, Causality.OUTPUT
+R, B, S = Kind.REAL, Kind.BOOLEAN, Kind.STRING
+
+PLANT_VARIABLES: tuple[Var, ...] = (
+    # inputs
+    Var("stern_plane_order", R, I, 0.0, "ordered stern-plane deflection (positive: bow-down moment)",
+        "rad", "deg"),
+    Var("bow_plane_order", R, I, 0.0, "ordered bow (fairwater) plane deflection (positive: bow-up moment)",
+        "rad", "deg"),
+    Var("rudder_order", R, I, 0.0, "ordered rudder deflection (positive: bow to port for bundled vehicles)",
+        "rad", "deg"),
+    Var("command_speed", R, I, DEFAULT_SPEED, "command speed u_c: the steady speed the propeller setting "
+        "gives in straight flight (n' = u_c / u)", "m/s", "ft/s", minimum=0.0),
+    # outputs
+    Var("depth", R, O, DEFAULT_DEPTH, "depth of the CG, earth z, positive down", "m", "ft"),
+    Var("pitch", R, O, 0.0, "pitch angle theta, positive bow up", "rad", "deg"),
+    Var("speed", R, O, DEFAULT_SPEED, "surge speed u (what the controller measures as speed)",
+        "m/s", "ft/s"),
+    Var("heave_velocity", R, O, 0.0, "heave velocity w, body z, positive down", "m/s", "ft/s"),
+    Var("pitch_rate", R, O, 0.0, "pitch rate q", "rad/s", "deg/s"),
+    Var("roll", R, O, 0.0, "roll angle phi, positive starboard down", "rad", "deg"),
+    Var("heading", R, O, 0.0, "heading psi, positive bow to starboard (not wrapped)", "rad", "deg"),
+    Var("north", R, O, 0.0, "earth x position", "m", "ft"),
+    Var("east", R, O, 0.0, "earth y position", "m", "ft"),
+    Var("u", R, O, DEFAULT_SPEED, "body surge velocity", "m/s", "ft/s"),
+    Var("v", R, O, 0.0, "body sway velocity", "m/s", "ft/s"),
+    Var("w", R, O, 0.0, "body heave velocity", "m/s", "ft/s"),
+    Var("p", R, O, 0.0, "roll rate", "rad/s", "deg/s"),
+    Var("q", R, O, 0.0, "pitch rate", "rad/s", "deg/s"),
+    Var("r", R, O, 0.0, "yaw rate", "rad/s", "deg/s"),
+    Var("stern_plane", R, O, 0.0, "actual stern-plane deflection", "rad", "deg"),
+    Var("bow_plane", R, O, 0.0, "actual bow-plane deflection", "rad", "deg"),
+    Var("rudder", R, O, 0.0, "actual rudder deflection", "rad", "deg"),
+    # parameters
+    Var("vehicle", S, P, "hypothetical-sub", "bundled vehicle name (hypothetical-sub, healey-lienard-sdv) "
+        "or path to a vehicle TOML file"),
+    Var("initial_depth", R, P, DEFAULT_DEPTH, "depth at the start", "m", "ft"),
+    Var("initial_speed", R, P, DEFAULT_SPEED, "surge speed at the start (straight, level flight)",
+        "m/s", "ft/s", minimum=0.0),
+    Var("initial_heading", R, P, 0.0, "heading at the start", "rad", "deg"),
+    Var("plane_limits", B, P, True, "true: surfaces stop at +-plane_limit (thesis runs); "
+        "false: no deflection limit (thesis Fig. 11)"),
+    Var("plane_limit", R, P, -1.0, "deflection limit of planes and rudder; negative: the vehicle "
+        "file's value (hypothetical-sub: 36 deg)", "rad", "deg"),
+    Var("dead_zone", R, P, -1.0, "actuator dead zone; negative: the vehicle file's value "
+        "(hypothetical-sub: 0.5 deg)", "rad", "deg"),
+    Var("plane_rate", R, P, -1.0, "stern- and bow-plane rate; negative: the vehicle file's values "
+        "(hypothetical-sub: 5 deg/s)", "rad/s", "deg/s"),
+    Var("rudder_rate", R, P, -1.0, "rudder rate; negative: the vehicle file's value", "rad/s", "deg/s"),
+    Var("integration_step", R, P, DEFAULT_STEP, "internal fixed RK4 step (each doStep is cut into equal "
+        "substeps no longer than this)", "s", minimum=1e-5, maximum=10.0),
+)

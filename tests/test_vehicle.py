@@ -1,0 +1,87 @@
+"""Vehicle files: the bundled ones load and make sense; bad files are refused with file, key and problem."""
+
+import math
+
+import numpy as np
+import pytest
+
+from plant_fmu.vehicle import VehicleError, bundled_vehicles, load_vehicle
+
+FT = 0.3048
+
+
+def test_bundled_vehicles_are_listed():
+    assert bundled_vehicles() == ["healey-lienard-sdv", "hypothetical-sub"]
+
+
+@pytest.mark.parametrize("name", ["healey-lienard-sdv", "hypothetical-sub"])
+def test_bundled_vehicle_is_neutral_trimmed_and_stable_in_roll_and_pitch(name):
+    v = load_vehicle(name)
+    assert v.weight == pytest.approx(v.buoyancy, rel=1e-12)
+    assert v.r_b[2] < 0  # CB above CG: positive metacentric restoring moment
+    assert v.a1 + v.a2 + v.a3 + v.prime("Xuu") == pytest.approx(0.0, abs=1e-15)
+    # the SDV's nondimensional mass and pitch inertia about the CG (shared/reference, section 3)
+    assert v.m_prime == pytest.approx(0.07134, rel=1e-3)
+    assert v.iy_prime == pytest.approx(0.00633, rel=2e-3)
+    assert np.all(np.linalg.eigvalsh(v.mass_matrix()) > 0)
+
+
+def test_hypothetical_sub_is_the_sdv_enlarged_to_300_ft():
+    sdv, sub = load_vehicle("healey-lienard-sdv"), load_vehicle("hypothetical-sub")
+    s = sub.length / sdv.length
+    assert sub.length == pytest.approx(300 * FT)
+    assert sub.mass == pytest.approx(sdv.mass * s ** 3, rel=1e-5)
+    assert sub.inertia[1, 1] == pytest.approx(sdv.inertia[1, 1] * s ** 5, rel=1e-5)
+    assert sub.r_b[2] == pytest.approx(sdv.r_b[2] * s, rel=1e-5)
+    assert sub.coef == sdv.coef
+    assert math.degrees(sub.plane_limit) == pytest.approx(36.0)
+    assert math.degrees(sub.dead_zone) == pytest.approx(0.5)
+
+
+def test_plane_signs_follow_the_conventions():
+    v = load_vehicle()
+    assert v.prime("Mds") < 0 < v.prime("Mdb")  # stern plane: bow down; bow plane: bow up
+    assert v.prime("Zds") < 0 and v.prime("Zdb") < 0
+
+
+def test_missing_vehicle_names_the_bundled_ones(tmp_path):
+    with pytest.raises(VehicleError, match="no-such-boat.*bundled vehicles: healey-lienard-sdv, hypothetical-sub"):
+        load_vehicle("no-such-boat")
+
+
+def _write(tmp_path, text_edit):
+    src = load_vehicle().path.read_text()
+    path = tmp_path / "boat.toml"
+    path.write_text(text_edit(src))
+    return path
+
+
+def test_malformed_toml_is_refused_with_the_file(tmp_path):
+    path = _write(tmp_path, lambda s: s + "\nthis is not toml = = \n")
+    with pytest.raises(VehicleError, match=r"boat\.toml: not valid TOML"):
+        load_vehicle(path)
+
+
+def test_misspelt_coefficient_is_refused_with_a_suggestion(tmp_path):
+    path = _write(tmp_path, lambda s: s.replace("\nZw = {", "\nZww = {", 1))
+    with pytest.raises(VehicleError, match=r"\[hydrodynamics\] Zww: unknown coefficient \(did you mean"):
+        load_vehicle(path)
+
+
+def test_missing_required_key_is_named(tmp_path):
+    path = _write(tmp_path, lambda s: "\n".join(l for l in s.splitlines() if not l.startswith("Iy =")))
+    with pytest.raises(VehicleError, match=r"boat\.toml: \[body\] Iy: missing"):
+        load_vehicle(path)
+
+
+def test_wrong_unit_is_named(tmp_path):
+    path = _write(tmp_path, lambda s: s.replace('length = { value = 300.0, unit = "ft"',
+                                                'length = { value = 300.0, unit = "kg"'))
+    with pytest.raises(VehicleError, match=r"\[body\] length: unit 'kg' is not a unit of m"):
+        load_vehicle(path)
+
+
+def test_untuned_propulsion_is_refused(tmp_path):
+    path = _write(tmp_path, lambda s: s.replace("a3 = { value = 0.00385", "a3 = { value = 0.004"))
+    with pytest.raises(VehicleError, match=r"\[propulsion\].*must be 0 so that n' = 1 holds u = u_c"):
+        load_vehicle(path)
