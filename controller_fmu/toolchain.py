@@ -30,6 +30,7 @@ import subprocess
 import sys
 import tempfile
 from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
 
 from controller_fmu.i8080 import OPCODES
@@ -262,9 +263,14 @@ def _link(path: Path, work: Path) -> tuple[dict[int, int], dict[str, int]]:
     return _parse_hex((work / "main.hex").read_text()), symbols
 
 
-def _format_listing(listing: list[ListingLine]) -> str:
+def _format_listing(listing: list[ListingLine], spans: list[tuple[Path, int, int]]) -> str:
     out = ["LINE  ADDR  BYTES        T      SOURCE"]
+    starts = {first: path for path, first, _ in spans} if len(spans) > 1 else {}
+    offset = 0
     for ln in listing:
+        if ln.line in starts:
+            out.append(f"; ---- {starts[ln.line].name}")
+            offset = ln.line - 1
         t = ""
         words = _strip_comment(ln.source).strip()
         words = re.sub(r"^[A-Za-z_.?@$][\w.?@$]*::?\s*", "", words).split()
@@ -273,7 +279,7 @@ def _format_listing(listing: list[ListingLine]) -> str:
             if op is not None:
                 t = str(op.t_states) if op.t_states == op.t_states_not_taken \
                     else f"{op.t_states}/{op.t_states_not_taken}"
-        number = f"{ln.line:5d}" if ln.line is not None else "     "
+        number = f"{ln.line - offset:5d}" if ln.line is not None else "     "
         addr = f"{ln.address:04X}" if ln.address is not None else "    "
         cells = " ".join(f"{b:02X}" for b in ln.data)
         out.append(f"{number} {addr}  {cells:<12} {t:<6} {ln.source}".rstrip())
@@ -291,29 +297,64 @@ def _write_atomic(target: Path, data: bytes) -> None:
         raise
 
 
-def assemble(source: Path, out_dir: Path, origin: int = 0x0000) -> AssemblyResult:
-    """Assemble `source` into out_dir/NAME.bin (+ .lst, .sym.json). Raises AssemblyError `file:line: msg`."""
-    source, out_dir = Path(source), Path(out_dir)
+def _combine(sources: list[Path]) -> tuple[str, list[tuple[Path, int, int]]]:
+    """Concatenate sources; the map turns a line of the whole back into (file, line)."""
+    texts, spans, first = [], [], 1
+    for path in sources:
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise AssemblyError(f"{path}: cannot read: {exc.strerror}") from exc
+        lines = text.splitlines()
+        spans.append((path, first, len(lines)))
+        texts.append("\n".join(lines))
+        first += len(lines)
+    return "\n".join(texts) + "\n", spans
+
+
+def _relocate_message(message: str, combined: Path, spans: list[tuple[Path, int, int]]) -> str:
+    def fix(match: re.Match) -> str:
+        line = int(match.group(1))
+        for path, first, count in spans:
+            if first <= line < first + count:
+                return f"{path}:{line - first + 1}:"
+        return match.group(0)
+    return re.sub(rf"^{re.escape(str(combined))}:(\d+):", fix, message, flags=re.MULTILINE)
+
+
+def assemble(source: Path | Sequence[Path], out_dir: Path, origin: int = 0x0000,
+             name: str | None = None) -> AssemblyResult:
+    """Assemble `source` (one file, or several assembled as one text in order, e.g. [program, fp24.asm])
+    into out_dir/NAME.bin, NAME.lst, NAME.sym.json (NAME = `name` or the first file's stem).
+    Raises AssemblyError with `file:line: message`."""
+    sources = [Path(source)] if isinstance(source, (str, Path)) else [Path(p) for p in source]
+    if not sources:
+        raise AssemblyError("no source files given")
+    out_dir = Path(out_dir)
+    combined = sources[0] if len(sources) == 1 else Path("<combined>")
+    text, spans = _combine(sources)
     try:
-        text = source.read_text()
-    except OSError as exc:
-        raise AssemblyError(f"{source}: cannot read: {exc.strerror}") from exc
-    statements = _parse(text)
-    _pre_scan(source, statements)
-    with tempfile.TemporaryDirectory(prefix="asm8080-") as tmp:
-        work = Path(tmp)
-        listing = _um80(source, text, work, "main")
-        _check_ranges(source, text, statements, listing, work)
-        memory, symbols = _link(source, work)
+        statements = _parse(text)
+        _pre_scan(combined, statements)
+        with tempfile.TemporaryDirectory(prefix="asm8080-") as tmp:
+            work = Path(tmp)
+            listing = _um80(combined, text, work, "main")
+            _check_ranges(combined, text, statements, listing, work)
+            memory, symbols = _link(combined, work)
+    except AssemblyError as exc:
+        if len(sources) == 1:
+            raise
+        raise AssemblyError(_relocate_message(str(exc), combined, spans)) from None
     if memory and min(memory) < origin:
-        raise AssemblyError(f"{source}: code at {min(memory):#06x} lies below the image origin {origin:#06x}")
+        raise AssemblyError(f"{sources[0]}: code at {min(memory):#06x} lies below the image origin "
+                            f"{origin:#06x}")
     end = max(memory) + 1 if memory else origin
     image = bytes(memory.get(a, 0) for a in range(origin, end))
     out_dir.mkdir(parents=True, exist_ok=True)
-    stem = source.stem
+    stem = name or sources[0].stem
     image_path, listing_path = out_dir / f"{stem}.bin", out_dir / f"{stem}.lst"
     symbols_path = out_dir / f"{stem}.sym.json"
-    _write_atomic(listing_path, _format_listing(listing).encode())
+    _write_atomic(listing_path, _format_listing(listing, spans).encode())
     _write_atomic(symbols_path, (json.dumps(symbols, indent=1, sort_keys=True) + "\n").encode())
     _write_atomic(image_path, image)  # last: an image on disk means the build succeeded
     return AssemblyResult(image, origin, symbols, image_path, listing_path, symbols_path)
