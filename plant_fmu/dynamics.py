@@ -49,6 +49,8 @@ class PlantModel:
     inertia: tuple[tuple[float, ...], ...]
     r_b: tuple[float, float, float]
     cross_flow: tuple[tuple[float, float, float], ...]  # per station: (x, 0.5 rho Cdy h w, 0.5 rho Cdz b w)
+    forces: object = None  # compiled (state, inputs) -> Z, see forces_source
+    rhs: object = None     # compiled (state, inputs) -> d(state)/dt, see derivatives_source
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle) -> "PlantModel":
@@ -61,125 +63,152 @@ class PlantModel:
             stations = tuple(
                 (x, 0.5 * vehicle.rho * cf.Cdy * h * w, 0.5 * vehicle.rho * cf.Cdz * b * w)
                 for x, b, h, w in zip(cf.x, cf.breadth, cf.height, cf.trapezoid_weights()))
-        return cls(
+        model = cls(
             vehicle=vehicle, a_inv=tuple(tuple(float(c) for c in row) for row in a_inv), d=d,
             loading_factor=vehicle.loading_factor,
             prop=(q2 * vehicle.a1, q2 * vehicle.a2, q2 * vehicle.a3),
             mass=vehicle.mass, weight=vehicle.weight, buoyancy=vehicle.buoyancy,
             inertia=tuple(tuple(float(c) for c in row) for row in vehicle.inertia),
             r_b=vehicle.r_b, cross_flow=stations)
+        label = f"<plant equations of {vehicle.name}>"
+        object.__setattr__(model, "forces", _compile(forces_source(model), "forces", label))
+        object.__setattr__(model, "rhs", _compile(derivatives_source(model), "rhs", label))
+        return model
+
+
+# The hydrodynamic terms of each equation: (coefficient, the product it multiplies), in the local names of
+# the generated force function: uu = u^2, vw = sqrt(v^2 + w^2), du = (u_c - u) * loading factor
+# (= (n' - 1) u), n1 = du / u (= n' - 1). Written once here; PlantModel compiles them with the vehicle's
+# constants inlined and its zero coefficients left out (profiling showed dictionary look-ups and zero
+# terms taking most of the time of a hand-written version).
+HYDRO_TERMS: dict[str, tuple[tuple[str, str], ...]] = {
+    "X": (("Xpp", "p*p"), ("Xqq", "q*q"), ("Xrr", "r*r"), ("Xpr", "p*r"), ("Xwq", "w*q"), ("Xvp", "v*p"),
+          ("Xvr", "v*r"), ("Xqds", "u*q*ds"), ("Xqdb", "u*q*db"), ("Xrdr", "u*r*dr"), ("Xuu", "uu"),
+          ("Xvv", "v*v"), ("Xww", "w*w"), ("Xvdr", "u*v*dr"), ("Xwds", "u*w*ds"), ("Xwdb", "u*w*db"),
+          ("Xdsds", "uu*ds*ds"), ("Xdbdb", "uu*db*db"), ("Xdrdr", "uu*dr*dr"), ("Xqdsn", "du*q*ds"),
+          ("Xwdsn", "du*w*ds"), ("Xdsdsn", "du*u*ds*ds"), ("Xvvn", "n1*v*v"), ("Xwwn", "n1*w*w")),
+    "Y": (("Ypq", "p*q"), ("Yqr", "q*r"), ("Ypabsp", "p*abs(p)"), ("Yp", "u*p"), ("Yr", "u*r"),
+          ("Yvq", "v*q"), ("Ywp", "w*p"), ("Ywr", "w*r"), ("Ystar", "uu"), ("Yv", "u*v"), ("Yvw", "v*w"),
+          ("Yvabsv", "v*vw"), ("Ydr", "uu*dr"), ("Yrn", "du*r"), ("Yvn", "du*v"), ("Ydrn", "du*u*dr")),
+    "Z": (("Zpp", "p*p"), ("Zpr", "p*r"), ("Zrr", "r*r"), ("Zq", "u*q"), ("Zvp", "v*p"), ("Zvr", "v*r"),
+          ("Zstar", "uu"), ("Zw", "u*w"), ("Zabsw", "u*abs(w)"), ("Zwabsw", "w*vw"), ("Zvv", "v*v"),
+          ("Zds", "uu*ds"), ("Zdb", "uu*db"), ("Zqn", "du*q"), ("Zwn", "du*w"), ("Zdsn", "du*u*ds")),
+    "K": (("Kpq", "p*q"), ("Kqr", "q*r"), ("Kpabsp", "p*abs(p)"), ("Kp", "u*p"), ("Kr", "u*r"),
+          ("Kvq", "v*q"), ("Kwp", "w*p"), ("Kwr", "w*r"), ("Kstar", "uu"), ("Kv", "u*v"), ("Kvw", "v*w"),
+          ("Kdb", "uu*db"), ("Kdr", "uu*dr"), ("Kpn", "du*p")),
+    "M": (("Mpp", "p*p"), ("Mpr", "p*r"), ("Mrr", "r*r"), ("Mq", "u*q"), ("Mvp", "v*p"), ("Mvr", "v*r"),
+          ("Mstar", "uu"), ("Mw", "u*w"), ("Mabsw", "u*abs(w)"), ("Mwabsw", "w*vw"), ("Mvv", "v*v"),
+          ("Mds", "uu*ds"), ("Mdb", "uu*db"), ("Mqn", "du*q"), ("Mwn", "du*w"), ("Mdsn", "du*u*ds")),
+    "N": (("Npq", "p*q"), ("Nqr", "q*r"), ("Np", "u*p"), ("Nr", "u*r"), ("Nvq", "v*q"), ("Nwp", "w*p"),
+          ("Nwr", "w*r"), ("Nstar", "uu"), ("Nv", "u*v"), ("Nvw", "v*w"), ("Nvabsv", "v*vw"),
+          ("Ndr", "uu*dr"), ("Nrn", "du*r"), ("Nvn", "du*v"), ("Ndrn", "du*u*dr")),
+}
+
+
+def forces_source(model: PlantModel) -> str:
+    """Python source of the force function for this vehicle: Z of A * DOT = Z without added mass.
+
+    Besides the hydrodynamic terms above: propulsion rho/2 L^2 (a1 u^2 + a2 u u_c + a3 u_c^2); strip-theory
+    cross-flow drag at each station x with local cross-flow (v + x r, w - x q) (Healey & Lienard 1993);
+    hydrostatics, weight at the CG and buoyancy at r_B; rigid-body terms m(vr - wq, wp - ur, uq - vp) and
+    -omega x (I omega) moved to the right-hand side.
+    """
+    d = model.d
+    lines = [
+        "def forces(state, inputs):",
+        "    u, v, w, p, q, r = state[0], state[1], state[2], state[3], state[4], state[5]",
+        "    phi, theta = state[9], state[10]",
+        "    ds, db, dr, uc = inputs",
+        "    uu = u * u",
+        "    vw = sqrt(v * v + w * w)",
+        f"    du = (uc - u) * {model.loading_factor!r}",
+        f"    n1 = du / (u if abs(u) > {_U_FLOOR!r} else {_U_FLOOR!r})",
+    ]
+    for eq, terms in HYDRO_TERMS.items():
+        parts = [f"{d[name]!r} * {product}" for name, product in terms if d[name] != 0.0]
+        lines.append(f"    {eq} = " + (" + ".join(parts) if parts else "0.0"))
+    a1, a2, a3 = model.prop
+    lines.append(f"    X += {a1!r} * uu + {a2!r} * u * uc + {a3!r} * uc * uc")
+    for x, cy, cz in model.cross_flow:
+        lines += [
+            f"    vl = v + {x!r} * r",
+            f"    wl = w - {x!r} * q",
+            "    ucf = sqrt(vl * vl + wl * wl)",
+            "    if ucf > 1e-9:",
+            f"        drag = ({cy!r} * vl * vl + {cz!r} * wl * wl) / ucf",
+            "        fy = -drag * vl",
+            "        fz = -drag * wl",
+            "        Y += fy",
+            "        Z += fz",
+            f"        M -= {x!r} * fz",
+            f"        N += {x!r} * fy",
+        ]
+    wb = model.weight - model.buoyancy
+    B = model.buoyancy
+    xb, yb, zb = model.r_b
+    lines += [
+        "    st, ct = sin(theta), cos(theta)",
+        "    sp, cp = sin(phi), cos(phi)",
+        f"    X += {-wb!r} * st",
+        f"    Y += {wb!r} * ct * sp",
+        f"    Z += {wb!r} * ct * cp",
+        f"    K += {-yb * B!r} * ct * cp + {zb * B!r} * ct * sp",
+        f"    M += {zb * B!r} * st + {xb * B!r} * ct * cp",
+        f"    N += {-xb * B!r} * ct * sp + {-yb * B!r} * st",
+        f"    X += {model.mass!r} * (v * r - w * q)",
+        f"    Y += {model.mass!r} * (w * p - u * r)",
+        f"    Z += {model.mass!r} * (u * q - v * p)",
+    ]
+    (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = model.inertia
+    lines += [
+        f"    hx = {i11!r} * p + {i12!r} * q + {i13!r} * r",
+        f"    hy = {i21!r} * p + {i22!r} * q + {i23!r} * r",
+        f"    hz = {i31!r} * p + {i32!r} * q + {i33!r} * r",
+        "    K -= q * hz - r * hy",
+        "    M -= r * hx - p * hz",
+        "    N -= p * hy - q * hx",
+        "    return (X, Y, Z, K, M, N)",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def derivatives_source(model: PlantModel) -> str:
+    """Python source of the whole right-hand side: forces, DOT = A^-1 Z, and the kinematics."""
+    body = forces_source(model).splitlines()[1:-1]  # without the def line and the return
+    lines = ["def rhs(state, inputs):", *body]
+    names = ("X", "Y", "Z", "K", "M", "N")
+    for i, row in enumerate(model.a_inv):
+        parts = [f"{c!r} * {n}" for c, n in zip(row, names) if c != 0.0]
+        lines.append(f"    a{i} = " + (" + ".join(parts) if parts else "0.0"))
+    lines += [
+        "    psi = state[11]",
+        "    spsi, cpsi = sin(psi), cos(psi)",
+        "    qs_rc = q * sp + r * cp",
+        "    return [a0, a1, a2, a3, a4, a5,",
+        "            u * cpsi * ct + v * (cpsi * st * sp - spsi * cp) + w * (spsi * sp + cpsi * cp * st),",
+        "            u * spsi * ct + v * (cpsi * cp + sp * st * spsi) + w * (st * spsi * cp - cpsi * sp),",
+        "            -u * st + v * ct * sp + w * ct * cp,",
+        "            p + qs_rc * st / ct,",
+        "            q * cp - r * sp,",
+        "            qs_rc / ct]",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _compile(source: str, name: str, label: str):
+    namespace = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "abs": abs}
+    exec(compile(source, label, "exec"), namespace)
+    return namespace[name]
 
 
 def forces(state, inputs, model: PlantModel) -> tuple[float, ...]:
     """The right-hand side Z (N, N m) of A * DOT = Z: everything but the added-mass terms."""
-    u, v, w, p, q, r = state[0], state[1], state[2], state[3], state[4], state[5]
-    phi, theta = state[9], state[10]
-    ds, db, dr, uc = inputs
-    d = model.d
-    m = model.mass
-
-    uu = u * u
-    vw_speed = math.sqrt(v * v + w * w)
-    # propeller loading: (n' - 1) * u = u_c - u, scaled by the vehicle's loading factor
-    du = (uc - u) * model.loading_factor
-    u_safe = u if abs(u) > _U_FLOOR else math.copysign(_U_FLOOR, u if u != 0.0 else 1.0)
-    n1 = du / u_safe
-
-    a1, a2, a3 = model.prop
-    X = (d["Xpp"] * p * p + d["Xqq"] * q * q + d["Xrr"] * r * r + d["Xpr"] * p * r
-         + d["Xwq"] * w * q + d["Xvp"] * v * p + d["Xvr"] * v * r
-         + u * (d["Xqds"] * q * ds + d["Xqdb"] * q * db + d["Xrdr"] * r * dr)
-         + d["Xuu"] * uu + d["Xvv"] * v * v + d["Xww"] * w * w
-         + u * (d["Xvdr"] * v * dr + d["Xwds"] * w * ds + d["Xwdb"] * w * db)
-         + uu * (d["Xdsds"] * ds * ds + d["Xdbdb"] * db * db + d["Xdrdr"] * dr * dr)
-         + du * (d["Xqdsn"] * q * ds + d["Xwdsn"] * w * ds + d["Xdsdsn"] * u * ds * ds)
-         + n1 * (d["Xvvn"] * v * v + d["Xwwn"] * w * w)
-         + a1 * uu + a2 * u * uc + a3 * uc * uc)
-    Y = (d["Ypq"] * p * q + d["Yqr"] * q * r + d["Ypabsp"] * p * abs(p)
-         + u * (d["Yp"] * p + d["Yr"] * r) + d["Yvq"] * v * q + d["Ywp"] * w * p + d["Ywr"] * w * r
-         + d["Ystar"] * uu + d["Yv"] * u * v + d["Yvw"] * v * w + d["Yvabsv"] * v * vw_speed
-         + d["Ydr"] * uu * dr
-         + du * (d["Yrn"] * r + d["Yvn"] * v + d["Ydrn"] * u * dr))
-    Z = (d["Zpp"] * p * p + d["Zpr"] * p * r + d["Zrr"] * r * r
-         + d["Zq"] * u * q + d["Zvp"] * v * p + d["Zvr"] * v * r
-         + d["Zstar"] * uu + d["Zw"] * u * w + d["Zabsw"] * u * abs(w) + d["Zwabsw"] * w * vw_speed
-         + d["Zvv"] * v * v + uu * (d["Zds"] * ds + d["Zdb"] * db)
-         + du * (d["Zqn"] * q + d["Zwn"] * w + d["Zdsn"] * u * ds))
-    K = (d["Kpq"] * p * q + d["Kqr"] * q * r + d["Kpabsp"] * p * abs(p)
-         + u * (d["Kp"] * p + d["Kr"] * r) + d["Kvq"] * v * q + d["Kwp"] * w * p + d["Kwr"] * w * r
-         + d["Kstar"] * uu + d["Kv"] * u * v + d["Kvw"] * v * w + uu * (d["Kdb"] * db + d["Kdr"] * dr)
-         + du * d["Kpn"] * p)
-    M = (d["Mpp"] * p * p + d["Mpr"] * p * r + d["Mrr"] * r * r
-         + d["Mq"] * u * q + d["Mvp"] * v * p + d["Mvr"] * v * r
-         + d["Mstar"] * uu + d["Mw"] * u * w + d["Mabsw"] * u * abs(w) + d["Mwabsw"] * w * vw_speed
-         + d["Mvv"] * v * v + uu * (d["Mds"] * ds + d["Mdb"] * db)
-         + du * (d["Mqn"] * q + d["Mwn"] * w + d["Mdsn"] * u * ds))
-    N = (d["Npq"] * p * q + d["Nqr"] * q * r
-         + u * (d["Np"] * p + d["Nr"] * r) + d["Nvq"] * v * q + d["Nwp"] * w * p + d["Nwr"] * w * r
-         + d["Nstar"] * uu + d["Nv"] * u * v + d["Nvw"] * v * w + d["Nvabsv"] * v * vw_speed
-         + d["Ndr"] * uu * dr
-         + du * (d["Nrn"] * r + d["Nvn"] * v + d["Ndrn"] * u * dr))
-
-    # strip-theory cross-flow drag, local cross-flow velocity (v + x r, w - x q) at each station
-    for x, cy, cz in model.cross_flow:
-        vl = v + x * r
-        wl = w - x * q
-        ucf = math.sqrt(vl * vl + wl * wl)
-        if ucf > 1e-9:
-            drag = (cy * vl * vl + cz * wl * wl) / ucf
-            fy = -drag * vl
-            fz = -drag * wl
-            Y += fy
-            Z += fz
-            M -= x * fz
-            N += x * fy
-
-    # hydrostatics: weight at the origin (CG), buoyancy at r_B
-    st, ct = math.sin(theta), math.cos(theta)
-    sp, cp = math.sin(phi), math.cos(phi)
-    wb = model.weight - model.buoyancy
-    B = model.buoyancy
-    xb, yb, zb = model.r_b
-    X += -wb * st
-    Y += wb * ct * sp
-    Z += wb * ct * cp
-    K += -yb * B * ct * cp + zb * B * ct * sp
-    M += zb * B * st + xb * B * ct * cp
-    N += -xb * B * ct * sp - yb * B * st
-
-    # rigid-body terms moved to the right: m (v r - w q, w p - u r, u q - v p), -omega x (I omega)
-    X += m * (v * r - w * q)
-    Y += m * (w * p - u * r)
-    Z += m * (u * q - v * p)
-    (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = model.inertia
-    hx = i11 * p + i12 * q + i13 * r
-    hy = i21 * p + i22 * q + i23 * r
-    hz = i31 * p + i32 * q + i33 * r
-    K -= q * hz - r * hy
-    M -= r * hx - p * hz
-    N -= p * hy - q * hx
-    return (X, Y, Z, K, M, N)
+    return model.forces(state, inputs)
 
 
 def derivatives(t: float, state, inputs, model: PlantModel) -> list[float]:
-    """d(state)/dt for state [u v w p q r north east depth roll pitch heading] (SI) at time t (s)."""
-    f = forces(state, inputs, model)
-    a = model.a_inv
-    acc = [a[i][0] * f[0] + a[i][1] * f[1] + a[i][2] * f[2] + a[i][3] * f[3] + a[i][4] * f[4]
-           + a[i][5] * f[5] for i in range(6)]
+    """d(state)/dt for state [u v w p q r north east depth roll pitch heading] (SI) at time t (s).
 
-    u, v, w, p, q, r = state[0], state[1], state[2], state[3], state[4], state[5]
-    phi, theta, psi = state[9], state[10], state[11]
-    sphi, cphi = math.sin(phi), math.cos(phi)
-    sth, cth = math.sin(theta), math.cos(theta)
-    spsi, cpsi = math.sin(psi), math.cos(psi)
-    north_dot = (u * cpsi * cth + v * (cpsi * sth * sphi - spsi * cphi)
-                 + w * (spsi * sphi + cpsi * cphi * sth))
-    east_dot = (u * spsi * cth + v * (cpsi * cphi + sphi * sth * spsi)
-                + w * (sth * spsi * cphi - cpsi * sphi))
-    depth_dot = -u * sth + v * cth * sphi + w * cth * cphi
-    phi_dot = p + (q * sphi + r * cphi) * sth / cth
-    theta_dot = q * cphi - r * sphi
-    psi_dot = (q * sphi + r * cphi) / cth
-    acc.extend((north_dot, east_dot, depth_dot, phi_dot, theta_dot, psi_dot))
-    return acc
+    The equations do not depend on t explicitly; it is there for the integrator's sake.
+    """
+    return model.rhs(state, inputs)

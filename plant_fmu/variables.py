@@ -7,7 +7,9 @@ from fmu_common.variables import Causality, Kind, Var
 FT = 0.3048  # m
 DEFAULT_SPEED = 25.34 * FT  # m/s: the thesis's 15 kn demonstration speed, 25.34 ft/s
 DEFAULT_DEPTH = 100.0 * FT  # m: 100 ft keel depth at the start of the thesis-like runs (our choice)
-DEFAULT_STEP = 0.05  # s: internal RK4 step; 0.05 s resolves the fastest plant mode (heave-pitch, ~1 s)
+# s: internal RK4 step. Over a 300 s plane-and-rudder manoeuvre of the hypothetical-sub, 0.1 s differs from
+# 0.01 s by 1.3e-10 (relative); the 5.3 m SDV, whose motions are ~4x faster, wants 0.025 s (docs/plant.md).
+DEFAULT_STEP = 0.1
 
 P, I, O = Causality.PARAMETER, Causality.INPUT, Causality.OUTPUT
 R, B, S = Kind.REAL, Kind.BOOLEAN, Kind.STRING

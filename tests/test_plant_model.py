@@ -109,3 +109,19 @@ def test_small_plane_step_follows_the_linearised_equation_1(vehicle_name, plane)
             assert x2[1] == pytest.approx(s.body[4], rel=0.03, abs=1e-9)
     assert worst_w < 0.01 * peak_w
     assert worst_q < 0.01 * peak_q
+
+
+def test_default_internal_step_is_converged_for_the_default_vehicle(model):
+    """The 0.1 s default RK4 step against 0.01 s over 100 s of plane and rudder work."""
+    from plant_fmu.variables import DEFAULT_STEP
+    v = model.vehicle
+    act = ActuatorSettings((v.stern_plane_rate, v.bow_plane_rate, v.rudder_rate), v.dead_zone, v.plane_limit)
+    finals = []
+    for h in (DEFAULT_STEP, 0.01):
+        s = _start()
+        for k in range(100):
+            orders = (math.radians(3.0 if k < 40 else -3.0), math.radians(2.0), math.radians(15.0 if k > 50 else 0))
+            s = advance(s, 1.0, orders, U0, model, act, h, float(k))
+        finals.append(np.array(s.body))
+    scale = np.maximum(np.abs(finals[1]), [1, 1, 1, 0.01, 0.01, 0.01, 1, 1, 1, 0.01, 0.01, 0.01])
+    assert np.max(np.abs(finals[0] - finals[1]) / scale) < 1e-8
