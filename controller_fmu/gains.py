@@ -253,6 +253,45 @@ def steady_gains(g, b, w1, w2, c1=C_NOMINAL, c2=C_NOMINAL, what: str = "model") 
     return f
 
 
+def _are_residual(k, g, r, q):
+    """|0 = KG + G^T K - K R K + Q| relative to the size of its terms, per matrix of a stack."""
+    res = riccati_rhs(k, g, r, q)
+    kg = np.abs(k @ g).max(axis=(-2, -1))
+    size = 2.0 * kg + np.abs(k @ r @ k).max(axis=(-2, -1)) + np.abs(q).max(axis=(-2, -1))
+    return np.abs(res).max(axis=(-2, -1)) / size
+
+
+def _batched_are(g, b, q, r, s, describe) -> np.ndarray:
+    """Stabilising ARE solutions for stacks of (G, R = B S^-1 B^T, Q) at once.
+
+    The stable invariant subspace [U1; U2] of the Hamiltonian [[G, -R], [-Q, -G^T]] gives K = U2 U1^-1
+    (batched numpy eig: ~100x faster than one scipy call per entry), two Newton-Kleinman steps
+    (A^T K' + K' A = -(Q + K R K), A = G - R K) polish it to round-off; an entry whose residual stays
+    above 1e-10 is solved again by scipy.linalg.solve_continuous_are. Tests compare every entry to scipy."""
+    n = g.shape[-1]
+    ham = np.block([[g, -r], [-q, -np.swapaxes(g, -1, -2)]])
+    lam, vec = np.linalg.eig(ham)
+    order = np.argsort(lam.real, axis=-1)
+    split_ok = (np.take_along_axis(lam.real, order[:, n - 1:n], -1)[:, 0] < 0) & \
+               (np.take_along_axis(lam.real, order[:, n:n + 1], -1)[:, 0] > 0)
+    u = np.take_along_axis(vec, order[:, None, :n], axis=-1)
+    with np.errstate(all="ignore"):
+        k = np.where(split_ok[:, None, None],
+                     np.real(u[:, n:] @ np.linalg.pinv(u[:, :n])), 0.0)
+        eye = np.eye(n)
+        for _ in range(2):
+            at = np.swapaxes(g - r @ k, -1, -2)
+            lyap = (np.einsum("mij,kl->mikjl", at, eye) + np.einsum("ij,mkl->mikjl", eye, at)).reshape(-1, n * n,
+                                                                                                      n * n)
+            rhs = -(q + k @ r @ k).reshape(-1, n * n)
+            k = np.linalg.solve(lyap, rhs[..., None])[..., 0].reshape(-1, n, n)
+            k = 0.5 * (k + np.swapaxes(k, -1, -2))
+        bad = ~(split_ok & np.all(np.isfinite(k), axis=(-2, -1)) & (_are_residual(k, g, r, q) < 1e-10))
+    for m in np.nonzero(bad)[0]:
+        k[m] = _solve_are(g[m], b[m], q[m], s, describe(m))
+    return k
+
+
 def closed_loop(g, b, f, c1=C_NOMINAL, c2=C_NOMINAL) -> np.ndarray:
     """G + B S^-1 F^T: the closed-loop matrix of ydot = G y + B u with u = S^-1 F^T y."""
     return g + b @ np.diag([1.0 / c1, 1.0 / c2]) @ np.swapaxes(f, -1, -2)
@@ -356,6 +395,7 @@ class GainTable:
     end_rel_diff: np.ndarray | None  # (n_speeds, n_w1, n_w2) max_IJ |F(t_f-horizon) - F_ARE| / |F_ARE|
     t_final: float = T_FINAL
     step: float | None = None       # s, RK4 step
+    k: np.ndarray | None = field(default=None, compare=False, repr=False)  # Riccati K per entry, not in the file
     timings: dict[str, float] = field(default_factory=dict, compare=False)  # s, not written to the file
 
     def to_dict(self) -> dict:
@@ -479,21 +519,32 @@ def gain_table(vehicle: Vehicle, variant: Variant | str = Variant.THESIS, *, c1:
     times from the backward Riccati integration (all entries integrated together)."""
     variant = Variant.parse(variant)
     t_final = _positive("t_final", t_final, "s")
+    _, s = weights(schedule.w1[0], schedule.w2[0], c1, c2)  # checks c1, c2 before any work
+    s_inv = np.linalg.inv(s)
     ns, n1, n2 = schedule.shape
     gs, bs = zip(*(linear_model(vehicle, u, variant) for u in schedule.speeds_ftps))
     gs, bs = np.array(gs), np.array(bs)
-    _, s = weights(schedule.w1[0], schedule.w2[0], c1, c2)  # checks c1, c2 before any work
-    s_inv = np.linalg.inv(s)
 
     t0 = time.perf_counter()
-    ff = np.empty((ns, n1, n2, 4, 2))
     for iu, u in enumerate(schedule.speeds_ftps):
-        what = f"vehicle {vehicle.name!r}, {variant.value} model, u_a = {u} ft/s"
-        check_controllable(gs[iu], bs[iu], what)
-        for i1, w1 in enumerate(schedule.w1):
-            for i2, w2 in enumerate(schedule.w2):
-                k = _solve_are(gs[iu], bs[iu], *weights(w1, w2, c1, c2), f"{what}, w1 = {w1}, w2 = {w2}")
-                ff[iu, i1, i2] = gains_from_k(k, bs[iu])
+        check_controllable(gs[iu], bs[iu], f"vehicle {vehicle.name!r}, {variant.value} model, u_a = {u} ft/s")
+    reps = n1 * n2
+    g_all = np.repeat(gs, reps, axis=0)   # entry m = (iu * n1 + i1) * n2 + i2
+    b_all = np.repeat(bs, reps, axis=0)
+    r_all = b_all @ s_inv @ np.swapaxes(b_all, 1, 2)
+    w1s, w2s = np.meshgrid(schedule.w1, schedule.w2, indexing="ij")
+    q_all = np.zeros((ns * reps, 4, 4))
+    q_all[:, 0, 0] = np.tile(w1s.ravel(), ns)
+    q_all[:, 2, 2] = np.tile(w2s.ravel(), ns)
+
+    def describe(m):
+        iu, rest = divmod(int(m), reps)
+        i1, i2 = divmod(rest, n2)
+        return (f"vehicle {vehicle.name!r}, {variant.value} model, u_a = {schedule.speeds_ftps[iu]} ft/s, "
+                f"w1 = {schedule.w1[i1]}, w2 = {schedule.w2[i2]}")
+
+    k_all = _batched_are(g_all, b_all, q_all, r_all, s, describe)
+    ff = gains_from_k(k_all, b_all).reshape(ns, n1, n2, 4, 2)
     acl = closed_loop(gs[:, None, None], bs[:, None, None], ff, c1, c2)
     worst = np.max(np.linalg.eigvals(acl).real, axis=-1)
     if not np.all(worst < 0.0):
@@ -507,14 +558,6 @@ def gain_table(vehicle: Vehicle, variant: Variant | str = Variant.THESIS, *, c1:
     t_ric = 0.0
     if integrate:
         t0 = time.perf_counter()
-        reps = n1 * n2
-        g_all = np.repeat(gs, reps, axis=0)
-        b_all = np.repeat(bs, reps, axis=0)
-        r_all = b_all @ s_inv @ np.swapaxes(b_all, 1, 2)
-        w1s, w2s = np.meshgrid(schedule.w1, schedule.w2, indexing="ij")
-        q_all = np.zeros((ns * reps, 4, 4))
-        q_all[:, 0, 0] = np.tile(w1s.ravel(), ns)
-        q_all[:, 2, 2] = np.tile(w2s.ravel(), ns)
         f_ss = ff.reshape(-1, 4, 2)
         acl = closed_loop(g_all, b_all, f_ss, c1, c2)
         step, n = _step_size(t_final, np.concatenate([gs, acl]))
@@ -524,7 +567,7 @@ def gain_table(vehicle: Vehicle, variant: Variant | str = Variant.THESIS, *, c1:
         t_ric = time.perf_counter() - t0
 
     name, digest = _vehicle_file(vehicle)
-    return GainTable(ff=ff, schedule=schedule, variant=variant, vehicle_name=vehicle.name,
+    return GainTable(ff=ff, k=k_all.reshape(ns, n1, n2, 4, 4), schedule=schedule, variant=variant, vehicle_name=vehicle.name,
                      vehicle_file=name, vehicle_sha256=digest, c1=float(c1), c2=float(c2), g=gs, b=bs,
                      settle_times=settle, end_rel_diff=end_diff, t_final=t_final, step=step,
                      timings={"are_s": t_are, "riccati_s": t_ric})
