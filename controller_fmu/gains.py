@@ -8,8 +8,9 @@ steady-state gains F = -K B in the table FF(IU, IW1, IW2, I, J) that the control
 Sign convention (eq. 8 and 13): u* = -S^-1 B^T K y = S^-1 F^T y with F = -K B and y = x - r, so the
 controller computes delta_J = (1/c_J) * sum_I F(I, J) * y_I exactly; no further sign.
 
-The table comes from the algebraic Riccati equation (scipy.linalg.solve_continuous_are) at the nominal
-S = diag(10, 10). The backward integration of (12) from K(t_f) = 0 over 200 s (batched fixed-step RK4) gives the
+The table comes from the algebraic Riccati equation at the nominal S = diag(10, 10): all entries at once from
+the Hamiltonian's stable subspace plus Newton steps, scipy.linalg.solve_continuous_are for any entry whose
+residual is not at round-off (single cases: scipy directly). The backward integration of (12) from K(t_f) = 0 over 200 s (batched fixed-step RK4) gives the
 settle times and the plots, and the difference between its end value and the ARE is recorded per entry.
 c1, c2 different from the nominal values at run time only scale the outputs (delta = S^-1 F^T y): the result
 is then no longer the optimum for that S. See docs/gains.md for the derivation and the file format.
@@ -425,7 +426,8 @@ class GainTable:
             "c_caveat": (f"The table is optimal for S = diag({self.c1:g}, {self.c2:g}) only. Other c1, c2 "
                          "applied at run time through S^-1 only scale the plane orders; the result is then "
                          "no longer the optimum for that S."),
-            "source": "algebraic Riccati equation (scipy.linalg.solve_continuous_are)",
+            "source": "algebraic Riccati equation (batched Hamiltonian stable subspace + 2 Newton-Kleinman steps, "
+                      "scipy.linalg.solve_continuous_are where the residual exceeds 1e-10)",
             "riccati_integration": {
                 "method": "fixed-step RK4 of eq. (12) backwards from K(t_f) = 0",
                 "t_final_s": self.t_final, "step_s": self.step,
