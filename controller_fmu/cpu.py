@@ -215,9 +215,11 @@ class Machine8080:
             core.set_breakpoint(stop_at)
         core.ticks_to_stop = budget
         quirks = 0
+        memory, run_core, step = self._memory, core.run, core.step_over_breakpoint  # hot loop: locals
+        correct = self.timing is Timing.DATASHEET
         try:
             while True:
-                events = core.run()
+                events = run_core()
                 if events & _EVENT_TICKS_LIMIT:
                     raise CycleBudgetExceeded(
                         f"program exceeded its budget of {budget} T-states (PC={core.pc:#06x})")
@@ -226,15 +228,14 @@ class Machine8080:
                     if pc == stop_at:
                         reason = StopReason.STOP_ADDRESS
                         break
-                    opcode = self._memory[pc]
-                    events = core.step_over_breakpoint()
-                    if events & _EVENT_TICKS_LIMIT:
+                    opcode = memory[pc]
+                    if step() & _EVENT_TICKS_LIMIT:
                         raise CycleBudgetExceeded(
                             f"program exceeded its budget of {budget} T-states (PC={pc:#06x})")
                     if opcode == HLT:
                         reason = StopReason.HALT
                         break
-                    if opcode in EMULATOR_EXTRA_T_STATE and self.timing is Timing.DATASHEET:
+                    if correct and opcode in EMULATOR_EXTRA_T_STATE:
                         quirks += 1
                 elif self.halted:
                     raise UnexpectedHalt(f"CPU halted at an unmarked HLT before {core.pc:#06x}")
