@@ -27,3 +27,28 @@ def fmu_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def plant_fmu(fmu_dir) -> Path:
     return fmu_dir / "SubmarinePlant.fmu"
+
+
+FMU_TEST_DIR = ROOT / "tests" / "fmus"
+
+
+@pytest.fixture(scope="session")
+def float_lqr_fmu(tmp_path_factory) -> Path:
+    """A float64 LQR controller FMU with its own variable names (thesis gains, hypothetical-sub)."""
+    sys.path.insert(0, str(FMU_TEST_DIR))
+    import float_lqr_controller
+    from controller_fmu.gains import Variant, gain_table
+    from fmu_common.fmu_build import FmuSpec, build_fmu
+    from plant_fmu.vehicle import load_vehicle
+
+    table = gain_table(load_vehicle(), Variant.THESIS, integrate=False)
+    spec = FmuSpec("FloatLqrController", FMU_TEST_DIR / "float_lqr_controller.py",
+                   (ROOT / "controller_fmu", ROOT / "fmu_common", ROOT / "plant_fmu"),
+                   float_lqr_controller.FLOAT_LQR_VARIABLES, ("numpy>=1.26,<3",),
+                   lambda: {"gains.json": table.to_json().encode()})
+    return build_fmu(spec, tmp_path_factory.mktemp("float_lqr"))
+
+
+@pytest.fixture(scope="session")
+def float_lqr_map() -> Path:
+    return FMU_TEST_DIR / "float_lqr_map.toml"

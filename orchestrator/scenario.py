@@ -1,0 +1,294 @@
+"""Scenarios: what a run commands and when, read from TOML or from the thesis's own card deck (Figure 6).
+
+Scenario files and cards keep the thesis's units (ft, ft/s, deg, s); conversion to SI happens here, once.
+
+TOML (see orchestrator/scenarios/*.toml):
+
+    [scenario]  name, description, duration_s, sample_period_s, error_limiter, plane_limits
+    [initial]   depth_ft, speed_ftps, and the command values at t = 0: command_speed_ftps, ordered_depth_ft,
+                ordered_pitch_deg, rudder_deg, c1, c2, iw1, iw2
+    [[change]]  time_s and any of the command keys: the new value from that time on
+    cards = '''...'''  or  cards_file = "deck.cards"   (instead of [[change]]: Figure-6 cards)
+    [plant] / [controller]  extra FMU parameters by name (SI values), e.g. vehicle = "healey-lienard-sdv"
+
+Cards (Figure 6 of the thesis), one per command change, fixed columns:
+TT 1-10, UC 11-20, ZORD 21-30, PORD 31-40, DRORD 41-50, C1 51-60, C2 61-70 (F10.4), IW1 71-75, IW2 76-80
+(I5); units s, ft/s, ft, deg, deg. Fortran rules: a blank field reads as 0, an F10.4 field without a
+decimal point has 4 implied decimals. A card sets every command; a card whose TT lies outside
+[0, duration] means no change. Our extensions: blank lines and lines starting with '#' are skipped.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from fmu_common.errors import InputError
+
+FT = 0.3048
+KN_FTPS = 1.689
+DEG = math.pi / 180.0
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+
+# command name -> (TOML key, factor to SI, kind)
+COMMANDS: dict[str, tuple[str, float, type]] = {
+    "command_speed": ("command_speed_ftps", FT, float),
+    "ordered_depth": ("ordered_depth_ft", FT, float),
+    "ordered_pitch": ("ordered_pitch_deg", DEG, float),
+    "rudder": ("rudder_deg", DEG, float),
+    "c1": ("c1", 1.0, float),
+    "c2": ("c2", 1.0, float),
+    "iw1": ("iw1", 1, int),
+    "iw2": ("iw2", 1, int),
+}
+
+# Figure 6 columns: (field, first column, last column (1-based, inclusive), command or "time", kind)
+CARD_FIELDS = (
+    ("TT", 1, 10, "time", float), ("UC", 11, 20, "command_speed", float),
+    ("ZORD", 21, 30, "ordered_depth", float), ("PORD", 31, 40, "ordered_pitch", float),
+    ("DRORD", 41, 50, "rudder", float), ("C1", 51, 60, "c1", float), ("C2", 61, 70, "c2", float),
+    ("IW1", 71, 75, "iw1", int), ("IW2", 76, 80, "iw2", int),
+)
+CARD_FACTORS = {"time": 1.0, **{name: f for name, (_, f, _) in COMMANDS.items()}}
+
+
+class ScenarioError(InputError):
+    """A scenario file or card deck is unusable; the message names the file, line, column and field."""
+
+
+@dataclass(frozen=True)
+class Change:
+    """New command values (SI) from `time` (s) on; absent commands keep their value."""
+
+    time: float
+    values: dict[str, float | int]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    duration: float            # s
+    sample_period: float       # s
+    initial_depth: float       # m
+    initial_speed: float       # m/s
+    initial: dict[str, float | int]  # command values at t = 0 (SI)
+    changes: tuple[Change, ...]
+    error_limiter: bool = True
+    plane_limits: bool = True
+    plant_parameters: dict = field(default_factory=dict)
+    controller_parameters: dict = field(default_factory=dict)
+    source: str = ""
+
+    def commands_at(self, t: float) -> dict[str, float | int]:
+        """Every command's value at time t (s)."""
+        values = dict(self.initial)
+        for change in self.changes:
+            if change.time <= t + 1e-9:
+                values.update(change.values)
+        return values
+
+
+DEFAULT_INITIAL = {
+    "command_speed": 25.34 * FT, "ordered_depth": 100.0 * FT, "ordered_pitch": 0.0, "rudder": 0.0,
+    "c1": 10.0, "c2": 10.0, "iw1": 3, "iw2": 3,
+}
+
+
+def bundled_scenarios() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
+
+
+def load_scenario(spec: str | Path, duration: float | None = None) -> Scenario:
+    """A bundled scenario name, a .toml scenario file or a .cards deck (default initial state)."""
+    text = str(spec)
+    bundled = bundled_scenarios()
+    if text in bundled:
+        path = bundled[text]
+    else:
+        path = Path(text)
+        if not path.is_file():
+            raise ScenarioError(f"scenario {text!r}: no bundled scenario of that name and no such file; "
+                                f"bundled: {', '.join(bundled)}")
+    if path.suffix == ".cards":
+        deck = _read(path)
+        total = duration if duration is not None else 400.0
+        changes = parse_cards(deck, str(path), total)
+        scenario = Scenario(name=path.stem, description=f"card deck {path.name}", duration=total,
+                            sample_period=0.5, initial_depth=100.0 * FT, initial_speed=25.34 * FT,
+                            initial=dict(DEFAULT_INITIAL), changes=changes, source=str(path))
+    else:
+        scenario = parse_toml(_read(path), str(path))
+        if duration is not None:
+            scenario = replace(scenario, duration=duration)
+    return scenario
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc}") from None
+
+
+# ---------------------------------------------------------------- cards
+_FORTRAN_REAL = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([EeDd][+-]?\d+)?$")
+
+
+def _card_real(text: str) -> float:
+    s = text.strip()
+    if not s:
+        return 0.0  # Fortran: a blank field reads as zero
+    if not _FORTRAN_REAL.match(s):
+        raise ValueError(f"{s!r} is not a number")
+    mantissa, _, exponent = s.upper().replace("D", "E").partition("E")
+    value = float(mantissa) if "." in mantissa else int(mantissa) / 10 ** 4  # F10.4: implied decimals
+    return value * 10 ** int(exponent) if exponent else value
+
+
+def _card_int(text: str) -> int:
+    s = text.strip()
+    if not s:
+        return 0
+    if not re.match(r"^[+-]?\d+$", s):
+        raise ValueError(f"{s!r} is not an integer")
+    return int(s)
+
+
+def parse_cards(deck: str, where: str, duration: float) -> tuple[Change, ...]:
+    """Figure-6 cards -> changes (SI). Errors name file:line:columns and the field."""
+    changes = []
+    for number, raw in enumerate(deck.splitlines(), start=1):
+        line = raw.rstrip("\n\r")
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        if "\t" in line:
+            raise ScenarioError(f"{where}:{number}: a tab in a fixed-column card; use spaces")
+        if len(line) > 80:
+            raise ScenarioError(f"{where}:{number}:81: card longer than 80 columns ({len(line)})")
+        line = line.ljust(80)
+        values = {}
+        for name, first, last, target, kind in CARD_FIELDS:
+            text = line[first - 1:last]
+            try:
+                value = _card_real(text) if kind is float else _card_int(text)
+            except ValueError as exc:
+                raise ScenarioError(f"{where}:{number}:{first}-{last}: field {name}: {exc}") from None
+            values[target] = value
+        for name, first, last, target, _ in CARD_FIELDS:
+            if target in ("iw1", "iw2") and not 1 <= values[target] <= 5:
+                raise ScenarioError(f"{where}:{number}:{first}-{last}: field {name}: weight selector "
+                                    f"{values[target]} outside 1..5")
+        t = values.pop("time")
+        if not 0.0 <= t <= duration:
+            continue  # thesis: a TT outside [0, FINTIME] means no change
+        changes.append(Change(t, {k: v * CARD_FACTORS[k] if isinstance(v, float) else v
+                                  for k, v in values.items()}))
+    return tuple(sorted(changes, key=lambda c: c.time))
+
+
+def format_card(time_s: float, values: dict[str, float | int]) -> str:
+    """One Figure-6 card from SI command values (used to write the bundled decks and in tests)."""
+    out = f"{time_s:10.4f}"
+    for name, first, last, target, kind in CARD_FIELDS[1:]:
+        width = last - first + 1
+        v = values[target]
+        out += f"{int(v):{width}d}" if kind is int else f"{v / CARD_FACTORS[target]:{width}.4f}"
+    return out
+
+
+# ---------------------------------------------------------------- TOML
+_SCENARIO_KEYS = {"name", "description", "duration_s", "sample_period_s", "error_limiter", "plane_limits"}
+_INITIAL_KEYS = {"depth_ft", "speed_ftps", *(k for k, _, _ in COMMANDS.values())}
+
+
+def _number(where: str, key: str, value, kind=float):
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{where}: {key}: must be an integer, got {value!r}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ScenarioError(f"{where}: {key}: must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _commands(where: str, table: dict, allowed_extra: set[str]) -> dict:
+    by_key = {key: (name, factor, kind) for name, (key, factor, kind) in COMMANDS.items()}
+    out = {}
+    for key, value in table.items():
+        if key in allowed_extra:
+            continue
+        if key not in by_key:
+            raise ScenarioError(f"{where}: unknown key {key!r} (known: {', '.join(sorted(by_key))})")
+        name, factor, kind = by_key[key]
+        number = _number(where, key, value, kind)
+        if name in ("iw1", "iw2") and not 1 <= number <= 5:
+            raise ScenarioError(f"{where}: {key}: weight selector {number} outside 1..5")
+        out[name] = number * factor if kind is float else number
+    return out
+
+
+def parse_toml(text: str, where: str) -> Scenario:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{where}: not valid TOML: {exc}") from None
+    known = {"scenario", "initial", "change", "cards", "cards_file", "plant", "controller"}
+    for key in data:
+        if key not in known:
+            raise ScenarioError(f"{where}: unknown section {key!r} (known: {', '.join(sorted(known))})")
+    head = data.get("scenario")
+    if not isinstance(head, dict):
+        raise ScenarioError(f"{where}: [scenario] section missing")
+    for key in head:
+        if key not in _SCENARIO_KEYS:
+            raise ScenarioError(f"{where}: [scenario] {key}: unknown key")
+    for key in ("duration_s", "sample_period_s"):
+        if key not in head:
+            raise ScenarioError(f"{where}: [scenario] {key}: missing")
+    duration = _number(f"{where}: [scenario]", "duration_s", head["duration_s"])
+    period = _number(f"{where}: [scenario]", "sample_period_s", head["sample_period_s"])
+    if duration <= 0 or period <= 0 or period > duration:
+        raise ScenarioError(f"{where}: [scenario]: need 0 < sample_period_s <= duration_s")
+    initial_table = data.get("initial", {})
+    for key in initial_table:
+        if key not in _INITIAL_KEYS:
+            raise ScenarioError(f"{where}: [initial] {key}: unknown key")
+    initial = dict(DEFAULT_INITIAL)
+    initial.update(_commands(f"{where}: [initial]", initial_table, {"depth_ft", "speed_ftps"}))
+    depth = _number(f"{where}: [initial]", "depth_ft", initial_table.get("depth_ft", 100.0)) * FT
+    speed = _number(f"{where}: [initial]", "speed_ftps", initial_table.get("speed_ftps", 25.34)) * FT
+    if "ordered_depth_ft" not in initial_table:
+        initial["ordered_depth"] = depth
+    if "command_speed_ftps" not in initial_table:
+        initial["command_speed"] = speed
+
+    if sum(k in data for k in ("change", "cards", "cards_file")) > 1:
+        raise ScenarioError(f"{where}: give command changes as [[change]], cards or cards_file, not several")
+    changes: list[Change] = []
+    for i, entry in enumerate(data.get("change", []), start=1):
+        here = f"{where}: [[change]] #{i}"
+        if not isinstance(entry, dict) or "time_s" not in entry:
+            raise ScenarioError(f"{here}: needs time_s")
+        t = _number(here, "time_s", entry["time_s"])
+        if not 0.0 <= t <= duration:
+            raise ScenarioError(f"{here}: time_s = {t} s outside [0, duration_s]")
+        changes.append(Change(t, _commands(here, entry, {"time_s"})))
+    if "cards" in data:
+        changes = list(parse_cards(str(data["cards"]), f"{where} (cards)", duration))
+    if "cards_file" in data:
+        deck_path = Path(where).parent / str(data["cards_file"])
+        changes = list(parse_cards(_read(deck_path), str(deck_path), duration))
+    for section in ("plant", "controller"):
+        if section in data and not isinstance(data[section], dict):
+            raise ScenarioError(f"{where}: [{section}] must be a table of FMU parameters")
+    return Scenario(
+        name=str(head.get("name", Path(where).stem)), description=str(head.get("description", "")),
+        duration=duration, sample_period=period, initial_depth=depth, initial_speed=speed,
+        initial=initial, changes=tuple(sorted(changes, key=lambda c: c.time)),
+        error_limiter=bool(head.get("error_limiter", True)), plane_limits=bool(head.get("plane_limits", True)),
+        plant_parameters=dict(data.get("plant", {})), controller_parameters=dict(data.get("controller", {})),
+        source=where)
