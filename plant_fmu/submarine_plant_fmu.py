@@ -9,6 +9,7 @@ values between the FMI interface and the integrator and keeps the state restorab
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from pythonfmu.default_experiment import DefaultExperiment
 
@@ -17,7 +18,7 @@ from fmu_common.slave_base import GuardedSlave
 from plant_fmu.dynamics import PlantModel
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance
 from plant_fmu.variables import PLANT_VARIABLES
-from plant_fmu.vehicle import Vehicle, load_vehicle
+from plant_fmu.vehicle import VEHICLE_DIR, Vehicle, load_vehicle
 
 
 class SubmarinePlant(GuardedSlave):
@@ -36,7 +37,9 @@ class SubmarinePlant(GuardedSlave):
         self._state = PlantState()
 
     def initialize(self) -> None:
-        vehicle = load_vehicle(self.vehicle)
+        # bundled vehicles from this FMU's own resources (see plant_fmu.vehicle.resolve_vehicle_path)
+        vehicle_dir = Path(self.resources) / "plant_fmu" / "vehicles" if self.resources else VEHICLE_DIR
+        vehicle = load_vehicle(self.vehicle, vehicle_dir)
         self._model = PlantModel.from_vehicle(vehicle)
         self._actuators = self._actuator_settings(vehicle)
         state = PlantState()

@@ -195,17 +195,21 @@ class Vehicle:
         return a
 
 
-def bundled_vehicles() -> list[str]:
+def bundled_vehicles(vehicle_dir: Path = VEHICLE_DIR) -> list[str]:
     """Names of the vehicle files shipped with the plant."""
-    return sorted(p.stem for p in VEHICLE_DIR.glob("*.toml"))
+    return sorted(p.stem for p in Path(vehicle_dir).glob("*.toml"))
 
 
-def resolve_vehicle_path(spec: str | Path) -> Path:
-    """A bundled vehicle name or a path to a vehicle file -> an existing file, or a VehicleError."""
+def resolve_vehicle_path(spec: str | Path, vehicle_dir: Path = VEHICLE_DIR) -> Path:
+    """A bundled vehicle name or a path to a vehicle file -> an existing file, or a VehicleError.
+
+    `vehicle_dir` is where the bundled files are: an FMU passes its own resources folder, because the
+    module may have been imported from another (possibly deleted) unpacked copy in the same process.
+    """
     text = str(spec).strip()
     if not text:
         text = DEFAULT_VEHICLE
-    bundled = VEHICLE_DIR / f"{text}.toml"
+    bundled = Path(vehicle_dir) / f"{text}.toml"
     if bundled.is_file():
         return bundled
     path = Path(text).expanduser()
@@ -213,12 +217,12 @@ def resolve_vehicle_path(spec: str | Path) -> Path:
         return path.resolve()
     raise VehicleError(
         f"vehicle {text!r}: no bundled vehicle of that name and no such file; "
-        f"bundled vehicles: {', '.join(bundled_vehicles())}")
+        f"bundled vehicles: {', '.join(bundled_vehicles(vehicle_dir))}")
 
 
-def load_vehicle(spec: str | Path = DEFAULT_VEHICLE) -> Vehicle:
+def load_vehicle(spec: str | Path = DEFAULT_VEHICLE, vehicle_dir: Path = VEHICLE_DIR) -> Vehicle:
     """Read and check a vehicle file (bundled name or path). Raises VehicleError naming file and key."""
-    path = resolve_vehicle_path(spec)
+    path = resolve_vehicle_path(spec, vehicle_dir)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as exc:

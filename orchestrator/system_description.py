@@ -1,0 +1,135 @@
+"""System descriptions another master can load: an OSP system structure file (libcosim) and an SSP file.
+
+Both describe the same closed loop as our default connection map (equal names between the plant's
+outputs and the controller's inputs and back), the sample period, and the scenario options as initial
+values. Scenario commands that change during a run are not part of a system structure; a master delivers
+them itself (our tests use libcosim's override manipulator).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import zipfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from orchestrator.connections import ConnectionMap, Endpoint, default_map, resolve
+
+OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
+
+
+def _loop(plant_fmu: Path, controller_fmu: Path, cmap: ConnectionMap):
+    variables = {"plant": {v.name: v for v in read_model_description(str(plant_fmu)).modelVariables},
+                 "controller": {v.name: v for v in read_model_description(str(controller_fmu)).modelVariables}}
+    return variables, resolve(cmap, variables)
+
+
+def _typed_value(var, value) -> tuple[str, str]:
+    if var.type == "Real":
+        return "Real", repr(float(value))
+    if var.type == "Integer":
+        return "Integer", str(int(value))
+    if var.type == "Boolean":
+        return "Boolean", "true" if value else "false"
+    return "String", str(value)
+
+
+def osp_system_structure(plant_fmu: Path, controller_fmu: Path, sample_period: float,
+                         initial_values: dict[Endpoint, object] | None = None,
+                         cmap: ConnectionMap | None = None, relative_to: Path | None = None) -> str:
+    """OspSystemStructure.xml text; FMU paths relative to `relative_to` (the file's folder) if given."""
+    cmap = cmap or default_map()
+    variables, connections = _loop(plant_fmu, controller_fmu, cmap)
+    ET.register_namespace("", OSP_NS)
+    root = ET.Element(f"{{{OSP_NS}}}OspSystemStructure", version="0.1")
+    ET.SubElement(root, f"{{{OSP_NS}}}StartTime").text = "0.0"
+    ET.SubElement(root, f"{{{OSP_NS}}}BaseStepSize").text = repr(float(sample_period))
+    ET.SubElement(root, f"{{{OSP_NS}}}Algorithm").text = "fixedStep"
+    sims = ET.SubElement(root, f"{{{OSP_NS}}}Simulators")
+    for role, fmu in (("plant", plant_fmu), ("controller", controller_fmu)):
+        source = os.path.relpath(fmu, relative_to) if relative_to else str(fmu)
+        sim = ET.SubElement(sims, f"{{{OSP_NS}}}Simulator", name=role, source=source,
+                            stepSize=repr(float(sample_period)))
+        values = [(ep, v) for ep, v in (initial_values or {}).items() if ep.role == role]
+        if values:
+            iv = ET.SubElement(sim, f"{{{OSP_NS}}}InitialValues")
+            for ep, value in values:
+                kind, text = _typed_value(variables[role][ep.name], value)
+                el = ET.SubElement(iv, f"{{{OSP_NS}}}InitialValue", variable=ep.name)
+                ET.SubElement(el, f"{{{OSP_NS}}}{kind}", value=text)
+    conns = ET.SubElement(root, f"{{{OSP_NS}}}Connections")
+    for frm, to in connections:
+        vc = ET.SubElement(conns, f"{{{OSP_NS}}}VariableConnection")
+        ET.SubElement(vc, f"{{{OSP_NS}}}Variable", simulator=frm.role, name=frm.name)
+        ET.SubElement(vc, f"{{{OSP_NS}}}Variable", simulator=to.role, name=to.name)
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+OSP_SSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+
+
+def ssp_archive(plant_fmu: Path, controller_fmu: Path, sample_period: float, out: Path,
+                cmap: ConnectionMap | None = None) -> Path:
+    """An SSP 1.0 archive (SystemStructure.ssd + both FMUs under resources/), written atomically."""
+    cmap = cmap or default_map()
+    variables, connections = _loop(plant_fmu, controller_fmu, cmap)
+    ET.register_namespace("ssd", SSD_NS)
+    ET.register_namespace("ssc", SSC_NS)
+    ET.register_namespace("osp", OSP_SSP_NS)
+    root = ET.Element(f"{{{SSD_NS}}}SystemStructureDescription", version="1.0", name="submarine-autopilot")
+    system = ET.SubElement(root, f"{{{SSD_NS}}}System", name="closed-loop")
+    elements = ET.SubElement(system, f"{{{SSD_NS}}}Elements")
+    for role, fmu in (("plant", plant_fmu), ("controller", controller_fmu)):
+        comp = ET.SubElement(elements, f"{{{SSD_NS}}}Component", name=role,
+                             type="application/x-fmu-sharedlibrary", source=f"resources/{Path(fmu).name}")
+        conns = ET.SubElement(comp, f"{{{SSD_NS}}}Connectors")
+        for name, v in variables[role].items():
+            if v.causality in ("input", "output"):
+                c = ET.SubElement(conns, f"{{{SSD_NS}}}Connector", name=name, kind=v.causality)
+                ET.SubElement(c, f"{{{SSC_NS}}}{v.type}")
+    links = ET.SubElement(system, f"{{{SSD_NS}}}Connections")
+    for frm, to in connections:
+        ET.SubElement(links, f"{{{SSD_NS}}}Connection", startElement=frm.role, startConnector=frm.name,
+                      endElement=to.role, endConnector=to.name)
+    # libcosim reads the co-simulation algorithm from an OSP annotation of the default experiment
+    de = ET.SubElement(root, f"{{{SSD_NS}}}DefaultExperiment", startTime="0.0")
+    annotations = ET.SubElement(de, f"{{{SSD_NS}}}Annotations")
+    annotation = ET.SubElement(annotations, f"{{{SSC_NS}}}Annotation", type="com.opensimulationplatform")
+    algorithm = ET.SubElement(annotation, f"{{{OSP_SSP_NS}}}Algorithm")
+    ET.SubElement(algorithm, f"{{{OSP_SSP_NS}}}FixedStepAlgorithm", baseStepSize=repr(float(sample_period)))
+    ET.indent(root)
+    ssd = '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".ssp", dir=out.parent)
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("SystemStructure.ssd", ssd)
+            for fmu in (plant_fmu, controller_fmu):
+                z.write(fmu, f"resources/{Path(fmu).name}")
+        os.replace(tmp, out)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return out
+
+
+def write_osp(plant_fmu: Path, controller_fmu: Path, sample_period: float, out_dir: Path,
+              initial_values: dict[Endpoint, object] | None = None, cmap: ConnectionMap | None = None) -> Path:
+    """out_dir/OspSystemStructure.xml, written atomically, FMU paths relative to out_dir."""
+    out_dir = Path(out_dir)
+    text = osp_system_structure(Path(plant_fmu).resolve(), Path(controller_fmu).resolve(), sample_period,
+                                initial_values, cmap, relative_to=out_dir.resolve())
+    path = out_dir / "OspSystemStructure.xml"
+    fd, tmp = tempfile.mkstemp(suffix=".xml", dir=out_dir)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,78 @@
+"""Other masters run the same loop from our system descriptions and give the same trajectories as ours:
+libcosim (libcosimpy) from the OSP system structure and from the SSP file, and a container FMU made by
+fmu-manipulation-toolbox run by fmpy. All three step Jacobi-fashion, so they are compared with our Jacobi
+mode. Tolerance: 1e-9 relative to each signal's largest magnitude (floating-point reordering only; we
+measured bit-identical trajectories)."""
+
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from orchestrator.connections import load_map
+from orchestrator.container import make_container
+from orchestrator.libcosim_runner import run_libcosim
+from orchestrator.master import Ordering, run
+from orchestrator.scenario import FT, load_scenario
+from orchestrator.system_description import ssp_archive
+
+SIGNALS = ("depth", "pitch", "speed", "stern_plane", "bow_plane")
+TOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def loop(plant_fmu, float_lqr_fmu, float_lqr_map):
+    scenario = load_scenario("thesis-depth-60ft", duration=200.0)
+    cmap = load_map(float_lqr_map)
+    ours = run(scenario, plant_fmu, float_lqr_fmu, cmap, Ordering.JACOBI)
+    return scenario, cmap, ours
+
+
+def _close(ours, theirs, first=0):
+    for name in SIGNALS:
+        a, b = ours[f"plant.{name}"][first:], theirs[name][first:]
+        scale = max(1e-12, float(np.max(np.abs(a))))
+        assert np.max(np.abs(a - b)) <= TOL * scale, name
+
+
+def test_libcosim_from_the_osp_system_structure_agrees_with_our_jacobi_mode(loop, plant_fmu, float_lqr_fmu):
+    scenario, cmap, ours = loop
+    t, signals, _ = run_libcosim(scenario, plant_fmu, float_lqr_fmu, {"plant": list(SIGNALS)}, cmap)
+    assert np.array_equal(t, ours.time)
+    # libcosim's observer has no values before the first step: compare from t = h on
+    _close(ours, {n: signals[f"plant.{n}"] for n in SIGNALS}, first=1)
+    assert ours["plant.depth"][-1] / FT - 100.0 > 20.0   # the manoeuvre really happened (131 ft at 200 s)
+
+
+def test_libcosim_loads_our_ssp_file(loop, plant_fmu, float_lqr_fmu, tmp_path):
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    scenario, cmap, ours = loop
+    ssp = ssp_archive(plant_fmu, float_lqr_fmu, scenario.sample_period, tmp_path / "loop.ssp", cmap)
+    zipfile.ZipFile(ssp).extractall(tmp_path / "ssp")
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_ssp_file(str(tmp_path / "ssp"))
+    assert ex.num_slaves() == 2
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    ex.step(100)  # 50 s of trimmed flight before the depth order: nothing may move
+    plant = ex.slave_index_from_instance_name("plant")
+    refs = {(v.name.decode() if isinstance(v.name, bytes) else v.name): v.reference
+            for v in ex.slave_variables(plant)}
+    depth = observer.last_real_values(plant, [refs["depth"]])[0]
+    assert depth == pytest.approx(ours["plant.depth"][100], abs=1e-12)
+
+
+def test_container_fmu_run_by_fmpy_agrees_with_our_jacobi_mode(loop, plant_fmu, float_lqr_fmu, tmp_path):
+    scenario, cmap, ours = loop
+    container = make_container(plant_fmu, float_lqr_fmu, tmp_path / "Loop.fmu", scenario.sample_period, cmap)
+    z0, z1 = scenario.initial["ordered_depth"], scenario.commands_at(scenario.duration)["ordered_depth"]
+    name = cmap.commands["ordered_depth"].name
+    signal = np.array([(0.0, z0), (100.0, z0), (100.0, z1)], dtype=[("time", float), (name, float)])
+    theirs = simulate_fmu(str(container), stop_time=scenario.duration, output_interval=scenario.sample_period,
+                          input=signal, output=list(SIGNALS))
+    assert len(theirs) == len(ours.time)
+    _close(ours, theirs)
