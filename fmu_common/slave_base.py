@@ -34,6 +34,9 @@ class GuardedSlave(Fmi2Slave):
         self._init_error: str | None = None
         self._initialized = False
         register(self, self.variables_table, self._refuse)
+        # value reference -> attribute name, per type, for the fast getters below
+        self._names_by_kind = {kind: {vr: v.name for vr, v in self.vars.items() if type(v).__name__ == kind}
+                               for kind in ("Real", "Integer", "Boolean")}
 
     # ----- what a subclass writes -----
     @abstractmethod
@@ -74,6 +77,31 @@ class GuardedSlave(Fmi2Slave):
             self.log_error(f"doStep at t = {current_time:.6g} s: internal error {type(exc).__name__}: {exc}")
             return False
         return True
+
+    # ----- fast getters: a master reads every output every step -----
+    # pythonfmu's get_real checks each variable's class and calls a lambda per value; these look the names
+    # up once (profiled: 19 -> ~8 us to read the plant's 18 outputs). Unknown or mistyped references
+    # still raise TypeError, as pythonfmu's do.
+    def get_real(self, vrs):
+        names = self._names_by_kind["Real"]
+        try:
+            return [float(getattr(self, names[vr])) for vr in vrs]
+        except KeyError as exc:
+            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Real!") from None
+
+    def get_integer(self, vrs):
+        names = self._names_by_kind["Integer"]
+        try:
+            return [int(getattr(self, names[vr])) for vr in vrs]
+        except KeyError as exc:
+            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Integer!") from None
+
+    def get_boolean(self, vrs):
+        names = self._names_by_kind["Boolean"]
+        try:
+            return [bool(getattr(self, names[vr])) for vr in vrs]
+        except KeyError as exc:
+            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Boolean!") from None
 
     # ----- helpers -----
     def _refuse(self, name: str, message: str | None) -> None:

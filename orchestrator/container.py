@@ -1,10 +1,9 @@
 """The closed loop as one container FMU, made by fmu-manipulation-toolbox: a second outside master.
 
-The container embeds the plant and the controller, links them as the connection map says, exposes the
-inputs that take the scenario's commands (ordered depth, ..., command speed, rudder order; named as the
-embedded inputs they feed)
-and every plant output as its outputs, and steps both at the sample period (the container's default
-schedule is parallel, i.e. Jacobi). `fmpy simulate` can then run it like any FMU.
+The container embeds the plant and the controller and links them as the connection map says. Its inputs
+take the scenario's commands (ordered depth, ..., command speed, rudder order), each named as the embedded
+input it feeds; its outputs are every plant output. It steps both FMUs at the sample period (the
+container's default schedule is parallel, i.e. Jacobi). `fmpy simulate` runs it like any FMU.
 """
 
 from __future__ import annotations

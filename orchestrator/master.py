@@ -23,7 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from fmu_common.errors import InputError
-from orchestrator.connections import ConnectionMap, Endpoint, default_map, resolve
+from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
+
+from orchestrator.connections import ConnectionMap, default_map, resolve
 from orchestrator.fmu_instance import FmuInstance
 from orchestrator.scenario import Scenario
 
@@ -51,37 +53,72 @@ class Result:
     units: dict[str, str]
     scenario: Scenario
     ordering: Ordering
-    wall_time: float = 0.0
-    fmu_time: dict[str, float] = field(default_factory=dict)
+    wall_time: float = 0.0      # s, the whole run: loading, initialising, stepping
+    loop_time: float = 0.0      # s, the stepping loop alone
+    fmu_time: dict[str, float] = field(default_factory=dict)  # s inside each FMU's doStep
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
 
 
+_CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
+_KINDS = ("Real", "Integer", "Boolean")
+
+
 class _Side:
-    """One FMU in the loop, with the value references it reads each step grouped by type."""
+    """One FMU in the loop: its recorded outputs and connected inputs, with ctypes buffers made once.
+
+    Profiling showed fmpy's list-based getReal/setReal (new ctypes arrays on every call) and one call per
+    link taking a quarter of the loop; here each step costs one get per output type and one set per input
+    type, and the values read for the record are the ones passed on.
+    """
 
     def __init__(self, role: str, instance: FmuInstance):
         self.role = role
         self.fmu = instance
-        self.recorded = [v for v in instance.description.modelVariables
-                         if v.causality == "output" and v.type in ("Real", "Integer", "Boolean")]
-        self.real_vrs = [v.valueReference for v in self.recorded if v.type == "Real"]
-        self.int_vrs = [v.valueReference for v in self.recorded if v.type == "Integer"]
-        self.bool_vrs = [v.valueReference for v in self.recorded if v.type == "Boolean"]
-        self.names = ([v.name for v in self.recorded if v.type == "Real"]
-                      + [v.name for v in self.recorded if v.type == "Integer"]
-                      + [v.name for v in self.recorded if v.type == "Boolean"])
+        self.recorded = {k: [v for v in instance.description.modelVariables
+                             if v.causality == "output" and v.type == k] for k in _KINDS}
+        self.names = [v.name for k in _KINDS for v in self.recorded[k]]
+        self._out = {k: ((fmi2ValueReference * len(vs))(*[v.valueReference for v in vs]),
+                         (_CTYPES[k] * len(vs))()) for k, vs in self.recorded.items() if vs}
+        self._index = {(v.name): (k, i) for k, vs in self.recorded.items() for i, v in enumerate(vs)}
+        self._in: dict[str, tuple] = {}
+        self.values: list = []
         self.busy = 0.0
+
+    def connect_inputs(self, links: list[tuple["_Side", str, str]]) -> None:
+        """links: (source side, source output name, this FMU's input name)."""
+        by_kind: dict[str, list] = {}
+        for source, out_name, in_name in links:
+            kind, i = source._index[out_name]
+            by_kind.setdefault(kind, []).append((source, i, self.fmu.vr(in_name)))
+        for kind, items in by_kind.items():
+            vrs = (fmi2ValueReference * len(items))(*[vr for _, _, vr in items])
+            self._in[kind] = (vrs, (_CTYPES[kind] * len(items))(), [(src, i) for src, i, _ in items])
 
     def read(self) -> list:
         f = self.fmu._fmu
-        values = list(f.getReal(self.real_vrs)) if self.real_vrs else []
-        if self.int_vrs:
-            values += list(f.getInteger(self.int_vrs))
-        if self.bool_vrs:
-            values += [float(b) for b in f.getBoolean(self.bool_vrs)]
+        values = []
+        for kind, (vrs, buf) in self._out.items():
+            getter = {"Real": f.fmi2GetReal, "Integer": f.fmi2GetInteger, "Boolean": f.fmi2GetBoolean}[kind]
+            self.fmu._call(f"get{kind}", lambda: getter(f.component, vrs, len(vrs), buf))
+            values.extend(buf)
+        self.values = values
+        self._last = {kind: buf for kind, (_, buf) in self._out.items()}
         return values
+
+    def write_inputs(self) -> None:
+        f = self.fmu._fmu
+        for kind, (vrs, buf, sources) in self._in.items():
+            for j, (src, i) in enumerate(sources):
+                buf[j] = src._last[kind][i]
+            setter = {"Real": f.fmi2SetReal, "Integer": f.fmi2SetInteger, "Boolean": f.fmi2SetBoolean}[kind]
+            self.fmu._call(f"set{kind}", lambda: setter(f.component, vrs, len(vrs), buf))
+
+    def step(self, t: float, h: float) -> None:
+        start = wallclock.perf_counter()
+        self.fmu.do_step(t, h)
+        self.busy += wallclock.perf_counter() - start
 
 
 def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
@@ -116,40 +153,42 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
         for role, f in fmus.items():
             f.initialize(0.0, scenario.duration, parameters[role])
 
-        # connections grouped for one get/set per type and direction
-        links = _links(connections, fmus)
+        plant, ctrl = sides["plant"], sides["controller"]
+        for side in (plant, ctrl):
+            side.connect_inputs([(sides[frm.role], frm.name, to.name)
+                                 for frm, to in connections if to.role == side.role])
         columns = [f"{role}.{n}" for role in ("plant", "controller") for n in sides[role].names]
         data = np.empty((n_steps + 1, len(columns)))
-        data[0] = sides["plant"].read() + sides["controller"].read()
+        data[0] = plant.read() + ctrl.read()
         times = np.arange(n_steps + 1) * h
+        loop_start = wallclock.perf_counter()
         for n in range(n_steps):
             t = n * h
             for (role, name), value in deliveries.get(n, {}).items():
                 fmus[role].set(name, value)
             if ordering is Ordering.GAUSS_SEIDEL:
-                _transfer(links, "plant", "controller")
-                _step(sides["controller"], t, h)
-                _transfer(links, "controller", "plant")
-                _step(sides["plant"], t, h)
+                ctrl.write_inputs()          # the plant's outputs at t
+                ctrl.step(t, h)
+                ctrl.read()
+                plant.write_inputs()         # the orders computed from the sample at t
+                plant.step(t, h)
+                plant.read()
             else:
-                _transfer(links, "plant", "controller")
-                _transfer(links, "controller", "plant")
-                _step(sides["controller"], t, h)
-                _step(sides["plant"], t, h)
-            data[n + 1] = sides["plant"].read() + sides["controller"].read()
+                ctrl.write_inputs()          # both from the values at t
+                plant.write_inputs()
+                ctrl.step(t, h)
+                plant.step(t, h)
+                ctrl.read()
+                plant.read()
+            data[n + 1] = plant.values + ctrl.values
+        loop_time = wallclock.perf_counter() - loop_start
         units = {}
         for role, side in sides.items():
-            for v in side.recorded:
+            for v in (v for k in _KINDS for v in side.recorded[k]):
                 units[f"{role}.{v.name}"] = v.unit or ("1" if v.type != "Real" else "")
         fmu_time = {role: side.busy for role, side in sides.items()}
     return Result(times, {c: data[:, i] for i, c in enumerate(columns)}, units, scenario, ordering,
-                  wallclock.perf_counter() - start_wall, fmu_time)
-
-
-def _step(side: _Side, t: float, h: float) -> None:
-    start = wallclock.perf_counter()
-    side.fmu.do_step(t, h)
-    side.busy += wallclock.perf_counter() - start
+                  wallclock.perf_counter() - start_wall, loop_time, fmu_time)
 
 
 def _command_schedule(scenario: Scenario, cmap: ConnectionMap, h: float, n_steps: int):
@@ -166,31 +205,3 @@ def _command_schedule(scenario: Scenario, cmap: ConnectionMap, h: float, n_steps
             if ep is not None:
                 schedule.setdefault(n, {})[(ep.role, ep.name)] = value
     return schedule
-
-
-def _links(connections: tuple[tuple[Endpoint, Endpoint], ...], fmus: dict[str, FmuInstance]):
-    """{(from role, to role): {type: ([from vrs], [to vrs])}}"""
-    links: dict[tuple[str, str], dict[str, tuple[list, list]]] = {}
-    for frm, to in connections:
-        kind = fmus[frm.role].variables[frm.name].type
-        group = links.setdefault((frm.role, to.role), {}).setdefault(kind, ([], []))
-        group[0].append(fmus[frm.role].vr(frm.name))
-        group[1].append(fmus[to.role].vr(to.name))
-    return {"fmus": fmus, "groups": links}
-
-
-def _transfer(links, src: str, dst: str) -> None:
-    groups = links["groups"].get((src, dst))
-    if not groups:
-        return
-    a, b = links["fmus"][src], links["fmus"][dst]
-    for kind, (from_vrs, to_vrs) in groups.items():
-        if kind == "Real":
-            values = a._call("getReal", lambda: a._fmu.getReal(from_vrs))
-            b._call("setReal", lambda: b._fmu.setReal(to_vrs, values))
-        elif kind == "Integer":
-            values = a._call("getInteger", lambda: a._fmu.getInteger(from_vrs))
-            b._call("setInteger", lambda: b._fmu.setInteger(to_vrs, values))
-        elif kind == "Boolean":
-            values = a._call("getBoolean", lambda: a._fmu.getBoolean(from_vrs))
-            b._call("setBoolean", lambda: b._fmu.setBoolean(to_vrs, values))

@@ -52,3 +52,16 @@ def float_lqr_fmu(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def float_lqr_map() -> Path:
     return FMU_TEST_DIR / "float_lqr_map.toml"
+
+
+@pytest.fixture(scope="session")
+def linear_plant_fmu(tmp_path_factory) -> Path:
+    """The thesis's linear heave-pitch model as an FMU with the plant's variable names."""
+    sys.path.insert(0, str(FMU_TEST_DIR))
+    import linear_plant
+    from fmu_common.fmu_build import FmuSpec, build_fmu
+
+    spec = FmuSpec("LinearPlant", FMU_TEST_DIR / "linear_plant.py",
+                   (ROOT / "controller_fmu", ROOT / "fmu_common", ROOT / "plant_fmu"),
+                   linear_plant.LINEAR_PLANT_VARIABLES, ("numpy>=1.26,<3", "scipy>=1.11,<2"))
+    return build_fmu(spec, tmp_path_factory.mktemp("linear_plant"))
