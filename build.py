@@ -4,7 +4,9 @@
     python build.py --out DIR  # somewhere else
 
 Fails (exit 1) with fmpy's validation messages if any FMU has a problem; a failed build leaves no
-half-written FMU behind.
+half-written FMU behind. Once both the plant and the controller are built it also writes the closed loop
+as system descriptions another master can load: OspSystemStructure.xml (libcosim) and
+SubmarineAutopilot.ssp (SSP 1.0 with both FMUs inside), sample period 0.5 s.
 """
 
 from __future__ import annotations
@@ -27,17 +29,32 @@ def specs():
     return [PLANT_SPEC]
 
 
+SAMPLE_PERIOD = 0.5  # s, the controller's default sample period (docs/controller.md)
+
+
+def write_system_descriptions(plant: Path, controller: Path, out: Path) -> list[Path]:
+    """The default closed loop for other masters (orchestrator.system_description)."""
+    from orchestrator.system_description import ssp_archive, write_osp
+    return [write_osp(plant, controller, SAMPLE_PERIOD, out),
+            ssp_archive(plant, controller, SAMPLE_PERIOD, out / "SubmarineAutopilot.ssp")]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "fmus", help="output folder (default: fmus/)")
     args = parser.parse_args(argv)
     version = project_version()
     try:
+        built = {}
         for spec in specs():
             start = time.perf_counter()
             path = build_fmu(spec, args.out, version)
+            built[spec.model_name] = path
             print(f"built {path} ({path.stat().st_size / 1024:.0f} KiB, version {version}, "
                   f"{time.perf_counter() - start:.1f} s): fmpy validate: no problems")
+        if {"SubmarinePlant", "Controller8080"} <= set(built):
+            for path in write_system_descriptions(built["SubmarinePlant"], built["Controller8080"], args.out):
+                print(f"wrote {path}")
     except ProjectError as exc:
         print(f"build.py: error: {exc}", file=sys.stderr)
         return 1
