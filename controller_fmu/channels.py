@@ -1,0 +1,165 @@
+"""The controller's I/O channels, declared once: port, scale (one LSB in SI units), limits and flags.
+
+This module is the single source of every number the firmware, the FMU, the reference law, the tests and
+docs/controller.md share: the firmware's EQUs are generated from it (`firmware_equates()`), the FMU
+quantises its inputs with it, the reference law reads the same scales.
+
+A/D and D/A words are 16-bit offset binary (8000H = 0, CONVENTIONS.md): word = 8000H + counts,
+counts = round(value / lsb) (round half away from zero), saturated to 0000H..FFFFH.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum, IntFlag
+
+FT = 0.3048                  # m per ft
+INCH = FT / 12.0             # m per inch
+SPEED_STEP_FT_S = 1.689      # ft/s: the gain table's speed step (IU = 1..18 <-> 1.689 * IU ft/s)
+ZERO_WORD = 0x8000
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One A/D or D/A channel: a 16-bit offset-binary word at `port` (low byte) and port + 1 (high byte)."""
+
+    name: str
+    port: int
+    lsb: float               # SI value of one count (unit below)
+    unit: str
+    description: str
+    symbol: str              # the firmware's EQU for the port
+
+    def counts(self, value: float) -> int:
+        """Nearest count (half away from zero), unsaturated."""
+        scaled = value / self.lsb
+        return int(math.copysign(math.floor(abs(scaled) + 0.5), scaled))
+
+    def word(self, value: float) -> int:
+        """The A/D word for an SI value: rounded to the nearest LSB, saturated to 0000H..FFFFH."""
+        return min(max(self.counts(value) + ZERO_WORD, 0), 0xFFFF)
+
+    def value(self, word: int) -> float:
+        """The SI value a word stands for."""
+        return (word - ZERO_WORD) * self.lsb
+
+    @property
+    def range(self) -> tuple[float, float]:
+        return self.value(0), self.value(0xFFFF)
+
+
+# --- A/D inputs (the FMU latches these at every doStep) -----------------------------------------------
+DEPTH_LSB = INCH                               # m: thesis, 1 LSB = 1 inch
+PITCH_LSB = 2.0 ** -14                         # rad: 6.1e-5 rad = 0.0035 deg, range +-2 rad (+-114.6 deg)
+SPEED_LSB = SPEED_STEP_FT_S / 1000.0 * FT      # m/s: 1/1000 of the table step, so IU = floor(counts / 1000)
+WEIGHT_LSB = 2.0 ** -10                        # 1: c = 10 is 10240 counts, range +-32
+INDEX_LSB = 1.0                                # 1: iw1, iw2 as plain integers
+
+DEPTH = Channel("depth", 0x00, DEPTH_LSB, "m", "depth (keel), positive down", "PDEPTH")
+PITCH = Channel("pitch", 0x02, PITCH_LSB, "rad", "pitch, positive bow up", "PPITCH")
+SPEED = Channel("speed", 0x04, SPEED_LSB, "m/s", "surge speed u", "PSPEED")
+ORDERED_DEPTH = Channel("ordered_depth", 0x06, DEPTH_LSB, "m", "ordered depth", "PZORD")
+ORDERED_PITCH = Channel("ordered_pitch", 0x08, PITCH_LSB, "rad", "ordered pitch", "PTORD")
+C1 = Channel("c1", 0x0A, WEIGHT_LSB, "1", "control weight of the stern plane", "PC1")
+C2 = Channel("c2", 0x0C, WEIGHT_LSB, "1", "control weight of the bow (fairwater) plane", "PC2")
+IW1 = Channel("iw1", 0x0E, INDEX_LSB, "1", "depth-error weight selector", "PIW1")
+IW2 = Channel("iw2", 0x10, INDEX_LSB, "1", "pitch-error weight selector", "PIW2")
+INPUTS: tuple[Channel, ...] = (DEPTH, PITCH, SPEED, ORDERED_DEPTH, ORDERED_PITCH, C1, C2, IW1, IW2)
+
+SWITCH_PORT = 0x12           # input byte: panel switches
+SWITCH_LIMITER = 0x01        # bit 0 set: error-channel limiter on
+
+# --- D/A outputs and status -----------------------------------------------------------------------------
+DAC_LSB = 2.0 ** -12         # rad: 2.4e-4 rad = 0.014 deg, range -8 .. +7.99976 rad (-458.4 .. +458.3 deg)
+STERN = Channel("stern_plane_order", 0x20, DAC_LSB, "rad", "stern-plane order (D/A)", "PSTERN")
+BOW = Channel("bow_plane_order", 0x22, DAC_LSB, "rad", "bow (fairwater) plane order (D/A)", "PBOW")
+OUTPUTS: tuple[Channel, ...] = (STERN, BOW)
+FLAGS_PORT = 0x24            # output word: ClampFlag bits of the last pass
+IU_PORT = 0x26               # output byte: the speed index IU (1..18) the last pass used
+STATUS_PORT = 0x2F           # output byte: written last in a pass, the low byte of the pass counter
+
+
+class ClampFlag(IntFlag):
+    """What the last pass had to clamp or limit (output word at FLAGS_PORT, FMU output `clamp_flags`)."""
+
+    SPEED_LOW = 0x0001       # floor(u / 1.689 ft/s) < 1: IU clamped to 1
+    SPEED_HIGH = 0x0002      # floor(u / 1.689 ft/s) > 18: IU clamped to 18
+    IW1 = 0x0004             # iw1 outside 1..5: clamped
+    IW2 = 0x0008             # iw2 outside 1..5: clamped
+    C1 = 0x0010              # c1 outside 8..12: clamped
+    C2 = 0x0020              # c2 outside 8..12: clamped
+    DEPTH_LIMITED = 0x0040   # the limiter cut the depth error to +-4 ft
+    PITCH_LIMITED = 0x0080   # the limiter cut the pitch error to +-10 deg
+    STERN_SATURATED = 0x0100  # the stern D/A word is at 0000H or FFFFH
+    BOW_SATURATED = 0x0200    # the bow D/A word is at 0000H or FFFFH
+
+
+# --- the law's fixed numbers ----------------------------------------------------------------------------
+DEPTH_LIMIT_COUNTS = 48                                    # 4.0 ft = 48 in, exact
+PITCH_LIMIT_COUNTS = round(math.radians(10.0) / PITCH_LSB)  # 2860 counts = 10.0014 deg
+IU_MIN, IU_MAX = 1, 18
+IW_MIN, IW_MAX = 1, 5
+C_MIN_COUNTS = round(8.0 / WEIGHT_LSB)                     # 8192
+C_MAX_COUNTS = round(12.0 / WEIGHT_LSB)                    # 12288
+SPEED_COUNTS_PER_IU = 1000
+
+# 5-point least-squares quadratic, derivative at the newest sample (docs/controller.md):
+# dy/dt(t_4) = sum(DERIVATIVE_WEIGHTS[k] * y_k) / (DERIVATIVE_DIVISOR * h), y_0 oldest .. y_4 newest.
+DERIVATIVE_WEIGHTS = (26, -27, -40, -13, 54)
+DERIVATIVE_DIVISOR = 70
+HISTORY = 5
+
+# Reciprocal seed table for 1/c (counts): entry i = 1 / (C_MIN_COUNTS + RECIP_STEP * i + RECIP_STEP / 2)
+RECIP_SHIFT = 4
+RECIP_STEP = 1 << RECIP_SHIFT
+RECIP_ENTRIES = (C_MAX_COUNTS - C_MIN_COUNTS) // RECIP_STEP + 1   # 257
+
+# --- RAM the host writes (fixed addresses: part of the firmware's interface, also for other ROMs) -------
+RAM_RATE_SCALE = 0x8010      # fp24 K = 1 / (70 h) in 1/s, written by the FMU after reset; reset sets h = 0.5 s
+DEFAULT_SAMPLE_PERIOD = 0.5  # s
+PASS_BUDGET = 2_000_000      # T-states: a pass that has not halted by then is a runaway (1 s at 2 MHz)
+INIT_BUDGET = 200_000        # T-states for reset to the first HLT
+
+
+def rate_scale(sample_period: float) -> float:
+    """K = 1 / (70 h) in 1/s: turns sum(w_k y_k) into counts per second."""
+    return 1.0 / (DERIVATIVE_DIVISOR * sample_period)
+
+
+class GainVariant(Enum):
+    """Which bundled ROM (built from which gain-table variant) the FMU runs."""
+
+    THESIS = "thesis"
+    FULL = "full"
+
+
+def firmware_equates() -> str:
+    """EQU lines for the firmware, generated from this module (the assembler source never repeats them)."""
+    lines = ["; generated by controller_fmu/channels.py - do not edit"]
+
+    def equ(name: str, value: int, comment: str) -> None:
+        lines.append(f"{name:<16}EQU     {value:05X}H  ; {comment}")
+
+    for ch in INPUTS + OUTPUTS:
+        equ(ch.symbol, ch.port, f"{ch.name} word, LSB {ch.lsb:.6g} {ch.unit}")
+    equ("PSWITCH", SWITCH_PORT, "switch byte, bit 0 = error limiter on")
+    equ("PFLAGS", FLAGS_PORT, "clamp flags word")
+    equ("PIU", IU_PORT, "IU byte of the last pass")
+    equ("PSTATUS", STATUS_PORT, "status byte (pass counter), written last")
+    equ("SWLIM", SWITCH_LIMITER, "switch bit: limiter on")
+    for flag in ClampFlag:
+        equ("F" + flag.name.replace("_", ""), flag.value, f"clamp flag {flag.name}")
+    equ("ZLIM", DEPTH_LIMIT_COUNTS, "depth error limit, counts (4.0 ft)")
+    equ("TLIM", PITCH_LIMIT_COUNTS, "pitch error limit, counts (10 deg)")
+    equ("IUMIN", IU_MIN, "lowest table speed index")
+    equ("IUMAX", IU_MAX, "highest table speed index")
+    equ("IWMIN", IW_MIN, "lowest weight selector")
+    equ("IWMAX", IW_MAX, "highest weight selector")
+    equ("NHIST", HISTORY, "samples in the derivative window")
+    equ("CMIN", C_MIN_COUNTS, "c lower clamp, counts (8.0)")
+    equ("CMAX", C_MAX_COUNTS, "c upper clamp, counts (12.0)")
+    equ("RSHIFT", RECIP_SHIFT, "reciprocal seed table: index = (c - CMIN) >> RSHIFT")
+    equ("UPERIU", SPEED_COUNTS_PER_IU, "speed counts per table step (1.689 ft/s)")
+    equ("RATEK", RAM_RATE_SCALE, "fp24 K = 1/(70 h), host-written")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,665 @@
+; controller.asm - Dockhorn (1976) depth-and-pitch autopilot as sampled 8080 firmware (docs/controller.md)
+;
+; Assembled as [controller_equ.asm (generated from channels.py), controller.asm, fp24.asm,
+; controller_tables.asm (generated: weights, constants, 1/c seeds, gain table)] by firmware_build.py.
+;
+; Reset: clear RAM, K = 1/(70 h) for h = 0.5 s, then EI / HLT. Each RST 7 (the sampling interrupt) runs one
+; control pass and returns to EI / HLT. One pass:
+;   1. read the A/D words, push depth and pitch into their 5-sample histories (the first sample fills them);
+;   2. errors z - zord, theta - thetaord as 24-bit integers, cut by the limiter when switch bit 0 is set;
+;   3. rates: S = sum w_k y_k (24-bit integer, w = 26 -27 -40 -13 54), rate = float(S) * K;
+;   4. IU = clamp(floor(speed counts / 1000), 1, 18), iw1, iw2 clamped to 1..5, gain row GAINS + 24 n;
+;   5. c clamped to 8..12, r = 1/c by a seed table and one Newton step;
+;   6. per plane: sum G(I,J) Y_I, times r_J, FINTEG (saturating) -> D/A word; flags; status.
+; The ROM gains G(I,J) = F(I,J) * LSB_I * 2^10 / DAC_LSB fold every channel scale into the table, so the
+; pass works in counts: D/A counts = (1/c counts) * sum G * Y (Y in A/D counts and counts/s).
+
+        ORG     0
+        JMP     START
+        ORG     0038H           ; RST 7: the sampling interrupt
+        JMP     PASS
+
+        ORG     0040H
+; ---- RAM (RATEK, the host-written K, is at 8010H: channels.RAM_RATE_SCALE) ---------------------------------
+HISTZ   EQU     8020H           ; depth history: 5 signed words (counts), oldest first
+HISTT   EQU     802AH           ; pitch history
+NSAMP   EQU     8034H           ; 0 until the first sample is in the histories
+PASSN   EQU     8035H           ; pass counter (low byte goes to PSTATUS)
+FLAGS   EQU     8036H           ; clamp flags of this pass (word)
+ACC     EQU     8038H           ; 24-bit integer accumulator, little endian
+SWB     EQU     803BH           ; switch byte of this pass
+IUV     EQU     803CH           ; IU 1..18
+IW1V    EQU     803DH           ; iw1 1..5
+IW2V    EQU     803EH           ; iw2 1..5
+YV      EQU     8040H           ; Y1..Y4 (fp24): depth error, depth rate, pitch error, pitch rate
+RECIP1  EQU     8050H           ; 1/c1 (1/counts)
+RECIP2  EQU     8053H           ; 1/c2
+CFLT    EQU     8056H           ; c as fp24 (counts)
+TMP1    EQU     8059H
+SUM     EQU     8060H
+PROD    EQU     8063H
+GPTR    EQU     8068H           ; gain pointer
+YPTR    EQU     806AH
+HPTR    EQU     806CH
+WPTR    EQU     806EH
+XPTR    EQU     8070H
+RPTR    EQU     8072H
+LCNT    EQU     8074H
+RCNT    EQU     8075H
+DACS    EQU     8076H           ; stern D/A word
+DACB    EQU     8078H           ; bow D/A word
+RAMTOP  EQU     8100H           ; end of the cleared area
+
+START:  LXI     SP,0FF00H
+        LXI     H,RATEK         ; clear RATEK..RAMTOP-1
+        MVI     B,LOW (RAMTOP-RATEK)
+        XRA     A
+CLR:    MOV     M,A
+        INX     H
+        DCR     B
+        JNZ     CLR
+        LXI     H,DEFK          ; K for h = 0.5 s until the host writes its own
+        LXI     D,RATEK
+        MVI     B,3
+CPY:    MOV     A,M
+        STAX    D
+        INX     H
+        INX     D
+        DCR     B
+        JNZ     CPY
+IDLE:   EI
+        HLT                     ; wait for the sampling interrupt
+        JMP     IDLE
+
+; ---- one control pass --------------------------------------------------------------------------------------
+PASS:   LXI     H,0
+        SHLD    FLAGS
+        IN      PSWITCH
+        STA     SWB
+        ; 1. samples into the histories
+        IN      PDEPTH
+        MOV     L,A
+        IN      PDEPTH+1
+        XRI     80H
+        MOV     H,A             ; HL = depth counts (signed)
+        LXI     D,HISTZ
+        CALL    PUSHH
+        IN      PPITCH
+        MOV     L,A
+        IN      PPITCH+1
+        XRI     80H
+        MOV     H,A
+        LXI     D,HISTT
+        CALL    PUSHH
+        MVI     A,1
+        STA     NSAMP
+        ; 2. errors, limited
+        LHLD    HISTZ+8
+        XCHG                    ; DE = depth
+        IN      PZORD
+        MOV     L,A
+        IN      PZORD+1
+        XRI     80H
+        MOV     H,A             ; HL = ordered depth
+        CALL    SUB24           ; ACC = DE - HL
+        LXI     H,ZLIM
+        LXI     D,FDEPTHLIMITED
+        CALL    LIMIT
+        LXI     B,YV
+        CALL    FLT24
+        LHLD    HISTT+8
+        XCHG
+        IN      PTORD
+        MOV     L,A
+        IN      PTORD+1
+        XRI     80H
+        MOV     H,A
+        CALL    SUB24
+        LXI     H,TLIM
+        LXI     D,FPITCHLIMITED
+        CALL    LIMIT
+        LXI     B,YV+6
+        CALL    FLT24
+        ; 3. rates
+        LXI     H,HISTZ
+        LXI     B,YV+3
+        CALL    RATE
+        LXI     H,HISTT
+        LXI     B,YV+9
+        CALL    RATE
+        ; 4. table index
+        IN      PSPEED
+        MOV     L,A
+        IN      PSPEED+1
+        XRI     80H
+        MOV     H,A             ; HL = speed counts (signed)
+        MVI     C,0
+        ORA     A
+        JM      IU2             ; negative speed: IU = 0 before clamping
+        LXI     D,-UPERIU
+IU1:    DAD     D               ; carry: HL was >= 1000
+        JNC     IU2
+        INR     C
+        MOV     A,C
+        CPI     IUMAX+1
+        JC      IU1             ; counting stops at 19: anything above clamps the same
+IU2:    MOV     A,C
+        ORA     A
+        JNZ     IU3
+        LXI     H,FSPEEDLOW
+        CALL    SETF
+        MVI     C,IUMIN
+        JMP     IU4
+IU3:    CPI     IUMAX+1
+        JC      IU4
+        LXI     H,FSPEEDHIGH
+        CALL    SETF
+        MVI     C,IUMAX
+IU4:    MOV     A,C
+        STA     IUV
+        OUT     PIU
+        IN      PIW1
+        MOV     L,A
+        IN      PIW1+1
+        MOV     H,A
+        LXI     D,FIW1
+        CALL    CLAMPW
+        STA     IW1V
+        IN      PIW2
+        MOV     L,A
+        IN      PIW2+1
+        MOV     H,A
+        LXI     D,FIW2
+        CALL    CLAMPW
+        STA     IW2V
+        ; GPTR = GAINS + 24 * ((IU-1)*25 + (IW1-1)*5 + (IW2-1))
+        LDA     IUV
+        DCR     A
+        MOV     L,A
+        MVI     H,0
+        MOV     D,H
+        MOV     E,L
+        DAD     H
+        DAD     H
+        DAD     H               ; 8n
+        MOV     B,H
+        MOV     C,L
+        DAD     H               ; 16n
+        DAD     B               ; 24n
+        DAD     D               ; 25n
+        LDA     IW1V
+        DCR     A
+        MOV     E,A
+        ADD     A
+        ADD     A
+        ADD     E               ; 5 (iw1-1)
+        MOV     E,A
+        MVI     D,0
+        DAD     D
+        LDA     IW2V
+        DCR     A
+        MOV     E,A
+        DAD     D               ; n
+        MOV     D,H
+        MOV     E,L
+        DAD     H
+        DAD     D               ; 3n
+        DAD     H
+        DAD     H
+        DAD     H               ; 24n
+        LXI     D,GAINS
+        DAD     D
+        SHLD    GPTR
+        ; 5. reciprocals of the control weights
+        IN      PC1
+        MOV     L,A
+        IN      PC1+1
+        MOV     H,A
+        LXI     D,FC1
+        LXI     B,RECIP1
+        CALL    RECIPC
+        IN      PC2
+        MOV     L,A
+        IN      PC2+1
+        MOV     H,A
+        LXI     D,FC2
+        LXI     B,RECIP2
+        CALL    RECIPC
+        ; 6. the two plane orders
+        LXI     H,RECIP1
+        SHLD    RPTR
+        CALL    PLANE
+        SHLD    DACS
+        MOV     A,L
+        OUT     PSTERN
+        MOV     A,H
+        OUT     PSTERN+1
+        LXI     D,FSTERNSATURATED
+        CALL    SATCHK
+        LXI     H,RECIP2
+        SHLD    RPTR
+        CALL    PLANE
+        SHLD    DACB
+        MOV     A,L
+        OUT     PBOW
+        MOV     A,H
+        OUT     PBOW+1
+        LXI     D,FBOWSATURATED
+        CALL    SATCHK
+        LHLD    FLAGS
+        MOV     A,L
+        OUT     PFLAGS
+        MOV     A,H
+        OUT     PFLAGS+1
+        LXI     H,PASSN
+        INR     M
+        MOV     A,M
+        OUT     PSTATUS         ; last: the pass is done
+        RET                     ; back to EI / HLT
+
+; ---- PUSHH: push the sample HL into the 5-word history at DE (the first sample fills all five) -------------
+PUSHH:  LDA     NSAMP
+        ORA     A
+        JZ      PFILL
+        PUSH    H
+        MOV     H,D
+        MOV     L,E
+        INX     H
+        INX     H               ; HL = base + 2 -> DE = base
+        MVI     B,8
+PSH1:   MOV     A,M
+        STAX    D
+        INX     H
+        INX     D
+        DCR     B
+        JNZ     PSH1
+        POP     H
+        XCHG                    ; HL = base + 8, DE = sample
+        MOV     M,E
+        INX     H
+        MOV     M,D
+        RET
+PFILL:  XCHG
+        MVI     B,NHIST
+PF1:    MOV     M,E
+        INX     H
+        MOV     M,D
+        INX     H
+        DCR     B
+        JNZ     PF1
+        RET
+
+; ---- SUB24: ACC <- DE - HL, both signed 16-bit, as a 24-bit integer ------------------------------------------
+SUB24:  MOV     A,E
+        SUB     L
+        STA     ACC
+        MOV     A,D
+        SBB     H
+        STA     ACC+1
+        SBB     A               ; -borrow
+        MOV     C,A
+        MOV     A,D
+        RAL
+        SBB     A               ; sign extension of DE
+        ADD     C
+        MOV     C,A
+        MOV     A,H
+        RAL
+        SBB     A               ; sign extension of HL (0 or FF)
+        CMA
+        INR     A               ; minus it (0 or 1)
+        ADD     C
+        STA     ACC+2
+        RET
+
+; ---- LIMIT: if the limiter switch is on, clamp ACC to +-HL (0 < HL < 8000H) and set flag DE if it cut -------
+LIMIT:  LDA     SWB
+        ANI     SWLIM
+        RZ
+        PUSH    D
+        LDA     ACC             ; A:B:C = ACC - HL
+        SUB     L
+        MOV     C,A
+        LDA     ACC+1
+        SBB     H
+        MOV     B,A
+        LDA     ACC+2
+        SBI     0
+        JM      LIM2            ; ACC < HL
+        ORA     B
+        ORA     C
+        JZ      LIMOK           ; ACC = HL: not cut
+        SHLD    ACC             ; ACC > HL: ACC = HL
+        XRA     A
+        STA     ACC+2
+        JMP     LIMFL
+LIM2:   LDA     ACC             ; sign of ACC + HL
+        ADD     L
+        LDA     ACC+1
+        ADC     H
+        LDA     ACC+2
+        ACI     0
+        JP      LIMOK           ; ACC >= -HL: not cut
+        MOV     A,L             ; ACC = -HL
+        CMA
+        MOV     L,A
+        MOV     A,H
+        CMA
+        MOV     H,A
+        INX     H
+        SHLD    ACC
+        MVI     A,0FFH
+        STA     ACC+2
+LIMFL:  POP     H
+        JMP     SETF
+LIMOK:  POP     D
+        RET
+
+; ---- SETF: FLAGS <- FLAGS or HL (A, DE, HL clobbered; BC kept) ---------------------------------------------
+SETF:   XCHG
+        LHLD    FLAGS
+        MOV     A,L
+        ORA     E
+        MOV     L,A
+        MOV     A,H
+        ORA     D
+        MOV     H,A
+        SHLD    FLAGS
+        RET
+
+; ---- FLT24: (BC) <- the 24-bit signed integer ACC as fp24, rounded to nearest (ties away from zero) --------
+FLT24:  LHLD    ACC             ; L low, H middle
+        LDA     ACC+2
+        MOV     D,A             ; D bit 7: sign
+        ORA     A
+        JP      FL1
+        MOV     A,L             ; magnitude: negate A:H:L
+        CMA
+        MOV     L,A
+        MOV     A,H
+        CMA
+        MOV     H,A
+        LDA     ACC+2
+        CMA
+        INX     H
+        MOV     E,A
+        MOV     A,H
+        ORA     L
+        MOV     A,E
+        JNZ     FL1
+        INR     A               ; carry out of the low word
+FL1:    MVI     E,64+24
+        ORA     A
+        JNZ     FL3
+        MOV     A,H             ; shift a byte
+        MOV     H,L
+        MVI     L,0
+        MVI     E,64+16
+        ORA     A
+        JNZ     FL3
+        MOV     A,H             ; and another
+        MVI     H,0
+        MVI     E,64+8
+        ORA     A
+        JZ      FLZ
+FL3:    ORA     A
+        JM      FL5
+FL4:    DAD     H               ; A:H:L <<= 1
+        RAL
+        DCR     E
+        ORA     A
+        JP      FL4
+FL5:    PUSH    B
+        MOV     B,A             ; B:H mantissa, L guard
+        MOV     A,L
+        ADD     A               ; carry = guard bit 7: round up
+        JNC     FL6
+        INR     H
+        JNZ     FL6
+        INR     B
+        JNZ     FL6
+        MVI     B,80H           ; FFFF + 1: mantissa 8000H, exponent + 1
+        INR     E
+FL6:    MOV     A,D
+        ANI     80H
+        ORA     E
+        MOV     E,A
+        MOV     A,B
+        POP     B
+        STAX    B
+        INX     B
+        MOV     A,H
+        STAX    B
+        INX     B
+        MOV     A,E
+        STAX    B
+        RET
+FLZ:    XRA     A
+        STAX    B
+        INX     B
+        STAX    B
+        INX     B
+        STAX    B
+        RET
+
+; ---- IMAC: ACC <- ACC + DE * A (DE signed 16-bit, A signed 8-bit, -127..127) --------------------------------
+IMAC:   MOV     B,A
+        MOV     A,D
+        RAL
+        SBB     A
+        MOV     C,A             ; C:D:E = DE sign-extended
+        MOV     A,B
+        ORA     A
+        JP      IM1
+        CMA
+        INR     A
+        MOV     B,A             ; B = |w|, C:D:E negated
+        MOV     A,E
+        CMA
+        MOV     E,A
+        MOV     A,D
+        CMA
+        MOV     D,A
+        MOV     A,C
+        CMA
+        MOV     C,A
+        INX     D
+        MOV     A,D
+        ORA     E
+        JNZ     IM1
+        INR     C
+IM1:    MOV     A,B
+        ORA     A               ; carry clear for RAR
+        RZ
+IM2:    RAR                     ; next multiplier bit -> carry
+        MOV     B,A
+        JNC     IM3
+        LXI     H,ACC
+        MOV     A,M
+        ADD     E
+        MOV     M,A
+        INX     H
+        MOV     A,M
+        ADC     D
+        MOV     M,A
+        INX     H
+        MOV     A,M
+        ADC     C
+        MOV     M,A
+IM3:    XCHG
+        DAD     H               ; C:D:E <<= 1
+        XCHG
+        MOV     A,C
+        RAL
+        MOV     C,A
+        MOV     A,B
+        ORA     A
+        JNZ     IM2
+        RET
+
+; ---- RATE: (BC) <- K * sum(w_k y_k) over the history at HL (counts/s) --------------------------------------
+RATE:   SHLD    HPTR
+        PUSH    B
+        LXI     H,0
+        SHLD    ACC
+        XRA     A
+        STA     ACC+2
+        LXI     H,DWTS
+        SHLD    WPTR
+        MVI     A,NHIST
+        STA     RCNT
+RT1:    LHLD    HPTR
+        MOV     E,M
+        INX     H
+        MOV     D,M
+        INX     H
+        SHLD    HPTR
+        LHLD    WPTR
+        MOV     A,M
+        INX     H
+        SHLD    WPTR
+        CALL    IMAC
+        LXI     H,RCNT
+        DCR     M
+        JNZ     RT1
+        POP     B
+        PUSH    B
+        CALL    FLT24
+        POP     B
+        MOV     H,B
+        MOV     L,C
+        LXI     D,RATEK
+        JMP     FMUL
+
+; ---- CLAMPW: A <- clamp(HL - 8000H, IWMIN, IWMAX), flag DE if clamped ---------------------------------------
+CLAMPW: MOV     A,H
+        XRI     80H
+        JM      CWLO
+        ORA     A
+        JNZ     CWHI
+        MOV     A,L
+        ORA     A
+        JZ      CWLO
+        CPI     IWMAX+1
+        RC
+CWHI:   XCHG
+        CALL    SETF
+        MVI     A,IWMAX
+        RET
+CWLO:   XCHG
+        CALL    SETF
+        MVI     A,IWMIN
+        RET
+
+; ---- RECIPC: (BC) <- 1 / clamp(c, CMIN, CMAX) for the c word HL; flag DE if clamped -------------------------
+; seed x0 = RTAB[(c - CMIN) >> RSHIFT] (1/c at the middle of its bucket, relative error < 2^-10), then one
+; Newton step r = x0 (2 - c x0): relative error ~ 1e-6 before rounding.
+RECIPC: PUSH    B
+        MOV     A,H
+        XRI     80H
+        MOV     H,A             ; HL = signed counts
+        JM      RCLO
+        PUSH    D
+        LXI     D,-CMIN
+        DAD     D               ; carry: c >= CMIN
+        POP     D
+        JNC     RCLO
+        PUSH    H
+        PUSH    D
+        LXI     D,-(CMAX-CMIN+1)
+        DAD     D               ; carry: c > CMAX
+        POP     D
+        POP     H
+        JNC     RCOK
+        LXI     H,CMAX-CMIN
+        JMP     RCFL
+RCLO:   LXI     H,0
+RCFL:   PUSH    H
+        XCHG
+        CALL    SETF
+        POP     H
+RCOK:   PUSH    H               ; HL = c - CMIN, 0..CMAX-CMIN
+        LXI     D,CMIN+8000H
+        DAD     D
+        LXI     B,CFLT
+        CALL    FFLOAT          ; CFLT = c (counts)
+        POP     H
+        MVI     B,RSHIFT
+RC1:    MOV     A,H
+        ORA     A
+        RAR
+        MOV     H,A
+        MOV     A,L
+        RAR
+        MOV     L,A
+        DCR     B
+        JNZ     RC1
+        MOV     D,H
+        MOV     E,L
+        DAD     H
+        DAD     D
+        LXI     D,RTAB
+        DAD     D
+        SHLD    XPTR            ; -> x0
+        XCHG
+        LXI     H,CFLT
+        LXI     B,TMP1
+        CALL    FMUL            ; c x0
+        LXI     H,FTWO
+        LXI     D,TMP1
+        LXI     B,TMP1
+        CALL    FSUB            ; 2 - c x0
+        LHLD    XPTR
+        LXI     D,TMP1
+        POP     B
+        JMP     FMUL            ; x0 (2 - c x0)
+
+; ---- PLANE: HL <- D/A word of r * sum_I G(I,J) Y_I; GPTR at G(1,J) on entry, at G(1,J+1) on return ----------
+PLANE:  LHLD    GPTR
+        XCHG
+        LXI     H,YV
+        SHLD    YPTR
+        LXI     B,SUM
+        CALL    FMUL            ; SUM = Y1 G1
+        MVI     A,3
+        STA     LCNT
+PL1:    LHLD    GPTR
+        LXI     D,3
+        DAD     D
+        SHLD    GPTR
+        XCHG
+        LHLD    YPTR
+        LXI     B,3
+        DAD     B
+        SHLD    YPTR
+        LXI     B,PROD
+        CALL    FMUL
+        LXI     H,SUM
+        LXI     D,PROD
+        LXI     B,SUM
+        CALL    FADD
+        LXI     H,LCNT
+        DCR     M
+        JNZ     PL1
+        LHLD    GPTR
+        LXI     D,3
+        DAD     D
+        SHLD    GPTR
+        LHLD    RPTR
+        XCHG
+        LXI     H,SUM
+        LXI     B,SUM
+        CALL    FMUL
+        LXI     H,SUM
+        JMP     FINTEG
+
+; ---- SATCHK: flag DE if the D/A word HL is at 0000H or FFFFH ------------------------------------------------
+SATCHK: MOV     A,H
+        ORA     L
+        JZ      SAT1
+        MOV     A,H
+        ANA     L
+        INR     A
+        RNZ
+SAT1:   XCHG
+        JMP     SETF

@@ -1,0 +1,92 @@
+"""The controller ROM on a Machine8080, driven one sampling interrupt at a time (used by the FMU and tests).
+
+`ControllerMachine(image)` resets the machine (START runs to its first HLT), writes K = 1/(70 h) for the
+sample period into RAM at channels.RAM_RATE_SCALE, and `sample(words)` presents the A/D words, raises RST 7
+and runs the pass to its HLT within channels.PASS_BUDGET T-states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from controller_fmu import channels as ch
+from controller_fmu import fp24
+from controller_fmu.channels import ClampFlag
+from controller_fmu.cpu import SAMPLING_RST, CpuError, Machine8080, StopReason, Timing
+from controller_fmu.reference_law import AdcWords
+from fmu_common.errors import ProjectError
+
+
+class FirmwareError(ProjectError):
+    """The ROM did not behave as the controller interface requires (no HLT, refused interrupt...)."""
+
+
+@dataclass(frozen=True)
+class PassResult:
+    stern_word: int
+    bow_word: int
+    flags: ClampFlag
+    iu: int
+    status: int
+    t_states: int    # RST acknowledge to HLT, in the machine's Timing
+
+    @property
+    def stern(self) -> float:
+        return ch.STERN.value(self.stern_word)
+
+    @property
+    def bow(self) -> float:
+        return ch.BOW.value(self.bow_word)
+
+
+_WORD_PORTS = tuple((ch_.name, ch_.port) for ch_ in ch.INPUTS)
+
+
+class ControllerMachine:
+    """A Machine8080 running a controller ROM (bundled or any image keeping the port/RAM interface)."""
+
+    def __init__(self, image: bytes, sample_period: float = ch.DEFAULT_SAMPLE_PERIOD,
+                 timing: Timing = Timing.EMULATOR) -> None:
+        if not sample_period > 0:
+            raise FirmwareError(f"sample period {sample_period!r} s must be positive")
+        self.machine = Machine8080(image, timing=timing)
+        self.machine.pc = 0
+        try:
+            result = self.machine.run(ch.INIT_BUDGET)
+        except CpuError as exc:
+            raise FirmwareError(f"the ROM did not reach its idle HLT after reset: {exc}") from None
+        if result.reason is not StopReason.HALT or not self.machine.interrupts_enabled:
+            raise FirmwareError(f"the ROM stopped at {result.pc:#06x} after reset without EI / HLT")
+        self.machine.write(ch.RAM_RATE_SCALE, fp24.from_float(ch.rate_scale(sample_period)))
+
+    def present(self, words: AdcWords) -> None:
+        m = self.machine
+        for name, port in _WORD_PORTS:
+            m.set_input_word(port, getattr(words, name))
+        m.input_ports[ch.SWITCH_PORT] = ch.SWITCH_LIMITER if words.limiter else 0
+
+    def sample(self, words: AdcWords, budget: int = ch.PASS_BUDGET) -> PassResult:
+        """One control pass on `words`. Raises FirmwareError (machine state then undefined: restore it)."""
+        m = self.machine
+        self.present(words)
+        if not m.interrupt(SAMPLING_RST):
+            raise FirmwareError(f"the ROM did not accept the sampling interrupt (PC={m.pc:#06x}, "
+                                "interrupts disabled)")
+        try:
+            result = m.run(budget)
+        except CpuError as exc:
+            raise FirmwareError(f"control pass failed: {exc}") from None
+        if result.reason is not StopReason.HALT:
+            raise FirmwareError(f"control pass stopped at {result.pc:#06x} without HLT")
+        return PassResult(m.output_word(ch.STERN.port), m.output_word(ch.BOW.port),
+                          ClampFlag(m.output_word(ch.FLAGS_PORT) & _ALL_FLAGS), m.output_ports[ch.IU_PORT],
+                          m.output_ports[ch.STATUS_PORT], result.t_states)
+
+    def save(self) -> bytes:
+        return self.machine.save_state()
+
+    def restore(self, state: bytes) -> None:
+        self.machine.restore_state(state)
+
+
+_ALL_FLAGS = sum(f.value for f in ClampFlag)

@@ -1,0 +1,150 @@
+"""The control law in float64 on the same A/D words as the firmware: what the 8080 pass should compute.
+
+The integer decisions (IU, iw clamps, c clamps, the limiter on counts) follow the firmware's documented rules
+exactly (docs/controller.md); everything after them is float64 with the float64 gain table (no fp24 rounding,
+no D/A rounding), so firmware minus reference is the arithmetic error the thesis's section III.B.2 bounds
+(plus half a D/A LSB of output rounding):
+
+    delta_J = (1 / c_J) * sum_I F(I, J) * y_I,   y = [z - z_ord (ft), dz/dt (ft/s), theta - theta_ord (rad),
+                                                      dtheta/dt (rad/s)]
+
+saturated to the D/A range. Rates: the 5-point least-squares quadratic derivative at the newest sample,
+dy/dt = sum_k w_k y_k / (70 h), w = (26, -27, -40, -13, 54), y_0 oldest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+from controller_fmu import channels as ch
+from controller_fmu.channels import ClampFlag
+from controller_fmu.gains import GainTable
+
+FT = ch.FT
+
+
+@dataclass(frozen=True)
+class AdcWords:
+    """One sample: the nine A/D words (16-bit offset binary) and the limiter switch."""
+
+    depth: int
+    pitch: int
+    speed: int
+    ordered_depth: int
+    ordered_pitch: int
+    c1: int
+    c2: int
+    iw1: int
+    iw2: int
+    limiter: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("depth", "pitch", "speed", "ordered_depth", "ordered_pitch", "c1", "c2", "iw1", "iw2"):
+            word = getattr(self, name)
+            if not 0 <= word <= 0xFFFF:
+                raise ValueError(f"A/D word {name} = {word} is not in 0..0xFFFF")
+
+
+@dataclass(frozen=True)
+class LawResult:
+    stern: float            # rad, float64, saturated to the D/A range
+    bow: float              # rad
+    iu: int
+    iw1: int
+    iw2: int
+    flags: ClampFlag        # the clamp/limit flags the firmware should report (saturation from dac words)
+    y: tuple[float, float, float, float]   # ft, ft/s, rad, rad/s (after the limiter)
+
+    @property
+    def dac_words(self) -> tuple[int, int]:
+        return ch.STERN.word(self.stern), ch.BOW.word(self.bow)
+
+
+def signed(word: int) -> int:
+    return word - ch.ZERO_WORD
+
+
+def table_index(speed_word: int) -> tuple[int, ClampFlag]:
+    """IU = clamp(floor(u / 1.689 ft/s), 1, 18) on the quantised speed (1000 counts per table step)."""
+    counts = signed(speed_word)
+    raw = counts // ch.SPEED_COUNTS_PER_IU if counts >= 0 else 0
+    if raw < ch.IU_MIN:
+        return ch.IU_MIN, ClampFlag.SPEED_LOW
+    if raw > ch.IU_MAX:
+        return ch.IU_MAX, ClampFlag.SPEED_HIGH
+    return raw, ClampFlag(0)
+
+
+def clamp_selector(word: int, flag: ClampFlag) -> tuple[int, ClampFlag]:
+    value = signed(word)
+    if value < ch.IW_MIN:
+        return ch.IW_MIN, flag
+    if value > ch.IW_MAX:
+        return ch.IW_MAX, flag
+    return value, ClampFlag(0)
+
+
+def clamp_weight(word: int, flag: ClampFlag) -> tuple[int, ClampFlag]:
+    """c in counts (2^-10), clamped to 8192..12288 (c = 8..12)."""
+    value = signed(word)
+    if value < ch.C_MIN_COUNTS:
+        return ch.C_MIN_COUNTS, flag
+    if value > ch.C_MAX_COUNTS:
+        return ch.C_MAX_COUNTS, flag
+    return value, ClampFlag(0)
+
+
+def limit(error_counts: int, limit_counts: int, on: bool, flag: ClampFlag) -> tuple[int, ClampFlag]:
+    """The error-channel limiter: cut to +-limit_counts when on (a value exactly at the limit is not cut)."""
+    if on and error_counts > limit_counts:
+        return limit_counts, flag
+    if on and error_counts < -limit_counts:
+        return -limit_counts, flag
+    return error_counts, ClampFlag(0)
+
+
+def rate(history_words: Sequence[int], sample_period: float) -> float:
+    """Derivative at the newest of five samples (oldest first), in counts per second."""
+    if len(history_words) != ch.HISTORY:
+        raise ValueError(f"the derivative needs {ch.HISTORY} samples, got {len(history_words)}")
+    total = sum(w * signed(y) for w, y in zip(ch.DERIVATIVE_WEIGHTS, history_words))
+    return total / (ch.DERIVATIVE_DIVISOR * sample_period)
+
+
+def control_law(words: AdcWords, depth_history: Sequence[int], pitch_history: Sequence[int],
+                sample_period: float, table: GainTable) -> LawResult:
+    """delta (rad) from the A/D words and the 5-sample histories (oldest first, the last = this sample)."""
+    if depth_history[-1] != words.depth or pitch_history[-1] != words.pitch:
+        raise ValueError("the newest history sample must be this sample's depth and pitch words")
+    iu, flags = table_index(words.speed)
+    iw1, f = clamp_selector(words.iw1, ClampFlag.IW1)
+    flags |= f
+    iw2, f = clamp_selector(words.iw2, ClampFlag.IW2)
+    flags |= f
+    c1, f = clamp_weight(words.c1, ClampFlag.C1)
+    flags |= f
+    c2, f = clamp_weight(words.c2, ClampFlag.C2)
+    flags |= f
+    ez, f = limit(signed(words.depth) - signed(words.ordered_depth), ch.DEPTH_LIMIT_COUNTS, words.limiter,
+                  ClampFlag.DEPTH_LIMITED)
+    flags |= f
+    et, f = limit(signed(words.pitch) - signed(words.ordered_pitch), ch.PITCH_LIMIT_COUNTS, words.limiter,
+                  ClampFlag.PITCH_LIMITED)
+    flags |= f
+    depth_ft = ch.DEPTH_LSB / FT
+    y = (ez * depth_ft, rate(depth_history, sample_period) * depth_ft,
+         et * ch.PITCH_LSB, rate(pitch_history, sample_period) * ch.PITCH_LSB)
+    f_ij = table.ff[iu - 1, iw1 - 1, iw2 - 1]
+    deltas = []
+    for j, (c_counts, channel) in enumerate(((c1, ch.STERN), (c2, ch.BOW))):
+        raw = sum(float(f_ij[i, j]) * y[i] for i in range(4)) / (c_counts * ch.WEIGHT_LSB)
+        low, high = channel.range
+        deltas.append(min(max(raw, low), high))
+    result = LawResult(deltas[0], deltas[1], iu, iw1, iw2, flags, y)
+    stern_word, bow_word = result.dac_words
+    if stern_word in (0, 0xFFFF):
+        flags |= ClampFlag.STERN_SATURATED
+    if bow_word in (0, 0xFFFF):
+        flags |= ClampFlag.BOW_SATURATED
+    return LawResult(deltas[0], deltas[1], iu, iw1, iw2, flags, y)
