@@ -22,11 +22,12 @@ sys.path.insert(0, str(ROOT))
 from fmu_common.errors import ProjectError  # noqa: E402
 from fmu_common.fmu_build import build_fmu, project_version  # noqa: E402
 from plant_fmu.fmu_spec import PLANT_SPEC  # noqa: E402
+from controller_fmu.fmu_spec import CONTROLLER_SPEC  # noqa: E402
 
 
 def specs():
     """Every FMU the project builds, in build order."""
-    return [PLANT_SPEC]
+    return [PLANT_SPEC, CONTROLLER_SPEC]
 
 
 SAMPLE_PERIOD = 0.5  # s, the controller's default sample period (docs/controller.md)

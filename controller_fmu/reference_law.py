@@ -15,11 +15,13 @@ dy/dt = sum_k w_k y_k / (70 h), w = (26, -27, -40, -13, 54), y_0 oldest.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 from controller_fmu import channels as ch
 from controller_fmu.channels import ClampFlag
-from controller_fmu.gains import GainTable
+
+if TYPE_CHECKING:  # the FMU imports this module; gains.py needs scipy and the plant package
+    from controller_fmu.gains import GainTable
 
 FT = ch.FT
 

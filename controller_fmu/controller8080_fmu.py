@@ -1,0 +1,113 @@
+"""Controller8080: the Dockhorn (1976) autopilot as 8080 firmware on an emulated Intel 8080, as a pythonfmu slave.
+
+This file is the FMU's slave script (unique module name). Each doStep(t, h) is one sampling interrupt: the
+inputs at t are quantised into the A/D words (channels.py), RST 7 runs one control pass to its HLT, and the
+D/A words become the plane orders. Those orders are computed from the sample at t and hold from t (with the
+master's controller-first Gauss-Seidel order the plant integrates [t, t+h] with them): the controller's only
+delay is the sampling itself, as on the real machine where the pass takes cycles / clock_frequency.
+Error handling (refused values, fmi2Discard, never an exception across the FMI boundary):
+fmu_common.slave_base. State: the whole machine (registers, 64 KiB memory, ports) travels in the FMU state.
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+from pathlib import Path
+
+from pythonfmu.default_experiment import DefaultExperiment
+
+from controller_fmu import channels as ch
+from controller_fmu.cpu import Timing
+from controller_fmu.firmware_runner import ControllerMachine, FirmwareError
+from controller_fmu.reference_law import AdcWords
+from controller_fmu.variables import CONTROLLER_VARIABLES
+from fmu_common.errors import InputError, ProjectError
+
+from fmu_common.slave_base import GuardedSlave
+
+_STATE_KEY = "_machine_state"
+_OUTPUT_NAMES = tuple(v.name for v in CONTROLLER_VARIABLES if v.causality.value == "output")
+
+
+class Controller8080(GuardedSlave):
+    """The thesis's depth-and-pitch control law in 8080 firmware, sampled once per communication step."""
+
+    author = "submarine-autopilot-fmus"
+    description = ("Dockhorn (1976) submarine depth-and-pitch autopilot: eq. 13 with the full gain table, "
+                   "as Intel 8080 firmware (3-byte floating point) on an emulated 8080")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.5)
+    variables_table = CONTROLLER_VARIABLES
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._cpu: ControllerMachine | None = None
+
+    # ----- GuardedSlave -----
+    def initialize(self) -> None:
+        image = self._rom_image()
+        timing = Timing.DATASHEET if self.exact_timing else Timing.EMULATOR
+        self._cpu = ControllerMachine(image, self.sample_period, timing)
+
+    def _rom_image(self) -> bytes:
+        if self.firmware:
+            path = Path(self.firmware)
+            if not path.is_file():
+                raise InputError(f"parameter 'firmware' = {self.firmware!r}: no such ROM image file")
+            image = path.read_bytes()
+            if not 0 < len(image) <= 0x8000:
+                raise InputError(f"ROM image {self.firmware!r} is {len(image)} bytes; expected 1..32768")
+            return image
+        try:
+            variant = ch.GainVariant(self.gains)
+        except ValueError:
+            names = ", ".join(repr(v.value) for v in ch.GainVariant)
+            raise InputError(f"parameter 'gains' = {self.gains!r} is unknown; use one of {names}") from None
+        return (Path(self.resources) / f"controller_{variant.value}.bin").read_bytes()
+
+    def step(self, current_time: float, step_size: float) -> None:
+        if not math.isclose(step_size, self.sample_period, rel_tol=1e-9, abs_tol=1e-12):
+            raise ProjectError(f"communication step {step_size!r} s differs from sample_period "
+                               f"{self.sample_period!r} s; the firmware samples once per step and its rate "
+                               f"weights assume h = sample_period (set sample_period, or step by it)")
+        words = AdcWords(
+            ch.DEPTH.word(self.depth), ch.PITCH.word(self.pitch), ch.SPEED.word(self.speed),
+            ch.ORDERED_DEPTH.word(self.ordered_depth), ch.ORDERED_PITCH.word(self.ordered_pitch),
+            ch.C1.word(self.c1), ch.C2.word(self.c2), _index_word(self.iw1), _index_word(self.iw2),
+            bool(self.error_limiter))
+        before = self._cpu.save()
+        try:
+            result = self._cpu.sample(words)
+        except FirmwareError as exc:
+            self._cpu.restore(before)
+            raise ProjectError(f"{exc}; the step is refused and the machine restored") from None
+        self.adc_depth, self.adc_pitch, self.adc_speed = words.depth, words.pitch, words.speed
+        self.dac_stern, self.dac_bow = result.stern_word, result.bow_word
+        self.stern_plane_order, self.bow_plane_order = result.stern, result.bow
+        self.clamp_flags = int(result.flags)
+        self.table_index = result.iu
+        self.cycles = result.t_states
+        self.compute_time = result.t_states / self.clock_frequency
+        self.overrun = self.compute_time > step_size
+
+    # ----- state get/set: the machine and the outputs travel with the variables -----
+    def _get_fmu_state(self):
+        state = super()._get_fmu_state()
+        if self._cpu is not None:
+            state[_STATE_KEY] = base64.b64encode(self._cpu.save()).decode("ascii")
+        return state
+
+    def _set_fmu_state(self, state):
+        state = dict(state)
+        machine = state.pop(_STATE_KEY, None)
+        outputs = {name: state[name] for name in _OUTPUT_NAMES if name in state}
+        super()._set_fmu_state(state)
+        for name, value in outputs.items():  # outputs have no setter: restore them directly
+            setattr(self, name, value)
+        if machine is not None and self._cpu is not None:
+            self._cpu.restore(base64.b64decode(machine))
+
+
+def _index_word(value: int) -> int:
+    """An Integer selector as an A/D word (8000H + value), saturated to the word range."""
+    return min(max(int(value) + ch.ZERO_WORD, 0), 0xFFFF)
