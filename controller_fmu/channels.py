@@ -110,11 +110,6 @@ DERIVATIVE_WEIGHTS = (26, -27, -40, -13, 54)
 DERIVATIVE_DIVISOR = 70
 HISTORY = 5
 
-# Reciprocal seed table for 1/c (counts): entry i = 1 / (C_MIN_COUNTS + RECIP_STEP * i + RECIP_STEP / 2)
-RECIP_SHIFT = 4
-RECIP_STEP = 1 << RECIP_SHIFT
-RECIP_ENTRIES = (C_MAX_COUNTS - C_MIN_COUNTS) // RECIP_STEP + 1   # 257
-
 # --- RAM the host writes (fixed addresses: part of the firmware's interface, also for other ROMs) -------
 RAM_RATE_SCALE = 0x8010      # fp24 K = 1 / (70 h) in 1/s, written by the FMU after reset; reset sets h = 0.5 s
 DEFAULT_SAMPLE_PERIOD = 0.5  # s
@@ -159,7 +154,6 @@ def firmware_equates() -> str:
     equ("NHIST", HISTORY, "samples in the derivative window")
     equ("CMIN", C_MIN_COUNTS, "c lower clamp, counts (8.0)")
     equ("CMAX", C_MAX_COUNTS, "c upper clamp, counts (12.0)")
-    equ("RSHIFT", RECIP_SHIFT, "reciprocal seed table: index = (c - CMIN) >> RSHIFT")
     equ("UPERIU", SPEED_COUNTS_PER_IU, "speed counts per table step (1.689 ft/s)")
     equ("RATEK", RAM_RATE_SCALE, "fp24 K = 1/(70 h), host-written")
     return "\n".join(lines) + "\n"

@@ -128,13 +128,12 @@ def test_flt24_and_imac_are_exact_integer_conversions(roms):
         assert got == (acc + de * a) & 0xFFFFFF
 
 
-def test_reciprocal_of_c_is_within_two_ulps(roms):
+def test_reciprocal_of_c_is_correctly_rounded(roms):
     m, s = bare(roms), roms[0].symbols
-    for counts in range(ch.C_MIN_COUNTS, ch.C_MAX_COUNTS + 1, 7):
+    for counts in [*range(ch.C_MIN_COUNTS, ch.C_MAX_COUNTS + 1, 7), ch.C_MAX_COUNTS]:
         m.hl, m.de, m.bc = counts + ch.ZERO_WORD, 0, s["RECIP1"]
         m.call(s["RECIPC"], 20_000)
-        got = fp24.to_float(m.read(s["RECIP1"], 3))
-        assert got == pytest.approx(1.0 / counts, rel=2 * 2.0 ** -16), counts
+        assert m.read(s["RECIP1"], 3) == fp24.from_float(1.0 / counts), counts
 
 
 def test_gain_table_in_rom_is_the_scaled_float64_table(roms):

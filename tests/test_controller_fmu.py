@@ -69,11 +69,11 @@ def test_archive_holds_roms_listing_symbols_and_gain_tables(controller_fmu):
             gains = json.loads(z.read(f"resources/gains_{variant.value}.json"))
             assert gains["variant"] == variant.value
         symbols = json.loads(z.read("resources/controller.sym.json"))
-        assert {"START", "PASS", "GAINS", "RTAB", "FLT24"} <= set(symbols)
+        assert {"START", "PASS", "GAINS", "RECIPC", "FLT24"} <= set(symbols)
         assert b"PASS:" in z.read("resources/controller.lst")
         rom = z.read("resources/controller_thesis.bin")
         assert len(rom) == symbols["GEND"] <= 0x4000
-        assert z.read("resources/controller_full.bin")[:symbols["RTAB"]] == rom[:symbols["RTAB"]]
+        assert z.read("resources/controller_full.bin")[:symbols["GAINS"]] == rom[:symbols["GAINS"]]
 
 
 def test_roms_are_reproducible():

@@ -1,7 +1,7 @@
 ; controller.asm - Dockhorn (1976) depth-and-pitch autopilot as sampled 8080 firmware (docs/controller.md)
 ;
 ; Assembled as [controller_equ.asm (generated from channels.py), controller.asm, fp24.asm,
-; controller_tables.asm (generated: weights, constants, 1/c seeds, gain table)] by firmware_build.py.
+; controller_tables.asm (generated: weights, constants, then the gain table as a blob)] by firmware_build.py.
 ;
 ; Reset: clear RAM, K = 1/(70 h) for h = 0.5 s, then EI / HLT. Each RST 7 (the sampling interrupt) runs one
 ; control pass and returns to EI / HLT. One pass:
@@ -9,7 +9,7 @@
 ;   2. errors z - zord, theta - thetaord as 24-bit integers, cut by the limiter when switch bit 0 is set;
 ;   3. rates: S = sum w_k y_k (24-bit integer, w = 26 -27 -40 -13 54), rate = float(S) * K;
 ;   4. IU = clamp(floor(speed counts / 1000), 1, 18), iw1, iw2 clamped to 1..5, gain row GAINS + 24 n;
-;   5. c clamped to 8..12, r = 1/c by a seed table and one Newton step;
+;   5. c clamped to 8..12, r = 1/c by integer long division, correctly rounded;
 ;   6. per plane: sum G(I,J) Y_I, times r_J, FINTEG (saturating) -> D/A word; flags; status.
 ; The ROM gains G(I,J) = F(I,J) * LSB_I * 2^10 / DAC_LSB fold every channel scale into the table, so the
 ; pass works in counts: D/A counts = (1/c counts) * sum G * Y (Y in A/D counts and counts/s).
@@ -34,7 +34,6 @@ IW2V    EQU     803EH           ; iw2 1..5
 YV      EQU     8040H           ; Y1..Y4 (fp24): depth error, depth rate, pitch error, pitch rate
 RECIP1  EQU     8050H           ; 1/c1 (1/counts)
 RECIP2  EQU     8053H           ; 1/c2
-CFLT    EQU     8056H           ; c as fp24 (counts)
 TMP1    EQU     8059H
 SUM     EQU     8060H
 PROD    EQU     8063H
@@ -42,7 +41,6 @@ GPTR    EQU     8068H           ; gain pointer
 YPTR    EQU     806AH
 HPTR    EQU     806CH
 WPTR    EQU     806EH
-XPTR    EQU     8070H
 RPTR    EQU     8072H
 LCNT    EQU     8074H
 RCNT    EQU     8075H
@@ -551,9 +549,10 @@ CWLO:   XCHG
         MVI     A,IWMIN
         RET
 
-; ---- RECIPC: (BC) <- 1 / clamp(c, CMIN, CMAX) for the c word HL; flag DE if clamped -------------------------
-; seed x0 = RTAB[(c - CMIN) >> RSHIFT] (1/c at the middle of its bucket, relative error < 2^-10), then one
-; Newton step r = x0 (2 - c x0): relative error ~ 1e-6 before rounding.
+; ---- RECIPC: (BC) <- 1 / clamp(c, CMIN, CMAX) for the c word HL, correctly rounded; flag DE if clamped -------
+; For C = c counts in 8193..12288, q = floor(2^30 / C) has 17 bits (bit 16 always set): restoring division,
+; 16 steps after the first. M = (q + 1) >> 1 = round(2^29 / C) is the mantissa of 1/C = M * 2^-29.
+; C = 8192 gives exactly 2^-13.
 RECIPC: PUSH    B
         MOV     A,H
         XRI     80H
@@ -578,41 +577,60 @@ RCFL:   PUSH    H
         XCHG
         CALL    SETF
         POP     H
-RCOK:   PUSH    H               ; HL = c - CMIN, 0..CMAX-CMIN
-        LXI     D,CMIN+8000H
-        DAD     D
-        LXI     B,CFLT
-        CALL    FFLOAT          ; CFLT = c (counts)
-        POP     H
-        MVI     B,RSHIFT
-RC1:    MOV     A,H
+RCOK:   MOV     A,H             ; HL = c - CMIN, 0..CMAX-CMIN
+        ORA     L
+        JZ      RCMIN
+        LXI     D,CMIN
+        DAD     D               ; HL = C
+        MOV     A,L
+        CMA
+        MOV     E,A
+        MOV     A,H
+        CMA
+        MOV     D,A
+        INX     D               ; DE = -C
+        LXI     H,4000H
+        DAD     D               ; R = 2^14 - C: quotient bit 16 is 1
+        LXI     B,1             ; quotient bits 15..0 shift in; the sentinel 1 ends the loop
+RD1:    DAD     H               ; R = 2R (< 2C < 8000H)
+        PUSH    H
+        DAD     D               ; carry: 2R >= C, HL = 2R - C
+        JNC     RD2
+        INX     SP              ; keep 2R - C
+        INX     SP
+        JMP     RD3
+RD2:    POP     H               ; keep 2R (carry clear)
+RD3:    MOV     A,C             ; BC = BC << 1 | carry
+        RAL
+        MOV     C,A
+        MOV     A,B
+        RAL
+        MOV     B,A
+        JNC     RD1             ; until the sentinel falls out
+        INX     B               ; (q + 1) >> 1 with q = 1:BC; BC < FFFFH for C > 8192
+        MOV     A,B
         ORA     A
         RAR
-        MOV     H,A
-        MOV     A,L
+        MOV     B,A
+        MOV     A,C
         RAR
-        MOV     L,A
-        DCR     B
-        JNZ     RC1
-        MOV     D,H
-        MOV     E,L
-        DAD     H
-        DAD     D
-        LXI     D,RTAB
-        DAD     D
-        SHLD    XPTR            ; -> x0
-        XCHG
-        LXI     H,CFLT
-        LXI     B,TMP1
-        CALL    FMUL            ; c x0
-        LXI     H,FTWO
-        LXI     D,TMP1
-        LXI     B,TMP1
-        CALL    FSUB            ; 2 - c x0
-        LHLD    XPTR
-        LXI     D,TMP1
-        POP     B
-        JMP     FMUL            ; x0 (2 - c x0)
+        MOV     C,A
+        MOV     A,B
+        ORI     80H             ; + 8000H: the mantissa
+        POP     H
+        MOV     M,A
+        INX     H
+        MOV     M,C
+        INX     H
+        MVI     M,64-13         ; 1/C = M * 2^-16 * 2^-13
+        RET
+RCMIN:  POP     H               ; 1/8192 = 8000H * 2^-16 * 2^-12
+        MVI     M,80H
+        INX     H
+        MVI     M,0
+        INX     H
+        MVI     M,64-12
+        RET
 
 ; ---- PLANE: HL <- D/A word of r * sum_I G(I,J) Y_I; GPTR at G(1,J) on entry, at G(1,J+1) on return ----------
 PLANE:  LHLD    GPTR
