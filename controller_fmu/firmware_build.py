@@ -54,7 +54,7 @@ def table_for(variant: ch.GainVariant) -> GainTable:
 def rom_gains(table: GainTable) -> np.ndarray:
     """float64 G[iu, iw1, iw2, J, I] (0-based) = F(I,J) * LSB_I / (WEIGHT_LSB * DAC_LSB), before rounding."""
     lsb = np.array(STATE_LSB)
-    scaled = table.ff * lsb[None, None, None, :, None] / (ch.WEIGHT_LSB * ch.DAC_LSB)   # [.., I, J]
+    scaled = table.measured_gains() * lsb[None, None, None, :, None] / (ch.WEIGHT_LSB * ch.DAC_LSB)   # [.., I, J]
     return np.ascontiguousarray(np.swapaxes(scaled, 3, 4))                               # [.., J, I]
 
 

@@ -399,6 +399,21 @@ class GainTable:
     k: np.ndarray | None = field(default=None, compare=False, repr=False)  # Riccati K per entry, not in the file
     timings: dict[str, float] = field(default_factory=dict, compare=False)  # s, not written to the file
 
+    def measured_gains(self) -> np.ndarray:
+        """FF for what the controller measures: y = [depth error, depth RATE dz/dt, pitch error, pitch rate].
+
+        The controller differentiates depth samples, so its second signal is dz/dt, not w. In the thesis
+        model dz/dt = w, so the table is used as it is (the thesis's own simplification, kept visible). In
+        the full model dz/dt = w - u_a theta, so w = dz/dt + u_a theta and, with F acting on x = [z, w,
+        theta, q], delta = S^-1 F^T T^-1 y: the pitch row becomes F(3, .) + u_a F(2, .) (u_a the table
+        speed, ft/s).
+        """
+        if self.variant is Variant.THESIS:
+            return self.ff
+        f = self.ff.copy()
+        f[..., 2, :] += np.asarray(self.schedule.speeds_ftps)[:, None, None, None] * self.ff[..., 1, :]
+        return f
+
     def to_dict(self) -> dict:
         def nan_to_none(a):
             return None if a is None else [[[None if math.isnan(x) else float(x) for x in row2]

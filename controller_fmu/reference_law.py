@@ -137,7 +137,7 @@ def control_law(words: AdcWords, depth_history: Sequence[int], pitch_history: Se
     depth_ft = ch.DEPTH_LSB / FT
     y = (ez * depth_ft, rate(depth_history, sample_period) * depth_ft,
          et * ch.PITCH_LSB, rate(pitch_history, sample_period) * ch.PITCH_LSB)
-    f_ij = table.ff[iu - 1, iw1 - 1, iw2 - 1]
+    f_ij = table.measured_gains()[iu - 1, iw1 - 1, iw2 - 1]
     deltas = []
     for j, (c_counts, channel) in enumerate(((c1, ch.STERN), (c2, ch.BOW))):
         raw = sum(float(f_ij[i, j]) * y[i] for i in range(4)) / (c_counts * ch.WEIGHT_LSB)

@@ -7,8 +7,8 @@ from fmu_common.variables import Causality, Kind, Var
 FT = 0.3048  # m
 DEFAULT_SPEED = 25.34 * FT  # m/s: the thesis's 15 kn demonstration speed, 25.34 ft/s
 DEFAULT_DEPTH = 100.0 * FT  # m: 100 ft keel depth at the start of the thesis-like runs (our choice)
-# s: internal RK4 step. Over a 300 s plane-and-rudder manoeuvre of the hypothetical-sub, 0.1 s differs from
-# 0.01 s by 1.3e-10 (relative); the 5.3 m SDV, whose motions are ~4x faster, wants 0.025 s (docs/plant.md).
+# s: internal RK4 step. Over a 300 s plane-and-rudder manoeuvre, 0.1 s differs from 0.01 s by 1.4e-10
+# (relative) for the hypothetical-sub and 1.5e-8 for the 5.3 m SDV (docs/plant.md).
 DEFAULT_STEP = 0.1
 
 P, I, O = Causality.PARAMETER, Causality.INPUT, Causality.OUTPUT
@@ -58,7 +58,7 @@ PLANT_VARIABLES: tuple[Var, ...] = (
     Var("dead_zone", R, P, -1.0, "actuator dead zone; negative: the vehicle file's value "
         "(hypothetical-sub: 0.5 deg)", "rad", "deg"),
     Var("plane_rate", R, P, -1.0, "stern- and bow-plane rate; negative: the vehicle file's values "
-        "(hypothetical-sub: 5 deg/s)", "rad/s", "deg/s"),
+        "(hypothetical-sub: 10 deg/s)", "rad/s", "deg/s"),
     Var("rudder_rate", R, P, -1.0, "rudder rate; negative: the vehicle file's value", "rad/s", "deg/s"),
     Var("integration_step", R, P, DEFAULT_STEP, "internal fixed RK4 step (each doStep is cut into equal "
         "substeps no longer than this)", "s", minimum=1e-5, maximum=10.0),
