@@ -5,8 +5,9 @@
 
 All figures from one run of this script (best of --repeat for each wall time):
 - real-time factor of the scenario with our master (Gauss-Seidel, the default) and in Jacobi mode;
-- the master's overhead = stepping-loop wall time minus the time inside the FMUs' doStep calls, as a share
-  of the latter (it includes the fmi2Get/fmi2Set calls that move the connected values and record outputs);
+- the master's own overhead = stepping-loop wall time minus the time inside the FMUs' FMI calls (doStep and
+  the fmi2Get/fmi2Set that move the connected values and record every output), as a share of the time inside
+  the FMUs; the get/set time is also shown on its own;
 - the same scenario under libcosim (Jacobi, from our OSP system structure, values read only at the end).
 """
 
@@ -46,7 +47,9 @@ def main() -> int:
     cosim = min(run_libcosim(scenario, args.plant, args.controller, {"plant": ["depth"]}, cmap,
                              read_every_step=False)[2] for _ in range(args.repeat))
     gs = best[Ordering.GAUSS_SEIDEL]
-    inside = sum(gs.fmu_time.values())
+    stepping = sum(gs.fmu_time.values())
+    io = sum(gs.io_time.values())
+    inside = stepping + io
     overhead = gs.loop_time - inside
     print(f"{scenario.name}: {scenario.duration:.0f} s simulated, sample period {scenario.sample_period} s, "
           f"{int(round(scenario.duration / scenario.sample_period))} steps; controller {args.controller.name}")
@@ -56,7 +59,9 @@ def main() -> int:
     print(f"  libcosim (jacobi)    : {cosim:6.3f} s wall  ->  {scenario.duration / cosim:7.0f}x real time")
     print(f"  ours / libcosim wall time (jacobi): {best[Ordering.JACOBI].wall_time / cosim:.2f}")
     print(f"  inside doStep: plant {gs.fmu_time['plant']:.3f} s, controller {gs.fmu_time['controller']:.3f} s")
-    print(f"  master overhead: {overhead:.3f} s = {100 * overhead / inside:.1f} % of the time inside the FMUs "
+    print(f"  inside get/set: plant {gs.io_time['plant']:.3f} s, controller {gs.io_time['controller']:.3f} s "
+          f"({100 * io / stepping:.1f} % of the doStep time)")
+    print(f"  master's own overhead: {overhead:.3f} s = {100 * overhead / inside:.1f} % of the time inside the FMUs "
           f"(target <= 10 %)")
     print(f"  real-time factor target >= 200x (aim 1000x): ratio to target {scenario.duration / gs.wall_time / 200:.2f}")
     return 0

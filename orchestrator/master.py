@@ -56,6 +56,7 @@ class Result:
     wall_time: float = 0.0      # s, the whole run: loading, initialising, stepping
     loop_time: float = 0.0      # s, the stepping loop alone
     fmu_time: dict[str, float] = field(default_factory=dict)  # s inside each FMU's doStep
+    io_time: dict[str, float] = field(default_factory=dict)   # s inside each FMU's get/set in the loop
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
@@ -84,7 +85,8 @@ class _Side:
         self._index = {(v.name): (k, i) for k, vs in self.recorded.items() for i, v in enumerate(vs)}
         self._in: dict[str, tuple] = {}
         self.values: list = []
-        self.busy = 0.0
+        self.busy = 0.0   # s inside doStep
+        self.io = 0.0     # s inside the fmi2Get/fmi2Set calls the loop makes
 
     def connect_inputs(self, links: list[tuple["_Side", str, str]]) -> None:
         """links: (source side, source output name, this FMU's input name)."""
@@ -97,6 +99,7 @@ class _Side:
             self._in[kind] = (vrs, (_CTYPES[kind] * len(items))(), [(src, i) for src, i, _ in items])
 
     def read(self) -> list:
+        start = wallclock.perf_counter()
         f = self.fmu._fmu
         values = []
         for kind, (vrs, buf) in self._out.items():
@@ -105,15 +108,18 @@ class _Side:
             values.extend(buf)
         self.values = values
         self._last = {kind: buf for kind, (_, buf) in self._out.items()}
+        self.io += wallclock.perf_counter() - start
         return values
 
     def write_inputs(self) -> None:
+        start = wallclock.perf_counter()
         f = self.fmu._fmu
         for kind, (vrs, buf, sources) in self._in.items():
             for j, (src, i) in enumerate(sources):
                 buf[j] = src._last[kind][i]
             setter = {"Real": f.fmi2SetReal, "Integer": f.fmi2SetInteger, "Boolean": f.fmi2SetBoolean}[kind]
             self.fmu._call(f"set{kind}", lambda: setter(f.component, vrs, len(vrs), buf))
+        self.io += wallclock.perf_counter() - start
 
     def step(self, t: float, h: float) -> None:
         start = wallclock.perf_counter()
@@ -187,8 +193,9 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
             for v in (v for k in _KINDS for v in side.recorded[k]):
                 units[f"{role}.{v.name}"] = v.unit or ("1" if v.type != "Real" else "")
         fmu_time = {role: side.busy for role, side in sides.items()}
+        io_time = {role: side.io for role, side in sides.items()}
     return Result(times, {c: data[:, i] for i, c in enumerate(columns)}, units, scenario, ordering,
-                  wallclock.perf_counter() - start_wall, loop_time, fmu_time)
+                  wallclock.perf_counter() - start_wall, loop_time, fmu_time, io_time)
 
 
 def _command_schedule(scenario: Scenario, cmap: ConnectionMap, h: float, n_steps: int):
