@@ -56,13 +56,18 @@ def test_derivative_weights_are_the_least_squares_quadratic_slope_at_the_newest_
     x = [Fraction(i) for i in range(5)]
     a = [[xi ** p for p in range(3)] for xi in x]
     ata = [[sum(a[k][i] * a[k][j] for k in range(5)) for j in range(3)] for i in range(3)]
-    # solve (A^T A) c = A^T e_m for each unit vector: the slope at 4 is c1 + 2*4*c2
-    import sympy  # noqa: F401  (only for the exact inverse)
-    inv = sympy.Matrix(ata).inv()
+    # solve (A^T A) c = A^T e_m for each unit vector (Gauss-Jordan in Fractions): slope at 4 = c1 + 8 c2
     weights = []
     for m in range(5):
-        rhs = sympy.Matrix([a[m][i] for i in range(3)])
-        c = inv * rhs
+        aug = [row[:] + [a[m][i]] for i, row in enumerate(ata)]
+        for col in range(3):
+            pivot = aug[col][col]
+            aug[col] = [v / pivot for v in aug[col]]
+            for r in range(3):
+                if r != col:
+                    factor = aug[r][col]
+                    aug[r] = [vr - factor * vc for vr, vc in zip(aug[r], aug[col])]
+        c = [aug[i][3] for i in range(3)]
         weights.append((c[1] + 8 * c[2]) * ch.DERIVATIVE_DIVISOR)
     assert [int(w) for w in weights] == list(ch.DERIVATIVE_WEIGHTS)
     assert all(w == int(w) for w in weights)

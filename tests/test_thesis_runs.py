@@ -117,3 +117,11 @@ ordered_depth_ft = 120.0
     depth = r["plant.depth"] / FT
     assert abs(depth[-1] - 120.0) < 1.0
     assert np.max(depth) < 125.0
+
+
+def test_full_model_gains_settle_faster_than_the_thesis_gains(runs, plant_fmu, controller_8080):
+    full = summarize(run(load_scenario("full-depth-60ft"), plant_fmu, controller_8080))
+    thesis = summarize(runs["thesis-depth-60ft"])
+    assert full.settling_time_s < 0.8 * thesis.settling_time_s     # measured 78 s against 116 s
+    assert full.overshoot_ft < 0.5                                  # measured 0.11 ft
+    assert full.max_abs_stern_deg <= LIMIT and full.max_abs_bow_deg <= LIMIT
