@@ -34,11 +34,13 @@ class Channel:
     def counts(self, value: float) -> int:
         """Nearest count (half away from zero), unsaturated."""
         scaled = value / self.lsb
-        return int(math.copysign(math.floor(abs(scaled) + 0.5), scaled))
+        # int() truncates toward zero, so adding 0.5 away from zero rounds half away from zero
+        return int(scaled + 0.5) if scaled >= 0.0 else -int(0.5 - scaled)
 
     def word(self, value: float) -> int:
         """The A/D word for an SI value: rounded to the nearest LSB, saturated to 0000H..FFFFH."""
-        return min(max(self.counts(value) + ZERO_WORD, 0), 0xFFFF)
+        w = self.counts(value) + ZERO_WORD
+        return 0 if w < 0 else (0xFFFF if w > 0xFFFF else w)
 
     def value(self, word: int) -> float:
         """The SI value a word stands for."""
