@@ -82,26 +82,21 @@ class GuardedSlave(Fmi2Slave):
     # pythonfmu's get_real checks each variable's class and calls a lambda per value; these look the names
     # up once (profiled: 19 -> ~8 us to read the plant's 18 outputs). Unknown or mistyped references
     # still raise TypeError, as pythonfmu's do.
-    def get_real(self, vrs):
-        names = self._names_by_kind["Real"]
+    def _get(self, kind: str, convert, vrs):
+        names = self._names_by_kind[kind]
         try:
-            return [float(getattr(self, names[vr])) for vr in vrs]
+            return [convert(getattr(self, names[vr])) for vr in vrs]
         except KeyError as exc:
-            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Real!") from None
+            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type {kind}!") from None
+
+    def get_real(self, vrs):
+        return self._get("Real", float, vrs)
 
     def get_integer(self, vrs):
-        names = self._names_by_kind["Integer"]
-        try:
-            return [int(getattr(self, names[vr])) for vr in vrs]
-        except KeyError as exc:
-            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Integer!") from None
+        return self._get("Integer", int, vrs)
 
     def get_boolean(self, vrs):
-        names = self._names_by_kind["Boolean"]
-        try:
-            return [bool(getattr(self, names[vr])) for vr in vrs]
-        except KeyError as exc:
-            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Boolean!") from None
+        return self._get("Boolean", bool, vrs)
 
     # ----- helpers -----
     def _refuse(self, name: str, message: str | None) -> None:

@@ -76,34 +76,26 @@ class FmuInstance:
         except KeyError:
             raise FmuCallError(f"{self.name}: no variable named {name!r}") from None
 
-    def set(self, name: str, value: Any) -> None:
+    # FMI type of a variable -> (fmpy method suffix, Python conversion)
+    _TYPES = {"Real": ("Real", float), "Integer": ("Integer", int), "Enumeration": ("Integer", int),
+              "Boolean": ("Boolean", bool), "String": ("String", str)}
+
+    def _variable(self, name: str):
         var = self.variables.get(name)
         if var is None:
             raise FmuCallError(f"{self.name}: no variable named {name!r}")
-        vr = [var.valueReference]
-        kind = var.type
-        if kind == "Real":
-            self._call(f"setReal({name})", lambda: self._fmu.setReal(vr, [float(value)]))
-        elif kind in ("Integer", "Enumeration"):
-            self._call(f"setInteger({name})", lambda: self._fmu.setInteger(vr, [int(value)]))
-        elif kind == "Boolean":
-            self._call(f"setBoolean({name})", lambda: self._fmu.setBoolean(vr, [bool(value)]))
-        else:
-            self._call(f"setString({name})", lambda: self._fmu.setString(vr, [str(value)]))
+        suffix, convert = self._TYPES[var.type]
+        return [var.valueReference], suffix, convert
+
+    def set(self, name: str, value: Any) -> None:
+        vr, suffix, convert = self._variable(name)
+        setter = getattr(self._fmu, f"set{suffix}")
+        self._call(f"set{suffix}({name})", lambda: setter(vr, [convert(value)]))
 
     def get(self, name: str) -> Any:
-        var = self.variables.get(name)
-        if var is None:
-            raise FmuCallError(f"{self.name}: no variable named {name!r}")
-        vr = [var.valueReference]
-        kind = var.type
-        if kind == "Real":
-            return self._call(f"getReal({name})", lambda: self._fmu.getReal(vr))[0]
-        if kind in ("Integer", "Enumeration"):
-            return self._call(f"getInteger({name})", lambda: self._fmu.getInteger(vr))[0]
-        if kind == "Boolean":
-            return self._call(f"getBoolean({name})", lambda: self._fmu.getBoolean(vr))[0]
-        raw = self._call(f"getString({name})", lambda: self._fmu.getString(vr))[0]
+        vr, suffix, _ = self._variable(name)
+        getter = getattr(self._fmu, f"get{suffix}")
+        raw = self._call(f"get{suffix}({name})", lambda: getter(vr))[0]
         return raw.decode("utf-8") if isinstance(raw, bytes) else raw
 
     def get_reals(self, vrs: list[int]) -> list[float]:
