@@ -84,6 +84,10 @@ class _Side:
                          (_CTYPES[k] * len(vs))()) for k, vs in self.recorded.items() if vs}
         self._index = {(v.name): (k, i) for k, vs in self.recorded.items() for i, v in enumerate(vs)}
         self._in: dict[str, tuple] = {}
+        f = instance._fmu
+        self._get = {"Real": f.fmi2GetReal, "Integer": f.fmi2GetInteger, "Boolean": f.fmi2GetBoolean}
+        self._set = {"Real": f.fmi2SetReal, "Integer": f.fmi2SetInteger, "Boolean": f.fmi2SetBoolean}
+        self._last = {kind: buf for kind, (_, buf) in self._out.items()}  # filled in place by read()
         self.values: list = []
         self.busy = 0.0   # s inside doStep
         self.io = 0.0     # s inside the fmi2Get/fmi2Set calls the loop makes
@@ -99,26 +103,27 @@ class _Side:
             self._in[kind] = (vrs, (_CTYPES[kind] * len(items))(), [(src, i) for src, i, _ in items])
 
     def read(self) -> list:
+        """Every recorded output, into the buffers the connected inputs are copied from."""
         start = wallclock.perf_counter()
-        f = self.fmu._fmu
+        component = self.fmu._fmu.component
         values = []
         for kind, (vrs, buf) in self._out.items():
-            getter = {"Real": f.fmi2GetReal, "Integer": f.fmi2GetInteger, "Boolean": f.fmi2GetBoolean}[kind]
-            self.fmu._call(f"get{kind}", lambda: getter(f.component, vrs, len(vrs), buf))
+            getter = self._get[kind]
+            self.fmu._call(f"get{kind}", lambda: getter(component, vrs, len(vrs), buf))
             values.extend(buf)
         self.values = values
-        self._last = {kind: buf for kind, (_, buf) in self._out.items()}
         self.io += wallclock.perf_counter() - start
         return values
 
     def write_inputs(self) -> None:
+        """The connected inputs from the sources' last read."""
         start = wallclock.perf_counter()
-        f = self.fmu._fmu
+        component = self.fmu._fmu.component
         for kind, (vrs, buf, sources) in self._in.items():
             for j, (src, i) in enumerate(sources):
                 buf[j] = src._last[kind][i]
-            setter = {"Real": f.fmi2SetReal, "Integer": f.fmi2SetInteger, "Boolean": f.fmi2SetBoolean}[kind]
-            self.fmu._call(f"set{kind}", lambda: setter(f.component, vrs, len(vrs), buf))
+            setter = self._set[kind]
+            self.fmu._call(f"set{kind}", lambda: setter(component, vrs, len(vrs), buf))
         self.io += wallclock.perf_counter() - start
 
     def step(self, t: float, h: float) -> None:
@@ -159,13 +164,13 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
         for role, f in fmus.items():
             f.initialize(0.0, scenario.duration, parameters[role])
 
-        plant, ctrl = sides["plant"], sides["controller"]
-        for side in (plant, ctrl):
+        plant_side, ctrl_side = sides["plant"], sides["controller"]
+        for side in (plant_side, ctrl_side):
             side.connect_inputs([(sides[frm.role], frm.name, to.name)
                                  for frm, to in connections if to.role == side.role])
         columns = [f"{role}.{n}" for role in ("plant", "controller") for n in sides[role].names]
         data = np.empty((n_steps + 1, len(columns)))
-        data[0] = plant.read() + ctrl.read()
+        data[0] = plant_side.read() + ctrl_side.read()
         times = np.arange(n_steps + 1) * h
         loop_start = wallclock.perf_counter()
         for n in range(n_steps):
@@ -173,20 +178,20 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
             for (role, name), value in deliveries.get(n, {}).items():
                 fmus[role].set(name, value)
             if ordering is Ordering.GAUSS_SEIDEL:
-                ctrl.write_inputs()          # the plant's outputs at t
-                ctrl.step(t, h)
-                ctrl.read()
-                plant.write_inputs()         # the orders computed from the sample at t
-                plant.step(t, h)
-                plant.read()
+                ctrl_side.write_inputs()     # the plant's outputs at t
+                ctrl_side.step(t, h)
+                ctrl_side.read()
+                plant_side.write_inputs()    # the orders computed from the sample at t
+                plant_side.step(t, h)
+                plant_side.read()
             else:
-                ctrl.write_inputs()          # both from the values at t
-                plant.write_inputs()
-                ctrl.step(t, h)
-                plant.step(t, h)
-                ctrl.read()
-                plant.read()
-            data[n + 1] = plant.values + ctrl.values
+                ctrl_side.write_inputs()     # both from the values at t
+                plant_side.write_inputs()
+                ctrl_side.step(t, h)
+                plant_side.step(t, h)
+                ctrl_side.read()
+                plant_side.read()
+            data[n + 1] = plant_side.values + ctrl_side.values
         loop_time = wallclock.perf_counter() - loop_start
         units = {}
         for role, side in sides.items():
