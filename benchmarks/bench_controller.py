@@ -72,7 +72,7 @@ def in_process(image: bytes, rows: np.ndarray, exact: bool) -> float:
                for r in rows]
     start = time.perf_counter()
     for w in samples:
-        cm.save()        # the FMU's roll-back snapshot before each pass
+        cm.snapshot()    # the FMU's roll-back snapshot before each pass
         cm.sample(w)
     return (time.perf_counter() - start) / len(rows)
 

@@ -75,11 +75,11 @@ class Controller8080(GuardedSlave):
             ch.ORDERED_DEPTH.word(self.ordered_depth), ch.ORDERED_PITCH.word(self.ordered_pitch),
             ch.C1.word(self.c1), ch.C2.word(self.c2), _index_word(self.iw1), _index_word(self.iw2),
             bool(self.error_limiter))
-        before = self._cpu.save()
+        before = self._cpu.snapshot()
         try:
             result = self._cpu.sample(words)
         except FirmwareError as exc:
-            self._cpu.restore(before)
+            self._cpu.rollback(before)
             raise ProjectError(f"{exc}; the step is refused and the machine restored") from None
         self.adc_depth, self.adc_pitch, self.adc_speed = words.depth, words.pitch, words.speed
         self.dac_stern, self.dac_bow = result.stern_word, result.bow_word

@@ -97,14 +97,16 @@ class Machine8080:
         self._view = self._core.get_state_view()
         self._memory = self._view[_OFF_MEMORY:]
         self.timing = timing
-        self.input_ports = bytearray(256)
-        self.output_ports = bytearray(256)
+        self._input_ports = bytearray(256)
+        self._output_ports = bytearray(256)
         self._on_output = on_output
         self.total_t_states = 0
         self._pending_t_states = 0  # an interrupt acknowledge, charged to the next run
         self._auto_codes = {HLT} | (set(EMULATOR_EXTRA_T_STATE) if timing is Timing.DATASHEET else set())
-        self._core.set_input_callback(self._read_port)
-        self._core.set_output_callback(self._write_port)
+        # The i8080 core passes 8-bit port numbers, so the latches' own (C) item methods serve as the port
+        # callbacks: no Python frame per IN / OUT. A user's on_output hook needs the Python writer.
+        self._core.set_input_callback(self._input_ports.__getitem__)
+        self._core.set_output_callback(self._output_ports.__setitem__ if on_output is None else self._write_port)
         self._core.sp = STACK_TOP
         if image:
             self.load(image, origin)
@@ -161,8 +163,26 @@ class Machine8080:
         return bool(self._view[_OFF_HALTED])
 
     # --- ports --------------------------------------------------------------------------------------------
+    @property
+    def input_ports(self) -> bytearray:
+        """The 256 input latches (writable in place; assigning copies into them, the core reads these)."""
+        return self._input_ports
+
+    @input_ports.setter
+    def input_ports(self, value: bytes) -> None:
+        self._input_ports[:] = _port_bytes(value)
+
+    @property
+    def output_ports(self) -> bytearray:
+        """The 256 output latches (what the program last wrote to each port)."""
+        return self._output_ports
+
+    @output_ports.setter
+    def output_ports(self, value: bytes) -> None:
+        self._output_ports[:] = _port_bytes(value)
+
     def _read_port(self, port: int) -> int:
-        return self.input_ports[port & 0xFF]
+        return self._input_ports[port & 0xFF]
 
     def _write_port(self, port: int, value: int) -> None:
         self.output_ports[port & 0xFF] = value
@@ -237,7 +257,7 @@ class Machine8080:
                         break
                     if correct and opcode in EMULATOR_EXTRA_T_STATE:
                         quirks += 1
-                elif self.halted:
+                elif self._view[_OFF_HALTED]:
                     raise UnexpectedHalt(f"CPU halted at an unmarked HLT before {core.pc:#06x}")
         finally:
             if temporary_mark:
@@ -267,6 +287,22 @@ class Machine8080:
         return b"".join((_STATE_MAGIC, bytes(self._view), bytes(self.input_ports), bytes(self.output_ports),
                          struct.pack("<QQ", self.total_t_states, self._pending_t_states)))
 
+    def snapshot(self) -> tuple:
+        """A cheap in-process roll-back point (the same content as save_state, not serialised): for
+        rollback() only, e.g. around one control pass."""
+        return (bytes(self._view), bytes(self._input_ports), bytes(self._output_ports), self.total_t_states,
+                self._pending_t_states)
+
+    def rollback(self, snap: tuple) -> None:
+        """Put the machine back exactly as it was at snapshot(): registers, memory, marks, ports, counters."""
+        view, inputs, outputs, total, pending = snap
+        self._view[:] = view
+        self._input_ports[:] = inputs
+        self._output_ports[:] = outputs
+        self.total_t_states, self._pending_t_states = total, pending
+        self._core.unmark_addrs(0, MEMORY_SIZE, _BREAKPOINT_MARK)
+        self._mark(0, view)
+
     def restore_state(self, state: bytes) -> None:
         size = len(self._view)
         expected = len(_STATE_MAGIC) + size + 512 + 16
@@ -282,6 +318,13 @@ class Machine8080:
         # Marks are derived from memory content, so rebuild them for the restored memory.
         self._core.unmark_addrs(0, MEMORY_SIZE, _BREAKPOINT_MARK)
         self._mark(0, bytes(self._memory))
+
+
+def _port_bytes(value: bytes) -> bytes:
+    data = bytes(value)
+    if len(data) != 256:
+        raise ValueError(f"port latches are 256 bytes, not {len(data)}")
+    return data
 
 
 _REGISTERS = frozenset(("a", "b", "c", "d", "e", "h", "l", "f", "af", "bc", "de", "hl", "pc", "sp"))

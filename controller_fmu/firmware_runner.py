@@ -7,6 +7,7 @@ and runs the pass to its HLT within channels.PASS_BUDGET T-states.
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 
 from controller_fmu import channels as ch
@@ -40,6 +41,10 @@ class PassResult:
 
 
 _WORD_PORTS = tuple((ch_.name, ch_.port) for ch_ in ch.INPUTS)
+_WORD_NAMES = tuple(name for name, _ in _WORD_PORTS)
+# The A/D words sit at consecutive even ports from 00H in AdcWords field order: one pack_into presents them.
+_CONTIGUOUS = tuple(port for _, port in _WORD_PORTS) == tuple(range(0, 2 * len(_WORD_PORTS), 2))
+_PACK_WORDS = struct.Struct(f"<{len(_WORD_PORTS)}H")
 
 
 class ControllerMachine:
@@ -61,8 +66,11 @@ class ControllerMachine:
 
     def present(self, words: AdcWords) -> None:
         m = self.machine
-        for name, port in _WORD_PORTS:
-            m.set_input_word(port, getattr(words, name))
+        if _CONTIGUOUS:
+            _PACK_WORDS.pack_into(m.input_ports, 0, *[getattr(words, name) for name in _WORD_NAMES])
+        else:
+            for name, port in _WORD_PORTS:
+                m.set_input_word(port, getattr(words, name))
         m.input_ports[ch.SWITCH_PORT] = ch.SWITCH_LIMITER if words.limiter else 0
 
     def sample(self, words: AdcWords, budget: int = ch.PASS_BUDGET) -> PassResult:
@@ -87,6 +95,13 @@ class ControllerMachine:
 
     def restore(self, state: bytes) -> None:
         self.machine.restore_state(state)
+
+    def snapshot(self) -> tuple:
+        """A roll-back point for rollback() (cheaper than save(); not a serialised state)."""
+        return self.machine.snapshot()
+
+    def rollback(self, snap: tuple) -> None:
+        self.machine.rollback(snap)
 
 
 _ALL_FLAGS = sum(f.value for f in ClampFlag)

@@ -164,3 +164,44 @@ def test_state_round_trip_is_exact() -> None:
 def test_timing_must_be_an_enum() -> None:
     with pytest.raises(TypeError, match="Timing"):
         Machine8080(timing="datasheet")
+
+
+def test_ports_without_an_output_hook_latch_in_and_out() -> None:
+    # The default port callbacks are the latches' own item methods: the same IN / OUT semantics.
+    prog = bytes([0xDB, 0x02, 0x6F, 0xDB, 0x03, 0x67, 0x23, 0x7D, 0xD3, 0x20, 0x7C, 0xD3, 0xFF, HLT])
+    m = Machine8080(prog)
+    m.set_input_word(2, 0x12FF)
+    m.run(1000)
+    assert m.output_ports[0x20] == 0x00 and m.output_ports[0xFF] == 0x13
+    again = Machine8080(prog)
+    latches = again.input_ports
+    again.input_ports = bytes(range(256))        # assigning copies into the latches the core reads
+    assert again.input_ports is latches and again.input_ports[0x77] == 0x77
+    again.run(1000)
+    assert again.output_ports[0x20] == 0x03 and again.output_ports[0xFF] == 0x03
+    with pytest.raises(ValueError, match="256 bytes"):
+        again.output_ports = bytes(10)
+
+
+def test_snapshot_rollback_is_exact_even_after_a_runaway_rewrote_memory() -> None:
+    # loop: MVI A,76H ; STAX B (HLT bytes written into RAM) ; INX B ; OUT 20H ; JMP loop
+    prog = bytes([0x3E, HLT, 0x02, 0x03, 0xD3, 0x20, 0xC3, 0x00, 0x00])
+    m = Machine8080(prog)
+    m.bc = 0x8000
+    m.set_input_word(4, 0xBEEF)
+    with pytest.raises(CycleBudgetExceeded):
+        m.run(50)
+    before_state = m.save_state()
+    snap = m.snapshot()
+    with pytest.raises(CycleBudgetExceeded):
+        m.run(100_000)                           # writes HLTs over 8000H.. (they would be marked)
+    assert m.save_state() != before_state
+    m.rollback(snap)
+    assert m.save_state() == before_state
+    twin = Machine8080()
+    twin.restore_state(before_state)
+    with pytest.raises(CycleBudgetExceeded):
+        m.run(7_001)
+    with pytest.raises(CycleBudgetExceeded):
+        twin.run(7_001)
+    assert m.save_state() == twin.save_state()   # marks rebuilt identically: the same replay
