@@ -46,6 +46,8 @@ LCNT    EQU     8074H
 RCNT    EQU     8075H
 DACS    EQU     8076H           ; stern D/A word
 DACB    EQU     8078H           ; bow D/A word
+UV      EQU     807AH           ; RATE: the 5 history samples as unsigned words (y + 8000H)
+PACC    EQU     8084H           ; RATE: P (24-bit)
 RAMTOP  EQU     8100H           ; end of the cleared area
 
 START:  LXI     SP,0FF00H
@@ -441,6 +443,7 @@ FLZ:    XRA     A
         RET
 
 ; ---- IMAC: ACC <- ACC + DE * A (DE signed 16-bit, A signed 8-bit, -127..127) --------------------------------
+; A general multiply-accumulate for other weight sets; the pass's RATE uses its hard-coded weights instead.
 IMAC:   MOV     B,A
         MOV     A,D
         RAL
@@ -495,31 +498,151 @@ IM3:    XCHG
         JNZ     IM2
         RET
 
-; ---- RATE: (BC) <- K * sum(w_k y_k) over the history at HL (counts/s) --------------------------------------
-RATE:   SHLD    HPTR
-        PUSH    B
-        LXI     H,0
-        SHLD    ACC
-        XRA     A
-        STA     ACC+2
-        LXI     H,DWTS
-        SHLD    WPTR
-        MVI     A,NHIST
-        STA     RCNT
-RT1:    LHLD    HPTR
-        MOV     E,M
+; ---- RATE: (BC) <- K * S, S = 26 u0 - 27 u1 - 40 u2 - 13 u3 + 54 u4 over the history at HL (counts/s) ------
+; u_k = y_k + 8000H (unsigned: the weights sum to 0, so S is the same as on the signed counts y_k). The
+; weights are hard-coded (firmware_build checks channels.DERIVATIVE_WEIGHTS against them): S = P - N with
+; P = 26 u0 + 54 u4 and N = 27 u1 + 40 u2 + 13 u3, each by Horner's rule over the weights' bits in the
+; 24-bit register accumulator C:HL (P, N < 80 * 2^16 < 2^23, so S fits 24-bit two's complement exactly).
+RATE:   PUSH    B
+        LXI     D,UV            ; u_k = y_k xor 8000H into UV
+        MVI     B,NHIST
+RTC:    MOV     A,M
+        STAX    D
         INX     H
-        MOV     D,M
-        INX     H
-        SHLD    HPTR
-        LHLD    WPTR
+        INX     D
         MOV     A,M
+        XRI     80H
+        STAX    D
         INX     H
-        SHLD    WPTR
-        CALL    IMAC
-        LXI     H,RCNT
-        DCR     M
-        JNZ     RT1
+        INX     D
+        DCR     B
+        JNZ     RTC
+        MVI     C,0             ; P: bits 5..0 of 54 | 26 = u4 | u0+u4 | u0 | u4 | u0+u4 | -
+        LHLD    UV+8
+        DAD     H               ; C:HL <<= 1
+        MOV     A,C
+        RAL
+        MOV     C,A
+        XCHG
+        LHLD    UV+0
+        DAD     D
+        JNC     $+4
+        INR     C
+        XCHG
+        LHLD    UV+8
+        DAD     D
+        JNC     $+4
+        INR     C
+        DAD     H               ; C:HL <<= 1
+        MOV     A,C
+        RAL
+        MOV     C,A
+        XCHG
+        LHLD    UV+0
+        DAD     D
+        JNC     $+4
+        INR     C
+        DAD     H               ; C:HL <<= 1
+        MOV     A,C
+        RAL
+        MOV     C,A
+        XCHG
+        LHLD    UV+8
+        DAD     D
+        JNC     $+4
+        INR     C
+        DAD     H               ; C:HL <<= 1
+        MOV     A,C
+        RAL
+        MOV     C,A
+        XCHG
+        LHLD    UV+0
+        DAD     D
+        JNC     $+4
+        INR     C
+        XCHG
+        LHLD    UV+8
+        DAD     D
+        JNC     $+4
+        INR     C
+        DAD     H               ; C:HL <<= 1
+        MOV     A,C
+        RAL
+        MOV     C,A
+        SHLD    PACC
+        MOV     A,C
+        STA     PACC+2
+        MVI     C,0             ; N: bits 5..0 of 40 | 27 | 13 = u2 | u1 | u1+u2+u3 | u3 | u1 | u1+u3
+        LHLD    UV+4
+        DAD     H               ; C:HL <<= 1
+        MOV     A,C
+        RAL
+        MOV     C,A
+        XCHG
+        LHLD    UV+2
+        DAD     D
+        JNC     $+4
+        INR     C
+        DAD     H               ; C:HL <<= 1
+        MOV     A,C
+        RAL
+        MOV     C,A
+        XCHG
+        LHLD    UV+2
+        DAD     D
+        JNC     $+4
+        INR     C
+        XCHG
+        LHLD    UV+4
+        DAD     D
+        JNC     $+4
+        INR     C
+        XCHG
+        LHLD    UV+6
+        DAD     D
+        JNC     $+4
+        INR     C
+        DAD     H               ; C:HL <<= 1
+        MOV     A,C
+        RAL
+        MOV     C,A
+        XCHG
+        LHLD    UV+6
+        DAD     D
+        JNC     $+4
+        INR     C
+        DAD     H               ; C:HL <<= 1
+        MOV     A,C
+        RAL
+        MOV     C,A
+        XCHG
+        LHLD    UV+2
+        DAD     D
+        JNC     $+4
+        INR     C
+        DAD     H               ; C:HL <<= 1
+        MOV     A,C
+        RAL
+        MOV     C,A
+        XCHG
+        LHLD    UV+2
+        DAD     D
+        JNC     $+4
+        INR     C
+        XCHG
+        LHLD    UV+6
+        DAD     D
+        JNC     $+4
+        INR     C
+        LDA     PACC            ; ACC = P - N
+        SUB     L
+        STA     ACC
+        LDA     PACC+1
+        SBB     H
+        STA     ACC+1
+        LDA     PACC+2
+        SBB     C
+        STA     ACC+2
         POP     B
         PUSH    B
         CALL    FLT24
