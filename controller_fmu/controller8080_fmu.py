@@ -20,7 +20,6 @@ from pythonfmu.default_experiment import DefaultExperiment
 from controller_fmu import channels as ch
 from controller_fmu.cpu import Timing
 from controller_fmu.firmware_runner import ControllerMachine, FirmwareError
-from controller_fmu.reference_law import AdcWords
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from fmu_common.errors import InputError, ProjectError
 
@@ -70,18 +69,15 @@ class Controller8080(GuardedSlave):
             raise ProjectError(f"communication step {step_size!r} s differs from sample_period "
                                f"{self.sample_period!r} s; the firmware samples once per step and its rate "
                                f"weights assume h = sample_period (set sample_period, or step by it)")
-        words = AdcWords(
-            ch.DEPTH.word(self.depth), ch.PITCH.word(self.pitch), ch.SPEED.word(self.speed),
-            ch.ORDERED_DEPTH.word(self.ordered_depth), ch.ORDERED_PITCH.word(self.ordered_pitch),
-            ch.C1.word(self.c1), ch.C2.word(self.c2), _index_word(self.iw1), _index_word(self.iw2),
-            bool(self.error_limiter))
+        words = adc_words(self.depth, self.pitch, self.speed, self.ordered_depth, self.ordered_pitch,
+                          self.c1, self.c2, self.iw1, self.iw2)
         before = self._cpu.snapshot()
         try:
-            result = self._cpu.sample(words)
+            result = self._cpu.sample_words(words, bool(self.error_limiter))
         except FirmwareError as exc:
             self._cpu.rollback(before)
             raise ProjectError(f"{exc}; the step is refused and the machine restored") from None
-        self.adc_depth, self.adc_pitch, self.adc_speed = words.depth, words.pitch, words.speed
+        self.adc_depth, self.adc_pitch, self.adc_speed = words[0], words[1], words[2]
         self.dac_stern, self.dac_bow = result.stern_word, result.bow_word
         self.stern_plane_order, self.bow_plane_order = result.stern, result.bow
         self.clamp_flags = int(result.flags)
@@ -106,6 +102,25 @@ class Controller8080(GuardedSlave):
             setattr(self, name, value)
         if machine is not None and self._cpu is not None:
             self._cpu.restore(base64.b64decode(machine))
+
+
+_LSBS = (ch.DEPTH.lsb, ch.PITCH.lsb, ch.SPEED.lsb, ch.ORDERED_DEPTH.lsb, ch.ORDERED_PITCH.lsb, ch.C1.lsb,
+         ch.C2.lsb)
+
+
+def adc_words(depth: float, pitch: float, speed: float, ordered_depth: float, ordered_pitch: float, c1: float,
+              c2: float, iw1: int, iw2: int) -> list[int]:
+    """The nine A/D words in AdcWords order: Channel.word's quantisation (nearest count, half away from
+    zero, saturated) inlined over the seven analogue inputs (tests check it against Channel.word), then
+    the two selectors."""
+    words = []
+    for value, lsb in zip((depth, pitch, speed, ordered_depth, ordered_pitch, c1, c2), _LSBS):
+        scaled = value / lsb
+        w = (int(scaled + 0.5) if scaled >= 0.0 else -int(0.5 - scaled)) + ch.ZERO_WORD
+        words.append(0 if w < 0 else (0xFFFF if w > 0xFFFF else w))
+    words.append(_index_word(iw1))
+    words.append(_index_word(iw2))
+    return words
 
 
 def _index_word(value: int) -> int:

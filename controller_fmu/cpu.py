@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Callable
-from dataclasses import dataclass
+from typing import NamedTuple
 from enum import Enum
 
 import numpy as np
@@ -75,8 +75,7 @@ class StopReason(Enum):
     STOP_ADDRESS = "stop"    # PC reached a requested stop address (not executed)
 
 
-@dataclass(frozen=True)
-class RunResult:
+class RunResult(NamedTuple):   # a NamedTuple: built once per run, several times cheaper than a dataclass
     reason: StopReason
     t_states: int
     pc: int
@@ -100,8 +99,9 @@ class Machine8080:
         self._input_ports = bytearray(256)
         self._output_ports = bytearray(256)
         self._on_output = on_output
-        self.total_t_states = 0
-        self._pending_t_states = 0  # an interrupt acknowledge, charged to the next run
+        # [total T-states, pending T-states (an interrupt acknowledge, charged to the next run)]: a list, so
+        # the hot path updates them without going through __setattr__
+        self._counts = [0, 0]
         self._auto_codes = {HLT} | (set(EMULATOR_EXTRA_T_STATE) if timing is Timing.DATASHEET else set())
         # The i8080 core passes 8-bit port numbers, so the latches' own (C) item methods serve as the port
         # callbacks: no Python frame per IN / OUT. A user's on_output hook needs the Python writer.
@@ -149,6 +149,22 @@ class Machine8080:
             setattr(self._core, name, value)
         else:
             object.__setattr__(self, name, value)
+
+    @property
+    def total_t_states(self) -> int:
+        return self._counts[0]
+
+    @total_t_states.setter
+    def total_t_states(self, value: int) -> None:
+        self._counts[0] = value
+
+    @property
+    def _pending_t_states(self) -> int:
+        return self._counts[1]
+
+    @_pending_t_states.setter
+    def _pending_t_states(self, value: int) -> None:
+        self._counts[1] = value
 
     @property
     def interrupts_enabled(self) -> bool:
@@ -220,14 +236,14 @@ class Machine8080:
         core.pc = 8 * n
         self._view[_OFF_IFF] = 0
         self._view[_OFF_HALTED] = 0
-        self._pending_t_states += RST_T_STATES
+        self._counts[1] += RST_T_STATES
         return True
 
     def run(self, budget: int, stop_at: int | None = None) -> RunResult:
         """Run until a HLT executes or PC reaches `stop_at`; raise CycleBudgetExceeded after `budget` T-states."""
         if not 1 <= budget <= _MAX_BUDGET:
             raise ValueError(f"budget {budget} is not in 1..{_MAX_BUDGET}")
-        if self.halted:
+        if self._view[_OFF_HALTED]:
             raise CpuError(f"CPU is halted at {self._core.pc:#06x}; deliver an interrupt() first")
         core = self._core
         temporary_mark = stop_at is not None and self._memory[stop_at] not in self._auto_codes
@@ -262,9 +278,10 @@ class Machine8080:
         finally:
             if temporary_mark:
                 core.clear_breakpoint(stop_at)
-        t_states = budget - core.ticks_to_stop - quirks + self._pending_t_states
-        self._pending_t_states = 0
-        self.total_t_states += t_states
+        counts = self._counts
+        t_states = budget - core.ticks_to_stop - quirks + counts[1]
+        counts[1] = 0
+        counts[0] += t_states
         return RunResult(reason, t_states, core.pc)
 
     def call(self, address: int, budget: int) -> RunResult:

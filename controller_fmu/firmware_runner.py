@@ -8,7 +8,8 @@ and runs the pass to its HLT within channels.PASS_BUDGET T-states.
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass
+from collections.abc import Sequence
+from typing import NamedTuple
 
 from controller_fmu import channels as ch
 from controller_fmu import fp24
@@ -22,8 +23,7 @@ class FirmwareError(ProjectError):
     """The ROM did not behave as the controller interface requires (no HLT, refused interrupt...)."""
 
 
-@dataclass(frozen=True)
-class PassResult:
+class PassResult(NamedTuple):   # a NamedTuple: one per pass, several times cheaper than a dataclass
     stern_word: int
     bow_word: int
     flags: ClampFlag
@@ -65,18 +65,30 @@ class ControllerMachine:
         self.machine.write(ch.RAM_RATE_SCALE, fp24.from_float(ch.rate_scale(sample_period)))
 
     def present(self, words: AdcWords) -> None:
+        self.present_words([getattr(words, name) for name in _WORD_NAMES], words.limiter)
+
+    def present_words(self, words: Sequence[int], limiter: bool) -> None:
+        """Present the nine A/D words (AdcWords field order, each 0..FFFFH) and the limiter switch."""
         m = self.machine
+        ports = m.input_ports
         if _CONTIGUOUS:
-            _PACK_WORDS.pack_into(m.input_ports, 0, *[getattr(words, name) for name in _WORD_NAMES])
+            try:
+                _PACK_WORDS.pack_into(ports, 0, *words)
+            except struct.error:
+                raise ValueError(f"A/D words {list(words)} are not nine words in 0..0xFFFF") from None
         else:
-            for name, port in _WORD_PORTS:
-                m.set_input_word(port, getattr(words, name))
-        m.input_ports[ch.SWITCH_PORT] = ch.SWITCH_LIMITER if words.limiter else 0
+            for (_, port), word in zip(_WORD_PORTS, words, strict=True):
+                m.set_input_word(port, word)
+        ports[ch.SWITCH_PORT] = ch.SWITCH_LIMITER if limiter else 0
 
     def sample(self, words: AdcWords, budget: int = ch.PASS_BUDGET) -> PassResult:
         """One control pass on `words`. Raises FirmwareError (machine state then undefined: restore it)."""
+        return self.sample_words([getattr(words, name) for name in _WORD_NAMES], words.limiter, budget)
+
+    def sample_words(self, words: Sequence[int], limiter: bool, budget: int = ch.PASS_BUDGET) -> PassResult:
+        """sample() on the nine A/D words as integers (AdcWords field order) and the limiter switch."""
         m = self.machine
-        self.present(words)
+        self.present_words(words, limiter)
         if not m.interrupt(SAMPLING_RST):
             raise FirmwareError(f"the ROM did not accept the sampling interrupt (PC={m.pc:#06x}, "
                                 "interrupts disabled)")
@@ -86,9 +98,13 @@ class ControllerMachine:
             raise FirmwareError(f"control pass failed: {exc}") from None
         if result.reason is not StopReason.HALT:
             raise FirmwareError(f"control pass stopped at {result.pc:#06x} without HLT")
-        return PassResult(m.output_word(ch.STERN.port), m.output_word(ch.BOW.port),
-                          ClampFlag(m.output_word(ch.FLAGS_PORT) & _ALL_FLAGS), m.output_ports[ch.IU_PORT],
-                          m.output_ports[ch.STATUS_PORT], result.t_states)
+        out = m.output_ports
+        flags = (out[_FLAGS_LO] | out[_FLAGS_LO + 1] << 8) & _ALL_FLAGS
+        flag = _FLAG_CACHE.get(flags)
+        if flag is None:
+            flag = _FLAG_CACHE.setdefault(flags, ClampFlag(flags))
+        return PassResult(out[_STERN_LO] | out[_STERN_LO + 1] << 8, out[_BOW_LO] | out[_BOW_LO + 1] << 8, flag,
+                          out[ch.IU_PORT], out[ch.STATUS_PORT], result.t_states)
 
     def save(self) -> bytes:
         return self.machine.save_state()
@@ -105,3 +121,5 @@ class ControllerMachine:
 
 
 _ALL_FLAGS = sum(f.value for f in ClampFlag)
+_STERN_LO, _BOW_LO, _FLAGS_LO = ch.STERN.port, ch.BOW.port, ch.FLAGS_PORT
+_FLAG_CACHE: dict[int, ClampFlag] = {}

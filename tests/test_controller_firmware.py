@@ -220,3 +220,33 @@ def test_pass_timing_fits_well_inside_the_sample_period(roms):
     assert costs.max() < 48_000
     assert np.all(np.array(emu_costs) >= costs)  # the z80 counts only add T-states
     assert shortest < H
+
+
+def test_fmu_quantisation_is_channel_word():
+    """The FMU's inlined quantisation (controller8080_fmu.adc_words) gives Channel.word bit for bit."""
+    from controller_fmu.controller8080_fmu import adc_words
+    channels = (ch.DEPTH, ch.PITCH, ch.SPEED, ch.ORDERED_DEPTH, ch.ORDERED_PITCH, ch.C1, ch.C2)
+    rng = np.random.default_rng(11)
+    cases = []
+    for channel in channels:
+        half = [(k + 0.5) * channel.lsb for k in (-3, -1, 0, 1, 2, 32766, 32767, -32768, -32769)]
+        edges = [0.0, -0.0, 1e300, -1e300, 40000 * channel.lsb, -40000 * channel.lsb, *half]
+        cases.append(edges + list(rng.normal(0.0, 20000.0, 300) * channel.lsb))
+    for values in zip(*cases):
+        iw1, iw2 = int(rng.integers(-40000, 40000)), int(rng.integers(-3, 9))
+        got = adc_words(*values, iw1, iw2)
+        expected = [c.word(v) for c, v in zip(channels, values)]
+        expected += [min(max(iw + ch.ZERO_WORD, 0), 0xFFFF) for iw in (iw1, iw2)]
+        assert got == expected, values
+
+
+def test_sample_words_is_sample_on_the_same_words(roms):
+    a, b = fresh(roms), fresh(roms)
+    for w, dw, pw in random_operating_points(np.random.default_rng(8), 50):
+        plain = [w.depth, w.pitch, w.speed, w.ordered_depth, w.ordered_pitch, w.c1, w.c2, w.iw1, w.iw2]
+        got, ref = a.sample_words(plain, w.limiter), b.sample(w)
+        assert got == ref and isinstance(got.flags, ClampFlag)
+        assert got.stern == ch.STERN.value(got.stern_word) and got.bow == ch.BOW.value(got.bow_word)
+        assert a.save() == b.save()
+    with pytest.raises(ValueError, match="nine words"):
+        a.present_words([0x10000] + [0x8000] * 8, True)
