@@ -38,12 +38,7 @@ TMP1    EQU     8059H
 SUM     EQU     8060H
 PROD    EQU     8063H
 GPTR    EQU     8068H           ; gain pointer
-YPTR    EQU     806AH
-HPTR    EQU     806CH
-WPTR    EQU     806EH
 RPTR    EQU     8072H
-LCNT    EQU     8074H
-RCNT    EQU     8075H
 DACS    EQU     8076H           ; stern D/A word
 DACB    EQU     8078H           ; bow D/A word
 UV      EQU     807AH           ; RATE: the 5 history samples as unsigned words (y + 8000H)
@@ -136,13 +131,45 @@ PASS:   LXI     H,0
         MVI     C,0
         ORA     A
         JM      IU2             ; negative speed: IU = 0 before clamping
-        LXI     D,-UPERIU
-IU1:    DAD     D               ; carry: HL was >= 1000
+        ; C = floor(HL / 1000) (0..32) by restoring binary steps; anything above 18 clamps the same
+        LXI     D,-(16*UPERIU)
+        DAD     D               ; carry: HL >= 16 * 1000
+        JC      IUS16
+        LXI     D,16*UPERIU
+        DAD     D               ; restore
+        JMP     IUN8
+IUS16:  MVI     C,16
+IUN8:   LXI     D,-(8*UPERIU)
+        DAD     D               ; carry: HL >= 8 * 1000
+        JC      IUS8
+        LXI     D,8*UPERIU
+        DAD     D               ; restore
+        JMP     IUN4
+IUS8:  MOV     A,C
+        ADI     8
+        MOV     C,A
+IUN4:   LXI     D,-(4*UPERIU)
+        DAD     D               ; carry: HL >= 4 * 1000
+        JC      IUS4
+        LXI     D,4*UPERIU
+        DAD     D               ; restore
+        JMP     IUN2
+IUS4:  MOV     A,C
+        ADI     4
+        MOV     C,A
+IUN2:   LXI     D,-(2*UPERIU)
+        DAD     D               ; carry: HL >= 2 * 1000
+        JC      IUS2
+        LXI     D,2*UPERIU
+        DAD     D               ; restore
+        JMP     IUN1
+IUS2:  MOV     A,C
+        ADI     2
+        MOV     C,A
+IUN1:   LXI     D,-UPERIU
+        DAD     D               ; carry: HL >= 1000
         JNC     IU2
         INR     C
-        MOV     A,C
-        CPI     IUMAX+1
-        JC      IU1             ; counting stops at 19: anything above clamps the same
 IU2:    MOV     A,C
         ORA     A
         JNZ     IU3
@@ -266,13 +293,38 @@ PUSHH:  LDA     NSAMP
         MOV     L,E
         INX     H
         INX     H               ; HL = base + 2 -> DE = base
-        MVI     B,8
-PSH1:   MOV     A,M
+        MOV     A,M             ; (unrolled: 8 bytes down by one word)
         STAX    D
         INX     H
         INX     D
-        DCR     B
-        JNZ     PSH1
+        MOV     A,M
+        STAX    D
+        INX     H
+        INX     D
+        MOV     A,M
+        STAX    D
+        INX     H
+        INX     D
+        MOV     A,M
+        STAX    D
+        INX     H
+        INX     D
+        MOV     A,M
+        STAX    D
+        INX     H
+        INX     D
+        MOV     A,M
+        STAX    D
+        INX     H
+        INX     D
+        MOV     A,M
+        STAX    D
+        INX     H
+        INX     D
+        MOV     A,M
+        STAX    D
+        INX     H
+        INX     D
         POP     H
         XCHG                    ; HL = base + 8, DE = sample
         MOV     M,E
@@ -705,6 +757,8 @@ RCOK:   MOV     A,H             ; HL = c - CMIN, 0..CMAX-CMIN
         JZ      RCMIN
         LXI     D,CMIN
         DAD     D               ; HL = C
+        MOV     B,H
+        MOV     C,L             ; BC = C
         MOV     A,L
         CMA
         MOV     E,A
@@ -714,22 +768,26 @@ RCOK:   MOV     A,H             ; HL = c - CMIN, 0..CMAX-CMIN
         INX     D               ; DE = -C
         LXI     H,4000H
         DAD     D               ; R = 2^14 - C: quotient bit 16 is 1
-        LXI     B,1             ; quotient bits 15..0 shift in; the sentinel 1 ends the loop
+        MVI     A,1             ; quotient bits 15..8 shift into A; the sentinel 1 ends the loop
 RD1:    DAD     H               ; R = 2R (< 2C < 8000H)
-        PUSH    H
-        DAD     D               ; carry: 2R >= C, HL = 2R - C
-        JNC     RD2
-        INX     SP              ; keep 2R - C
-        INX     SP
-        JMP     RD3
-RD2:    POP     H               ; keep 2R (carry clear)
-RD3:    MOV     A,C             ; BC = BC << 1 | carry
-        RAL
-        MOV     C,A
-        MOV     A,B
-        RAL
-        MOV     B,A
+        DAD     D               ; carry: 2R >= C (the bit), HL = 2R - C
+        JC      RD2
+        DAD     B               ; 2R < C: back to 2R (that carry is not the bit: clear it)
+        ORA     A
+RD2:    RAL
         JNC     RD1             ; until the sentinel falls out
+        PUSH    PSW
+        MVI     A,1             ; bits 7..0
+RD3:    DAD     H
+        DAD     D
+        JC      RD4
+        DAD     B
+        ORA     A
+RD4:    RAL
+        JNC     RD3
+        MOV     C,A
+        POP     PSW
+        MOV     B,A             ; BC = quotient bits 15..0
         INX     B               ; (q + 1) >> 1 with q = 1:BC; BC < FFFFH for C > 8192
         MOV     A,B
         ORA     A
@@ -759,29 +817,14 @@ RCMIN:  POP     H               ; 1/8192 = 8000H * 2^-16 * 2^-12
 PLANE:  LHLD    GPTR
         XCHG
         LXI     H,YV
-        SHLD    YPTR
         LXI     B,SUM
         CALL    FMUL            ; SUM = Y1 G1
-        MVI     A,3
-        STA     LCNT
-PL1:    LHLD    GPTR
-        LXI     D,3
-        DAD     D
-        SHLD    GPTR
-        XCHG
-        LHLD    YPTR
-        LXI     B,3
-        DAD     B
-        SHLD    YPTR
-        LXI     B,PROD
-        CALL    FMUL
-        LXI     H,SUM
-        LXI     D,PROD
-        LXI     B,SUM
-        CALL    FADD
-        LXI     H,LCNT
-        DCR     M
-        JNZ     PL1
+        LXI     H,YV+3
+        CALL    PTERM           ; SUM += Y2 G2
+        LXI     H,YV+6
+        CALL    PTERM
+        LXI     H,YV+9
+        CALL    PTERM
         LHLD    GPTR
         LXI     D,3
         DAD     D
@@ -793,6 +836,21 @@ PL1:    LHLD    GPTR
         CALL    FMUL
         LXI     H,SUM
         JMP     FINTEG
+
+; ---- PTERM: GPTR += 3; SUM <- SUM + (HL) * (GPTR) -------------------------------------------------------------
+PTERM:  PUSH    H
+        LHLD    GPTR
+        LXI     D,3
+        DAD     D
+        SHLD    GPTR
+        XCHG
+        POP     H
+        LXI     B,PROD
+        CALL    FMUL
+        LXI     H,SUM
+        LXI     D,PROD
+        LXI     B,SUM
+        JMP     FADD
 
 ; ---- SATCHK: flag DE if the D/A word HL is at 0000H or FFFFH ------------------------------------------------
 SATCHK: MOV     A,H
