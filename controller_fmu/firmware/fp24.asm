@@ -96,17 +96,34 @@ AORD:   LDA     XRAW            ; result sign = sign of the larger operand
         MOV     A,C
         CPI     9
         JNC     AFAR
-        ; d = 0..8: A:H:L = My << (8 - d), nothing falls off
-        MVI     A,8
-        SUB     C
-        MOV     C,A             ; C = shift count
+        ; d = 0..8: A:H:L = My << (8 - d), nothing falls off: enter the unrolled shifts at ANU + 2 d
+        PUSH    H               ; My
+        LXI     H,ANU
+        ADD     A               ; A = 2 d
+        ADD     L
+        MOV     L,A
+        JNC     ANEAR0
+        INR     H
+ANEAR0: XTHL                    ; HL = My, the entry on the stack
         XRA     A
-        INR     C
-ANEAR1: DCR     C
-        JZ      AALGN
+        RET
+ANU:    DAD     H               ; 8 x (A:H:L <<= 1)
+        RAL
         DAD     H
         RAL
-        JMP     ANEAR1
+        DAD     H
+        RAL
+        DAD     H
+        RAL
+        DAD     H
+        RAL
+        DAD     H
+        RAL
+        DAD     H
+        RAL
+        DAD     H
+        RAL
+        JMP     AALGN
 AFAR:   CPI     17
         JZ      AD17
         ; d = 9..16: 0:My << (16 - d); aligned y = 0:A:H, the bits in L fell off
