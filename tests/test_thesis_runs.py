@@ -33,11 +33,11 @@ def test_depth_change_reaches_160_ft_within_the_plane_limits(runs):
     depth = r["plant.depth"] / FT
     assert np.all(np.abs(depth[r.time < 100] - 100.0) < 0.05)      # held before the order
     assert abs(depth[-1] - 160.0) < 1.0                             # there at 400 s
-    assert s.overshoot_ft < 2.0                                     # measured 0.72 ft
+    assert s.overshoot_ft < 2.0                                     # measured 0.56 ft
     assert s.settling_time_s < 150.0                                # measured 116 s into +-1.2 ft
     assert s.max_abs_stern_deg <= LIMIT and s.max_abs_bow_deg <= LIMIT
     assert s.max_abs_pitch_deg < 5.0                                # measured 2.5 deg
-    assert s.overruns == 0 and s.max_busy_fraction < 0.1            # a 20 ms pass in a 0.5 s period
+    assert s.overruns == 0 and s.max_busy_fraction < 0.1            # a 17 ms pass in a 0.5 s period
 
 
 def test_the_card_deck_run_is_the_toml_run(runs, plant_fmu, controller_8080):
@@ -50,13 +50,13 @@ def test_without_limiter_and_plane_limits_the_planes_go_far_past_36_degrees(runs
     law does worse than the thesis shows: the orders run to the D/A limit and the boat departs."""
     s = summarize(runs["thesis-depth-60ft-unconstrained"])
     assert s.max_abs_bow_deg > 90.0 and s.max_abs_stern_deg > 90.0   # measured 458 deg (D/A stop)
-    assert s.overshoot_ft > 50.0                                      # measured 236 ft
+    assert s.overshoot_ft > 50.0                                      # measured 225 ft
 
 
 def test_with_5_degree_per_second_planes_the_lqr_law_limit_cycles(runs):
     r = runs["thesis-depth-60ft-slow-planes"]
     s = summarize(r)
-    assert s.overshoot_ft > 10.0                                      # measured 19.6 ft
+    assert s.overshoot_ft > 10.0                                      # measured 20.3 ft
     assert math.isnan(s.settling_time_s)                              # never settles in 400 s
     bow = r["plant.bow_plane"] * DEG
     at_stop = np.abs(bow) > LIMIT - 0.6
@@ -123,5 +123,5 @@ def test_full_model_gains_settle_faster_than_the_thesis_gains(runs, plant_fmu, c
     full = summarize(run(load_scenario("full-depth-60ft"), plant_fmu, controller_8080))
     thesis = summarize(runs["thesis-depth-60ft"])
     assert full.settling_time_s < 0.8 * thesis.settling_time_s     # measured 78 s against 116 s
-    assert full.overshoot_ft < 0.5                                  # measured 0.11 ft
+    assert full.overshoot_ft < 0.5                                  # measured 0.17 ft
     assert full.max_abs_stern_deg <= LIMIT and full.max_abs_bow_deg <= LIMIT
