@@ -33,6 +33,7 @@ DEFAULT_COMMANDS = {
 DEFAULT_OPTIONS = {
     "error_limiter": "controller.error_limiter", "plane_limits": "plant.plane_limits",
     "initial_depth": "plant.initial_depth", "initial_speed": "plant.initial_speed",
+    "sample_period": "controller.sample_period",   # the firmware's rate weights depend on it
 }
 
 

@@ -48,7 +48,8 @@ def run_libcosim(scenario: Scenario, plant_fmu: Path, controller_fmu: Path, reco
     n_steps = int(round(scenario.duration / h))
     schedule = _command_schedule(scenario, cmap, h, n_steps)
     options = {"error_limiter": scenario.error_limiter, "plane_limits": scenario.plane_limits,
-               "initial_depth": scenario.initial_depth, "initial_speed": scenario.initial_speed}
+               "initial_depth": scenario.initial_depth, "initial_speed": scenario.initial_speed,
+                   "sample_period": scenario.sample_period}
     initial: dict[Endpoint, object] = {ep: options[k] for k, ep in cmap.options.items() if ep is not None}
     initial.update({Endpoint(role, name): v for (role, name), v in schedule.pop(0).items()})
     initial.update({Endpoint("plant", k): v for k, v in scenario.plant_parameters.items()})

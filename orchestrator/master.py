@@ -151,7 +151,8 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
         # parameters: scenario options, then the scenario's own FMU parameter tables
         parameters = {"plant": {}, "controller": {}}
         options = {"error_limiter": scenario.error_limiter, "plane_limits": scenario.plane_limits,
-                   "initial_depth": scenario.initial_depth, "initial_speed": scenario.initial_speed}
+                   "initial_depth": scenario.initial_depth, "initial_speed": scenario.initial_speed,
+                   "sample_period": scenario.sample_period}
         for key, ep in cmap.options.items():
             if ep is not None:
                 parameters[ep.role][ep.name] = options[key]
