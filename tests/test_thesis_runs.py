@@ -125,3 +125,24 @@ def test_full_model_gains_settle_faster_than_the_thesis_gains(runs, plant_fmu, c
     assert full.settling_time_s < 0.8 * thesis.settling_time_s     # measured 78 s against 116 s
     assert full.overshoot_ft < 0.5                                  # measured 0.17 ft
     assert full.max_abs_stern_deg <= LIMIT and full.max_abs_bow_deg <= LIMIT
+
+
+def test_a_quarter_second_sample_period_reaches_the_firmware(plant_fmu, controller_8080):
+    """The master passes the scenario's period to controller.sample_period, so the 8080's rate weights
+    (1/(70 h)) match and the loop behaves: a 20 ft depth change at h = 0.25 s."""
+    scenario = parse_toml("""
+[scenario]
+name = "quarter"
+duration_s = 200.0
+sample_period_s = 0.25
+[initial]
+depth_ft = 100.0
+speed_ftps = 25.34
+[[change]]
+time_s = 10.0
+ordered_depth_ft = 120.0
+""", "quarter.toml")
+    r = run(scenario, plant_fmu, controller_8080)
+    assert len(r.time) == 801
+    depth = r["plant.depth"] / FT
+    assert abs(depth[-1] - 120.0) < 1.0 and np.max(depth) < 121.5
