@@ -66,7 +66,10 @@ def build_fmu(spec: FmuSpec, out_dir: Path, version: str | None = None) -> Path:
         resources = {
             f"resources/{name}": data for name, data in spec.extra_resources().items()}
         resources["resources/requirements.txt"] = ("\n".join(spec.requirements) + "\n").encode()
-        patch_fmu(Path(built), spec.variables, version, resources)
+        try:
+            patch_fmu(Path(built), spec.variables, version, resources)
+        except ValueError as exc:  # the variable table and the registered variables disagree
+            raise BuildError(f"{spec.model_name}: cannot patch modelDescription.xml: {exc}") from None
         problems = validate_fmu(str(built))
         if problems:
             raise BuildError(f"{spec.model_name}: fmpy validate found problems:\n  " + "\n  ".join(problems))

@@ -1,0 +1,37 @@
+"""build.py and the shared FMU build: a bad FMU fails loudly and leaves no FMU behind."""
+
+import dataclasses
+import subprocess
+import sys
+
+import pytest
+
+from fmu_common.fmu_build import BuildError, build_fmu
+from fmu_common.variables import Causality, Kind, Var
+from plant_fmu.fmu_spec import PLANT_SPEC
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
+
+
+def test_a_table_that_disagrees_with_the_slave_fails_and_writes_nothing(tmp_path):
+    bad = dataclasses.replace(PLANT_SPEC, variables=PLANT_SPEC.variables[:-1])  # one variable undeclared
+    with pytest.raises(BuildError, match="SubmarinePlant: cannot patch modelDescription.xml: .*integration_step"):
+        build_fmu(bad, tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_unknown_unit_fails_with_the_variable_named(tmp_path):
+    rows = tuple(dataclasses.replace(v, unit="furlong") if v.name == "depth" else v for v in PLANT_SPEC.variables)
+    with pytest.raises(BuildError, match="variable 'depth': unit 'furlong'"):
+        build_fmu(dataclasses.replace(PLANT_SPEC, variables=rows), tmp_path)
+    assert not (tmp_path / "SubmarinePlant.fmu").exists()
+
+
+def test_build_py_builds_both_fmus_and_the_system_descriptions(tmp_path):
+    out = subprocess.run([sys.executable, str(ROOT / "build.py"), "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"SubmarinePlant.fmu", "Controller8080.fmu", "OspSystemStructure.xml",
+            "SubmarineAutopilot.ssp"} <= names
+    assert out.stdout.count("fmpy validate: no problems") == 2
