@@ -1,12 +1,15 @@
 """Command line of the orchestrator.
 
     python -m orchestrator list
+    python -m orchestrator compare SCENARIO SCENARIO [...] [--plant FMU] [--controller FMU] [--out DIR]
     python -m orchestrator run SCENARIO [--plant FMU] [--controller FMU] [--map FILE] [--out DIR]
                                [--ordering gauss-seidel|jacobi] [--duration S] [--no-plots] [--si-only]
 
 SCENARIO is a bundled name (see `list`), a scenario .toml file or a thesis card deck (.cards). A run writes
 DIR/<scenario>.csv (SI columns and thesis-unit columns, a units row), the thesis's five plots and an
-overview as PNG, and prints a summary. Exit status 0 on success, 2 on bad input, 1 when an FMU fails.
+overview as PNG, and prints a summary. `compare` runs several scenarios with the same FMUs, overlays their
+five plots in DIR/compare_<names>.png and prints their summaries side by side. Exit status 0 on success, 2
+on bad input, 1 when an FMU fails.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from pathlib import Path
 from fmu_common.errors import InputError, ProjectError
 from orchestrator.connections import default_map, load_map
 from orchestrator.master import Ordering, run
-from orchestrator.report import summarize, write_csv, write_plots
+from orchestrator.report import summarize, write_comparison, write_csv, write_plots
 from orchestrator.scenario import bundled_scenarios, load_scenario
 
 DEFAULT_PLANT = Path("fmus/SubmarinePlant.fmu")
@@ -43,7 +46,50 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--duration", type=float, help="override the duration (s)")
     r.add_argument("--no-plots", action="store_true", help="write the CSV only")
     r.add_argument("--si-only", action="store_true", help="CSV without the thesis-unit columns")
+    c = sub.add_parser("compare", help="run several scenarios and compare them (plots overlaid, summaries)")
+    c.add_argument("scenarios", nargs="+", help="two or more scenario names or files")
+    c.add_argument("--plant", type=Path, default=DEFAULT_PLANT, help=f"plant FMU (default {DEFAULT_PLANT})")
+    c.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
+                   help=f"controller FMU (default {DEFAULT_CONTROLLER})")
+    c.add_argument("--map", type=Path, help="connection map (TOML) for FMUs whose names differ")
+    c.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
+    c.add_argument("--ordering", default=Ordering.GAUSS_SEIDEL.value, choices=[o.value for o in Ordering])
     return parser
+
+
+def _compare(args) -> int:
+    if len(args.scenarios) < 2:
+        raise InputError("compare needs at least two scenarios")
+    cmap = load_map(args.map) if args.map else default_map()
+    _check_fmus(args)
+    results = [run(load_scenario(name), args.plant, args.controller, cmap, args.ordering)
+               for name in args.scenarios]
+    names = [r.scenario.name for r in results]
+    path = write_comparison(results, args.out / f"compare_{'_'.join(names)}.png")
+    summaries = [summarize(r) for r in results]
+    width = max(12, *(len(n) for n in names))
+    print(f"{'':28s}" + "".join(f"{n:>{width + 2}s}" for n in names))
+    for label, field, fmt in _COMPARE_ROWS:
+        cells = [fmt.format(getattr(s, field)) for s in summaries]
+        print(f"{label:28s}" + "".join(f"{c:>{width + 2}s}" for c in cells))
+    print(f"wrote {path}")
+    return 0
+
+
+_COMPARE_ROWS = (
+    ("depth step (ft)", "depth_step_ft", "{:.2f}"), ("overshoot (ft)", "overshoot_ft", "{:.2f}"),
+    ("settling time (s)", "settling_time_s", "{:.1f}"), ("largest |pitch| (deg)", "max_abs_pitch_deg", "{:.2f}"),
+    ("largest |stern plane| (deg)", "max_abs_stern_deg", "{:.2f}"),
+    ("largest |bow plane| (deg)", "max_abs_bow_deg", "{:.2f}"),
+    ("speed min (ft/s)", "speed_min_ftps", "{:.2f}"), ("speed final (ft/s)", "speed_final_ftps", "{:.2f}"),
+    ("controller busy, mean", "busy_fraction", "{:.2%}"), ("overruns", "overruns", "{:d}"),
+)
+
+
+def _check_fmus(args) -> None:
+    for role, path in (("plant", args.plant), ("controller", args.controller)):
+        if not path.is_file():
+            raise InputError(f"--{role} {path}: no such FMU (python build.py builds fmus/)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -54,11 +100,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name:34s} {sc.duration:6.0f} s  {sc.description}")
         return 0
     try:
+        if args.command == "compare":
+            return _compare(args)
         scenario = load_scenario(args.scenario, args.duration)
         cmap = load_map(args.map) if args.map else default_map()
-        for role, path in (("plant", args.plant), ("controller", args.controller)):
-            if not path.is_file():
-                raise InputError(f"--{role} {path}: no such FMU (python build.py builds fmus/)")
+        _check_fmus(args)
         result = run(scenario, args.plant, args.controller, cmap, args.ordering)
     except InputError as exc:
         print(f"orchestrator: error: {exc}", file=sys.stderr)

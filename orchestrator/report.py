@@ -90,21 +90,39 @@ def write_plots(result: Result, out_dir: Path) -> list[Path]:
         _atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
         plt.close(fig)
         paths.append(path)
+    paths.append(_overview([result], out_dir / f"{result.scenario.name}_overview.png", title))
+    return paths
+
+
+def write_comparison(results: list[Result], path: Path) -> Path:
+    """The five thesis plots of several runs overlaid in one figure (e.g. thesis gains against full)."""
+    title = " vs ".join(r.scenario.name for r in results)
+    return _overview(results, path, title, legend=True)
+
+
+def _overview(results: list[Result], path: Path, title: str, legend: bool = False) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     fig, axes = plt.subplots(len(THESIS_PLOTS), 1, sharex=True, figsize=(8, 11))
+    styles = ("-", "--", ":", "-.")
     for ax, (name, signal, unit, k) in zip(axes, THESIS_PLOTS):
-        if signal in result.signals:
-            ax.plot(result.time, result.signals[signal] * k, color="black", linewidth=1.0)
+        for i, r in enumerate(results):
+            if signal in r.signals:
+                ax.plot(r.time, r.signals[signal] * k, color="black", linewidth=1.0,
+                        linestyle=styles[i % len(styles)], label=r.scenario.name)
         ax.set_ylabel(f"{name.split(' VS')[0].lower()}\n({unit})", fontsize=8)
         ax.grid(True, alpha=0.4)
     axes[2].invert_yaxis()
     axes[-1].set_xlabel("time (s)")
+    if legend:
+        axes[0].legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    path = out_dir / f"{result.scenario.name}_overview.png"
     _atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
     plt.close(fig)
-    paths.append(path)
-    return paths
+    return path
 
 
 @dataclass(frozen=True)

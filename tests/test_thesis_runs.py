@@ -146,3 +146,14 @@ ordered_depth_ft = 120.0
     assert len(r.time) == 801
     depth = r["plant.depth"] / FT
     assert abs(depth[-1] - 120.0) < 1.0 and np.max(depth) < 121.5
+
+
+def test_cli_compare_overlays_two_runs_and_tabulates_them(plant_fmu, controller_8080, tmp_path, capsys):
+    from orchestrator.__main__ import main
+    code = main(["compare", "thesis-depth-60ft", "full-depth-60ft", "--plant", str(plant_fmu),
+                 "--controller", str(controller_8080), "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert (tmp_path / "compare_thesis-depth-60ft_full-depth-60ft.png").stat().st_size > 20_000
+    settle = next(line for line in out.splitlines() if line.startswith("settling time (s)")).split()[-2:]
+    assert float(settle[1]) < float(settle[0])   # full gains settle sooner (78 s against 116 s)
