@@ -78,22 +78,13 @@ def table_index(speed_word: int) -> tuple[int, ClampFlag]:
     return raw, ClampFlag(0)
 
 
-def clamp_selector(word: int, flag: ClampFlag) -> tuple[int, ClampFlag]:
+def clamp_counts(word: int, low: int, high: int, flag: ClampFlag) -> tuple[int, ClampFlag]:
+    """A signed A/D value clamped to low..high; `flag` reported when it had to be clamped."""
     value = signed(word)
-    if value < ch.IW_MIN:
-        return ch.IW_MIN, flag
-    if value > ch.IW_MAX:
-        return ch.IW_MAX, flag
-    return value, ClampFlag(0)
-
-
-def clamp_weight(word: int, flag: ClampFlag) -> tuple[int, ClampFlag]:
-    """c in counts (2^-10), clamped to 8192..12288 (c = 8..12)."""
-    value = signed(word)
-    if value < ch.C_MIN_COUNTS:
-        return ch.C_MIN_COUNTS, flag
-    if value > ch.C_MAX_COUNTS:
-        return ch.C_MAX_COUNTS, flag
+    if value < low:
+        return low, flag
+    if value > high:
+        return high, flag
     return value, ClampFlag(0)
 
 
@@ -120,13 +111,13 @@ def control_law(words: AdcWords, depth_history: Sequence[int], pitch_history: Se
     if depth_history[-1] != words.depth or pitch_history[-1] != words.pitch:
         raise ValueError("the newest history sample must be this sample's depth and pitch words")
     iu, flags = table_index(words.speed)
-    iw1, f = clamp_selector(words.iw1, ClampFlag.IW1)
+    iw1, f = clamp_counts(words.iw1, ch.IW_MIN, ch.IW_MAX, ClampFlag.IW1)
     flags |= f
-    iw2, f = clamp_selector(words.iw2, ClampFlag.IW2)
+    iw2, f = clamp_counts(words.iw2, ch.IW_MIN, ch.IW_MAX, ClampFlag.IW2)
     flags |= f
-    c1, f = clamp_weight(words.c1, ClampFlag.C1)
+    c1, f = clamp_counts(words.c1, ch.C_MIN_COUNTS, ch.C_MAX_COUNTS, ClampFlag.C1)
     flags |= f
-    c2, f = clamp_weight(words.c2, ClampFlag.C2)
+    c2, f = clamp_counts(words.c2, ch.C_MIN_COUNTS, ch.C_MAX_COUNTS, ClampFlag.C2)
     flags |= f
     ez, f = limit(signed(words.depth) - signed(words.ordered_depth), ch.DEPTH_LIMIT_COUNTS, words.limiter,
                   ClampFlag.DEPTH_LIMITED)

@@ -17,7 +17,7 @@ import numpy as np
 
 from fmu_common.errors import ProjectError
 from orchestrator.connections import ConnectionMap, Endpoint, default_map
-from orchestrator.master import _command_schedule
+from orchestrator.master import command_schedule
 from orchestrator.scenario import Scenario
 from orchestrator.system_description import write_osp
 
@@ -46,10 +46,8 @@ def run_libcosim(scenario: Scenario, plant_fmu: Path, controller_fmu: Path, reco
     cmap = cmap or default_map()
     h = scenario.sample_period
     n_steps = int(round(scenario.duration / h))
-    schedule = _command_schedule(scenario, cmap, h, n_steps)
-    options = {"error_limiter": scenario.error_limiter, "plane_limits": scenario.plane_limits,
-               "initial_depth": scenario.initial_depth, "initial_speed": scenario.initial_speed,
-                   "sample_period": scenario.sample_period}
+    schedule = command_schedule(scenario, cmap, h, n_steps)
+    options = scenario.options()
     initial: dict[Endpoint, object] = {ep: options[k] for k, ep in cmap.options.items() if ep is not None}
     initial.update({Endpoint(role, name): v for (role, name), v in schedule.pop(0).items()})
     initial.update({Endpoint("plant", k): v for k, v in scenario.plant_parameters.items()})

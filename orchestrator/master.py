@@ -150,16 +150,14 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
 
         # parameters: scenario options, then the scenario's own FMU parameter tables
         parameters = {"plant": {}, "controller": {}}
-        options = {"error_limiter": scenario.error_limiter, "plane_limits": scenario.plane_limits,
-                   "initial_depth": scenario.initial_depth, "initial_speed": scenario.initial_speed,
-                   "sample_period": scenario.sample_period}
+        options = scenario.options()
         for key, ep in cmap.options.items():
             if ep is not None:
                 parameters[ep.role][ep.name] = options[key]
         parameters["plant"].update(scenario.plant_parameters)
         parameters["controller"].update(scenario.controller_parameters)
 
-        deliveries = _command_schedule(scenario, cmap, h, n_steps)
+        deliveries = command_schedule(scenario, cmap, h, n_steps)
         for (role, name), value in deliveries.pop(0, {}).items():
             fmus[role].set(name, value)
         for role, f in fmus.items():
@@ -204,7 +202,7 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
                   wallclock.perf_counter() - start_wall, loop_time, fmu_time, io_time)
 
 
-def _command_schedule(scenario: Scenario, cmap: ConnectionMap, h: float, n_steps: int):
+def command_schedule(scenario: Scenario, cmap: ConnectionMap, h: float, n_steps: int):
     """{step index: {(role, variable): value}}: each change at the first communication point >= its time."""
     schedule: dict[int, dict] = {0: {}}
     for key, value in scenario.initial.items():

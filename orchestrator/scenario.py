@@ -83,6 +83,13 @@ class Scenario:
     controller_parameters: dict = field(default_factory=dict)
     source: str = ""
 
+    def options(self) -> dict[str, float | bool]:
+        """The values a master sets as FMU parameters before initialisation (SI), by option name
+        (orchestrator.connections.DEFAULT_OPTIONS says where each goes)."""
+        return {"error_limiter": self.error_limiter, "plane_limits": self.plane_limits,
+                "initial_depth": self.initial_depth, "initial_speed": self.initial_speed,
+                "sample_period": self.sample_period}
+
     def commands_at(self, t: float) -> dict[str, float | int]:
         """Every command's value at time t (s)."""
         values = dict(self.initial)

@@ -93,20 +93,25 @@ def test_the_table_index_follows_the_speed(runs):
     assert iu[1] == 15 and iu[-1] == 9
 
 
-def test_our_8080_controller_drives_a_plain_linear_plant_fmu(linear_plant_fmu, controller_8080):
-    """Swap the plant: Controller8080 against the thesis's linear model (full variant) as an FMU."""
-    scenario = parse_toml("""
+def _twenty_feet_down(name: str, sample_period: float):
+    """200 s from 100 ft at 25.34 ft/s; at 10 s the ordered depth becomes 120 ft."""
+    return parse_toml(f"""
 [scenario]
-name = "linear-20ft"
+name = "{name}"
 duration_s = 200.0
-sample_period_s = 0.5
+sample_period_s = {sample_period}
 [initial]
 depth_ft = 100.0
 speed_ftps = 25.34
 [[change]]
 time_s = 10.0
 ordered_depth_ft = 120.0
-""", "linear.toml")
+""", f"{name}.toml")
+
+
+def test_our_8080_controller_drives_a_plain_linear_plant_fmu(linear_plant_fmu, controller_8080):
+    """Swap the plant: Controller8080 against the thesis's linear model (full variant) as an FMU."""
+    scenario = _twenty_feet_down("linear-20ft", 0.5)
     from orchestrator.connections import default_map
     cmap = default_map()
     for key in ("command_speed", "rudder"):
@@ -130,18 +135,7 @@ def test_full_model_gains_settle_faster_than_the_thesis_gains(runs, plant_fmu, c
 def test_a_quarter_second_sample_period_reaches_the_firmware(plant_fmu, controller_8080):
     """The master passes the scenario's period to controller.sample_period, so the 8080's rate weights
     (1/(70 h)) match and the loop behaves: a 20 ft depth change at h = 0.25 s."""
-    scenario = parse_toml("""
-[scenario]
-name = "quarter"
-duration_s = 200.0
-sample_period_s = 0.25
-[initial]
-depth_ft = 100.0
-speed_ftps = 25.34
-[[change]]
-time_s = 10.0
-ordered_depth_ft = 120.0
-""", "quarter.toml")
+    scenario = _twenty_feet_down("quarter", 0.25)
     r = run(scenario, plant_fmu, controller_8080)
     assert len(r.time) == 801
     depth = r["plant.depth"] / FT
