@@ -1,0 +1,115 @@
+"""Digests of the project's results, for the test that a restructuring changed none of them.
+
+    python tests/golden/results.py --record    # rewrite results.json from the checked-out code
+
+Recorded at commit d8db0a4 (before the issue-10 restructuring). What is digested, each through the
+project's own commands so that internal names may change freely:
+- the ROM images and gain tables inside the built Controller8080.fmu (the bytes the 8080 runs);
+- `python -m controller_fmu.gains` for each bundled vehicle and model variant (the FF table's float64 values);
+- `python -m orchestrator run S --no-plots` for every bundled scenario (each SI column of the CSV as float64).
+A digest is SHA-256 over the raw float64 (or file) bytes: equal digests mean bit-identical results. A numpy or
+scipy upgrade may move the last bit of the gain tables; then re-record deliberately and say why in the commit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import json
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+RECORD = Path(__file__).with_name("results.json")
+VEHICLES = ("hypothetical-sub", "healey-lienard-sdv")
+VARIANTS = ("thesis", "full")
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _run(*args: str, cwd: Path = ROOT) -> None:
+    for _ in range(5):  # TEMPORARY while the exit-time abort (issue 9) is open: retry a SIGABRT at exit
+        done = subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, timeout=600)
+        if done.returncode != -6:
+            break
+    done.check_returncode()
+
+
+def fmu_resources(controller_fmu: Path) -> dict[str, str]:
+    """The ROM images and gain tables the controller FMU carries."""
+    with zipfile.ZipFile(controller_fmu) as z:
+        return {name: _sha(z.read(name)) for name in sorted(z.namelist())
+                if name.startswith("resources/") and name.endswith((".bin", ".json"))
+                and "/" not in name[len("resources/"):] and not name.endswith(".sym.json")}
+
+
+def gain_tables(tmp: Path) -> dict[str, str]:
+    out = {}
+    for vehicle in VEHICLES:
+        for variant in VARIANTS:
+            path = tmp / f"gains-{vehicle}-{variant}.json"
+            _run("-m", "controller_fmu.gains", "--vehicle", vehicle, "--variant", variant, "--out", str(path))
+            ff = np.asarray(json.loads(path.read_text())["ff"], dtype=np.float64)
+            out[f"{vehicle}/{variant}"] = _sha(ff.tobytes())
+    return out
+
+
+def scenario_runs(fmu_dir: Path, tmp: Path, scenarios: list[str]) -> dict[str, dict[str, str]]:
+    out = {}
+    for name in scenarios:
+        run_dir = tmp / f"run-{name}"
+        _run("-m", "orchestrator", "run", name, "--no-plots", "--plant", str(fmu_dir / "SubmarinePlant.fmu"),
+             "--controller", str(fmu_dir / "Controller8080.fmu"), "--out", str(run_dir))
+        (csv_path,) = run_dir.glob("*.csv")
+        with csv_path.open(newline="") as f:
+            rows = list(csv.reader(f))
+        header, data = rows[0], rows[2:]          # row 1 is the units row
+        columns = {}
+        for j, col in enumerate(header):
+            if "[" in col:                        # thesis-unit copies: derived from the SI column
+                continue
+            columns[col] = _sha(np.array([float(r[j]) for r in data], dtype=np.float64).tobytes())
+        out[name] = columns
+    return out
+
+
+def bundled_scenarios() -> list[str]:
+    text = subprocess.run([sys.executable, "-m", "orchestrator", "list"], cwd=ROOT, check=True,
+                          capture_output=True, text=True).stdout
+    return [line.split()[0] for line in text.splitlines() if line.strip()]
+
+
+def digest_all(fmu_dir: Path, scenarios: list[str] | None = None) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        return {"fmu_resources": fmu_resources(fmu_dir / "Controller8080.fmu"),
+                "gain_tables": gain_tables(tmp),
+                "scenario_runs": scenario_runs(fmu_dir, tmp, scenarios or bundled_scenarios())}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--record", action="store_true", help="rewrite results.json")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as fmus:
+        _run("build.py", "--out", fmus)
+        digests = digest_all(Path(fmus))
+    text = json.dumps(digests, indent=1, sort_keys=True) + "\n"
+    if args.record:
+        RECORD.write_text(text)
+        print(f"wrote {RECORD}")
+    else:
+        print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
