@@ -1,4 +1,4 @@
-"""Which output feeds which input, and where the scenario's commands and options go.
+"""Which output feeds which input, where the scenario's commands and options go, and which signal is which.
 
 Two roles, `plant` and `controller`. The default map pairs equal names: every output of one role whose name
 is an input of the other (for our FMUs: depth, pitch, speed to the controller; stern_plane_order,
@@ -6,20 +6,36 @@ bow_plane_order to the plant), and sends the scenario's commands and options to 
 shared/CONVENTIONS.md. A map file (TOML) replaces any part of that, for an FMU with other names:
 
     [connections]            # "to" = "from"; if present, replaces the equal-name pairing entirely
-    "controller.z_measured" = "plant.depth"
-    "plant.stern_plane_order" = "controller.delta_s"
+    "controller.depth" = "plant.z"
+    "plant.fin_stern_cmd" = "controller.stern_plane_order"
     [commands]               # scenario command = "role.variable", or "" to not deliver it
-    ordered_depth = "controller.z_ordered"
-    c1 = ""
+    command_speed = "plant.prop_speed_cmd"
     [options]                # scenario option = "role.parameter", or ""
-    error_limiter = ""
+    initial_depth = "plant.z_start"
+    [signals]                # signal role = "role.output" the report reads, or "" = not provided
+    bow_plane = "plant.fin_bow_angle"
+    [units]                  # "role.variable" = unit, for an FMU that declares none
+    "plant.z" = "m"
+    [hold]                   # "role.input" = value (SI): an input deliberately left at this value
+    "plant.rudder_cmd" = 0.0
+    [limits]                 # the plant's plane deflection limit (rad), drawn on the plane plots
+    plane = 0.6283185307179586
+
+Signal roles are our FMUs' names for what the summary, the CSV's role columns and the plots need
+(SIGNAL_ROLES). Unless [signals] names one, a role is found from the connections (the output that feeds
+the other FMU's input of that name, e.g. the plant output connected to our controller's `depth`), else by
+name (our plant's `depth`), else it is not provided and reported as "n/a".
 """
 
 from __future__ import annotations
 
+import difflib
+import math
+import sys
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from fmu_common.errors import InputError
 
@@ -35,6 +51,32 @@ DEFAULT_OPTIONS = {
     "initial_depth": "plant.initial_depth", "initial_speed": "plant.initial_speed",
     "sample_period": "controller.sample_period",   # the firmware's rate weights depend on it
 }
+
+
+@dataclass(frozen=True)
+class SignalRole:
+    """A signal the report needs: the FMU whose output it is, and its name and unit on our FMUs."""
+
+    home: str                   # "plant" or "controller"
+    unit: str | None            # SI unit the report expects (None: Integer or Boolean)
+    kinds: tuple[str, ...]      # FMI types accepted
+    what: str
+
+
+# role name = the variable's name on our FMU (shared/CONVENTIONS.md)
+SIGNAL_ROLES: dict[str, SignalRole] = {
+    "depth": SignalRole("plant", "m", ("Real",), "depth, positive down"),
+    "pitch": SignalRole("plant", "rad", ("Real",), "pitch angle, positive bow up"),
+    "speed": SignalRole("plant", "m/s", ("Real",), "actual surge speed u_a"),
+    "stern_plane": SignalRole("plant", "rad", ("Real",), "actual stern-plane angle"),
+    "bow_plane": SignalRole("plant", "rad", ("Real",), "actual bow-plane angle"),
+    "stern_plane_order": SignalRole("controller", "rad", ("Real",), "stern-plane order"),
+    "bow_plane_order": SignalRole("controller", "rad", ("Real",), "bow-plane order"),
+    "compute_time": SignalRole("controller", "s", ("Real",), "duration of the last control pass"),
+    "overrun": SignalRole("controller", None, ("Boolean", "Integer"), "the last pass overran the period"),
+    "cycles": SignalRole("controller", None, ("Integer", "Real"), "T-states of the last control pass"),
+}
+REQUIRED_ROLES = ("depth",)   # the summary is about a depth change
 
 
 class MapError(InputError):
@@ -64,12 +106,19 @@ class ConnectionMap:
     connections: tuple[tuple[Endpoint, Endpoint], ...] | None  # (from, to); None = pair equal names
     commands: dict[str, Endpoint | None]
     options: dict[str, Endpoint | None]
-    source: str = "default"
+    source: str = "default map"
+    signals: dict[str, Endpoint | None] = field(default_factory=dict)  # explicit roles only
+    units: dict[Endpoint, str] = field(default_factory=dict)           # units the map states
+    hold: dict[Endpoint, bool | int | float] = field(default_factory=dict)  # SI values
+    plane_limit: float | None = None   # rad; None: our plant's vehicle file says (report.plane_limit)
 
 
 def default_map() -> ConnectionMap:
     return ConnectionMap(None, {k: parse_endpoint(v, "default") for k, v in DEFAULT_COMMANDS.items()},
                          {k: parse_endpoint(v, "default") for k, v in DEFAULT_OPTIONS.items()})
+
+
+_SECTIONS = ("connections", "commands", "options", "signals", "units", "hold", "limits")
 
 
 def load_map(path: str | Path) -> ConnectionMap:
@@ -80,9 +129,11 @@ def load_map(path: str | Path) -> ConnectionMap:
         raise MapError(f"map file {path}: cannot read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise MapError(f"map file {path}: not valid TOML: {exc}") from None
-    for key in data:
-        if key not in ("connections", "commands", "options"):
-            raise MapError(f"{path}: unknown section [{key}] (known: connections, commands, options)")
+    for key, value in data.items():
+        if key not in _SECTIONS:
+            raise MapError(f"{path}: unknown section [{key}] (known: {', '.join(_SECTIONS)})")
+        if not isinstance(value, dict):
+            raise MapError(f"{path}: {key} must be a [{key}] section (a table)")
     base = default_map()
     connections = None
     if "connections" in data:
@@ -94,28 +145,94 @@ def load_map(path: str | Path) -> ConnectionMap:
                 raise MapError(f"{path}: [connections] {to}: both sides must name a variable")
             connections.append((a, b))
         connections = tuple(connections)
-    commands = dict(base.commands)
-    for key, value in data.get("commands", {}).items():
-        if key not in DEFAULT_COMMANDS:
-            raise MapError(f"{path}: [commands] {key}: unknown command (known: {', '.join(DEFAULT_COMMANDS)})")
-        commands[key] = parse_endpoint(str(value), f"{path}: [commands] {key}")
-    options = dict(base.options)
-    for key, value in data.get("options", {}).items():
-        if key not in DEFAULT_OPTIONS:
-            raise MapError(f"{path}: [options] {key}: unknown option (known: {', '.join(DEFAULT_OPTIONS)})")
-        options[key] = parse_endpoint(str(value), f"{path}: [options] {key}")
-    return ConnectionMap(connections, commands, options, str(path))
+    commands = _named_table(path, data, "commands", DEFAULT_COMMANDS, base.commands)
+    options = _named_table(path, data, "options", DEFAULT_OPTIONS, base.options)
+    signals = _named_table(path, data, "signals", SIGNAL_ROLES, {})
+    units = {}
+    for key, unit in data.get("units", {}).items():
+        ep = parse_endpoint(key, f"{path}: [units] {key}")
+        if ep is None or not isinstance(unit, str) or not unit.strip():
+            raise MapError(f"{path}: [units] {key!r} = {unit!r}: give \"role.variable\" = \"unit\", e.g. "
+                           f"\"plant.z\" = \"m\"")
+        units[ep] = unit.strip()
+    hold = {}
+    for key, value in data.get("hold", {}).items():
+        ep = parse_endpoint(key, f"{path}: [hold] {key}")
+        if ep is None or not isinstance(value, (bool, int, float)) or \
+                (isinstance(value, float) and not math.isfinite(value)):
+            raise MapError(f"{path}: [hold] {key!r} = {value!r}: give \"role.input\" = a finite number or "
+                           f"true/false (SI), e.g. \"plant.rudder_order\" = 0.0")
+        hold[ep] = value
+    limits = data.get("limits", {})
+    for key in limits:
+        if key != "plane":
+            raise MapError(f"{path}: [limits] {key}: unknown key (known: plane, in rad)")
+    plane_limit = limits.get("plane")
+    if plane_limit is not None and (isinstance(plane_limit, bool) or not isinstance(plane_limit, (int, float))
+                                    or not 0 < plane_limit < math.pi):
+        raise MapError(f"{path}: [limits] plane = {plane_limit!r}: give the deflection limit in rad "
+                       f"(0 < plane < pi), e.g. 0.6283185307179586 for 36 deg")
+    return ConnectionMap(connections, commands, options, str(path), signals, units, hold,
+                         None if plane_limit is None else float(plane_limit))
 
 
-def resolve(cmap: ConnectionMap, variables: dict[str, dict]) -> tuple[tuple[Endpoint, Endpoint], ...]:
+def _named_table(path: Path, data: dict, section: str, known, base: dict) -> dict:
+    """[section] key = "role.variable" or "", keys from `known`."""
+    table = dict(base)
+    for key, value in data.get(section, {}).items():
+        if key not in known:
+            raise MapError(f"{path}: [{section}] {key}: unknown name{_did_you_mean(key, known)} "
+                           f"(known: {', '.join(known)})")
+        table[key] = parse_endpoint(str(value), f"{path}: [{section}] {key}")
+    return table
+
+
+def _did_you_mean(name: str, candidates) -> str:
+    close = difflib.get_close_matches(name, list(candidates), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _a(word: str) -> str:
+    """'an input', 'an output', 'a parameter', 'an Integer'."""
+    return f"{'an' if word[:1].lower() in 'aeiou' else 'a'} {word}"
+
+
+def _stderr_warning(message: str) -> None:
+    print(f"orchestrator: warning: {message}", file=sys.stderr)
+
+
+def units_of(cmap: ConnectionMap, variables: dict[str, dict]) -> dict[Endpoint, str | None]:
+    """The unit of every variable: as the FMU declares it, else as the map states it (MapError if both say
+    something and they differ, or the map names a variable that does not exist or is not a Real)."""
+    out: dict[Endpoint, str | None] = {}
+    for role, vs in variables.items():
+        for name, v in vs.items():
+            out[Endpoint(role, name)] = v.unit or None
+    for ep, unit in cmap.units.items():
+        v = _variable(cmap, variables, ep, f"[units] {ep}")
+        if v.type != "Real":
+            raise MapError(f"{cmap.source}: [units] {ep} = {unit!r}: {ep} is {_a(v.type)}; only Real "
+                           f"variables have units")
+        if v.unit and v.unit != unit:
+            raise MapError(f"{cmap.source}: [units] {ep} = {unit!r}, but the {ep.role} FMU declares "
+                           f"{ep} in {v.unit!r}")
+        out[ep] = unit
+    return out
+
+
+def _variable(cmap: ConnectionMap, variables: dict[str, dict], ep: Endpoint, what: str):
+    v = variables[ep.role].get(ep.name)
+    if v is None:
+        raise MapError(f"{cmap.source}: {what}: the {ep.role} FMU has no variable {ep.name!r}"
+                       f"{_did_you_mean(ep.name, variables[ep.role])}")
+    return v
+
+
+def resolve(cmap: ConnectionMap, variables: dict[str, dict],
+            warn: Callable[[str], None] = _stderr_warning) -> tuple[tuple[Endpoint, Endpoint], ...]:
     """Check the map against the FMUs' variables ({role: {name: fmpy ScalarVariable}}) and return the
-    connections (from, to). Raises MapError naming the variable and the problem."""
-    def var(ep: Endpoint, what: str):
-        v = variables[ep.role].get(ep.name)
-        if v is None:
-            raise MapError(f"{what}: the {ep.role} FMU has no variable {ep.name!r} (map: {cmap.source})")
-        return v
-
+    connections (from, to). Raises MapError naming the variable and the problem; `warn`s (one line each)
+    about a connection with a unit on one side only."""
     if cmap.connections is None:
         pairs = []
         for src, dst in (("plant", "controller"), ("controller", "plant")):
@@ -128,26 +245,116 @@ def resolve(cmap: ConnectionMap, variables: dict[str, dict]) -> tuple[tuple[Endp
             raise MapError("no output of one FMU has the name of an input of the other; give a map file")
     else:
         connections = cmap.connections
+    units = units_of(cmap, variables)
+    fed: dict[Endpoint, Endpoint] = {}
     for frm, to in connections:
-        a, b = var(frm, f"connection {frm} -> {to}"), var(to, f"connection {frm} -> {to}")
+        what = f"connection {frm} -> {to}"
+        a, b = _variable(cmap, variables, frm, what), _variable(cmap, variables, to, what)
         if frm.role == to.role:
-            raise MapError(f"connection {frm} -> {to}: both ends in the {frm.role}")
+            raise MapError(f"{cmap.source}: {what}: both ends in the {frm.role}")
         if a.causality != "output":
-            raise MapError(f"connection {frm} -> {to}: {frm} is an {a.causality}, not an output")
+            raise MapError(f"{cmap.source}: {what}: {frm} is {_a(a.causality)}, not an output")
         if b.causality != "input":
-            raise MapError(f"connection {frm} -> {to}: {to} is an {b.causality}, not an input")
+            raise MapError(f"{cmap.source}: {what}: {to} is {_a(b.causality)}, not an input")
+        if to in fed:
+            raise MapError(f"{cmap.source}: {to} is fed twice, from {fed[to]} and from {frm}")
+        fed[to] = frm
         if a.type != b.type:
-            raise MapError(f"connection {frm} -> {to}: {a.type} output to {b.type} input")
-        if a.unit and b.unit and a.unit != b.unit:
-            raise MapError(f"connection {frm} -> {to}: unit {a.unit!r} to {b.unit!r}")
+            raise MapError(f"{cmap.source}: {what}: {a.type} output to {b.type} input")
+        ua, ub = units[frm], units[to]
+        if ua and ub and ua != ub:
+            raise MapError(f"{cmap.source}: {what}: unit mismatch, {frm} is in {ua!r} but {to} is in {ub!r}")
+        if a.type == "Real" and bool(ua) != bool(ub):
+            known, unknown, unit = (frm, to, ua) if ua else (to, frm, ub)
+            warn(f"{what}: {unknown} declares no unit, {known} is in {unit!r}; unchecked (state it in "
+                 f"[units] of the map: \"{unknown}\" = \"{unit}\")")
     for what, table, causality in (("command", cmap.commands, "input"), ("option", cmap.options, "parameter")):
         for key, ep in table.items():
             if ep is None:
                 continue
             v = variables[ep.role].get(ep.name)
             if v is None:
-                raise MapError(f"scenario {what} {key!r} -> {ep}: the {ep.role} FMU has no variable "
-                               f"{ep.name!r}; map it in [{what}s] of a map file, or drop it with {key} = \"\"")
+                raise MapError(f"{cmap.source}: scenario {what} {key!r} -> {ep}: the {ep.role} FMU has no "
+                               f"variable {ep.name!r}{_did_you_mean(ep.name, variables[ep.role])}; map it in "
+                               f"[{what}s] of a map file, or drop it with {key} = \"\"")
             if v.causality != causality:
-                raise MapError(f"scenario {what} {key!r} -> {ep}: is an {v.causality}, not an {causality}")
+                raise MapError(f"{cmap.source}: scenario {what} {key!r} -> {ep}: is {_a(v.causality)}, "
+                               f"not {_a(causality)}")
+    commanded = {ep for ep in cmap.commands.values() if ep is not None}
+    for ep, value in cmap.hold.items():
+        v = _variable(cmap, variables, ep, f"[hold] {ep}")
+        if v.causality != "input":
+            raise MapError(f"{cmap.source}: [hold] {ep}: is {_a(v.causality)}, not an input (parameters keep "
+                           f"their start value without a hold)")
+        if ep in fed:
+            raise MapError(f"{cmap.source}: [hold] {ep}: is connected (from {fed[ep]}); hold it or connect it")
+        if ep in commanded:
+            raise MapError(f"{cmap.source}: [hold] {ep}: a scenario command sets it; hold it or command it")
+        expected = {"Real": (int, float), "Integer": (int,), "Boolean": (bool,)}.get(v.type, ())
+        if not isinstance(value, expected) or (v.type != "Boolean" and isinstance(value, bool)):
+            raise MapError(f"{cmap.source}: [hold] {ep} = {value!r}: {ep} is {_a(v.type)}")
     return connections
+
+
+def check_inputs(cmap: ConnectionMap, variables: dict[str, dict],
+                 connections: tuple[tuple[Endpoint, Endpoint], ...], set_by_scenario: set[Endpoint]) -> None:
+    """Refuse a loop in which an input is neither connected, nor set by a scenario command or by the
+    scenario's [plant]/[controller] tables, nor held by the map: it would silently keep its start value."""
+    covered = {to for _, to in connections} | set(cmap.hold) | set(set_by_scenario)
+    covered |= {ep for ep in cmap.commands.values() if ep is not None}
+    missing = [Endpoint(role, name) for role in ROLES for name, v in variables[role].items()
+               if v.causality == "input" and Endpoint(role, name) not in covered]
+    if missing:
+        units = units_of(cmap, variables)
+        listed = ", ".join(f"{ep} ({units[ep]})" if units[ep] else str(ep) for ep in missing)
+        example = {"Boolean": "false", "Integer": "0"}.get(variables[missing[0].role][missing[0].name].type, "0.0")
+        inputs = "input" if len(missing) == 1 else f"{len(missing)} inputs"
+        raise MapError(f"{cmap.source}: {inputs} connected to nothing, set by no scenario command and not "
+                       f"held: {listed}. Connect each in [connections], send a command to it in [commands], "
+                       f"or keep it at a value in [hold] (SI), e.g. \"{missing[0]}\" = {example}")
+
+
+def resolve_signals(cmap: ConnectionMap, variables: dict[str, dict],
+                    connections: tuple[tuple[Endpoint, Endpoint], ...],
+                    warn: Callable[[str], None] = _stderr_warning) -> dict[str, Endpoint]:
+    """{signal role: the output that carries it} for the roles the FMUs provide (see module docstring);
+    MapError if a named output does not exist or does not fit, or no depth is found. An unconnected role
+    signal without a unit is taken as SI, with a warning (connected ones were warned about by resolve)."""
+    units = units_of(cmap, variables)
+    roles: dict[str, Endpoint] = {}
+    for role, spec in SIGNAL_ROLES.items():
+        other = "controller" if spec.home == "plant" else "plant"
+        if role in cmap.signals:
+            ep = cmap.signals[role]
+            if ep is None:
+                continue   # the map says this pair does not provide it
+            v = _variable(cmap, variables, ep, f"[signals] {role}")
+            if v.causality != "output":
+                raise MapError(f"{cmap.source}: [signals] {role} = {ep}: is {_a(v.causality)}; the report "
+                               f"reads outputs")
+        else:
+            # the output feeding the other FMU's input of our name, else our name on its home FMU
+            ep = next((frm for frm, to in connections if to == Endpoint(other, role) and frm.role == spec.home),
+                      None)
+            v = variables[spec.home].get(role)
+            if ep is None and v is not None and v.causality == "output":
+                ep = Endpoint(spec.home, role)
+            if ep is None:
+                continue
+            v = variables[ep.role][ep.name]
+        if v.type not in spec.kinds:
+            raise MapError(f"{cmap.source}: signal {role} = {ep}: is {_a(v.type)}, the report needs "
+                           f"{' or '.join(spec.kinds)} ({spec.what})")
+        if spec.unit and units[ep] and units[ep] != spec.unit:
+            raise MapError(f"{cmap.source}: signal {role} = {ep}: its unit is {units[ep]!r}, the report "
+                           f"needs {spec.unit!r} ({spec.what}; FMU interfaces are SI)")
+        if spec.unit and not units[ep] and all(ep not in pair for pair in connections):
+            warn(f"signal {role} = {ep}: {ep} declares no unit; taken as {spec.unit!r} (SI; state it in "
+                 f"[units] of the map: \"{ep}\" = \"{spec.unit}\")")
+        roles[role] = ep
+    for role in REQUIRED_ROLES:
+        if role not in roles:
+            raise MapError(f"{cmap.source}: no output is known to be the {SIGNAL_ROLES[role].what}: connect it "
+                           f"to the controller's {role!r} input or name it in [signals] {role} = "
+                           f"\"plant.<output>\"")
+    return roles

@@ -10,7 +10,10 @@ Communication points are t_n = n * h (never t += h). Per step, with the connecti
   computed from the previous sample (one sample of delay). libcosim steps this way, so it is the mode to
   compare against other masters.
 
-Scenario commands are delivered at the first communication point at or after their time.
+Scenario commands are delivered at the first communication point at or after their time; the map's held
+inputs ([hold]) at t = 0. Before anything steps, the map is checked against both model descriptions
+(connections.resolve), every input must be connected, commanded or held (connections.check_inputs), and
+the signal roles the report reads are found (connections.resolve_signals); Result.roles keeps them.
 """
 
 from __future__ import annotations
@@ -25,7 +28,8 @@ import numpy as np
 from fmu_common.errors import InputError
 from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
 
-from orchestrator.connections import ConnectionMap, default_map, resolve
+from orchestrator.connections import (SIGNAL_ROLES, ConnectionMap, Endpoint, check_inputs, default_map,
+                                      resolve, resolve_signals, units_of)
 from orchestrator.fmu_instance import FmuInstance
 from orchestrator.scenario import Scenario
 
@@ -46,13 +50,17 @@ class Ordering(Enum):
 
 @dataclass
 class Result:
-    """Named signals on the communication grid: time (s) and 'role.variable' arrays, with units."""
+    """Named signals on the communication grid: time (s) and 'role.variable' arrays, with units (as the
+    FMUs declare them, as the map states them, or as a signal role implies), and which signal plays which
+    role (connections.SIGNAL_ROLES: {"depth": "plant.z", ...}; a role the FMUs do not provide is absent)."""
 
     time: np.ndarray
     signals: dict[str, np.ndarray]
     units: dict[str, str]
     scenario: Scenario
     ordering: Ordering
+    roles: dict[str, str]
+    cmap: ConnectionMap
     wall_time: float = 0.0      # s, the whole run: loading, initialising, stepping
     loop_time: float = 0.0      # s, the stepping loop alone
     fmu_time: dict[str, float] = field(default_factory=dict)  # s inside each FMU's doStep
@@ -145,7 +153,19 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
     start_wall = wallclock.perf_counter()
     with FmuInstance(plant_fmu, "plant") as plant, FmuInstance(controller_fmu, "controller") as ctrl:
         fmus = {"plant": plant, "controller": ctrl}
-        connections = resolve(cmap, {role: f.variables for role, f in fmus.items()})
+        variables = {role: f.variables for role, f in fmus.items()}
+        connections = resolve(cmap, variables)
+        # the scenario's [plant]/[controller] tables may set an input by name before initialisation
+        preset = {Endpoint(role, name) for role, table in (("plant", scenario.plant_parameters),
+                                                           ("controller", scenario.controller_parameters))
+                  for name in table}
+        for ep in sorted(preset, key=str):
+            if ep.name not in variables[ep.role]:
+                raise InputError(f"scenario {scenario.source or scenario.name}: [{ep.role}] {ep.name}: the "
+                                 f"{ep.role} FMU ({fmus[ep.role].path.name}) has no variable {ep.name!r}; the "
+                                 f"scenario's [{ep.role}] table is written for another {ep.role} FMU")
+        check_inputs(cmap, variables, connections, preset)
+        roles = resolve_signals(cmap, variables, connections)
         sides = {"plant": _Side("plant", plant), "controller": _Side("controller", ctrl)}
 
         # parameters: scenario options, then the scenario's own FMU parameter tables
@@ -192,19 +212,24 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
                 plant_side.read()
             data[n + 1] = plant_side.values + ctrl_side.values
         loop_time = wallclock.perf_counter() - loop_start
+        stated = units_of(cmap, variables)
+        for role_name, ep in roles.items():   # interfaces are SI: a role without a unit is in its SI unit
+            stated[ep] = stated[ep] or SIGNAL_ROLES[role_name].unit
         units = {}
         for role, side in sides.items():
             for v in (v for k in _KINDS for v in side.recorded[k]):
-                units[f"{role}.{v.name}"] = v.unit or ("1" if v.type != "Real" else "")
+                units[f"{role}.{v.name}"] = stated[Endpoint(role, v.name)] or ("1" if v.type != "Real" else "")
         fmu_time = {role: side.busy for role, side in sides.items()}
         io_time = {role: side.io for role, side in sides.items()}
     return Result(times, {c: data[:, i] for i, c in enumerate(columns)}, units, scenario, ordering,
+                  {role: str(ep) for role, ep in roles.items()}, cmap,
                   wallclock.perf_counter() - start_wall, loop_time, fmu_time, io_time)
 
 
 def command_schedule(scenario: Scenario, cmap: ConnectionMap, h: float, n_steps: int):
-    """{step index: {(role, variable): value}}: each change at the first communication point >= its time."""
-    schedule: dict[int, dict] = {0: {}}
+    """{step index: {(role, variable): value}}: each change at the first communication point >= its time;
+    the map's held inputs at step 0."""
+    schedule: dict[int, dict] = {0: {(ep.role, ep.name): value for ep, value in cmap.hold.items()}}
     for key, value in scenario.initial.items():
         ep = cmap.commands.get(key)
         if ep is not None:
