@@ -21,7 +21,7 @@ from pathlib import Path
 from fmu_common.errors import InputError, ProjectError
 from orchestrator.connections import default_map, load_map
 from orchestrator.master import Ordering, run
-from orchestrator.report import summarize, write_comparison, write_csv, write_plots
+from orchestrator.report import compare_lines, summarize, write_comparison, write_csv, write_plots
 from orchestrator.scenario import bundled_scenarios, load_scenario
 
 DEFAULT_PLANT = Path("fmus/SubmarinePlant.fmu")
@@ -66,24 +66,10 @@ def _compare(args) -> int:
                for name in args.scenarios]
     names = [r.scenario.name for r in results]
     path = write_comparison(results, args.out / f"compare_{'_'.join(names)}.png")
-    summaries = [summarize(r) for r in results]
-    width = max(12, *(len(n) for n in names))
-    print(f"{'':28s}" + "".join(f"{n:>{width + 2}s}" for n in names))
-    for label, field, fmt in _COMPARE_ROWS:
-        cells = [fmt.format(getattr(s, field)) for s in summaries]
-        print(f"{label:28s}" + "".join(f"{c:>{width + 2}s}" for c in cells))
+    for line in compare_lines(names, [summarize(r) for r in results]):
+        print(line)
     print(f"wrote {path}")
     return 0
-
-
-_COMPARE_ROWS = (
-    ("depth step (ft)", "depth_step_ft", "{:.2f}"), ("overshoot (ft)", "overshoot_ft", "{:.2f}"),
-    ("settling time (s)", "settling_time_s", "{:.1f}"), ("largest |pitch| (deg)", "max_abs_pitch_deg", "{:.2f}"),
-    ("largest |stern plane| (deg)", "max_abs_stern_deg", "{:.2f}"),
-    ("largest |bow plane| (deg)", "max_abs_bow_deg", "{:.2f}"),
-    ("speed min (ft/s)", "speed_min_ftps", "{:.2f}"), ("speed final (ft/s)", "speed_final_ftps", "{:.2f}"),
-    ("controller busy, mean", "busy_fraction", "{:.2%}"), ("overruns", "overruns", "{:d}"),
-)
 
 
 def _check_fmus(args) -> None:

@@ -1,9 +1,18 @@
 """What a run leaves behind: the CSV (with a units row), the thesis's five plots, and a summary.
 
+Everything here finds its signals through the run's signal roles (orchestrator.connections.SIGNAL_ROLES:
+which output is the depth, the pitch, the speed, each plane angle and order, the controller's pass
+duration, overrun flag and T-states), so it works the same for FMUs with other names. What the FMUs do
+not provide is reported as "n/a"; a run that never settles says so.
+
 The CSV holds every recorded variable in SI, named 'role.variable'; with thesis units on, each Real whose
 unit has a thesis unit (m -> ft, rad -> deg, m/s -> ft/s, rad/s -> deg/s) gets a second column beside it,
-named 'role.variable[ft]' and so on. Files are written to a temporary name and renamed: a failed run
-leaves no half-written file.
+named 'role.variable[ft]' and so on, and at the end one column per signal role in thesis units, named by
+the role ('depth[ft]', 'bow_plane[deg]', 'cycles[T-states]'): the same columns whatever the FMUs, "n/a"
+where they provide no such signal. Files are written to a temporary name and renamed: a failed run leaves
+no half-written file.
+
+We say "bow plane" throughout (CONVENTIONS: δb, bow / fairwater planes): the thesis's "fairwater plane".
 """
 
 from __future__ import annotations
@@ -17,22 +26,94 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.connections import SIGNAL_ROLES, Endpoint
 from orchestrator.master import Result
 
 FT = 0.3048
-THESIS_UNITS = {"m": ("ft", 1 / FT), "rad": ("deg", 180 / math.pi), "m/s": ("ft/s", 1 / FT),
-                "rad/s": ("deg/s", 180 / math.pi)}
+DEG = 180 / math.pi
+THESIS_UNITS = {"m": ("ft", 1 / FT), "rad": ("deg", DEG), "m/s": ("ft/s", 1 / FT), "rad/s": ("deg/s", DEG)}
+NA = "n/a"
+_VEHICLE_DIR = Path(__file__).resolve().parent.parent / "plant_fmu" / "vehicles"
+NOT_SETTLED = "not settled within the run"
 
-# The thesis's five plots per run (Figs. 8-11 .1-.5): title, signal, unit, factor
+
+@dataclass(frozen=True)
+class PlotSpec:
+    """One of the thesis's five plots per run (its Figs. k.1-k.5, in this order)."""
+
+    number: int             # n of Fig. k.n
+    title: str              # the thesis's caption style
+    role: str               # signal role plotted
+    order_role: str | None  # plotted instead when the plant gives no actual angle
+    label: str              # y axis
+    unit: str
+    factor: float           # SI -> unit
+
+
 THESIS_PLOTS = (
-    ("STERN PLANE ANGLE VS TIME", "plant.stern_plane", "deg", 180 / math.pi),
-    ("FAIRWATER PLANE ANGLE VS TIME", "plant.bow_plane", "deg", 180 / math.pi),
-    ("DEPTH VS TIME", "plant.depth", "ft", 1 / FT),
-    ("PITCH VS TIME", "plant.pitch", "deg", 180 / math.pi),
-    ("SPEED UA VS TIME", "plant.speed", "ft/s", 1 / FT),
+    PlotSpec(1, "STERN PLANE ANGLE VS TIME", "stern_plane", "stern_plane_order", "stern plane angle", "deg", DEG),
+    PlotSpec(2, "BOW PLANE ANGLE VS TIME", "bow_plane", "bow_plane_order", "bow plane angle", "deg", DEG),
+    PlotSpec(3, "DEPTH VS TIME", "depth", None, "depth", "ft", 1 / FT),
+    PlotSpec(4, "PITCH VS TIME", "pitch", None, "pitch angle", "deg", DEG),
+    PlotSpec(5, "SURGE SPEED u_a VS TIME", "speed", None, "actual surge speed u_a", "ft/s", 1 / FT),
+)
+
+# CSV role columns: role, column unit, factor from SI
+ROLE_COLUMNS = (
+    ("ordered_depth", "ft", 1 / FT), ("depth", "ft", 1 / FT), ("pitch", "deg", DEG), ("speed", "ft/s", 1 / FT),
+    ("stern_plane", "deg", DEG), ("bow_plane", "deg", DEG), ("stern_plane_order", "deg", DEG),
+    ("bow_plane_order", "deg", DEG), ("compute_time", "ms", 1000.0), ("overrun", "1", 1),
+    ("cycles", "T-states", 1),
 )
 
 
+# ---------------------------------------------------------------- signals through the roles
+def signal(result: Result, role: str) -> np.ndarray | None:
+    """The SI values of a signal role, or None when the FMUs do not provide it."""
+    if role == "ordered_depth":
+        return ordered_depth(result)
+    column = result.roles.get(role)
+    return None if column is None else result.signals[column]
+
+
+def ordered_depth(result: Result) -> np.ndarray | None:
+    """The ordered depth (m) at each communication point, as delivered; None if the map delivers none."""
+    if result.cmap.commands.get("ordered_depth") is None:
+        return None
+    sc = result.scenario
+    return np.array([sc.commands_at(t)["ordered_depth"] for t in result.time])
+
+
+def plane_limit(result: Result) -> float | None:
+    """The plane deflection limit (rad) the plant applied, or None: limits off, the plant not told to
+    apply them, or the limit unknown (a partner plant whose map gives no [limits] plane)."""
+    sc, cmap = result.scenario, result.cmap
+    target = cmap.options.get("plane_limits")
+    if not sc.plane_limits or target is None:
+        return None
+    if cmap.plane_limit is not None:
+        return cmap.plane_limit
+    if target == Endpoint("plant", "plane_limits"):  # our plant: its parameter, else its vehicle file's
+        from plant_fmu.vehicle import DEFAULT_VEHICLE, load_vehicle
+        chosen = float(sc.plant_parameters.get("plane_limit", -1.0))
+        if chosen >= 0:
+            return chosen
+        # the bundled vehicles from this source tree: plant_fmu may have been imported from an FMU's
+        # unpacked copy, deleted since (docs/orchestrator.md, "Python FMUs in one process")
+        vehicle = load_vehicle(sc.plant_parameters.get("vehicle", DEFAULT_VEHICLE), _VEHICLE_DIR)
+        return vehicle.plane_limit
+    return None
+
+
+def _plane(result: Result, spec: PlotSpec) -> tuple[np.ndarray | None, bool]:
+    """(values, is_order): the actual angle, or the controller's order when the plant gives none."""
+    values = signal(result, spec.role)
+    if values is None and spec.order_role is not None:
+        return signal(result, spec.order_role), True
+    return values, False
+
+
+# ---------------------------------------------------------------- files
 def _atomic_write(path: Path, write) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
@@ -53,114 +134,214 @@ def write_csv(result: Result, path: Path, thesis_units: bool = True) -> Path:
         if thesis_units and unit in THESIS_UNITS:
             tu, k = THESIS_UNITS[unit]
             columns.append((f"{name}[{tu}]", tu, values * k))
+    if thesis_units:
+        for role, unit, k in ROLE_COLUMNS:
+            values = signal(result, role)
+            columns.append((f"{role}[{unit}]", unit, None if values is None else values * k))
+    n = len(result.time)
+
+    def cell(values, i) -> str:
+        return NA if values is None else repr(float(values[i]))
 
     def write(tmp: Path):
         with tmp.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow([c[0] for c in columns])
             w.writerow([c[1] for c in columns])
-            data = np.column_stack([c[2] for c in columns])
-            for row in data:
-                w.writerow([repr(float(x)) for x in row])
+            for i in range(n):
+                w.writerow([cell(c[2], i) for c in columns])
     _atomic_write(path, write)
     return path
 
 
+# ---------------------------------------------------------------- plots
+_STYLES = ("-", "--", ":", "-.")
+
+
+def _caption(spec: PlotSpec, figure: int | None) -> str:
+    return f"Fig. {figure}.{spec.number}  {spec.title}" if figure else spec.title
+
+
+def _draw(ax, results: list[Result], spec: PlotSpec, several: bool) -> None:
+    """One plot's lines: each run's signal; the ordered depth on the depth plot; the plane limits on the
+    plane plots when they are on."""
+    drawn, kinds, limits = False, set(), set()
+    for i, r in enumerate(results):
+        values, is_order = _plane(r, spec)
+        if values is None:
+            continue
+        what = (spec.label.replace("angle", "order") + " (no actual angle from the plant)") if is_order \
+            else spec.label
+        kinds.add("order" if is_order else "angle")
+        label = f"{r.scenario.name}: {what}" if several else what
+        ax.plot(r.time, values * spec.factor, color="black", linewidth=1.1,
+                linestyle=_STYLES[i % len(_STYLES)], label=label)
+        drawn = True
+        if spec.role == "depth":
+            ordered = ordered_depth(r)
+            if ordered is not None:
+                ax.plot(r.time, ordered * spec.factor, color="tab:blue", linewidth=0.9, drawstyle="steps-post",
+                        linestyle=_STYLES[i % len(_STYLES)],
+                        label=f"{r.scenario.name}: ordered depth" if several else "ordered depth")
+        if spec.order_role is not None:
+            limit = plane_limit(r)
+            if limit is not None and round(limit, 12) not in limits:
+                limits.add(round(limit, 12))
+                for sign in (1, -1):
+                    ax.axhline(sign * limit * spec.factor, color="tab:red", linewidth=0.8, linestyle="--",
+                               gid="plane limit", label=None if sign < 0 else
+                               (f"{r.scenario.name}: " if several else "") + f"plane limit ±{limit * DEG:.1f} deg")
+    if not drawn:
+        ax.text(0.5, 0.5, f"{NA}: the FMUs provide no {SIGNAL_ROLES[spec.role].what}", ha="center",
+                va="center", transform=ax.transAxes)
+    ylabel = spec.label.replace("angle", " or ".join(sorted(kinds))) if kinds else spec.label
+    ax.set_ylabel(f"{ylabel} ({spec.unit})", fontsize=8)
+    if spec.role == "depth":
+        ax.invert_yaxis()   # depth positive down, as the thesis draws it
+    ax.grid(True, alpha=0.4)
+    if drawn:
+        ax.legend(fontsize=7)
+
+
+def thesis_figures(result: Result) -> list[tuple[str, object]]:
+    """The thesis's five plots of a run as matplotlib figures, with their file stems."""
+    from matplotlib.figure import Figure
+
+    out = []
+    sc = result.scenario
+    for spec in THESIS_PLOTS:
+        fig = Figure(figsize=(7, 4))
+        ax = fig.subplots()
+        _draw(ax, [result], spec, several=False)
+        ax.set_title(f"{_caption(spec, sc.thesis_figure)}\n{sc.name}", fontsize=9)
+        ax.set_xlabel("time (s)")
+        fig.tight_layout()
+        out.append((f"{sc.name}_{spec.number}_{spec.role}", fig))
+    return out
+
+
+def overview_figure(results: list[Result], title: str):
+    """The five plots of one or several runs (overlaid), one above the other."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 11))
+    axes = fig.subplots(len(THESIS_PLOTS), 1, sharex=True)
+    figures = {r.scenario.thesis_figure for r in results}
+    figure = figures.pop() if len(figures) == 1 else None   # one thesis figure group, or none
+    for ax, spec in zip(axes, THESIS_PLOTS):
+        _draw(ax, results, spec, several=len(results) > 1)
+        ax.set_title(_caption(spec, figure), fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
 def write_plots(result: Result, out_dir: Path) -> list[Path]:
     """The thesis's five plots as PNG, one figure each, plus an overview with all five."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     paths = []
-    title = f"{result.scenario.name}: {result.scenario.description}"
-    for number, (name, signal, unit, k) in enumerate(THESIS_PLOTS, start=1):
-        if signal not in result.signals:
-            continue
-        fig, ax = plt.subplots(figsize=(7, 4))
-        ax.plot(result.time, result.signals[signal] * k, color="black", linewidth=1.2)
-        ax.set_title(f"{name}\n{title}", fontsize=9)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(f"{name.split(' VS')[0].lower()} ({unit})")
-        if signal == "plant.depth":
-            ax.invert_yaxis()
-        ax.grid(True, alpha=0.4)
-        fig.tight_layout()
-        path = out_dir / f"{result.scenario.name}_{number}_{signal.split('.')[1]}.png"
+    for stem, fig in thesis_figures(result):
+        path = out_dir / f"{stem}.png"
         _atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
-        plt.close(fig)
         paths.append(path)
-    paths.append(_overview([result], out_dir / f"{result.scenario.name}_overview.png", title))
-    return paths
+    sc = result.scenario
+    fig = overview_figure([result], f"{sc.name}: {sc.description}")
+    path = out_dir / f"{sc.name}_overview.png"
+    _atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
+    return paths + [path]
 
 
 def write_comparison(results: list[Result], path: Path) -> Path:
     """The five thesis plots of several runs overlaid in one figure (e.g. thesis gains against full)."""
-    title = " vs ".join(r.scenario.name for r in results)
-    return _overview(results, path, title, legend=True)
-
-
-def _overview(results: list[Result], path: Path, title: str, legend: bool = False) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(len(THESIS_PLOTS), 1, sharex=True, figsize=(8, 11))
-    styles = ("-", "--", ":", "-.")
-    for ax, (name, signal, unit, k) in zip(axes, THESIS_PLOTS):
-        for i, r in enumerate(results):
-            if signal in r.signals:
-                ax.plot(r.time, r.signals[signal] * k, color="black", linewidth=1.0,
-                        linestyle=styles[i % len(styles)], label=r.scenario.name)
-        ax.set_ylabel(f"{name.split(' VS')[0].lower()}\n({unit})", fontsize=8)
-        ax.grid(True, alpha=0.4)
-    axes[2].invert_yaxis()
-    axes[-1].set_xlabel("time (s)")
-    if legend:
-        axes[0].legend(fontsize=7)
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    fig = overview_figure(results, " vs ".join(r.scenario.name for r in results))
     _atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
-    plt.close(fig)
     return path
+
+
+# ---------------------------------------------------------------- summary
+def _fmt(value, spec: str, unit: str = "") -> str:
+    """A number with its unit, or "n/a" for what is not there (None, or not finite)."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return NA
+    text = format(value, spec)
+    return f"{text} {unit}" if unit else text
 
 
 @dataclass(frozen=True)
 class Summary:
-    """Figures of merit of a run, thesis units."""
+    """Figures of merit of a run, thesis units; None = the FMUs do not provide it (printed "n/a")."""
 
     depth_step_ft: float
     overshoot_ft: float
-    settling_time_s: float      # after the last depth order change, into +-2 % of the step (or 1 ft)
-    max_abs_pitch_deg: float
-    max_abs_stern_deg: float
-    max_abs_bow_deg: float
-    speed_min_ftps: float
-    speed_final_ftps: float
-    busy_fraction: float        # mean controller compute time / sample period (nan without diagnostics)
-    max_busy_fraction: float
-    overruns: int
+    settling_time_s: float | None   # after the last depth order change, into the band; None: not settled
+    band_ft: float                  # +-max(1 ft, 2 % of the step)
+    max_abs_pitch_deg: float | None
+    max_abs_stern_deg: float | None
+    max_abs_bow_deg: float | None
+    stern_is_order: bool            # the plant gives no actual angle: the controller's order instead
+    bow_is_order: bool
+    speed_min_ftps: float | None
+    speed_final_ftps: float | None
+    busy_fraction: float | None     # mean controller compute time / sample period
+    max_busy_fraction: float | None
+    overruns: int | None
+    max_cycles: int | None          # T-states of the longest control pass
+
+    def settling_text(self) -> str:
+        return NOT_SETTLED if self.settling_time_s is None else f"{self.settling_time_s:.1f} s"
+
+    def plane_text(self, which: str) -> str:
+        value = getattr(self, f"max_abs_{which}_deg")
+        return _fmt(value, ".2f", "deg") + (" (order)" if getattr(self, f"{which}_is_order") else "")
 
     def lines(self) -> list[str]:
+        why = "" if self.busy_fraction is not None else " (the controller reports no compute time)"
+        busy = NA + why if self.busy_fraction is None else (
+            f"{100 * self.busy_fraction:.2f} % of the sample period on average, "
+            f"{100 * self.max_busy_fraction:.2f} % at most")
         return [
-            f"depth step              {self.depth_step_ft:9.2f} ft",
-            f"overshoot               {self.overshoot_ft:9.2f} ft",
-            f"settling time           {self.settling_time_s:9.1f} s (after the last depth order, band "
-            f"+-{max(1.0, 0.02 * abs(self.depth_step_ft)):.1f} ft)",
-            f"largest |pitch|         {self.max_abs_pitch_deg:9.2f} deg",
-            f"largest |stern plane|   {self.max_abs_stern_deg:9.2f} deg",
-            f"largest |bow plane|     {self.max_abs_bow_deg:9.2f} deg",
-            f"speed min / final       {self.speed_min_ftps:9.2f} / {self.speed_final_ftps:.2f} ft/s",
-            f"controller busy         {100 * self.busy_fraction:9.2f} % of the sample period on average, "
-            f"{100 * self.max_busy_fraction:.2f} % at most",
-            f"overruns                {self.overruns:9d}",
+            f"depth step              {_fmt(self.depth_step_ft, '.2f', 'ft')}",
+            f"overshoot               {_fmt(self.overshoot_ft, '.2f', 'ft')}",
+            f"settling time           {self.settling_text()} (after the last depth order, band "
+            f"+-{self.band_ft:.1f} ft)",
+            f"largest |pitch|         {_fmt(self.max_abs_pitch_deg, '.2f', 'deg')}",
+            f"largest |stern plane|   {self.plane_text('stern')}",
+            f"largest |bow plane|     {self.plane_text('bow')}",
+            f"speed min / final       {_fmt(self.speed_min_ftps, '.2f')} / {_fmt(self.speed_final_ftps, '.2f')} ft/s",
+            f"controller busy         {busy}",
+            f"overruns                {_fmt(self.overruns, 'd')}",
+            f"longest control pass    {_fmt(self.max_cycles, ',d', 'T-states')}",
         ]
+
+
+# compare table rows: label, Summary -> cell text
+COMPARE_ROWS = (
+    ("depth step (ft)", lambda s: _fmt(s.depth_step_ft, ".2f")),
+    ("overshoot (ft)", lambda s: _fmt(s.overshoot_ft, ".2f")),
+    ("settling time (s)", lambda s: "not settled" if s.settling_time_s is None else f"{s.settling_time_s:.1f}"),
+    ("largest |pitch| (deg)", lambda s: _fmt(s.max_abs_pitch_deg, ".2f")),
+    ("largest |stern plane| (deg)", lambda s: _fmt(s.max_abs_stern_deg, ".2f") + " order" * s.stern_is_order),
+    ("largest |bow plane| (deg)", lambda s: _fmt(s.max_abs_bow_deg, ".2f") + " order" * s.bow_is_order),
+    ("speed min (ft/s)", lambda s: _fmt(s.speed_min_ftps, ".2f")),
+    ("speed final (ft/s)", lambda s: _fmt(s.speed_final_ftps, ".2f")),
+    ("controller busy, mean", lambda s: NA if s.busy_fraction is None else f"{s.busy_fraction:.2%}"),
+    ("overruns", lambda s: _fmt(s.overruns, "d")),
+    ("longest pass (T-states)", lambda s: _fmt(s.max_cycles, ",d")),
+)
+
+
+def compare_lines(names: list[str], summaries: list[Summary]) -> list[str]:
+    """The summaries of several runs side by side, one row per figure of merit."""
+    rows = [(label, [cell(s) for s in summaries]) for label, cell in COMPARE_ROWS]
+    width = max(12, *(len(n) for n in names), *(len(c) for _, cells in rows for c in cells))
+    head = f"{'':28s}" + "".join(f"{n:>{width + 2}s}" for n in names)
+    return [head] + [f"{label:28s}" + "".join(f"{c:>{width + 2}s}" for c in cells) for label, cells in rows]
 
 
 def summarize(result: Result) -> Summary:
     sc = result.scenario
     t = result.time
-    depth = result.signals["plant.depth"] / FT
+    depth = signal(result, "depth") / FT   # a required role: the master refuses a map without it
     z0 = sc.initial["ordered_depth"] / FT
     depth_changes = [c for c in sc.changes if "ordered_depth" in c.values]
     z_final = sc.commands_at(sc.duration)["ordered_depth"] / FT
@@ -174,24 +355,35 @@ def summarize(result: Result) -> Summary:
     else:
         overshoot = float(np.max(np.abs(depth - z_final)))
     band = max(1.0, 0.02 * abs(step))
-    outside = np.nonzero(after & (np.abs(depth - z_final) > band))[0]
+    outside = np.nonzero(after & ~(np.abs(depth - z_final) <= band))[0]   # a NaN depth counts as outside
     if outside.size == 0:
         settling = 0.0
     elif outside[-1] == len(t) - 1:
-        settling = math.nan  # never settles within the run
+        settling = None  # still outside the band at the end
     else:
         settling = float(t[outside[-1] + 1] - t_last)
-    sig = result.signals
-    ct = sig.get("controller.compute_time")
-    busy = float(np.mean(ct[1:]) / sc.sample_period) if ct is not None else math.nan
-    busy_max = float(np.max(ct[1:]) / sc.sample_period) if ct is not None else math.nan
-    over = sig.get("controller.overrun")
+
+    def largest(role: str, k: float) -> float | None:
+        values = signal(result, role)
+        return None if values is None else float(np.max(np.abs(values))) * k
+
+    stern, stern_is_order = _plane(result, THESIS_PLOTS[0])
+    bow, bow_is_order = _plane(result, THESIS_PLOTS[1])
+    speed = signal(result, "speed")
+    ct = signal(result, "compute_time")
+    over = signal(result, "overrun")
+    cycles = signal(result, "cycles")
+    h = sc.sample_period
     return Summary(
-        depth_step_ft=step, overshoot_ft=overshoot, settling_time_s=settling,
-        max_abs_pitch_deg=float(np.max(np.abs(sig["plant.pitch"]))) * 180 / math.pi,
-        max_abs_stern_deg=float(np.max(np.abs(sig["plant.stern_plane"]))) * 180 / math.pi,
-        max_abs_bow_deg=float(np.max(np.abs(sig["plant.bow_plane"]))) * 180 / math.pi,
-        speed_min_ftps=float(np.min(sig["plant.speed"])) / FT,
-        speed_final_ftps=float(sig["plant.speed"][-1]) / FT,
-        busy_fraction=busy, max_busy_fraction=busy_max,
-        overruns=int(np.sum(over[1:] > 0.5)) if over is not None else 0)
+        depth_step_ft=step, overshoot_ft=overshoot, settling_time_s=settling, band_ft=band,
+        max_abs_pitch_deg=largest("pitch", DEG),
+        max_abs_stern_deg=None if stern is None else float(np.max(np.abs(stern))) * DEG,
+        max_abs_bow_deg=None if bow is None else float(np.max(np.abs(bow))) * DEG,
+        stern_is_order=stern_is_order, bow_is_order=bow_is_order,
+        speed_min_ftps=None if speed is None else float(np.min(speed)) / FT,
+        speed_final_ftps=None if speed is None else float(speed[-1]) / FT,
+        # [1:]: the value at t = 0 is from before the first control pass
+        busy_fraction=None if ct is None else float(np.mean(ct[1:])) / h,
+        max_busy_fraction=None if ct is None else float(np.max(ct[1:])) / h,
+        overruns=None if over is None else int(np.sum(over[1:] > 0.5)),
+        max_cycles=None if cycles is None else int(np.max(cycles[1:])))

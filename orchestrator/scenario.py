@@ -4,7 +4,8 @@ Scenario files and cards keep the thesis's units (ft, ft/s, deg, s); conversion 
 
 TOML (see orchestrator/scenarios/*.toml):
 
-    [scenario]  name, description, duration_s, sample_period_s, error_limiter, plane_limits
+    [scenario]  name, description, duration_s, sample_period_s, error_limiter, plane_limits, thesis_figure
+                (the thesis's figure group of the run: 10 for Figs. 10.1-10.5)
     [initial]   depth_ft, speed_ftps, and the command values at t = 0: command_speed_ftps, ordered_depth_ft,
                 ordered_pitch_deg, rudder_deg, c1, c2, iw1, iw2
     [[change]]  time_s and any of the command keys: the new value from that time on
@@ -82,6 +83,7 @@ class Scenario:
     plant_parameters: dict = field(default_factory=dict)
     controller_parameters: dict = field(default_factory=dict)
     source: str = ""
+    thesis_figure: int | None = None   # the thesis's figures k.1-k.5 show this run (plots say k.n)
 
     def options(self) -> dict[str, float | bool]:
         """The values a master sets as FMU parameters before initialisation (SI), by option name
@@ -208,7 +210,8 @@ def format_card(time_s: float, values: dict[str, float | int]) -> str:
 
 
 # ---------------------------------------------------------------- TOML
-_SCENARIO_KEYS = {"name", "description", "duration_s", "sample_period_s", "error_limiter", "plane_limits"}
+_SCENARIO_KEYS = {"name", "description", "duration_s", "sample_period_s", "error_limiter", "plane_limits",
+                  "thesis_figure"}
 _INITIAL_KEYS = {"depth_ft", "speed_ftps", *(k for k, _, _ in COMMANDS.values())}
 
 
@@ -289,6 +292,9 @@ def parse_toml(text: str, where: str) -> Scenario:
     if "cards_file" in data:
         deck_path = Path(where).parent / str(data["cards_file"])
         changes = list(parse_cards(_read(deck_path), str(deck_path), duration))
+    figure = head.get("thesis_figure")
+    if figure is not None:
+        figure = _number(f"{where}: [scenario]", "thesis_figure", figure, int)
     for section in ("plant", "controller"):
         if section in data and not isinstance(data[section], dict):
             raise ScenarioError(f"{where}: [{section}] must be a table of FMU parameters")
@@ -298,4 +304,4 @@ def parse_toml(text: str, where: str) -> Scenario:
         initial=initial, changes=tuple(sorted(changes, key=lambda c: c.time)),
         error_limiter=bool(head.get("error_limiter", True)), plane_limits=bool(head.get("plane_limits", True)),
         plant_parameters=dict(data.get("plant", {})), controller_parameters=dict(data.get("controller", {})),
-        source=where)
+        source=where, thesis_figure=figure)

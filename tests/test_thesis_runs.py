@@ -57,7 +57,7 @@ def test_with_5_degree_per_second_planes_the_lqr_law_limit_cycles(runs):
     r = runs["thesis-depth-60ft-slow-planes"]
     s = summarize(r)
     assert s.overshoot_ft > 10.0                                      # measured 20.3 ft
-    assert math.isnan(s.settling_time_s)                              # never settles in 400 s
+    assert s.settling_time_s is None                                  # never settles in 400 s
     bow = r["plant.bow_plane"] * DEG
     at_stop = np.abs(bow) > LIMIT - 0.6
     assert np.count_nonzero(np.diff(at_stop.astype(int)) == 1) >= 3   # reaches the stops again and again
