@@ -65,3 +65,48 @@ def linear_plant_fmu(tmp_path_factory) -> Path:
                    (ROOT / "controller_fmu", ROOT / "fmu_common", ROOT / "plant_fmu"),
                    linear_plant.LINEAR_PLANT_VARIABLES, ("numpy>=1.26,<3", "scipy>=1.11,<2"))
     return build_fmu(spec, tmp_path_factory.mktemp("linear_plant"))
+
+
+def _build_test_fmu(tmp_path_factory, model_name: str, module: str, table_name: str, requirements,
+                    extra_resources=lambda: {}) -> Path:
+    """Build tests/fmus/<module>.py with the project's build code into a temporary folder."""
+    sys.path.insert(0, str(FMU_TEST_DIR))
+    import importlib
+    from fmu_common.fmu_build import FmuSpec, build_fmu
+
+    table = getattr(importlib.import_module(module), table_name)
+    spec = FmuSpec(model_name, FMU_TEST_DIR / f"{module}.py",
+                   (ROOT / "controller_fmu", ROOT / "fmu_common", ROOT / "plant_fmu"), table,
+                   tuple(requirements), extra_resources)
+    return build_fmu(spec, tmp_path_factory.mktemp(module))
+
+
+@pytest.fixture(scope="session")
+def foreign_plant_fmu(tmp_path_factory) -> Path:
+    """VendorSubmarine: our plant model with no variable name in common with our FMUs and no units."""
+    return _build_test_fmu(tmp_path_factory, "VendorSubmarine", "vendor_submarine",
+                           "VENDOR_SUBMARINE_VARIABLES", ("numpy>=1.26,<3",))
+
+
+@pytest.fixture(scope="session")
+def foreign_plant_map() -> Path:
+    """The map that runs VendorSubmarine with our Controller8080."""
+    return FMU_TEST_DIR / "vendor_submarine_map.toml"
+
+
+@pytest.fixture(scope="session")
+def foreign_controller_fmu(tmp_path_factory) -> Path:
+    """VendorAutopilot: a float64 LQR (thesis gains) with no variable name in common with our FMUs."""
+    from controller_fmu.gains import Variant, gain_table
+    from plant_fmu.vehicle import load_vehicle
+
+    table = gain_table(load_vehicle(), Variant.THESIS, integrate=False)
+    return _build_test_fmu(tmp_path_factory, "VendorAutopilot", "vendor_autopilot",
+                           "VENDOR_AUTOPILOT_VARIABLES", ("numpy>=1.26,<3",),
+                           lambda: {"gains.json": table.to_json().encode()})
+
+
+@pytest.fixture(scope="session")
+def foreign_controller_map() -> Path:
+    """The map that runs our SubmarinePlant with VendorAutopilot."""
+    return FMU_TEST_DIR / "vendor_autopilot_map.toml"
