@@ -12,7 +12,8 @@ import argparse
 import sys
 import time
 
-from controller_fmu.gains import Variant, gain_table
+from controller_fmu.design.tabulate import gain_table
+from controller_fmu.gain_table import Variant
 from fmu_common.errors import ProjectError
 from plant_fmu.vehicle import load_vehicle
 

@@ -30,7 +30,8 @@ import numpy as np
 
 from controller_fmu import channels as ch
 from controller_fmu import fp24
-from controller_fmu.gains import GainTable, Variant, gain_table
+from controller_fmu.design.tabulate import gain_table
+from controller_fmu.gain_table import GainTable, Variant
 from controller_fmu.toolchain import AssemblyResult, assemble
 
 FIRMWARE = Path(__file__).resolve().parent / "firmware"

@@ -15,13 +15,11 @@ dy/dt = sum_k w_k y_k / (70 h), w = (26, -27, -40, -13, 54), y_0 oldest.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence
 
 from controller_fmu import channels as ch
 from controller_fmu.channels import ClampFlag
-
-if TYPE_CHECKING:  # the FMU imports this module; gains.py needs scipy and the plant package
-    from controller_fmu.gains import GainTable
+from controller_fmu.gain_table import GainTable
 
 FT = ch.FT
 

@@ -37,13 +37,15 @@ def float_lqr_fmu(tmp_path_factory) -> Path:
     """A float64 LQR controller FMU with its own variable names (thesis gains, hypothetical-sub)."""
     sys.path.insert(0, str(FMU_TEST_DIR))
     import float_lqr_controller
-    from controller_fmu.gains import Variant, gain_table
+    from controller_fmu.design.tabulate import gain_table
+    from controller_fmu.gain_table import Variant
     from fmu_common.fmu_build import FmuSpec, build_fmu
     from plant_fmu.vehicle import load_vehicle
 
     table = gain_table(load_vehicle(), Variant.THESIS, integrate=False)
+    # controller_fmu for gain_table.py (numpy only): the FMU reads the table without the plant package
     spec = FmuSpec("FloatLqrController", FMU_TEST_DIR / "float_lqr_controller.py",
-                   (ROOT / "controller_fmu", ROOT / "fmu_common", ROOT / "plant_fmu"),
+                   (ROOT / "controller_fmu", ROOT / "fmu_common"),
                    float_lqr_controller.FLOAT_LQR_VARIABLES, ("numpy>=1.26,<3",),
                    lambda: {"gains.json": table.to_json().encode()})
     return build_fmu(spec, tmp_path_factory.mktemp("float_lqr"))

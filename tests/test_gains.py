@@ -5,6 +5,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import control
 import numpy as np
@@ -12,11 +13,13 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from controller_fmu import gains
-from controller_fmu.gains import (FORMAT, THESIS_SCHEDULE, GainsError, GainsFileError, GainTable, ModelError,
-                                  UncontrollableError, Variant, VariantError, WeightError, gain_set, gain_table,
-                                  linear_model, riccati_history, settle_time, steady_gains, steady_riccati,
-                                  weight_indices)
-from fmu_common.errors import InputError
+from controller_fmu.design import riccati
+from controller_fmu.design.linear_model import linear_model
+from controller_fmu.design.riccati import riccati_history, settle_time, steady_gains, steady_riccati
+from controller_fmu.design.tabulate import gain_table
+from controller_fmu.gain_table import (FORMAT, THESIS_SCHEDULE, GainsError, GainTable, Variant, gain_set,
+                                       weight_indices)
+from fmu_common.errors import InputError, ProjectError
 from plant_fmu.dynamics import PlantModel, derivatives
 from plant_fmu.vehicle import load_vehicle
 
@@ -177,7 +180,7 @@ def test_riccati_solution_is_symmetric_psd_and_loop_stable_for_every_entry(table
         eig = np.linalg.eigvalsh(k)
         assert np.all(eig >= -1e-9 * np.abs(k).max(axis=(-2, -1))[..., None]), variant
         np.testing.assert_allclose(-(k @ table.b[:, None, None]), table.ff, rtol=1e-12)
-        acl = gains.closed_loop(table.g[:, None, None], table.b[:, None, None], table.ff, table.c1, table.c2)
+        acl = riccati.closed_loop(table.g[:, None, None], table.b[:, None, None], table.ff, table.c1, table.c2)
         assert np.linalg.eigvals(acl).real.max() < 0, variant
 
 
@@ -197,9 +200,9 @@ def test_batched_are_falls_back_to_scipy(sub, monkeypatch):
     small = dataclasses.replace(THESIS_SCHEDULE, speeds_ftps=(5.067, 25.335), w1=(1.0,), w2=(3000.0,))
     ref = gain_table(sub, schedule=small, integrate=False)
     calls = []
-    real = gains._solve_are
-    monkeypatch.setattr(gains, "_are_residual", lambda *a: np.full(2, np.inf))  # every entry "fails"
-    monkeypatch.setattr(gains, "_solve_are", lambda *a: calls.append(a[-1]) or real(*a))
+    real = riccati._solve_are
+    monkeypatch.setattr(riccati, "_are_residual", lambda *a: np.full(2, np.inf))  # every entry "fails"
+    monkeypatch.setattr(riccati, "_solve_are", lambda *a: calls.append(a[-1]) or real(*a))
     again = gain_table(sub, schedule=small, integrate=False)
     assert len(calls) == 2 and "u_a = 25.335 ft/s, w1 = 1.0, w2 = 3000.0" in calls[1]
     np.testing.assert_allclose(again.ff, ref.ff, rtol=1e-10)
@@ -260,6 +263,33 @@ def test_json_round_trip(tables, tmp_path):
         assert [p.name for p in path.parent.iterdir()] == ["gains.json"]  # no temporary left behind
 
 
+def test_reading_a_table_needs_neither_scipy_nor_the_plant(tmp_path, tables):
+    """gain_table.py is all a reader needs: a fresh interpreter reads a table without importing either."""
+    path = tables[Variant.FULL].write_json(tmp_path / "gains.json")
+    code = ("import sys; from controller_fmu.gain_table import GainTable; "
+            f"t = GainTable.from_json({str(path)!r}); t.measured_gains(); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('scipy', 'plant_fmu', 'matplotlib')))")
+    root = Path(__file__).resolve().parent.parent
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=root)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+
+
+def test_float_lqr_fmu_carries_no_plant_package(float_lqr_fmu):
+    import zipfile
+    names = zipfile.ZipFile(float_lqr_fmu).namelist()
+    assert "resources/controller_fmu/gain_table.py" in names and "resources/gains.json" in names
+    assert not [n for n in names if "plant_fmu" in n]
+
+
+def test_unwritable_table_path_is_a_project_error_naming_it(tables, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(ProjectError, match="cannot write the gain table") as info:
+        tables[Variant.THESIS].write_json(blocker / "gains.json")
+    assert not isinstance(info.value, InputError) and str(blocker) in str(info.value)
+
+
 def test_settle_times(tables):
     """Measured: settle time falls with speed (about 1/u_a in the thesis model); ~58 s at 3 kn."""
     thesis = tables[Variant.THESIS].settle_times[:, 2, 2]
@@ -301,9 +331,9 @@ def test_nominal_c_is_recorded_and_other_c_changes_the_table(sub):
 # ----------------------------------------------------------------------------------------------- errors
 
 def test_unknown_variant():
-    with pytest.raises(VariantError, match="'sideways'"):
+    with pytest.raises(GainsError, match="'sideways'"):
         Variant.parse("sideways")
-    assert issubclass(VariantError, InputError)
+    assert issubclass(GainsError, InputError)
     assert Variant.parse(" FULL ") is Variant.FULL
 
 
@@ -311,21 +341,21 @@ def test_unknown_variant():
                                          (math.nan, 10.0, "c1 = nan")])
 def test_control_weights_must_be_positive(sub, c1, c2, bad):
     g, b = linear_model(sub, 10.0)
-    with pytest.raises(WeightError, match=bad):
+    with pytest.raises(GainsError, match=bad):
         steady_gains(g, b, 1.0, 3000.0, c1, c2)
-    with pytest.raises(WeightError, match=bad):
+    with pytest.raises(GainsError, match=bad):
         gain_table(sub, c1=c1, c2=c2)
 
 
 def test_weights_outside_the_schedule(sub):
-    with pytest.raises(WeightError, match=r"w1 = 0\.85 is not in the schedule"):
+    with pytest.raises(GainsError, match=r"w1 = 0\.85 is not in the schedule"):
         weight_indices(0.85, 3000.0)
-    with pytest.raises(WeightError, match="w2 = 5000"):
+    with pytest.raises(GainsError, match="w2 = 5000"):
         weight_indices(1.0, 5000)
     g, b = linear_model(sub, 10.0)
-    with pytest.raises(WeightError, match="w2 = -3000"):
+    with pytest.raises(GainsError, match="w2 = -3000"):
         steady_gains(g, b, 1.0, -3000)
-    with pytest.raises(WeightError, match="w1"):
+    with pytest.raises(GainsError, match="w1"):
         dataclasses.replace(THESIS_SCHEDULE, w1=(0.8, 0.0))
 
 
@@ -338,7 +368,7 @@ def test_gain_set_indices(tables):
 
 
 def test_bad_speed(sub):
-    with pytest.raises(WeightError, match="u_a = 0"):
+    with pytest.raises(GainsError, match="u_a = 0"):
         linear_model(sub, 0.0)
 
 
@@ -346,9 +376,9 @@ def test_uncontrollable_vehicle(sub):
     coef = {k: v for k, v in sub.coef.items() if k not in ("Zds", "Zdb", "Mds", "Mdb")}
     dead = dataclasses.replace(sub, coef=coef)
     g, b = linear_model(dead, 10.0)
-    with pytest.raises(UncontrollableError, match="not controllable"):
+    with pytest.raises(GainsError, match="not controllable"):
         steady_gains(g, b, 1.0, 3000.0)
-    with pytest.raises(UncontrollableError, match="u_a = 1.689 ft/s"):
+    with pytest.raises(GainsError, match="u_a = 1.689 ft/s"):
         gain_table(dead)
     # one plane alone that only pitches (no heave force) still controls depth through w and q
     pitch_only = dataclasses.replace(sub, coef={**coef, "Mds": -0.041})
@@ -358,20 +388,20 @@ def test_uncontrollable_vehicle(sub):
 
 def test_degenerate_mass_matrix(sub):
     bad = dataclasses.replace(sub, coef={**sub.coef, "Zwdot": sub.m_prime, "Zqdot": 0.0, "Mwdot": 0.0})
-    with pytest.raises(ModelError, match="singular"):
+    with pytest.raises(GainsError, match="singular"):
         linear_model(bad, 10.0)
 
 
 def test_bad_gains_file(tmp_path):
     p = tmp_path / "g.json"
     p.write_text(json.dumps({"format": "other/9"}))
-    with pytest.raises(GainsFileError, match="other/9"):
+    with pytest.raises(GainsError, match="other/9"):
         GainTable.from_json(p)
     p.write_text("{not json")
-    with pytest.raises(GainsFileError, match="not valid JSON"):
+    with pytest.raises(GainsError, match="not valid JSON"):
         GainTable.from_json(p)
     p.write_text(json.dumps({"format": FORMAT, "speeds_ftps": [1.0]}))
-    with pytest.raises(GainsFileError, match="malformed"):
+    with pytest.raises(GainsError, match="malformed"):
         GainTable.from_json(p)
 
 

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from controller_fmu.gains import Variant, gain_table
+from controller_fmu.design.tabulate import gain_table
+from controller_fmu.gain_table import Variant
 from plant_fmu.vehicle import load_vehicle
 
 

@@ -9,7 +9,7 @@ import math
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from controller_fmu.gains import GainTable
+from controller_fmu.gain_table import GainTable
 from fmu_common.slave_base import GuardedSlave
 from fmu_common.variables import Causality, Kind, Var
 

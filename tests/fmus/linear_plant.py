@@ -2,7 +2,7 @@
 
 Same variable names as SubmarinePlant where they matter (depth, pitch, speed out; stern_plane_order,
 bow_plane_order in), so the default connection map couples it with Controller8080. G and B come from
-controller_fmu.gains.linear_model for the hypothetical-sub at a fixed speed (thesis units inside, SI at the
+controller_fmu.design.linear_model for the hypothetical-sub at a fixed speed (thesis units inside, SI at the
 interface); the state is advanced exactly over each step (matrix exponential, inputs held).
 """
 
@@ -10,7 +10,8 @@ import numpy as np
 from pythonfmu.default_experiment import DefaultExperiment
 from scipy.linalg import expm
 
-from controller_fmu.gains import Variant, linear_model
+from controller_fmu.design.linear_model import linear_model
+from controller_fmu.gain_table import Variant
 from fmu_common.slave_base import GuardedSlave
 from fmu_common.variables import Causality, Kind, Var
 from plant_fmu.vehicle import load_vehicle
