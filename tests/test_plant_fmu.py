@@ -40,6 +40,7 @@ def run(fmu, stop, step=1.0, parameters=None, inputs=None, at=None, record=("dep
 def test_archive_carries_code_vehicles_and_requirements(plant_fmu):
     names = zipfile.ZipFile(plant_fmu).namelist()
     for needed in ("resources/submarine_plant_fmu.py", "resources/plant_fmu/dynamics.py",
+                   "resources/plant_fmu/terms.py",
                    "resources/plant_fmu/vehicles/hypothetical-sub.toml",
                    "resources/plant_fmu/vehicles/healey-lienard-sdv.toml",
                    "resources/fmu_common/variables.py", "resources/requirements.txt",
