@@ -1,5 +1,6 @@
-"""The plant's equations in-process: the RK4 integrator against scipy, and the linearised heave-pitch
-response against the thesis's equation (1) built from the same vehicle file."""
+"""The plant's equations in-process: the RK4 integrator against scipy on the same derivatives, and the
+linearised heave-pitch response against the thesis's equation (1) built from the same vehicle file. The
+derivatives themselves are checked another way in test_plant_equations.py."""
 
 import math
 
