@@ -40,11 +40,13 @@ class PassResult(NamedTuple):   # a NamedTuple: one per pass, several times chea
         return ch.BOW.value(self.bow_word)
 
 
-_WORD_PORTS = tuple((ch_.name, ch_.port) for ch_ in ch.INPUTS)
-_WORD_NAMES = tuple(name for name, _ in _WORD_PORTS)
-# The A/D words sit at consecutive even ports from 00H in AdcWords field order: one pack_into presents them.
-_CONTIGUOUS = tuple(port for _, port in _WORD_PORTS) == tuple(range(0, 2 * len(_WORD_PORTS), 2))
-_PACK_WORDS = struct.Struct(f"<{len(_WORD_PORTS)}H")
+_WORD_NAMES = tuple(channel.name for channel in ch.INPUTS)   # AdcWords field order
+# channels.py puts the nine A/D words at consecutive even ports in AdcWords field order, so one struct write
+# presents them all (several times faster than nine Machine8080.set_input_word calls, once per pass).
+_FIRST_PORT = ch.INPUTS[0].port
+_PACK_WORDS = struct.Struct(f"<{len(ch.INPUTS)}H")
+if [c.port for c in ch.INPUTS] != list(range(_FIRST_PORT, _FIRST_PORT + 2 * len(ch.INPUTS), 2)):
+    raise FirmwareError("channels.INPUTS must sit at consecutive even ports in AdcWords order")
 
 
 class ControllerMachine:
@@ -69,16 +71,11 @@ class ControllerMachine:
 
     def present_words(self, words: Sequence[int], limiter: bool) -> None:
         """Present the nine A/D words (AdcWords field order, each 0..FFFFH) and the limiter switch."""
-        m = self.machine
-        ports = m.input_ports
-        if _CONTIGUOUS:
-            try:
-                _PACK_WORDS.pack_into(ports, 0, *words)
-            except struct.error:
-                raise ValueError(f"A/D words {list(words)} are not nine words in 0..0xFFFF") from None
-        else:
-            for (_, port), word in zip(_WORD_PORTS, words, strict=True):
-                m.set_input_word(port, word)
+        ports = self.machine.input_ports
+        try:
+            _PACK_WORDS.pack_into(ports, _FIRST_PORT, *words)
+        except struct.error:
+            raise ValueError(f"A/D words {list(words)} are not nine words in 0..0xFFFF") from None
         ports[ch.SWITCH_PORT] = ch.SWITCH_LIMITER if limiter else 0
 
     def sample(self, words: AdcWords, budget: int = ch.PASS_BUDGET) -> PassResult:
@@ -98,12 +95,12 @@ class ControllerMachine:
             raise FirmwareError(f"control pass failed: {exc}") from None
         if result.reason is not StopReason.HALT:
             raise FirmwareError(f"control pass stopped at {result.pc:#06x} without HLT")
-        out = m.output_ports
-        flags = (out[_FLAGS_LO] | out[_FLAGS_LO + 1] << 8) & _ALL_FLAGS
+        flags = m.output_word(ch.FLAGS_PORT) & _ALL_FLAGS
         flag = _FLAG_CACHE.get(flags)
-        if flag is None:
+        if flag is None:  # ClampFlag(int) is slow; a pass sees only a few distinct flag words
             flag = _FLAG_CACHE.setdefault(flags, ClampFlag(flags))
-        return PassResult(out[_STERN_LO] | out[_STERN_LO + 1] << 8, out[_BOW_LO] | out[_BOW_LO + 1] << 8, flag,
+        out = m.output_ports
+        return PassResult(m.output_word(ch.STERN.port), m.output_word(ch.BOW.port), flag,
                           out[ch.IU_PORT], out[ch.STATUS_PORT], result.t_states)
 
     def save(self) -> bytes:
@@ -121,5 +118,4 @@ class ControllerMachine:
 
 
 _ALL_FLAGS = sum(f.value for f in ClampFlag)
-_STERN_LO, _BOW_LO, _FLAGS_LO = ch.STERN.port, ch.BOW.port, ch.FLAGS_PORT
 _FLAG_CACHE: dict[int, ClampFlag] = {}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from fractions import Fraction
 
@@ -222,31 +223,64 @@ def test_pass_timing_fits_well_inside_the_sample_period(roms):
     assert shortest < H
 
 
-def test_fmu_quantisation_is_channel_word():
-    """The FMU's inlined quantisation (controller8080_fmu.adc_words) gives Channel.word bit for bit."""
+ANALOGUE = (ch.DEPTH, ch.PITCH, ch.SPEED, ch.ORDERED_DEPTH, ch.ORDERED_PITCH, ch.C1, ch.C2)
+
+
+def convention_cases(channel):
+    """(value, word) pairs from CONVENTIONS.md: word = 8000H + counts, counts = the nearest integer to
+    value / LSB (halves away from zero), saturated to 0000H..FFFFH. Exact halves only where the LSB is a
+    power of two, so that value / LSB is exactly k + 0.5."""
+    exact_halves = math.frexp(channel.lsb)[0] == 0.5
+    cases = [(0.0, 0x8000), (-0.0, 0x8000), (1e300, 0xFFFF), (-1e300, 0x0000)]
+    for k in (0, 1, -1, 2, -2, 100, -100, 12345, -12345, 32767, -32768, 32768, -32769, 40000, -40000):
+        for frac, counts in ((0.0, k), (0.3, k), (-0.3, k), (0.7, k + 1), (-0.7, k - 1),
+                             *([(0.5, k + 1 if k >= 0 else k)] if exact_halves else [])):
+            cases.append(((k + frac) * channel.lsb, min(max(0x8000 + counts, 0), 0xFFFF)))
+    return cases
+
+
+@pytest.mark.parametrize("channel", ANALOGUE, ids=lambda c: c.name)
+def test_quantisation_follows_the_convention(channel):
+    """Channel.word and the FMU's own quantisation (controller8080_fmu.adc_words), each against the rule."""
     from controller_fmu.controller8080_fmu import adc_words
-    channels = (ch.DEPTH, ch.PITCH, ch.SPEED, ch.ORDERED_DEPTH, ch.ORDERED_PITCH, ch.C1, ch.C2)
-    rng = np.random.default_rng(11)
-    cases = []
-    for channel in channels:
-        half = [(k + 0.5) * channel.lsb for k in (-3, -1, 0, 1, 2, 32766, 32767, -32768, -32769)]
-        edges = [0.0, -0.0, 1e300, -1e300, 40000 * channel.lsb, -40000 * channel.lsb, *half]
-        cases.append(edges + list(rng.normal(0.0, 20000.0, 300) * channel.lsb))
-    for values in zip(*cases):
-        iw1, iw2 = int(rng.integers(-40000, 40000)), int(rng.integers(-3, 9))
-        got = adc_words(*values, iw1, iw2)
-        expected = [c.word(v) for c, v in zip(channels, values)]
-        expected += [min(max(iw + ch.ZERO_WORD, 0), 0xFFFF) for iw in (iw1, iw2)]
-        assert got == expected, values
+    slot = ANALOGUE.index(channel)
+    for value, word in convention_cases(channel):
+        assert channel.word(value) == word, (value, word)
+        values = [0.0] * len(ANALOGUE)
+        values[slot] = value
+        assert adc_words(*values, 0, 0)[slot] == word, (value, word)
 
 
-def test_sample_words_is_sample_on_the_same_words(roms):
-    a, b = fresh(roms), fresh(roms)
-    for w, dw, pw in random_operating_points(np.random.default_rng(8), 50):
-        plain = [w.depth, w.pitch, w.speed, w.ordered_depth, w.ordered_pitch, w.c1, w.c2, w.iw1, w.iw2]
-        got, ref = a.sample_words(plain, w.limiter), b.sample(w)
-        assert got == ref and isinstance(got.flags, ClampFlag)
-        assert got.stern == ch.STERN.value(got.stern_word) and got.bow == ch.BOW.value(got.bow_word)
-        assert a.save() == b.save()
-    with pytest.raises(ValueError, match="nine words"):
-        a.present_words([0x10000] + [0x8000] * 8, True)
+def test_weight_selectors_are_offset_binary_integers():
+    from controller_fmu.controller8080_fmu import adc_words
+    for iw, word in ((3, 0x8003), (0, 0x8000), (-2, 0x7FFE), (40000, 0xFFFF), (-40000, 0x0000)):
+        assert adc_words(*[0.0] * len(ANALOGUE), iw, iw)[-2:] == [word, word]
+
+
+def test_words_go_to_the_ports_of_the_channel_table(roms):
+    """Each A/D word at its channel's port (low byte) and port + 1 (high byte), the limiter at bit 0 of
+    the switch port; AdcWords lists the words in the channel table's order."""
+    assert tuple(f.name for f in dataclasses.fields(AdcWords))[:len(ch.INPUTS)] == tuple(c.name for c in ch.INPUTS)
+    cm = fresh(roms)
+    rng = np.random.default_rng(8)
+    for limiter in (True, False, True):
+        words = [int(w) for w in rng.integers(0, 0x10000, len(ch.INPUTS))]
+        cm.present_words(words, limiter)
+        ports = cm.machine.input_ports
+        for channel, word in zip(ch.INPUTS, words):
+            assert (ports[channel.port], ports[channel.port + 1]) == (word & 0xFF, word >> 8), channel.name
+        assert ports[ch.SWITCH_PORT] & 1 == limiter
+    for bad in ([0x10000] + [0x8000] * 8, [0x8000] * 8, [-1] + [0x8000] * 8):
+        with pytest.raises(ValueError, match="nine words"):
+            cm.present_words(bad, True)
+
+
+def test_a_pass_reports_the_words_the_rom_wrote_at_the_output_ports(roms):
+    cm = fresh(roms)
+    for w, dw, pw in random_operating_points(np.random.default_rng(9), 30):
+        got = cm.sample(w)
+        out = cm.machine.output_ports
+        assert got.stern_word == out[ch.STERN.port] | out[ch.STERN.port + 1] << 8
+        assert got.bow_word == out[ch.BOW.port] | out[ch.BOW.port + 1] << 8
+        assert got.flags == out[ch.FLAGS_PORT] | out[ch.FLAGS_PORT + 1] << 8 and isinstance(got.flags, ClampFlag)
+        assert (got.iu, got.status) == (out[ch.IU_PORT], out[ch.STATUS_PORT])
