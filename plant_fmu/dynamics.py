@@ -36,7 +36,6 @@ STATE_NAMES = ("u", "v", "w", "p", "q", "r", "north", "east", "depth", "roll", "
 N_STATES = len(STATE_NAMES)
 
 
-
 def python_factors(vehicle: Vehicle) -> dict[str, str]:
     """plant_fmu.terms.DERIVED_FACTORS as Python expressions over the locals of the generated function
     (u v w p q r, uc = command speed), in an order in which each needs only those before it."""
