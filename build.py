@@ -12,6 +12,7 @@ SubmarineAutopilot.ssp (SSP 1.0 with both FMUs inside), sample period 0.5 s.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
@@ -63,4 +64,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    # SIGTERM as SystemExit, so the finally blocks remove the temporary files (no FMU code runs here)
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
     sys.exit(main())

@@ -32,6 +32,7 @@ from controller_fmu import channels as ch
 from controller_fmu import fp24
 from controller_fmu.gains import GainTable, Variant, gain_table
 from controller_fmu.toolchain import AssemblyResult, assemble
+from fmu_common.files import atomic_write
 
 FIRMWARE = Path(__file__).resolve().parent / "firmware"
 VEHICLE = "hypothetical-sub"
@@ -102,8 +103,8 @@ def assemble_code(out_dir: Path) -> AssemblyResult:
     out_dir.mkdir(parents=True, exist_ok=True)
     equ = out_dir / "controller_equ.asm"
     tables = out_dir / "controller_tables.asm"
-    equ.write_text(ch.firmware_equates())
-    tables.write_text(tables_source())
+    atomic_write(equ, ch.firmware_equates())
+    atomic_write(tables, tables_source())
     result = assemble([equ, FIRMWARE / "controller.asm", FIRMWARE / "fp24.asm", tables], out_dir,
                       name="controller")
     if result.symbols["GAINS"] != result.origin + len(result.image):
@@ -128,7 +129,7 @@ def build_roms(out_dir: Path) -> tuple[AssemblyResult, dict[ch.GainVariant, byte
     images = {}
     for variant in ch.GainVariant:
         images[variant] = rom_image(code, variant)
-        (Path(out_dir) / f"controller_{variant.value}.bin").write_bytes(images[variant])
+        atomic_write(Path(out_dir) / f"controller_{variant.value}.bin", images[variant])
     return code, images
 
 
@@ -152,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     code, images = build_roms(args.out)
     for variant, image in images.items():
         print(f"{args.out / f'controller_{variant.value}.bin'}: {len(image)} bytes")
-        (args.out / f"gains_{variant.value}.json").write_text(table_for(variant).to_json())
+        atomic_write(args.out / f"gains_{variant.value}.json", table_for(variant).to_json())
     print(json.dumps({k: f"{v:04X}H" for k, v in sorted(code.symbols.items())
                       if k in ("START", "PASS", "FADD", "GAINS", "GEND")}))
     return 0

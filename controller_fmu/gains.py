@@ -22,9 +22,7 @@ import argparse
 import hashlib
 import json
 import math
-import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from enum import Enum
@@ -34,6 +32,7 @@ import numpy as np
 import scipy.linalg
 
 from fmu_common.errors import InputError, ProjectError
+from fmu_common.files import atomic_write
 from plant_fmu.vehicle import DEFAULT_VEHICLE, VEHICLE_DIR, Vehicle, load_vehicle
 
 FT = 0.3048            # m per ft (exact)
@@ -465,16 +464,7 @@ class GainTable:
         path = Path(path)
         text = self.to_json()
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            try:
-                with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                    fh.write(text)
-                os.chmod(tmp, 0o644)  # mkstemp makes 0600; the table is an ordinary build product
-                os.replace(tmp, path)
-            except BaseException:
-                Path(tmp).unlink(missing_ok=True)
-                raise
+            atomic_write(path, text)
         except OSError as exc:
             raise OutputError(f"{path}: cannot write the gain table: {exc}") from None
         return path

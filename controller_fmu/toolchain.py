@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
 import subprocess
 import sys
@@ -34,6 +33,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from controller_fmu.i8080 import OPCODES
+from fmu_common.files import atomic_write
 
 
 class ToolchainError(RuntimeError):
@@ -287,14 +287,7 @@ def _format_listing(listing: list[ListingLine], spans: list[tuple[Path, int, int
 
 
 def _write_atomic(target: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, target)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    atomic_write(target, data)
 
 
 def _combine(sources: list[Path]) -> tuple[str, list[tuple[Path, int, int]]]:

@@ -5,7 +5,6 @@ What both FMUs need lives here once; each FMU describes itself with an :class:`F
 
 from __future__ import annotations
 
-import os
 import subprocess
 import tempfile
 from dataclasses import dataclass, field
@@ -16,6 +15,7 @@ from fmpy.validation import validate_fmu
 from pythonfmu.builder import FmuBuilder
 
 from fmu_common.errors import ProjectError
+from fmu_common.files import atomic_write
 from fmu_common.model_description import patch_fmu
 from fmu_common.variables import Var
 
@@ -73,12 +73,5 @@ def build_fmu(spec: FmuSpec, out_dir: Path, version: str | None = None) -> Path:
         problems = validate_fmu(str(built))
         if problems:
             raise BuildError(f"{spec.model_name}: fmpy validate found problems:\n  " + "\n  ".join(problems))
-        fd, staged = tempfile.mkstemp(suffix=".fmu", dir=out_dir)
-        os.close(fd)
-        try:
-            Path(staged).write_bytes(Path(built).read_bytes())
-            os.replace(staged, final)
-        except BaseException:
-            Path(staged).unlink(missing_ok=True)
-            raise
+        atomic_write(final, Path(built).read_bytes())
     return final

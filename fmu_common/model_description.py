@@ -8,13 +8,12 @@ a GUID fixed per model name and version, and the version string. The archive is 
 
 from __future__ import annotations
 
-import os
-import tempfile
 import uuid
 import zipfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from fmu_common.files import atomic_write
 from fmu_common.variables import Causality, Kind, Var
 
 # SI unit -> (base-unit exponents, {display unit: factor}); display value = factor * SI value.
@@ -123,9 +122,8 @@ def patch_fmu(fmu_path: Path, table: tuple[Var, ...], version: str,
     fmu_path = Path(fmu_path)
     with zipfile.ZipFile(fmu_path) as src:
         entries = [(info, src.read(info)) for info in src.infolist()]
-    fd, tmp = tempfile.mkstemp(suffix=".fmu", dir=fmu_path.parent)
-    os.close(fd)
-    try:
+
+    def write(tmp: Path) -> None:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
             for info, data in entries:
                 if info.filename == "modelDescription.xml":
@@ -135,7 +133,4 @@ def patch_fmu(fmu_path: Path, table: tuple[Var, ...], version: str,
                 dst.writestr(info.filename, data)
             for name, data in (extra_files or {}).items():
                 dst.writestr(name, data)
-        os.replace(tmp, fmu_path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(fmu_path, write)

@@ -9,13 +9,13 @@ them itself (our tests use libcosim's override manipulator).
 from __future__ import annotations
 
 import os
-import tempfile
 import zipfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from fmpy import read_model_description
 
+from fmu_common.files import atomic_write
 from orchestrator.connections import ConnectionMap, Endpoint, default_map, resolve
 
 OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
@@ -105,20 +105,13 @@ def ssp_archive(plant_fmu: Path, controller_fmu: Path, sample_period: float, out
     ET.SubElement(algorithm, f"{{{OSP_SSP_NS}}}FixedStepAlgorithm", baseStepSize=repr(float(sample_period)))
     ET.indent(root)
     ssd = '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".ssp", dir=out.parent)
-    os.close(fd)
-    try:
+
+    def write(tmp: Path) -> None:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd", ssd)
             for fmu in (plant_fmu, controller_fmu):
                 z.write(fmu, f"resources/{Path(fmu).name}")
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return out
+    return atomic_write(Path(out), write)
 
 
 def write_osp(plant_fmu: Path, controller_fmu: Path, sample_period: float, out_dir: Path,
@@ -127,9 +120,4 @@ def write_osp(plant_fmu: Path, controller_fmu: Path, sample_period: float, out_d
     out_dir = Path(out_dir)
     text = osp_system_structure(Path(plant_fmu).resolve(), Path(controller_fmu).resolve(), sample_period,
                                 initial_values, cmap, relative_to=out_dir.resolve())
-    path = out_dir / "OspSystemStructure.xml"
-    fd, tmp = tempfile.mkstemp(suffix=".xml", dir=out_dir)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-    return path
+    return atomic_write(out_dir / "OspSystemStructure.xml", text)

@@ -12,12 +12,12 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from fmu_common.files import atomic_write
 
 FT = 0.3048
 COLUMNS = (("depth", "ft", 1 / FT), ("pitch", "deg", 180 / math.pi), ("speed", "ft/s", 1 / FT),
@@ -44,14 +44,15 @@ def write_outputs(result, out: Path) -> tuple[Path, Path]:
 
     out.parent.mkdir(parents=True, exist_ok=True)
     csv_path, png_path = out.with_suffix(".csv"), out.with_suffix(".png")
-    fd, tmp = tempfile.mkstemp(suffix=".csv", dir=out.parent)
-    with os.fdopen(fd, "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["time"] + [name for name, _, _ in COLUMNS])
-        writer.writerow(["s"] + [unit for _, unit, _ in COLUMNS])
-        for row in result:
-            writer.writerow([f"{row['time']:.3f}"] + [f"{row[n] * k:.6f}" for n, _, k in COLUMNS])
-    os.replace(tmp, csv_path)
+
+    def write_csv(tmp: Path) -> None:
+        with tmp.open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(["time"] + [name for name, _, _ in COLUMNS])
+            writer.writerow(["s"] + [unit for _, unit, _ in COLUMNS])
+            for row in result:
+                writer.writerow([f"{row['time']:.3f}"] + [f"{row[n] * k:.6f}" for n, _, k in COLUMNS])
+    atomic_write(csv_path, write_csv)
 
     fig, axes = plt.subplots(len(COLUMNS), 1, sharex=True, figsize=(8, 9))
     for ax, (name, unit, k) in zip(axes, COLUMNS):
@@ -62,11 +63,10 @@ def write_outputs(result, out: Path) -> tuple[Path, Path]:
     axes[-1].set_xlabel("time (s)")
     fig.suptitle("SubmarinePlant alone: stern planes +5 deg from 50 s to 100 s")
     fig.tight_layout()
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=out.parent)
-    os.close(fd)
-    fig.savefig(tmp, dpi=100, format="png")
-    plt.close(fig)
-    os.replace(tmp, png_path)
+    try:
+        atomic_write(png_path, lambda tmp: fig.savefig(tmp, dpi=100, format="png"))
+    finally:
+        plt.close(fig)
     return csv_path, png_path
 
 
