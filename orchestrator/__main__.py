@@ -9,29 +9,51 @@ SCENARIO is a bundled name (see `list`), a scenario .toml file or a thesis card 
 DIR/<scenario>.csv (SI columns and thesis-unit columns, a units row), the thesis's five plots and an
 overview as PNG, and prints a summary. `compare` runs several scenarios with the same FMUs, overlays their
 five plots in DIR/compare_<names>.png and prints their summaries side by side. Exit status 0 on success, 2
-on bad input, 1 when an FMU fails.
+on bad input (one line naming the file, field or option), 1 when an FMU fails, 130 / 143 when SIGINT /
+SIGTERM stopped the run. The inputs (scenarios, map, FMUs, --out) are checked before anything is simulated;
+the outputs appear together at the end or not at all.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import math
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from fmu_common.errors import InputError, ProjectError
-from orchestrator.connections import default_map, load_map
-from orchestrator.master import Ordering, run
+from fmu_common.files import OutputFolder
+from orchestrator.connections import default_map, load_map, resolve
+from orchestrator.fmu_instance import read_fmu
+from orchestrator.master import Ordering, Stopped, run
 from orchestrator.report import summarize, write_comparison, write_csv, write_plots
-from orchestrator.scenario import bundled_scenarios, load_scenario
+from orchestrator.scenario import MAX_DURATION, bundled_scenarios, check_name, check_parameters, load_scenario
 
 DEFAULT_PLANT = Path("fmus/SubmarinePlant.fmu")
 DEFAULT_CONTROLLER = Path("fmus/Controller8080.fmu")
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line (argparse's usage block would make it several), exit 2
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not math.isfinite(value) or not 0 < value <= MAX_DURATION:
+        raise argparse.ArgumentTypeError(f"{text}: must be a number of seconds in (0, {MAX_DURATION:.0f}] s")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m orchestrator", description=__doc__.splitlines()[0],
-                                     epilog="Scenario files keep the thesis's units (ft, ft/s, deg, s); "
-                                            "FMU interfaces are SI.")
+    parser = _Parser(prog="python -m orchestrator", description=__doc__.splitlines()[0],
+                     epilog="Scenario files keep the thesis's units (ft, ft/s, deg, s); FMU interfaces are SI.")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the bundled scenarios")
     r = sub.add_parser("run", help="run a scenario with two FMUs")
@@ -43,7 +65,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
     r.add_argument("--ordering", default=Ordering.GAUSS_SEIDEL.value,
                    choices=[o.value for o in Ordering], help="co-simulation ordering (default gauss-seidel)")
-    r.add_argument("--duration", type=float, help="override the duration (s)")
+    r.add_argument("--duration", type=_seconds,
+                   help=f"override the duration (s, at most {MAX_DURATION:.0f} s and a whole number of "
+                        f"sample periods)")
     r.add_argument("--no-plots", action="store_true", help="write the CSV only")
     r.add_argument("--si-only", action="store_true", help="CSV without the thesis-unit columns")
     c = sub.add_parser("compare", help="run several scenarios and compare them (plots overlaid, summaries)")
@@ -57,22 +81,115 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _compare(args) -> int:
-    if len(args.scenarios) < 2:
-        raise InputError("compare needs at least two scenarios")
+class _StopFlag:
+    """SIGINT and SIGTERM only set a flag, which the master checks between steps.
+
+    The handler must not raise: pythonfmu runs the FMUs' Python in this interpreter, so a KeyboardInterrupt
+    would surface inside FMU code (an FMU fatal error, then a crash at exit). A signal the process was
+    started ignoring (a background job's SIGINT) stays ignored.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.signum: int | None = None
+        self._old: dict = {}
+
+    def __enter__(self) -> "_StopFlag":
+        if threading.current_thread() is threading.main_thread():
+            for s in self.SIGNALS:
+                old = signal.getsignal(s)
+                if old is not signal.SIG_IGN:
+                    self._old[s] = old
+                    signal.signal(s, self._set)
+        return self
+
+    def _set(self, signum, frame) -> None:
+        if self.signum is None:
+            self.signum = signum
+
+    def __call__(self) -> bool:
+        return self.signum is not None
+
+    def __exit__(self, *exc) -> None:
+        for s, old in self._old.items():
+            signal.signal(s, old if old is not None else signal.SIG_DFL)
+
+
+class _Interrupted(Exception):
+    def __init__(self, where: str):
+        super().__init__(where)
+        self.where = where
+
+
+def _check_interrupt(flag: _StopFlag, where: str) -> None:
+    if flag():
+        raise _Interrupted(where)
+
+
+def _fmu_variables(args) -> dict[str, dict]:
+    """Each FMU's variables by name; FmuFileError naming --plant / --controller if it is no usable FMU."""
+    out = {}
+    for role in ("plant", "controller"):
+        path = getattr(args, role)
+        hint = " (python build.py builds fmus/)" if not path.exists() else ""
+        try:
+            md = read_fmu(path, f"--{role} {path}")
+        except InputError as exc:
+            raise type(exc)(f"{exc}{hint}") from None
+        out[role] = {v.name: v for v in md.modelVariables}
+    return out
+
+
+def _checked_inputs(args, scenarios):
+    """Everything a run reads, checked before anything is simulated or written: map, FMUs, scenarios'
+    FMU parameters, --out (created, with a hidden staging folder to write the outputs into)."""
     cmap = load_map(args.map) if args.map else default_map()
-    _check_fmus(args)
-    results = [run(load_scenario(name), args.plant, args.controller, cmap, args.ordering)
-               for name in args.scenarios]
-    names = [r.scenario.name for r in results]
-    path = write_comparison(results, args.out / f"compare_{'_'.join(names)}.png")
+    variables = _fmu_variables(args)
+    resolve(cmap, variables)
+    for scenario in scenarios:
+        check_name(scenario.name, f"scenario {scenario.source or scenario.name}: name")
+        for role in ("plant", "controller"):
+            check_parameters(scenario, role, variables[role])
+    if args.out.exists() and not args.out.is_dir():
+        raise InputError(f"--out {args.out}: exists and is not a folder")
+    try:
+        out = OutputFolder(args.out)
+    except OSError as exc:
+        raise InputError(f"--out {args.out}: cannot write there ({exc.strerror or exc})") from None
+    return cmap, out
+
+
+def _run_one(scenario, args, cmap, flag):
+    try:
+        return run(scenario, args.plant, args.controller, cmap, args.ordering, should_stop=flag)
+    except Stopped as exc:
+        raise _Interrupted(f"at t = {exc.time:.10g} s of {scenario.duration:.10g} s simulated "
+                           f"(scenario {scenario.name})") from None
+
+
+def _compare(args, flag) -> int:
+    if len(args.scenarios) < 2:
+        raise InputError("compare: give at least two scenarios")
+    scenarios = [load_scenario(name) for name in args.scenarios]
+    cmap, out = _checked_inputs(args, scenarios)
+    with out:
+        results = [_run_one(scenario, args, cmap, flag) for scenario in scenarios]
+        names = [r.scenario.name for r in results]
+        stem = f"compare_{'_'.join(names)}"
+        if len(stem) > 200:  # a file name has at most 255 bytes
+            stem = f"{stem[:190]}-{hashlib.sha256(stem.encode()).hexdigest()[:8]}"
+        _check_interrupt(flag, f"after the runs of {', '.join(names)}")
+        write_comparison(results, out.staging / f"{stem}.png")
+        _check_interrupt(flag, f"while writing the comparison of {', '.join(names)}")
+        out.commit()
     summaries = [summarize(r) for r in results]
     width = max(12, *(len(n) for n in names))
     print(f"{'':28s}" + "".join(f"{n:>{width + 2}s}" for n in names))
     for label, field, fmt in _COMPARE_ROWS:
         cells = [fmt.format(getattr(s, field)) for s in summaries]
         print(f"{label:28s}" + "".join(f"{c:>{width + 2}s}" for c in cells))
-    print(f"wrote {path}")
+    print(f"wrote {args.out / f'{stem}.png'}")
     return 0
 
 
@@ -86,10 +203,28 @@ _COMPARE_ROWS = (
 )
 
 
-def _check_fmus(args) -> None:
-    for role, path in (("plant", args.plant), ("controller", args.controller)):
-        if not path.is_file():
-            raise InputError(f"--{role} {path}: no such FMU (python build.py builds fmus/)")
+def _run(args, flag) -> int:
+    scenario = load_scenario(args.scenario, args.duration, "--duration")
+    cmap, out = _checked_inputs(args, [scenario])
+    with out:
+        result = _run_one(scenario, args, cmap, flag)
+        where = f"while writing the outputs of {scenario.name} (its run had finished)"
+        _check_interrupt(flag, where)
+        staged = [write_csv(result, out.staging / f"{scenario.name}.csv", thesis_units=not args.si_only)]
+        _check_interrupt(flag, where)
+        if not args.no_plots:
+            staged += write_plots(result, out.staging)
+        _check_interrupt(flag, where)
+        out.commit()
+    print(f"{scenario.name}: {scenario.description}")
+    print(f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
+          f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
+          f"sample period {scenario.sample_period} s")
+    for line in summarize(result).lines():
+        print("  " + line)
+    for path in staged:
+        print(f"  wrote {args.out / path.name}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,30 +234,23 @@ def main(argv: list[str] | None = None) -> int:
             sc = load_scenario(path)
             print(f"{name:34s} {sc.duration:6.0f} s  {sc.description}")
         return 0
-    try:
-        if args.command == "compare":
-            return _compare(args)
-        scenario = load_scenario(args.scenario, args.duration)
-        cmap = load_map(args.map) if args.map else default_map()
-        _check_fmus(args)
-        result = run(scenario, args.plant, args.controller, cmap, args.ordering)
-    except InputError as exc:
-        print(f"orchestrator: error: {exc}", file=sys.stderr)
-        return 2
-    except ProjectError as exc:
-        print(f"orchestrator: error: {exc}", file=sys.stderr)
-        return 1
-    csv_path = write_csv(result, args.out / f"{scenario.name}.csv", thesis_units=not args.si_only)
-    written = [csv_path] + ([] if args.no_plots else write_plots(result, args.out))
-    print(f"{scenario.name}: {scenario.description}")
-    print(f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
-          f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
-          f"sample period {scenario.sample_period} s")
-    for line in summarize(result).lines():
-        print("  " + line)
-    for path in written:
-        print(f"  wrote {path}")
-    return 0
+    with _StopFlag() as flag:
+        try:
+            return (_compare if args.command == "compare" else _run)(args, flag)
+        except _Interrupted as exc:
+            name = signal.Signals(flag.signum).name
+            print(f"orchestrator: interrupted by {name} {exc.where}; nothing written to {args.out}",
+                  file=sys.stderr)
+            return 128 + flag.signum
+        except InputError as exc:
+            print(f"orchestrator: error: {exc}", file=sys.stderr)
+            return 2
+        except ProjectError as exc:
+            print(f"orchestrator: error: {exc}", file=sys.stderr)
+            return 1
+        except OSError as exc:  # writing the outputs: a full disk, a folder removed meanwhile
+            print(f"orchestrator: error: --out {args.out}: {exc}", file=sys.stderr)
+            return 1
 
 
 if __name__ == "__main__":

@@ -51,6 +51,9 @@ class Endpoint:
 
 
 def parse_endpoint(text: str, where: str) -> Endpoint | None:
+    if not isinstance(text, str):  # TOML gives booleans and numbers as such: never read them as names
+        raise MapError(f"{where}: {text!r} is not a string; write \"plant.<variable>\", "
+                       f"\"controller.<variable>\" or \"\"")
     if text == "":
         return None
     role, dot, name = text.partition(".")
@@ -76,20 +79,22 @@ def load_map(path: str | Path) -> ConnectionMap:
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
+    except (OSError, UnicodeDecodeError) as exc:
         raise MapError(f"map file {path}: cannot read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise MapError(f"map file {path}: not valid TOML: {exc}") from None
     for key in data:
         if key not in ("connections", "commands", "options"):
             raise MapError(f"{path}: unknown section [{key}] (known: connections, commands, options)")
+        if not isinstance(data[key], dict):
+            raise MapError(f"{path}: {key}: must be a table, [{key}]")
     base = default_map()
     connections = None
     if "connections" in data:
         connections = []
         for to, frm in data["connections"].items():
-            a = parse_endpoint(str(frm), f"{path}: [connections] {to}")
-            b = parse_endpoint(str(to), f"{path}: [connections] {to}")
+            a = parse_endpoint(frm, f"{path}: [connections] {to}")
+            b = parse_endpoint(to, f"{path}: [connections] {to}")
             if a is None or b is None:
                 raise MapError(f"{path}: [connections] {to}: both sides must name a variable")
             connections.append((a, b))
@@ -98,12 +103,12 @@ def load_map(path: str | Path) -> ConnectionMap:
     for key, value in data.get("commands", {}).items():
         if key not in DEFAULT_COMMANDS:
             raise MapError(f"{path}: [commands] {key}: unknown command (known: {', '.join(DEFAULT_COMMANDS)})")
-        commands[key] = parse_endpoint(str(value), f"{path}: [commands] {key}")
+        commands[key] = parse_endpoint(value, f"{path}: [commands] {key}")
     options = dict(base.options)
     for key, value in data.get("options", {}).items():
         if key not in DEFAULT_OPTIONS:
             raise MapError(f"{path}: [options] {key}: unknown option (known: {', '.join(DEFAULT_OPTIONS)})")
-        options[key] = parse_endpoint(str(value), f"{path}: [options] {key}")
+        options[key] = parse_endpoint(value, f"{path}: [options] {key}")
     return ConnectionMap(connections, commands, options, str(path))
 
 

@@ -2,14 +2,17 @@
 
 It keeps the FMU's log messages (so an error can be reported with what the FMU said), converts values by
 the variable's declared type, and turns fmpy's FMICallException into an FmuCallError that names the FMU,
-the call and the simulation time.
+the call and the simulation time. A file that is no usable FMU (not a zip archive, no model description,
+no binary for this platform, or an FMU that cannot instantiate, e.g. because its Python fails to import)
+is an FmuFileError, an input error, with the FMU's own logged reason.
 """
 
 from __future__ import annotations
 
-import ctypes
 import shutil
 import tempfile
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -19,11 +22,47 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.fmi2 import calloc, free
 
-from fmu_common.errors import ProjectError
+from fmu_common.errors import InputError, ProjectError
 
 
 class FmuCallError(ProjectError):
     """An FMI call failed; the message names the FMU instance, the call, the time and the FMU's log."""
+
+
+class FmuFileError(InputError):
+    """A file given as an FMU cannot be used as one; the message names the file and why."""
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def read_fmu(path: str | Path, what: str | None = None):
+    """The model description of the co-simulation FMU at `path`; FmuFileError naming `what` (default: the
+    path) if the file is missing, no zip archive, damaged, without modelDescription.xml or unreadable."""
+    path = Path(path)
+    what = what or str(path)
+    if not path.exists():
+        raise FmuFileError(f"{what}: no such file")
+    if not path.is_file():
+        raise FmuFileError(f"{what}: not a file")
+    try:
+        with zipfile.ZipFile(path) as z:
+            if "modelDescription.xml" not in z.namelist():
+                raise FmuFileError(f"{what}: not an FMU: the archive has no modelDescription.xml")
+            damaged = z.testzip()  # reads every member: a damaged archive fails here, not half-unpacked
+            if damaged is not None:
+                raise FmuFileError(f"{what}: damaged FMU: {damaged} fails its CRC check")
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
+        raise FmuFileError(f"{what}: not an FMU: not a readable zip archive ({_one_line(exc)}); "
+                           f"truncated, or not an FMU file") from None
+    try:
+        description = read_model_description(str(path))
+    except Exception as exc:  # fmpy raises plain Exceptions (XML syntax, schema validation)
+        raise FmuFileError(f"{what}: unusable modelDescription.xml: {_one_line(exc)}") from None
+    if description.coSimulation is None:
+        raise FmuFileError(f"{what}: not a co-simulation FMU")
+    return description
 
 
 class FmuInstance:
@@ -31,27 +70,36 @@ class FmuInstance:
 
     def __init__(self, fmu_path: str | Path, instance_name: str | None = None, logging_on: bool = True):
         self.path = Path(fmu_path)
-        if not self.path.is_file():
-            raise FmuCallError(f"FMU {str(self.path)!r} does not exist")
-        self.description = read_model_description(str(self.path))
-        if self.description.coSimulation is None:
-            raise FmuCallError(f"{self.path}: not a co-simulation FMU")
+        what = f"{instance_name} FMU {self.path}" if instance_name else f"FMU {self.path}"
+        self.description = read_fmu(self.path, what)
         self.name = instance_name or self.description.modelName
         self.variables = {v.name: v for v in self.description.modelVariables}
         self.messages: list[tuple[int, str]] = []
         self.time = 0.0
-        self._unzip = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix=f"{self.name}-"))
-        self._fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self._unzip,
-                              modelIdentifier=self.description.coSimulation.modelIdentifier,
-                              instanceName=self.name)
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._open = False
-        self._call("instantiate", lambda: self._fmu.instantiate(callbacks=self._callbacks,
-                                                               loggingOn=logging_on))
-        self._open = True
+        self._fmu = None
+        self._unzip = tempfile.mkdtemp(prefix=f"{self.name}-")
+        try:
+            extract(str(self.path), unzipdir=self._unzip)
+            try:
+                self._fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self._unzip,
+                                      modelIdentifier=self.description.coSimulation.modelIdentifier,
+                                      instanceName=self.name)
+            except Exception as exc:  # fmpy: no binary for this platform, or it does not load
+                raise FmuFileError(f"{what}: cannot load its binary: {_one_line(exc)}") from None
+            self._callbacks = fmi2CallbackFunctions()
+            self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+            self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            try:
+                self._fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+            except Exception:  # fmpy raises a plain Exception; the FMU's logger said why
+                said = "; ".join(_one_line(m) for s, m in self.messages if s >= 2) or "no log message"
+                raise FmuFileError(f"{what}: cannot instantiate: {said}") from None
+            self._open = True
+        except BaseException:
+            self.close()
+            raise
 
     # ----- logging -----
     def _log(self, component, instance_name, status, category, message):
@@ -141,6 +189,10 @@ class FmuInstance:
             except FMICallException:
                 pass  # terminating an instance that already failed: nothing more to report
             self._fmu.freeInstance()
+            self._fmu = None
+        elif self._fmu is not None:
+            self._fmu.freeLibrary()  # loaded but never instantiated
+            self._fmu = None
         shutil.rmtree(self._unzip, ignore_errors=True)
 
     def __enter__(self):

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fmu_common.errors import InputError
+from fmu_common.errors import InputError, ProjectError
 from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
 
 from orchestrator.connections import ConnectionMap, default_map, resolve
@@ -132,9 +132,21 @@ class _Side:
         self.busy += wallclock.perf_counter() - start
 
 
+class Stopped(ProjectError):
+    """`should_stop` asked the run to stop; `time` (s) is the communication point it stopped at."""
+
+    def __init__(self, scenario: Scenario, time: float):
+        super().__init__(f"{scenario.name}: stopped at t = {time:.10g} s of {scenario.duration:.10g} s")
+        self.scenario, self.time = scenario, time
+
+
 def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
-        cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL) -> Result:
-    """Run `scenario` with the two FMUs; FmuCallError names the FMU, the call and the time on failure."""
+        cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL,
+        should_stop=None) -> Result:
+    """Run `scenario` with the two FMUs; FmuCallError names the FMU, the call and the time on failure.
+
+    `should_stop()` (e.g. a signal flag) is asked between steps; when true the FMUs are terminated and
+    freed and Stopped is raised (a signal handler must not raise: it would fire inside an FMU's Python)."""
     ordering = Ordering.parse(ordering)
     cmap = cmap or default_map()
     h = scenario.sample_period
@@ -174,6 +186,8 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
         loop_start = wallclock.perf_counter()
         for n in range(n_steps):
             t = n * h
+            if should_stop is not None and should_stop():
+                raise Stopped(scenario, t)
             for (role, name), value in deliveries.get(n, {}).items():
                 fmus[role].set(name, value)
             if ordering is Ordering.GAUSS_SEIDEL:

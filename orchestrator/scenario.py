@@ -55,8 +55,43 @@ CARD_FIELDS = (
 CARD_FACTORS = {"time": 1.0, **{name: f for name, (_, f, _) in COMMANDS.items()}}
 
 
+MAX_DURATION = 86400.0   # s: a day of simulated time (the thesis's runs are 400 s)
+MAX_STEPS = 200_000      # communication points a run records (a day at the default 0.5 s)
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._+-]{0,99}")
+
+
 class ScenarioError(InputError):
     """A scenario file or card deck is unusable; the message names the file, line, column and field."""
+
+
+def check_duration(duration, sample_period: float, where: str) -> float:
+    """`duration` (s) as a float if a run can have it; else ScenarioError naming `where`."""
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) \
+            or not 0 < duration <= MAX_DURATION:
+        raise ScenarioError(f"{where}: {duration!r}: the duration must be a number of seconds in "
+                            f"(0, {MAX_DURATION:.0f}] s")
+    steps = duration / sample_period
+    if abs(steps - round(steps)) > 1e-9 * steps:
+        raise ScenarioError(f"{where}: {duration!r} s is not a whole number of sample periods "
+                            f"({sample_period} s)")
+    if round(steps) > MAX_STEPS:
+        raise ScenarioError(f"{where}: {duration!r} s is {round(steps)} sample periods of {sample_period} s; "
+                            f"a run records at most {MAX_STEPS}")
+    return float(duration)
+
+
+def check_name(name, where: str) -> str:
+    """A scenario name names its output files (<name>.csv ...): it must be a plain file stem."""
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise ScenarioError(f"{where}: {name!r} is not a plain file name (letters, digits and . _ + -, "
+                            f"not starting with . + -, at most 100 characters); it names the output files")
+    return name
+
+
+def _boolean(where: str, key: str, value) -> bool:
+    if not isinstance(value, bool):
+        raise ScenarioError(f"{where} {key} = {value!r}: must be true or false (a TOML boolean, no quotes)")
+    return value
 
 
 @dataclass(frozen=True)
@@ -109,8 +144,18 @@ def bundled_scenarios() -> dict[str, Path]:
     return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
 
 
-def load_scenario(spec: str | Path, duration: float | None = None) -> Scenario:
-    """A bundled scenario name, a .toml scenario file or a .cards deck (default initial state)."""
+def trim_scenario(sample_period: float = 0.5, duration: float = 300.0) -> Scenario:
+    """The default system as it stands: trimmed at 100 ft and 25.34 ft/s, the thesis's default orders
+    (DEFAULT_INITIAL), nothing changing. What system descriptions bind the unconnected inputs to."""
+    return Scenario(name="trim", description="trimmed at 100 ft, 25.34 ft/s, no order changes",
+                    duration=duration, sample_period=sample_period, initial_depth=100.0 * FT,
+                    initial_speed=25.34 * FT, initial=dict(DEFAULT_INITIAL), changes=())
+
+
+def load_scenario(spec: str | Path, duration: float | None = None, duration_from: str = "duration") -> Scenario:
+    """A bundled scenario name, a .toml scenario file or a .cards deck (default initial state).
+
+    `duration` (s) replaces the scenario's; an unusable one raises ScenarioError naming `duration_from`."""
     text = str(spec)
     bundled = bundled_scenarios()
     if text in bundled:
@@ -122,15 +167,17 @@ def load_scenario(spec: str | Path, duration: float | None = None) -> Scenario:
                                 f"bundled: {', '.join(bundled)}")
     if path.suffix == ".cards":
         deck = _read(path)
-        total = duration if duration is not None else 400.0
+        total = check_duration(duration, 0.5, duration_from) if duration is not None else 400.0
         changes = parse_cards(deck, str(path), total)
-        scenario = Scenario(name=path.stem, description=f"card deck {path.name}", duration=total,
+        name = check_name(path.stem, f"{path}: the scenario's name (the file name)")
+        scenario = Scenario(name=name, description=f"card deck {path.name}", duration=total,
                             sample_period=0.5, initial_depth=100.0 * FT, initial_speed=25.34 * FT,
                             initial=dict(DEFAULT_INITIAL), changes=changes, source=str(path))
     else:
         scenario = parse_toml(_read(path), str(path))
         if duration is not None:
-            scenario = replace(scenario, duration=duration)
+            scenario = replace(scenario, duration=check_duration(duration, scenario.sample_period,
+                                                                 duration_from))
     return scenario
 
 
@@ -260,7 +307,15 @@ def parse_toml(text: str, where: str) -> Scenario:
     period = _number(f"{where}: [scenario]", "sample_period_s", head["sample_period_s"])
     if duration <= 0 or period <= 0 or period > duration:
         raise ScenarioError(f"{where}: [scenario]: need 0 < sample_period_s <= duration_s")
+    check_duration(duration, period, f"{where}: [scenario] duration_s")
+    name = check_name(head.get("name", Path(where).stem),
+                      f"{where}: [scenario] name" if "name" in head else f"{where}: the scenario's name "
+                      f"(the file name; give [scenario] name)")
+    if not isinstance(head.get("description", ""), str):
+        raise ScenarioError(f"{where}: [scenario] description: must be a string")
     initial_table = data.get("initial", {})
+    if not isinstance(initial_table, dict):
+        raise ScenarioError(f"{where}: [initial] must be a table")
     for key in initial_table:
         if key not in _INITIAL_KEYS:
             raise ScenarioError(f"{where}: [initial] {key}: unknown key")
@@ -275,6 +330,11 @@ def parse_toml(text: str, where: str) -> Scenario:
 
     if sum(k in data for k in ("change", "cards", "cards_file")) > 1:
         raise ScenarioError(f"{where}: give command changes as [[change]], cards or cards_file, not several")
+    for key in ("cards", "cards_file"):
+        if key in data and not isinstance(data[key], str):
+            raise ScenarioError(f"{where}: {key}: must be a string")
+    if not isinstance(data.get("change", []), list):
+        raise ScenarioError(f"{where}: change: write each change as a [[change]] table")
     changes: list[Change] = []
     for i, entry in enumerate(data.get("change", []), start=1):
         here = f"{where}: [[change]] #{i}"
@@ -285,17 +345,42 @@ def parse_toml(text: str, where: str) -> Scenario:
             raise ScenarioError(f"{here}: time_s = {t} s outside [0, duration_s]")
         changes.append(Change(t, _commands(here, entry, {"time_s"})))
     if "cards" in data:
-        changes = list(parse_cards(str(data["cards"]), f"{where} (cards)", duration))
+        changes = list(parse_cards(data["cards"], f"{where} (cards)", duration))
     if "cards_file" in data:
-        deck_path = Path(where).parent / str(data["cards_file"])
+        deck_path = Path(where).parent / data["cards_file"]
         changes = list(parse_cards(_read(deck_path), str(deck_path), duration))
     for section in ("plant", "controller"):
         if section in data and not isinstance(data[section], dict):
             raise ScenarioError(f"{where}: [{section}] must be a table of FMU parameters")
     return Scenario(
-        name=str(head.get("name", Path(where).stem)), description=str(head.get("description", "")),
+        name=name, description=head.get("description", ""),
         duration=duration, sample_period=period, initial_depth=depth, initial_speed=speed,
         initial=initial, changes=tuple(sorted(changes, key=lambda c: c.time)),
-        error_limiter=bool(head.get("error_limiter", True)), plane_limits=bool(head.get("plane_limits", True)),
+        error_limiter=_boolean(f"{where}: [scenario]", "error_limiter", head.get("error_limiter", True)),
+        plane_limits=_boolean(f"{where}: [scenario]", "plane_limits", head.get("plane_limits", True)),
         plant_parameters=dict(data.get("plant", {})), controller_parameters=dict(data.get("controller", {})),
         source=where)
+
+
+_FMU_TYPES = {"Real": "a number", "Integer": "an integer", "Enumeration": "an integer",
+              "Boolean": "true or false (a TOML boolean, no quotes)", "String": "a string"}
+
+
+def check_parameters(scenario: Scenario, role: str, variables: dict) -> None:
+    """The scenario's [plant] or [controller] table against that FMU's variables ({name: fmpy
+    ScalarVariable}): each key a parameter of the FMU, each value of its type; else ScenarioError."""
+    table = scenario.plant_parameters if role == "plant" else scenario.controller_parameters
+    parameters = sorted(n for n, v in variables.items() if v.causality == "parameter")
+    for key, value in table.items():
+        where = f"{scenario.source or scenario.name}: [{role}] {key}"
+        v = variables.get(key)
+        if v is None or v.causality != "parameter":
+            what = f"has no parameter {key!r}" if v is None else f"has {key!r} as an {v.causality}"
+            raise ScenarioError(f"{where}: the {role} FMU {what} (its parameters: {', '.join(parameters)})")
+        ok = {"Real": isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value),
+              "Integer": isinstance(value, int) and not isinstance(value, bool),
+              "Enumeration": isinstance(value, int) and not isinstance(value, bool),
+              "Boolean": isinstance(value, bool), "String": isinstance(value, str)}.get(v.type, False)
+        if not ok:
+            raise ScenarioError(f"{where} = {value!r}: must be {_FMU_TYPES.get(v.type, v.type)}: "
+                                f"a {v.type} parameter of the {role} FMU")

@@ -246,6 +246,8 @@ def _quantity(path: Path, section: str, key: str, raw, si_unit: str) -> float:
         value, unit = raw, "1"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _fail(path, where, f"value must be a number, got {value!r}")
+    if not isinstance(unit, str):
+        raise _fail(path, where, f"unit must be a string, got {unit!r}")
     if unit not in _SI_OF[si_unit]:
         allowed = ", ".join(sorted(_SI_OF[si_unit]))
         raise _fail(path, where, f"unit {unit!r} is not a unit of {si_unit} (use one of: {allowed})")
@@ -297,7 +299,7 @@ def _length_list(path: Path, sec: dict, key: str) -> tuple[float, ...]:
         values, unit = raw, "m"
     if not isinstance(values, list) or len(values) < 2:
         raise _fail(path, where, "must be a list of at least two numbers")
-    if unit not in _SI_OF["m"]:
+    if not isinstance(unit, str) or unit not in _SI_OF["m"]:
         raise _fail(path, where, f"unit {unit!r} is not a length")
     out = []
     for i, v in enumerate(values):
@@ -310,6 +312,9 @@ def _length_list(path: Path, sec: dict, key: str) -> tuple[float, ...]:
 def _parse(path: Path, data: dict) -> Vehicle:
     head = _section(path, data, "vehicle")
     name = head.get("name", path.stem)
+    for key in ("name", "description"):  # TOML may give a number or boolean; never str() it into a name
+        if not isinstance(head.get(key, ""), str):
+            raise _fail(path, f"[vehicle] {key}", f"must be a string, got {head[key]!r}")
     env = _quantities(path, data, "environment")
     body = _quantities(path, data, "body")
     act = _quantities(path, data, "actuators")

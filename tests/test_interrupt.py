@@ -1,0 +1,83 @@
+"""SIGINT / SIGTERM during a run: the master stops between two steps, both FMUs are terminated and freed
+(their unpacked copies removed), nothing is left in --out, exit 130 / 143 with one line saying where."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+DURATION = 20000.0   # s: tens of seconds of wall time, so the signal always arrives mid-run
+STOPPED = re.compile(r"^orchestrator: interrupted by (SIG\w+) at t = ([0-9.e+]+) s of 20000 s simulated "
+                     r"\(scenario ([\w.-]+)\); nothing written to (\S+)$")
+
+
+def _start(args, tmp_path: Path) -> tuple[subprocess.Popen, Path, Path]:
+    tmp = tmp_path / "tmp"   # the FMUs unpack here: empty again once they are freed
+    tmp.mkdir()
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT), TMPDIR=str(tmp))
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator", *map(str, args), "--out", str(out)],
+                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return proc, out, tmp
+
+
+def _wait_until_stepping(proc, out: Path, tmp: Path) -> None:
+    """Inputs checked (the hidden staging folder exists in --out), both FMUs unpacked; then a moment for
+    the instantiation to finish and the loop to start."""
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and proc.poll() is None:
+        if out.is_dir() and any(out.iterdir()) and len(list(tmp.iterdir())) >= 2:
+            time.sleep(0.5)
+            return
+        time.sleep(0.05)
+    pytest.fail(f"the run never started stepping: {proc.communicate()}")
+
+
+def _interrupt(proc, sig) -> tuple[str, str]:
+    proc.send_signal(sig)
+    try:
+        return proc.communicate(timeout=20)
+    finally:
+        proc.kill()
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_stops_the_run_between_steps_and_leaves_nothing(sig, code, fmu_dir, tmp_path):
+    proc, out, tmp = _start(["run", "thesis-depth-60ft", "--duration", DURATION,
+                             "--plant", fmu_dir / "SubmarinePlant.fmu",
+                             "--controller", fmu_dir / "Controller8080.fmu"], tmp_path)
+    _wait_until_stepping(proc, out, tmp)
+    stdout, stderr = _interrupt(proc, sig)
+    assert proc.returncode == code, stderr
+    assert stdout == ""
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr
+    m = STOPPED.match(lines[0])
+    assert m, lines[0]
+    name, t, scenario, where = m.groups()
+    assert name == sig.name and scenario == "thesis-depth-60ft" and where == str(out)
+    assert 0.0 <= float(t) < DURATION and float(t) % 0.5 == 0.0   # a communication point
+    assert not out.exists() or list(out.iterdir()) == []        # no CSV, no temporary, no staging folder
+    assert list(tmp.iterdir()) == []                             # both FMUs freed, unpacked copies removed
+
+
+def test_a_signal_stops_compare_and_names_the_scenario(fmu_dir, tmp_path):
+    long = tmp_path / "long-run.toml"
+    long.write_text(f"[scenario]\nduration_s = {DURATION}\nsample_period_s = 0.5\n")
+    proc, out, tmp = _start(["compare", long, "thesis-depth-60ft-slow-planes",
+                             "--plant", fmu_dir / "SubmarinePlant.fmu",
+                             "--controller", fmu_dir / "Controller8080.fmu"], tmp_path)
+    _wait_until_stepping(proc, out, tmp)
+    stdout, stderr = _interrupt(proc, signal.SIGINT)
+    assert proc.returncode == 130, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and STOPPED.match(lines[0]), stderr
+    assert STOPPED.match(lines[0]).group(3) == "long-run"
+    assert not out.exists() or list(out.iterdir()) == []
+    assert list(tmp.iterdir()) == []
