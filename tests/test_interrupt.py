@@ -27,12 +27,12 @@ def _start(args, tmp_path: Path) -> tuple[subprocess.Popen, Path, Path]:
     return proc, out, tmp
 
 
-def _wait_until_stepping(proc, out: Path, tmp: Path) -> None:
-    """Inputs checked (the hidden staging folder exists in --out), both FMUs unpacked; then a moment for
-    the instantiation to finish and the loop to start."""
+def _wait_until_stepping(proc, tmp: Path) -> None:
+    """Both FMUs unpacked (so the handlers are in place and the inputs checked); then a moment for the
+    instantiation to finish and the loop to start."""
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline and proc.poll() is None:
-        if out.is_dir() and any(out.iterdir()) and len(list(tmp.iterdir())) >= 2:
+        if len(list(tmp.iterdir())) >= 2:
             time.sleep(0.5)
             return
         time.sleep(0.05)
@@ -52,7 +52,7 @@ def test_a_signal_stops_the_run_between_steps_and_leaves_nothing(sig, code, fmu_
     proc, out, tmp = _start(["run", "thesis-depth-60ft", "--duration", DURATION,
                              "--plant", fmu_dir / "SubmarinePlant.fmu",
                              "--controller", fmu_dir / "Controller8080.fmu"], tmp_path)
-    _wait_until_stepping(proc, out, tmp)
+    _wait_until_stepping(proc, tmp)
     stdout, stderr = _interrupt(proc, sig)
     assert proc.returncode == code, stderr
     assert stdout == ""
@@ -73,7 +73,7 @@ def test_a_signal_stops_compare_and_names_the_scenario(fmu_dir, tmp_path):
     proc, out, tmp = _start(["compare", long, "thesis-depth-60ft-slow-planes",
                              "--plant", fmu_dir / "SubmarinePlant.fmu",
                              "--controller", fmu_dir / "Controller8080.fmu"], tmp_path)
-    _wait_until_stepping(proc, out, tmp)
+    _wait_until_stepping(proc, tmp)
     stdout, stderr = _interrupt(proc, signal.SIGINT)
     assert proc.returncode == 130, stderr
     lines = stderr.strip().splitlines()
