@@ -15,6 +15,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from fmu_common.errors import ProjectError
+from fmu_common.files import atomic_write
 from orchestrator.connections import ConnectionMap, default_map, resolve
 
 
@@ -60,6 +61,5 @@ def make_container(plant_fmu: Path, controller_fmu: Path, out: Path, sample_peri
         built = work / out.name
         if not built.is_file():
             raise ContainerError(f"fmu-manipulation-toolbox wrote no {out.name}")
-        out.parent.mkdir(parents=True, exist_ok=True)
-        shutil.move(str(built), out)
+        atomic_write(out, lambda tmp: shutil.copyfile(built, tmp))  # /tmp may be another file system
     return out

@@ -31,10 +31,11 @@ def test_the_built_fmus_are_not_0600(fmu_dir):
 
 
 def test_every_kind_of_output_follows_the_umask(fmu_dir, tmp_path):
-    """FMU, OSP, SSP, ROMs, listing, symbols, gain table, CSV, PNG: all 0640 under umask 027."""
+    """FMU, container FMU, OSP, SSP, ROMs, listing, symbols, gain table, CSV, PNG: 0640 under umask 027."""
     from controller_fmu.firmware_build import build_roms, table_for
     from controller_fmu.channels import GainVariant
     from fmu_common.fmu_build import build_fmu
+    from orchestrator.container import make_container
     from orchestrator.master import run
     from orchestrator.report import write_csv, write_plots
     from orchestrator.scenario import load_scenario
@@ -44,6 +45,8 @@ def test_every_kind_of_output_follows_the_umask(fmu_dir, tmp_path):
         build_fmu(PLANT_SPEC, tmp_path / "fmus")
         build.write_system_descriptions(fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu",
                                         tmp_path / "systems")
+        make_container(fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu",
+                       tmp_path / "systems" / "Loop.fmu", 0.5)
         build_roms(tmp_path / "roms")
         table_for(GainVariant.THESIS).write_json(tmp_path / "roms" / "gains.json")
         result = run(load_scenario("thesis-depth-60ft", 5.0), fmu_dir / "SubmarinePlant.fmu",
@@ -51,7 +54,8 @@ def test_every_kind_of_output_follows_the_umask(fmu_dir, tmp_path):
         write_csv(result, tmp_path / "run" / "run.csv")
         write_plots(result, tmp_path / "run")
     modes = {f"{d}/{n}": m for d in ("fmus", "systems", "roms", "run") for n, m in _modes(tmp_path / d).items()}
-    for name in ("fmus/SubmarinePlant.fmu", "systems/OspSystemStructure.xml", "systems/SubmarineAutopilot.ssp",
+    for name in ("fmus/SubmarinePlant.fmu", "systems/Loop.fmu", "systems/OspSystemStructure.xml",
+                 "systems/SubmarineAutopilot.ssp",
                  "roms/controller_thesis.bin", "roms/controller.lst", "roms/controller.sym.json",
                  "roms/gains.json", "run/run.csv", "run/thesis-depth-60ft_overview.png"):
         assert name in modes, name
