@@ -137,6 +137,8 @@ class FmuInstance:
 
     def set(self, name: str, value: Any) -> None:
         vr, suffix, convert = self._variable(name)
+        if suffix == "Boolean" and type(value).__name__ not in ("bool", "bool_"):  # bool("no") is True
+            raise FmuCallError(f"{self.name}: {name} is a Boolean; {value!r} is not true or false")
         setter = getattr(self._fmu, f"set{suffix}")
         self._call(f"set{suffix}({name})", lambda: setter(vr, [convert(value)]))
 

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator.connections import MapError, load_map
+from orchestrator.fmu_instance import FmuCallError, FmuInstance
 from orchestrator.scenario import ScenarioError, parse_toml
 from plant_fmu.vehicle import VEHICLE_DIR, VehicleError, load_vehicle
 
@@ -138,6 +139,9 @@ def test_a_string_where_toml_has_booleans_is_refused_not_read_as_true(fmu_dir, t
     for value in ('"false"', "0", "1"):
         with pytest.raises(ScenarioError, match="plane_limits.*true or false"):
             parse_toml(f"[scenario]\nduration_s = 10.0\nsample_period_s = 0.5\nplane_limits = {value}\n", "s")
+    with FmuInstance(fmu_dir / "Controller8080.fmu", "controller") as fmu:   # the library path too
+        with pytest.raises(FmuCallError, match="error_limiter is a Boolean; 'no' is not true or false"):
+            fmu.set("error_limiter", "no")
 
 
 def test_a_scenario_name_never_becomes_a_path_outside_out(fmu_dir, tmp_path):
