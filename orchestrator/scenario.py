@@ -348,7 +348,11 @@ def parse_toml(text: str, where: str) -> Scenario:
         changes = list(parse_cards(data["cards"], f"{where} (cards)", duration))
     if "cards_file" in data:
         deck_path = Path(where).parent / data["cards_file"]
-        changes = list(parse_cards(_read(deck_path), str(deck_path), duration))
+        try:
+            deck = _read(deck_path)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{where}: cards_file = {data['cards_file']!r}: {exc}") from None
+        changes = list(parse_cards(deck, str(deck_path), duration))
     for section in ("plant", "controller"):
         if section in data and not isinstance(data[section], dict):
             raise ScenarioError(f"{where}: [{section}] must be a table of FMU parameters")
