@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -20,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
+from fmu_common.files import atomic_write
 
 FORMAT = "dockhorn-gains/1"
 KNOT_FTPS = 1.689        # ft/s per knot, as the thesis (CONVENTIONS.md)
@@ -180,20 +179,11 @@ class GainTable:
         return json.dumps(self.to_dict(), indent=1) + "\n"
 
     def write_json(self, path: str | Path) -> Path:
-        """Write atomically: a temporary file in the same folder, then rename over the target."""
+        """Write atomically, with ordinary permissions (fmu_common.files)."""
         path = Path(path)
         text = self.to_json()
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            try:
-                with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                    fh.write(text)
-                os.chmod(tmp, 0o644)  # mkstemp makes 0600; the table is an ordinary build product
-                os.replace(tmp, path)
-            except BaseException:
-                Path(tmp).unlink(missing_ok=True)
-                raise
+            atomic_write(path, text)
         except OSError as exc:
             raise ProjectError(f"{path}: cannot write the gain table: {exc}") from None
         return path

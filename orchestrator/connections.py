@@ -93,6 +93,9 @@ class Endpoint:
 
 
 def parse_endpoint(text: str, where: str) -> Endpoint | None:
+    if not isinstance(text, str):  # TOML gives booleans and numbers as such: never read them as names
+        raise MapError(f"{where}: {text!r} is not a string; write \"plant.<variable>\", "
+                       f"\"controller.<variable>\" or \"\"")
     if text == "":
         return None
     role, dot, name = text.partition(".")
@@ -125,7 +128,7 @@ def load_map(path: str | Path) -> ConnectionMap:
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
+    except (OSError, UnicodeDecodeError) as exc:
         raise MapError(f"map file {path}: cannot read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise MapError(f"map file {path}: not valid TOML: {exc}") from None
@@ -139,8 +142,8 @@ def load_map(path: str | Path) -> ConnectionMap:
     if "connections" in data:
         connections = []
         for to, frm in data["connections"].items():
-            a = parse_endpoint(str(frm), f"{path}: [connections] {to}")
-            b = parse_endpoint(str(to), f"{path}: [connections] {to}")
+            a = parse_endpoint(frm, f"{path}: [connections] {to}")
+            b = parse_endpoint(to, f"{path}: [connections] {to}")
             if a is None or b is None:
                 raise MapError(f"{path}: [connections] {to}: both sides must name a variable")
             connections.append((a, b))
@@ -183,7 +186,7 @@ def _named_table(path: Path, data: dict, section: str, known, base: dict) -> dic
         if key not in known:
             raise MapError(f"{path}: [{section}] {key}: unknown name{_did_you_mean(key, known)} "
                            f"(known: {', '.join(known)})")
-        table[key] = parse_endpoint(str(value), f"{path}: [{section}] {key}")
+        table[key] = parse_endpoint(value, f"{path}: [{section}] {key}")
     return table
 
 

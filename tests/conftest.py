@@ -99,7 +99,8 @@ def foreign_plant_map() -> Path:
 @pytest.fixture(scope="session")
 def foreign_controller_fmu(tmp_path_factory) -> Path:
     """VendorAutopilot: a float64 LQR (thesis gains) with no variable name in common with our FMUs."""
-    from controller_fmu.gains import Variant, gain_table
+    from controller_fmu.design.tabulate import gain_table
+    from controller_fmu.gain_table import Variant
     from plant_fmu.vehicle import load_vehicle
 
     table = gain_table(load_vehicle(), Variant.THESIS, integrate=False)

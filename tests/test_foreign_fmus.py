@@ -152,8 +152,8 @@ def test_a_scenario_parameter_the_partner_fmu_lacks_is_bad_input(plant_fmu, fore
     code = main(["run", "full-depth-60ft", "--plant", str(plant_fmu), "--controller", str(foreign_controller_fmu),
                  "--map", str(foreign_controller_map), "--out", str(tmp_path), "--duration", "10"])
     assert code == 2
-    assert re.search(r"full-depth-60ft\.toml: \[controller\] gains: the controller FMU \(VendorAutopilot\.fmu\) "
-                     r"has no variable 'gains'", capsys.readouterr().err)
+    assert re.search(r"full-depth-60ft\.toml: \[controller\] gains: the controller FMU "
+                     r"has no parameter 'gains'", capsys.readouterr().err)
 
 
 def test_a_plant_without_actual_plane_angles_is_reported_with_the_orders(
