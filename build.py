@@ -21,9 +21,9 @@ ROOT = Path(__file__).resolve().parent
 sys.path.insert(0, str(ROOT))
 
 from fmu_common.errors import ProjectError  # noqa: E402
-from fmu_common.fmu_build import build_fmu, project_version  # noqa: E402
-from plant_fmu.fmu_spec import PLANT_SPEC  # noqa: E402
-from controller_fmu.fmu_spec import CONTROLLER_SPEC  # noqa: E402
+from fmu_common.build.fmu_build import build_fmu, project_version  # noqa: E402
+from plant_fmu.tools.fmu_spec import PLANT_SPEC  # noqa: E402
+from controller_fmu.build.fmu_spec import CONTROLLER_SPEC  # noqa: E402
 
 
 def specs():

@@ -29,7 +29,7 @@ from controller_fmu import channels as ch  # noqa: E402
 from controller_fmu.cpu import Timing  # noqa: E402
 from controller_fmu.firmware_build import build_roms  # noqa: E402
 from controller_fmu.firmware_runner import ControllerMachine  # noqa: E402
-from controller_fmu.reference_law import AdcWords  # noqa: E402
+from controller_fmu.channels import AdcWords  # noqa: E402
 from orchestrator.fmu_instance import FmuInstance  # noqa: E402
 
 H = 0.5  # s

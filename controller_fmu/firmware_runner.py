@@ -15,7 +15,7 @@ from controller_fmu import channels as ch
 from controller_fmu import fp24
 from controller_fmu.channels import ClampFlag
 from controller_fmu.cpu import SAMPLING_RST, CpuError, Machine8080, StopReason, Timing
-from controller_fmu.reference_law import AdcWords
+from controller_fmu.channels import AdcWords
 from fmu_common.errors import ProjectError
 
 

@@ -6,9 +6,9 @@ import sys
 
 import pytest
 
-from fmu_common.fmu_build import BuildError, build_fmu
+from fmu_common.build.fmu_build import BuildError, build_fmu
 from fmu_common.variables import Causality, Kind, Var
-from plant_fmu.fmu_spec import PLANT_SPEC
+from plant_fmu.tools.fmu_spec import PLANT_SPEC
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
 

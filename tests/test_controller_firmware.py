@@ -15,7 +15,8 @@ from controller_fmu.channels import ClampFlag
 from controller_fmu.cpu import Machine8080, Timing
 from controller_fmu.firmware_build import build_roms, rom_gains, table_for
 from controller_fmu.firmware_runner import ControllerMachine
-from controller_fmu.reference_law import AdcWords, control_law, rate
+from controller_fmu.channels import AdcWords
+from controller_fmu.design.reference_law import control_law, rate
 
 THESIS_BOUND = 0.001190  # rad, thesis section III.B.2: max |De| of the 16-bit floating point law
 H = 0.5                  # s

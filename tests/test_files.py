@@ -34,12 +34,12 @@ def test_every_kind_of_output_follows_the_umask(fmu_dir, tmp_path):
     """FMU, container FMU, OSP, SSP, ROMs, listing, symbols, gain table, CSV, PNG: 0640 under umask 027."""
     from controller_fmu.firmware_build import build_roms, table_for
     from controller_fmu.channels import GainVariant
-    from fmu_common.fmu_build import build_fmu
+    from fmu_common.build.fmu_build import build_fmu
     from orchestrator.container import make_container
     from orchestrator.master import run
     from orchestrator.report import write_csv, write_plots
     from orchestrator.scenario import load_scenario
-    from plant_fmu.fmu_spec import PLANT_SPEC
+    from plant_fmu.tools.fmu_spec import PLANT_SPEC
 
     with umask(0o027):
         build_fmu(PLANT_SPEC, tmp_path / "fmus")

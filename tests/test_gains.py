@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from controller_fmu import gains
+from controller_fmu.design import gains
 from controller_fmu.design import riccati
 from controller_fmu.design.linear_model import linear_model
 from controller_fmu.design.riccati import riccati_history, settle_time, steady_gains, steady_riccati
@@ -408,7 +408,7 @@ def test_bad_gains_file(tmp_path):
 # -------------------------------------------------------------------------------------------------- CLI
 
 def test_cli_help():
-    out = subprocess.run([sys.executable, "-m", "controller_fmu.gains", "--help"], capture_output=True,
+    out = subprocess.run([sys.executable, "-m", "controller_fmu.design.gains", "--help"], capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 0
     for flag in ("--vehicle", "--out", "--variant", "--c1", "--c2", "--plot"):
@@ -417,7 +417,7 @@ def test_cli_help():
 
 def test_cli_run(tmp_path):
     out_file = tmp_path / "gains.json"
-    out = subprocess.run([sys.executable, "-m", "controller_fmu.gains", "--vehicle", "hypothetical-sub",
+    out = subprocess.run([sys.executable, "-m", "controller_fmu.design.gains", "--vehicle", "hypothetical-sub",
                           "--variant", "full", "--out", str(out_file), "--plot", str(tmp_path / "plots")],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr

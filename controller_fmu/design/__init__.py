@@ -7,5 +7,5 @@
 - `plots`: F(I, J) against time as the thesis's Figs. 4 and 5.
 
 The table format (reading a table needs numpy only) is `controller_fmu.gain_table`; the command line is
-`python -m controller_fmu.gains`. Derivation and checks: docs/gains.md.
+`python -m controller_fmu.design.gains`. Derivation and checks: docs/gains.md.
 """

@@ -5,7 +5,7 @@
 Recorded at commit d8db0a4 (before the issue-10 restructuring). What is digested, each through the
 project's own commands so that internal names may change freely:
 - the ROM images and gain tables inside the built Controller8080.fmu (the bytes the 8080 runs);
-- `python -m controller_fmu.gains` for each bundled vehicle and model variant (the FF table's float64 values);
+- `python -m controller_fmu.design.gains` for each bundled vehicle and model variant (the FF table's float64 values);
 - `python -m orchestrator run S --no-plots` for every bundled scenario (each SI column of the CSV as float64).
 A digest is SHA-256 over the raw float64 (or file) bytes: equal digests mean bit-identical results. A numpy or
 scipy upgrade may move the last bit of the gain tables; then re-record deliberately and say why in the commit.
@@ -56,7 +56,7 @@ def gain_tables(tmp: Path) -> dict[str, str]:
     for vehicle in VEHICLES:
         for variant in VARIANTS:
             path = tmp / f"gains-{vehicle}-{variant}.json"
-            _run("-m", "controller_fmu.gains", "--vehicle", vehicle, "--variant", variant, "--out", str(path))
+            _run("-m", "controller_fmu.design.gains", "--vehicle", vehicle, "--variant", variant, "--out", str(path))
             ff = np.asarray(json.loads(path.read_text())["ff"], dtype=np.float64)
             out[f"{vehicle}/{variant}"] = _sha(ff.tobytes())
     return out

@@ -1,4 +1,4 @@
-"""Command line of program GAIN: `python -m controller_fmu.gains` writes the LQR gain table of a vehicle.
+"""Command line of program GAIN: `python -m controller_fmu.design.gains` writes the LQR gain table of a vehicle.
 
 The design is `controller_fmu.design` (linear model, Riccati equation, table, plots), the table format
 `controller_fmu.gain_table`; docs/gains.md explains both.
@@ -25,7 +25,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(
-        prog="python -m controller_fmu.gains",
+        prog="python -m controller_fmu.design.gains",
         description="Program GAIN (Dockhorn 1976): steady-state LQR depth/pitch gains F = -K B for every "
                     "speed 1..18 kn (1.689..30.402 ft/s), w1 in {0.8..1.2}, w2 in {2400..3600}, written as "
                     "the table FF[IU][IW1][IW2][I][J] in JSON (see docs/gains.md). The controller applies "

@@ -117,8 +117,9 @@ def patch_model_description(xml_text: str, table: tuple[Var, ...], version: str)
 
 
 def patch_fmu(fmu_path: Path, table: tuple[Var, ...], version: str,
-              extra_files: dict[str, bytes] | None = None) -> None:
-    """Rewrite the FMU archive with a patched model description (and optional extra resource files)."""
+              extra_files: dict[str, bytes] | None = None, omit: tuple[str, ...] = ()) -> None:
+    """Rewrite the FMU archive with a patched model description, extra files (archive path -> bytes) added
+    or replaced, and the entries named in `omit` left out."""
     fmu_path = Path(fmu_path)
     with zipfile.ZipFile(fmu_path) as src:
         entries = [(info, src.read(info)) for info in src.infolist()]
@@ -128,7 +129,7 @@ def patch_fmu(fmu_path: Path, table: tuple[Var, ...], version: str,
             for info, data in entries:
                 if info.filename == "modelDescription.xml":
                     data = patch_model_description(data.decode("utf-8"), table, version).encode("utf-8")
-                if extra_files and info.filename in extra_files:
+                if (extra_files and info.filename in extra_files) or info.filename in omit:
                     continue
                 dst.writestr(info.filename, data)
             for name, data in (extra_files or {}).items():

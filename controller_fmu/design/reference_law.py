@@ -18,32 +18,10 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from controller_fmu import channels as ch
-from controller_fmu.channels import ClampFlag
+from controller_fmu.channels import AdcWords, ClampFlag
 from controller_fmu.gain_table import GainTable
 
 FT = ch.FT
-
-
-@dataclass(frozen=True)
-class AdcWords:
-    """One sample: the nine A/D words (16-bit offset binary) and the limiter switch."""
-
-    depth: int
-    pitch: int
-    speed: int
-    ordered_depth: int
-    ordered_pitch: int
-    c1: int
-    c2: int
-    iw1: int
-    iw2: int
-    limiter: bool = True
-
-    def __post_init__(self) -> None:
-        for name in ("depth", "pitch", "speed", "ordered_depth", "ordered_pitch", "c1", "c2", "iw1", "iw2"):
-            word = getattr(self, name)
-            if not 0 <= word <= 0xFFFF:
-                raise ValueError(f"A/D word {name} = {word} is not in 0..0xFFFF")
 
 
 @dataclass(frozen=True)
