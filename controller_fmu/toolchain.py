@@ -67,7 +67,8 @@ UNSUPPORTED = frozenset(("MACRO", "REPT", "IRP", "IRPC", "INCLUDE", "MACLIB", "I
                          "IF2", "IFDEF", "IFNDEF", "IFB", "IFNB", "IFIDN", "IFDIF", ".Z80", "COND"))
 DATA_DIRECTIVES = frozenset(("DB", "DW", "DS", "DEFB", "DEFW", "DEFS", "DC"))
 _ERROR_RE = re.compile(r"^(?:Error|Warning) at line (\d+): (.*)$", re.MULTILINE)
-_LISTING_RE = re.compile(r"^([ \d]{5})  ([0-9A-F]{4}|    )  (.{0,12})(?:  (.*))?$")
+# um80 prints an address past FFFFH with five digits; the toolchain refuses such lines (_check_top)
+_LISTING_RE = re.compile(r"^([ \d]{5})  ([0-9A-F]{4,5}|    )  (.{0,12})(?:  (.*))?$")
 _NUMBER_RE = re.compile(r"(?<![\w$?@'])([0-9][0-9A-F]*[HhOoQqBbDd]?)(?![\w$?@])", re.IGNORECASE)
 _DOLLAR_RE = re.compile(r"(?<![\w$?@])\$(?![\w$?@])")
 
@@ -210,6 +211,15 @@ def _parse_listing(text: str) -> list[ListingLine]:
     return lines
 
 
+def _check_top(path: Path, listing: list[ListingLine]) -> None:
+    """Code must end at FFFFH: um80 goes on counting past it and the linker would emit bytes at 10000H+."""
+    line = None
+    for ln in listing:
+        line = ln.line if ln.line is not None else line
+        if ln.address is not None and ln.address + len(ln.data) > 0x10000:
+            raise AssemblyError(f"{path}:{line}: code runs past FFFFH (to {ln.address + len(ln.data) - 1:X}H)")
+
+
 def _check_ranges(path: Path, text: str, statements: list[_Statement], listing: list[ListingLine],
                   work: Path) -> None:
     address_of = {ln.line: ln.address for ln in listing if ln.line is not None and ln.address is not None}
@@ -297,15 +307,40 @@ def _write_atomic(target: Path, data: bytes) -> None:
         raise
 
 
+def _read_source(path: Path) -> str:
+    """The text of a source file; a binary or undecodable file is an AssemblyError naming the byte."""
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise AssemblyError(f"{path}: cannot read: {exc.strerror}") from exc
+    try:
+        text = data.decode("utf-8")
+        bad = data.find(b"\0")  # valid UTF-8, but no source has NUL bytes: a binary file
+    except UnicodeDecodeError as exc:
+        bad = exc.start
+    if bad >= 0:
+        line = data.count(b"\n", 0, bad) + 1
+        raise AssemblyError(f"{path}:{line}: byte offset {bad}: byte {data[bad]:02X}H cannot be in a source "
+                            f"file (it must be UTF-8 text without NUL bytes; is it a binary file?)")
+    return text
+
+
+def _through_end(text: str) -> list[str]:
+    """The lines of `text` up to and including its first END statement: END ends the source."""
+    lines = text.splitlines()
+    for st in _parse(text):
+        if st.mnemonic == "END":
+            return lines[:st.line]
+    return lines
+
+
 def _combine(sources: list[Path]) -> tuple[str, list[tuple[Path, int, int]]]:
-    """Concatenate sources; the map turns a line of the whole back into (file, line)."""
+    """Concatenate sources, each up to its END; the map turns a line of the whole back into (file, line)."""
     texts, spans, first = [], [], 1
-    for path in sources:
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise AssemblyError(f"{path}: cannot read: {exc.strerror}") from exc
-        lines = text.splitlines()
+    for index, path in enumerate(sources):
+        lines = _through_end(_read_source(path))
+        if index < len(sources) - 1 and lines and _parse(lines[-1])[0].mnemonic == "END":
+            lines[-1] = ""  # the END of a file before the last ends that file, not the assembly
         spans.append((path, first, len(lines)))
         texts.append("\n".join(lines))
         first += len(lines)
@@ -339,6 +374,7 @@ def assemble(source: Path | Sequence[Path], out_dir: Path, origin: int = 0x0000,
         with tempfile.TemporaryDirectory(prefix="asm8080-") as tmp:
             work = Path(tmp)
             listing = _um80(combined, text, work, "main")
+            _check_top(combined, listing)
             _check_ranges(combined, text, statements, listing, work)
             memory, symbols = _link(combined, work)
     except AssemblyError as exc:
@@ -371,12 +407,27 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         result = assemble(args.source, args.out, args.origin)
+    except AssemblyError as exc:
+        print(_one_line(exc, args.source), file=sys.stderr)
+        return 2
     except ToolchainError as exc:
-        print(exc, file=sys.stderr)
+        print(f"toolchain: internal error: {exc}", file=sys.stderr)
         return 1
     print(f"{result.image_path}: {len(result.image)} bytes from {result.origin:#06x}, "
           f"{len(result.symbols)} symbols")
     return 0
+
+
+SHIPPED_FIRMWARE = Path(__file__).resolve().parent / "firmware" / "controller.asm"
+
+
+def _one_line(exc: AssemblyError, source: Path) -> str:
+    """The first error of `exc`, with a count of the others (they often follow from the first)."""
+    errors = str(exc).splitlines() or ["assembly failed"]
+    line = errors[0] + (f" (and {len(errors) - 1} more errors)" if len(errors) > 1 else "")
+    if source.resolve() == SHIPPED_FIRMWARE:  # its EQUs and tables are generated: it never assembles alone
+        line += "; the shipped firmware builds with: python -m controller_fmu.firmware_build --out DIR"
+    return line
 
 
 if __name__ == "__main__":

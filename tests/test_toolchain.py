@@ -123,4 +123,34 @@ def test_cli(tmp_path: Path) -> None:
     assert "--out" in subprocess.run(cmd + ["--help"], capture_output=True, text=True).stdout
     src.write_text("\tORG\t0\n\tJMP\tX\n\tEND\n")
     bad = subprocess.run(cmd + [str(src), "--out", str(tmp_path / "o")], capture_output=True, text=True)
-    assert bad.returncode == 1 and bad.stderr.strip() == f"{src}:2: Undefined symbol 'X'"
+    assert bad.returncode == 2 and bad.stderr.strip() == f"{src}:2: Undefined symbol 'X'"
+
+
+def test_cli_binary_source_is_one_line_naming_file_line_and_byte(tmp_path: Path) -> None:
+    src = tmp_path / "rom.asm"
+    src.write_bytes(b"\tORG\t0\n\tNOP\n\xc3\x00\xff\x76\n")   # a ROM image given as source
+    out = subprocess.run([sys.executable, "-m", "controller_fmu.toolchain", str(src), "--out", str(tmp_path)],
+                         capture_output=True, text=True)
+    assert out.returncode == 2
+    assert out.stderr.splitlines() == [f"{src}:3: byte offset 12: byte C3H cannot be in a source file (it must "
+                                       "be UTF-8 text without NUL bytes; is it a binary file?)"]
+    src.write_bytes(b"\tORG\t0\n\x00\x01\tEND\n")                  # valid UTF-8, but NUL: binary too
+    with pytest.raises(AssemblyError, match=r"rom\.asm:2: byte offset 7: byte 00H"):
+        assemble(src, tmp_path)
+
+
+def test_cli_shipped_firmware_alone_says_how_it_builds(tmp_path: Path) -> None:
+    from controller_fmu.toolchain import SHIPPED_FIRMWARE
+    out = subprocess.run([sys.executable, "-m", "controller_fmu.toolchain", str(SHIPPED_FIRMWARE),
+                          "--out", str(tmp_path)], capture_output=True, text=True)
+    assert out.returncode == 2
+    [line] = out.stderr.splitlines()
+    assert re.search(r"controller\.asm:\d+: Undefined symbol '\w+' \(and \d+ more errors\); the shipped "
+                     r"firmware builds with: python -m controller_fmu.firmware_build --out DIR$", line)
+
+
+def test_end_ends_each_file_of_a_combined_source(tmp_path: Path) -> None:
+    first, second = tmp_path / "a.asm", tmp_path / "b.asm"
+    first.write_text("\tORG\t0\n\tNOP\n\tEND\n\tMVI\tA,300\n")    # below END: ignored, not an error
+    second.write_text("\tHLT\n\tEND\nJUNK here\n")
+    assert assemble([first, second], tmp_path, name="ab").image == b"\x00\x76"
