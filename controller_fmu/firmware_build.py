@@ -13,7 +13,8 @@ G(1,2) .. G(4,2), with G(I,J) = F(I,J) * LSB_I * 2^10 / DAC_LSB (F in the thesis
 rad/rad, rad/(rad/s); LSB_I the A/D count of y_I in the same units; 2^10 = 1 / WEIGHT_LSB), so that
 D/A counts = sum_I G(I,J) Y_I / (c_J in counts).
 
-CLI: python -m controller_fmu.firmware_build --out DIR
+CLI: python -m controller_fmu.firmware_build --out DIR -- the ROMs the FMU bundles, bit for bit, with the
+listing (T-states) and symbol map of the code; exit 2 with one line if the output folder cannot be written.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 from controller_fmu import channels as ch
 from controller_fmu import fp24
 from controller_fmu.gains import GainTable, Variant, gain_table
-from controller_fmu.toolchain import AssemblyResult, assemble
+from controller_fmu.toolchain import AssemblyResult, ToolchainError, assemble
 
 FIRMWARE = Path(__file__).resolve().parent / "firmware"
 VEHICLE = "hypothetical-sub"
@@ -146,13 +147,30 @@ def bundle() -> dict[str, bytes]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description="Build the Controller8080 ROM images.")
+    parser = argparse.ArgumentParser(
+        prog="python -m controller_fmu.firmware_build",
+        description="Build the shipped Controller8080 ROMs, bit-identical to the ones inside the FMU: "
+                    "controller_<variant>.bin, the listing with T-states and the symbol map of the code "
+                    "(controller.lst, controller.sym.json), the code alone (controller.bin), the generated "
+                    "sources (controller_equ.asm, controller_tables.asm) and the gain tables (gains_*.json).")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     args = parser.parse_args(argv)
-    code, images = build_roms(args.out)
+    if args.out.exists() and not args.out.is_dir():
+        print(f"firmware_build: error: --out {args.out}: is a file, not a folder", file=sys.stderr)
+        return 2
+    try:
+        code, images = build_roms(args.out)
+        for variant in images:
+            (args.out / f"gains_{variant.value}.json").write_text(table_for(variant).to_json())
+    except ToolchainError as exc:  # the shipped sources do not assemble: say where, in one line
+        print(f"firmware_build: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"firmware_build: error: --out {args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     for variant, image in images.items():
-        print(f"{args.out / f'controller_{variant.value}.bin'}: {len(image)} bytes")
-        (args.out / f"gains_{variant.value}.json").write_text(table_for(variant).to_json())
+        print(f"{args.out / f'controller_{variant.value}.bin'}: {len(image)} bytes ({variant.value} gains)")
+    print(f"{code.listing_path}: listing with T-states; {code.symbols_path}: symbols")
     print(json.dumps({k: f"{v:04X}H" for k, v in sorted(code.symbols.items())
                       if k in ("START", "PASS", "FADD", "GAINS", "GEND")}))
     return 0

@@ -250,3 +250,26 @@ def test_sample_words_is_sample_on_the_same_words(roms):
         assert a.save() == b.save()
     with pytest.raises(ValueError, match="nine words"):
         a.present_words([0x10000] + [0x8000] * 8, True)
+
+
+# ---------------------------------------------------------------------------------------------------------
+def test_firmware_build_cli_writes_the_fmus_roms_bit_for_bit(fmu_dir, tmp_path):
+    import subprocess
+    import sys
+    import zipfile
+    out = tmp_path / "roms"
+    cmd = [sys.executable, "-m", "controller_fmu.firmware_build", "--out", str(out)]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    fmu = zipfile.ZipFile(fmu_dir / "Controller8080.fmu")
+    for name in ("controller_thesis.bin", "controller_full.bin", "controller.lst", "controller.sym.json"):
+        assert (out / name).read_bytes() == fmu.read(f"resources/{name}"), name
+    listing = (out / "controller.lst").read_text().splitlines()
+    assert listing[0].split()[:4] == ["LINE", "ADDR", "BYTES", "T"]
+    assert any(row[25:31].strip() == "11/5" for row in listing)          # T-states, taken/not taken
+    # an output folder that cannot be made: exit 2, one line, no traceback
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    bad = subprocess.run(cmd[:-1] + [str(blocker)], capture_output=True, text=True)
+    assert bad.returncode == 2
+    assert bad.stderr.splitlines() == [f"firmware_build: error: --out {blocker}: is a file, not a folder"]
