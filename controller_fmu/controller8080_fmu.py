@@ -5,8 +5,9 @@ inputs at t are quantised into the A/D words (channels.py), RST 7 runs one contr
 D/A words become the plane orders. Those orders are computed from the sample at t and hold from t (with the
 master's controller-first Gauss-Seidel order the plant integrates [t, t+h] with them): the controller's only
 delay is the sampling itself, as on the real machine where the pass takes cycles / clock_frequency.
-Error handling (refused values, fmi2Discard, never an exception across the FMI boundary):
-fmu_common.slave_base. State: the whole machine (registers, 64 KiB memory, ports) travels in the FMU state.
+Error handling (refused values, fmi2Discard or fmi2Fatal with the reason, no crash of the host):
+fmu_common.slave_base and docs/fmi-behaviour.md. State: the whole machine (registers, 64 KiB memory,
+ports) travels in the FMU state.
 """
 
 from __future__ import annotations
@@ -46,14 +47,22 @@ class Controller8080(GuardedSlave):
     def initialize(self) -> None:
         image = self._rom_image()
         timing = Timing.DATASHEET if self.exact_timing else Timing.EMULATOR
-        self._cpu = ControllerMachine(image, self.sample_period, timing)
+        try:
+            self._cpu = ControllerMachine(image, self.sample_period, timing)
+        except FirmwareError as exc:
+            rom = f"parameter 'firmware' = {self.firmware!r}" if self.firmware else f"bundled ROM {self.gains!r}"
+            raise InputError(f"{rom}: {exc}") from None
 
     def _rom_image(self) -> bytes:
         if self.firmware:
             path = Path(self.firmware)
             if not path.is_file():
                 raise InputError(f"parameter 'firmware' = {self.firmware!r}: no such ROM image file")
-            image = path.read_bytes()
+            try:
+                image = path.read_bytes()
+            except OSError as exc:
+                raise InputError(f"parameter 'firmware' = {self.firmware!r}: cannot read it "
+                                 f"({exc.strerror or exc})") from None
             if not 0 < len(image) <= 0x8000:
                 raise InputError(f"ROM image {self.firmware!r} is {len(image)} bytes; expected 1..32768")
             return image
@@ -64,11 +73,15 @@ class Controller8080(GuardedSlave):
             raise InputError(f"parameter 'gains' = {self.gains!r} is unknown; use one of {names}") from None
         return (Path(self.resources) / f"controller_{variant.value}.bin").read_bytes()
 
-    def step(self, current_time: float, step_size: float) -> None:
+    def check_step(self, step_size: float) -> str | None:
+        # the work needs no bound from h: a doStep is one control pass, cut off at PASS_BUDGET T-states
         if not math.isclose(step_size, self.sample_period, rel_tol=1e-9, abs_tol=1e-12):
-            raise ProjectError(f"communication step {step_size!r} s differs from sample_period "
-                               f"{self.sample_period!r} s; the firmware samples once per step and its rate "
-                               f"weights assume h = sample_period (set sample_period, or step by it)")
+            return (f"communication step {step_size!r} s differs from sample_period {self.sample_period!r} "
+                    f"s; the firmware samples once per step and its rate weights assume h = sample_period "
+                    f"(set sample_period, or step by it)")
+        return None
+
+    def step(self, current_time: float, step_size: float) -> None:
         words = adc_words(self.depth, self.pitch, self.speed, self.ordered_depth, self.ordered_pitch,
                           self.c1, self.c2, self.iw1, self.iw2)
         before = self._cpu.snapshot()
@@ -76,6 +89,9 @@ class Controller8080(GuardedSlave):
             result = self._cpu.sample_words(words, bool(self.error_limiter))
         except FirmwareError as exc:
             self._cpu.rollback(before)
+            # Machine8080.rollback re-marks the HLTs from the register block instead of memory (cpu.py),
+            # so the next HLT would be "unmarked"; a save/restore round trip marks them from memory.
+            self._cpu.restore(self._cpu.save())
             raise ProjectError(f"{exc}; the step is refused and the machine restored") from None
         self.adc_depth, self.adc_pitch, self.adc_speed = words[0], words[1], words[2]
         self.dac_stern, self.dac_bow = result.stern_word, result.bow_word
@@ -87,17 +103,17 @@ class Controller8080(GuardedSlave):
         self.overrun = self.compute_time > step_size
 
     # ----- state get/set: the machine and the outputs travel with the variables -----
-    def _get_fmu_state(self):
-        state = super()._get_fmu_state()
+    def _save_state(self):
+        state = super()._save_state()
         if self._cpu is not None:
             state[_STATE_KEY] = base64.b64encode(self._cpu.save()).decode("ascii")
         return state
 
-    def _set_fmu_state(self, state):
+    def _restore_state(self, state):
         state = dict(state)
         machine = state.pop(_STATE_KEY, None)
         outputs = {name: state[name] for name in _OUTPUT_NAMES if name in state}
-        super()._set_fmu_state(state)
+        super()._restore_state(state)
         for name, value in outputs.items():  # outputs have no setter: restore them directly
             setattr(self, name, value)
         if machine is not None and self._cpu is not None:

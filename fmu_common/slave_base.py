@@ -1,19 +1,38 @@
-"""The FMI plumbing both FMUs share: checked variables, errors that never cross the FMI boundary.
+"""The FMI plumbing both FMUs share: checked variables, refusals with a reason, no crash of the host.
 
-Why no exceptions reach pythonfmu: pythonfmu 0.7 turns a Python exception into fmi2Fatal, and a second
-exception in the same instance has been seen to crash the host at the next call (segmentation fault in
-fmi2GetReal, fmpy 0.3.32, Linux). So here nothing raises across the boundary:
+What pythonfmu 0.7.0's C++ wrapper allows (docs/fmi-behaviour.md has the details, per FMI call):
 
-- a set with a bad value (NaN, infinity, out of range) is refused: the variable keeps its last good value,
-  an error naming the variable is logged, and every doStep returns fmi2Discard (with the message) until a
-  good value is set for that variable;
-- a failure in exitInitializationMode (e.g. a missing vehicle file) is logged and every later doStep
-  returns fmi2Discard with that message;
-- a failure inside a step is logged, the step returns fmi2Discard, and the state stays as before the step.
+- a Python method can make a call return only fmi2OK (it returns), fmi2Discard (do_step returns False) or
+  fmi2Fatal (it raises); there is no fmi2Error;
+- do_step returning False also makes fmi2GetBooleanStatus(fmi2Terminated) true, so fmpy ends the run early
+  as if the FMU had asked to stop: exit status 0 and the rows so far;
+- no log message, not even an error, reaches the host unless it turned debug logging on;
+- on an exception the wrapper releases its references to the Python instance, its log queue and its class
+  (without forgetting them) and releases them again in fmi2FreeInstance: the next call on the instance, or
+  the end of the process, may crash the host (seen: segmentation fault in fmi2GetReal);
+- and libcosim aborts its whole process on fmi2Fatal from exitInitializationMode (from doStep it does not).
+
+So here:
+
+- a set with a bad value (NaN, infinity, out of range) is refused: the variable keeps its last good value
+  and an error naming the variable is logged;
+- exitInitializationMode always returns fmi2OK; a parameter refused by then, or a failing `initialize`
+  (bad vehicle file, firmware), is logged there and makes every doStep refuse with that reason;
+- a refused doStep (that reason, a value still refused, a failure in the step such as a non-finite state or
+  a runaway firmware) is fmi2Fatal while no doStep has succeeded -- a run that cannot start must fail, and
+  fmpy then exits non-zero -- and fmi2Discard later, with the state as before the step;
+- a step size the FMU never takes (not finite, not positive, above the FMU's maximum) is always fmi2Fatal;
+- the message of every refused doStep also goes to standard error, once per instance and message: without
+  debug logging it is the only way a user of `fmpy simulate` sees why;
+- before each deliberate raise one reference to each object the wrapper over-releases is kept for good
+  (`_PINNED`): a small leak per failed instance instead of a crash. No other exception leaves a method
+  pythonfmu calls: an unexpected one becomes a logged fmi2Fatal the same way.
 """
 
 from __future__ import annotations
 
+import math
+import sys
 from abc import abstractmethod
 
 from pythonfmu import Fmi2Slave
@@ -21,6 +40,15 @@ from pythonfmu.enums import Fmi2Status
 
 from fmu_common.errors import ProjectError
 from fmu_common.variables import Var, register
+
+# Objects pythonfmu 0.7 releases once too often after an exception (see the module docstring): one
+# reference per deliberate raise lives here until the process ends.
+_PINNED: list[tuple] = []
+_MAX_ECHOES = 10
+
+
+class FmuRefusal(Exception):
+    """Raised to pythonfmu on purpose: the call returns fmi2Fatal. The message was logged before."""
 
 
 class GuardedSlave(Fmi2Slave):
@@ -32,11 +60,15 @@ class GuardedSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._refused: dict[str, str] = {}
         self._init_error: str | None = None
+        self._fatal: str | None = None
+        self._echoed: set[str] = set()
         self._initialized = False
+        self._stepped = False  # a doStep has succeeded: a refusal from now on is a discard, not fatal
+        self._causality = {v.name: v.causality.value for v in self.variables_table}
         register(self, self.variables_table, self._refuse)
         # value reference -> attribute name, per type, for the fast getters below
         self._names_by_kind = {kind: {vr: v.name for vr, v in self.vars.items() if type(v).__name__ == kind}
-                               for kind in ("Real", "Integer", "Boolean")}
+                               for kind in ("Real", "Integer", "Boolean", "String")}
 
     # ----- what a subclass writes -----
     @abstractmethod
@@ -47,47 +79,106 @@ class GuardedSlave(Fmi2Slave):
     def step(self, current_time: float, step_size: float) -> None:
         """Advance one communication step; raise ProjectError to refuse it (state must be unchanged)."""
 
+    def check_step(self, step_size: float) -> str | None:
+        """Why this FMU never takes a step of `step_size` s (finite and > 0 already): a sentence, or None."""
+        return None
+
     # ----- FMI entry points -----
     def exit_initialization_mode(self):
-        try:
-            self.initialize()
-            self._initialized = True
-            self._init_error = None
-        except Exception as exc:  # never let an exception reach pythonfmu (see module docstring)
-            self._init_error = f"initialisation failed: {exc}"
+        # Never fatal here: libcosim aborts its process on fmi2Fatal from exitInitializationMode. The
+        # reason is logged now and the first doStep fails fatally with it.
+        refused = [m for name, m in self._refused.items() if self._causality[name] == "parameter"]
+        if refused:
+            self._init_error = "start value refused: " + "; ".join(refused)
+        else:
+            try:
+                self.initialize()
+                self._initialized = True
+            except Exception as exc:  # a ProjectError says what is wrong; anything else is a bug: its type
+                self._init_error = f"initialisation failed: {_describe(exc)}"
+        if self._init_error is not None:
             self.log_error(self._init_error)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        at = f"doStep at t = {current_time:.6g} s"
+        if self._fatal is not None:  # the host went on after fmi2Fatal: refuse, don't raise again
+            return self._discard(f"{at} refused: {self._fatal}")
         if self._init_error is not None:
-            self.log_error(f"doStep at t = {current_time:.6g} s refused: {self._init_error}")
-            return False
+            return self._refuse_step(f"{at} refused: {self._init_error}")
         if not self._initialized:
-            self.log_error("doStep before exitInitializationMode")
-            return False
+            return self._refuse_step(f"{at} refused: doStep before exitInitializationMode")
+        if not (math.isfinite(step_size) and step_size > 0.0):
+            problem = f"communication step {step_size!r} s must be finite and positive"
+        elif not math.isfinite(current_time):
+            problem = f"communication point {current_time!r} s is not finite"
+        else:
+            problem = self.check_step(step_size)
+        if problem is not None:  # no later call makes this step possible: fatal, not a discard
+            self._fail_fatally(f"{at}: {problem}")
         if self._refused:
-            for message in self._refused.values():
-                self.log_error(f"doStep at t = {current_time:.6g} s refused: {message}")
-            return False
+            return self._refuse_step(f"{at} refused: " + "; ".join(self._refused.values()))
         try:
             self.step(current_time, step_size)
-        except ProjectError as exc:
-            self.log_error(f"doStep at t = {current_time:.6g} s: {exc}")
-            return False
-        except Exception as exc:  # a bug: report it with its type rather than crash the host
-            self.log_error(f"doStep at t = {current_time:.6g} s: internal error {type(exc).__name__}: {exc}")
-            return False
+        except Exception as exc:  # a ProjectError says what is wrong; anything else is a bug: its type
+            return self._refuse_step(f"{at}: {_describe(exc)}")
+        self._stepped = True
         return True
+
+    # Every other method pythonfmu calls: an exception becomes a logged fmi2Fatal (with the references
+    # pinned), never a bare one.
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self._guarded("setupExperiment", super().setup_experiment, start_time, stop_time, tolerance)
+
+    def enter_initialization_mode(self):
+        self._guarded("enterInitializationMode", super().enter_initialization_mode)
+
+    def terminate(self):
+        self._guarded("terminate", super().terminate)
+
+    def set_real(self, vrs, values):
+        self._guarded("setReal", super().set_real, vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._guarded("setInteger", super().set_integer, vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._guarded("setBoolean", super().set_boolean, vrs, values)
+
+    def set_string(self, vrs, values):
+        self._guarded("setString", super().set_string, vrs, values)
+
+    def _get_fmu_state(self):
+        return self._guarded("getFMUstate", self._save_state)
+
+    def _set_fmu_state(self, state):
+        self._guarded("setFMUstate", self._restore_state, state)
+
+    # what a subclass extends to carry its model in the FMU state
+    def _save_state(self):
+        return Fmi2Slave._get_fmu_state(self)
+
+    def _restore_state(self, state):
+        if not isinstance(state, dict):
+            raise ProjectError(f"not a state of this FMU ({type(state).__name__})")
+        Fmi2Slave._set_fmu_state(self, state)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes):
+        try:
+            return Fmi2Slave._fmu_state_from_bytes(state)
+        except Exception as exc:  # no instance here to pin: hand setFMUstate something it refuses
+            return f"undecodable state bytes ({type(exc).__name__})"
 
     # ----- fast getters: a master reads every output every step -----
     # pythonfmu's get_real checks each variable's class and calls a lambda per value; these look the names
-    # up once (profiled: 19 -> ~8 us to read the plant's 18 outputs). Unknown or mistyped references
-    # still raise TypeError, as pythonfmu's do.
+    # up once (profiled: 19 -> ~8 us to read the plant's 18 outputs). An unknown or mistyped reference is
+    # a logged fmi2Fatal.
     def _get(self, kind: str, convert, vrs):
         names = self._names_by_kind[kind]
         try:
             return [convert(getattr(self, names[vr])) for vr in vrs]
         except KeyError as exc:
-            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type {kind}!") from None
+            self._fail_fatally(f"get{kind}: no {kind} variable has value reference {exc.args[0]}")
 
     def get_real(self, vrs):
         return self._get("Real", float, vrs)
@@ -98,6 +189,9 @@ class GuardedSlave(Fmi2Slave):
     def get_boolean(self, vrs):
         return self._get("Boolean", bool, vrs)
 
+    def get_string(self, vrs):
+        return self._get("String", str, vrs)
+
     # ----- helpers -----
     def _refuse(self, name: str, message: str | None) -> None:
         if message is None:
@@ -106,5 +200,54 @@ class GuardedSlave(Fmi2Slave):
             self._refused[name] = message
             self.log_error(f"{message}; value refused, the variable keeps {getattr(self, name)!r}")
 
+    def _guarded(self, call: str, fn, *args):
+        try:
+            return fn(*args)
+        except FmuRefusal:
+            raise
+        except Exception as exc:
+            self._fail_fatally(f"{call}: {_describe(exc)}")
+
+    def _refuse_step(self, message: str) -> bool:
+        """Refuse a doStep: fmi2Discard once the run is under way, fmi2Fatal if no step has succeeded
+        (fmpy ends a run quietly with exit status 0 on fmi2Discard; a run that cannot start must fail)."""
+        if not self._stepped:
+            self._fail_fatally(message)
+        return self._discard(message)
+
+    def _discard(self, message: str) -> bool:
+        """Log and echo `message`; do_step returns False (fmi2Discard, and fmi2Terminated)."""
+        self.log_error(message)
+        self._echo(message)
+        return False
+
+    def _fail_fatally(self, message: str):
+        """Log and echo `message`, pin what pythonfmu will over-release, raise: the call returns fmi2Fatal."""
+        self._fatal = message
+        self.log_error(message)
+        self._echo(message)
+        _PINNED.append((self, self.log_queue, type(self)))
+        raise FmuRefusal(message)
+
+    def _echo(self, message: str) -> None:
+        # pythonfmu forwards no log message unless debug logging is on, so the message that ends a run
+        # also goes to standard error: once per message, at most _MAX_ECHOES per instance (a host that
+        # retries refused steps must not flood the terminal).
+        if message in self._echoed or len(self._echoed) > _MAX_ECHOES:
+            return
+        self._echoed.add(message)
+        if len(self._echoed) > _MAX_ECHOES:
+            message = "more errors: see the FMU's log (debug logging)"
+        try:
+            print(f"{type(self).__name__} {self.instance_name!r}: error: {message}", file=sys.stderr,
+                  flush=True)
+        except Exception:  # no usable stderr (e.g. a GUI host): the log message is all there is
+            pass
+
     def log_error(self, message: str) -> None:
         self.log(message, Fmi2Status.error)
+
+
+def _describe(exc: Exception) -> str:
+    """A ProjectError's message; any other exception is a bug, named with its type."""
+    return str(exc) if isinstance(exc, ProjectError) else f"internal error {type(exc).__name__}: {exc}"

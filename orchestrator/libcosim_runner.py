@@ -90,7 +90,9 @@ def run_libcosim(scenario: Scenario, plant_fmu: Path, controller_fmu: Path, reco
             else:
                 later = [k for k in schedule if k > n]
                 upto = min(later) if later else n_steps
-            ex.step(upto - n)
+            if not ex.step(upto - n):  # an FMU refused: its message is in libcosim's log (stderr)
+                raise LibcosimError(f"libcosim: a step from t = {n * h:g} s failed (the FMU's message is "
+                                    f"above)")
             n = upto
             if read_every_step or n == n_steps:
                 for j, (role, name) in enumerate(columns):

@@ -12,8 +12,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from fmu_common.errors import InputError
 from plant_fmu.actuators import plan_motion
 from plant_fmu.dynamics import N_STATES, PlantModel, derivatives
+
+# s: the longest communication step. The orders are held for a whole step, so a step of more than an hour
+# of boat time (the bundled runs last 400 s, the longest test 1500 s) is no closed loop at all; the bound
+# also keeps a mistyped step (1e9 s: days of CPU) from starting.
+MAX_STEP = 3600.0
+# RK4 substeps one doStep may take: at about 50 us each (measured 47 us) 5 s of CPU, so a
+# master gets control back within seconds. Each substep is at most 4 RK4 steps (split where one of the 3
+# surfaces comes to rest).
+MAX_SUBSTEPS = 100_000
 
 
 @dataclass(frozen=True)
@@ -41,6 +51,21 @@ def substeps(step: float, h: float) -> int:
     return max(1, math.ceil(step / h - 1e-9))
 
 
+def step_problem(step: float, h: float) -> str | None:
+    """Why a communication step of `step` s with integration step `h` s is refused, or None."""
+    if not (math.isfinite(step) and step > 0.0):
+        return f"communication step {step!r} s must be finite and positive"
+    if step > MAX_STEP:
+        return (f"communication step {step!r} s is longer than the plant's maximum {MAX_STEP:g} s (the "
+                f"orders are held for a whole step: a longer step is no closed loop)")
+    n = substeps(step, h)
+    if n > MAX_SUBSTEPS:
+        return (f"communication step {step!r} s needs {n} RK4 substeps of integration_step = {h!r} s, more "
+                f"than the {MAX_SUBSTEPS} one doStep may take (about 5 s of CPU); use shorter "
+                f"communication steps or a larger integration_step")
+    return None
+
+
 def _rk4(x: list[float], t: float, dt: float, motions, command_speed: float, model: PlantModel) -> list[float]:
     """One classical RK4 step of the body states, the surfaces moving as `motions` say."""
     half = 0.5 * dt
@@ -66,6 +91,9 @@ def advance(state: PlantState, step: float, orders: tuple[float, float, float], 
     surface motion (a kink inside a step would cut RK4 to second order: measured 2.7e-5 relative error at
     h = 0.1 s over 300 s instead of 1e-10).
     """
+    problem = step_problem(step, h)
+    if problem is not None:
+        raise InputError(problem)
     n = substeps(step, h)
     dt = step / n
     x = list(state.body)

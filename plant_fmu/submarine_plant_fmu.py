@@ -3,7 +3,8 @@
 This file is the FMU's slave script (its module name must differ from every other FMU's, or two FMUs
 cannot load in one process). The physics lives in plant_fmu.dynamics/integrator; this class only moves
 values between the FMI interface and the integrator and keeps the state restorable. Error handling
-(refused values, fmi2Discard, never an exception across the FMI boundary): fmu_common.slave_base.
+(refused values, fmi2Discard or fmi2Fatal with the reason, no crash of the host): fmu_common.slave_base and
+docs/fmi-behaviour.md.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 from fmu_common.errors import ProjectError
 from fmu_common.slave_base import GuardedSlave
 from plant_fmu.dynamics import PlantModel
-from plant_fmu.integrator import ActuatorSettings, PlantState, advance
+from plant_fmu.integrator import ActuatorSettings, PlantState, advance, step_problem
 from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import VEHICLE_DIR, Vehicle, load_vehicle
 
@@ -49,6 +50,9 @@ class SubmarinePlant(GuardedSlave):
         self._state = state
         self._publish()
 
+    def check_step(self, step_size: float) -> str | None:
+        return step_problem(step_size, self.integration_step)
+
     def step(self, current_time: float, step_size: float) -> None:
         orders = (self.stern_plane_order, self.bow_plane_order, self.rudder_order)
         new = advance(self._state, step_size, orders, self.command_speed, self._model, self._actuators,
@@ -60,17 +64,17 @@ class SubmarinePlant(GuardedSlave):
         self._publish()
 
     # ----- state get/set: the integrator state travels with the variables -----
-    def _get_fmu_state(self):
-        state = super()._get_fmu_state()
+    def _save_state(self):
+        state = super()._save_state()
         state["_plant_body"] = list(self._state.body)
         state["_plant_surfaces"] = list(self._state.surfaces)
         return state
 
-    def _set_fmu_state(self, state):
+    def _restore_state(self, state):
         state = dict(state)
         body = state.pop("_plant_body", None)
         surfaces = state.pop("_plant_surfaces", None)
-        super()._set_fmu_state(state)
+        super()._restore_state(state)
         if body is not None:
             self._state = PlantState(list(body), list(surfaces))
             self._publish()

@@ -218,18 +218,28 @@ def test_wrong_step_size_and_bad_parameters_are_refused(controller_fmu):
 
 
 def test_runaway_firmware_is_refused_and_the_machine_restored(controller_fmu, tmp_path):
-    # RST 7 lands in an endless loop: 0038H JMP 0038H; reset does EI / HLT.
-    rom = bytearray(0x40)
-    rom[0:3] = bytes([0xC3, 0x40, 0x00])
-    rom[0x38:0x3B] = bytes([0xC3, 0x38, 0x00])
-    rom += bytes([0xFB, 0x76, 0xC3, 0x40, 0x00])   # 0040: EI, HLT, JMP 0040
+    # RST 7 spins at 0050H while the depth word's high byte is not 80H (depth outside 0..255 in), else
+    # EI / HLT; reset does EI / HLT at 0040H.
+    rom = bytearray(0x5C)
+    rom[0:3] = bytes([0xC3, 0x40, 0x00])                                     # JMP 0040
+    rom[0x38:0x3B] = bytes([0xC3, 0x50, 0x00])                               # JMP 0050
+    rom[0x40:0x45] = bytes([0xFB, 0x76, 0xC3, 0x40, 0x00])                   # EI, HLT, JMP 0040
+    rom[0x50:0x5C] = bytes([0xDB, 0x01, 0xFE, 0x80, 0xC2, 0x50, 0x00,       # IN 01, CPI 80, JNZ 0050
+                            0xFB, 0x76, 0xC3, 0x40, 0x00])                   # EI, HLT, JMP 0040
     path = tmp_path / "runaway.bin"
     path.write_bytes(bytes(rom))
     with FmuInstance(controller_fmu) as fmu:
         fmu.initialize(parameters={"firmware": str(path)})
+        step(fmu, depth=0.0)                    # halts: the run is under way
         for _ in range(2):  # refused twice in a row: the machine was restored, not left spinning
-            with pytest.raises(FmuCallError, match="exceeded its budget"):
-                fmu.do_step(0.0, H)
+            with pytest.raises(FmuCallError, match="doStep.*discard.*exceeded its budget"):
+                step(fmu, depth=100 * FT)
+        step(fmu, depth=0.0)                    # and it serves the next good sample
+        assert fmu.get("cycles") > 0
+    with FmuInstance(controller_fmu) as fmu:    # a run whose first pass runs away cannot start: fatal
+        fmu.initialize(parameters={"firmware": str(path)})
+        with pytest.raises(FmuCallError, match="doStep.*fatal.*exceeded its budget"):
+            step(fmu, depth=100 * FT)
 
 
 def test_overrun_and_compute_time_follow_the_clock(controller_fmu):
