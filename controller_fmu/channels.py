@@ -5,7 +5,8 @@ docs/controller.md share: the firmware's EQUs are generated from it (`firmware_e
 quantises its inputs with it, the reference law reads the same scales.
 
 A/D and D/A words are 16-bit offset binary (8000H = 0, CONVENTIONS.md): word = 8000H + counts,
-counts = round(value / lsb) (round half away from zero), saturated to 0000H..FFFFH.
+counts = round(value / lsb) (round half away from zero), saturated to 0000H..FFFFH. An input more than
+PLAUSIBLE_FACTOR times beyond its A/D range is refused by the FMU (`Channel.plausible`), like NaN.
 """
 
 from __future__ import annotations
@@ -18,6 +19,10 @@ FT = 0.3048                  # m per ft
 INCH = FT / 12.0             # m per inch
 SPEED_STEP_FT_S = 1.689      # ft/s: the gain table's speed step (IU = 1..18 <-> 1.689 * IU ft/s)
 ZERO_WORD = 0x8000
+# Beyond its range an A/D word saturates, as the hardware does; a value a thousand times beyond (a depth of
+# 832 km, a pitch of 2000 rad) comes from no sensor but from a diverged or broken source, and a value near
+# 1e308 cannot even be quantised (value / lsb overflows to infinity): the FMU refuses such values.
+PLAUSIBLE_FACTOR = 1000.0
 
 
 @dataclass(frozen=True)
@@ -49,6 +54,12 @@ class Channel:
     @property
     def range(self) -> tuple[float, float]:
         return self.value(0), self.value(0xFFFF)
+
+    @property
+    def plausible(self) -> tuple[float, float]:
+        """The input values the FMU accepts (SI): PLAUSIBLE_FACTOR times the A/D range either side of 0."""
+        low, high = self.range
+        return PLAUSIBLE_FACTOR * low, PLAUSIBLE_FACTOR * high
 
 
 # --- A/D inputs (the FMU latches these at every doStep) -----------------------------------------------

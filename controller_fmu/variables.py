@@ -9,20 +9,31 @@ DEFAULT_DEPTH = 100.0 * ch.FT          # m: 100 ft, the plant's default start de
 DEFAULT_SPEED = 25.34 * ch.FT          # m/s: the thesis's 15 kn demonstration speed
 
 P, I, O = Causality.PARAMETER, Causality.INPUT, Causality.OUTPUT
+
+
+def _plausible(channel: ch.Channel) -> dict:
+    """min/max of an A/D input: beyond them a value is refused (channels.PLAUSIBLE_FACTOR says why)."""
+    low, high = channel.plausible
+    return {"minimum": low, "maximum": high}
+
 R, N, B, S = Kind.REAL, Kind.INTEGER, Kind.BOOLEAN, Kind.STRING
 
 CONTROLLER_VARIABLES: tuple[Var, ...] = (
     # inputs (A/D channels, quantised at every doStep: channels.py)
-    Var("depth", R, I, DEFAULT_DEPTH, "measured depth, positive down (A/D port 00H, 1 LSB = 1 in)", "m", "ft"),
-    Var("pitch", R, I, 0.0, "measured pitch, positive bow up (A/D port 02H, 1 LSB = 2^-14 rad)", "rad", "deg"),
+    Var("depth", R, I, DEFAULT_DEPTH, "measured depth, positive down (A/D port 00H, 1 LSB = 1 in)", "m", "ft",
+        **_plausible(ch.DEPTH)),
+    Var("pitch", R, I, 0.0, "measured pitch, positive bow up (A/D port 02H, 1 LSB = 2^-14 rad)", "rad", "deg",
+        **_plausible(ch.PITCH)),
     Var("speed", R, I, DEFAULT_SPEED, "measured surge speed (A/D port 04H, 1 LSB = 0.001689 ft/s)",
-        "m/s", "ft/s"),
-    Var("ordered_depth", R, I, DEFAULT_DEPTH, "ordered depth (A/D port 06H, 1 LSB = 1 in)", "m", "ft"),
-    Var("ordered_pitch", R, I, 0.0, "ordered pitch (A/D port 08H, 1 LSB = 2^-14 rad)", "rad", "deg"),
+        "m/s", "ft/s", **_plausible(ch.SPEED)),
+    Var("ordered_depth", R, I, DEFAULT_DEPTH, "ordered depth (A/D port 06H, 1 LSB = 1 in)", "m", "ft",
+        **_plausible(ch.ORDERED_DEPTH)),
+    Var("ordered_pitch", R, I, 0.0, "ordered pitch (A/D port 08H, 1 LSB = 2^-14 rad)", "rad", "deg",
+        **_plausible(ch.ORDERED_PITCH)),
     Var("c1", R, I, 10.0, "control weight of the stern plane, 8..12 (A/D port 0AH, 1 LSB = 2^-10; "
-        "clamped to 8..12 by the firmware)", "1"),
+        "clamped to 8..12 by the firmware)", "1", **_plausible(ch.C1)),
     Var("c2", R, I, 10.0, "control weight of the bow plane, 8..12 (A/D port 0CH, 1 LSB = 2^-10; "
-        "clamped to 8..12 by the firmware)", "1"),
+        "clamped to 8..12 by the firmware)", "1", **_plausible(ch.C2)),
     Var("iw1", N, I, 3, "depth-error weight selector 1..5 (A/D port 0EH; clamped to 1..5 by the firmware)"),
     Var("iw2", N, I, 3, "pitch-error weight selector 1..5 (A/D port 10H; clamped to 1..5 by the firmware)"),
     # outputs

@@ -10,6 +10,12 @@ DEFAULT_DEPTH = 100.0 * FT  # m: 100 ft keel depth at the start of the thesis-li
 # s: internal RK4 step. Over a 300 s plane-and-rudder manoeuvre, 0.1 s differs from 0.01 s by 1.4e-10
 # (relative) for the hypothetical-sub and 1.5e-8 for the 5.3 m SDV (docs/plant.md).
 DEFAULT_STEP = 0.1
+# rad: the largest order accepted. Above the controller's D/A full scale (+-8 rad), so a saturated order
+# passes; an order beyond it can only come from a broken or unconnected source.
+MAX_ORDER = 10.0
+# m/s: the largest speed accepted (58 kn; the fastest submarine built made about 23 m/s). The propulsion
+# force grows with the speed squared: a command speed of 1e10 m/s makes the state NaN within a step.
+MAX_SPEED = 30.0
 
 P, I, O = Causality.PARAMETER, Causality.INPUT, Causality.OUTPUT
 R, B, S = Kind.REAL, Kind.BOOLEAN, Kind.STRING
@@ -17,13 +23,13 @@ R, B, S = Kind.REAL, Kind.BOOLEAN, Kind.STRING
 PLANT_VARIABLES: tuple[Var, ...] = (
     # inputs
     Var("stern_plane_order", R, I, 0.0, "ordered stern-plane deflection (positive: bow-down moment)",
-        "rad", "deg"),
+        "rad", "deg", minimum=-MAX_ORDER, maximum=MAX_ORDER),
     Var("bow_plane_order", R, I, 0.0, "ordered bow (fairwater) plane deflection (positive: bow-up moment)",
-        "rad", "deg"),
+        "rad", "deg", minimum=-MAX_ORDER, maximum=MAX_ORDER),
     Var("rudder_order", R, I, 0.0, "ordered rudder deflection (positive: bow to port for bundled vehicles)",
-        "rad", "deg"),
+        "rad", "deg", minimum=-MAX_ORDER, maximum=MAX_ORDER),
     Var("command_speed", R, I, DEFAULT_SPEED, "command speed u_c: the steady speed the propeller setting "
-        "gives in straight flight (n' = u_c / u)", "m/s", "ft/s", minimum=0.0),
+        "gives in straight flight (n' = u_c / u)", "m/s", "ft/s", minimum=0.0, maximum=MAX_SPEED),
     # outputs
     Var("depth", R, O, DEFAULT_DEPTH, "depth of the CG, earth z, positive down", "m", "ft"),
     Var("pitch", R, O, 0.0, "pitch angle theta, positive bow up", "rad", "deg"),
@@ -49,7 +55,7 @@ PLANT_VARIABLES: tuple[Var, ...] = (
         "or path to a vehicle TOML file"),
     Var("initial_depth", R, P, DEFAULT_DEPTH, "depth at the start", "m", "ft"),
     Var("initial_speed", R, P, DEFAULT_SPEED, "surge speed at the start (straight, level flight)",
-        "m/s", "ft/s", minimum=0.0),
+        "m/s", "ft/s", minimum=0.0, maximum=MAX_SPEED),
     Var("initial_heading", R, P, 0.0, "heading at the start", "rad", "deg"),
     Var("plane_limits", B, P, True, "true: surfaces stop at +-plane_limit (thesis runs); "
         "false: no deflection limit (thesis Fig. 11)"),

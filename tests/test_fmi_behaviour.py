@@ -17,7 +17,10 @@ from pathlib import Path
 
 import pytest
 
+from controller_fmu.variables import CONTROLLER_VARIABLES
+from fmu_common.variables import Causality, Kind
 from orchestrator.fmu_instance import FmuCallError, FmuInstance
+from plant_fmu.variables import PLANT_VARIABLES
 
 ROOT = Path(__file__).resolve().parent.parent
 FT = 0.3048
@@ -40,6 +43,10 @@ def _deadline(seconds: int):
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, previous)
+
+
+def _real_inputs(table):
+    return [v for v in table if v.causality is Causality.INPUT and v.kind is Kind.REAL]
 
 
 # --- 1. a configuration that cannot run -----------------------------------------------------------------
@@ -147,6 +154,21 @@ def test_after_a_fatal_status_every_later_call_and_the_process_end_are_safe(fmu_
     assert done.stdout.strip() == "survived"
 
 
+def test_a_refusal_mid_run_ends_fmpys_run_early_with_the_message(plant_fmu, tmp_path):
+    # after a good step a refusal is fmi2Discard: fmpy keeps the rows so far (and exits 0); the reason
+    # is on standard error
+    inputs = tmp_path / "in.csv"
+    inputs.write_text('"time","command_speed"\n0,7.72\n9.9,7.72\n10,1e10\n20,1e10\n')
+    out = tmp_path / "out.csv"
+    done = _fmpy(str(plant_fmu), "--input-file", str(inputs), "--stop-time", "20", "--output-file", str(out),
+                 cwd=tmp_path)
+    assert done.returncode == 0
+    assert "doStep at t = 10 s refused: input 'command_speed' = 10000000000.0 m/s is above its maximum 30.0" \
+        in done.stderr
+    rows = list(csv.reader(out.read_text().splitlines()))
+    assert float(rows[-1][0]) == pytest.approx(10.0)
+
+
 # --- 2. step sizes ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("h, said", [
     (-0.5, "communication step -0.5 s must be finite and positive"),
@@ -187,3 +209,35 @@ def test_controller_refuses_a_non_positive_or_nan_step(fmu_dir, h):
         with pytest.raises(FmuCallError, match=r"fatal.*communication step " + re.escape(repr(h))
                                                + r" s must be finite and positive"):
             ctl.do_step(0.5, h)
+
+
+# --- 3. absurd inputs ------------------------------------------------------------------------------------
+@pytest.mark.parametrize("fmu, table", [("SubmarinePlant", PLANT_VARIABLES),
+                                        ("Controller8080", CONTROLLER_VARIABLES)])
+def test_every_real_input_refuses_huge_values_naming_it(fmu_dir, fmu, table):
+    with FmuInstance(fmu_dir / f"{fmu}.fmu") as f:
+        f.initialize()
+        f.do_step(0.0, 0.5)
+        t = 0.5
+        for var in _real_inputs(table):
+            for value in (1e308, -1e308):
+                f.set(var.name, value)
+                assert f.get(var.name) == var.start            # the bad value never got in
+                with pytest.raises(FmuCallError, match=rf"discard.*doStep at t = {t:g} s refused: input "
+                                                       rf"'{var.name}' = {re.escape(repr(value))} .*(below|above) its"):
+                    f.do_step(t, 0.5)
+                f.set(var.name, var.start)
+                f.do_step(t, 0.5)                              # a good value again: it steps on
+                t += 0.5
+
+
+def test_controller_input_beyond_the_ad_range_still_saturates(fmu_dir):
+    # a real A/D clips: 1000 m is beyond the depth word's +-832 m, but not refused
+    with FmuInstance(fmu_dir / "Controller8080.fmu") as ctl:
+        ctl.initialize()
+        ctl.set("depth", 1000.0)
+        ctl.do_step(0.0, 0.5)
+        assert ctl.get("adc_depth") == 0xFFFF
+        ctl.set("depth", 1e6)                                  # beyond 1000 x the range: refused
+        with pytest.raises(FmuCallError, match=r"input 'depth' = 1000000\.0 m is above its maximum"):
+            ctl.do_step(0.5, 0.5)
