@@ -241,3 +241,21 @@ def test_controller_input_beyond_the_ad_range_still_saturates(fmu_dir):
         ctl.set("depth", 1e6)                                  # beyond 1000 x the range: refused
         with pytest.raises(FmuCallError, match=r"input 'depth' = 1000000\.0 m is above its maximum"):
             ctl.do_step(0.5, 0.5)
+
+
+# --- 5. the README's fmpy commands -----------------------------------------------------------------------
+def test_readme_fmpy_commands_write_a_result(fmu_dir, tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    commands = re.findall(r"`(fmpy simulate fmus/[^`]+)`", readme)
+    assert len(commands) >= 2
+    for command in commands:
+        words = command.split()
+        assert "--output-file" in words or "--show-plot" in words, command
+        if "--output-file" not in words:
+            continue
+        words = [str(fmu_dir / w[len("fmus/"):]) if w.startswith("fmus/") else w for w in words[2:]]
+        done = _fmpy(*words, cwd=tmp_path)
+        assert done.returncode == 0, command
+        out = tmp_path / command.split("--output-file")[1].split()[0]
+        rows = out.read_text().splitlines()
+        assert len(rows) > 100, command
