@@ -19,7 +19,7 @@ from pathlib import Path
 from pythonfmu.default_experiment import DefaultExperiment
 
 from controller_fmu import channels as ch
-from controller_fmu.cpu import Timing
+from controller_fmu.cpu import CpuError, Timing
 from controller_fmu.firmware_runner import ControllerMachine, FirmwareError
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from fmu_common.errors import InputError, ProjectError
@@ -117,7 +117,10 @@ class Controller8080(GuardedSlave):
         for name, value in outputs.items():  # outputs have no setter: restore them directly
             setattr(self, name, value)
         if machine is not None and self._cpu is not None:
-            self._cpu.restore(base64.b64decode(machine))
+            try:
+                self._cpu.restore(base64.b64decode(machine))
+            except (CpuError, ValueError) as exc:  # a state made by something else, or damaged
+                raise ProjectError(f"the 8080 machine state is unusable: {exc}") from None
 
 
 _LSBS = (ch.DEPTH.lsb, ch.PITCH.lsb, ch.SPEED.lsb, ch.ORDERED_DEPTH.lsb, ch.ORDERED_PITCH.lsb, ch.C1.lsb,

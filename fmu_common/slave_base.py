@@ -136,30 +136,39 @@ class GuardedSlave(Fmi2Slave):
         self._guarded("terminate", super().terminate)
 
     def set_real(self, vrs, values):
-        self._guarded("setReal", super().set_real, vrs, values)
+        self._set("Real", super().set_real, vrs, values)
 
     def set_integer(self, vrs, values):
-        self._guarded("setInteger", super().set_integer, vrs, values)
+        self._set("Integer", super().set_integer, vrs, values)
 
     def set_boolean(self, vrs, values):
-        self._guarded("setBoolean", super().set_boolean, vrs, values)
+        self._set("Boolean", super().set_boolean, vrs, values)
 
     def set_string(self, vrs, values):
-        self._guarded("setString", super().set_string, vrs, values)
+        self._set("String", super().set_string, vrs, values)
+
+    def _set(self, kind: str, base, vrs, values):
+        # a reference that is not a variable of this type is the host's mistake: say so, not "internal"
+        names = self._names_by_kind[kind]
+        for vr in vrs:
+            if vr not in names:
+                self._fail_fatally(f"set{kind}: no {kind} variable has value reference {vr}")
+        self._guarded(f"set{kind}", base, vrs, values)
 
     def _get_fmu_state(self):
         return self._guarded("getFMUstate", self._save_state)
 
     def _set_fmu_state(self, state):
+        if not isinstance(state, dict):  # e.g. undecodable bytes given to fmi2DeSerializeFMUstate
+            what = state if isinstance(state, str) else type(state).__name__
+            self._fail_fatally(f"setFMUstate: not a state of this FMU ({what})")
         self._guarded("setFMUstate", self._restore_state, state)
 
     # what a subclass extends to carry its model in the FMU state
     def _save_state(self):
         return Fmi2Slave._get_fmu_state(self)
 
-    def _restore_state(self, state):
-        if not isinstance(state, dict):
-            raise ProjectError(f"not a state of this FMU ({type(state).__name__})")
+    def _restore_state(self, state: dict):
         Fmi2Slave._set_fmu_state(self, state)
 
     @staticmethod

@@ -169,6 +169,20 @@ def test_a_refusal_mid_run_ends_fmpys_run_early_with_the_message(plant_fmu, tmp_
     assert float(rows[-1][0]) == pytest.approx(10.0)
 
 
+@pytest.mark.parametrize("call, said", [
+    (lambda f: f.setReal([999], [1.0]), "setReal: no Real variable has value reference 999"),
+    (lambda f: f.setInteger([0], [1]), "setInteger: no Integer variable has value reference 0"),
+    (lambda f: f.setFMUState(f.deserializeFMUState(b"not a state")),
+     "setFMUstate: not a state of this FMU (undecodable state bytes (JSONDecodeError))"),
+], ids=["unknown-reference", "wrong-type", "garbage-state"])
+def test_a_host_mistake_is_fatal_with_a_message(fmu_dir, call, said):
+    with FmuInstance(fmu_dir / "Controller8080.fmu") as ctl:
+        ctl.initialize()
+        with pytest.raises(FmuCallError, match=r"status 4 \(fatal\)"):
+            ctl._call("host mistake", lambda: call(ctl._fmu))
+        assert said in ctl.errors()
+
+
 # --- 2. step sizes ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("h, said", [
     (-0.5, "communication step -0.5 s must be finite and positive"),
