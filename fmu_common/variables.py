@@ -59,12 +59,13 @@ class Var:
             value = float(value)
             if not math.isfinite(value):
                 raise InputError(f"{self.causality.value} '{self.name}' must be finite, got {value!r}")
+            unit = f" {self.unit}" if self.unit not in (None, "1") else ""  # no "= 12.0 1 is above"
             if self.minimum is not None and value < self.minimum:
-                raise InputError(f"{self.causality.value} '{self.name}' = {value!r} {self.unit or ''} "
-                                 f"is below its minimum {self.minimum!r}")
+                raise InputError(f"{self.causality.value} '{self.name}' = {value!r}{unit} "
+                                 f"is below its minimum {self.minimum!r}{unit}")
             if self.maximum is not None and value > self.maximum:
-                raise InputError(f"{self.causality.value} '{self.name}' = {value!r} {self.unit or ''} "
-                                 f"is above its maximum {self.maximum!r}")
+                raise InputError(f"{self.causality.value} '{self.name}' = {value!r}{unit} "
+                                 f"is above its maximum {self.maximum!r}{unit}")
             return value
         if self.kind is Kind.INTEGER:
             return int(value)

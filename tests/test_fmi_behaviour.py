@@ -163,7 +163,7 @@ def test_a_refusal_mid_run_ends_fmpys_run_early_with_the_message(plant_fmu, tmp_
     done = _fmpy(str(plant_fmu), "--input-file", str(inputs), "--stop-time", "20", "--output-file", str(out),
                  cwd=tmp_path)
     assert done.returncode == 0
-    assert "doStep at t = 10 s refused: input 'command_speed' = 10000000000.0 m/s is above its maximum 30.0" \
+    assert "doStep at t = 10 s refused: input 'command_speed' = 10000000000.0 m/s is above its maximum 30.0 m/s" \
         in done.stderr
     rows = list(csv.reader(out.read_text().splitlines()))
     assert float(rows[-1][0]) == pytest.approx(10.0)
