@@ -59,7 +59,11 @@ class Channel:
     def plausible(self) -> tuple[float, float]:
         """The input values the FMU accepts (SI): PLAUSIBLE_FACTOR times the A/D range either side of 0."""
         low, high = self.range
-        return PLAUSIBLE_FACTOR * low, PLAUSIBLE_FACTOR * high
+        return _round6(PLAUSIBLE_FACTOR * low), _round6(PLAUSIBLE_FACTOR * high)  # readable in messages
+
+
+def _round6(x: float) -> float:
+    return float(f"{x:.6g}")
 
 
 # --- A/D inputs (the FMU latches these at every doStep) -----------------------------------------------
