@@ -1,8 +1,10 @@
 """One table of FMU variables: name, type, causality, unit and start value, declared once.
 
-Each FMU keeps a tuple of :class:`Var` rows. The same rows register the variables with pythonfmu, drive the
-`modelDescription.xml` patch (units, display units, InitialUnknowns), the orchestrator's default connection
-map and the variable tables in the docs, so the five can never disagree.
+Each FMU keeps a tuple of :class:`Var` rows (plant_fmu/variables.py, controller_fmu/variables.py). The same
+rows register the variables with pythonfmu and check every value set (`register`), drive the
+`modelDescription.xml` patch (units, display units, min/max, InitialUnknowns: fmu_common.model_description)
+and give the variable table in each FMU's README (`markdown_table`, written by `python gendocs.py --write`
+and compared by tests/test_docs.py). The orchestrator pairs equal names as the built FMUs declare them.
 """
 
 from __future__ import annotations
@@ -32,7 +34,8 @@ class Causality(Enum):
 
 @dataclass(frozen=True)
 class Var:
-    """One FMU variable. `unit` is an SI unit from fmu_common.units; `display` a display unit of it."""
+    """One FMU variable. `unit` is an SI unit of fmu_common.model_description.UNITS; `display` one of its
+    display units there."""
 
     name: str
     kind: Kind
@@ -113,12 +116,21 @@ def by_name(table: tuple[Var, ...]) -> dict[str, Var]:
 
 
 def markdown_table(table: tuple[Var, ...]) -> str:
-    """The variable table as Markdown, for the docs."""
-    lines = ["| name | causality | type | unit | start | description |", "|---|---|---|---|---|---|"]
+    """The variable table as Markdown, for the docs (gendocs.py)."""
+    lines = ["| name | causality | type | unit | start | range | description |",
+             "|---|---|---|---|---|---|---|"]
     for v in table:
         unit = v.unit or ""
         if v.display:
             unit += f" (shown in {v.display})"
-        lines.append(f"| `{v.name}` | {v.causality.value} | {v.kind.value} | {unit} | {v.start!r} | "
-                     f"{v.description} |")
+        if v.minimum is not None and v.maximum is not None:
+            bounds = f"{v.minimum!r} .. {v.maximum!r}"
+        elif v.minimum is not None:
+            bounds = f">= {v.minimum!r}"
+        elif v.maximum is not None:
+            bounds = f"<= {v.maximum!r}"
+        else:
+            bounds = ""
+        cells = [f"`{v.name}`", v.causality.value, v.kind.value, unit, repr(v.start), bounds, v.description]
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return "\n".join(lines)

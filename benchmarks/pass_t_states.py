@@ -1,0 +1,105 @@
+"""T-states of one Controller8080 control pass (RST 7 acknowledge to HLT) on the bundled ROMs.
+
+    python benchmarks/pass_t_states.py [--points 2000] [--seed 5]
+
+In-process on controller_fmu.firmware_runner.ControllerMachine, in both timings: Intel data-sheet counts
+(exact_timing true) and the z80 package's counts (exact_timing false, what the FMU's `cycles` reports by
+default). Two samples per ROM:
+- random operating points across the envelope (tests/test_controller_firmware.py random_operating_points:
+  each with a smooth 5-sample history put into the firmware's RAM before the pass);
+- the boat at rest on its order (the FMU's default inputs, histories full): every error and rate is 0.
+Deterministic for a given seed; docs/controller.md's timing table is this output (`python gendocs.py`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from controller_fmu import channels as ch  # noqa: E402
+from controller_fmu.cpu import Timing  # noqa: E402
+from controller_fmu.firmware_build import build_roms  # noqa: E402
+from controller_fmu.firmware_runner import ControllerMachine  # noqa: E402
+from controller_fmu.reference_law import AdcWords  # noqa: E402
+from tests.test_controller_firmware import H, random_operating_points, set_history  # noqa: E402
+
+POINTS = 2000
+SEED = 5
+CLOCK_HZ = 2_000_000  # the FMU's default clock_frequency
+REST = AdcWords(ch.DEPTH.word(100.0 * ch.FT), ch.PITCH.word(0.0), ch.SPEED.word(25.34 * ch.FT),
+                ch.DEPTH.word(100.0 * ch.FT), ch.PITCH.word(0.0), ch.C1.word(10.0), ch.C2.word(10.0),
+                ch.ZERO_WORD + 3, ch.ZERO_WORD + 3, True)
+
+
+@dataclass(frozen=True)
+class Sample:
+    variant: ch.GainVariant
+    name: str
+    datasheet: np.ndarray   # T-states per pass, Intel data sheet
+    z80: np.ndarray         # the same passes in the z80 package's counts
+
+
+def random_points(image: bytes, symbols: dict[str, int], points: int, seed: int) -> tuple[np.ndarray, ...]:
+    machines = [ControllerMachine(image, H, timing) for timing in (Timing.DATASHEET, Timing.EMULATOR)]
+    costs: tuple[list[int], list[int]] = ([], [])
+    for words, depth_words, pitch_words in random_operating_points(np.random.default_rng(seed), points):
+        for machine, sink in zip(machines, costs):
+            set_history(machine, symbols, depth_words[:4], pitch_words[:4])
+            sink.append(machine.sample(words).t_states)
+    return tuple(np.array(c) for c in costs)
+
+
+def at_rest(image: bytes) -> tuple[np.ndarray, ...]:
+    costs = []
+    for timing in (Timing.DATASHEET, Timing.EMULATOR):
+        machine = ControllerMachine(image, H, timing)
+        for _ in range(ch.HISTORY):     # the first pass fills the histories; then they hold 5 equal samples
+            machine.sample(REST)
+        costs.append(np.array([machine.sample(REST).t_states]))
+    return tuple(costs)
+
+
+def measure(images: dict[ch.GainVariant, bytes], symbols: dict[str, int], points: int = POINTS,
+            seed: int = SEED) -> list[Sample]:
+    samples = []
+    for variant, image in images.items():
+        samples.append(Sample(variant, f"{points:,} random operating points, seed {seed}",
+                              *random_points(image, symbols, points, seed)))
+        samples.append(Sample(variant, "at rest on the order", *at_rest(image)))
+    return samples
+
+
+def markdown(samples: list[Sample]) -> str:
+    lines = ["| ROM | sample | data-sheet T-states min / mean / max | z80 counts min / mean / max |",
+             "|---|---|---:|---:|"]
+    for s in samples:
+        cells = [f"{int(a[0]):,}" if len(a) == 1 else f"{int(a.min()):,} / {a.mean():,.0f} / {int(a.max()):,}"
+                 for a in (s.datasheet, s.z80)]
+        lines.append(f"| {s.variant.value} | {s.name} | {cells[0]} | {cells[1]} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points", type=int, default=POINTS, help="random operating points per ROM")
+    parser.add_argument("--seed", type=int, default=SEED)
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        code, images = build_roms(Path(tmp))
+    samples = measure(images, code.symbols, args.points, args.seed)
+    print(markdown(samples))
+    longest = max(int(s.datasheet.max()) for s in samples)
+    print(f"longest pass: {longest:,} data-sheet T-states = {longest / CLOCK_HZ * 1e3:.1f} ms at 2 MHz")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
