@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -67,3 +69,11 @@ def test_the_command_line_check_fails_and_names_the_command(tmp_path: Path, monk
     assert "differs from the code" in err and f"run: {gendocs.COMMAND}" in err
     assert gendocs.main(["--write"]) == 0
     assert gendocs.main([]) == 0
+
+
+def test_the_memory_map_uses_the_symbol_map_the_fmu_carries(fmu_dir):
+    with zipfile.ZipFile(fmu_dir / "Controller8080.fmu") as z:
+        shipped = json.loads(z.read("resources/controller.sym.json"))
+    code, _ = gendocs._roms()
+    assert shipped == code.symbols
+    assert f"| {shipped['GAINS']:04X}H–{shipped['GEND'] - 1:04X}H | GAINS:" in gendocs.controller_memory_map()
