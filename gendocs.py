@@ -51,8 +51,8 @@ def controller_variables() -> str:
 
 @functools.cache
 def _roms():
-    """(AssemblyResult, {variant: ROM}) from controller_fmu.firmware_build, as the FMU build makes them."""
-    from controller_fmu.firmware_build import build_roms
+    """(AssemblyResult, {variant: ROM}) from controller_fmu.build.roms, as the FMU build makes them."""
+    from controller_fmu.build.roms import build_roms
     with tempfile.TemporaryDirectory(prefix="gendocs-") as tmp:
         return build_roms(Path(tmp))
 
@@ -66,7 +66,7 @@ def _span(first: int, last: int) -> str:
 
 
 def controller_memory_map() -> str:
-    from controller_fmu.firmware_build import FIRMWARE, GAIN_ROWS, ROM_LIMIT
+    from controller_fmu.build.roms import FIRMWARE, GAIN_ROWS, ROM_LIMIT
     code, _ = _roms()
     s = code.symbols
     stack = re.search(r"LXI\s+SP,\s*0?([0-9A-F]+)H", (FIRMWARE / "controller.asm").read_text(), re.I)
@@ -83,7 +83,7 @@ def controller_memory_map() -> str:
          f"GAINS: {GAIN_ROWS} rows (18 × 5 × 5) of 8 fp24 gains = {s['GEND'] - s['GAINS']:,} bytes, the end "
          f"of the ROM image (GEND = {_hex(s['GEND'])})"),
         (_span(s["GEND"], ROM_LIMIT - 1), "free (a bundled ROM must end by "
-                                           f"{_hex(ROM_LIMIT - 1)}: firmware_build.ROM_LIMIT)"),
+                                           f"{_hex(ROM_LIMIT - 1)}: roms.ROM_LIMIT)"),
         (_span(s["FPRAM"], scratch), "fp24 scratch (FPRAM, fp24.asm)"),
         (_span(s["RATEK"], s["RATEK"] + 2),
          "RATEK: K = 1/(70 h) (fp24, 1/s), **written by the host** after reset (reset puts h = 0.5 s)"),
@@ -98,7 +98,7 @@ def controller_memory_map() -> str:
 def controller_port_map() -> str:
     from controller_fmu import channels as ch
     from controller_fmu.variables import CONTROLLER_VARIABLES
-    from fmu_common.model_description import UNITS
+    from fmu_common.build.model_description import UNITS
     from fmu_common.variables import by_name
 
     variables = by_name(CONTROLLER_VARIABLES)

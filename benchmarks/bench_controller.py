@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 
 from controller_fmu import channels as ch  # noqa: E402
 from controller_fmu.cpu import Timing  # noqa: E402
-from controller_fmu.firmware_build import build_roms  # noqa: E402
+from controller_fmu.build.roms import build_roms  # noqa: E402
 from controller_fmu.firmware_runner import ControllerMachine  # noqa: E402
 from controller_fmu.channels import AdcWords  # noqa: E402
 from orchestrator.fmu_instance import FmuInstance  # noqa: E402

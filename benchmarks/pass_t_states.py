@@ -26,9 +26,9 @@ sys.path.insert(0, str(ROOT))
 
 from controller_fmu import channels as ch  # noqa: E402
 from controller_fmu.cpu import Timing  # noqa: E402
-from controller_fmu.firmware_build import build_roms  # noqa: E402
+from controller_fmu.build.roms import build_roms  # noqa: E402
 from controller_fmu.firmware_runner import ControllerMachine  # noqa: E402
-from controller_fmu.reference_law import AdcWords  # noqa: E402
+from controller_fmu.channels import AdcWords  # noqa: E402
 from tests.test_controller_firmware import H, random_operating_points, set_history  # noqa: E402
 
 POINTS = 2000

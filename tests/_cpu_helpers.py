@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from controller_fmu.cpu import Machine8080, Timing
-from controller_fmu.toolchain import assemble
+from controller_fmu.build.toolchain import assemble
 
 FIRMWARE = Path(__file__).resolve().parent.parent / "controller_fmu" / "firmware"
 TABLE = 0x9000

@@ -13,7 +13,7 @@ from controller_fmu import channels as ch
 from controller_fmu import fp24
 from controller_fmu.channels import ClampFlag
 from controller_fmu.cpu import Machine8080, Timing
-from controller_fmu.firmware_build import build_roms, rom_gains, table_for
+from controller_fmu.build.roms import build_roms, rom_gains, table_for
 from controller_fmu.firmware_runner import ControllerMachine
 from controller_fmu.channels import AdcWords
 from controller_fmu.design.reference_law import control_law, rate
@@ -288,12 +288,12 @@ def test_a_pass_reports_the_words_the_rom_wrote_at_the_output_ports(roms):
 
 
 # ---------------------------------------------------------------------------------------------------------
-def test_firmware_build_cli_writes_the_fmus_roms_bit_for_bit(fmu_dir, tmp_path):
+def test_rom_build_cli_writes_the_fmus_roms_bit_for_bit(fmu_dir, tmp_path):
     import subprocess
     import sys
     import zipfile
     out = tmp_path / "roms"
-    cmd = [sys.executable, "-m", "controller_fmu.firmware_build", "--out", str(out)]
+    cmd = [sys.executable, "-m", "controller_fmu.build.roms", "--out", str(out)]
     done = subprocess.run(cmd, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     fmu = zipfile.ZipFile(fmu_dir / "Controller8080.fmu")
@@ -307,4 +307,4 @@ def test_firmware_build_cli_writes_the_fmus_roms_bit_for_bit(fmu_dir, tmp_path):
     blocker.write_text("")
     bad = subprocess.run(cmd[:-1] + [str(blocker)], capture_output=True, text=True)
     assert bad.returncode == 2
-    assert bad.stderr.splitlines() == [f"firmware_build: error: --out {blocker}: is a file, not a folder"]
+    assert bad.stderr.splitlines() == [f"roms: error: --out {blocker}: is a file, not a folder"]

@@ -14,7 +14,7 @@ from fmpy.validation import validate_fmu
 
 from controller_fmu import channels as ch
 from controller_fmu.channels import ClampFlag
-from controller_fmu.firmware_build import bundle, table_for
+from controller_fmu.build.roms import bundle, table_for
 from controller_fmu.channels import AdcWords
 from controller_fmu.design.reference_law import control_law
 from orchestrator.fmu_instance import FmuCallError, FmuInstance

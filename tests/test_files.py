@@ -32,7 +32,7 @@ def test_the_built_fmus_are_not_0600(fmu_dir):
 
 def test_every_kind_of_output_follows_the_umask(fmu_dir, tmp_path):
     """FMU, container FMU, OSP, SSP, ROMs, listing, symbols, gain table, CSV, PNG: 0640 under umask 027."""
-    from controller_fmu.firmware_build import build_roms, table_for
+    from controller_fmu.build.roms import build_roms, table_for
     from controller_fmu.channels import GainVariant
     from fmu_common.build.fmu_build import build_fmu
     from orchestrator.container import make_container

@@ -10,7 +10,7 @@ import pytest
 import z80
 
 from controller_fmu.i8080 import IMM8, IMM16, OPCODES
-from controller_fmu.toolchain import AssemblyError, assemble
+from controller_fmu.build.toolchain import AssemblyError, assemble
 
 CASES = sorted((Path(__file__).parent / "asm_cases").glob("*.asm"))
 SEPARATOR = ";==== expected"
@@ -117,7 +117,7 @@ def test_missing_source_is_an_assembly_error(tmp_path: Path) -> None:
 def test_cli(tmp_path: Path) -> None:
     src = tmp_path / "p.asm"
     src.write_text("\tORG\t0\n\tJMP\t0\n\tEND\n")
-    cmd = [sys.executable, "-m", "controller_fmu.toolchain"]
+    cmd = [sys.executable, "-m", "controller_fmu.build.toolchain"]
     ok = subprocess.run(cmd + [str(src), "--out", str(tmp_path / "o")], capture_output=True, text=True)
     assert ok.returncode == 0 and "3 bytes" in ok.stdout
     assert "--out" in subprocess.run(cmd + ["--help"], capture_output=True, text=True).stdout
@@ -129,7 +129,7 @@ def test_cli(tmp_path: Path) -> None:
 def test_cli_binary_source_is_one_line_naming_file_line_and_byte(tmp_path: Path) -> None:
     src = tmp_path / "rom.asm"
     src.write_bytes(b"\tORG\t0\n\tNOP\n\xc3\x00\xff\x76\n")   # a ROM image given as source
-    out = subprocess.run([sys.executable, "-m", "controller_fmu.toolchain", str(src), "--out", str(tmp_path)],
+    out = subprocess.run([sys.executable, "-m", "controller_fmu.build.toolchain", str(src), "--out", str(tmp_path)],
                          capture_output=True, text=True)
     assert out.returncode == 2
     assert out.stderr.splitlines() == [f"{src}:3: byte offset 12: byte C3H cannot be in a source file (it must "
@@ -140,13 +140,13 @@ def test_cli_binary_source_is_one_line_naming_file_line_and_byte(tmp_path: Path)
 
 
 def test_cli_shipped_firmware_alone_says_how_it_builds(tmp_path: Path) -> None:
-    from controller_fmu.toolchain import SHIPPED_FIRMWARE
-    out = subprocess.run([sys.executable, "-m", "controller_fmu.toolchain", str(SHIPPED_FIRMWARE),
+    from controller_fmu.build.toolchain import SHIPPED_FIRMWARE
+    out = subprocess.run([sys.executable, "-m", "controller_fmu.build.toolchain", str(SHIPPED_FIRMWARE),
                           "--out", str(tmp_path)], capture_output=True, text=True)
     assert out.returncode == 2
     [line] = out.stderr.splitlines()
     assert re.search(r"controller\.asm:\d+: Undefined symbol '\w+' \(and \d+ more errors\); the shipped "
-                     r"firmware builds with: python -m controller_fmu.firmware_build --out DIR$", line)
+                     r"firmware builds with: python -m controller_fmu.build.roms --out DIR$", line)
 
 
 def test_end_ends_each_file_of_a_combined_source(tmp_path: Path) -> None:

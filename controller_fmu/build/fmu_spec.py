@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from controller_fmu.firmware_build import bundle
+from controller_fmu.build.roms import bundle
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from fmu_common.build.fmu_build import FMU_COMMON_RUNTIME, FmuSpec
 

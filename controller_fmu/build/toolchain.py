@@ -390,7 +390,7 @@ def assemble(source: Path | Sequence[Path], out_dir: Path, origin: int = 0x0000,
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m controller_fmu.toolchain",
+    parser = argparse.ArgumentParser(prog="python -m controller_fmu.build.toolchain",
                                      description="Assemble 8080 source (Intel mnemonics) into a ROM image, "
                                                  "a listing with T-states and a JSON symbol map.")
     parser.add_argument("source", type=Path, help="the .asm file")
@@ -411,7 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-SHIPPED_FIRMWARE = Path(__file__).resolve().parent / "firmware" / "controller.asm"
+SHIPPED_FIRMWARE = Path(__file__).resolve().parents[1] / "firmware" / "controller.asm"
 
 
 def _one_line(exc: AssemblyError, source: Path) -> str:
@@ -419,7 +419,7 @@ def _one_line(exc: AssemblyError, source: Path) -> str:
     errors = str(exc).splitlines() or ["assembly failed"]
     line = errors[0] + (f" (and {len(errors) - 1} more errors)" if len(errors) > 1 else "")
     if source.resolve() == SHIPPED_FIRMWARE:  # its EQUs and tables are generated: it never assembles alone
-        line += "; the shipped firmware builds with: python -m controller_fmu.firmware_build --out DIR"
+        line += "; the shipped firmware builds with: python -m controller_fmu.build.roms --out DIR"
     return line
 
 
