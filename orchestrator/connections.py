@@ -3,7 +3,7 @@
 Two roles, `plant` and `controller`. The default map pairs equal names: every output of one role whose name
 is an input of the other (for our FMUs: depth, pitch, speed to the controller; stern_plane_order,
 bow_plane_order to the plant), and sends the scenario's commands and options to the variables named in
-shared/CONVENTIONS.md. A map file (TOML) replaces any part of that, for an FMU with other names:
+docs/CONVENTIONS.md. A map file (TOML) replaces any part of that, for an FMU with other names:
 
     [connections]            # "to" = "from"; if present, replaces the equal-name pairing entirely
     "controller.depth" = "plant.z"
@@ -63,7 +63,7 @@ class SignalRole:
     what: str
 
 
-# role name = the variable's name on our FMU (shared/CONVENTIONS.md)
+# role name = the variable's name on our FMU (docs/CONVENTIONS.md)
 SIGNAL_ROLES: dict[str, SignalRole] = {
     "depth": SignalRole("plant", "m", ("Real",), "depth, positive down"),
     "pitch": SignalRole("plant", "rad", ("Real",), "pitch angle, positive bow up"),
