@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from plant_fmu.terms import EQUATIONS, TERMS, U_FLOOR
+from plant_fmu.terms import EQUATIONS, TERMS, U_FLOOR, Term
 from plant_fmu.vehicle import Vehicle
 
 STATE_NAMES = ("u", "v", "w", "p", "q", "r", "north", "east", "depth", "roll", "pitch", "heading")
@@ -70,38 +70,82 @@ def python_source(vehicle: Vehicle) -> str:
     ]) + "\n"
 
 
+def live_terms(vehicle: Vehicle) -> list[tuple[Term, float]]:
+    """The terms of plant_fmu.terms whose coefficient is not zero, in table order, with their SI factor
+    rho/2 L^k C'. Every back end sums these, so all of them leave out the same terms."""
+    terms = [(t, vehicle.dimensional(t.coefficient)) for t in TERMS]
+    return [(t, c) for t, c in terms if c != 0.0]
+
+
+def needed_factors(vehicle: Vehicle) -> set[str]:
+    """The derived factors the live terms use, plus u^2 (propulsion shares it) and n1u when n1 is used."""
+    needed = {"uu"} | {f for t, _ in live_terms(vehicle) for f in t.factors}
+    if "n1" in needed:
+        needed.add("n1u")  # n1 = n1u / u
+    return needed
+
+
+def propulsion_constants(vehicle: Vehicle) -> tuple[float, float, float]:
+    """rho/2 L^2 (a1, a2, a3): the factors of u^2, u u_c and u_c^2 in (Fx)_P."""
+    q2 = 0.5 * vehicle.rho * vehicle.length ** 2
+    return q2 * vehicle.a1, q2 * vehicle.a2, q2 * vehicle.a3
+
+
+def cross_flow_stations(vehicle: Vehicle) -> list[tuple[float, float, float]]:
+    """Per cross-flow station (x, cy, cz): drag per station 1/2 rho Cdy h w and 1/2 rho Cdz b w with the
+    trapezoidal weight w; empty for a vehicle without cross-flow data."""
+    cf = vehicle.cross_flow
+    if cf is None:
+        return []
+    return [(x, 0.5 * vehicle.rho * cf.Cdy * h * weight, 0.5 * vehicle.rho * cf.Cdz * b * weight)
+            for x, b, h, weight in zip(cf.x, cf.breadth, cf.height, cf.trapezoid_weights())]
+
+
+def hydrostatic_constants(vehicle: Vehicle) -> dict[str, float]:
+    """The factors of the hydrostatic terms: W - B and the buoyancy moments' B x_B, B y_B, B z_B."""
+    wb = vehicle.weight - vehicle.buoyancy
+    B = vehicle.buoyancy
+    xb, yb, zb = vehicle.r_b
+    return {"X": -wb, "YZ": wb, "K_cp": -yb * B, "K_sp": zb * B, "M_st": zb * B, "M_cp": xb * B,
+            "N_sp": -xb * B, "N_st": -yb * B}
+
+
+def inertia_rows(vehicle: Vehicle) -> tuple[tuple[float, ...], ...]:
+    """The 3x3 inertia tensor about the CG as Python floats."""
+    return tuple(tuple(float(c) for c in row) for row in vehicle.inertia)
+
+
+def inverse_mass_rows(vehicle: Vehicle) -> list[list[tuple[float, str]]]:
+    """A^-1, inverted once per vehicle by numpy.linalg.inv (LU with partial pivoting, LAPACK): per
+    acceleration its non-zero (entry, equation) pairs. Back ends multiply these numbers, so none of them
+    solves A * DOT = Z again (and all get the same bits)."""
+    return [[(float(c), n) for c, n in zip(row, EQUATIONS) if c != 0.0]
+            for row in np.linalg.inv(vehicle.mass_matrix())]
+
+
 def _hydrodynamics(vehicle: Vehicle) -> list[str]:
     """X = sum of the X terms in table order, ..., N = ...; first the derived factors they use (and u^2,
     which propulsion shares), each computed once."""
-    live = [t for t in TERMS if vehicle.dimensional(t.coefficient) != 0.0]
-    needed = {"uu"} | {f for t in live for f in t.factors}
-    if "n1" in needed:
-        needed.add("n1u")  # n1 = n1u / u
+    live = live_terms(vehicle)
+    needed = needed_factors(vehicle)
     lines = [f"    {name} = {expr}" for name, expr in python_factors(vehicle).items() if name in needed]
     for eq in EQUATIONS:
-        parts = [f"{vehicle.dimensional(t.coefficient)!r} * {'*'.join(t.factors)}"
-                 for t in live if t.equation == eq]
+        parts = [f"{c!r} * {'*'.join(t.factors)}" for t, c in live if t.equation == eq]
         lines.append(f"    {eq} = " + (" + ".join(parts) if parts else "0.0"))
     return lines
 
 
 def _propulsion(vehicle: Vehicle) -> list[str]:
     """(Fx)_P = rho/2 L^2 (a1 u^2 + a2 u u_c + a3 u_c^2): the thesis's form with n' = u_c/u multiplied out."""
-    q2 = 0.5 * vehicle.rho * vehicle.length ** 2
-    a1, a2, a3 = q2 * vehicle.a1, q2 * vehicle.a2, q2 * vehicle.a3
+    a1, a2, a3 = propulsion_constants(vehicle)
     return [f"    X += {a1!r} * uu + {a2!r} * u * uc + {a3!r} * uc * uc"]
 
 
 def _cross_flow(vehicle: Vehicle) -> list[str]:
     """Strip-theory drag at each station x with local cross-flow (v + x r, w - x q) (Healey & Lienard 1993),
     per length 1/2 rho (Cdy h vl^2 + Cdz b wl^2) / |(vl, wl)| along -(vl, wl), trapezoidal weights."""
-    cf = vehicle.cross_flow
-    if cf is None:
-        return []
     lines = []
-    for x, b, h, weight in zip(cf.x, cf.breadth, cf.height, cf.trapezoid_weights()):
-        cy = 0.5 * vehicle.rho * cf.Cdy * h * weight
-        cz = 0.5 * vehicle.rho * cf.Cdz * b * weight
+    for x, cy, cz in cross_flow_stations(vehicle):
         lines += [
             f"    vl = v + {x!r} * r",
             f"    wl = w - {x!r} * q",
@@ -121,25 +165,23 @@ def _cross_flow(vehicle: Vehicle) -> list[str]:
 def _hydrostatics(vehicle: Vehicle) -> list[str]:
     """Weight W at the CG, buoyancy B at r_B: F = (W - B)(-sin theta, cos theta sin phi, cos theta cos phi),
     moments r_B x F_B."""
-    wb = vehicle.weight - vehicle.buoyancy
-    B = vehicle.buoyancy
-    xb, yb, zb = vehicle.r_b
+    c = hydrostatic_constants(vehicle)
     return [
         "    st, ct = sin(theta), cos(theta)",
         "    sp, cp = sin(phi), cos(phi)",
-        f"    X += {-wb!r} * st",
-        f"    Y += {wb!r} * ct * sp",
-        f"    Z += {wb!r} * ct * cp",
-        f"    K += {-yb * B!r} * ct * cp + {zb * B!r} * ct * sp",
-        f"    M += {zb * B!r} * st + {xb * B!r} * ct * cp",
-        f"    N += {-xb * B!r} * ct * sp + {-yb * B!r} * st",
+        f"    X += {c['X']!r} * st",
+        f"    Y += {c['YZ']!r} * ct * sp",
+        f"    Z += {c['YZ']!r} * ct * cp",
+        f"    K += {c['K_cp']!r} * ct * cp + {c['K_sp']!r} * ct * sp",
+        f"    M += {c['M_st']!r} * st + {c['M_cp']!r} * ct * cp",
+        f"    N += {c['N_sp']!r} * ct * sp + {c['N_st']!r} * st",
     ]
 
 
 def _rigid_body(vehicle: Vehicle) -> list[str]:
     """m (vr - wq, wp - ur, uq - vp) and -omega x (I omega), the full inertia tensor about the CG."""
     m = vehicle.mass
-    (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = (tuple(float(c) for c in row) for row in vehicle.inertia)
+    (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = inertia_rows(vehicle)
     return [
         f"    X += {m!r} * (v * r - w * q)",
         f"    Y += {m!r} * (w * p - u * r)",
@@ -156,8 +198,8 @@ def _rigid_body(vehicle: Vehicle) -> list[str]:
 def _accelerations(vehicle: Vehicle) -> list[str]:
     """DOT = A^-1 Z, A^-1 inverted once per vehicle, its zero entries left out."""
     lines = []
-    for i, row in enumerate(np.linalg.inv(vehicle.mass_matrix())):
-        parts = [f"{float(c)!r} * {n}" for c, n in zip(row, EQUATIONS) if c != 0.0]
+    for i, row in enumerate(inverse_mass_rows(vehicle)):
+        parts = [f"{c!r} * {n}" for c, n in row]
         lines.append(f"    a{i} = " + (" + ".join(parts) if parts else "0.0"))
     return lines
 

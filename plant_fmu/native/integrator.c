@@ -1,0 +1,114 @@
+/* Fixed-step integration over one communication step, statement for statement as
+ * plant_fmu/integrator.py: n = ceil(step / h) equal substeps; in each the surfaces move exactly
+ * (actuators.c) and the 12 body states advance by classical RK4 with the surface positions at the stage
+ * times; a substep in which a surface comes to rest is split at that instant, so no RK4 step straddles a
+ * kink of the surface motion. The equations are autonomous, so no time is carried. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "actuators.h"
+#include "integrator.h"
+#include "plant_generated.h"
+
+const char *plant_format_double(double x, char buf[32])
+{
+    for (int digits = 15; digits <= 17; ++digits) {
+        snprintf(buf, 32, "%.*g", digits, x);
+        if (strtod(buf, NULL) == x || x != x)
+            break;
+    }
+    if (isfinite(x) && !strpbrk(buf, ".e"))
+        strcat(buf, ".0");  /* 3601 -> 3601.0, as Python writes a float */
+    return buf;
+}
+
+/* integrator.substeps: a tiny tolerance avoids 1.0000000001 -> 2; a double, so a huge count cannot
+ * overflow an int before it is refused */
+static double substeps(double step, double h)
+{
+    double n = ceil(step / h - 1e-9);
+    return n > 1.0 ? n : 1.0;
+}
+
+int plant_step_problem(double step, double h, char *msg, size_t msg_size)
+{
+    char a[32], b[32];
+    if (!(isfinite(step) && step > 0.0)) {
+        snprintf(msg, msg_size, "communication step %s s must be finite and positive", plant_format_double(step, a));
+        return 1;
+    }
+    if (step > PLANT_MAX_STEP) {
+        snprintf(msg, msg_size, "communication step %s s is longer than the plant's maximum %g s (the orders "
+                 "are held for a whole step: a longer step is no closed loop)", plant_format_double(step, a),
+                 PLANT_MAX_STEP);
+        return 1;
+    }
+    double n = substeps(step, h);
+    if (n > PLANT_MAX_SUBSTEPS) {
+        snprintf(msg, msg_size, "communication step %s s needs %.0f RK4 substeps of integration_step = %s s, "
+                 "more than the %d one doStep may take (about 5 s of CPU); use shorter communication steps "
+                 "or a larger integration_step", plant_format_double(step, a), n, plant_format_double(h, b),
+                 PLANT_MAX_SUBSTEPS);
+        return 1;
+    }
+    return 0;
+}
+
+/* One classical RK4 step of the body states, the surfaces moving as `motions` say. */
+static void rk4(double x[PLANT_N_BODY], double dt, const SurfaceMotion motions[3], double command_speed,
+                PlantRhs rhs)
+{
+    double half = 0.5 * dt;
+    const double s_start[4] = {motions[0].start, motions[1].start, motions[2].start, command_speed};
+    const double s_mid[4] = {plant_motion_at(&motions[0], half), plant_motion_at(&motions[1], half),
+                             plant_motion_at(&motions[2], half), command_speed};
+    const double s_end[4] = {plant_motion_at(&motions[0], dt), plant_motion_at(&motions[1], dt),
+                             plant_motion_at(&motions[2], dt), command_speed};
+    double k1[PLANT_N_BODY], k2[PLANT_N_BODY], k3[PLANT_N_BODY], k4[PLANT_N_BODY], xs[PLANT_N_BODY];
+    int i;
+    rhs(x, s_start, k1);
+    for (i = 0; i < PLANT_N_BODY; ++i)
+        xs[i] = x[i] + half * k1[i];
+    rhs(xs, s_mid, k2);
+    for (i = 0; i < PLANT_N_BODY; ++i)
+        xs[i] = x[i] + half * k2[i];
+    rhs(xs, s_mid, k3);
+    for (i = 0; i < PLANT_N_BODY; ++i)
+        xs[i] = x[i] + dt * k3[i];
+    rhs(xs, s_end, k4);
+    double sixth = dt / 6.0;
+    for (i = 0; i < PLANT_N_BODY; ++i)
+        x[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+}
+
+void plant_advance(const double state[PLANT_N_STATE], double step, const double orders[3], double command_speed,
+             const PlantVehicle *vehicle, const ActuatorSettings *actuators, double h,
+             double out[PLANT_N_STATE])
+{
+    double n = substeps(step, h);
+    double dt = step / n;
+    double *x = out, *surf = out + PLANT_N_BODY;
+    int i;
+    for (i = 0; i < PLANT_N_STATE; ++i)
+        out[i] = state[i];
+    for (long k = 0; k < (long)n; ++k) {
+        double left = dt;
+        while (left > 0.0) {
+            SurfaceMotion motions[3];
+            double stop = HUGE_VAL;  /* the earliest instant a surface comes to rest inside the piece */
+            for (i = 0; i < 3; ++i) {
+                motions[i] = plant_plan_motion(surf[i], orders[i], actuators->rates[i], actuators->dead_zone,
+                                         actuators->limited, actuators->limit, left);
+                if (0.0 < motions[i].duration && motions[i].duration < left && motions[i].duration < stop)
+                    stop = motions[i].duration;
+            }
+            double piece = (stop != HUGE_VAL && stop > 1e-9 * dt) ? stop : left;
+            rk4(x, piece, motions, command_speed, vehicle->rhs);
+            for (i = 0; i < 3; ++i)
+                surf[i] = plant_motion_at(&motions[i], piece);
+            left = piece < left ? left - piece : 0.0;
+        }
+    }
+}

@@ -1,0 +1,32 @@
+/* One communication step of the plant: the C twin of plant_fmu/integrator.py. */
+#ifndef PLANT_INTEGRATOR_H
+#define PLANT_INTEGRATOR_H
+
+#include <stddef.h>
+
+#include "model.h"
+
+/* Actuator data in SI: rates of stern plane, bow plane and rudder (rad/s); limit (rad) if limited. */
+typedef struct {
+    double rates[3];
+    double dead_zone;
+    int limited;
+    double limit;
+} ActuatorSettings;
+
+/* Non-zero, with the reason in msg, if a communication step of `step` s with integration step h is
+ * refused (integrator.step_problem: not finite/positive, above PLANT_MAX_STEP, more than
+ * PLANT_MAX_SUBSTEPS substeps). */
+int plant_step_problem(double step, double h, char *msg, size_t msg_size);
+
+/* The state (body, surfaces) after `step` s from `state` with orders (rad) and command speed (m/s) held;
+ * the step must have passed plant_step_problem. `out` may not alias `state`. */
+void plant_advance(const double state[PLANT_N_STATE], double step, const double orders[3], double command_speed,
+             const PlantVehicle *vehicle, const ActuatorSettings *actuators, double h,
+             double out[PLANT_N_STATE]);
+
+/* Python-repr-like text of a double: the shortest of %.15g, %.16g, %.17g that reads back as the same
+ * number, with ".0" when it would look like an integer. */
+const char *plant_format_double(double x, char buf[32]);
+
+#endif

@@ -1,0 +1,32 @@
+/* The interface between the generated model (plant_model.c, written by plant_fmu/tools/native_plant.py
+ * from plant_fmu/terms.py and the vehicle files) and the hand-written core. */
+#ifndef PLANT_MODEL_H
+#define PLANT_MODEL_H
+
+#include "plant.h"
+
+/* d(body)/dt at body state x and inputs (ds, db, dr, u_c): the vehicle's equations, constants inlined. */
+typedef void (*PlantRhs)(const double x[PLANT_N_BODY], const double inputs[PLANT_N_INPUTS],
+                         double dot[PLANT_N_BODY]);
+
+typedef struct {
+    const char *name;         /* as the `vehicle` parameter names it */
+    const char *source;       /* the vehicle file it was generated from (for messages) */
+    PlantRhs rhs;
+    double stern_plane_rate;  /* rad/s, the vehicle file's actuator data */
+    double bow_plane_rate;
+    double rudder_rate;
+    double dead_zone;         /* rad */
+    double plane_limit;       /* rad */
+} PlantVehicle;
+
+extern const PlantVehicle plant_vehicles[];
+extern const int plant_vehicles_count;
+extern const char *const plant_default_vehicle_name;
+
+/* The FMU's outputs in the variable table's order: name and index into the flat state (body, surfaces). */
+extern const char *const plant_output_names[];
+extern const int plant_output_index[];
+extern const int plant_outputs_count;
+
+#endif

@@ -1,0 +1,234 @@
+/* The C API of plant.h: parameter checks as the Python slave's (plant_fmu/submarine_plant_fmu.py and
+ * the variable table's bounds), vehicle selection by name, and the step with the state kept as it was
+ * when the step is refused or would make the state non-finite. */
+#include <ctype.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "integrator.h"
+#include "plant.h"
+#include "plant_generated.h"
+
+struct Plant {
+    const PlantVehicle *vehicle;
+    ActuatorSettings actuators;
+    double h;                      /* integration_step, s */
+    double state[PLANT_N_STATE];   /* body, then surfaces */
+};
+
+void plant_default_params(PlantParams *params)
+{
+    params->initial_depth = PLANT_START_initial_depth;
+    params->initial_speed = PLANT_START_initial_speed;
+    params->initial_heading = PLANT_START_initial_heading;
+    params->plane_limits = PLANT_START_plane_limits;
+    params->plane_limit = PLANT_START_plane_limit;
+    params->dead_zone = PLANT_START_dead_zone;
+    params->plane_rate = PLANT_START_plane_rate;
+    params->rudder_rate = PLANT_START_rudder_rate;
+    params->integration_step = PLANT_START_integration_step;
+}
+
+static void say(char *msg, size_t msg_size, const char *text)
+{
+    if (msg && msg_size)
+        snprintf(msg, msg_size, "%s", text);
+}
+
+/* Var.check of fmu_common/variables.py: finite, then within the table's bounds; the same sentence. */
+static int real_problem(const char *causality, const char *name, const char *unit, double minimum,
+                        double maximum, double value, char *msg, size_t msg_size)
+{
+    char v[32], b[32];
+    const char *space = unit[0] ? " " : "";
+    if (!isfinite(value))
+        snprintf(msg, msg_size, "%s '%s' must be finite, got %s", causality, name, plant_format_double(value, v));
+    else if (value < minimum)
+        snprintf(msg, msg_size, "%s '%s' = %s%s%s is below its minimum %s%s%s", causality, name,
+                 plant_format_double(value, v), space, unit, plant_format_double(minimum, b), space, unit);
+    else if (value > maximum)
+        snprintf(msg, msg_size, "%s '%s' = %s%s%s is above its maximum %s%s%s", causality, name,
+                 plant_format_double(value, v), space, unit, plant_format_double(maximum, b), space, unit);
+    else
+        return 0;
+    return 1;
+}
+
+/* The vehicle a name selects, as plant_fmu.vehicle.resolve_vehicle_path: blanks around it ignored,
+ * blank = the default. A file path cannot be read here (the equations are compiled), so it is refused
+ * with the way to compile it in. */
+static const PlantVehicle *find_vehicle(const char *spec, char *msg, size_t msg_size)
+{
+    const char *name = spec ? spec : "";
+    while (isspace((unsigned char)*name))
+        ++name;
+    size_t len = strlen(name);
+    while (len && isspace((unsigned char)name[len - 1]))
+        --len;
+    if (len == 0) {
+        name = plant_default_vehicle_name;
+        len = strlen(name);
+    }
+    for (int i = 0; i < plant_vehicles_count; ++i)
+        if (strlen(plant_vehicles[i].name) == len && strncmp(plant_vehicles[i].name, name, len) == 0)
+            return &plant_vehicles[i];
+    char known[512] = "";
+    for (int i = 0; i < plant_vehicles_count; ++i) {
+        if (i)
+            strncat(known, ", ", sizeof known - strlen(known) - 1);
+        strncat(known, plant_vehicles[i].name, sizeof known - strlen(known) - 1);
+    }
+    snprintf(msg, msg_size, "vehicle '%.*s': not compiled into this native plant (its vehicles: %s). The "
+             "native plant's equations are generated and compiled at build time, so it cannot read a vehicle "
+             "file at run time: build one that includes the file with 'python -m plant_fmu.tools.native_plant "
+             "build OUTDIR --vehicle FILE.toml' and select it by the file's name without '.toml'",
+             (int)(len > 200 ? 200 : len), name, known);
+    return NULL;
+}
+
+Plant *plant_create(const char *vehicle, const PlantParams *params, char *msg, size_t msg_size)
+{
+    char scratch[8];  /* messages go nowhere if the caller gave no buffer */
+    if (!msg || !msg_size) {
+        msg = scratch;
+        msg_size = sizeof scratch;
+    }
+    if (!params) {
+        say(msg, msg_size, "plant_create: no parameters (NULL)");
+        return NULL;
+    }
+    const PlantVehicle *v = find_vehicle(vehicle, msg, msg_size);
+    if (!v)
+        return NULL;
+    if (real_problem("parameter", PLANT_BOUNDS_initial_depth, params->initial_depth, msg, msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_initial_speed, params->initial_speed, msg, msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_initial_heading, params->initial_heading, msg, msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_plane_limit, params->plane_limit, msg, msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_dead_zone, params->dead_zone, msg, msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_plane_rate, params->plane_rate, msg, msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_rudder_rate, params->rudder_rate, msg, msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_integration_step, params->integration_step, msg, msg_size))
+        return NULL;
+    Plant *plant = calloc(1, sizeof *plant);
+    if (!plant) {
+        say(msg, msg_size, "plant_create: out of memory");
+        return NULL;
+    }
+    plant->vehicle = v;
+    /* SubmarinePlant._actuator_settings: a negative parameter means the vehicle file's value */
+    plant->actuators.rates[0] = params->plane_rate < 0 ? v->stern_plane_rate : params->plane_rate;
+    plant->actuators.rates[1] = params->plane_rate < 0 ? v->bow_plane_rate : params->plane_rate;
+    plant->actuators.rates[2] = params->rudder_rate < 0 ? v->rudder_rate : params->rudder_rate;
+    plant->actuators.dead_zone = params->dead_zone < 0 ? v->dead_zone : params->dead_zone;
+    plant->actuators.limited = params->plane_limits != 0;
+    plant->actuators.limit = params->plane_limit < 0 ? v->plane_limit : params->plane_limit;
+    plant->h = params->integration_step;
+    plant->state[0] = params->initial_speed;
+    plant->state[8] = params->initial_depth;
+    plant->state[11] = params->initial_heading;
+    return plant;
+}
+
+void plant_free(Plant *plant)
+{
+    free(plant);
+}
+
+PlantStatus plant_step(Plant *plant, double t, double h, const double orders[PLANT_N_INPUTS], char *msg,
+                       size_t msg_size)
+{
+    char scratch[8], a[32];
+    if (!msg || !msg_size) {
+        msg = scratch;
+        msg_size = sizeof scratch;
+    }
+    if (!plant || !orders) {
+        say(msg, msg_size, "plant_step: no plant or no inputs (NULL)");
+        return PLANT_BAD_ARGUMENT;
+    }
+    if (plant_step_problem(h, plant->h, msg, msg_size))
+        return PLANT_BAD_STEP;
+    if (!isfinite(t)) {
+        snprintf(msg, msg_size, "communication point %s s is not finite", plant_format_double(t, a));
+        return PLANT_BAD_ARGUMENT;
+    }
+    if (real_problem("input", PLANT_BOUNDS_stern_plane_order, orders[0], msg, msg_size)
+        || real_problem("input", PLANT_BOUNDS_bow_plane_order, orders[1], msg, msg_size)
+        || real_problem("input", PLANT_BOUNDS_rudder_order, orders[2], msg, msg_size)
+        || real_problem("input", PLANT_BOUNDS_command_speed, orders[3], msg, msg_size))
+        return PLANT_BAD_ARGUMENT;
+    double next[PLANT_N_STATE];
+    plant_advance(plant->state, h, orders, orders[3], plant->vehicle, &plant->actuators, plant->h, next);
+    for (int i = 0; i < PLANT_N_BODY; ++i)
+        if (!isfinite(next[i])) {
+            say(msg, msg_size, "the state became non-finite; the step is discarded and the state left as it was");
+            return PLANT_NONFINITE;
+        }
+    memcpy(plant->state, next, sizeof next);
+    return PLANT_OK;
+}
+
+void plant_outputs(const Plant *plant, double *out)
+{
+    for (int i = 0; i < plant_outputs_count; ++i)
+        out[i] = plant->state[plant_output_index[i]];
+}
+
+int plant_output_count(void)
+{
+    return plant_outputs_count;
+}
+
+const char *plant_output_name(int i)
+{
+    return i >= 0 && i < plant_outputs_count ? plant_output_names[i] : NULL;
+}
+
+void plant_get_state(const Plant *plant, double state[PLANT_N_STATE])
+{
+    memcpy(state, plant->state, sizeof plant->state);
+}
+
+PlantStatus plant_set_state(Plant *plant, const double state[PLANT_N_STATE], char *msg, size_t msg_size)
+{
+    char scratch[8], a[32];
+    if (!msg || !msg_size) {
+        msg = scratch;
+        msg_size = sizeof scratch;
+    }
+    if (!plant || !state) {
+        say(msg, msg_size, "plant_set_state: no plant or no state (NULL)");
+        return PLANT_BAD_ARGUMENT;
+    }
+    for (int i = 0; i < PLANT_N_STATE; ++i)
+        if (!isfinite(state[i])) {
+            snprintf(msg, msg_size, "plant state element %d is %s: not a state of this plant", i,
+                     plant_format_double(state[i], a));
+            return PLANT_BAD_ARGUMENT;
+        }
+    memcpy(plant->state, state, sizeof plant->state);
+    return PLANT_OK;
+}
+
+void plant_derivatives(const Plant *plant, const double body[PLANT_N_BODY], const double inputs[PLANT_N_INPUTS],
+                       double dot[PLANT_N_BODY])
+{
+    plant->vehicle->rhs(body, inputs, dot);
+}
+
+int plant_vehicle_count(void)
+{
+    return plant_vehicles_count;
+}
+
+const char *plant_vehicle_name(int i)
+{
+    return i >= 0 && i < plant_vehicles_count ? plant_vehicles[i].name : NULL;
+}
+
+const char *plant_default_vehicle(void)
+{
+    return plant_default_vehicle_name;
+}

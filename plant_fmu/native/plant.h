@@ -1,0 +1,89 @@
+/* The native SubmarinePlant core: the C API a FMI 2.0 glue wraps (docs/plant.md, "Native plant").
+ *
+ * One Plant is one instance: a vehicle chosen by name, its actuator settings, the integration step and
+ * the 15 numbers that evolve (12 body states, 3 surface positions). No function aborts, prints or keeps
+ * global state: every refusal is a status with a sentence in the caller's buffer, and a refused call
+ * leaves the plant as it was. Units SI (m, m/s, rad, rad/s, s) as the FMU's variables.
+ */
+#ifndef SUBMARINE_PLANT_H
+#define SUBMARINE_PLANT_H
+
+#include <stddef.h>
+
+#define PLANT_N_BODY 12     /* u v w p q r north east depth roll pitch heading */
+#define PLANT_N_SURFACES 3  /* stern plane, bow plane, rudder (rad) */
+#define PLANT_N_STATE 15    /* body then surfaces: what plant_get_state / plant_set_state carry */
+#define PLANT_N_INPUTS 4    /* stern-plane, bow-plane, rudder order (rad), command speed (m/s) */
+
+/* What a library built from these files exports: the build uses -fvisibility=hidden, so the helpers'
+ * names (and this API's, when a glue defines its own) cannot bind to another loaded library's functions. */
+#ifndef PLANT_API
+#if defined(__GNUC__)
+#define PLANT_API __attribute__((visibility("default")))
+#else
+#define PLANT_API
+#endif
+#endif
+
+typedef enum {
+    PLANT_OK = 0,
+    PLANT_BAD_ARGUMENT = 1, /* a value the plant never accepts: parameter, input, time, state, NULL */
+    PLANT_BAD_STEP = 2,     /* a communication step it never takes (not finite/positive, too long, too
+                               many substeps); the Python slave makes this fmi2Fatal */
+    PLANT_NONFINITE = 3     /* the step would make the state non-finite; discarded, state unchanged */
+} PlantStatus;
+
+/* The FMU's parameters except `vehicle` (plant_fmu/variables.py); plant_default_params fills the
+ * table's start values. A negative plane_limit, dead_zone, plane_rate or rudder_rate means "the vehicle
+ * file's value", as in the Python slave. */
+typedef struct {
+    double initial_depth;    /* m */
+    double initial_speed;    /* m/s, 0 .. 30 */
+    double initial_heading;  /* rad */
+    int plane_limits;        /* non-zero: surfaces stop at +-plane_limit; 0: no deflection limit */
+    double plane_limit;      /* rad */
+    double dead_zone;        /* rad */
+    double plane_rate;       /* rad/s, stern and bow plane */
+    double rudder_rate;      /* rad/s */
+    double integration_step; /* s, 1e-5 .. 10: the longest RK4 substep */
+} PlantParams;
+
+typedef struct Plant Plant;
+
+PLANT_API void plant_default_params(PlantParams *params);
+
+/* A new plant at its start state (straight and level at initial_speed, initial_depth, initial_heading,
+ * surfaces at zero), or NULL with the reason in msg (unknown vehicle, a vehicle file path, a parameter
+ * out of range or not finite, no memory). `vehicle` is a vehicle name compiled into the library
+ * (plant_vehicle_name); NULL or blank means the default vehicle. */
+PLANT_API Plant *plant_create(const char *vehicle, const PlantParams *params, char *msg, size_t msg_size);
+PLANT_API void plant_free(Plant *plant);
+
+/* Advance the plant from time t by one communication step h with inputs held: orders[0..2] the
+ * stern-plane, bow-plane and rudder orders (rad, |order| <= 10), orders[3] the command speed (m/s,
+ * 0 .. 30). */
+PLANT_API PlantStatus plant_step(Plant *plant, double t, double h, const double orders[PLANT_N_INPUTS], char *msg,
+                       size_t msg_size);
+
+/* The FMU's outputs in the variable table's order (plant_output_name(i)); out holds plant_output_count()
+ * numbers. */
+PLANT_API void plant_outputs(const Plant *plant, double *out);
+PLANT_API int plant_output_count(void);
+PLANT_API const char *plant_output_name(int i);   /* NULL outside 0 .. count-1 */
+
+/* The whole state, PLANT_N_STATE numbers (body then surfaces), for FMU-state save and restore;
+ * plant_set_state refuses a non-finite number and then changes nothing. */
+PLANT_API void plant_get_state(const Plant *plant, double state[PLANT_N_STATE]);
+PLANT_API PlantStatus plant_set_state(Plant *plant, const double state[PLANT_N_STATE], char *msg, size_t msg_size);
+
+/* d(body state)/dt of the plant's vehicle at a body state and (ds, db, dr, u_c): the generated equations
+ * alone, for tests and for comparing with the Python plant. */
+PLANT_API void plant_derivatives(const Plant *plant, const double body[PLANT_N_BODY], const double inputs[PLANT_N_INPUTS],
+                       double dot[PLANT_N_BODY]);
+
+/* The vehicles compiled in (the bundled ones first), and the one a NULL or blank name selects. */
+PLANT_API int plant_vehicle_count(void);
+PLANT_API const char *plant_vehicle_name(int i);  /* NULL outside 0 .. count-1 */
+PLANT_API const char *plant_default_vehicle(void);
+
+#endif

@@ -1,0 +1,142 @@
+"""The native plant core (plant_fmu/native/plant.h) from Python through ctypes: for tests and benchmarks.
+
+    lib = NativeLibrary(native_plant.build(outdir))
+    plant = lib.create("hypothetical-sub", integration_step=0.1)
+    plant.step(t, 0.5, (stern_order, bow_order, rudder_order, command_speed))
+    plant.outputs()  # {name: value} in the variable table's order
+
+A refusal of the core is a NativePlantError with its status and message; nothing here checks a value
+itself, so a test of a refusal tests the C.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+
+from fmu_common.errors import ProjectError
+
+N_BODY, N_STATE, N_INPUTS = 12, 15, 4
+MESSAGE_SIZE = 1024
+STATUS = {0: "PLANT_OK", 1: "PLANT_BAD_ARGUMENT", 2: "PLANT_BAD_STEP", 3: "PLANT_NONFINITE"}
+
+
+class NativePlantError(ProjectError):
+    """The core refused a call; `status` is the PlantStatus name (PLANT_BAD_ARGUMENT, ...)."""
+
+    def __init__(self, status: str, message: str):
+        super().__init__(message)
+        self.status = status
+
+
+class PlantParams(ctypes.Structure):
+    _fields_ = [("initial_depth", ctypes.c_double), ("initial_speed", ctypes.c_double),
+                ("initial_heading", ctypes.c_double), ("plane_limits", ctypes.c_int),
+                ("plane_limit", ctypes.c_double), ("dead_zone", ctypes.c_double),
+                ("plane_rate", ctypes.c_double), ("rudder_rate", ctypes.c_double),
+                ("integration_step", ctypes.c_double)]
+
+
+_Doubles = ctypes.POINTER(ctypes.c_double)
+
+
+class NativeLibrary:
+    """The shared library built by plant_fmu.tools.native_plant.build."""
+
+    def __init__(self, path: str | Path):
+        lib = ctypes.CDLL(str(path))
+        sig = {
+            "plant_default_params": (None, [ctypes.POINTER(PlantParams)]),
+            "plant_create": (ctypes.c_void_p, [ctypes.c_char_p, ctypes.POINTER(PlantParams), ctypes.c_char_p,
+                                               ctypes.c_size_t]),
+            "plant_free": (None, [ctypes.c_void_p]),
+            "plant_step": (ctypes.c_int, [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, _Doubles,
+                                          ctypes.c_char_p, ctypes.c_size_t]),
+            "plant_outputs": (None, [ctypes.c_void_p, _Doubles]),
+            "plant_output_count": (ctypes.c_int, []),
+            "plant_output_name": (ctypes.c_char_p, [ctypes.c_int]),
+            "plant_get_state": (None, [ctypes.c_void_p, _Doubles]),
+            "plant_set_state": (ctypes.c_int, [ctypes.c_void_p, _Doubles, ctypes.c_char_p, ctypes.c_size_t]),
+            "plant_derivatives": (None, [ctypes.c_void_p, _Doubles, _Doubles, _Doubles]),
+            "plant_vehicle_count": (ctypes.c_int, []),
+            "plant_vehicle_name": (ctypes.c_char_p, [ctypes.c_int]),
+            "plant_default_vehicle": (ctypes.c_char_p, []),
+        }
+        for name, (restype, argtypes) in sig.items():
+            fn = getattr(lib, name)
+            fn.restype, fn.argtypes = restype, argtypes
+        self.lib = lib
+        self.output_names = tuple(lib.plant_output_name(i).decode() for i in range(lib.plant_output_count()))
+        self.vehicles = tuple(lib.plant_vehicle_name(i).decode() for i in range(lib.plant_vehicle_count()))
+        self.default_vehicle = lib.plant_default_vehicle().decode()
+
+    def default_params(self) -> PlantParams:
+        params = PlantParams()
+        self.lib.plant_default_params(ctypes.byref(params))
+        return params
+
+    def create(self, vehicle: str | None = None, **params) -> "NativePlant":
+        """A plant; keyword arguments override the default parameters (plane_limits as a bool)."""
+        p = self.default_params()
+        for key, value in params.items():
+            if key not in dict(PlantParams._fields_):
+                raise TypeError(f"unknown parameter {key!r}")
+            setattr(p, key, int(value) if key == "plane_limits" else float(value))
+        msg = ctypes.create_string_buffer(MESSAGE_SIZE)
+        handle = self.lib.plant_create(None if vehicle is None else vehicle.encode(), ctypes.byref(p), msg,
+                                       MESSAGE_SIZE)
+        if not handle:
+            raise NativePlantError("NULL", msg.value.decode())
+        return NativePlant(self, handle)
+
+
+class NativePlant:
+    """One instance of the core; freed by close() or when collected."""
+
+    def __init__(self, library: NativeLibrary, handle: int):
+        self._lib = library.lib
+        self._names = library.output_names
+        self._handle = ctypes.c_void_p(handle)
+        self._msg = ctypes.create_string_buffer(MESSAGE_SIZE)
+        self._orders = (ctypes.c_double * N_INPUTS)()
+        self._out = (ctypes.c_double * len(self._names))()
+
+    def close(self) -> None:
+        if self._handle:
+            self._lib.plant_free(self._handle)
+            self._handle = None
+
+    def __del__(self):
+        self.close()
+
+    def _check(self, status: int) -> None:
+        if status != 0:
+            raise NativePlantError(STATUS.get(status, str(status)), self._msg.value.decode())
+
+    def step(self, t: float, h: float, inputs) -> None:
+        """One communication step with (stern, bow, rudder order, command speed) held."""
+        self._orders[:] = [float(x) for x in inputs]
+        self._check(self._lib.plant_step(self._handle, t, h, self._orders, self._msg, MESSAGE_SIZE))
+
+    def output_values(self) -> list[float]:
+        self._lib.plant_outputs(self._handle, self._out)
+        return list(self._out)
+
+    def outputs(self) -> dict[str, float]:
+        return dict(zip(self._names, self.output_values()))
+
+    def get_state(self) -> list[float]:
+        buf = (ctypes.c_double * N_STATE)()
+        self._lib.plant_get_state(self._handle, buf)
+        return list(buf)
+
+    def set_state(self, state) -> None:
+        buf = (ctypes.c_double * N_STATE)(*[float(x) for x in state])
+        self._check(self._lib.plant_set_state(self._handle, buf, self._msg, MESSAGE_SIZE))
+
+    def derivatives(self, body, inputs) -> list[float]:
+        x = (ctypes.c_double * N_BODY)(*[float(v) for v in body])
+        u = (ctypes.c_double * N_INPUTS)(*[float(v) for v in inputs])
+        dot = (ctypes.c_double * N_BODY)()
+        self._lib.plant_derivatives(self._handle, x, u, dot)
+        return list(dot)

@@ -1,0 +1,390 @@
+"""The native plant core: C generated from the term table and the vehicle files, built into a shared library.
+
+    python -m plant_fmu.tools.native_plant generate OUTDIR [--vehicle FILE.toml ...]
+    python -m plant_fmu.tools.native_plant build OUTDIR [--vehicle FILE.toml ...] [--cc gcc]
+
+`generate` writes two files into OUTDIR:
+- plant_model.c: per vehicle one derivative function, written from the same rows and numbers as the
+  Python back end (plant_fmu.dynamics: live_terms, propulsion_constants, cross_flow_stations,
+  hydrostatic_constants, inertia_rows, inverse_mass_rows), the same statements in the same order, so C
+  and Python compute the same floating-point operations; the vehicle table (name, actuator data); the
+  output table (the FMU's outputs in the variable table's order, each an index into the flat state);
+- plant_generated.h: the bounds the Python slave checks (plant_fmu.variables, plant_fmu.integrator),
+  the parameters' start values.
+`build` also compiles them with the hand-written core (plant_fmu/native/*.c: integrator, actuators, C API
+plant.h) into OUTDIR/libsubmarine_plant.so.
+
+Constants are inlined per vehicle, as in the generated Python: the zero terms disappear, the compiler sees
+numbers, and each literal is Python's repr of the very double the Python back end multiplies by (repr
+round-trips), so the two back ends cannot differ in a constant. Every bundled vehicle is compiled in and
+selected at run time by name; a user's vehicle file is compiled in by --vehicle (selected by its file
+name without .toml), since the core reads no file at run time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from fmu_common.errors import ProjectError
+from fmu_common.files import atomic_write
+from fmu_common.variables import Causality, Kind
+from plant_fmu.dynamics import (
+    STATE_NAMES, cross_flow_stations, hydrostatic_constants, inertia_rows, inverse_mass_rows, live_terms,
+    needed_factors, propulsion_constants,
+)
+from plant_fmu.integrator import MAX_STEP, MAX_SUBSTEPS
+from plant_fmu.terms import DERIVED_FACTORS, EQUATIONS, PRIMARY_FACTORS, U_FLOOR
+from plant_fmu.variables import PLANT_VARIABLES
+from plant_fmu.vehicle import COEFFICIENTS, DEFAULT_VEHICLE, VEHICLE_DIR, Vehicle, bundled_vehicles, load_vehicle
+
+NATIVE_DIR = Path(__file__).resolve().parents[1] / "native"
+HAND_WRITTEN = ("actuators.c", "integrator.c", "plant.c")
+LIBRARY = "libsubmarine_plant.so"
+# -std=c99 and -ffp-contract=off: gcc must not fuse a * b + c into one multiply-add (its GNU default may), the C
+# rounds after every operation as Python does. -fvisibility=hidden: only plant.h's API is exported, so an
+# internal name cannot be bound to a same-named function of another library in the process.
+CFLAGS = ("-std=c99", "-O2", "-fPIC", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra")
+
+# The flat state of the C core: the 12 body states, then the 3 surface positions.
+FLAT_STATE = STATE_NAMES + ("stern_plane", "bow_plane", "rudder")
+# Outputs the slave publishes under another name (SubmarinePlant._publish).
+OUTPUT_ALIASES = {"speed": "u", "heave_velocity": "w", "pitch_rate": "q"}
+
+
+class NativeBuildError(ProjectError):
+    """The native plant cannot be generated or compiled; the message says why."""
+
+
+def c_number(x: float) -> str:
+    """A double as a C literal that reads back as the same double (Python's repr round-trips)."""
+    x = float(x)
+    if not math.isfinite(x):
+        raise NativeBuildError(f"constant {x!r} cannot be written as a C literal")
+    return repr(x)
+
+
+def c_macro_number(x: float) -> str:
+    """c_number in parentheses when negative, for a macro's body."""
+    text = c_number(x)
+    return f"({text})" if text.startswith("-") else text
+
+
+def c_string(text: str) -> str:
+    """A C string literal for text (printable ASCII as is, everything else escaped)."""
+    out = []
+    for byte in text.encode("utf-8"):
+        ch = chr(byte)
+        if ch in '"\\':
+            out.append("\\" + ch)
+        elif 32 <= byte < 127 and ch != "?":  # '?' escaped against trigraphs
+            out.append(ch)
+        else:
+            out.append(f"\\{byte:03o}")
+    return '"' + "".join(out) + '"'
+
+
+def c_comment(text: str) -> str:
+    """Text safe inside /* */."""
+    return text.replace("*/", "* /")
+
+
+def c_identifier(name: str) -> str:
+    return "".join(ch if ch.isalnum() and ch.isascii() else "_" for ch in name)
+
+
+def c_factors(vehicle: Vehicle) -> dict[str, str]:
+    """plant_fmu.terms.DERIVED_FACTORS as C expressions, term for term as dynamics.python_factors."""
+    floor = c_number(U_FLOOR)
+    return {
+        "uu": "u * u",
+        "abs_p": "fabs(p)",
+        "abs_w": "fabs(w)",
+        "vw": "sqrt(v * v + w * w)",
+        "n1u": f"(uc - u) * {c_number(vehicle.loading_factor)}",
+        "n1": f"n1u / (fabs(u) > {floor} ? u : {floor})",
+    }
+
+
+def _sum(lhs: str, parts: list[tuple[str, str]], indent: str = "    ") -> list[str]:
+    """`lhs = a + b + ...` one term a line, each with its comment; "0.0" when there is none."""
+    if not parts:
+        return [f"{indent}{lhs} = 0.0;"]
+    width = max(len(p) for p, _ in parts)
+    lines = [f"{indent}{lhs} ="]
+    for i, (part, comment) in enumerate(parts):
+        lead = "      " if i == 0 else "    + "
+        end = ";" if i == len(parts) - 1 else ""
+        lines.append(f"{indent}{lead}{part}{end}{' ' * (width - len(part) + (1 if end else 2))}/* {comment} */")
+    return lines
+
+
+def vehicle_rhs(vehicle: Vehicle, ident: str) -> list[str]:
+    """The C derivative function of one vehicle: the sections of dynamics.python_source, in its order."""
+    live = live_terms(vehicle)
+    needed = needed_factors(vehicle)
+    used_primary = {f for t, _ in live for f in t.factors} & {"ds", "db", "dr"}
+    inputs = [f"{name} = inputs[{i}]" for i, name in enumerate(("ds", "db", "dr")) if name in used_primary]
+    lines = [
+        f"/* {c_comment(vehicle.name)}: {c_comment(vehicle.description)}",
+        f" * generated from {c_comment(vehicle.path.name)} */",
+        f"static void rhs_{ident}(const double state[PLANT_N_BODY], const double inputs[PLANT_N_INPUTS],",
+        f"{' ' * (len(ident) + 17)}double dot[PLANT_N_BODY])",
+        "{",
+        "    const double u = state[0], v = state[1], w = state[2], p = state[3], q = state[4], r = state[5];",
+        "    const double phi = state[9], theta = state[10];",
+        "    const double " + ", ".join(inputs + ["uc = inputs[3]"]) + ";",
+        "",
+        "    /* derived factors (plant_fmu.terms.DERIVED_FACTORS), those the terms use */",
+    ]
+    lines += [f"    const double {name} = {expr};" for name, expr in c_factors(vehicle).items() if name in needed]
+    lines += ["", "    /* hydrodynamic terms rho/2 L^k C' (factors), table order, zero coefficients left out */"]
+    for eq in EQUATIONS:
+        parts = [(f"{c_number(c)} * {' * '.join(t.factors)}",
+                  f"{t.coefficient}: {COEFFICIENTS[t.coefficient][2]}") for t, c in live if t.equation == eq]
+        lines += _sum(f"double {eq}", parts)
+    a1, a2, a3 = propulsion_constants(vehicle)
+    lines += [
+        "",
+        "    /* propulsion (Fx)_P = rho/2 L^2 (a1 u^2 + a2 u u_c + a3 u_c^2) */",
+        f"    X += {c_number(a1)} * uu + {c_number(a2)} * u * uc + {c_number(a3)} * uc * uc;",
+    ]
+    stations = cross_flow_stations(vehicle)
+    if stations:
+        lines += [
+            "",
+            "    /* strip-theory cross-flow drag: per station x (m), 1/2 rho Cdy h w and 1/2 rho Cdz b w with the",
+            "       trapezoidal weight w; local cross-flow (v + x r, w - x q), drag along -(vl, wl) */",
+            "    static const double station[][3] = {",
+            *[f"        {{{c_number(x)}, {c_number(cy)}, {c_number(cz)}}}," for x, cy, cz in stations],
+            "    };",
+            "    for (size_t i = 0; i < sizeof station / sizeof station[0]; ++i) {",
+            "        const double x = station[i][0];",
+            "        const double vl = v + x * r;",
+            "        const double wl = w - x * q;",
+            "        const double ucf = sqrt(vl * vl + wl * wl);",
+            "        if (ucf > 1e-9) {",
+            "            const double drag = (station[i][1] * vl * vl + station[i][2] * wl * wl) / ucf;",
+            "            const double fy = -drag * vl;",
+            "            const double fz = -drag * wl;",
+            "            Y += fy;",
+            "            Z += fz;",
+            "            M -= x * fz;",
+            "            N += x * fy;",
+            "        }",
+            "    }",
+        ]
+    h = hydrostatic_constants(vehicle)
+    m = c_number(vehicle.mass)
+    (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = (tuple(c_number(c) for c in row)
+                                                         for row in inertia_rows(vehicle))
+    lines += [
+        "",
+        "    /* hydrostatics: weight W at the CG, buoyancy B at r_B; F = (W - B)(-st, ct sp, ct cp), r_B x F_B */",
+        "    const double st = sin(theta), ct = cos(theta);",
+        "    const double sp = sin(phi), cp = cos(phi);",
+        f"    X += {c_number(h['X'])} * st;",
+        f"    Y += {c_number(h['YZ'])} * ct * sp;",
+        f"    Z += {c_number(h['YZ'])} * ct * cp;",
+        f"    K += {c_number(h['K_cp'])} * ct * cp + {c_number(h['K_sp'])} * ct * sp;",
+        f"    M += {c_number(h['M_st'])} * st + {c_number(h['M_cp'])} * ct * cp;",
+        f"    N += {c_number(h['N_sp'])} * ct * sp + {c_number(h['N_st'])} * st;",
+        "",
+        "    /* rigid body: m (vr - wq, wp - ur, uq - vp) and -omega x (I omega), inertia about the CG */",
+        f"    X += {m} * (v * r - w * q);",
+        f"    Y += {m} * (w * p - u * r);",
+        f"    Z += {m} * (u * q - v * p);",
+        f"    const double hx = {i11} * p + {i12} * q + {i13} * r;",
+        f"    const double hy = {i21} * p + {i22} * q + {i23} * r;",
+        f"    const double hz = {i31} * p + {i32} * q + {i33} * r;",
+        "    K -= q * hz - r * hy;",
+        "    M -= r * hx - p * hz;",
+        "    N -= p * hy - q * hx;",
+        "",
+        "    /* accelerations DOT = A^-1 Z: A^-1 by numpy.linalg.inv at generation time, zero entries left out */",
+    ]
+    for i, row in enumerate(inverse_mass_rows(vehicle)):
+        lines += _sum(f"dot[{i}]", [(f"{c_number(c)} * {n}", f"A^-1[{i}][{n}]") for c, n in row])
+    lines += ["", "    kinematics(state, st, ct, sp, cp, dot);", "}"]
+    return lines
+
+
+KINEMATICS = """\
+/* Earth-fixed kinematics (z-y-x Euler angles), as dynamics._kinematics: the north-east-down velocity and
+   the Euler-angle rates. The same for every vehicle. */
+static void kinematics(const double state[PLANT_N_BODY], double st, double ct, double sp, double cp,
+                       double dot[PLANT_N_BODY])
+{
+    const double u = state[0], v = state[1], w = state[2], p = state[3], q = state[4], r = state[5];
+    const double psi = state[11];
+    const double spsi = sin(psi), cpsi = cos(psi);
+    const double qs_rc = q * sp + r * cp;
+    dot[6] = u * cpsi * ct + v * (cpsi * st * sp - spsi * cp) + w * (spsi * sp + cpsi * cp * st);
+    dot[7] = u * spsi * ct + v * (cpsi * cp + sp * st * spsi) + w * (st * spsi * cp - cpsi * sp);
+    dot[8] = -u * st + v * ct * sp + w * ct * cp;
+    dot[9] = p + qs_rc * st / ct;
+    dot[10] = q * cp - r * sp;
+    dot[11] = qs_rc / ct;
+}
+"""
+
+
+def vehicle_files(extra: tuple[str | Path, ...] = ()) -> list[tuple[str, Path]]:
+    """(name, file) of the vehicles to compile in: every bundled one, then each extra file by its stem."""
+    chosen = [(name, VEHICLE_DIR / f"{name}.toml") for name in bundled_vehicles()]
+    for spec in extra:
+        path = Path(spec).expanduser()
+        if not path.is_file():
+            raise NativeBuildError(f"--vehicle {str(spec)!r}: no such file")
+        name = path.stem
+        if name in {n for n, _ in chosen}:
+            raise NativeBuildError(f"--vehicle {str(spec)!r}: a vehicle named {name!r} is already compiled in; "
+                                   f"rename the file")
+        chosen.append((name, path.resolve()))
+    return chosen
+
+
+def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
+    """plant_model.c for these (name, vehicle) pairs."""
+    body = [
+        "/* GENERATED by plant_fmu/tools/native_plant.py from plant_fmu/terms.py and the vehicle files:",
+        " * do not edit. Each derivative function is dynamics.python_source(vehicle) in C, statement for",
+        " * statement and constant for constant, so both back ends round the same operations the same way. */",
+        "#include <math.h>",
+        "#include <stddef.h>",
+        "",
+        '#include "model.h"',
+        "",
+        KINEMATICS,
+    ]
+    idents = []
+    for name, vehicle in vehicles:
+        ident = c_identifier(name) + f"_{len(idents)}"
+        idents.append(ident)
+        body += vehicle_rhs(vehicle, ident) + [""]
+    body += ["const PlantVehicle plant_vehicles[] = {"]
+    for (name, v), ident in zip(vehicles, idents):
+        body += [f"    {{{c_string(name)}, {c_string(str(v.path))}, rhs_{ident},",
+                 f"     {c_number(v.stern_plane_rate)}, {c_number(v.bow_plane_rate)}, {c_number(v.rudder_rate)}, "
+                 f"{c_number(v.dead_zone)}, {c_number(v.plane_limit)}}},"]
+    outputs = output_table()
+    body += [
+        "};",
+        f"const int plant_vehicles_count = {len(vehicles)};",
+        f"const char *const plant_default_vehicle_name = {c_string(DEFAULT_VEHICLE)};",
+        "",
+        "/* The FMU's outputs in plant_fmu/variables.py's order; the index is into (body, surfaces). */",
+        "const char *const plant_output_names[] = {" + ", ".join(c_string(n) for n, _ in outputs) + "};",
+        "const int plant_output_index[] = {" + ", ".join(str(i) for _, i in outputs) + "};",
+        f"const int plant_outputs_count = {len(outputs)};",
+    ]
+    return "\n".join(body) + "\n"
+
+
+def output_table() -> list[tuple[str, int]]:
+    """(output name, index into FLAT_STATE) in the variable table's order."""
+    out = []
+    for var in PLANT_VARIABLES:
+        if var.causality is Causality.OUTPUT:
+            source = OUTPUT_ALIASES.get(var.name, var.name)
+            if source not in FLAT_STATE:
+                raise NativeBuildError(f"output {var.name!r} of plant_fmu/variables.py is not a state of the native "
+                                       f"plant: add it to native_plant.OUTPUT_ALIASES")
+            out.append((var.name, FLAT_STATE.index(source)))
+    return out
+
+
+def generated_header() -> str:
+    """plant_generated.h: the Python slave's bounds and start values, so the C checks cannot drift."""
+    lines = [
+        "/* GENERATED by plant_fmu/tools/native_plant.py from plant_fmu/variables.py and plant_fmu/integrator.py:",
+        " * do not edit. */",
+        "#ifndef PLANT_GENERATED_H",
+        "#define PLANT_GENERATED_H",
+        "",
+        "#include <math.h>",
+        "",
+        f"#define PLANT_MAX_STEP {c_number(MAX_STEP)}        /* s, integrator.MAX_STEP */",
+        f"#define PLANT_MAX_SUBSTEPS {int(MAX_SUBSTEPS)}     /* integrator.MAX_SUBSTEPS */",
+        "",
+        "/* name, unit, minimum, maximum of each real parameter and input (HUGE_VAL: no bound) */",
+    ]
+    starts = []
+    for var in PLANT_VARIABLES:
+        if var.causality is Causality.OUTPUT or var.kind is Kind.STRING:
+            continue
+        if var.kind is Kind.BOOLEAN:
+            starts.append(f"#define PLANT_START_{var.name} {int(bool(var.start))}")
+            continue
+        unit = var.unit if var.unit not in (None, "1") else ""
+        lo = "(-HUGE_VAL)" if var.minimum is None else c_macro_number(var.minimum)
+        hi = "HUGE_VAL" if var.maximum is None else c_macro_number(var.maximum)
+        lines.append(f"#define PLANT_BOUNDS_{var.name} {c_string(var.name)}, {c_string(unit)}, {lo}, {hi}")
+        if var.causality is Causality.PARAMETER:
+            starts.append(f"#define PLANT_START_{var.name} {c_macro_number(var.start)}")
+    lines += ["", "/* the parameters' start values */", *starts, "", "#endif"]
+    return "\n".join(lines) + "\n"
+
+
+def generate(outdir: str | Path, extra_vehicles: tuple[str | Path, ...] = ()) -> list[Path]:
+    """Write plant_model.c and plant_generated.h into outdir; the vehicle files are loaded and checked as
+    the Python plant loads them."""
+    outdir = Path(outdir)
+    vehicles = [(name, load_vehicle(path)) for name, path in vehicle_files(tuple(extra_vehicles))]
+    return [atomic_write(outdir / "plant_model.c", model_source(vehicles)),
+            atomic_write(outdir / "plant_generated.h", generated_header())]
+
+
+def build(outdir: str | Path, extra_vehicles: tuple[str | Path, ...] = (), cc: str | None = None) -> Path:
+    """Generate the model into outdir and compile it with the hand-written core into outdir/LIBRARY."""
+    outdir = Path(outdir)
+    generate(outdir, extra_vehicles)
+    compiler = cc or os.environ.get("CC") or "gcc"
+    if shutil.which(compiler) is None:
+        raise NativeBuildError(f"C compiler {compiler!r} not found (set CC or pass --cc)")
+    sources = [str(NATIVE_DIR / name) for name in HAND_WRITTEN] + [str(outdir / "plant_model.c")]
+    target = outdir / LIBRARY
+
+    def compile_to(tmp: Path) -> None:
+        cmd = [compiler, *CFLAGS, "-shared", f"-I{NATIVE_DIR}", f"-I{outdir}", *sources, "-o", str(tmp), "-lm"]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise NativeBuildError(f"{' '.join(cmd)} failed:\n{done.stderr.strip()}")
+        if done.stderr.strip():  # warnings: the generated code must compile cleanly
+            raise NativeBuildError(f"{' '.join(cmd)} warned:\n{done.stderr.strip()}")
+
+    return atomic_write(target, compile_to)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m plant_fmu.tools.native_plant",
+                                     description="Generate and build the native plant core (C).")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, text in (("generate", "write plant_model.c and plant_generated.h"),
+                       ("build", f"generate and compile {LIBRARY}")):
+        p = sub.add_parser(name, help=text)
+        p.add_argument("outdir", type=Path)
+        p.add_argument("--vehicle", action="append", default=[], metavar="FILE.toml",
+                       help="also compile in this vehicle file (selected by its name without .toml)")
+        if name == "build":
+            p.add_argument("--cc", default=None, help="C compiler (default: $CC or gcc)")
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "generate":
+            for path in generate(args.outdir, tuple(args.vehicle)):
+                print(path)
+        else:
+            print(build(args.outdir, tuple(args.vehicle), args.cc))
+    except ProjectError as exc:
+        print(f"native_plant: error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
