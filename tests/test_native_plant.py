@@ -393,3 +393,16 @@ def test_a_broken_user_vehicle_fails_the_build_as_it_fails_the_python_plant(tmp_
     assert native_plant.main(["build", str(tmp_path / "out"), "--vehicle", str(bad)]) == 1
     assert "[hydrodynamics] Zqq: unknown coefficient (did you mean 'Zq'?)" in capsys.readouterr().err
     assert not (tmp_path / "out" / native_plant.LIBRARY).exists()
+
+
+def test_the_sources_a_native_fmu_compiles_are_listed_and_machine_independent(tmp_path):
+    user = tmp_path / "my-boat.toml"
+    user.write_text((VEHICLE_DIR / "hypothetical-sub.toml").read_text())
+    files = native_plant.c_sources(tmp_path / "a", (user,))
+    names = [p.name for p in files]
+    assert names == ["plant_generated.h", "actuators.h", "integrator.h", "model.h", "plant.h", "actuators.c",
+                     "integrator.c", "plant.c", "plant_model.c"]
+    again = native_plant.c_sources(tmp_path / "b", (user,))
+    assert [p.read_bytes() for p in files] == [p.read_bytes() for p in again]   # no path of this build in it
+    text = (tmp_path / "a" / "plant_model.c").read_text()
+    assert '"my-boat", "my-boat.toml"' in text and str(tmp_path) not in text

@@ -11,7 +11,7 @@ typedef void (*PlantRhs)(const double x[PLANT_N_BODY], const double inputs[PLANT
 
 typedef struct {
     const char *name;         /* as the `vehicle` parameter names it */
-    const char *source;       /* the vehicle file it was generated from (for messages) */
+    const char *source;       /* the name of the vehicle file it was generated from */
     PlantRhs rhs;
     double stern_plane_rate;  /* rad/s, the vehicle file's actuator data */
     double bow_plane_rate;

@@ -269,7 +269,7 @@ def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
         body += vehicle_rhs(vehicle, ident) + [""]
     body += ["const PlantVehicle plant_vehicles[] = {"]
     for (name, v), ident in zip(vehicles, idents):
-        body += [f"    {{{c_string(name)}, {c_string(str(v.path))}, rhs_{ident},",
+        body += [f"    {{{c_string(name)}, {c_string(v.path.name)}, rhs_{ident},",
                  f"     {c_number(v.stern_plane_rate)}, {c_number(v.bow_plane_rate)}, {c_number(v.rudder_rate)}, "
                  f"{c_number(v.dead_zone)}, {c_number(v.plane_limit)}}},"]
     outputs = output_table()
@@ -340,14 +340,21 @@ def generate(outdir: str | Path, extra_vehicles: tuple[str | Path, ...] = ()) ->
             atomic_write(outdir / "plant_generated.h", generated_header())]
 
 
+def c_sources(outdir: str | Path, extra_vehicles: tuple[str | Path, ...] = ()) -> list[Path]:
+    """Every C file of the core, generated into outdir and hand-written: what a native FMU compiles (and
+    ships in its sources/), the headers first."""
+    generated = generate(outdir, extra_vehicles)
+    hand = sorted(NATIVE_DIR.glob("*.h")) + [NATIVE_DIR / name for name in HAND_WRITTEN]
+    return [g for g in generated if g.suffix == ".h"] + hand + [g for g in generated if g.suffix == ".c"]
+
+
 def build(outdir: str | Path, extra_vehicles: tuple[str | Path, ...] = (), cc: str | None = None) -> Path:
     """Generate the model into outdir and compile it with the hand-written core into outdir/LIBRARY."""
     outdir = Path(outdir)
-    generate(outdir, extra_vehicles)
+    sources = [str(p) for p in c_sources(outdir, extra_vehicles) if p.suffix == ".c"]
     compiler = cc or os.environ.get("CC") or "gcc"
     if shutil.which(compiler) is None:
         raise NativeBuildError(f"C compiler {compiler!r} not found (set CC or pass --cc)")
-    sources = [str(NATIVE_DIR / name) for name in HAND_WRITTEN] + [str(outdir / "plant_model.c")]
     target = outdir / LIBRARY
 
     def compile_to(tmp: Path) -> None:
