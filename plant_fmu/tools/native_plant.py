@@ -267,7 +267,9 @@ def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
         ident = c_identifier(name) + f"_{len(idents)}"
         idents.append(ident)
         body += vehicle_rhs(vehicle, ident) + [""]
-    body += ["const PlantVehicle plant_vehicles[] = {"]
+    body += ["/* name, vehicle file, derivatives; stern-plane, bow-plane and rudder rate (rad/s), dead zone and",
+             "   plane limit (rad): the file's actuator data, which the parameters may override */",
+             "const PlantVehicle plant_vehicles[] = {"]
     for (name, v), ident in zip(vehicles, idents):
         body += [f"    {{{c_string(name)}, {c_string(v.path.name)}, rhs_{ident},",
                  f"     {c_number(v.stern_plane_rate)}, {c_number(v.bow_plane_rate)}, {c_number(v.rudder_rate)}, "
@@ -279,7 +281,9 @@ def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
         f"const char *const plant_default_vehicle_name = {c_string(DEFAULT_VEHICLE)};",
         "",
         "/* The FMU's outputs in plant_fmu/variables.py's order; the index is into (body, surfaces). */",
-        "const char *const plant_output_names[] = {" + ", ".join(c_string(n) for n, _ in outputs) + "};",
+        "const char *const plant_output_names[] = {",
+        *[f"    {c_string(n)}," for n, _ in outputs],
+        "};",
         "const int plant_output_index[] = {" + ", ".join(str(i) for _, i in outputs) + "};",
         f"const int plant_outputs_count = {len(outputs)};",
     ]
