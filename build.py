@@ -1,12 +1,16 @@
 """Build every FMU of the project into fmus/ and validate each with fmpy.
 
-    python build.py            # all FMUs into fmus/
+    python build.py            # all FMUs into fmus/ (and the native controller into fmus/native/)
     python build.py --out DIR  # somewhere else
 
 Fails (exit 1) with fmpy's validation messages if any FMU has a problem; a failed build leaves no
 half-written FMU behind. Once both the plant and the controller are built it also writes the closed loop
 as system descriptions another master can load: OspSystemStructure.xml (libcosim) and
 SubmarineAutopilot.ssp (SSP 1.0 with both FMUs inside), sample period 0.5 s.
+
+Then it compiles the controller as a native FMU, fmus/native/Controller8080.fmu (controller_fmu/build/
+native.py): a machine without a C/C++ compiler (or offline without the cached z80 sources) skips it and says
+why; the pythonfmu FMUs are built all the same.
 """
 
 from __future__ import annotations
@@ -41,6 +45,21 @@ def write_system_descriptions(plant: Path, controller: Path, out: Path) -> list[
             ssp_archive(plant, controller, SAMPLE_PERIOD, out / "SubmarineAutopilot.ssp")]
 
 
+def build_native_controller(pythonfmu_fmu: Path, out: Path, version: str) -> Path | None:
+    """fmus/native/Controller8080.fmu, or None (with the reason printed) where it cannot be compiled."""
+    from controller_fmu.build.native import NativeSkipped, build_native
+    start = time.perf_counter()
+    try:
+        path = build_native(out, pythonfmu_fmu, version)
+    except NativeSkipped as exc:
+        print(f"skipped {out / 'native' / 'Controller8080.fmu'}: {exc}")
+        return None
+    print(f"built {path} ({path.stat().st_size / 1024:.0f} KiB, version {version}, "
+          f"{time.perf_counter() - start:.1f} s): fmpy validate: no problems; interface = "
+          f"{pythonfmu_fmu.name}'s")
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "fmus", help="output folder (default: fmus/)")
@@ -57,6 +76,8 @@ def main(argv: list[str] | None = None) -> int:
         if {"SubmarinePlant", "Controller8080"} <= set(built):
             for path in write_system_descriptions(built["SubmarinePlant"], built["Controller8080"], args.out):
                 print(f"wrote {path}")
+        if "Controller8080" in built:
+            build_native_controller(built["Controller8080"], args.out, version)
     except ProjectError as exc:
         print(f"build.py: error: {exc}", file=sys.stderr)
         return 1

@@ -1,6 +1,7 @@
 """build.py and the shared FMU build: a bad FMU fails loudly and leaves no FMU behind."""
 
 import dataclasses
+import os
 import subprocess
 import sys
 
@@ -34,4 +35,16 @@ def test_build_py_builds_both_fmus_and_the_system_descriptions(tmp_path):
     names = {p.name for p in tmp_path.iterdir()}
     assert {"SubmarinePlant.fmu", "Controller8080.fmu", "OspSystemStructure.xml",
             "SubmarineAutopilot.ssp"} <= names
-    assert out.stdout.count("fmpy validate: no problems") == 2
+    # the two pythonfmu FMUs and the native controller (this machine has a compiler)
+    assert out.stdout.count("fmpy validate: no problems") == 3, out.stdout
+    assert (tmp_path / "native" / "Controller8080.fmu").is_file()
+
+
+def test_without_a_compiler_build_py_builds_the_pythonfmu_fmus_and_says_why_not_the_native_one(tmp_path):
+    env = dict(os.environ, CC="no-such-cc", CXX="no-such-c++")
+    out = subprocess.run([sys.executable, str(ROOT / "build.py"), "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=300, env=env)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "Controller8080.fmu").is_file() and (tmp_path / "SubmarinePlant.fmu").is_file()
+    assert not (tmp_path / "native").exists()
+    assert "skipped" in out.stdout and "no C compiler found" in out.stdout, out.stdout

@@ -135,3 +135,93 @@ def patch_fmu(fmu_path: Path, table: tuple[Var, ...], version: str,
             for name, data in (extra_files or {}).items():
                 dst.writestr(name, data)
     atomic_write(fmu_path, write)
+
+
+# --- model descriptions written without pythonfmu (native FMUs) ------------------------------------------
+
+def _start_text(var: Var) -> str:
+    """A start value spelled as pythonfmu 0.7 spells it, so both FMUs' descriptions compare equal."""
+    if var.kind is Kind.REAL:
+        return f"{float(var.start):.16g}"
+    if var.kind is Kind.BOOLEAN:
+        return str(bool(var.start)).lower()
+    return str(int(var.start)) if var.kind is Kind.INTEGER else str(var.start)
+
+
+def base_model_description(model_name: str, table: tuple[Var, ...], *, description: str, author: str,
+                           generation_tool: str, co_simulation: dict[str, str],
+                           default_experiment: tuple[float, float, float],
+                           source_files: tuple[str, ...] = ()) -> str:
+    """The unpatched model description of an FMU that has the variable table `table` (value reference =
+    row), in pythonfmu's form; patch_model_description adds units, bounds, structure, GUID and version."""
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "2.0", "modelName": model_name, "guid": "{00000000-0000-0000-0000-000000000000}",
+        "generationTool": generation_tool, "variableNamingConvention": "structured",
+        "description": description, "author": author})
+    cs = ET.SubElement(root, "CoSimulation", dict(co_simulation, modelIdentifier=model_name))
+    if source_files:
+        files = ET.SubElement(cs, "SourceFiles")
+        for name in source_files:
+            ET.SubElement(files, "File", name=name)
+    categories = ET.SubElement(root, "LogCategories")
+    for name, text in (("logStatusWarning", "Log messages with fmi2Warning status."),
+                       ("logStatusError", "Log messages with fmi2Error status."),
+                       ("logAll", "Log all messages.")):
+        ET.SubElement(categories, "Category", name=name, description=text)
+    start, stop, step = default_experiment
+    ET.SubElement(root, "DefaultExperiment", startTime=str(start), stopTime=str(stop), stepSize=str(step))
+    variables = ET.SubElement(root, "ModelVariables")
+    for vr, var in enumerate(table):
+        sv = ET.SubElement(variables, "ScalarVariable", {
+            "name": var.name, "valueReference": str(vr), "description": var.description,
+            "causality": var.causality.value, "variability": var.variability.name})
+        typed = ET.SubElement(sv, var.kind.value)
+        if var.causality is not Causality.OUTPUT:  # pythonfmu writes no start on outputs (initial calculated)
+            typed.set("start", _start_text(var))
+    ET.SubElement(root, "ModelStructure")
+    return ET.tostring(root, encoding="unicode")
+
+
+# What may differ between two builds of the same interface: identity of the build and how it is implemented.
+_IMPLEMENTATION_ROOT = {"guid", "generationTool", "generationDateAndTime"}
+_IMPLEMENTATION_CS = {"needsExecutionTool", "canBeInstantiatedOnlyOncePerProcess",
+                      "canNotUseMemoryManagementFunctions"}
+_IMPLEMENTATION_ELEMENTS = {"LogCategories", "VendorAnnotations"}
+
+
+def interface_differences(a_xml: str, b_xml: str) -> list[str]:
+    """Where two model descriptions declare different interfaces (variables, units, structure, model
+    attributes, experiment, capabilities); GUID, generation tool and implementation details are ignored."""
+    a, b = ET.fromstring(a_xml), ET.fromstring(b_xml)
+    problems = []
+
+    def attrs(el, ignore=frozenset()):
+        return {k: v for k, v in el.attrib.items() if k not in ignore}
+
+    if attrs(a, _IMPLEMENTATION_ROOT) != attrs(b, _IMPLEMENTATION_ROOT):
+        problems.append(f"model attributes: {attrs(a, _IMPLEMENTATION_ROOT)} != {attrs(b, _IMPLEMENTATION_ROOT)}")
+    ca, cb = a.find("CoSimulation"), b.find("CoSimulation")
+    if attrs(ca, _IMPLEMENTATION_CS) != attrs(cb, _IMPLEMENTATION_CS):
+        problems.append(f"CoSimulation: {attrs(ca, _IMPLEMENTATION_CS)} != {attrs(cb, _IMPLEMENTATION_CS)}")
+
+    def canonical(el):  # an element and its subtree as comparable text (SourceFiles are implementation)
+        if el is None:
+            return ""
+        parts = [el.tag + repr(sorted(el.attrib.items()))]
+        parts += [canonical(child) for child in el if child.tag != "SourceFiles"]
+        return "(" + " ".join(parts) + ")"
+
+    tags = [el.tag for el in a if el.tag not in _IMPLEMENTATION_ELEMENTS | {"CoSimulation", "ModelVariables"}]
+    tags += [el.tag for el in b if el.tag not in _IMPLEMENTATION_ELEMENTS | {"CoSimulation", "ModelVariables"}
+             and el.tag not in tags]
+    for tag in tags:
+        if canonical(a.find(tag)) != canonical(b.find(tag)):
+            problems.append(f"<{tag}> differs")
+    va = a.find("ModelVariables").findall("ScalarVariable")
+    vb = b.find("ModelVariables").findall("ScalarVariable")
+    if [v.get("name") for v in va] != [v.get("name") for v in vb]:
+        problems.append(f"variables: {[v.get('name') for v in va]} != {[v.get('name') for v in vb]}")
+    for x, y in zip(va, vb):
+        if canonical(x) != canonical(y):
+            problems.append(f"variable {x.get('name')!r}: {canonical(x)} != {canonical(y)}")
+    return problems

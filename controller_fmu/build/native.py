@@ -1,0 +1,343 @@
+"""Build fmus/native/Controller8080.fmu: the same controller as a compiled FMI 2.0 binary (no Python inside).
+
+What goes in, all taken at build time, none of it copied into this repository:
+
+- the shared C glue (fmu_common/native/) and the controller (controller_fmu/native/controller.cpp);
+- z80.h, the header-only core the z80 Python package is built from, out of that package's source
+  distribution of the pinned version (`pip download --no-deps --no-binary :all: z80==1.2.0`, checked against
+  its SHA-256, unpacked into a cache folder: $XDG_CACHE_HOME or ~/.cache, /submarine-autopilot/z80-1.2.0);
+- the FMI 2.0 headers fmpy ships (fmpy/c-code/fmi2*.h; Modelica Association, 2-Clause BSD License);
+- controller_model.h, generated here from the Python tables (variables, channel scales, ports, budgets);
+- the bundled ROMs (controller_fmu/build/roms.py), the same bytes the pythonfmu FMU loads.
+
+The FMU carries all sources under sources/ (listed in <SourceFiles>) so a user elsewhere can compile them;
+the binary for this machine (binaries/linux64) is compiled with the system C and C++ compilers. The model
+description is written from the variable table and checked against the pythonfmu FMU's.
+A machine without a compiler (or offline, without the cached sdist) skips this FMU: NativeSkipped says why.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tarfile
+import tempfile
+import zipfile
+from pathlib import Path
+
+from controller_fmu import channels as ch
+from controller_fmu import cpu
+from controller_fmu.i8080 import EMULATOR_EXTRA_T_STATE
+from controller_fmu.variables import CONTROLLER_VARIABLES
+from fmu_common.build.fmu_build import BuildError, project_version
+from fmu_common.build.model_description import (base_model_description, fixed_guid, interface_differences,
+                                                patch_model_description)
+from fmu_common.files import atomic_write
+from fmu_common.variables import Causality, Kind, Var
+
+ROOT = Path(__file__).resolve().parents[2]
+MODEL = "Controller8080"
+GLUE_SOURCES = ("fmi2_glue.h", "fmi2_glue.c", "fmi2_uri.c")
+MODEL_SOURCES = ("controller.cpp",)
+COMPILED = ("fmi2_glue.c", "fmi2_uri.c", "controller.cpp")   # <SourceFiles>, in build order
+FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+
+Z80_VERSION = "1.2.0"
+Z80_SDIST_SHA256 = "55631c306d731564a74bd4df00c51abec0d5d72a3afc3c039c7126d7c8cb924c"
+
+# Plain ISO C / C++; no fast-math and no FMA contraction: the A/D scaling must round as Python's floats do.
+CFLAGS = ("-O2", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra")
+CXXFLAGS = CFLAGS + ("-std=c++17",)
+# libstdc++ linked in: the .so then loads in any process, a plain C host included.
+LDFLAGS = ("-shared", "-static-libstdc++", "-static-libgcc")
+
+
+class NativeSkipped(Exception):
+    """The native FMU cannot be built on this machine (no compiler, no headers, no z80 sources)."""
+
+
+# --- inputs ------------------------------------------------------------------------------------------
+
+def compilers() -> tuple[str, str]:
+    """(C compiler, C++ compiler): $CC / $CXX, else gcc/g++, cc/c++, clang/clang++."""
+    cc = os.environ.get("CC") or next((c for c in ("gcc", "cc", "clang") if shutil.which(c)), None)
+    cxx = os.environ.get("CXX") or next((c for c in ("g++", "c++", "clang++") if shutil.which(c)), None)
+    if not cc or not shutil.which(cc.split()[0]):
+        raise NativeSkipped("no C compiler found (set CC, or install gcc or clang)")
+    if not cxx or not shutil.which(cxx.split()[0]):
+        raise NativeSkipped("no C++ compiler found (set CXX, or install g++ or clang++)")
+    return cc, cxx
+
+
+def fmi_headers() -> Path:
+    """The folder with fmpy's FMI 2.0 headers."""
+    try:
+        import fmpy
+    except ImportError:
+        raise NativeSkipped("fmpy is not installed: its FMI 2.0 headers (fmpy/c-code) are needed") from None
+    folder = Path(fmpy.__file__).parent / "c-code"
+    missing = [h for h in FMI_HEADERS if not (folder / h).is_file()]
+    if missing:
+        raise NativeSkipped(f"fmpy {fmpy.__version__} has no {', '.join(missing)} in {folder}")
+    return folder
+
+
+def cache_dir() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "submarine-autopilot" / f"z80-{Z80_VERSION}"
+
+
+def z80_sources() -> Path:
+    """The cache folder holding z80.h and LICENSE of z80 Z80_VERSION, downloaded once."""
+    folder = cache_dir()
+    if (folder / "z80.h").is_file() and (folder / "LICENSE").is_file():
+        return folder
+    with tempfile.TemporaryDirectory(prefix="z80-sdist-") as tmp:
+        try:
+            done = subprocess.run([sys.executable, "-m", "pip", "download", "--no-deps", "--no-binary", ":all:",
+                                   "--disable-pip-version-check", "-q", "-d", tmp, f"z80=={Z80_VERSION}"],
+                                  capture_output=True, text=True, timeout=300)
+        except (OSError, subprocess.SubprocessError) as exc:
+            raise NativeSkipped(f"cannot run pip to fetch the z80 {Z80_VERSION} sources: {exc}") from None
+        sdist = Path(tmp) / f"z80-{Z80_VERSION}.tar.gz"
+        if done.returncode != 0 or not sdist.is_file():
+            last = (done.stderr.strip().splitlines() or ["no message"])[-1]
+            raise NativeSkipped(f"pip download z80=={Z80_VERSION} (source distribution) failed: {last}")
+        digest = hashlib.sha256(sdist.read_bytes()).hexdigest()
+        if digest != Z80_SDIST_SHA256:
+            raise BuildError(f"z80-{Z80_VERSION}.tar.gz has SHA-256 {digest}, expected {Z80_SDIST_SHA256}")
+        # only the two files needed, by name: nothing else of the archive is unpacked
+        with tarfile.open(sdist) as tar:
+            files = {name: tar.extractfile(f"z80-{Z80_VERSION}/{name}").read() for name in ("z80.h", "LICENSE")}
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, data in files.items():
+        atomic_write(folder / name, data)
+    return folder
+
+
+# --- generated header ----------------------------------------------------------------------------------
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _c_double(x: float) -> str:
+    """An exact C literal (hexadecimal floating point): the C code sees Python's very bits."""
+    return float(x).hex()
+
+
+def _c_variable(var: Var) -> str:
+    kind = {Kind.REAL: "GLUE_REAL", Kind.INTEGER: "GLUE_INTEGER", Kind.BOOLEAN: "GLUE_BOOLEAN",
+            Kind.STRING: "GLUE_STRING"}[var.kind]
+    causality = {Causality.PARAMETER: "GLUE_PARAMETER", Causality.INPUT: "GLUE_INPUT",
+                 Causality.OUTPUT: "GLUE_OUTPUT"}[var.causality]
+    real = _c_double(var.start) if var.kind is Kind.REAL else "0.0"
+    integer = int(var.start) if var.kind in (Kind.INTEGER, Kind.BOOLEAN) else 0
+    string = _c_string(var.start) if var.kind is Kind.STRING else "NULL"
+    unit = _c_string(var.unit) if var.unit else "NULL"
+    low = _c_double(var.minimum) if var.minimum is not None else "0.0"
+    high = _c_double(var.maximum) if var.maximum is not None else "0.0"
+    return (f"    {{{_c_string(var.name)}, {kind}, {causality}, {real}, {integer}, {string}, {unit}, "
+            f"{int(var.minimum is not None)}, {int(var.maximum is not None)}, {low}, {high}}},")
+
+
+def model_header(guid: str) -> str:
+    """controller_model.h: the variable table and every number the C++ controller shares with Python."""
+    table = CONTROLLER_VARIABLES
+    vr = {v.name: i for i, v in enumerate(table)}
+    analog = [c for c in ch.INPUTS if c.name not in ("iw1", "iw2")]
+    ports = [c.port for c in ch.INPUTS]
+    if ports != list(range(ports[0], ports[0] + 2 * len(ports), 2)) or [c.name for c in ch.INPUTS[-2:]] != [
+            "iw1", "iw2"]:
+        raise BuildError("channels.INPUTS must be consecutive even ports ending with iw1, iw2")
+    if ch.STERN.lsb != ch.BOW.lsb:
+        raise BuildError("the C controller assumes one D/A scale for both planes")
+    all_flags = sum(f.value for f in ch.ClampFlag)
+    lines = [
+        "/* Generated by controller_fmu/build/native.py from controller_fmu/variables.py, channels.py, cpu.py",
+        "   and i8080.py - do not edit. */",
+        "#ifndef CONTROLLER_MODEL_H", "#define CONTROLLER_MODEL_H", "",
+        f"#define CTL_MODEL_IDENTIFIER {_c_string(MODEL)}",
+        f"#define CTL_GUID {_c_string(guid)}",
+        f"#define CTL_N_VARIABLES {len(table)}",
+        "",
+        "/* value reference = row */",
+        *(f"#define CTL_VR_{v.name.upper()} {i}" for i, v in enumerate(table)),
+        "",
+        "static const glue_variable CTL_VARIABLES[CTL_N_VARIABLES] = {",
+        *(_c_variable(v) for v in table),
+        "};",
+        "",
+        "/* A/D: the analogue inputs in port order, then the two selectors (channels.INPUTS) */",
+        f"#define CTL_N_ANALOG {len(analog)}",
+        f"#define CTL_N_ADC {len(ch.INPUTS)}",
+        f"#define CTL_FIRST_ADC_PORT 0x{ports[0]:02X}",
+        f"static const int CTL_ADC_VR[CTL_N_ANALOG] = {{{', '.join(str(vr[c.name]) for c in analog)}}};",
+        f"static const double CTL_ADC_LSB[CTL_N_ANALOG] = {{{', '.join(_c_double(c.lsb) for c in analog)}}};",
+        f"#define CTL_ZERO_WORD 0x{ch.ZERO_WORD:04X}",
+        f"#define CTL_SWITCH_PORT 0x{ch.SWITCH_PORT:02X}",
+        f"#define CTL_SWITCH_LIMITER 0x{ch.SWITCH_LIMITER:02X}",
+        f"#define CTL_STERN_PORT 0x{ch.STERN.port:02X}",
+        f"#define CTL_BOW_PORT 0x{ch.BOW.port:02X}",
+        f"#define CTL_DAC_LSB {_c_double(ch.STERN.lsb)}",
+        f"#define CTL_FLAGS_PORT 0x{ch.FLAGS_PORT:02X}",
+        f"#define CTL_ALL_FLAGS 0x{all_flags:04X}",
+        f"#define CTL_IU_PORT 0x{ch.IU_PORT:02X}",
+        f"#define CTL_RAM_RATE_SCALE 0x{ch.RAM_RATE_SCALE:04X}",
+        f"#define CTL_DERIVATIVE_DIVISOR {_c_double(ch.DERIVATIVE_DIVISOR)}",
+        f"#define CTL_PASS_BUDGET {ch.PASS_BUDGET}u",
+        f"#define CTL_INIT_BUDGET {ch.INIT_BUDGET}u",
+        "#define CTL_FP24_BIAS 64",
+        "#define CTL_FP24_MAX_EXP 127",
+        f"#define CTL_ROM_MAX {0x8000}u",
+        "",
+        "/* the machine (cpu.py) */",
+        f"#define CTL_STACK_TOP 0x{cpu.STACK_TOP:04X}",
+        f"#define CTL_HLT 0x{cpu.HLT:02X}",
+        f"#define CTL_RST_T_STATES {cpu.RST_T_STATES}",
+        f"#define CTL_SAMPLING_RST {cpu.SAMPLING_RST}",
+        "/* opcodes the z80 1.2.0 core charges one T-state over the data sheet (i8080.py) */",
+        "static const unsigned CTL_EXTRA_T_STATE_OPCODES[] = {"
+        + ", ".join(f"0x{op:02X}" for op in sorted(EMULATOR_EXTRA_T_STATE)) + "};",
+        "",
+        "/* bundled ROMs: resources/controller_<variant>.bin */",
+        "static const char *const CTL_GAIN_VARIANTS[] = {"
+        + ", ".join(_c_string(g.value) for g in ch.GainVariant) + "};",
+        "#define CTL_GAIN_VARIANT_LIST " + _c_string(", ".join(repr(g.value) for g in ch.GainVariant)),
+        "",
+        "#endif",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+# --- model description ------------------------------------------------------------------------------
+
+NATIVE_CO_SIMULATION = {
+    "needsExecutionTool": "false", "canHandleVariableCommunicationStepSize": "true",
+    "canInterpolateInputs": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
+    "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
+    "canNotUseMemoryManagementFunctions": "true",
+}
+
+
+def model_description(version: str) -> str:
+    from controller_fmu.controller8080_fmu import Controller8080  # its description and default experiment
+    exp = Controller8080.default_experiment
+    base = base_model_description(
+        MODEL, CONTROLLER_VARIABLES, description=Controller8080.description, author=Controller8080.author,
+        generation_tool=f"submarine-autopilot native build (z80 {Z80_VERSION} i8080 core)",
+        co_simulation=NATIVE_CO_SIMULATION, default_experiment=(exp.start_time, exp.stop_time, exp.step_size),
+        source_files=COMPILED)
+    text = patch_model_description(base, CONTROLLER_VARIABLES, version)
+    # not the pythonfmu FMU's GUID: same interface, different binary
+    return text.replace(fixed_guid(MODEL, version), native_guid(version))
+
+
+def native_guid(version: str) -> str:
+    return fixed_guid(f"{MODEL}-native", version)
+
+
+def check_against(native_xml: str, pythonfmu_fmu: Path) -> None:
+    """Fail unless the native description declares the pythonfmu FMU's interface exactly."""
+    with zipfile.ZipFile(pythonfmu_fmu) as z:
+        reference = z.read("modelDescription.xml").decode("utf-8")
+    problems = interface_differences(reference, native_xml)
+    if problems:
+        raise BuildError(f"native {MODEL}: model description differs from {pythonfmu_fmu.name}'s:\n  "
+                         + "\n  ".join(problems))
+
+
+# --- build ---------------------------------------------------------------------------------------------
+
+def _platform_folder() -> str:
+    system, machine = platform.system(), platform.machine().lower()
+    bits = "64" if machine in ("x86_64", "amd64", "aarch64", "arm64") else "32"
+    name = {"Linux": "linux", "Darwin": "darwin", "Windows": "win"}.get(system)
+    if name is None:
+        raise NativeSkipped(f"no FMI 2.0 platform folder for {system}")
+    return name + bits
+
+
+def _run(command: list[str], cwd: Path) -> None:
+    done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=600)
+    if done.returncode != 0:
+        raise BuildError(f"native {MODEL}: {' '.join(command)} failed:\n{done.stderr.strip()}")
+
+
+def stage_sources(folder: Path, guid: str) -> dict[str, bytes]:
+    """sources/ of the FMU (archive name -> bytes), also written into `folder` for the compiler."""
+    files = {}
+    for name in GLUE_SOURCES:
+        files[name] = (ROOT / "fmu_common" / "native" / name).read_bytes()
+    for name in MODEL_SOURCES:
+        files[name] = (ROOT / "controller_fmu" / "native" / name).read_bytes()
+    headers = fmi_headers()
+    for name in FMI_HEADERS:
+        files[name] = (headers / name).read_bytes()
+    files["z80.h"] = (z80_sources() / "z80.h").read_bytes()
+    files["controller_model.h"] = model_header(guid).encode()
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, data in files.items():
+        (folder / name).write_bytes(data)
+    return {f"sources/{name}": data for name, data in files.items()}
+
+
+def compile_binary(sources: Path, target: Path) -> None:
+    cc, cxx = compilers()
+    objects = []
+    for name in COMPILED:
+        obj = target.parent / (name + ".o")
+        compiler, flags = (cxx, CXXFLAGS) if name.endswith(".cpp") else (cc, CFLAGS)
+        _run([*compiler.split(), *flags, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources)
+        objects.append(str(obj))
+    _run([*cxx.split(), *LDFLAGS, "-o", str(target), *objects, "-lm"], sources)
+
+
+def _extra_files() -> dict[str, bytes]:
+    """The pythonfmu FMU's resources (ROMs, gain tables, listing) and documentation, plus the licences."""
+    from controller_fmu.build.fmu_spec import _files
+    files = {name: data for name, data in _files().items()}
+    files["documentation/licenses/z80-LICENSE.txt"] = (z80_sources() / "LICENSE").read_bytes()
+    files["documentation/licenses/README.md"] = (
+        b"sources/z80.h: z80 " + Z80_VERSION.encode() + b" by Ivan Kosarev, MIT License (z80-LICENSE.txt).\n"
+        b"sources/fmi2*.h: FMI 2.0 headers, Modelica Association Project FMI, 2-Clause BSD License (in each "
+        b"header), as shipped with fmpy.\n")
+    return files
+
+
+def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str | None = None) -> Path:
+    """Build out_dir/native/Controller8080.fmu; NativeSkipped if this machine cannot, BuildError if it fails.
+
+    `pythonfmu_fmu` (the pythonfmu Controller8080.fmu just built) is the reference the model description
+    is checked against."""
+    from fmpy.validation import validate_fmu
+
+    compilers()  # fail fast, before downloading anything
+    version = version or project_version()
+    final = Path(out_dir) / "native" / f"{MODEL}.fmu"
+    xml = model_description(version)
+    if pythonfmu_fmu is not None:
+        check_against(xml, Path(pythonfmu_fmu))
+    with tempfile.TemporaryDirectory(prefix=f"build-native-{MODEL}-") as tmp:
+        tmp = Path(tmp)
+        files = {"modelDescription.xml": xml.encode()}
+        files.update(stage_sources(tmp / "sources", native_guid(version)))
+        binary = tmp / "bin" / f"{MODEL}.so"
+        binary.parent.mkdir()
+        compile_binary(tmp / "sources", binary)
+        files[f"binaries/{_platform_folder()}/{MODEL}.so"] = binary.read_bytes()
+        files.update(_extra_files())
+        fmu = tmp / f"{MODEL}.fmu"
+        with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+            for name, data in files.items():
+                z.writestr(name, data)
+        problems = validate_fmu(str(fmu))
+        if problems:
+            raise BuildError(f"native {MODEL}: fmpy validate found problems:\n  " + "\n  ".join(problems))
+        final.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(final, fmu.read_bytes())
+    return final

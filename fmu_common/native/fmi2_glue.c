@@ -1,0 +1,807 @@
+/* The FMI 2.0 Co-Simulation entry points of a native FMU, on top of a glue_model (fmi2_glue.h).
+ *
+ * Rules kept everywhere (docs/fmi-behaviour.md, "Native FMUs"):
+ * - a call the host may not make now, a wrong value reference or a refused value returns fmi2Error with a
+ *   logged message naming the call and the variable; nothing of that call is applied;
+ * - errors and warnings always reach the logger; debug messages only with loggingOn;
+ * - nothing ever exits or aborts the host; every allocation is released in fmi2FreeInstance.
+ */
+#include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2_glue.h"
+
+#define MODEL (glue_model_definition)
+
+typedef enum { PHASE_INSTANTIATED, PHASE_INITIALIZATION, PHASE_STEP, PHASE_TERMINATED } glue_phase;
+
+static const char *const PHASE_NAMES[] = {"instantiated", "initialization mode", "step mode", "terminated"};
+
+struct glue_instance {
+    char *name;
+    fmi2CallbackLogger logger;
+    fmi2ComponentEnvironment environment;
+    int logging_on;
+    char *resources;        /* decoded resource folder, or NULL */
+    /* what an FMU state holds: */
+    glue_phase phase;
+    int init_failed;        /* exitInitializationMode returned fmi2Error: no doStep until reset */
+    double time;
+    glue_value *values;
+    void *state;
+    /* not in an FMU state: */
+    void *scratch;
+};
+
+/* An FMU state: a copy of the instance's state part. */
+typedef struct {
+    uint32_t magic;
+    glue_phase phase;
+    int init_failed;
+    double time;
+    glue_value *values;
+    void *state;
+} glue_saved;
+
+#define SAVED_MAGIC 0x46534731u            /* "1GSF": a glue_saved of this library */
+static const char SERIAL_MAGIC[8] = {'F', 'M', 'I', '2', 'G', 'L', 'U', '1'};
+
+/* ----- logging ----- */
+
+void glue_log(glue_instance *inst, fmi2Status status, const char *category, const char *format, ...) {
+    char text[1024], escaped[2048];
+    size_t i, j;
+    va_list args;
+    if (inst == NULL || inst->logger == NULL) return;
+    if (status == fmi2OK && !inst->logging_on) return;   /* debug chatter only on request */
+    va_start(args, format);
+    vsnprintf(text, sizeof text, format, args);
+    va_end(args);
+    /* The logger's message is a printf format for the host: a '%' in a path must not be read as one. */
+    for (i = j = 0; text[i] && j + 2 < sizeof escaped; ++i) {
+        if (text[i] == '%') escaped[j++] = '%';
+        escaped[j++] = text[i];
+    }
+    escaped[j] = '\0';
+    inst->logger(inst->environment, inst->name, status, category, escaped);
+}
+
+#define LOG_ERROR(inst, ...) glue_log((inst), fmi2Error, "logStatusError", __VA_ARGS__)
+
+glue_value *glue_values(glue_instance *inst) { return inst->values; }
+void *glue_state(glue_instance *inst) { return inst->state; }
+void *glue_scratch(glue_instance *inst) { return inst->scratch; }
+const char *glue_resources(const glue_instance *inst) { return inst->resources; }
+
+/* ----- values ----- */
+
+static const char *kind_name(glue_kind kind) {
+    static const char *const names[] = {"Real", "Integer", "Boolean", "String"};
+    return names[kind];
+}
+
+static const char *causality_name(glue_causality c) {
+    static const char *const names[] = {"parameter", "input", "output"};
+    return names[c];
+}
+
+static const char *unit_suffix(const glue_variable *v, char *buf, size_t size) {
+    if (v->unit == NULL || strcmp(v->unit, "1") == 0) return "";
+    snprintf(buf, size, " %s", v->unit);
+    return buf;
+}
+
+/* Why a Real value is refused for variable v (message into why), or 0 when it is acceptable. */
+static int real_refused(const glue_variable *v, double x, char *why, size_t size) {
+    char unit[32];
+    const char *u = unit_suffix(v, unit, sizeof unit);
+    if (!isfinite(x)) {
+        snprintf(why, size, "%s '%s' must be finite, got %g", causality_name(v->causality), v->name, x);
+        return 1;
+    }
+    if (v->has_min && x < v->min) {
+        snprintf(why, size, "%s '%s' = %.17g%s is below its minimum %.17g%s", causality_name(v->causality),
+                 v->name, x, u, v->min, u);
+        return 1;
+    }
+    if (v->has_max && x > v->max) {
+        snprintf(why, size, "%s '%s' = %.17g%s is above its maximum %.17g%s", causality_name(v->causality),
+                 v->name, x, u, v->max, u);
+        return 1;
+    }
+    return 0;
+}
+
+static int integer_refused(const glue_variable *v, int x, char *why, size_t size) {
+    if ((v->has_min && x < v->min) || (v->has_max && x > v->max)) {
+        snprintf(why, size, "%s '%s' = %d is outside %.0f..%.0f", causality_name(v->causality), v->name, x,
+                 v->has_min ? v->min : -INFINITY, v->has_max ? v->max : INFINITY);
+        return 1;
+    }
+    return 0;
+}
+
+static void set_start_values(glue_instance *inst) {
+    size_t vr;
+    for (vr = 0; vr < MODEL.n_variables; ++vr) {
+        const glue_variable *v = &MODEL.variables[vr];
+        glue_value *value = &inst->values[vr];
+        switch (v->kind) {
+        case GLUE_REAL: value->r = v->start_real; break;
+        case GLUE_INTEGER:
+        case GLUE_BOOLEAN: value->i = v->start_int; break;
+        case GLUE_STRING:
+            free(value->s);
+            value->s = glue_strdup(v->start_string ? v->start_string : "");
+            break;
+        }
+    }
+}
+
+static void free_strings(glue_value *values) {
+    size_t vr;
+    for (vr = 0; vr < MODEL.n_variables; ++vr)
+        if (MODEL.variables[vr].kind == GLUE_STRING) { free(values[vr].s); values[vr].s = NULL; }
+}
+
+/* Copy values (strings duplicated); 0 when out of memory (dst then holds no new strings). */
+static int copy_values(glue_value *dst, const glue_value *src) {
+    size_t vr;
+    for (vr = 0; vr < MODEL.n_variables; ++vr) {
+        if (MODEL.variables[vr].kind == GLUE_STRING) {
+            dst[vr].s = glue_strdup(src[vr].s ? src[vr].s : "");
+            if (dst[vr].s == NULL) {
+                while (vr-- > 0) if (MODEL.variables[vr].kind == GLUE_STRING) free(dst[vr].s);
+                return 0;
+            }
+        } else {
+            dst[vr] = src[vr];
+        }
+    }
+    return 1;
+}
+
+/* ----- instance life ----- */
+
+static void free_instance(glue_instance *inst) {
+    if (inst == NULL) return;
+    if (inst->values) free_strings(inst->values);
+    free(inst->values);
+    free(inst->state);
+    free(inst->scratch);
+    free(inst->resources);
+    free(inst->name);
+    free(inst);
+}
+
+static void reset_instance(glue_instance *inst) {
+    inst->phase = PHASE_INSTANTIATED;
+    inst->init_failed = 0;
+    inst->time = 0.0;
+    memset(inst->state, 0, MODEL.state_size);
+    set_start_values(inst);
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    glue_instance probe, *inst;
+    size_t vr;
+    (void)visible;
+    if (functions == NULL || functions->logger == NULL || instanceName == NULL) return NULL; /* none to tell */
+    /* a stack instance, to log before anything is allocated */
+    memset(&probe, 0, sizeof probe);
+    probe.name = (char *)instanceName;
+    probe.logger = functions->logger;
+    probe.environment = functions->componentEnvironment;
+    if (fmuType != fmi2CoSimulation) {
+        LOG_ERROR(&probe, "fmi2Instantiate: %s is a Co-Simulation FMU only (no Model Exchange)",
+                  MODEL.model_identifier);
+        return NULL;
+    }
+    if (fmuGUID == NULL || strcmp(fmuGUID, MODEL.guid) != 0) {
+        LOG_ERROR(&probe, "fmi2Instantiate: GUID %s is not this binary's %s (modelDescription.xml and binary "
+                  "from different builds?)", fmuGUID ? fmuGUID : "(null)", MODEL.guid);
+        return NULL;
+    }
+    inst = (glue_instance *)calloc(1, sizeof *inst);
+    if (inst == NULL) goto out_of_memory;
+    inst->logger = functions->logger;
+    inst->environment = functions->componentEnvironment;
+    inst->logging_on = loggingOn != fmi2False;
+    inst->name = glue_strdup(instanceName);
+    inst->values = (glue_value *)calloc(MODEL.n_variables ? MODEL.n_variables : 1, sizeof *inst->values);
+    inst->state = calloc(1, MODEL.state_size ? MODEL.state_size : 1);
+    inst->scratch = calloc(1, MODEL.scratch_size ? MODEL.scratch_size : 1);
+    if (!inst->name || !inst->values || !inst->state || !inst->scratch) goto out_of_memory;
+    reset_instance(inst);
+    for (vr = 0; vr < MODEL.n_variables; ++vr)
+        if (MODEL.variables[vr].kind == GLUE_STRING && inst->values[vr].s == NULL) goto out_of_memory;
+    inst->resources = glue_uri_to_path(fmuResourceLocation);
+    if (inst->resources == NULL)
+        glue_log(inst, fmi2Warning, "logStatusWarning", "fmi2Instantiate: fmuResourceLocation %s%s%s is no "
+                 "local file URI: the FMU's resources cannot be found", fmuResourceLocation ? "'" : "",
+                 fmuResourceLocation ? fmuResourceLocation : "(null)", fmuResourceLocation ? "'" : "");
+    glue_log(inst, fmi2OK, "logAll", "instantiated, resources in %s", inst->resources ? inst->resources : "-");
+    return inst;
+out_of_memory:
+    LOG_ERROR(&probe, "fmi2Instantiate: out of memory");
+    free_instance(inst);
+    return NULL;
+}
+
+void fmi2FreeInstance(fmi2Component c) { free_instance((glue_instance *)c); }
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
+    glue_instance *inst = (glue_instance *)c;
+    (void)nCategories; (void)categories;   /* errors and warnings always go out; loggingOn adds the rest */
+    if (inst == NULL) return fmi2Error;
+    inst->logging_on = loggingOn != fmi2False;
+    return fmi2OK;
+}
+
+/* A call allowed only in the given phases (bit mask of 1 << phase). */
+static int phase_refused(glue_instance *inst, const char *call, unsigned allowed) {
+    if (allowed & (1u << inst->phase)) return 0;
+    LOG_ERROR(inst, "%s: not allowed in %s", call, PHASE_NAMES[inst->phase]);
+    return 1;
+}
+
+#define ANY_PHASE 0xFu
+#define BIT(p) (1u << (p))
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    glue_instance *inst = (glue_instance *)c;
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    if (inst == NULL) return fmi2Error;
+    if (phase_refused(inst, "fmi2SetupExperiment", BIT(PHASE_INSTANTIATED))) return fmi2Error;
+    if (!isfinite(startTime)) {
+        LOG_ERROR(inst, "fmi2SetupExperiment: start time %g is not finite", startTime);
+        return fmi2Error;
+    }
+    inst->time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    glue_instance *inst = (glue_instance *)c;
+    if (inst == NULL) return fmi2Error;
+    if (phase_refused(inst, "fmi2EnterInitializationMode", BIT(PHASE_INSTANTIATED))) return fmi2Error;
+    inst->phase = PHASE_INITIALIZATION;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    glue_instance *inst = (glue_instance *)c;
+    char why[512];
+    size_t vr;
+    int bad = 0;
+    if (inst == NULL) return fmi2Error;
+    if (phase_refused(inst, "fmi2ExitInitializationMode", BIT(PHASE_INITIALIZATION))) return fmi2Error;
+    /* parameters are taken as set and checked here, all of them, so one run names every bad one */
+    for (vr = 0; vr < MODEL.n_variables; ++vr) {
+        const glue_variable *v = &MODEL.variables[vr];
+        if (v->causality != GLUE_PARAMETER) continue;
+        if ((v->kind == GLUE_REAL && real_refused(v, inst->values[vr].r, why, sizeof why)) ||
+            (v->kind == GLUE_INTEGER && integer_refused(v, inst->values[vr].i, why, sizeof why))) {
+            LOG_ERROR(inst, "fmi2ExitInitializationMode: %s", why);
+            bad = 1;
+        }
+    }
+    if (bad || MODEL.initialize(inst) != fmi2OK) {
+        inst->init_failed = 1;   /* stays in initialization mode: a host can only reset or free */
+        return fmi2Error;
+    }
+    inst->phase = PHASE_STEP;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    glue_instance *inst = (glue_instance *)c;
+    if (inst == NULL) return fmi2Error;
+    if (phase_refused(inst, "fmi2Terminate", BIT(PHASE_STEP) | BIT(PHASE_INITIALIZATION))) return fmi2Error;
+    inst->phase = PHASE_TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    glue_instance *inst = (glue_instance *)c;
+    if (inst == NULL) return fmi2Error;
+    reset_instance(inst);
+    return fmi2OK;
+}
+
+/* ----- get / set ----- */
+
+/* The variable behind vr if it is of `kind`, else log and NULL. */
+static const glue_variable *lookup(glue_instance *inst, const char *call, fmi2ValueReference vr, glue_kind kind) {
+    if (vr >= MODEL.n_variables || MODEL.variables[vr].kind != kind) {
+        LOG_ERROR(inst, "%s: no %s variable has value reference %u", call, kind_name(kind), (unsigned)vr);
+        return NULL;
+    }
+    return &MODEL.variables[vr];
+}
+
+/* May the host set v now? Inputs always (before terminate); fixed parameters only before the end of
+   initialisation; outputs never. */
+static int set_refused(glue_instance *inst, const char *call, const glue_variable *v) {
+    if (v->causality == GLUE_OUTPUT) {
+        LOG_ERROR(inst, "%s: '%s' is an output; the FMU computes it", call, v->name);
+        return 1;
+    }
+    if (inst->phase == PHASE_TERMINATED) {
+        LOG_ERROR(inst, "%s: '%s' cannot be set after fmi2Terminate", call, v->name);
+        return 1;
+    }
+    if (v->causality == GLUE_PARAMETER && inst->phase == PHASE_STEP) {
+        LOG_ERROR(inst, "%s: parameter '%s' is fixed: set it before fmi2ExitInitializationMode", call, v->name);
+        return 1;
+    }
+    return 0;
+}
+
+#define CHECK_ARRAYS(inst, call, nvr, vr, value)                                     \
+    do {                                                                             \
+        if ((inst) == NULL) return fmi2Error;                                        \
+        if ((nvr) > 0 && ((vr) == NULL || (value) == NULL)) {                        \
+            LOG_ERROR((inst), "%s: null value reference or value array", (call));   \
+            return fmi2Error;                                                        \
+        }                                                                            \
+    } while (0)
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    glue_instance *inst = (glue_instance *)c;
+    size_t k;
+    CHECK_ARRAYS(inst, "fmi2GetReal", nvr, vr, value);
+    for (k = 0; k < nvr; ++k) {
+        if (!lookup(inst, "fmi2GetReal", vr[k], GLUE_REAL)) return fmi2Error;
+        value[k] = inst->values[vr[k]].r;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
+    glue_instance *inst = (glue_instance *)c;
+    size_t k;
+    CHECK_ARRAYS(inst, "fmi2GetInteger", nvr, vr, value);
+    for (k = 0; k < nvr; ++k) {
+        if (!lookup(inst, "fmi2GetInteger", vr[k], GLUE_INTEGER)) return fmi2Error;
+        value[k] = inst->values[vr[k]].i;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
+    glue_instance *inst = (glue_instance *)c;
+    size_t k;
+    CHECK_ARRAYS(inst, "fmi2GetBoolean", nvr, vr, value);
+    for (k = 0; k < nvr; ++k) {
+        if (!lookup(inst, "fmi2GetBoolean", vr[k], GLUE_BOOLEAN)) return fmi2Error;
+        value[k] = inst->values[vr[k]].i ? fmi2True : fmi2False;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
+    glue_instance *inst = (glue_instance *)c;
+    size_t k;
+    CHECK_ARRAYS(inst, "fmi2GetString", nvr, vr, value);
+    for (k = 0; k < nvr; ++k) {
+        if (!lookup(inst, "fmi2GetString", vr[k], GLUE_STRING)) return fmi2Error;
+        value[k] = inst->values[vr[k]].s;   /* valid until the next set of this variable */
+    }
+    return fmi2OK;
+}
+
+/* Setters check every value of the call first and apply them only if all are accepted. */
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    glue_instance *inst = (glue_instance *)c;
+    char why[512];
+    size_t k;
+    CHECK_ARRAYS(inst, "fmi2SetReal", nvr, vr, value);
+    for (k = 0; k < nvr; ++k) {
+        const glue_variable *v = lookup(inst, "fmi2SetReal", vr[k], GLUE_REAL);
+        if (v == NULL || set_refused(inst, "fmi2SetReal", v)) return fmi2Error;
+        /* an input is checked now (the step must not see it); a parameter at exitInitializationMode */
+        if (v->causality == GLUE_INPUT && real_refused(v, value[k], why, sizeof why)) {
+            LOG_ERROR(inst, "fmi2SetReal: %s; value refused, '%s' keeps %.17g", why, v->name,
+                      inst->values[vr[k]].r);
+            return fmi2Error;
+        }
+    }
+    for (k = 0; k < nvr; ++k) inst->values[vr[k]].r = value[k];
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    glue_instance *inst = (glue_instance *)c;
+    char why[512];
+    size_t k;
+    CHECK_ARRAYS(inst, "fmi2SetInteger", nvr, vr, value);
+    for (k = 0; k < nvr; ++k) {
+        const glue_variable *v = lookup(inst, "fmi2SetInteger", vr[k], GLUE_INTEGER);
+        if (v == NULL || set_refused(inst, "fmi2SetInteger", v)) return fmi2Error;
+        if (v->causality == GLUE_INPUT && integer_refused(v, value[k], why, sizeof why)) {
+            LOG_ERROR(inst, "fmi2SetInteger: %s; value refused, '%s' keeps %d", why, v->name,
+                      inst->values[vr[k]].i);
+            return fmi2Error;
+        }
+    }
+    for (k = 0; k < nvr; ++k) inst->values[vr[k]].i = value[k];
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
+    glue_instance *inst = (glue_instance *)c;
+    size_t k;
+    CHECK_ARRAYS(inst, "fmi2SetBoolean", nvr, vr, value);
+    for (k = 0; k < nvr; ++k) {
+        const glue_variable *v = lookup(inst, "fmi2SetBoolean", vr[k], GLUE_BOOLEAN);
+        if (v == NULL || set_refused(inst, "fmi2SetBoolean", v)) return fmi2Error;
+    }
+    for (k = 0; k < nvr; ++k) inst->values[vr[k]].i = value[k] != fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
+    glue_instance *inst = (glue_instance *)c;
+    size_t k;
+    CHECK_ARRAYS(inst, "fmi2SetString", nvr, vr, value);
+    for (k = 0; k < nvr; ++k) {
+        const glue_variable *v = lookup(inst, "fmi2SetString", vr[k], GLUE_STRING);
+        if (v == NULL || set_refused(inst, "fmi2SetString", v)) return fmi2Error;
+        if (value[k] == NULL) {
+            LOG_ERROR(inst, "fmi2SetString: null string for '%s'; value refused", v->name);
+            return fmi2Error;
+        }
+    }
+    for (k = 0; k < nvr; ++k) {
+        char *copy = glue_strdup(value[k]);
+        if (copy == NULL) {
+            LOG_ERROR(inst, "fmi2SetString: out of memory");
+            return fmi2Error;
+        }
+        free(inst->values[vr[k]].s);
+        inst->values[vr[k]].s = copy;
+    }
+    return fmi2OK;
+}
+
+/* ----- stepping ----- */
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    glue_instance *inst = (glue_instance *)c;
+    fmi2Status status;
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (inst == NULL) return fmi2Error;
+    if (inst->phase != PHASE_STEP) {
+        LOG_ERROR(inst, "fmi2DoStep at t = %g s: not allowed in %s%s", currentCommunicationPoint,
+                  PHASE_NAMES[inst->phase], inst->init_failed ? " (fmi2ExitInitializationMode failed, see "
+                  "its message)" : "");
+        return fmi2Error;
+    }
+    if (!isfinite(communicationStepSize) || communicationStepSize <= 0.0) {
+        LOG_ERROR(inst, "fmi2DoStep at t = %g s: communication step %g s must be finite and positive",
+                  currentCommunicationPoint, communicationStepSize);
+        return fmi2Error;
+    }
+    if (!isfinite(currentCommunicationPoint)) {
+        LOG_ERROR(inst, "fmi2DoStep: communication point %g s is not finite", currentCommunicationPoint);
+        return fmi2Error;
+    }
+    status = MODEL.do_step(inst, currentCommunicationPoint, communicationStepSize);
+    if (status == fmi2OK) inst->time = currentCommunicationPoint + communicationStepSize;
+    return status;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) {
+    glue_instance *inst = (glue_instance *)c;
+    if (inst == NULL) return fmi2Error;
+    LOG_ERROR(inst, "fmi2CancelStep: doStep always completes synchronously; nothing to cancel");
+    return fmi2Error;
+}
+
+static fmi2Status no_async_status(fmi2Component c, const char *call) {
+    glue_instance *inst = (glue_instance *)c;
+    if (inst != NULL) LOG_ERROR(inst, "%s: no asynchronous doStep, so no such status", call);
+    return fmi2Discard;  /* the standard's answer for a status that is not available */
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    (void)s; (void)value;
+    return no_async_status(c, "fmi2GetStatus");
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    glue_instance *inst = (glue_instance *)c;
+    if (inst != NULL && s == fmi2LastSuccessfulTime && value != NULL) {
+        *value = inst->time;
+        return fmi2OK;
+    }
+    return no_async_status(c, "fmi2GetRealStatus");
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    (void)s; (void)value;
+    return no_async_status(c, "fmi2GetIntegerStatus");
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    glue_instance *inst = (glue_instance *)c;
+    if (inst != NULL && s == fmi2Terminated && value != NULL) {
+        *value = fmi2False;   /* the FMU never asks to end the simulation */
+        return fmi2OK;
+    }
+    return no_async_status(c, "fmi2GetBooleanStatus");
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    (void)s; (void)value;
+    return no_async_status(c, "fmi2GetStringStatus");
+}
+
+static fmi2Status unsupported(fmi2Component c, const char *call, const char *why) {
+    glue_instance *inst = (glue_instance *)c;
+    if (inst != NULL) LOG_ERROR(inst, "%s: not supported (%s)", call, why);
+    return fmi2Error;
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs is false");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0");
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
+                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
+    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+    return unsupported(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false");
+}
+
+/* ----- FMU state ----- */
+
+static void free_saved(glue_saved *saved) {
+    if (saved == NULL) return;
+    if (saved->values) free_strings(saved->values);
+    free(saved->values);
+    free(saved->state);
+    free(saved);
+}
+
+static glue_saved *new_saved(void) {
+    glue_saved *saved = (glue_saved *)calloc(1, sizeof *saved);
+    if (saved == NULL) return NULL;
+    saved->magic = SAVED_MAGIC;
+    saved->values = (glue_value *)calloc(MODEL.n_variables ? MODEL.n_variables : 1, sizeof *saved->values);
+    saved->state = malloc(MODEL.state_size ? MODEL.state_size : 1);
+    if (!saved->values || !saved->state) { free_saved(saved); return NULL; }
+    return saved;
+}
+
+/* The saved state behind a host's handle, or NULL (logged) if it is none of ours. */
+static glue_saved *saved_of(glue_instance *inst, const char *call, fmi2FMUstate state) {
+    glue_saved *saved = (glue_saved *)state;
+    if (saved == NULL || saved->magic != SAVED_MAGIC) {
+        LOG_ERROR(inst, "%s: not an FMU state of %s", call, MODEL.model_identifier);
+        return NULL;
+    }
+    return saved;
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    glue_instance *inst = (glue_instance *)c;
+    glue_saved *saved;
+    if (inst == NULL) return fmi2Error;
+    if (FMUstate == NULL) {
+        LOG_ERROR(inst, "fmi2GetFMUstate: null state pointer");
+        return fmi2Error;
+    }
+    if (*FMUstate != NULL) {            /* the standard lets a host hand back a state to overwrite */
+        saved = saved_of(inst, "fmi2GetFMUstate", *FMUstate);
+        if (saved == NULL) return fmi2Error;
+        free_strings(saved->values);
+    } else {
+        saved = new_saved();
+        if (saved == NULL) {
+            LOG_ERROR(inst, "fmi2GetFMUstate: out of memory");
+            return fmi2Error;
+        }
+    }
+    if (!copy_values(saved->values, inst->values)) {
+        if (*FMUstate == NULL) free_saved(saved);
+        LOG_ERROR(inst, "fmi2GetFMUstate: out of memory");
+        return fmi2Error;
+    }
+    saved->phase = inst->phase;
+    saved->init_failed = inst->init_failed;
+    saved->time = inst->time;
+    memcpy(saved->state, inst->state, MODEL.state_size);
+    *FMUstate = saved;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
+    glue_instance *inst = (glue_instance *)c;
+    glue_saved *saved;
+    glue_value *values;
+    if (inst == NULL) return fmi2Error;
+    saved = saved_of(inst, "fmi2SetFMUstate", FMUstate);
+    if (saved == NULL) return fmi2Error;
+    values = (glue_value *)calloc(MODEL.n_variables ? MODEL.n_variables : 1, sizeof *values);
+    if (values == NULL || !copy_values(values, saved->values)) {   /* copy first: failure changes nothing */
+        free(values);
+        LOG_ERROR(inst, "fmi2SetFMUstate: out of memory");
+        return fmi2Error;
+    }
+    free_strings(inst->values);
+    free(inst->values);
+    inst->values = values;
+    inst->phase = saved->phase;
+    inst->init_failed = saved->init_failed;
+    inst->time = saved->time;
+    memcpy(inst->state, saved->state, MODEL.state_size);
+    return fmi2OK;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    glue_instance *inst = (glue_instance *)c;
+    if (inst == NULL || FMUstate == NULL) return fmi2Error;
+    if (*FMUstate == NULL) return fmi2OK;
+    if (saved_of(inst, "fmi2FreeFMUstate", *FMUstate) == NULL) return fmi2Error;
+    free_saved((glue_saved *)*FMUstate);
+    *FMUstate = NULL;
+    return fmi2OK;
+}
+
+/* Serialized form (native byte order: a state moves between instances of the same binary):
+   magic[8] | guid length u32 | guid | n_variables u32 | state_size u64 | phase u32 | init_failed u32 |
+   time f64 | each value (Real f64, Integer/Boolean i32, String u32 length + bytes) | state bytes. */
+
+typedef struct { unsigned char *p; size_t n; } writer;
+
+static void put(writer *w, const void *data, size_t size) {
+    if (w->p) memcpy(w->p + w->n, data, size);
+    w->n += size;   /* with p == NULL only counts */
+}
+
+static size_t serialize(const glue_saved *saved, unsigned char *out) {
+    writer w = {out, 0};
+    uint32_t u;
+    uint64_t size = MODEL.state_size;
+    size_t vr;
+    put(&w, SERIAL_MAGIC, sizeof SERIAL_MAGIC);
+    u = (uint32_t)strlen(MODEL.guid); put(&w, &u, 4); put(&w, MODEL.guid, u);
+    u = (uint32_t)MODEL.n_variables; put(&w, &u, 4);
+    put(&w, &size, 8);
+    u = (uint32_t)saved->phase; put(&w, &u, 4);
+    u = (uint32_t)saved->init_failed; put(&w, &u, 4);
+    put(&w, &saved->time, 8);
+    for (vr = 0; vr < MODEL.n_variables; ++vr) {
+        const glue_value *v = &saved->values[vr];
+        int32_t i;
+        switch (MODEL.variables[vr].kind) {
+        case GLUE_REAL: put(&w, &v->r, 8); break;
+        case GLUE_INTEGER:
+        case GLUE_BOOLEAN: i = v->i; put(&w, &i, 4); break;
+        case GLUE_STRING: u = (uint32_t)strlen(v->s); put(&w, &u, 4); put(&w, v->s, u); break;
+        }
+    }
+    put(&w, saved->state, MODEL.state_size);
+    return w.n;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
+    glue_instance *inst = (glue_instance *)c;
+    glue_saved *saved;
+    if (inst == NULL || size == NULL) return fmi2Error;
+    saved = saved_of(inst, "fmi2SerializedFMUstateSize", FMUstate);
+    if (saved == NULL) return fmi2Error;
+    *size = serialize(saved, NULL);
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
+    glue_instance *inst = (glue_instance *)c;
+    glue_saved *saved;
+    size_t needed;
+    if (inst == NULL) return fmi2Error;
+    saved = saved_of(inst, "fmi2SerializeFMUstate", FMUstate);
+    if (saved == NULL) return fmi2Error;
+    needed = serialize(saved, NULL);
+    if (serializedState == NULL || size < needed) {
+        LOG_ERROR(inst, "fmi2SerializeFMUstate: buffer of %zu bytes, the state needs %zu", size, needed);
+        return fmi2Error;
+    }
+    serialize(saved, (unsigned char *)serializedState);
+    return fmi2OK;
+}
+
+typedef struct { const unsigned char *p; size_t n, at; int bad; } reader;
+
+static void get(reader *r, void *out, size_t size) {
+    if (r->bad || size > r->n - r->at) { r->bad = 1; memset(out, 0, size); return; }
+    memcpy(out, r->p + r->at, size);
+    r->at += size;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *FMUstate) {
+    glue_instance *inst = (glue_instance *)c;
+    reader r;
+    glue_saved *saved;
+    char magic[8];
+    uint32_t u, phase, failed;
+    uint64_t state_size;
+    size_t vr, guid_length = strlen(MODEL.guid);
+    if (inst == NULL) return fmi2Error;
+    if (FMUstate == NULL || (serializedState == NULL && size > 0)) {
+        LOG_ERROR(inst, "fmi2DeSerializeFMUstate: null argument");
+        return fmi2Error;
+    }
+    r.p = (const unsigned char *)serializedState; r.n = size; r.at = 0; r.bad = 0;
+    get(&r, magic, 8);
+    get(&r, &u, 4);
+    if (r.bad || memcmp(magic, SERIAL_MAGIC, 8) != 0 || u != guid_length || size - r.at < guid_length ||
+        memcmp(r.p + r.at, MODEL.guid, guid_length) != 0) {
+        LOG_ERROR(inst, "fmi2DeSerializeFMUstate: these %zu bytes are no serialized state of this %s build "
+                  "(GUID %s)", size, MODEL.model_identifier, MODEL.guid);
+        return fmi2Error;
+    }
+    r.at += guid_length;
+    saved = new_saved();
+    if (saved == NULL) {
+        LOG_ERROR(inst, "fmi2DeSerializeFMUstate: out of memory");
+        return fmi2Error;
+    }
+    get(&r, &u, 4);
+    get(&r, &state_size, 8);
+    get(&r, &phase, 4);
+    get(&r, &failed, 4);
+    get(&r, &saved->time, 8);
+    if (u != MODEL.n_variables || state_size != MODEL.state_size || phase > PHASE_TERMINATED) r.bad = 1;
+    for (vr = 0; vr < MODEL.n_variables && !r.bad; ++vr) {
+        glue_value *v = &saved->values[vr];
+        int32_t i;
+        switch (MODEL.variables[vr].kind) {
+        case GLUE_REAL: get(&r, &v->r, 8); break;
+        case GLUE_INTEGER:
+        case GLUE_BOOLEAN: get(&r, &i, 4); v->i = i; break;
+        case GLUE_STRING:
+            get(&r, &u, 4);
+            if (r.bad || u > r.n - r.at) { r.bad = 1; break; }
+            v->s = (char *)malloc((size_t)u + 1);
+            if (v->s == NULL) { r.bad = 1; break; }
+            memcpy(v->s, r.p + r.at, u);
+            v->s[u] = '\0';
+            r.at += u;
+            break;
+        }
+    }
+    get(&r, saved->state, MODEL.state_size);
+    if (r.bad || r.at != r.n) {
+        free_saved(saved);
+        LOG_ERROR(inst, "fmi2DeSerializeFMUstate: damaged or truncated state (%zu bytes)", size);
+        return fmi2Error;
+    }
+    saved->phase = (glue_phase)phase;
+    saved->init_failed = failed != 0;
+    *FMUstate = saved;
+    return fmi2OK;
+}
