@@ -25,6 +25,16 @@ def fmu_dir(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def native_fmu(fmu_dir) -> Path:
+    """fmu_dir/native/Controller8080.fmu, compiled by build.py's native build (skips without a compiler)."""
+    from controller_fmu.build.native import NativeSkipped, build_native
+    try:
+        return build_native(fmu_dir, fmu_dir / "Controller8080.fmu")
+    except NativeSkipped as exc:
+        pytest.skip(f"native FMU not buildable here: {exc}")
+
+
+@pytest.fixture(scope="session")
 def plant_fmu(fmu_dir) -> Path:
     return fmu_dir / "SubmarinePlant.fmu"
 

@@ -258,7 +258,7 @@ def test_controller_input_beyond_the_ad_range_still_saturates(fmu_dir):
 
 
 # --- 5. the README's fmpy commands -----------------------------------------------------------------------
-def test_readme_fmpy_commands_write_a_result(fmu_dir, tmp_path):
+def test_readme_fmpy_commands_write_a_result(fmu_dir, tmp_path, request):
     readme = (ROOT / "README.md").read_text()
     commands = re.findall(r"`(fmpy simulate fmus/[^`]+)`", readme)
     assert len(commands) >= 2
@@ -267,6 +267,8 @@ def test_readme_fmpy_commands_write_a_result(fmu_dir, tmp_path):
         assert "--output-file" in words or "--show-plot" in words, command
         if "--output-file" not in words:
             continue
+        if "fmus/native/" in command:
+            request.getfixturevalue("native_fmu")  # compiled into fmu_dir/native on demand
         words = [str(fmu_dir / w[len("fmus/"):]) if w.startswith("fmus/") else w for w in words[2:]]
         done = _fmpy(*words, cwd=tmp_path)
         assert done.returncode == 0, command

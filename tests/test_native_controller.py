@@ -29,15 +29,6 @@ VR = {v.name: i for i, v in enumerate(CONTROLLER_VARIABLES)}
 KIND = {v.name: v.kind.value for v in CONTROLLER_VARIABLES}
 
 
-@pytest.fixture(scope="session")
-def native_fmu(fmu_dir) -> Path:
-    from controller_fmu.build.native import NativeSkipped, build_native
-    try:
-        return build_native(fmu_dir, fmu_dir / "Controller8080.fmu")
-    except NativeSkipped as exc:
-        pytest.skip(f"native FMU not buildable here: {exc}")
-
-
 class Slave:
     """An fmpy FMU2Slave that keeps every log message (the native FMU logs errors without loggingOn)."""
 
