@@ -20,6 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent
 sys.path.insert(0, str(ROOT))
 
+from fmu_common import thesis  # noqa: E402
 from fmu_common.errors import ProjectError  # noqa: E402
 from fmu_common.build.fmu_build import build_fmu, project_version  # noqa: E402
 from plant_fmu.tools.fmu_spec import PLANT_SPEC  # noqa: E402
@@ -31,14 +32,11 @@ def specs():
     return [PLANT_SPEC, CONTROLLER_SPEC]
 
 
-SAMPLE_PERIOD = 0.5  # s, the controller's default sample period (docs/controller.md)
-
-
 def write_system_descriptions(plant: Path, controller: Path, out: Path) -> list[Path]:
     """The default closed loop for other masters (orchestrator.system_description)."""
     from orchestrator.system_description import ssp_archive, write_osp
-    return [write_osp(plant, controller, SAMPLE_PERIOD, out),
-            ssp_archive(plant, controller, SAMPLE_PERIOD, out / "SubmarineAutopilot.ssp")]
+    return [write_osp(plant, controller, thesis.SAMPLE_PERIOD, out),
+            ssp_archive(plant, controller, thesis.SAMPLE_PERIOD, out / "SubmarineAutopilot.ssp")]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -98,7 +98,7 @@ def controller_memory_map() -> str:
 def controller_port_map() -> str:
     from controller_fmu import channels as ch
     from controller_fmu.variables import CONTROLLER_VARIABLES
-    from fmu_common.build.model_description import UNITS
+    from fmu_common.units import SI_UNITS
     from fmu_common.variables import by_name
 
     variables = by_name(CONTROLLER_VARIABLES)
@@ -109,7 +109,7 @@ def controller_port_map() -> str:
     def amount(value: float, channel) -> str:
         unit, shown = channel.unit, variables[channel.name].display
         text = number(value) if unit == "1" else f"{number(value)} {unit}"
-        return text + (f" ({number(value * UNITS[unit][1][shown])} {shown})" if shown else "")
+        return text + (f" ({number(value * SI_UNITS[unit][1][shown])} {shown})" if shown else "")
 
     def lsb(channel) -> str:
         exponent = round(math.log2(channel.lsb))
@@ -141,11 +141,11 @@ def controller_port_map() -> str:
 
 def controller_pass_t_states() -> str:
     from benchmarks.pass_t_states import CLOCK_HZ, POINTS, SEED, markdown, measure
-    from controller_fmu.channels import DEFAULT_SAMPLE_PERIOD as CONTROLLER_SAMPLE_PERIOD
+    from fmu_common.thesis import SAMPLE_PERIOD
     code, images = _roms()
     samples = measure(images, code.symbols, POINTS, SEED)
     longest = max(int(s.datasheet.max()) for s in samples)
-    period = CONTROLLER_SAMPLE_PERIOD
+    period = SAMPLE_PERIOD
     return (markdown(samples) + "\n\n"
             f"Longest pass measured: {longest:,} data-sheet T-states = {longest / CLOCK_HZ * 1e3:.1f} ms at 2 MHz,\n"
             f"1/{period / (longest / CLOCK_HZ):.0f} of the default {period} s sample period.")

@@ -30,10 +30,11 @@ from controller_fmu.cpu import Timing  # noqa: E402
 from controller_fmu.build.roms import build_roms  # noqa: E402
 from controller_fmu.firmware_runner import ControllerMachine  # noqa: E402
 from controller_fmu.channels import AdcWords  # noqa: E402
+from fmu_common import thesis  # noqa: E402
+from fmu_common.units import FT  # noqa: E402
 from orchestrator.fmu_instance import FmuInstance  # noqa: E402
 
-H = 0.5  # s
-FT = ch.FT
+H = thesis.SAMPLE_PERIOD
 INPUTS = ("depth", "pitch", "speed", "ordered_depth", "ordered_pitch", "c1", "c2")
 READ = ("stern_plane_order", "bow_plane_order", "compute_time")
 

@@ -26,7 +26,8 @@ sys.path.insert(0, str(ROOT))
 from orchestrator.fmu_instance import FmuInstance  # noqa: E402
 from plant_fmu.dynamics import PlantModel  # noqa: E402
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance  # noqa: E402
-from plant_fmu.variables import DEFAULT_DEPTH, DEFAULT_SPEED, DEFAULT_STEP  # noqa: E402
+from fmu_common.thesis import TRIM_DEPTH, TRIM_SPEED  # noqa: E402
+from plant_fmu.variables import DEFAULT_STEP  # noqa: E402
 from plant_fmu.vehicle import load_vehicle  # noqa: E402
 
 OUTPUTS = ("depth", "pitch", "speed", "heave_velocity", "pitch_rate", "stern_plane", "bow_plane")
@@ -58,12 +59,12 @@ def in_process(seconds: float, step: float) -> float:
     act = ActuatorSettings((vehicle.stern_plane_rate, vehicle.bow_plane_rate, vehicle.rudder_rate),
                            vehicle.dead_zone, vehicle.plane_limit)
     state = PlantState()
-    state.body[0], state.body[8] = DEFAULT_SPEED, DEFAULT_DEPTH
+    state.body[0], state.body[8] = TRIM_SPEED, TRIM_DEPTH
     n = int(round(seconds / step))
     start = time.perf_counter()
     for k in range(n):
         t = k * step
-        state = advance(state, step, (order_at(t), 0.0, 0.0), DEFAULT_SPEED, model, act, DEFAULT_STEP, t)
+        state = advance(state, step, (order_at(t), 0.0, 0.0), TRIM_SPEED, model, act, DEFAULT_STEP, t)
     return time.perf_counter() - start
 
 

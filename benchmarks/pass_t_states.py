@@ -29,14 +29,17 @@ from controller_fmu.cpu import Timing  # noqa: E402
 from controller_fmu.build.roms import build_roms  # noqa: E402
 from controller_fmu.firmware_runner import ControllerMachine  # noqa: E402
 from controller_fmu.channels import AdcWords  # noqa: E402
+from fmu_common import thesis  # noqa: E402
 from tests.test_controller_firmware import H, random_operating_points, set_history  # noqa: E402
 
 POINTS = 2000
 SEED = 5
-CLOCK_HZ = 2_000_000  # the FMU's default clock_frequency
-REST = AdcWords(ch.DEPTH.word(100.0 * ch.FT), ch.PITCH.word(0.0), ch.SPEED.word(25.34 * ch.FT),
-                ch.DEPTH.word(100.0 * ch.FT), ch.PITCH.word(0.0), ch.C1.word(10.0), ch.C2.word(10.0),
-                ch.ZERO_WORD + 3, ch.ZERO_WORD + 3, True)
+CLOCK_HZ = int(thesis.CLOCK_FREQUENCY)  # the FMU's default clock_frequency
+# trimmed, nominal weights, limiter on
+REST = AdcWords(ch.DEPTH.word(thesis.TRIM_DEPTH), ch.PITCH.word(0.0), ch.SPEED.word(thesis.TRIM_SPEED),
+                ch.DEPTH.word(thesis.TRIM_DEPTH), ch.PITCH.word(0.0), ch.C1.word(thesis.NOMINAL_CONTROL_WEIGHT),
+                ch.C2.word(thesis.NOMINAL_CONTROL_WEIGHT), ch.IW1.word(thesis.NOMINAL_WEIGHT_SELECTOR),
+                ch.IW2.word(thesis.NOMINAL_WEIGHT_SELECTOR), True)
 
 
 @dataclass(frozen=True)

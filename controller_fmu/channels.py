@@ -15,9 +15,9 @@ import math
 from dataclasses import dataclass
 from enum import Enum, IntFlag
 
-FT = 0.3048                  # m per ft
-INCH = FT / 12.0             # m per inch
-SPEED_STEP_FT_S = 1.689      # ft/s: the gain table's speed step (IU = 1..18 <-> 1.689 * IU ft/s)
+from fmu_common import thesis
+from fmu_common.units import DEG, FT, INCH
+
 ZERO_WORD = 0x8000
 # Beyond its range an A/D word saturates, as the hardware does; a value a thousand times beyond (a depth of
 # 832 km, a pitch of 2000 rad) comes from no sensor but from a diverged or broken source, and a value near
@@ -52,6 +52,16 @@ class Channel:
         return (word - ZERO_WORD) * self.lsb
 
     @property
+    def lsb_text(self) -> str:
+        """One LSB as the thesis writes it: a power of two in the SI unit ("2^-14 rad", "2^-10"), else in
+        the thesis's unit ("1 in", "0.001689 ft/s")."""
+        exponent = math.frexp(self.lsb)[1] - 1
+        if self.lsb == 2.0 ** exponent:
+            return f"2^{exponent}" + ("" if self.unit == "1" else f" {self.unit}")
+        name, size = _LSB_UNITS[self.unit]
+        return f"{self.lsb / size:.6g} {name}"
+
+    @property
     def range(self) -> tuple[float, float]:
         return self.value(0), self.value(0xFFFF)
 
@@ -62,6 +72,9 @@ class Channel:
         return _round6(PLAUSIBLE_FACTOR * low), _round6(PLAUSIBLE_FACTOR * high)  # readable in messages
 
 
+_LSB_UNITS = {"m": ("in", INCH), "m/s": ("ft/s", FT)}   # SI unit -> the unit a non-binary LSB is written in
+
+
 def _round6(x: float) -> float:
     return float(f"{x:.6g}")
 
@@ -69,7 +82,7 @@ def _round6(x: float) -> float:
 # --- A/D inputs (the FMU latches these at every doStep) -----------------------------------------------
 DEPTH_LSB = INCH                               # m: thesis, 1 LSB = 1 inch
 PITCH_LSB = 2.0 ** -14                         # rad: 6.1e-5 rad = 0.0035 deg, range +-2 rad (+-114.6 deg)
-SPEED_LSB = SPEED_STEP_FT_S / 1000.0 * FT      # m/s: 1/1000 of the table step, so IU = floor(counts / 1000)
+SPEED_LSB = thesis.SPEED_STEP_FTPS / 1000.0 * FT     # m/s: 1/1000 of the table step, so IU = floor(counts / 1000)
 WEIGHT_LSB = 2.0 ** -10                        # 1: c = 10 is 10240 counts, range +-32
 INDEX_LSB = 1.0                                # 1: iw1, iw2 as plain integers
 
@@ -100,21 +113,21 @@ STATUS_PORT = 0x2F           # output byte: written last in a pass, the low byte
 class ClampFlag(IntFlag):
     """What the last pass had to clamp or limit (output word at FLAGS_PORT, FMU output `clamp_flags`)."""
 
-    SPEED_LOW = 0x0001       # floor(u / 1.689 ft/s) < 1: IU clamped to 1
-    SPEED_HIGH = 0x0002      # floor(u / 1.689 ft/s) > 18: IU clamped to 18
+    SPEED_LOW = 0x0001       # floor(u / SPEED_STEP_FTPS) < 1: IU clamped to 1
+    SPEED_HIGH = 0x0002      # floor(u / SPEED_STEP_FTPS) > 18: IU clamped to 18
     IW1 = 0x0004             # iw1 outside 1..5: clamped
     IW2 = 0x0008             # iw2 outside 1..5: clamped
     C1 = 0x0010              # c1 outside 8..12: clamped
     C2 = 0x0020              # c2 outside 8..12: clamped
-    DEPTH_LIMITED = 0x0040   # the limiter cut the depth error to +-4 ft
-    PITCH_LIMITED = 0x0080   # the limiter cut the pitch error to +-10 deg
+    DEPTH_LIMITED = 0x0040   # the limiter cut the depth error to +-DEPTH_ERROR_LIMIT_FT
+    PITCH_LIMITED = 0x0080   # the limiter cut the pitch error to +-PITCH_ERROR_LIMIT_DEG
     STERN_SATURATED = 0x0100  # the stern D/A word is at 0000H or FFFFH
     BOW_SATURATED = 0x0200    # the bow D/A word is at 0000H or FFFFH
 
 
 # --- the law's fixed numbers ----------------------------------------------------------------------------
-DEPTH_LIMIT_COUNTS = 48                                    # 4.0 ft = 48 in, exact
-PITCH_LIMIT_COUNTS = round(math.radians(10.0) / PITCH_LSB)  # 2860 counts = 10.0014 deg
+DEPTH_LIMIT_COUNTS = round(thesis.DEPTH_ERROR_LIMIT_FT * FT / DEPTH_LSB)    # 48: 4.0 ft = 48 in, exact
+PITCH_LIMIT_COUNTS = round(thesis.PITCH_ERROR_LIMIT_DEG * DEG / PITCH_LSB)  # 2860 counts = 10.0014 deg
 IU_MIN, IU_MAX = 1, 18
 IW_MIN, IW_MAX = 1, 5
 C_MIN_COUNTS = round(8.0 / WEIGHT_LSB)                     # 8192
@@ -128,8 +141,8 @@ DERIVATIVE_DIVISOR = 70
 HISTORY = 5
 
 # --- RAM the host writes (fixed addresses: part of the firmware's interface, also for other ROMs) -------
-RAM_RATE_SCALE = 0x8010      # fp24 K = 1 / (70 h) in 1/s, written by the FMU after reset; reset sets h = 0.5 s
-DEFAULT_SAMPLE_PERIOD = 0.5  # s
+RAM_RATE_SCALE = 0x8010      # fp24 K = 1 / (70 h) in 1/s, written by the FMU after reset; reset sets the
+                             # K of thesis.SAMPLE_PERIOD (0.5 s)
 PASS_BUDGET = 2_000_000      # T-states: a pass that has not halted by then is a runaway (1 s at 2 MHz)
 INIT_BUDGET = 200_000        # T-states for reset to the first HLT
 
@@ -162,8 +175,8 @@ def firmware_equates() -> str:
     equ("SWLIM", SWITCH_LIMITER, "switch bit: limiter on")
     for flag in ClampFlag:
         equ("F" + flag.name.replace("_", ""), flag.value, f"clamp flag {flag.name}")
-    equ("ZLIM", DEPTH_LIMIT_COUNTS, "depth error limit, counts (4.0 ft)")
-    equ("TLIM", PITCH_LIMIT_COUNTS, "pitch error limit, counts (10 deg)")
+    equ("ZLIM", DEPTH_LIMIT_COUNTS, f"depth error limit, counts ({thesis.DEPTH_ERROR_LIMIT_FT} ft)")
+    equ("TLIM", PITCH_LIMIT_COUNTS, f"pitch error limit, counts ({thesis.PITCH_ERROR_LIMIT_DEG:g} deg)")
     equ("IUMIN", IU_MIN, "lowest table speed index")
     equ("IUMAX", IU_MAX, "highest table speed index")
     equ("IWMIN", IW_MIN, "lowest weight selector")
@@ -171,7 +184,7 @@ def firmware_equates() -> str:
     equ("NHIST", HISTORY, "samples in the derivative window")
     equ("CMIN", C_MIN_COUNTS, "c lower clamp, counts (8.0)")
     equ("CMAX", C_MAX_COUNTS, "c upper clamp, counts (12.0)")
-    equ("UPERIU", SPEED_COUNTS_PER_IU, "speed counts per table step (1.689 ft/s)")
+    equ("UPERIU", SPEED_COUNTS_PER_IU, f"speed counts per table step ({thesis.SPEED_STEP_FTPS} ft/s)")
     equ("RATEK", RAM_RATE_SCALE, "fp24 K = 1/(70 h), host-written")
     return "\n".join(lines) + "\n"
 

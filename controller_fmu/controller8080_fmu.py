@@ -22,8 +22,8 @@ from controller_fmu import channels as ch
 from controller_fmu.cpu import CpuError, Timing
 from controller_fmu.firmware_runner import ControllerMachine, FirmwareError
 from controller_fmu.variables import CONTROLLER_VARIABLES
+from fmu_common import thesis
 from fmu_common.errors import InputError, ProjectError
-
 from fmu_common.slave_base import GuardedSlave
 
 _STATE_KEY = "_machine_state"
@@ -36,7 +36,7 @@ class Controller8080(GuardedSlave):
     author = "submarine-autopilot-fmus"
     description = ("Dockhorn (1976) submarine depth-and-pitch autopilot: eq. 13 with the full gain table, "
                    "as Intel 8080 firmware (3-byte floating point) on an emulated 8080")
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.5)
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=thesis.SAMPLE_PERIOD)
     variables_table = CONTROLLER_VARIABLES
 
     def __init__(self, **kwargs):

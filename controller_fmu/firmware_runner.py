@@ -13,9 +13,9 @@ from typing import NamedTuple
 
 from controller_fmu import channels as ch
 from controller_fmu import fp24
-from controller_fmu.channels import ClampFlag
+from controller_fmu.channels import AdcWords, ClampFlag
 from controller_fmu.cpu import SAMPLING_RST, CpuError, Machine8080, StopReason, Timing
-from controller_fmu.channels import AdcWords
+from fmu_common import thesis
 from fmu_common.errors import ProjectError
 
 
@@ -52,7 +52,7 @@ if [c.port for c in ch.INPUTS] != list(range(_FIRST_PORT, _FIRST_PORT + 2 * len(
 class ControllerMachine:
     """A Machine8080 running a controller ROM (bundled or any image keeping the port/RAM interface)."""
 
-    def __init__(self, image: bytes, sample_period: float = ch.DEFAULT_SAMPLE_PERIOD,
+    def __init__(self, image: bytes, sample_period: float = thesis.SAMPLE_PERIOD,
                  timing: Timing = Timing.EMULATOR) -> None:
         if not sample_period > 0:
             raise FirmwareError(f"sample period {sample_period!r} s must be positive")

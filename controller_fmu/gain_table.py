@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
+from fmu_common.thesis import SPEED_STEP_FTPS
 from fmu_common.files import atomic_write
 
 FORMAT = "dockhorn-gains/1"
-KNOT_FTPS = 1.689        # ft/s per knot, as the thesis (CONVENTIONS.md)
 T_FINAL = 200.0          # s, length of the thesis's GAIN run (the backward Riccati integration)
 SETTLE_TOLERANCE = 0.01  # relative, per F entry: what the table's settle times mean
 
@@ -88,9 +88,9 @@ class Schedule:
         return (len(self.speeds_ftps), len(self.w1), len(self.w2))
 
 
-# Thesis section III.A.1: u_a = 1.689 ... 30.402 ft/s (1 ... 18 kn), w1 and w2 five values each.
+# Thesis section III.A.1: u_a = 1 ... 18 times SPEED_STEP_FTPS (1 ... 18 kn), w1 and w2 five values each.
 THESIS_SCHEDULE = Schedule(
-    speeds_ftps=tuple(round(k * KNOT_FTPS, 6) for k in range(1, 19)),
+    speeds_ftps=tuple(round(k * SPEED_STEP_FTPS, 6) for k in range(1, 19)),
     w1=(0.8, 0.9, 1.0, 1.1, 1.2),
     w2=(2400.0, 2700.0, 3000.0, 3300.0, 3600.0),
 )
@@ -149,7 +149,7 @@ class GainTable:
             "f_row_units": list(F_ROW_UNITS),
             "index_order": ["IU", "IW1", "IW2", "I", "J"],
             "speeds_ftps": list(self.schedule.speeds_ftps),
-            "speeds_kn": [round(u / KNOT_FTPS, 6) for u in self.schedule.speeds_ftps],
+            "speeds_kn": [round(u / SPEED_STEP_FTPS, 6) for u in self.schedule.speeds_ftps],
             "w1": list(self.schedule.w1),
             "w1_unit": "1/ft^2 (weight on depth error squared)",
             "w2": list(self.schedule.w2),

@@ -1,14 +1,16 @@
-"""The Controller8080 FMU's variables, declared once (names as in shared/CONVENTIONS.md; scales: channels.py)."""
+"""The Controller8080 FMU's variables, declared once (names as in shared/CONVENTIONS.md).
+
+The ports, LSBs and clamps the descriptions quote are read from channels.py, the start values from
+fmu_common.thesis: this table repeats neither."""
 
 from __future__ import annotations
 
 from controller_fmu import channels as ch
+from fmu_common import thesis
 from fmu_common.variables import Causality, Kind, Var
 
-DEFAULT_DEPTH = 100.0 * ch.FT          # m: 100 ft, the plant's default start depth
-DEFAULT_SPEED = 25.34 * ch.FT          # m/s: the thesis's 15 kn demonstration speed
-
 P, I, O = Causality.PARAMETER, Causality.INPUT, Causality.OUTPUT
+R, N, B, S = Kind.REAL, Kind.INTEGER, Kind.BOOLEAN, Kind.STRING
 
 
 def _plausible(channel: ch.Channel) -> dict:
@@ -16,30 +18,45 @@ def _plausible(channel: ch.Channel) -> dict:
     low, high = channel.plausible
     return {"minimum": low, "maximum": high}
 
-R, N, B, S = Kind.REAL, Kind.INTEGER, Kind.BOOLEAN, Kind.STRING
+
+def _adc(channel: ch.Channel, what: str, clamp: tuple[float, float] | None = None) -> str:
+    """An A/D input's description: what it is, its port and LSB, and the firmware's clamp if any."""
+    where = f"A/D port {channel.port:02X}H"
+    if channel.unit != "1" or channel.lsb != 1.0:
+        where += f", 1 LSB = {channel.lsb_text}"
+    if clamp is None:
+        return f"{what} ({where})"
+    span = f"{clamp[0]:g}..{clamp[1]:g}"
+    return f"{what} {span} ({where}; clamped to {span} by the firmware)"
+
+
+_WEIGHTS = (ch.C_MIN_COUNTS * ch.WEIGHT_LSB, ch.C_MAX_COUNTS * ch.WEIGHT_LSB)
+_SELECTORS = (ch.IW_MIN, ch.IW_MAX)
+_DAC_LOW, _DAC_HIGH = ch.STERN.range
+_LIMITER_BIT = ch.SWITCH_LIMITER.bit_length() - 1
 
 CONTROLLER_VARIABLES: tuple[Var, ...] = (
     # inputs (A/D channels, quantised at every doStep: channels.py)
-    Var("depth", R, I, DEFAULT_DEPTH, "measured depth, positive down (A/D port 00H, 1 LSB = 1 in)", "m", "ft",
+    Var("depth", R, I, thesis.TRIM_DEPTH, _adc(ch.DEPTH, "measured depth, positive down"), "m", "ft",
         **_plausible(ch.DEPTH)),
-    Var("pitch", R, I, 0.0, "measured pitch, positive bow up (A/D port 02H, 1 LSB = 2^-14 rad)", "rad", "deg",
+    Var("pitch", R, I, 0.0, _adc(ch.PITCH, "measured pitch, positive bow up"), "rad", "deg",
         **_plausible(ch.PITCH)),
-    Var("speed", R, I, DEFAULT_SPEED, "measured surge speed (A/D port 04H, 1 LSB = 0.001689 ft/s)",
-        "m/s", "ft/s", **_plausible(ch.SPEED)),
-    Var("ordered_depth", R, I, DEFAULT_DEPTH, "ordered depth (A/D port 06H, 1 LSB = 1 in)", "m", "ft",
+    Var("speed", R, I, thesis.TRIM_SPEED, _adc(ch.SPEED, "measured surge speed"), "m/s", "ft/s",
+        **_plausible(ch.SPEED)),
+    Var("ordered_depth", R, I, thesis.TRIM_DEPTH, _adc(ch.ORDERED_DEPTH, "ordered depth"), "m", "ft",
         **_plausible(ch.ORDERED_DEPTH)),
-    Var("ordered_pitch", R, I, 0.0, "ordered pitch (A/D port 08H, 1 LSB = 2^-14 rad)", "rad", "deg",
+    Var("ordered_pitch", R, I, 0.0, _adc(ch.ORDERED_PITCH, "ordered pitch"), "rad", "deg",
         **_plausible(ch.ORDERED_PITCH)),
-    Var("c1", R, I, 10.0, "control weight of the stern plane, 8..12 (A/D port 0AH, 1 LSB = 2^-10; "
-        "clamped to 8..12 by the firmware)", "1", **_plausible(ch.C1)),
-    Var("c2", R, I, 10.0, "control weight of the bow plane, 8..12 (A/D port 0CH, 1 LSB = 2^-10; "
-        "clamped to 8..12 by the firmware)", "1", **_plausible(ch.C2)),
-    Var("iw1", N, I, 3, "depth-error weight selector 1..5 (A/D port 0EH; clamped to 1..5 by the firmware)"),
-    Var("iw2", N, I, 3, "pitch-error weight selector 1..5 (A/D port 10H; clamped to 1..5 by the firmware)"),
+    Var("c1", R, I, thesis.NOMINAL_CONTROL_WEIGHT, _adc(ch.C1, "control weight of the stern plane,", _WEIGHTS),
+        "1", **_plausible(ch.C1)),
+    Var("c2", R, I, thesis.NOMINAL_CONTROL_WEIGHT, _adc(ch.C2, "control weight of the bow plane,", _WEIGHTS),
+        "1", **_plausible(ch.C2)),
+    Var("iw1", N, I, thesis.NOMINAL_WEIGHT_SELECTOR, _adc(ch.IW1, "depth-error weight selector", _SELECTORS)),
+    Var("iw2", N, I, thesis.NOMINAL_WEIGHT_SELECTOR, _adc(ch.IW2, "pitch-error weight selector", _SELECTORS)),
     # outputs
-    Var("stern_plane_order", R, O, 0.0, "stern-plane order from the D/A word (1 LSB = 2^-12 rad, "
-        "-8..+7.99976 rad), computed from the sample at the start of the step", "rad", "deg"),
-    Var("bow_plane_order", R, O, 0.0, "bow (fairwater) plane order from the D/A word (1 LSB = 2^-12 rad)",
+    Var("stern_plane_order", R, O, 0.0, f"stern-plane order from the D/A word (1 LSB = {ch.STERN.lsb_text}, "
+        f"{_DAC_LOW:g}..{_DAC_HIGH:+.6g} rad), computed from the sample at the start of the step", "rad", "deg"),
+    Var("bow_plane_order", R, O, 0.0, f"bow (fairwater) plane order from the D/A word (1 LSB = {ch.BOW.lsb_text})",
         "rad", "deg"),
     Var("cycles", N, O, 0, "T-states of the last control pass (RST 7 to HLT); exact_timing false: the z80 "
         "package's counts (+1 per MOV r,M / MOV M,r / XCHG), true: Intel data-sheet counts"),
@@ -55,13 +72,15 @@ CONTROLLER_VARIABLES: tuple[Var, ...] = (
         "512 bow D/A saturated)"),
     Var("table_index", N, O, 0, "the speed index IU (1..18) the last pass used"),
     # parameters
-    Var("clock_frequency", R, P, 2.0e6, "8080 clock frequency", "Hz", minimum=1.0),
-    Var("error_limiter", B, P, True, "true: depth and pitch errors are limited to +-4 ft and +-10 deg "
-        "(switch port 12H bit 0); false: unlimited (thesis Fig. 11)"),
+    Var("clock_frequency", R, P, thesis.CLOCK_FREQUENCY, "8080 clock frequency", "Hz", minimum=1.0),
+    Var("error_limiter", B, P, True, f"true: depth and pitch errors are limited to "
+        f"+-{thesis.DEPTH_ERROR_LIMIT_FT:g} ft and +-{thesis.PITCH_ERROR_LIMIT_DEG:g} deg (switch port "
+        f"{ch.SWITCH_PORT:02X}H bit {_LIMITER_BIT}); false: unlimited (thesis Fig. 11)"),
     Var("firmware", S, P, "", "path to another ROM image (loaded at 0000H, same port/RAM interface); "
         "empty: the bundled ROM chosen by `gains`"),
-    Var("sample_period", R, P, ch.DEFAULT_SAMPLE_PERIOD, "sampling interval h: every doStep must be this "
-        "long; sets the derivative scale K = 1/(70 h) in RAM 8010H", "s", minimum=1e-3, maximum=60.0),
+    Var("sample_period", R, P, thesis.SAMPLE_PERIOD, "sampling interval h: every doStep must be this long; "
+        f"sets the derivative scale K = 1/({ch.DERIVATIVE_DIVISOR} h) in RAM {ch.RAM_RATE_SCALE:04X}H", "s",
+        minimum=1e-3, maximum=60.0),
     Var("gains", S, P, ch.GainVariant.THESIS.value, "bundled ROM: 'thesis' or 'full' gain-table variant"),
     Var("exact_timing", B, P, False, "false: fast emulation, cycles in the z80 package's counts (+1 T-state "
         "per MOV r,M / MOV M,r / XCHG); true: exact Intel data-sheet T-states (slower)"),

@@ -34,8 +34,8 @@ class Causality(Enum):
 
 @dataclass(frozen=True)
 class Var:
-    """One FMU variable. `unit` is an SI unit of fmu_common.model_description.UNITS; `display` one of its
-    display units there."""
+    """One FMU variable. `unit` is an SI unit of fmu_common.units.SI_UNITS; `display` one of its display
+    units there."""
 
     name: str
     kind: Kind

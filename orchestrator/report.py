@@ -25,12 +25,12 @@ from pathlib import Path
 import numpy as np
 
 from fmu_common.files import atomic_write
+from fmu_common.units import FT, THESIS_UNITS
 from orchestrator.connections import SIGNAL_ROLES, Endpoint
 from orchestrator.master import Result
 
-FT = 0.3048
-DEG = 180 / math.pi
-THESIS_UNITS = {"m": ("ft", 1 / FT), "rad": ("deg", DEG), "m/s": ("ft/s", 1 / FT), "rad/s": ("deg/s", DEG)}
+# display factors (SI -> thesis unit) of the plots and role columns
+_TO_FT, _TO_FTPS, _TO_DEG = THESIS_UNITS["m"][1], THESIS_UNITS["m/s"][1], THESIS_UNITS["rad"][1]
 NA = "n/a"
 _VEHICLE_DIR = Path(__file__).resolve().parent.parent / "plant_fmu" / "vehicles"
 NOT_SETTLED = "not settled within the run"
@@ -50,18 +50,20 @@ class PlotSpec:
 
 
 THESIS_PLOTS = (
-    PlotSpec(1, "STERN PLANE ANGLE VS TIME", "stern_plane", "stern_plane_order", "stern plane angle", "deg", DEG),
-    PlotSpec(2, "BOW PLANE ANGLE VS TIME", "bow_plane", "bow_plane_order", "bow plane angle", "deg", DEG),
-    PlotSpec(3, "DEPTH VS TIME", "depth", None, "depth", "ft", 1 / FT),
-    PlotSpec(4, "PITCH VS TIME", "pitch", None, "pitch angle", "deg", DEG),
-    PlotSpec(5, "SURGE SPEED u_a VS TIME", "speed", None, "actual surge speed u_a", "ft/s", 1 / FT),
+    PlotSpec(1, "STERN PLANE ANGLE VS TIME", "stern_plane", "stern_plane_order", "stern plane angle", "deg",
+             _TO_DEG),
+    PlotSpec(2, "BOW PLANE ANGLE VS TIME", "bow_plane", "bow_plane_order", "bow plane angle", "deg", _TO_DEG),
+    PlotSpec(3, "DEPTH VS TIME", "depth", None, "depth", "ft", _TO_FT),
+    PlotSpec(4, "PITCH VS TIME", "pitch", None, "pitch angle", "deg", _TO_DEG),
+    PlotSpec(5, "SURGE SPEED u_a VS TIME", "speed", None, "actual surge speed u_a", "ft/s", _TO_FTPS),
 )
 
 # CSV role columns: role, column unit, factor from SI
 ROLE_COLUMNS = (
-    ("ordered_depth", "ft", 1 / FT), ("depth", "ft", 1 / FT), ("pitch", "deg", DEG), ("speed", "ft/s", 1 / FT),
-    ("stern_plane", "deg", DEG), ("bow_plane", "deg", DEG), ("stern_plane_order", "deg", DEG),
-    ("bow_plane_order", "deg", DEG), ("compute_time", "ms", 1000.0), ("overrun", "1", 1),
+    ("ordered_depth", "ft", _TO_FT), ("depth", "ft", _TO_FT), ("pitch", "deg", _TO_DEG),
+    ("speed", "ft/s", _TO_FTPS),
+    ("stern_plane", "deg", _TO_DEG), ("bow_plane", "deg", _TO_DEG), ("stern_plane_order", "deg", _TO_DEG),
+    ("bow_plane_order", "deg", _TO_DEG), ("compute_time", "ms", 1000.0), ("overrun", "1", 1),
     ("cycles", "T-states", 1),
 )
 
@@ -181,7 +183,7 @@ def _draw(ax, results: list[Result], spec: PlotSpec, several: bool) -> None:
                 for sign in (1, -1):
                     ax.axhline(sign * limit * spec.factor, color="tab:red", linewidth=0.8, linestyle="--",
                                gid="plane limit", label=None if sign < 0 else
-                               (f"{r.scenario.name}: " if several else "") + f"plane limit ±{limit * DEG:.1f} deg")
+                               (f"{r.scenario.name}: " if several else "") + f"plane limit ±{limit * _TO_DEG:.1f} deg")
     if not drawn:
         ax.text(0.5, 0.5, f"{NA}: the FMUs provide no {SIGNAL_ROLES[spec.role].what}", ha="center",
                 va="center", transform=ax.transAxes)
@@ -367,9 +369,9 @@ def summarize(result: Result) -> Summary:
     h = sc.sample_period
     return Summary(
         depth_step_ft=step, overshoot_ft=overshoot, settling_time_s=settling, band_ft=band,
-        max_abs_pitch_deg=largest("pitch", DEG),
-        max_abs_stern_deg=None if stern is None else float(np.max(np.abs(stern))) * DEG,
-        max_abs_bow_deg=None if bow is None else float(np.max(np.abs(bow))) * DEG,
+        max_abs_pitch_deg=largest("pitch", _TO_DEG),
+        max_abs_stern_deg=None if stern is None else float(np.max(np.abs(stern))) * _TO_DEG,
+        max_abs_bow_deg=None if bow is None else float(np.max(np.abs(bow))) * _TO_DEG,
         stern_is_order=stern_is_order, bow_is_order=bow_is_order,
         speed_min_ftps=None if speed is None else float(np.min(speed)) / FT,
         speed_final_ftps=None if speed is None else float(speed[-1]) / FT,

@@ -27,11 +27,9 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from fmu_common import thesis
 from fmu_common.errors import InputError
-
-FT = 0.3048
-KN_FTPS = 1.689
-DEG = math.pi / 180.0
+from fmu_common.units import DEG, FT
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
 # command name -> (TOML key, factor to SI, kind)
@@ -56,8 +54,8 @@ CARD_FIELDS = (
 CARD_FACTORS = {"time": 1.0, **{name: f for name, (_, f, _) in COMMANDS.items()}}
 
 
-MAX_DURATION = 86400.0   # s: a day of simulated time (the thesis's runs are 400 s)
-MAX_STEPS = 200_000      # communication points a run records (a day at the default 0.5 s)
+MAX_DURATION = 86400.0   # s: a day of simulated time (the thesis's runs: thesis.RUN_DURATION)
+MAX_STEPS = 200_000      # communication points a run records (a day at the thesis's sample period)
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._+-]{0,99}")
 
 
@@ -137,8 +135,9 @@ class Scenario:
 
 
 DEFAULT_INITIAL = {
-    "command_speed": 25.34 * FT, "ordered_depth": 100.0 * FT, "ordered_pitch": 0.0, "rudder": 0.0,
-    "c1": 10.0, "c2": 10.0, "iw1": 3, "iw2": 3,
+    "command_speed": thesis.TRIM_SPEED, "ordered_depth": thesis.TRIM_DEPTH, "ordered_pitch": 0.0, "rudder": 0.0,
+    "c1": thesis.NOMINAL_CONTROL_WEIGHT, "c2": thesis.NOMINAL_CONTROL_WEIGHT,
+    "iw1": thesis.NOMINAL_WEIGHT_SELECTOR, "iw2": thesis.NOMINAL_WEIGHT_SELECTOR,
 }
 
 
@@ -146,12 +145,13 @@ def bundled_scenarios() -> dict[str, Path]:
     return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
 
 
-def trim_scenario(sample_period: float = 0.5, duration: float = 300.0) -> Scenario:
-    """The default system as it stands: trimmed at 100 ft and 25.34 ft/s, the thesis's default orders
+def trim_scenario(sample_period: float = thesis.SAMPLE_PERIOD, duration: float = 300.0) -> Scenario:
+    """The default system as it stands: trimmed (fmu_common.thesis), the thesis's default orders
     (DEFAULT_INITIAL), nothing changing. What system descriptions bind the unconnected inputs to."""
-    return Scenario(name="trim", description="trimmed at 100 ft, 25.34 ft/s, no order changes",
-                    duration=duration, sample_period=sample_period, initial_depth=100.0 * FT,
-                    initial_speed=25.34 * FT, initial=dict(DEFAULT_INITIAL), changes=())
+    return Scenario(name="trim", description=f"trimmed at {thesis.TRIM_DEPTH_FT:g} ft, "
+                    f"{thesis.TRIM_SPEED_FTPS} ft/s, no order changes",
+                    duration=duration, sample_period=sample_period, initial_depth=thesis.TRIM_DEPTH,
+                    initial_speed=thesis.TRIM_SPEED, initial=dict(DEFAULT_INITIAL), changes=())
 
 
 def load_scenario(spec: str | Path, duration: float | None = None, duration_from: str = "duration") -> Scenario:
@@ -169,11 +169,13 @@ def load_scenario(spec: str | Path, duration: float | None = None, duration_from
                                 f"bundled: {', '.join(bundled)}")
     if path.suffix == ".cards":
         deck = _read(path)
-        total = check_duration(duration, 0.5, duration_from) if duration is not None else 400.0
+        total = (check_duration(duration, thesis.SAMPLE_PERIOD, duration_from) if duration is not None
+                 else thesis.RUN_DURATION)
         changes = parse_cards(deck, str(path), total)
         name = check_name(path.stem, f"{path}: the scenario's name (the file name)")
         scenario = Scenario(name=name, description=f"card deck {path.name}", duration=total,
-                            sample_period=0.5, initial_depth=100.0 * FT, initial_speed=25.34 * FT,
+                            sample_period=thesis.SAMPLE_PERIOD, initial_depth=thesis.TRIM_DEPTH,
+                            initial_speed=thesis.TRIM_SPEED,
                             initial=dict(DEFAULT_INITIAL), changes=changes, source=str(path))
     else:
         scenario = parse_toml(_read(path), str(path))
@@ -324,8 +326,8 @@ def parse_toml(text: str, where: str) -> Scenario:
             raise ScenarioError(f"{where}: [initial] {key}: unknown key")
     initial = dict(DEFAULT_INITIAL)
     initial.update(_commands(f"{where}: [initial]", initial_table, {"depth_ft", "speed_ftps"}))
-    depth = _number(f"{where}: [initial]", "depth_ft", initial_table.get("depth_ft", 100.0)) * FT
-    speed = _number(f"{where}: [initial]", "speed_ftps", initial_table.get("speed_ftps", 25.34)) * FT
+    depth = _number(f"{where}: [initial]", "depth_ft", initial_table.get("depth_ft", thesis.TRIM_DEPTH_FT)) * FT
+    speed = _number(f"{where}: [initial]", "speed_ftps", initial_table.get("speed_ftps", thesis.TRIM_SPEED_FTPS)) * FT
     if "ordered_depth_ft" not in initial_table:
         initial["ordered_depth"] = depth
     if "command_speed_ftps" not in initial_table:

@@ -2,8 +2,9 @@
 
 Both describe the same closed loop as our default connection map (equal names between the plant's
 outputs and the controller's inputs and back), the sample period, and a value for every input nothing is
-connected to and for every scenario option (start_values): by default the thesis's trimmed run (100 ft,
-25.34 ft/s, no order changes), so another master runs the default system as it stands. Scenario commands
+connected to and for every scenario option (start_values): by default the thesis's trimmed run
+(scenario.trim_scenario: fmu_common.thesis's trim, no order changes), so another master runs the default
+system as it stands. Scenario commands
 that change during a run are not part of a system structure; a master delivers them itself (our tests use
 libcosim's override manipulator).
 

@@ -16,6 +16,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from fmu_common.errors import ProjectError
 from fmu_common.slave_base import GuardedSlave
+from fmu_common.thesis import SAMPLE_PERIOD
 from plant_fmu.dynamics import PlantModel
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance, step_problem
 from plant_fmu.variables import PLANT_VARIABLES
@@ -28,7 +29,7 @@ class SubmarinePlant(GuardedSlave):
     author = "submarine-autopilot-fmus"
     description = ("Nonlinear six-degree-of-freedom submarine (Gertler-Hagen standard equations as in "
                    "Dockhorn 1976, App. A), PLGEN plane and rudder actuators, propulsion (Fx)_P")
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=300.0, step_size=0.5)
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=300.0, step_size=SAMPLE_PERIOD)
     variables_table = PLANT_VARIABLES
 
     def __init__(self, **kwargs):

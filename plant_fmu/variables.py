@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
+from fmu_common.thesis import TRIM_DEPTH, TRIM_SPEED
 from fmu_common.variables import Causality, Kind, Var
 
-FT = 0.3048  # m
-DEFAULT_SPEED = 25.34 * FT  # m/s: the thesis's 15 kn demonstration speed, 25.34 ft/s
-DEFAULT_DEPTH = 100.0 * FT  # m: 100 ft keel depth at the start of the thesis-like runs (our choice)
 # s: internal RK4 step. Over a 300 s plane-and-rudder manoeuvre, 0.1 s differs from 0.01 s by 1.4e-10
 # (relative) for the hypothetical-sub and 1.5e-8 for the 5.3 m SDV (docs/plant.md).
 DEFAULT_STEP = 0.1
@@ -28,12 +26,12 @@ PLANT_VARIABLES: tuple[Var, ...] = (
         "rad", "deg", minimum=-MAX_ORDER, maximum=MAX_ORDER),
     Var("rudder_order", R, I, 0.0, "ordered rudder deflection (positive: bow to port for bundled vehicles)",
         "rad", "deg", minimum=-MAX_ORDER, maximum=MAX_ORDER),
-    Var("command_speed", R, I, DEFAULT_SPEED, "command speed u_c: the steady speed the propeller setting "
+    Var("command_speed", R, I, TRIM_SPEED, "command speed u_c: the steady speed the propeller setting "
         "gives in straight flight (n' = u_c / u)", "m/s", "ft/s", minimum=0.0, maximum=MAX_SPEED),
     # outputs
-    Var("depth", R, O, DEFAULT_DEPTH, "depth of the CG, earth z, positive down", "m", "ft"),
+    Var("depth", R, O, TRIM_DEPTH, "depth of the CG, earth z, positive down", "m", "ft"),
     Var("pitch", R, O, 0.0, "pitch angle theta, positive bow up", "rad", "deg"),
-    Var("speed", R, O, DEFAULT_SPEED, "surge speed u (what the controller measures as speed)",
+    Var("speed", R, O, TRIM_SPEED, "surge speed u (what the controller measures as speed)",
         "m/s", "ft/s"),
     Var("heave_velocity", R, O, 0.0, "heave velocity w, body z, positive down", "m/s", "ft/s"),
     Var("pitch_rate", R, O, 0.0, "pitch rate q", "rad/s", "deg/s"),
@@ -41,7 +39,7 @@ PLANT_VARIABLES: tuple[Var, ...] = (
     Var("heading", R, O, 0.0, "heading psi, positive bow to starboard (not wrapped)", "rad", "deg"),
     Var("north", R, O, 0.0, "earth x position", "m", "ft"),
     Var("east", R, O, 0.0, "earth y position", "m", "ft"),
-    Var("u", R, O, DEFAULT_SPEED, "body surge velocity", "m/s", "ft/s"),
+    Var("u", R, O, TRIM_SPEED, "body surge velocity", "m/s", "ft/s"),
     Var("v", R, O, 0.0, "body sway velocity", "m/s", "ft/s"),
     Var("w", R, O, 0.0, "body heave velocity", "m/s", "ft/s"),
     Var("p", R, O, 0.0, "roll rate", "rad/s", "deg/s"),
@@ -53,8 +51,8 @@ PLANT_VARIABLES: tuple[Var, ...] = (
     # parameters
     Var("vehicle", S, P, "hypothetical-sub", "bundled vehicle name (hypothetical-sub, healey-lienard-sdv) "
         "or path to a vehicle TOML file"),
-    Var("initial_depth", R, P, DEFAULT_DEPTH, "depth at the start", "m", "ft"),
-    Var("initial_speed", R, P, DEFAULT_SPEED, "surge speed at the start (straight, level flight)",
+    Var("initial_depth", R, P, TRIM_DEPTH, "depth at the start", "m", "ft"),
+    Var("initial_speed", R, P, TRIM_SPEED, "surge speed at the start (straight, level flight)",
         "m/s", "ft/s", minimum=0.0, maximum=MAX_SPEED),
     Var("initial_heading", R, P, 0.0, "heading at the start", "rad", "deg"),
     Var("plane_limits", B, P, True, "true: surfaces stop at +-plane_limit (thesis runs); "

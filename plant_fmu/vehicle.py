@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from fmu_common.errors import InputError
+from fmu_common.units import FILE_UNITS
 
 VEHICLE_DIR = Path(__file__).resolve().parent / "vehicles"
 DEFAULT_VEHICLE = "hypothetical-sub"
@@ -77,13 +78,6 @@ COEFFICIENTS: dict[str, tuple[str, int, str]] = {
     "Nrn": ("N", 4, "u r (n'-1)"), "Nvn": ("N", 3, "u v (n'-1)"), "Ndrn": ("N", 3, "u^2 dr (n'-1)"),
 }
 
-# Unit conversions into SI for the dimensional entries of a vehicle file.
-_UNITS = {
-    "1": 1.0, "m": 1.0, "ft": 0.3048, "kg": 1.0, "t": 1000.0, "N": 1.0, "kg*m^2": 1.0,
-    "kg/m^3": 1.0, "m/s^2": 1.0, "rad": 1.0, "deg": math.pi / 180.0, "rad/s": 1.0,
-    "deg/s": math.pi / 180.0, "s": 1.0,
-}
-
 # section -> {key: (SI unit it must convert to, required?)}
 _SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
     "environment": {"rho": ("kg/m^3", True), "g": ("m/s^2", True)},
@@ -101,8 +95,8 @@ _SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
                    "loading_factor": ("1", False)},
     "cross_flow": {"Cdy": ("1", True), "Cdz": ("1", True)},
 }
-_SI_OF = {"kg/m^3": {"kg/m^3"}, "m/s^2": {"m/s^2"}, "m": {"m", "ft"}, "kg": {"kg", "t"}, "N": {"N"},
-          "kg*m^2": {"kg*m^2"}, "rad/s": {"rad/s", "deg/s"}, "rad": {"rad", "deg"}, "1": {"1"}}
+# SI unit -> the units a file may write it in
+_SI_OF = {si: {u for u, (to, _) in FILE_UNITS.items() if to == si} for si, _ in FILE_UNITS.values()}
 
 
 class VehicleError(InputError):
@@ -251,7 +245,7 @@ def _quantity(path: Path, section: str, key: str, raw, si_unit: str) -> float:
     if unit not in _SI_OF[si_unit]:
         allowed = ", ".join(sorted(_SI_OF[si_unit]))
         raise _fail(path, where, f"unit {unit!r} is not a unit of {si_unit} (use one of: {allowed})")
-    value = float(value) * _UNITS[unit]
+    value = float(value) * FILE_UNITS[unit][1]
     if not math.isfinite(value):
         raise _fail(path, where, f"value must be finite, got {value!r}")
     return value
@@ -305,7 +299,7 @@ def _length_list(path: Path, sec: dict, key: str) -> tuple[float, ...]:
     for i, v in enumerate(values):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise _fail(path, f"{where}[{i}]", f"must be a finite number, got {v!r}")
-        out.append(float(v) * _UNITS[unit])
+        out.append(float(v) * FILE_UNITS[unit][1])
     return tuple(out)
 
 

@@ -32,7 +32,8 @@ def plant_fmu(fmu_dir) -> Path:
 FMU_TEST_DIR = ROOT / "tests" / "fmus"
 # What a test FMU that reads a gain table runs: the table format (numpy only) and what it imports.
 GAIN_TABLE_RUNTIME = ("fmu_common/__init__.py", "fmu_common/errors.py", "fmu_common/files.py",
-                      "fmu_common/slave_base.py", "fmu_common/variables.py", "controller_fmu/__init__.py",
+                      "fmu_common/slave_base.py", "fmu_common/thesis.py", "fmu_common/units.py",
+                      "fmu_common/variables.py", "controller_fmu/__init__.py",
                       "controller_fmu/gain_table.py")
 
 

@@ -19,7 +19,8 @@ from controller_fmu.channels import AdcWords
 from controller_fmu.design.reference_law import control_law, rate
 
 THESIS_BOUND = 0.001190  # rad, thesis section III.B.2: max |De| of the 16-bit floating point law
-H = 0.5                  # s
+from fmu_common.thesis import SAMPLE_PERIOD as H, TRIM_DEPTH_FT, TRIM_SPEED_FTPS
+from fmu_common.units import FT
 
 
 @pytest.fixture(scope="module")
@@ -32,10 +33,10 @@ def fresh(roms, variant=ch.GainVariant.THESIS, timing=Timing.EMULATOR, h=H) -> C
     return ControllerMachine(roms[1][variant], h, timing)
 
 
-def words(depth_ft=100.0, pitch_rad=0.0, speed_fts=25.34, zord_ft=100.0, pord_rad=0.0, c1=10.0, c2=10.0,
-          iw1=3, iw2=3, limiter=True) -> AdcWords:
-    return AdcWords(ch.DEPTH.word(depth_ft * ch.FT), ch.PITCH.word(pitch_rad), ch.SPEED.word(speed_fts * ch.FT),
-                    ch.DEPTH.word(zord_ft * ch.FT), ch.PITCH.word(pord_rad), ch.C1.word(c1), ch.C2.word(c2),
+def words(depth_ft=TRIM_DEPTH_FT, pitch_rad=0.0, speed_fts=TRIM_SPEED_FTPS, zord_ft=TRIM_DEPTH_FT, pord_rad=0.0,
+          c1=10.0, c2=10.0, iw1=3, iw2=3, limiter=True) -> AdcWords:
+    return AdcWords(ch.DEPTH.word(depth_ft * FT), ch.PITCH.word(pitch_rad), ch.SPEED.word(speed_fts * FT),
+                    ch.DEPTH.word(zord_ft * FT), ch.PITCH.word(pord_rad), ch.C1.word(c1), ch.C2.word(c2),
                     iw1 + ch.ZERO_WORD, iw2 + ch.ZERO_WORD, limiter)
 
 
@@ -170,10 +171,10 @@ def random_operating_points(rng: np.random.Generator, n: int):
         t = (np.arange(5) - 4) * H
         zs = depth + zdot * t + zddot * t * t / 2 + rng.normal(0, 0.05, 5)
         ts = pitch + qdot * t + qddot * t * t / 2 + rng.normal(0, 2e-4, 5)
-        dw = [ch.DEPTH.word(z * ch.FT) for z in zs]
+        dw = [ch.DEPTH.word(z * FT) for z in zs]
         pw = [ch.PITCH.word(x) for x in ts]
-        w = AdcWords(dw[4], pw[4], ch.SPEED.word(rng.uniform(0.0, 35.0) * ch.FT),
-                     ch.DEPTH.word((zs[4] - ez) * ch.FT), ch.PITCH.word(ts[4] - et),
+        w = AdcWords(dw[4], pw[4], ch.SPEED.word(rng.uniform(0.0, 35.0) * FT),
+                     ch.DEPTH.word((zs[4] - ez) * FT), ch.PITCH.word(ts[4] - et),
                      ch.C1.word(rng.uniform(8.0, 12.0)), ch.C2.word(rng.uniform(8.0, 12.0)),
                      int(rng.integers(1, 6)) + ch.ZERO_WORD, int(rng.integers(1, 6)) + ch.ZERO_WORD,
                      bool(rng.integers(0, 2)))

@@ -19,8 +19,8 @@ from controller_fmu.channels import AdcWords
 from controller_fmu.design.reference_law import control_law
 from orchestrator.fmu_instance import FmuCallError, FmuInstance
 
-H = 0.5
-FT = ch.FT
+from fmu_common.thesis import SAMPLE_PERIOD as H, TRIM_DEPTH_FT, TRIM_SPEED_FTPS
+from fmu_common.units import FT
 THESIS_BOUND = 0.001190  # rad
 
 
@@ -43,7 +43,7 @@ def step(fmu: FmuInstance, n: int = 1, **inputs) -> None:
         fmu.do_step(fmu.time, H)
 
 
-def level(fmu, depth_ft=100.0, speed_fts=25.34, **more):
+def level(fmu, depth_ft=TRIM_DEPTH_FT, speed_fts=TRIM_SPEED_FTPS, **more):
     """Inputs for a level boat at depth_ft with the given speed; extra inputs override."""
     base = dict(depth=depth_ft * FT, ordered_depth=depth_ft * FT, pitch=0.0, ordered_pitch=0.0,
                 speed=speed_fts * FT)

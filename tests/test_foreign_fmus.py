@@ -12,14 +12,14 @@ import pytest
 from fmpy import read_model_description
 
 from controller_fmu.variables import CONTROLLER_VARIABLES
+from fmu_common.units import DEG, FT
 from orchestrator.__main__ import main
 from orchestrator.connections import DEFAULT_COMMANDS, MapError, check_inputs, default_map, load_map, resolve
 from orchestrator.master import run
 from orchestrator.report import compare_lines, summarize, thesis_figures
-from orchestrator.scenario import FT, load_scenario
+from orchestrator.scenario import load_scenario
 from plant_fmu.variables import PLANT_VARIABLES
 
-DEG = 180 / math.pi
 OUR_NAMES = {v.name for v in PLANT_VARIABLES + CONTROLLER_VARIABLES}
 SHORT = "150"   # s of the thesis depth change (order at 100 s): enough to see the dive start
 
@@ -87,7 +87,7 @@ def test_partner_plant_with_our_8080_runs_a_thesis_scenario_to_the_end(
     assert units[z] == "m" and units[z_ft] == "ft" == units[depth_ft]   # units from the map's [units]
     assert float(rows[-1][depth_ft]) == pytest.approx(float(rows[-1][z]) / FT)
     bow = header.index("bow_plane[deg]")
-    assert float(rows[-1][bow]) == pytest.approx(float(rows[-1][header.index("plant.fin_bow_angle")]) * DEG)
+    assert float(rows[-1][bow]) == pytest.approx(float(rows[-1][header.index("plant.fin_bow_angle")]) / DEG)
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
     assert pngs == sorted(f"thesis-depth-60ft_{n}.png" for n in
                           ("1_stern_plane", "2_bow_plane", "3_depth", "4_pitch", "5_speed", "overview"))
@@ -163,7 +163,7 @@ def test_a_plant_without_actual_plane_angles_is_reported_with_the_orders(
     assert "bow_plane" not in r.roles
     s = summarize(r)
     assert s.bow_is_order and not s.stern_is_order
-    assert s.max_abs_bow_deg == pytest.approx(float(np.max(np.abs(r["controller.bow_plane_order"]))) * DEG)
+    assert s.max_abs_bow_deg == pytest.approx(float(np.max(np.abs(r["controller.bow_plane_order"]))) / DEG)
     assert "(order)" in next(line for line in s.lines() if "bow plane" in line)
     ax = thesis_figures(r)[1][1].axes[0]
     assert "order" in ax.lines[0].get_label() and "order" in ax.get_ylabel()

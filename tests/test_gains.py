@@ -23,7 +23,7 @@ from fmu_common.errors import InputError, ProjectError
 from plant_fmu.dynamics import PlantModel, derivatives
 from plant_fmu.vehicle import load_vehicle
 
-FT = 0.3048
+from fmu_common.units import FT
 VEHICLES = ("hypothetical-sub", "healey-lienard-sdv")
 
 

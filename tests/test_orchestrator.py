@@ -11,7 +11,8 @@ from orchestrator.connections import MapError, load_map
 from orchestrator.fmu_instance import FmuCallError
 from orchestrator.master import Ordering, run
 from orchestrator.report import summarize, write_csv, write_plots
-from orchestrator.scenario import FT, load_scenario, parse_toml
+from fmu_common.units import FT
+from orchestrator.scenario import load_scenario, parse_toml
 
 SHORT = """
 [scenario]

@@ -14,9 +14,8 @@ from fmpy.validation import validate_fmu
 
 from orchestrator.fmu_instance import FmuCallError, FmuInstance
 
-FT = 0.3048
-U0 = 25.34 * FT
-DEG = math.pi / 180
+from fmu_common.thesis import TRIM_SPEED as U0
+from fmu_common.units import DEG, FT
 
 
 def run(fmu, stop, step=1.0, parameters=None, inputs=None, at=None, record=("depth", "pitch", "speed")):

@@ -14,8 +14,8 @@ from plant_fmu.dynamics import PlantModel, derivatives
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance
 from plant_fmu.vehicle import load_vehicle
 
-FT = 0.3048
-U0 = 25.34 * FT
+from fmu_common.thesis import TRIM_SPEED as U0
+from fmu_common.units import FT
 
 
 @pytest.fixture(scope="module")

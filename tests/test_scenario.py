@@ -1,14 +1,11 @@
 """Scenario files and thesis card decks: good ones read with units converted once, bad ones refused with
 file, line, column and field."""
 
-import math
-
 import pytest
 
-from orchestrator.scenario import (FT, ScenarioError, bundled_scenarios, format_card, load_scenario,
+from fmu_common.units import DEG, FT
+from orchestrator.scenario import (ScenarioError, bundled_scenarios, format_card, load_scenario,
                                    parse_cards, parse_toml)
-
-DEG = math.pi / 180
 
 
 def test_bundled_scenarios_are_the_thesis_runs():

@@ -10,12 +10,12 @@ import pytest
 from fmpy import read_model_description
 
 import build
+from fmu_common.thesis import SAMPLE_PERIOD as H, TRIM_SPEED_FTPS
+from fmu_common.units import FT
 from orchestrator.connections import Endpoint
-from orchestrator.scenario import FT
 from orchestrator.system_description import SSD_NS, SSV_NS, ssp_archive
 
 STOP = 300.0  # s
-H = build.SAMPLE_PERIOD
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +72,7 @@ def test_fmpy_ssp_runner_runs_the_default_system(descriptions):
     # fmpy gives every connection 0.0 before the first exchange (the controller sees depth 0 once): a
     # one-sample kick of the planes, then the trim holds
     assert abs(depth[-1] - 100.0) < 1.0 and np.max(np.abs(depth - 100.0)) < 1.0
-    assert abs(speed[-1] - 25.34) < 0.2
+    assert abs(speed[-1] - TRIM_SPEED_FTPS) < 0.2
     assert np.max(np.abs(result["plant.stern_plane"])) <= np.radians(36.0) + 1e-9
 
 
@@ -86,7 +86,7 @@ def test_libcosim_runs_the_default_system(descriptions, tmp_path, kind):
         where = osp.parent
     end = _libcosim(where, kind, int(STOP / H))
     assert abs(end["depth"] / FT - 100.0) < 0.1
-    assert abs(end["speed"] / FT - 25.34) < 0.1
+    assert abs(end["speed"] / FT - TRIM_SPEED_FTPS) < 0.1
 
 
 def test_libcosim_applies_the_ssp_bindings(fmu_dir, tmp_path):

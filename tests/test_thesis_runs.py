@@ -2,16 +2,16 @@
 (the 8080 firmware on the emulated CPU), our master, Gauss-Seidel at 0.5 s. Each expectation is a
 physical statement with a bound around what we measured (numbers in docs/orchestrator.md)."""
 
-import math
 
 import numpy as np
 import pytest
 
 from orchestrator.master import run
 from orchestrator.report import summarize
-from orchestrator.scenario import FT, load_scenario, parse_toml
+from fmu_common.thesis import SPEED_STEP_FTPS
+from fmu_common.units import DEG, FT
+from orchestrator.scenario import load_scenario, parse_toml
 
-DEG = 180 / math.pi
 LIMIT = 36.0  # deg, PLGEN
 
 
@@ -58,7 +58,7 @@ def test_with_5_degree_per_second_planes_the_lqr_law_limit_cycles(runs):
     s = summarize(r)
     assert s.overshoot_ft > 10.0                                      # measured 20.3 ft
     assert s.settling_time_s is None                                  # never settles in 400 s
-    bow = r["plant.bow_plane"] * DEG
+    bow = r["plant.bow_plane"] / DEG
     at_stop = np.abs(bow) > LIMIT - 0.6
     assert np.count_nonzero(np.diff(at_stop.astype(int)) == 1) >= 3   # reaches the stops again and again
 
@@ -69,7 +69,7 @@ def test_turn_holds_depth_while_the_boat_slows_and_circles(runs):
     assert np.max(np.abs(depth - 100.0)) < 2.0                        # measured 1.06 ft
     speed = r["plant.speed"] / FT
     assert 15.0 < speed[-1] < 21.0                                    # measured 17.5 ft/s from 25.34
-    heading = r["plant.heading"] * DEG
+    heading = r["plant.heading"] / DEG
     assert abs(heading[-1]) > 360.0                                   # more than a full circle
 
 
@@ -88,7 +88,7 @@ def test_the_table_index_follows_the_speed(runs):
     iu = r["controller.table_index"]
     speed = r["plant.speed"] / FT
     # IU = floor(u / 1.689 ft/s) of the speed the controller sampled (one step earlier in the record)
-    expect = np.clip(np.floor(speed[:-1] / 1.689 + 1e-9), 1, 18)
+    expect = np.clip(np.floor(speed[:-1] / SPEED_STEP_FTPS + 1e-9), 1, 18)
     assert np.mean(iu[1:] == expect) > 0.98
     assert iu[1] == 15 and iu[-1] == 9
 

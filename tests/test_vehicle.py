@@ -7,7 +7,7 @@ import pytest
 
 from plant_fmu.vehicle import VehicleError, bundled_vehicles, load_vehicle
 
-FT = 0.3048
+from fmu_common.units import FT
 
 
 def test_bundled_vehicles_are_listed():

@@ -13,9 +13,12 @@ import sys
 from controller_fmu.design.plots import plot_histories
 from controller_fmu.design.riccati import C_NOMINAL
 from controller_fmu.design.tabulate import gain_table
-from controller_fmu.gain_table import KNOT_FTPS, T_FINAL, Variant, weight_indices
+from controller_fmu.gain_table import THESIS_SCHEDULE, T_FINAL, Variant, weight_indices
 from fmu_common.errors import ProjectError
+from fmu_common.thesis import SPEED_STEP_FTPS
 from plant_fmu.vehicle import DEFAULT_VEHICLE, load_vehicle
+
+_S = THESIS_SCHEDULE
 
 
 class _Parser(argparse.ArgumentParser):
@@ -27,7 +30,8 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="python -m controller_fmu.design.gains",
         description="Program GAIN (Dockhorn 1976): steady-state LQR depth/pitch gains F = -K B for every "
-                    "speed 1..18 kn (1.689..30.402 ft/s), w1 in {0.8..1.2}, w2 in {2400..3600}, written as "
+                    f"speed 1..{len(_S.speeds_ftps)} kn ({_S.speeds_ftps[0]}..{_S.speeds_ftps[-1]} ft/s), "
+                    f"w1 in {{{_S.w1[0]}..{_S.w1[-1]}}}, w2 in {{{_S.w2[0]:g}..{_S.w2[-1]:g}}}, written as "
                     "the table FF[IU][IW1][IW2][I][J] in JSON (see docs/gains.md). The controller applies "
                     "delta = S^-1 F^T y; c1, c2 other than the nominal values only scale the outputs.")
     p.add_argument("--vehicle", default=DEFAULT_VEHICLE,
@@ -62,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         print("settle time (1 %, w1 = 1, w2 = 3000) per speed:")
         for u, ts in zip(table.schedule.speeds_ftps, table.settle_times[:, i1 - 1, i2 - 1]):
             txt = f"{ts:6.1f} s" if math.isfinite(ts) else f"> {table.t_final:g} s"
-            print(f"  u_a = {u:7.3f} ft/s ({u / KNOT_FTPS:4.1f} kn): {txt}")
+            print(f"  u_a = {u:7.3f} ft/s ({u / SPEED_STEP_FTPS:4.1f} kn): {txt}")
         if args.plot:
             for p in plot_histories(vehicle, variant, args.plot, c1=args.c1, c2=args.c2, t_final=args.t_final):
                 print(f"wrote {p}")

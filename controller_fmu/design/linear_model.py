@@ -12,9 +12,9 @@ import math
 import numpy as np
 
 from controller_fmu.gain_table import GainsError, Variant, positive
+from fmu_common.units import FT
 from plant_fmu.vehicle import Vehicle
 
-FT = 0.3048            # m per ft (exact)
 _CTRB_TOL = 1e-9       # smallest/largest singular value of the scaled controllability matrix
 
 

@@ -20,8 +20,7 @@ from typing import Sequence
 from controller_fmu import channels as ch
 from controller_fmu.channels import AdcWords, ClampFlag
 from controller_fmu.gain_table import GainTable
-
-FT = ch.FT
+from fmu_common.units import FT
 
 
 @dataclass(frozen=True)
@@ -44,7 +43,7 @@ def signed(word: int) -> int:
 
 
 def table_index(speed_word: int) -> tuple[int, ClampFlag]:
-    """IU = clamp(floor(u / 1.689 ft/s), 1, 18) on the quantised speed (1000 counts per table step)."""
+    """IU = clamp(floor(u / fmu_common.thesis.SPEED_STEP_FTPS), 1, 18) on the quantised speed (1000 counts per table step)."""
     counts = signed(speed_word)
     raw = counts // ch.SPEED_COUNTS_PER_IU if counts >= 0 else 0
     if raw < ch.IU_MIN:

@@ -18,8 +18,9 @@ import scipy.linalg
 
 from controller_fmu.design.linear_model import check_controllable
 from controller_fmu.gain_table import SETTLE_TOLERANCE, T_FINAL, GainsError, positive
+from fmu_common.thesis import NOMINAL_CONTROL_WEIGHT
 
-C_NOMINAL = 10.0       # nominal c1 = c2 (dimensionless weight), the middle of the operator's 8..12
+C_NOMINAL = NOMINAL_CONTROL_WEIGHT  # c1 = c2 of the design (dimensionless), the middle of the operator's 8..12
 _MAX_STEP = 0.2        # s, largest RK4 step of the backward integration
 
 

@@ -14,21 +14,8 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from fmu_common.files import atomic_write
+from fmu_common.units import SI_UNITS
 from fmu_common.variables import Causality, Kind, Var
-
-# SI unit -> (base-unit exponents, {display unit: factor}); display value = factor * SI value.
-UNITS: dict[str, tuple[dict[str, int], dict[str, float]]] = {
-    "m": ({"m": 1}, {"ft": 1.0 / 0.3048}),
-    "s": ({"s": 1}, {}),
-    "rad": ({"rad": 1}, {"deg": 180.0 / 3.141592653589793}),
-    "m/s": ({"m": 1, "s": -1}, {"ft/s": 1.0 / 0.3048, "kn": 1.0 / 0.514444}),
-    "rad/s": ({"rad": 1, "s": -1}, {"deg/s": 180.0 / 3.141592653589793}),
-    "N": ({"kg": 1, "m": 1, "s": -2}, {}),
-    "N.m": ({"kg": 1, "m": 2, "s": -2}, {}),
-    "kg": ({"kg": 1}, {}),
-    "Hz": ({"s": -1}, {}),
-    "1": ({}, {}),
-}
 
 # Order of the top-level elements in an FMI 2.0 model description (schema sequence).
 _ORDER = ["CoSimulation", "ModelExchange", "UnitDefinitions", "TypeDefinitions", "LogCategories",
@@ -63,11 +50,11 @@ def patch_model_description(xml_text: str, table: tuple[Var, ...], version: str)
         if typed is None:
             raise ValueError(f"variable {name!r}: expected a <{var.kind.value}> element")
         if var.kind is Kind.REAL and var.unit:
-            if var.unit not in UNITS:
-                raise ValueError(f"variable {name!r}: unit {var.unit!r} is not defined in UNITS")
+            if var.unit not in SI_UNITS:
+                raise ValueError(f"variable {name!r}: unit {var.unit!r} is not in fmu_common.units.SI_UNITS")
             typed.set("unit", var.unit)
             if var.display:
-                if var.display not in UNITS[var.unit][1]:
+                if var.display not in SI_UNITS[var.unit][1]:
                     raise ValueError(f"variable {name!r}: {var.display!r} is no display unit of {var.unit!r}")
                 typed.set("displayUnit", var.display)
             if var.unit not in used_units:
@@ -86,7 +73,7 @@ def patch_model_description(xml_text: str, table: tuple[Var, ...], version: str)
     if used_units:
         unit_defs = ET.Element("UnitDefinitions")
         for unit in used_units:
-            base, displays = UNITS[unit]
+            base, displays = SI_UNITS[unit]
             el = ET.SubElement(unit_defs, "Unit", name=unit)
             ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in base.items()})
             for dname, factor in displays.items():

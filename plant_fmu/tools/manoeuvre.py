@@ -2,7 +2,7 @@
 
     python -m plant_fmu.tools.manoeuvre [--fmu fmus/SubmarinePlant.fmu] [--out out/plant] [--stop 300]
 
-The manoeuvre (open loop, no controller): straight and level at 25.34 ft/s and 100 ft; at 50 s the stern
+The manoeuvre (open loop, no controller): straight and level, trimmed (fmu_common.thesis); at 50 s the stern
 planes are ordered to +5 deg (bow-down moment) and at 100 s back to 0. The CSV has a units row; the plot
 shows depth (ft), pitch (deg), speed (ft/s) and the stern plane (deg) against time (s).
 """
@@ -18,10 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from fmu_common.files import atomic_write
+from fmu_common.thesis import SAMPLE_PERIOD, TRIM_SPEED
+from fmu_common.units import THESIS_UNITS
 
-FT = 0.3048
-COLUMNS = (("depth", "ft", 1 / FT), ("pitch", "deg", 180 / math.pi), ("speed", "ft/s", 1 / FT),
-           ("stern_plane", "deg", 180 / math.pi))
+# plotted outputs: (name, unit, factor from SI)
+COLUMNS = tuple((name, *THESIS_UNITS[si]) for name, si in (("depth", "m"), ("pitch", "rad"), ("speed", "m/s"),
+                                                           ("stern_plane", "rad")))
 
 
 def simulate(fmu: Path, stop: float):
@@ -29,11 +31,11 @@ def simulate(fmu: Path, stop: float):
     # input table: every input of the plant (rad, rad, rad, m/s); a repeated time is a step
     five = math.radians(5.0)
     rows = [(0.0, 0.0), (50.0, 0.0), (50.0, five), (100.0, five), (100.0, 0.0)]
-    signals = np.array([(t, ds, 0.0, 0.0, 25.34 * FT) for t, ds in rows],
+    signals = np.array([(t, ds, 0.0, 0.0, TRIM_SPEED) for t, ds in rows],
                        dtype=[("time", np.float64), ("stern_plane_order", np.float64),
                               ("bow_plane_order", np.float64), ("rudder_order", np.float64),
                               ("command_speed", np.float64)])
-    return simulate_fmu(str(fmu), stop_time=stop, output_interval=0.5, input=signals,
+    return simulate_fmu(str(fmu), stop_time=stop, output_interval=SAMPLE_PERIOD, input=signals,
                         output=[name for name, _, _ in COLUMNS])
 
 

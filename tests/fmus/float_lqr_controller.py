@@ -5,23 +5,22 @@ and pitch rate directly instead of differentiating samples. Law: thesis eq. (13)
 y = [z - z_ordered (ft), w (ft/s), theta - theta_ordered (rad), q (rad/s)], gains from resources/gains.json.
 """
 
-import math
-
 from pythonfmu.default_experiment import DefaultExperiment
 
 from controller_fmu.gain_table import GainTable
 from fmu_common.slave_base import GuardedSlave
+from fmu_common.thesis import DEPTH_ERROR_LIMIT_FT, PITCH_ERROR_LIMIT_DEG, SPEED_STEP_FTPS, TRIM_DEPTH
+from fmu_common.units import DEG, FT
 from fmu_common.variables import Causality, Kind, Var
 
-FT = 0.3048
 R, I, O, P = Kind.REAL, Causality.INPUT, Causality.OUTPUT, Causality.PARAMETER
 FLOAT_LQR_VARIABLES = (
-    Var("z_measured", R, I, 30.48, "depth", "m"),
+    Var("z_measured", R, I, TRIM_DEPTH, "depth", "m"),
     Var("w_measured", R, I, 0.0, "heave velocity", "m/s"),
     Var("theta_measured", R, I, 0.0, "pitch", "rad"),
     Var("q_measured", R, I, 0.0, "pitch rate", "rad/s"),
     Var("u_measured", R, I, 7.72, "speed", "m/s"),
-    Var("z_ordered", R, I, 30.48, "ordered depth", "m"),
+    Var("z_ordered", R, I, TRIM_DEPTH, "ordered depth", "m"),
     Var("theta_ordered", R, I, 0.0, "ordered pitch", "rad"),
     Var("delta_s", R, O, 0.0, "stern plane order", "rad"),
     Var("delta_b", R, O, 0.0, "bow plane order", "rad"),
@@ -39,13 +38,13 @@ class FloatLqrController(GuardedSlave):
 
     def step(self, t, h):
         ft_s = self.u_measured / FT
-        iu = min(max(int(ft_s / 1.689), 1), 18)
+        iu = min(max(int(ft_s / SPEED_STEP_FTPS), 1), 18)
         f = self._table.ff[iu - 1, 2, 2]
         ez = (self.z_measured - self.z_ordered) / FT
         et = self.theta_measured - self.theta_ordered
         if self.limit_errors:
-            ez = min(max(ez, -4.0), 4.0)
-            et = min(max(et, -math.radians(10.0)), math.radians(10.0))
+            ez = min(max(ez, -DEPTH_ERROR_LIMIT_FT), DEPTH_ERROR_LIMIT_FT)
+            et = min(max(et, -PITCH_ERROR_LIMIT_DEG * DEG), PITCH_ERROR_LIMIT_DEG * DEG)
         y = (ez, self.w_measured / FT, et, self.q_measured)
         self.delta_s = sum(f[i][0] * y[i] for i in range(4)) / self._table.c1
         self.delta_b = sum(f[i][1] * y[i] for i in range(4)) / self._table.c2

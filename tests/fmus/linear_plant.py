@@ -13,19 +13,20 @@ from scipy.linalg import expm
 from controller_fmu.design.linear_model import linear_model
 from controller_fmu.gain_table import Variant
 from fmu_common.slave_base import GuardedSlave
+from fmu_common.thesis import TRIM_DEPTH, TRIM_SPEED, TRIM_SPEED_FTPS
+from fmu_common.units import FT
 from fmu_common.variables import Causality, Kind, Var
 from plant_fmu.vehicle import load_vehicle
 
-FT = 0.3048
 R, I, O, P = Kind.REAL, Causality.INPUT, Causality.OUTPUT, Causality.PARAMETER
 LINEAR_PLANT_VARIABLES = (
     Var("stern_plane_order", R, I, 0.0, "stern plane", "rad"),
     Var("bow_plane_order", R, I, 0.0, "bow plane", "rad"),
-    Var("depth", R, O, 30.48, "depth", "m"),
+    Var("depth", R, O, TRIM_DEPTH, "depth", "m"),
     Var("pitch", R, O, 0.0, "pitch", "rad"),
-    Var("speed", R, O, 25.34 * FT, "speed (constant)", "m/s"),
-    Var("initial_depth", R, P, 30.48, "depth at the start", "m"),
-    Var("speed_ftps", R, P, 25.34, "the fixed speed of the linearisation (ft/s)", "1"),
+    Var("speed", R, O, TRIM_SPEED, "speed (constant)", "m/s"),
+    Var("initial_depth", R, P, TRIM_DEPTH, "depth at the start", "m"),
+    Var("speed_ftps", R, P, TRIM_SPEED_FTPS, "the fixed speed of the linearisation (ft/s)", "1"),
     Var("variant", Kind.STRING, P, "full", "linear model: thesis or full"),
 )
 

@@ -13,12 +13,12 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from fmu_common.errors import ProjectError
 from fmu_common.slave_base import GuardedSlave
+from fmu_common.thesis import TRIM_DEPTH, TRIM_SPEED
 from fmu_common.variables import Causality, Kind, Var
 from plant_fmu.dynamics import PlantModel
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance
 from plant_fmu.vehicle import load_vehicle
 
-FT = 0.3048
 R, B, S = Kind.REAL, Kind.BOOLEAN, Kind.STRING
 I, O, P = Causality.INPUT, Causality.OUTPUT, Causality.PARAMETER
 # no unit on any row: this FMU declares none
@@ -26,10 +26,10 @@ VENDOR_SUBMARINE_VARIABLES = (
     Var("fin_stern_cmd", R, I, 0.0, "stern fin order, rad"),
     Var("fin_bow_cmd", R, I, 0.0, "bow fin order, rad"),
     Var("rudder_cmd", R, I, 0.0, "rudder order, rad"),
-    Var("prop_speed_cmd", R, I, 25.34 * FT, "propeller setting as a steady speed, m/s"),
-    Var("z", R, O, 100.0 * FT, "keel depth, m, down"),
+    Var("prop_speed_cmd", R, I, TRIM_SPEED, "propeller setting as a steady speed, m/s"),
+    Var("z", R, O, TRIM_DEPTH, "keel depth, m, down"),
     Var("theta", R, O, 0.0, "trim angle, rad, bow up"),
-    Var("u_fwd", R, O, 25.34 * FT, "forward speed, m/s"),
+    Var("u_fwd", R, O, TRIM_SPEED, "forward speed, m/s"),
     Var("w_heave", R, O, 0.0, "heave speed, m/s, down"),
     Var("q_pitch", R, O, 0.0, "trim rate, rad/s"),
     Var("psi", R, O, 0.0, "heading, rad"),
@@ -37,8 +37,8 @@ VENDOR_SUBMARINE_VARIABLES = (
     Var("fin_bow_angle", R, O, 0.0, "bow fin angle, rad"),
     Var("rudder_angle", R, O, 0.0, "rudder angle, rad"),
     Var("hull", S, P, "hypothetical-sub", "bundled vehicle name"),
-    Var("z_start", R, P, 100.0 * FT, "depth at the start, m"),
-    Var("u_start", R, P, 25.34 * FT, "forward speed at the start, m/s"),
+    Var("z_start", R, P, TRIM_DEPTH, "depth at the start, m"),
+    Var("u_start", R, P, TRIM_SPEED, "forward speed at the start, m/s"),
     Var("fin_limits_on", B, P, True, "fins stop at the vehicle's deflection limit"),
     Var("substep", R, P, 0.1, "internal RK4 step, s", minimum=1e-5, maximum=10.0),
 )
