@@ -4,8 +4,8 @@
 
 For exact_timing false (Timing.EMULATOR) and true (Timing.DATASHEET), with a manoeuvring input (every
 A/D word changes every step, errors inside and beyond the limiter):
-- wall time per doStep through fmpy, including the set of the 9 inputs and the get of the outputs a master
-  reads (the two orders, compute_time, overrun);
+- wall time per doStep through fmpy, with the seven analogue inputs set and the two orders, compute_time and
+  cycles read through FmuInstance.writer/reader, as the master does;
 - the same passes in-process on controller_fmu.firmware_runner.ControllerMachine (the 8080 run alone, plus
   the machine snapshot the FMU takes before each pass);
 - the difference: the FMI interface (fmpy, pythonfmu, variable get/set, quantisation).
@@ -53,16 +53,13 @@ def through_fmu(fmu_path: Path, rows: np.ndarray, exact: bool) -> tuple[float, f
     """(wall s per doStep incl. set/get, mean cycles)."""
     with FmuInstance(fmu_path) as fmu:
         fmu.initialize(parameters={"exact_timing": exact})
-        vr_in = [fmu.vr(name) for name in INPUTS]
-        vr_out = [fmu.vr(name) for name in READ]
-        vr_cycles = [fmu.vr("cycles")]
-        raw, cycles = fmu._fmu, 0
+        write_inputs, read_outputs = fmu.writer(INPUTS), fmu.reader(READ + ("cycles",))
+        cycles = 0
         start = time.perf_counter()
-        for k, row in enumerate(rows):
-            raw.setReal(vr_in, list(row))
-            raw.doStep(currentCommunicationPoint=k * H, communicationStepSize=H)
-            raw.getReal(vr_out)
-            cycles += raw.getInteger(vr_cycles)[0]
+        for k, row in enumerate(rows.tolist()):
+            write_inputs(row)
+            fmu.do_step(k * H, H)
+            cycles += read_outputs()[-1]
         return (time.perf_counter() - start) / len(rows), cycles / len(rows)
 
 

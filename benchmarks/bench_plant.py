@@ -41,15 +41,14 @@ def order_at(t: float) -> float:
 def through_fmu(fmu: Path, seconds: float, step: float) -> float:
     with FmuInstance(fmu) as plant:
         plant.initialize()
-        vr_order = [plant.vr("stern_plane_order")]
-        vr_out = [plant.vr(n) for n in OUTPUTS]
+        set_order, read_outputs = plant.writer(["stern_plane_order"]), plant.reader(OUTPUTS)
         n = int(round(seconds / step))
         start = time.perf_counter()
         for k in range(n):
             t = k * step
-            plant.set_reals(vr_order, [order_at(t)])
+            set_order([order_at(t)])
             plant.do_step(t, step)
-            plant.get_reals(vr_out)
+            read_outputs()
         return time.perf_counter() - start
 
 

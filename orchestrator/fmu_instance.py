@@ -1,8 +1,9 @@
 """One FMI 2.0 co-simulation FMU instance driven through fmpy's low-level API, addressed by variable name.
 
-It keeps the FMU's log messages (so an error can be reported with what the FMU said), converts values by
-the variable's declared type, and turns fmpy's FMICallException into an FmuCallError that names the FMU,
-the call and the simulation time. A file that is no usable FMU (not a zip archive, no model description,
+`set`/`get` move one value (parameters, commands); a loop makes `reader(names)` and `writer(names)` once and
+calls them at every step. It keeps the FMU's log messages (so an error can be reported with what the FMU
+said), converts values by the variable's declared type, and turns a failed FMI call into an FmuCallError
+that names the FMU, the call and the simulation time. A file that is no usable FMU (not a zip archive, no model description,
 no binary for this platform, or an FMU that cannot instantiate, e.g. because its Python fails to import)
 is an FmuFileError, an input error, with the FMU's own logged reason.
 """
@@ -14,13 +15,13 @@ import tempfile
 import zipfile
 import zlib
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Sequence
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
-from fmpy.fmi2 import calloc, free
+from fmpy.fmi2 import calloc, fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference, fmi2Warning, free
 
 from fmu_common.errors import InputError, ProjectError
 
@@ -63,6 +64,12 @@ def read_fmu(path: str | Path, what: str | None = None):
     if description.coSimulation is None:
         raise FmuFileError(f"{what}: not a co-simulation FMU")
     return description
+
+
+# FMI type of a variable -> (fmpy method suffix, Python conversion)
+_TYPES = {"Real": ("Real", float), "Integer": ("Integer", int), "Enumeration": ("Integer", int),
+          "Boolean": ("Boolean", bool), "String": ("String", str)}
+_CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Enumeration": fmi2Integer, "Boolean": fmi2Boolean}
 
 
 class FmuInstance:
@@ -109,52 +116,91 @@ class FmuInstance:
         """Log messages with status error or fatal."""
         return [m for s, m in self.messages if s >= 3]
 
+    def _failed(self, what: str, exc: FMICallException) -> FmuCallError:
+        said = "; ".join(m for s, m in self.messages[-5:] if s >= 2) or "no log message"
+        return FmuCallError(f"{self.name}: {what} at t = {self.time:.6g} s failed ({exc}): {said}")
+
     def _call(self, what: str, fn):
         try:
             return fn()
         except FMICallException as exc:
-            said = "; ".join(m for s, m in self.messages[-5:] if s >= 2) or "no log message"
-            raise FmuCallError(f"{self.name}: {what} at t = {self.time:.6g} s failed ({exc}): {said}") \
-                from None
+            raise self._failed(what, exc) from None
 
     # ----- values by name -----
-    def vr(self, name: str) -> int:
-        try:
-            return self.variables[name].valueReference
-        except KeyError:
-            raise FmuCallError(f"{self.name}: no variable named {name!r}") from None
-
-    # FMI type of a variable -> (fmpy method suffix, Python conversion)
-    _TYPES = {"Real": ("Real", float), "Integer": ("Integer", int), "Enumeration": ("Integer", int),
-              "Boolean": ("Boolean", bool), "String": ("String", str)}
-
     def _variable(self, name: str):
         var = self.variables.get(name)
         if var is None:
             raise FmuCallError(f"{self.name}: no variable named {name!r}")
-        suffix, convert = self._TYPES[var.type]
-        return [var.valueReference], suffix, convert
+        return var
 
     def set(self, name: str, value: Any) -> None:
-        vr, suffix, convert = self._variable(name)
+        """One variable, converted to its declared type (for parameters and scenario commands)."""
+        var = self._variable(name)
+        suffix, convert = _TYPES[var.type]
         if suffix == "Boolean" and type(value).__name__ not in ("bool", "bool_"):  # bool("no") is True
             raise FmuCallError(f"{self.name}: {name} is a Boolean; {value!r} is not true or false")
         setter = getattr(self._fmu, f"set{suffix}")
-        self._call(f"set{suffix}({name})", lambda: setter(vr, [convert(value)]))
+        self._call(f"set{suffix}({name})", lambda: setter([var.valueReference], [convert(value)]))
 
     def get(self, name: str) -> Any:
-        vr, suffix, _ = self._variable(name)
-        getter = getattr(self._fmu, f"get{suffix}")
-        raw = self._call(f"get{suffix}({name})", lambda: getter(vr))[0]
+        var = self._variable(name)
+        getter = getattr(self._fmu, f"get{_TYPES[var.type][0]}")
+        raw = self._call(f"get{_TYPES[var.type][0]}({name})", lambda: getter([var.valueReference]))[0]
         return raw.decode("utf-8") if isinstance(raw, bytes) else raw
 
-    def get_reals(self, vrs: list[int]) -> list[float]:
-        """Fast path: many Real values by value reference in one call."""
-        return self._call("getReal", lambda: self._fmu.getReal(vrs))
+    def reader(self, names: Sequence[str]) -> Callable[[], list]:
+        """A function that reads the named Real, Integer and Boolean variables and returns their values in
+        the order of `names` (Booleans as 0 / 1). For loops: made once, it costs one fmi2Get per type and
+        call into buffers made here, through the FMU's C functions (not fmpy's wrappers, which check and log
+        in Python and make new ctypes arrays at every call); a failure is an FmuCallError as elsewhere."""
+        groups = self._groups(names, "Get")
+        component, failed = self._fmu.component, self._failed
+        order = [i for *_, positions, _ in groups for i in positions]
+        inverse = None if order == list(range(len(names))) else [order.index(i) for i in range(len(names))]
 
-    def set_reals(self, vrs: list[int], values: Iterable[float]) -> None:
-        values = list(values)
-        self._call("setReal", lambda: self._fmu.setReal(vrs, values))
+        def read() -> list:
+            values: list = []
+            for function, vrs, n, buf, _, call in groups:
+                status = function(component, vrs, n, buf)
+                if status > fmi2Warning:
+                    raise failed(call, FMICallException(f"fmi2{call[0].upper()}{call[1:]}", status))
+                values += buf
+            return values if inverse is None else [values[i] for i in inverse]
+        return read
+
+    def writer(self, names: Sequence[str]) -> Callable[[Sequence], None]:
+        """A function that sets the named Real, Integer and Boolean variables to values given in the order of
+        `names`: the counterpart of reader(), with the same costs and errors."""
+        groups = self._groups(names, "Set")
+        component, failed = self._fmu.component, self._failed
+
+        def write(values: Sequence) -> None:
+            for function, vrs, n, buf, positions, call in groups:
+                for j, i in enumerate(positions):
+                    buf[j] = values[i]
+                status = function(component, vrs, n, buf)
+                if status > fmi2Warning:
+                    raise failed(call, FMICallException(f"fmi2{call[0].upper()}{call[1:]}", status))
+        return write
+
+    def _groups(self, names: Sequence[str], direction: str) -> list[tuple]:
+        """Per FMI type of `names`: (C function fmi2<direction><type>, value references, count, value
+        buffer, positions in `names`, the call's name for messages: "getReal"...)."""
+        by_type: dict[str, list[int]] = {}
+        for i, name in enumerate(names):
+            var = self._variable(name)
+            if var.type not in _CTYPES:
+                raise FmuCallError(f"{self.name}: {name} is a {var.type}; only Real, Integer and Boolean "
+                                   f"variables are read and written in bulk")
+            by_type.setdefault(_TYPES[var.type][0], []).append(i)
+        groups = []
+        for suffix, positions in by_type.items():
+            vrs = [self.variables[names[i]].valueReference for i in positions]
+            n = len(positions)
+            groups.append((getattr(self._fmu.dll, f"fmi2{direction}{suffix}"),
+                           (fmi2ValueReference * n)(*vrs), n, (_CTYPES[suffix] * n)(), positions,
+                           f"{direction.lower()}{suffix}"))
+        return groups
 
     # ----- life cycle -----
     def initialize(self, start_time: float = 0.0, stop_time: float | None = None,

@@ -26,7 +26,6 @@ from pathlib import Path
 import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
-from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
 
 from orchestrator.connections import (SIGNAL_ROLES, ConnectionMap, Endpoint, check_inputs, default_map,
                                       resolve, resolve_signals, units_of)
@@ -70,68 +69,47 @@ class Result:
         return self.signals[name]
 
 
-_CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
 _KINDS = ("Real", "Integer", "Boolean")
 
 
 class _Side:
-    """One FMU in the loop: its recorded outputs and connected inputs, with ctypes buffers made once.
+    """One FMU in the loop: its recorded outputs and connected inputs, through FmuInstance.reader/writer.
 
-    Profiling showed fmpy's list-based getReal/setReal (new ctypes arrays on every call) and one call per
-    link taking a quarter of the loop; here each step costs one get per output type and one set per input
-    type, and the values read for the record are the ones passed on.
+    Each step costs one get per output type and one set per input type (fmpy's list-based getReal/setReal,
+    one call per link, took a quarter of the loop), and the values read for the record are the ones passed on.
     """
 
     def __init__(self, role: str, instance: FmuInstance):
         self.role = role
         self.fmu = instance
-        self.recorded = {k: [v for v in instance.description.modelVariables
-                             if v.causality == "output" and v.type == k] for k in _KINDS}
-        self.names = [v.name for k in _KINDS for v in self.recorded[k]]
-        self._out = {k: ((fmi2ValueReference * len(vs))(*[v.valueReference for v in vs]),
-                         (_CTYPES[k] * len(vs))()) for k, vs in self.recorded.items() if vs}
-        self._index = {(v.name): (k, i) for k, vs in self.recorded.items() for i, v in enumerate(vs)}
-        self._in: dict[str, tuple] = {}
-        f = instance._fmu
-        self._get = {"Real": f.fmi2GetReal, "Integer": f.fmi2GetInteger, "Boolean": f.fmi2GetBoolean}
-        self._set = {"Real": f.fmi2SetReal, "Integer": f.fmi2SetInteger, "Boolean": f.fmi2SetBoolean}
-        self._last = {kind: buf for kind, (_, buf) in self._out.items()}  # filled in place by read()
+        self.recorded = [v for k in _KINDS for v in instance.description.modelVariables
+                         if v.causality == "output" and v.type == k]
+        self.names = [v.name for v in self.recorded]
+        self._read = instance.reader(self.names)
+        self._write = None
+        self._sources: list[tuple["_Side", int]] = []
         self.values: list = []
         self.busy = 0.0   # s inside doStep
-        self.io = 0.0     # s inside the fmi2Get/fmi2Set calls the loop makes
+        self.io = 0.0     # s inside the reads and writes the loop makes
 
     def connect_inputs(self, links: list[tuple["_Side", str, str]]) -> None:
         """links: (source side, source output name, this FMU's input name)."""
-        by_kind: dict[str, list] = {}
-        for source, out_name, in_name in links:
-            kind, i = source._index[out_name]
-            by_kind.setdefault(kind, []).append((source, i, self.fmu.vr(in_name)))
-        for kind, items in by_kind.items():
-            vrs = (fmi2ValueReference * len(items))(*[vr for _, _, vr in items])
-            self._in[kind] = (vrs, (_CTYPES[kind] * len(items))(), [(src, i) for src, i, _ in items])
+        self._sources = [(source, source.names.index(out_name)) for source, out_name, _ in links]
+        self._write = self.fmu.writer([in_name for _, _, in_name in links]) if links else None
 
     def read(self) -> list:
-        """Every recorded output, into the buffers the connected inputs are copied from."""
+        """Every recorded output; the connected inputs of the other side are copied from these."""
         start = wallclock.perf_counter()
-        component = self.fmu._fmu.component
-        values = []
-        for kind, (vrs, buf) in self._out.items():
-            getter = self._get[kind]
-            self.fmu._call(f"get{kind}", lambda: getter(component, vrs, len(vrs), buf))
-            values.extend(buf)
-        self.values = values
+        self.values = self._read()
         self.io += wallclock.perf_counter() - start
-        return values
+        return self.values
 
     def write_inputs(self) -> None:
         """The connected inputs from the sources' last read."""
+        if self._write is None:
+            return
         start = wallclock.perf_counter()
-        component = self.fmu._fmu.component
-        for kind, (vrs, buf, sources) in self._in.items():
-            for j, (src, i) in enumerate(sources):
-                buf[j] = src._last[kind][i]
-            setter = self._set[kind]
-            self.fmu._call(f"set{kind}", lambda: setter(component, vrs, len(vrs), buf))
+        self._write([source.values[i] for source, i in self._sources])
         self.io += wallclock.perf_counter() - start
 
     def step(self, t: float, h: float) -> None:
@@ -231,7 +209,7 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
             stated[ep] = stated[ep] or SIGNAL_ROLES[role_name].unit
         units = {}
         for role, side in sides.items():
-            for v in (v for k in _KINDS for v in side.recorded[k]):
+            for v in side.recorded:
                 units[f"{role}.{v.name}"] = stated[Endpoint(role, v.name)] or ("1" if v.type != "Real" else "")
         fmu_time = {role: side.busy for role, side in sides.items()}
         io_time = {role: side.io for role, side in sides.items()}

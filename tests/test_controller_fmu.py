@@ -254,3 +254,20 @@ def test_overrun_and_compute_time_follow_the_clock(controller_fmu):
         fmu.initialize(parameters={"clock_frequency": 2e6})
         step(fmu)
         assert not fmu.get("overrun") and fmu.get("compute_time") < 0.03
+
+
+def test_reader_and_writer_keep_the_order_of_names_across_types(controller_fmu):
+    """FmuInstance.reader/writer (the master's loop) agree with get/set one by one, in the order asked."""
+    with FmuInstance(controller_fmu) as fmu:
+        fmu.initialize()
+        fmu.writer(["iw1", "depth", "c1", "iw2"])([4, 101.0 * FT, 9.5, 2])
+        assert [fmu.get(n) for n in ("iw1", "depth", "c1", "iw2")] == [4, 101.0 * FT, 9.5, 2]
+        step(fmu)
+        names = ["overrun", "stern_plane_order", "cycles", "compute_time", "table_index"]
+        read = fmu.reader(names)
+        assert read() == [int(fmu.get(n)) if n == "overrun" else fmu.get(n) for n in names]
+        assert read()[2] > 0
+        with pytest.raises(FmuCallError, match="Controller8080: no variable named 'nope'"):
+            fmu.reader(["depth", "nope"])
+        with pytest.raises(FmuCallError, match="firmware is a String"):
+            fmu.writer(["firmware"])
