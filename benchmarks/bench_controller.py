@@ -66,12 +66,12 @@ def through_fmu(fmu_path: Path, rows: np.ndarray, exact: bool) -> tuple[float, f
 def in_process(image: bytes, rows: np.ndarray, exact: bool) -> float:
     cm = ControllerMachine(image, H, Timing.DATASHEET if exact else Timing.EMULATOR)
     samples = [AdcWords(ch.DEPTH.word(r[0]), ch.PITCH.word(r[1]), ch.SPEED.word(r[2]), ch.DEPTH.word(r[3]),
-                        ch.PITCH.word(r[4]), ch.C1.word(r[5]), ch.C2.word(r[6]), 0x8003, 0x8003, True)
+                        ch.PITCH.word(r[4]), ch.C1.word(r[5]), ch.C2.word(r[6]), 0x8003, 0x8003, True).sample()
                for r in rows]
     start = time.perf_counter()
-    for w in samples:
+    for words, limiter in samples:
         cm.snapshot()    # the FMU's roll-back snapshot before each pass
-        cm.sample(w)
+        cm.sample(words, limiter)
     return (time.perf_counter() - start) / len(rows)
 
 

@@ -56,7 +56,7 @@ def random_points(image: bytes, symbols: dict[str, int], points: int, seed: int)
     for words, depth_words, pitch_words in random_operating_points(np.random.default_rng(seed), points):
         for machine, sink in zip(machines, costs):
             set_history(machine, symbols, depth_words[:4], pitch_words[:4])
-            sink.append(machine.sample(words).t_states)
+            sink.append(machine.sample(*words.sample()).t_states)
     return tuple(np.array(c) for c in costs)
 
 
@@ -65,8 +65,8 @@ def at_rest(image: bytes) -> tuple[np.ndarray, ...]:
     for timing in (Timing.DATASHEET, Timing.EMULATOR):
         machine = ControllerMachine(image, H, timing)
         for _ in range(ch.HISTORY):     # the first pass fills the histories; then they hold 5 equal samples
-            machine.sample(REST)
-        costs.append(np.array([machine.sample(REST).t_states]))
+            machine.sample(*REST.sample())
+        costs.append(np.array([machine.sample(*REST.sample()).t_states]))
     return tuple(costs)
 
 

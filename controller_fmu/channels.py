@@ -205,7 +205,11 @@ class AdcWords:
     limiter: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("depth", "pitch", "speed", "ordered_depth", "ordered_pitch", "c1", "c2", "iw1", "iw2"):
-            word = getattr(self, name)
+        for channel, word in zip(INPUTS, self.sample()[0]):
             if not 0 <= word <= 0xFFFF:
-                raise ValueError(f"A/D word {name} = {word} is not in 0..0xFFFF")
+                raise ValueError(f"A/D word {channel.name} = {word} is not in 0..0xFFFF")
+
+    def sample(self) -> tuple[tuple[int, ...], bool]:
+        """(the nine words in INPUTS order, limiter): the arguments of ControllerMachine.sample."""
+        return (self.depth, self.pitch, self.speed, self.ordered_depth, self.ordered_pitch, self.c1, self.c2,
+                self.iw1, self.iw2), self.limiter

@@ -86,7 +86,7 @@ class Controller8080(GuardedSlave):
                           self.c1, self.c2, self.iw1, self.iw2)
         before = self._cpu.snapshot()
         try:
-            result = self._cpu.sample_words(words, bool(self.error_limiter))
+            result = self._cpu.sample(words, bool(self.error_limiter))
         except FirmwareError as exc:
             self._cpu.rollback(before)
             # Machine8080.rollback re-marks the HLTs from the register block instead of memory (cpu.py),

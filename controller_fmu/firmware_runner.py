@@ -1,8 +1,9 @@
 """The controller ROM on a Machine8080, driven one sampling interrupt at a time (used by the FMU and tests).
 
 `ControllerMachine(image)` resets the machine (START runs to its first HLT), writes K = 1/(70 h) for the
-sample period into RAM at channels.RAM_RATE_SCALE, and `sample(words)` presents the A/D words, raises RST 7
-and runs the pass to its HLT within channels.PASS_BUDGET T-states.
+sample period into RAM at channels.RAM_RATE_SCALE, and `sample(words, limiter)` presents the nine A/D words
+and the limiter switch, raises RST 7 and runs the pass to its HLT within channels.PASS_BUDGET T-states
+(`sample(*adc_words.sample())` for an AdcWords).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import NamedTuple
 
 from controller_fmu import channels as ch
 from controller_fmu import fp24
-from controller_fmu.channels import AdcWords, ClampFlag
+from controller_fmu.channels import ClampFlag
 from controller_fmu.cpu import SAMPLING_RST, CpuError, Machine8080, StopReason, Timing
 from fmu_common import thesis
 from fmu_common.errors import ProjectError
@@ -40,7 +41,6 @@ class PassResult(NamedTuple):   # a NamedTuple: one per pass, several times chea
         return ch.BOW.value(self.bow_word)
 
 
-_WORD_NAMES = tuple(channel.name for channel in ch.INPUTS)   # AdcWords field order
 # channels.py puts the nine A/D words at consecutive even ports in AdcWords field order, so one struct write
 # presents them all (several times faster than nine Machine8080.set_input_word calls, once per pass).
 _FIRST_PORT = ch.INPUTS[0].port
@@ -66,9 +66,6 @@ class ControllerMachine:
             raise FirmwareError(f"the ROM stopped at {result.pc:#06x} after reset without EI / HLT")
         self.machine.write(ch.RAM_RATE_SCALE, fp24.from_float(ch.rate_scale(sample_period)))
 
-    def present(self, words: AdcWords) -> None:
-        self.present_words([getattr(words, name) for name in _WORD_NAMES], words.limiter)
-
     def present_words(self, words: Sequence[int], limiter: bool) -> None:
         """Present the nine A/D words (AdcWords field order, each 0..FFFFH) and the limiter switch."""
         ports = self.machine.input_ports
@@ -78,12 +75,9 @@ class ControllerMachine:
             raise ValueError(f"A/D words {list(words)} are not nine words in 0..0xFFFF") from None
         ports[ch.SWITCH_PORT] = ch.SWITCH_LIMITER if limiter else 0
 
-    def sample(self, words: AdcWords, budget: int = ch.PASS_BUDGET) -> PassResult:
-        """One control pass on `words`. Raises FirmwareError (machine state then undefined: restore it)."""
-        return self.sample_words([getattr(words, name) for name in _WORD_NAMES], words.limiter, budget)
-
-    def sample_words(self, words: Sequence[int], limiter: bool, budget: int = ch.PASS_BUDGET) -> PassResult:
-        """sample() on the nine A/D words as integers (AdcWords field order) and the limiter switch."""
+    def sample(self, words: Sequence[int], limiter: bool, budget: int = ch.PASS_BUDGET) -> PassResult:
+        """One control pass on the nine A/D words (AdcWords field order) and the limiter switch. Raises
+        FirmwareError (machine state then undefined: restore it)."""
         m = self.machine
         self.present_words(words, limiter)
         if not m.interrupt(SAMPLING_RST):

@@ -80,7 +80,6 @@ def _build() -> dict[int, Opcode]:
 
 
 OPCODES: dict[int, Opcode] = _build()
-UNDOCUMENTED = tuple(c for c in range(256) if c not in OPCODES)
 
 # Opcodes the z80 package's i8080 core charges one T-state more than the data sheet (measured, z80 1.2.0):
 # MOV r,M and MOV M,r (8 instead of 7) and XCHG (5 instead of 4). See docs/8080.md.

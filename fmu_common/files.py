@@ -52,13 +52,6 @@ def atomic_write(path: str | Path, data: Data, encoding: str = "utf-8") -> Path:
     return path
 
 
-def file_mode() -> int:
-    """The mode a new file gets here: 0666 & ~umask."""
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
 class OutputFolder:
     """Files that land in `folder` together on commit(), or not at all.
 

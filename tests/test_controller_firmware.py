@@ -95,7 +95,7 @@ def test_derivative_is_exact_for_quadratics_on_the_8080(roms, h):
         pw = [ch.ZERO_WORD - c for c in counts]
         set_history(cm, code.symbols, dw[:4], pw[:4])
         w = words()
-        cm.sample(AdcWords(dw[4], pw[4], w.speed, w.ordered_depth, w.ordered_pitch, w.c1, w.c2, w.iw1, w.iw2))
+        cm.sample(*AdcWords(dw[4], pw[4], w.speed, w.ordered_depth, w.ordered_pitch, w.c1, w.c2, w.iw1, w.iw2).sample())
         y = cm.machine.read(code.symbols["YV"], 12)
         depth_rate, pitch_rate = fp24.to_float(y[3:6]), fp24.to_float(y[9:12])
         assert rate(dw, h) == pytest.approx(exact, rel=1e-12)
@@ -107,7 +107,7 @@ def test_derivative_is_exact_for_quadratics_on_the_8080(roms, h):
 def test_first_sample_fills_the_history_so_the_first_rates_are_zero(roms):
     code = roms[0]
     cm = fresh(roms)
-    cm.sample(words(depth_ft=250.0, pitch_rad=0.2))
+    cm.sample(*words(depth_ft=250.0, pitch_rad=0.2).sample())
     y = cm.machine.read(code.symbols["YV"], 12)
     assert y[3:6] == fp24.ZERO and y[9:12] == fp24.ZERO
     hist = cm.machine.read(code.symbols["HISTZ"], 10)
@@ -190,7 +190,7 @@ def test_firmware_matches_the_float64_law_within_the_thesis_bound(roms, variant,
     n, worst, unsaturated, worst_point = 6000, 0.0, 0, None
     for w, dw, pw in random_operating_points(rng, n):
         set_history(cm, code.symbols, dw[:4], pw[:4])
-        got = cm.sample(w)
+        got = cm.sample(*w.sample())
         ref = control_law(w, dw, pw, H, table)
         diff = max(abs(got.stern - ref.stern), abs(got.bow - ref.bow))
         if diff > worst:
@@ -215,7 +215,7 @@ def test_pass_timing_fits_well_inside_the_sample_period(roms):
     for w, dw, pw in random_operating_points(np.random.default_rng(5), 300):
         for machine, sink in ((cm, costs), (emu, emu_costs)):
             set_history(machine, code.symbols, dw[:4], pw[:4])
-            sink.append(machine.sample(w).t_states)
+            sink.append(machine.sample(*w.sample()).t_states)
     costs = np.array(costs)
     shortest = costs.max() / 2e6
     print(f"\nT-states per pass (data sheet): min {costs.min()}, mean {costs.mean():.0f}, max {costs.max()}; "
@@ -280,7 +280,7 @@ def test_words_go_to_the_ports_of_the_channel_table(roms):
 def test_a_pass_reports_the_words_the_rom_wrote_at_the_output_ports(roms):
     cm = fresh(roms)
     for w, dw, pw in random_operating_points(np.random.default_rng(9), 30):
-        got = cm.sample(w)
+        got = cm.sample(*w.sample())
         out = cm.machine.output_ports
         assert got.stern_word == out[ch.STERN.port] | out[ch.STERN.port + 1] << 8
         assert got.bow_word == out[ch.BOW.port] | out[ch.BOW.port + 1] << 8

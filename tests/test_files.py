@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import build
-from fmu_common.files import OutputFolder, atomic_write, file_mode
+from fmu_common.files import OutputFolder, atomic_write
 
 
 @contextmanager
@@ -19,6 +19,13 @@ def umask(mask: int):
         yield
     finally:
         os.umask(old)
+
+
+def file_mode() -> int:
+    """The mode a new file gets here: 0666 & ~umask."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
 
 
 def _modes(folder: Path) -> dict[str, int]:

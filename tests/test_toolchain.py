@@ -10,7 +10,8 @@ import pytest
 import z80
 
 from controller_fmu.i8080 import IMM8, IMM16, OPCODES
-from controller_fmu.build.toolchain import AssemblyError, assemble
+from controller_fmu.build.toolchain import AssemblyError, ToolchainError, assemble
+from fmu_common.errors import InputError, ProjectError
 
 CASES = sorted((Path(__file__).parent / "asm_cases").glob("*.asm"))
 SEPARATOR = ";==== expected"
@@ -154,3 +155,9 @@ def test_end_ends_each_file_of_a_combined_source(tmp_path: Path) -> None:
     first.write_text("\tORG\t0\n\tNOP\n\tEND\n\tMVI\tA,300\n")    # below END: ignored, not an error
     second.write_text("\tHLT\n\tEND\nJUNK here\n")
     assert assemble([first, second], tmp_path, name="ab").image == b"\x00\x76"
+
+
+def test_toolchain_errors_are_project_errors_and_a_bad_source_an_input_error():
+    """build.py and every CLI catch ProjectError at the top: a toolchain failure reads as a message there."""
+    assert issubclass(ToolchainError, ProjectError) and not issubclass(ToolchainError, InputError)
+    assert issubclass(AssemblyError, ToolchainError) and issubclass(AssemblyError, InputError)

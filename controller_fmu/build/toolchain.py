@@ -33,14 +33,15 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from controller_fmu.i8080 import OPCODES
+from fmu_common.errors import InputError, ProjectError
 from fmu_common.files import atomic_write
 
 
-class ToolchainError(RuntimeError):
-    """Base of the toolchain's errors."""
+class ToolchainError(ProjectError):
+    """Base of the toolchain's errors; itself: the toolchain misread its own output (listing, Intel HEX)."""
 
 
-class AssemblyError(ToolchainError):
+class AssemblyError(ToolchainError, InputError):
     """The source does not assemble; the message reads `file:line: problem`."""
 
 
