@@ -1,8 +1,9 @@
 """The controller's I/O channels, declared once: port, scale (one LSB in SI units), limits and flags.
 
-This module is the single source of every number the firmware, the FMU, the reference law, the tests and
-docs/controller.md share: the firmware's EQUs are generated from it (`firmware_equates()`), the FMU
-quantises its inputs with it, the reference law reads the same scales.
+This module is the single source of every I/O number the firmware, the FMU, the reference law, the tests
+and docs/controller.md share: the firmware's EQUs are generated from it (`firmware_equates()`), the FMU
+quantises its inputs with it and its variable descriptions quote it, the reference law reads the same
+scales. The thesis's numbers behind them (speed step, error limits, sample period) are fmu_common.thesis's.
 
 A/D and D/A words are 16-bit offset binary (8000H = 0, CONVENTIONS.md): word = 8000H + counts,
 counts = round(value / lsb) (round half away from zero), saturated to 0000H..FFFFH. An input more than

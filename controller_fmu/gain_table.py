@@ -1,7 +1,7 @@
 """The gain table FF(IU, IW1, IW2, I, J) of program GAIN and its file `gains.json`: what a user needs to READ one.
 
 numpy only (no scipy, no plant package), so an FMU or a tool that only applies the gains can bundle this
-module alone. The design that fills the table lives in `controller_fmu.design` (docs/gains.md).
+module with fmu_common's run-time modules alone (tests/conftest.py GAIN_TABLE_RUNTIME). The design that fills the table lives in `controller_fmu.design` (docs/gains.md).
 
 Sign convention (thesis eqs. 8 and 13): u* = S^-1 F^T y with F = -K B and y = x - r, so a controller computes
 delta_J = (1/c_J) * sum_I F(I, J) * y_I exactly; no further sign. Units are the thesis's: ft, ft/s, rad, rad/s.
