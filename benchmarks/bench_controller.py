@@ -4,8 +4,8 @@
 
 For exact_timing false (Timing.EMULATOR) and true (Timing.DATASHEET), with a manoeuvring input (every
 A/D word changes every step, errors inside and beyond the limiter):
-- wall time per doStep through fmpy, including the set of the 9 inputs and the get of the outputs a master
-  reads (the two orders, compute_time, overrun);
+- wall time per doStep through fmpy, with the seven analogue inputs set and the two orders, compute_time and
+  cycles read through FmuInstance.writer/reader, as the master does;
 - the same passes in-process on controller_fmu.firmware_runner.ControllerMachine (the 8080 run alone, plus
   the machine snapshot the FMU takes before each pass);
 - the difference: the FMI interface (fmpy, pythonfmu, variable get/set, quantisation).
@@ -30,10 +30,11 @@ from controller_fmu.cpu import Timing  # noqa: E402
 from controller_fmu.build.roms import build_roms  # noqa: E402
 from controller_fmu.firmware_runner import ControllerMachine  # noqa: E402
 from controller_fmu.channels import AdcWords  # noqa: E402
+from fmu_common import thesis  # noqa: E402
+from fmu_common.units import FT  # noqa: E402
 from orchestrator.fmu_instance import FmuInstance  # noqa: E402
 
-H = 0.5  # s
-FT = ch.FT
+H = thesis.SAMPLE_PERIOD
 INPUTS = ("depth", "pitch", "speed", "ordered_depth", "ordered_pitch", "c1", "c2")
 READ = ("stern_plane_order", "bow_plane_order", "compute_time")
 
@@ -52,28 +53,25 @@ def through_fmu(fmu_path: Path, rows: np.ndarray, exact: bool) -> tuple[float, f
     """(wall s per doStep incl. set/get, mean cycles)."""
     with FmuInstance(fmu_path) as fmu:
         fmu.initialize(parameters={"exact_timing": exact})
-        vr_in = [fmu.vr(name) for name in INPUTS]
-        vr_out = [fmu.vr(name) for name in READ]
-        vr_cycles = [fmu.vr("cycles")]
-        raw, cycles = fmu._fmu, 0
+        write_inputs, read_outputs = fmu.writer(INPUTS), fmu.reader(READ + ("cycles",))
+        cycles = 0
         start = time.perf_counter()
-        for k, row in enumerate(rows):
-            raw.setReal(vr_in, list(row))
-            raw.doStep(currentCommunicationPoint=k * H, communicationStepSize=H)
-            raw.getReal(vr_out)
-            cycles += raw.getInteger(vr_cycles)[0]
+        for k, row in enumerate(rows.tolist()):
+            write_inputs(row)
+            fmu.do_step(k * H, H)
+            cycles += read_outputs()[-1]
         return (time.perf_counter() - start) / len(rows), cycles / len(rows)
 
 
 def in_process(image: bytes, rows: np.ndarray, exact: bool) -> float:
     cm = ControllerMachine(image, H, Timing.DATASHEET if exact else Timing.EMULATOR)
     samples = [AdcWords(ch.DEPTH.word(r[0]), ch.PITCH.word(r[1]), ch.SPEED.word(r[2]), ch.DEPTH.word(r[3]),
-                        ch.PITCH.word(r[4]), ch.C1.word(r[5]), ch.C2.word(r[6]), 0x8003, 0x8003, True)
+                        ch.PITCH.word(r[4]), ch.C1.word(r[5]), ch.C2.word(r[6]), 0x8003, 0x8003, True).sample()
                for r in rows]
     start = time.perf_counter()
-    for w in samples:
+    for words, limiter in samples:
         cm.snapshot()    # the FMU's roll-back snapshot before each pass
-        cm.sample(w)
+        cm.sample(words, limiter)
     return (time.perf_counter() - start) / len(rows)
 
 

@@ -19,7 +19,8 @@ from controller_fmu.channels import AdcWords
 from controller_fmu.design.reference_law import control_law, rate
 
 THESIS_BOUND = 0.001190  # rad, thesis section III.B.2: max |De| of the 16-bit floating point law
-H = 0.5                  # s
+from fmu_common.thesis import SAMPLE_PERIOD as H, TRIM_DEPTH_FT, TRIM_SPEED_FTPS
+from fmu_common.units import FT
 
 
 @pytest.fixture(scope="module")
@@ -32,10 +33,10 @@ def fresh(roms, variant=ch.GainVariant.THESIS, timing=Timing.EMULATOR, h=H) -> C
     return ControllerMachine(roms[1][variant], h, timing)
 
 
-def words(depth_ft=100.0, pitch_rad=0.0, speed_fts=25.34, zord_ft=100.0, pord_rad=0.0, c1=10.0, c2=10.0,
-          iw1=3, iw2=3, limiter=True) -> AdcWords:
-    return AdcWords(ch.DEPTH.word(depth_ft * ch.FT), ch.PITCH.word(pitch_rad), ch.SPEED.word(speed_fts * ch.FT),
-                    ch.DEPTH.word(zord_ft * ch.FT), ch.PITCH.word(pord_rad), ch.C1.word(c1), ch.C2.word(c2),
+def words(depth_ft=TRIM_DEPTH_FT, pitch_rad=0.0, speed_fts=TRIM_SPEED_FTPS, zord_ft=TRIM_DEPTH_FT, pord_rad=0.0,
+          c1=10.0, c2=10.0, iw1=3, iw2=3, limiter=True) -> AdcWords:
+    return AdcWords(ch.DEPTH.word(depth_ft * FT), ch.PITCH.word(pitch_rad), ch.SPEED.word(speed_fts * FT),
+                    ch.DEPTH.word(zord_ft * FT), ch.PITCH.word(pord_rad), ch.C1.word(c1), ch.C2.word(c2),
                     iw1 + ch.ZERO_WORD, iw2 + ch.ZERO_WORD, limiter)
 
 
@@ -94,7 +95,7 @@ def test_derivative_is_exact_for_quadratics_on_the_8080(roms, h):
         pw = [ch.ZERO_WORD - c for c in counts]
         set_history(cm, code.symbols, dw[:4], pw[:4])
         w = words()
-        cm.sample(AdcWords(dw[4], pw[4], w.speed, w.ordered_depth, w.ordered_pitch, w.c1, w.c2, w.iw1, w.iw2))
+        cm.sample(*AdcWords(dw[4], pw[4], w.speed, w.ordered_depth, w.ordered_pitch, w.c1, w.c2, w.iw1, w.iw2).sample())
         y = cm.machine.read(code.symbols["YV"], 12)
         depth_rate, pitch_rate = fp24.to_float(y[3:6]), fp24.to_float(y[9:12])
         assert rate(dw, h) == pytest.approx(exact, rel=1e-12)
@@ -106,7 +107,7 @@ def test_derivative_is_exact_for_quadratics_on_the_8080(roms, h):
 def test_first_sample_fills_the_history_so_the_first_rates_are_zero(roms):
     code = roms[0]
     cm = fresh(roms)
-    cm.sample(words(depth_ft=250.0, pitch_rad=0.2))
+    cm.sample(*words(depth_ft=250.0, pitch_rad=0.2).sample())
     y = cm.machine.read(code.symbols["YV"], 12)
     assert y[3:6] == fp24.ZERO and y[9:12] == fp24.ZERO
     hist = cm.machine.read(code.symbols["HISTZ"], 10)
@@ -170,10 +171,10 @@ def random_operating_points(rng: np.random.Generator, n: int):
         t = (np.arange(5) - 4) * H
         zs = depth + zdot * t + zddot * t * t / 2 + rng.normal(0, 0.05, 5)
         ts = pitch + qdot * t + qddot * t * t / 2 + rng.normal(0, 2e-4, 5)
-        dw = [ch.DEPTH.word(z * ch.FT) for z in zs]
+        dw = [ch.DEPTH.word(z * FT) for z in zs]
         pw = [ch.PITCH.word(x) for x in ts]
-        w = AdcWords(dw[4], pw[4], ch.SPEED.word(rng.uniform(0.0, 35.0) * ch.FT),
-                     ch.DEPTH.word((zs[4] - ez) * ch.FT), ch.PITCH.word(ts[4] - et),
+        w = AdcWords(dw[4], pw[4], ch.SPEED.word(rng.uniform(0.0, 35.0) * FT),
+                     ch.DEPTH.word((zs[4] - ez) * FT), ch.PITCH.word(ts[4] - et),
                      ch.C1.word(rng.uniform(8.0, 12.0)), ch.C2.word(rng.uniform(8.0, 12.0)),
                      int(rng.integers(1, 6)) + ch.ZERO_WORD, int(rng.integers(1, 6)) + ch.ZERO_WORD,
                      bool(rng.integers(0, 2)))
@@ -189,7 +190,7 @@ def test_firmware_matches_the_float64_law_within_the_thesis_bound(roms, variant,
     n, worst, unsaturated, worst_point = 6000, 0.0, 0, None
     for w, dw, pw in random_operating_points(rng, n):
         set_history(cm, code.symbols, dw[:4], pw[:4])
-        got = cm.sample(w)
+        got = cm.sample(*w.sample())
         ref = control_law(w, dw, pw, H, table)
         diff = max(abs(got.stern - ref.stern), abs(got.bow - ref.bow))
         if diff > worst:
@@ -214,7 +215,7 @@ def test_pass_timing_fits_well_inside_the_sample_period(roms):
     for w, dw, pw in random_operating_points(np.random.default_rng(5), 300):
         for machine, sink in ((cm, costs), (emu, emu_costs)):
             set_history(machine, code.symbols, dw[:4], pw[:4])
-            sink.append(machine.sample(w).t_states)
+            sink.append(machine.sample(*w.sample()).t_states)
     costs = np.array(costs)
     shortest = costs.max() / 2e6
     print(f"\nT-states per pass (data sheet): min {costs.min()}, mean {costs.mean():.0f}, max {costs.max()}; "
@@ -279,7 +280,7 @@ def test_words_go_to_the_ports_of_the_channel_table(roms):
 def test_a_pass_reports_the_words_the_rom_wrote_at_the_output_ports(roms):
     cm = fresh(roms)
     for w, dw, pw in random_operating_points(np.random.default_rng(9), 30):
-        got = cm.sample(w)
+        got = cm.sample(*w.sample())
         out = cm.machine.output_ports
         assert got.stern_word == out[ch.STERN.port] | out[ch.STERN.port + 1] << 8
         assert got.bow_word == out[ch.BOW.port] | out[ch.BOW.port + 1] << 8

@@ -19,8 +19,8 @@ from controller_fmu.channels import AdcWords
 from controller_fmu.design.reference_law import control_law
 from orchestrator.fmu_instance import FmuCallError, FmuInstance
 
-H = 0.5
-FT = ch.FT
+from fmu_common.thesis import SAMPLE_PERIOD as H, TRIM_DEPTH_FT, TRIM_SPEED_FTPS
+from fmu_common.units import FT
 THESIS_BOUND = 0.001190  # rad
 
 
@@ -43,7 +43,7 @@ def step(fmu: FmuInstance, n: int = 1, **inputs) -> None:
         fmu.do_step(fmu.time, H)
 
 
-def level(fmu, depth_ft=100.0, speed_fts=25.34, **more):
+def level(fmu, depth_ft=TRIM_DEPTH_FT, speed_fts=TRIM_SPEED_FTPS, **more):
     """Inputs for a level boat at depth_ft with the given speed; extra inputs override."""
     base = dict(depth=depth_ft * FT, ordered_depth=depth_ft * FT, pitch=0.0, ordered_pitch=0.0,
                 speed=speed_fts * FT)
@@ -254,3 +254,20 @@ def test_overrun_and_compute_time_follow_the_clock(controller_fmu):
         fmu.initialize(parameters={"clock_frequency": 2e6})
         step(fmu)
         assert not fmu.get("overrun") and fmu.get("compute_time") < 0.03
+
+
+def test_reader_and_writer_keep_the_order_of_names_across_types(controller_fmu):
+    """FmuInstance.reader/writer (the master's loop) agree with get/set one by one, in the order asked."""
+    with FmuInstance(controller_fmu) as fmu:
+        fmu.initialize()
+        fmu.writer(["iw1", "depth", "c1", "iw2"])([4, 101.0 * FT, 9.5, 2])
+        assert [fmu.get(n) for n in ("iw1", "depth", "c1", "iw2")] == [4, 101.0 * FT, 9.5, 2]
+        step(fmu)
+        names = ["overrun", "stern_plane_order", "cycles", "compute_time", "table_index"]
+        read = fmu.reader(names)
+        assert read() == [int(fmu.get(n)) if n == "overrun" else fmu.get(n) for n in names]
+        assert read()[2] > 0
+        with pytest.raises(FmuCallError, match="Controller8080: no variable named 'nope'"):
+            fmu.reader(["depth", "nope"])
+        with pytest.raises(FmuCallError, match="firmware is a String"):
+            fmu.writer(["firmware"])
