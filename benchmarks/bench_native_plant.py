@@ -26,7 +26,7 @@ from plant_fmu.dynamics import PlantModel  # noqa: E402
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance  # noqa: E402
 from plant_fmu.tools import native_plant  # noqa: E402
 from plant_fmu.tools.native_library import NativeLibrary  # noqa: E402
-from plant_fmu.variables import DEFAULT_DEPTH  # noqa: E402
+from fmu_common.thesis import TRIM_DEPTH as DEFAULT_DEPTH  # noqa: E402
 from plant_fmu.vehicle import load_vehicle  # noqa: E402
 
 

@@ -21,7 +21,8 @@ from plant_fmu.dynamics import PlantModel
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance, step_problem
 from plant_fmu.tools import native_plant
 from plant_fmu.tools.native_library import NativeLibrary, NativePlantError
-from plant_fmu.variables import DEFAULT_DEPTH, DEFAULT_SPEED, PLANT_VARIABLES
+from fmu_common.thesis import TRIM_DEPTH as DEFAULT_DEPTH, TRIM_SPEED as DEFAULT_SPEED
+from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import COEFFICIENTS, VEHICLE_DIR, bundled_vehicles, load_vehicle
 
 # Bit-identical results are what this platform gives (x86-64, glibc, gcc); elsewhere a libm or a compiler
