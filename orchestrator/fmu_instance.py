@@ -140,7 +140,11 @@ class FmuInstance:
                 self._fmu.terminate()
             except FMICallException:
                 pass  # terminating an instance that already failed: nothing more to report
-            self._fmu.freeInstance()
+            # fmpy's freeInstance() is fmi2FreeInstance + dlclose; the pythonfmu state is released in between
+            self._fmu.fmi2FreeInstance(self._fmu.component)
+            if (self.description.generationTool or "").startswith("PythonFMU"):
+                release_pythonfmu_state(self._fmu.dll)
+            self._fmu.freeLibrary()
         shutil.rmtree(self._unzip, ignore_errors=True)
 
     def __enter__(self):
@@ -148,3 +152,34 @@ class FmuInstance:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def release_pythonfmu_state(dll: ctypes.CDLL) -> None:
+    """Drop a pythonfmu binary's interpreter guard now, so that nothing frees it twice at process exit.
+
+    The bug (pythonfmu 0.6.4 to 0.7.0, the newest, and its master branch; PySlaveInstance.cpp): the library
+    keeps `static std::shared_ptr<PyState> pyState` and also has an ELF destructor, onLibraryUnload(), that
+    runs `pyState = nullptr` (the exported finalizePythonInterpreter). When dlclose really unloads the library,
+    the ELF destructor runs first and all is well. But the first pythonfmu binary loaded in a process defines
+    libstdc++'s STB_GNU_UNIQUE symbols for the later ones, so glibc marks it NODELETE: fmpy's dlclose leaves
+    it loaded, and at exit() the C++ static destructor of pyState runs first (frees the 128-byte
+    PyState block, leaves the pointer in place), then _dl_fini calls onLibraryUnload(), which decrements the
+    use count inside the freed block. Where the block sits in glibc's unsorted bin that decrement hits its
+    free-list pointer, and a later free() aborts with "corrupted double-linked list" (valgrind: "Invalid read
+    of size 4 in finalizePythonInterpreter ... inside a block of size 128 free'd" on every run).
+
+    Calling finalizePythonInterpreter() ourselves after the instance is freed does what the unload
+    destructor would do, while the shared_ptr is still alive: the PyState is destroyed once and pyState is
+    left empty, so both destructors at exit are no-ops. It is safe here because this process is Python:
+    PyState's helper thread found the interpreter initialised, did not take it over and has already
+    returned, so releasing it never calls Py_Finalize; pythonfmu instances do not hold the PyState (createInstance
+    stores it in a copy), and each FmuInstance loads its own copy of the library (its own unzip folder), whose
+    only instance has just been freed. A later fmi2Instantiate on the same copy would make a new PyState.
+    """
+    try:
+        release = dll.finalizePythonInterpreter
+    except AttributeError:
+        return  # not a pythonfmu binary with that guard (older pythonfmu, or another generator)
+    release.argtypes = []
+    release.restype = None
+    release()
