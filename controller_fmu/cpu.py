@@ -21,6 +21,7 @@ import numpy as np
 import z80
 
 from controller_fmu.i8080 import EMULATOR_EXTRA_T_STATE
+from fmu_common.errors import ProjectError
 
 # Memory map (proposal, see docs/8080.md).
 ROM_START = 0x0000       # RST vectors 0x00..0x3F, then firmware
@@ -35,11 +36,11 @@ MEMORY_SIZE = 0x10000
 HLT = 0x76
 RST_T_STATES = 11
 
-# Byte offsets inside the z80 package's I8080 state image (z80 1.2.0 machine.inc `object_state`).
+# Byte offsets inside the z80 package's I8080 state image (z80 1.2.0 machine.inc `object_state`) of the
+# flags its I8080Machine has no properties for (registers and memory it does expose).
 _OFF_IFF = 24
 _OFF_INT_DISABLED = 25
 _OFF_HALTED = 26
-_OFF_MEMORY = 28
 _EVENT_BREAKPOINT = z80.I8080Machine._BREAKPOINT_HIT
 _EVENT_TICKS_LIMIT = z80.I8080Machine._TICKS_LIMIT_HIT
 _BREAKPOINT_MARK = z80.I8080Machine._BREAKPOINT_MARK
@@ -49,7 +50,7 @@ _MAX_BUDGET = 0xFFFF_FFFF
 _STATE_MAGIC = b"M80\x01"
 
 
-class CpuError(RuntimeError):
+class CpuError(ProjectError):
     """Base of every error the emulated machine raises."""
 
 
@@ -81,47 +82,42 @@ class RunResult(NamedTuple):   # a NamedTuple: built once per run, several times
     pc: int
 
 
-class Machine8080:
+class Machine8080(z80.I8080Machine):
     """An Intel 8080 with 64 KiB RAM, 256 input and 256 output port latches, and a T-state budget.
 
     Typical use: `m = Machine8080(rom)`, set `m.input_ports` / `set_input_word`, `m.interrupt(7)`,
     `m.run(budget)`, read `output_word`. `call(addr, budget)` runs one subroutine from Python.
+    Registers (a, b, ..., hl, pc, sp) and `memory` (the 64 KiB, a writable memoryview) are the z80 package's;
+    write code with load() so that HLTs and timing marks are seen.
     """
 
     def __init__(self, image: bytes = b"", origin: int = ROM_START, timing: Timing = Timing.DATASHEET,
                  on_output: Callable[[int, int], None] | None = None) -> None:
         if not isinstance(timing, Timing):
             raise TypeError(f"timing must be a Timing, not {timing!r}")
-        self._core = z80.I8080Machine()
-        self._view = self._core.get_state_view()
-        self._memory = self._view[_OFF_MEMORY:]
+        super().__init__()
+        self._state = self.get_state_view()
         self.timing = timing
         self._input_ports = bytearray(256)
         self._output_ports = bytearray(256)
         self._on_output = on_output
-        # [total T-states, pending T-states (an interrupt acknowledge, charged to the next run)]: a list, so
-        # the hot path updates them without going through __setattr__
-        self._counts = [0, 0]
+        self.total_t_states = 0
+        self._pending_t_states = 0   # an interrupt acknowledge, charged to the next run()
         self._auto_codes = {HLT} | (set(EMULATOR_EXTRA_T_STATE) if timing is Timing.DATASHEET else set())
         # The i8080 core passes 8-bit port numbers, so the latches' own (C) item methods serve as the port
         # callbacks: no Python frame per IN / OUT. A user's on_output hook needs the Python writer.
-        self._core.set_input_callback(self._input_ports.__getitem__)
-        self._core.set_output_callback(self._output_ports.__setitem__ if on_output is None else self._write_port)
-        self._core.sp = STACK_TOP
+        self.set_input_callback(self._input_ports.__getitem__)
+        self.set_output_callback(self._output_ports.__setitem__ if on_output is None else self._write_port)
+        self.sp = STACK_TOP
         if image:
             self.load(image, origin)
 
     # --- memory -------------------------------------------------------------------------------------------
-    @property
-    def memory(self) -> memoryview:
-        """The 64 KiB memory, writable. Write code with load() so that HLTs and timing marks are seen."""
-        return self._memory
-
     def load(self, data: bytes, address: int) -> None:
         """Copy `data` into memory at `address` and mark the HLT (and timing-quirk) opcodes in it."""
         if address < 0 or address + len(data) > MEMORY_SIZE:
             raise CpuError(f"block of {len(data)} bytes at {address:#06x} does not fit in 64 KiB")
-        self._memory[address:address + len(data)] = data
+        self.memory[address:address + len(data)] = data
         self._mark(address, data)
 
     def _mark(self, address: int, data: bytes) -> None:
@@ -129,54 +125,27 @@ class Machine8080:
         # re-checks the byte when a mark fires.
         arr = np.frombuffer(bytes(data), dtype=np.uint8)
         for offset in np.flatnonzero(np.isin(arr, list(self._auto_codes))):
-            self._core.set_breakpoint(address + int(offset))
+            self.set_breakpoint(address + int(offset))
 
     def read(self, address: int, length: int) -> bytes:
-        return bytes(self._memory[address:address + length])
+        return bytes(self.memory[address:address + length])
 
     def write(self, address: int, data: bytes) -> None:
         """Write data (not code) into memory; use load() for code."""
-        self._memory[address:address + len(data)] = data
+        self.memory[address:address + len(data)] = data
 
-    # --- registers ----------------------------------------------------------------------------------------
-    def __getattr__(self, name: str) -> int:
-        if name in _REGISTERS:
-            return getattr(self._core, name)
-        raise AttributeError(name)
-
-    def __setattr__(self, name: str, value: int) -> None:
-        if name in _REGISTERS:
-            setattr(self._core, name, value)
-        else:
-            object.__setattr__(self, name, value)
-
-    @property
-    def total_t_states(self) -> int:
-        return self._counts[0]
-
-    @total_t_states.setter
-    def total_t_states(self, value: int) -> None:
-        self._counts[0] = value
-
-    @property
-    def _pending_t_states(self) -> int:
-        return self._counts[1]
-
-    @_pending_t_states.setter
-    def _pending_t_states(self, value: int) -> None:
-        self._counts[1] = value
-
+    # --- interrupt and halt flags (the package has no properties for them) ----------------------------------
     @property
     def interrupts_enabled(self) -> bool:
-        return bool(self._view[_OFF_IFF])
+        return bool(self._state[_OFF_IFF])
 
     @interrupts_enabled.setter
     def interrupts_enabled(self, value: bool) -> None:
-        self._view[_OFF_IFF] = int(bool(value))
+        self._state[_OFF_IFF] = int(bool(value))
 
     @property
     def halted(self) -> bool:
-        return bool(self._view[_OFF_HALTED])
+        return bool(self._state[_OFF_HALTED])
 
     # --- ports --------------------------------------------------------------------------------------------
     @property
@@ -196,9 +165,6 @@ class Machine8080:
     @output_ports.setter
     def output_ports(self, value: bytes) -> None:
         self._output_ports[:] = _port_bytes(value)
-
-    def _read_port(self, port: int) -> int:
-        return self._input_ports[port & 0xFF]
 
     def _write_port(self, port: int, value: int) -> None:
         self.output_ports[port & 0xFF] = value
@@ -225,42 +191,42 @@ class Machine8080:
         """
         if not 0 <= n <= 7:
             raise ValueError(f"RST number {n} is not in 0..7")
-        if not self._view[_OFF_IFF] or self._view[_OFF_INT_DISABLED]:
+        state = self._state
+        if not state[_OFF_IFF] or state[_OFF_INT_DISABLED]:
             return False
-        core = self._core
-        sp = (core.sp - 2) & 0xFFFF
-        pc = core.pc
-        self._memory[sp] = pc & 0xFF
-        self._memory[(sp + 1) & 0xFFFF] = pc >> 8
-        core.sp = sp
-        core.pc = 8 * n
-        self._view[_OFF_IFF] = 0
-        self._view[_OFF_HALTED] = 0
-        self._counts[1] += RST_T_STATES
+        sp = (self.sp - 2) & 0xFFFF
+        pc = self.pc
+        self.memory[sp] = pc & 0xFF
+        self.memory[(sp + 1) & 0xFFFF] = pc >> 8
+        self.sp = sp
+        self.pc = 8 * n
+        state[_OFF_IFF] = 0
+        state[_OFF_HALTED] = 0
+        self._pending_t_states += RST_T_STATES
         return True
 
     def run(self, budget: int, stop_at: int | None = None) -> RunResult:
         """Run until a HLT executes or PC reaches `stop_at`; raise CycleBudgetExceeded after `budget` T-states."""
         if not 1 <= budget <= _MAX_BUDGET:
             raise ValueError(f"budget {budget} is not in 1..{_MAX_BUDGET}")
-        if self._view[_OFF_HALTED]:
-            raise CpuError(f"CPU is halted at {self._core.pc:#06x}; deliver an interrupt() first")
-        core = self._core
-        temporary_mark = stop_at is not None and self._memory[stop_at] not in self._auto_codes
+        state = self._state
+        if state[_OFF_HALTED]:
+            raise CpuError(f"CPU is halted at {self.pc:#06x}; deliver an interrupt() first")
+        temporary_mark = stop_at is not None and self.memory[stop_at] not in self._auto_codes
         if stop_at is not None:
-            core.set_breakpoint(stop_at)
-        core.ticks_to_stop = budget
+            self.set_breakpoint(stop_at)
+        self.ticks_to_stop = budget
         quirks = 0
-        memory, run_core, step = self._memory, core.run, core.step_over_breakpoint  # hot loop: locals
+        memory, run_core, step = self.memory, super().run, self.step_over_breakpoint  # hot loop: locals
         correct = self.timing is Timing.DATASHEET
         try:
             while True:
                 events = run_core()
                 if events & _EVENT_TICKS_LIMIT:
                     raise CycleBudgetExceeded(
-                        f"program exceeded its budget of {budget} T-states (PC={core.pc:#06x})")
+                        f"program exceeded its budget of {budget} T-states (PC={self.pc:#06x})")
                 if events & _EVENT_BREAKPOINT:
-                    pc = core.pc
+                    pc = self.pc
                     if pc == stop_at:
                         reason = StopReason.STOP_ADDRESS
                         break
@@ -273,25 +239,23 @@ class Machine8080:
                         break
                     if correct and opcode in EMULATOR_EXTRA_T_STATE:
                         quirks += 1
-                elif self._view[_OFF_HALTED]:
-                    raise UnexpectedHalt(f"CPU halted at an unmarked HLT before {core.pc:#06x}")
+                elif state[_OFF_HALTED]:
+                    raise UnexpectedHalt(f"CPU halted at an unmarked HLT before {self.pc:#06x}")
         finally:
             if temporary_mark:
-                core.clear_breakpoint(stop_at)
-        counts = self._counts
-        t_states = budget - core.ticks_to_stop - quirks + counts[1]
-        counts[1] = 0
-        counts[0] += t_states
-        return RunResult(reason, t_states, core.pc)
+                self.clear_breakpoint(stop_at)
+        t_states = budget - self.ticks_to_stop - quirks + self._pending_t_states
+        self._pending_t_states = 0
+        self.total_t_states += t_states
+        return RunResult(reason, t_states, self.pc)
 
     def call(self, address: int, budget: int) -> RunResult:
         """Call the subroutine at `address` from the host: push HOST_TRAP, run until it returns there."""
-        core = self._core
-        sp = (core.sp - 2) & 0xFFFF
-        self._memory[sp] = HOST_TRAP & 0xFF
-        self._memory[(sp + 1) & 0xFFFF] = HOST_TRAP >> 8
-        core.sp = sp
-        core.pc = address
+        sp = (self.sp - 2) & 0xFFFF
+        self.memory[sp] = HOST_TRAP & 0xFF
+        self.memory[(sp + 1) & 0xFFFF] = HOST_TRAP >> 8
+        self.sp = sp
+        self.pc = address
         result = self.run(budget, stop_at=HOST_TRAP)
         if result.reason is not StopReason.STOP_ADDRESS:
             raise CpuError(f"subroutine at {address:#06x} halted at {result.pc:#06x} instead of returning")
@@ -301,40 +265,40 @@ class Machine8080:
     def save_state(self) -> bytes:
         """The complete machine state: the core's image (registers, flags, interrupt state, 64 KiB memory),
         the port latches and the T-state counter."""
-        return b"".join((_STATE_MAGIC, bytes(self._view), bytes(self.input_ports), bytes(self.output_ports),
+        return b"".join((_STATE_MAGIC, bytes(self._state), bytes(self.input_ports), bytes(self.output_ports),
                          struct.pack("<QQ", self.total_t_states, self._pending_t_states)))
 
     def snapshot(self) -> tuple:
         """A cheap in-process roll-back point (the same content as save_state, not serialised): for
         rollback() only, e.g. around one control pass."""
-        return (bytes(self._view), bytes(self._input_ports), bytes(self._output_ports), self.total_t_states,
+        return (bytes(self._state), bytes(self._input_ports), bytes(self._output_ports), self.total_t_states,
                 self._pending_t_states)
 
     def rollback(self, snap: tuple) -> None:
         """Put the machine back exactly as it was at snapshot(): registers, memory, marks, ports, counters."""
         view, inputs, outputs, total, pending = snap
-        self._view[:] = view
+        self._state[:] = view
         self._input_ports[:] = inputs
         self._output_ports[:] = outputs
         self.total_t_states, self._pending_t_states = total, pending
-        self._core.unmark_addrs(0, MEMORY_SIZE, _BREAKPOINT_MARK)
+        self.unmark_addrs(0, MEMORY_SIZE, _BREAKPOINT_MARK)
         self._mark(0, view)
 
     def restore_state(self, state: bytes) -> None:
-        size = len(self._view)
+        size = len(self._state)
         expected = len(_STATE_MAGIC) + size + 512 + 16
         if len(state) != expected or not state.startswith(_STATE_MAGIC):
             raise StateError(f"state image of {len(state)} bytes is not a Machine8080 state "
                              f"({expected} bytes starting with {_STATE_MAGIC!r})")
         pos = len(_STATE_MAGIC)
-        self._view[:] = state[pos:pos + size]
+        self._state[:] = state[pos:pos + size]
         pos += size
         self.input_ports[:] = state[pos:pos + 256]
         self.output_ports[:] = state[pos + 256:pos + 512]
         self.total_t_states, self._pending_t_states = struct.unpack("<QQ", state[pos + 512:])
         # Marks are derived from memory content, so rebuild them for the restored memory.
-        self._core.unmark_addrs(0, MEMORY_SIZE, _BREAKPOINT_MARK)
-        self._mark(0, bytes(self._memory))
+        self.unmark_addrs(0, MEMORY_SIZE, _BREAKPOINT_MARK)
+        self._mark(0, bytes(self.memory))
 
 
 def _port_bytes(value: bytes) -> bytes:
@@ -343,5 +307,3 @@ def _port_bytes(value: bytes) -> bytes:
         raise ValueError(f"port latches are 256 bytes, not {len(data)}")
     return data
 
-
-_REGISTERS = frozenset(("a", "b", "c", "d", "e", "h", "l", "f", "af", "bc", "de", "hl", "pc", "sp"))

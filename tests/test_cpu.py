@@ -5,6 +5,7 @@ import pytest
 from controller_fmu.cpu import (HOST_TRAP, STACK_TOP, CpuError, CycleBudgetExceeded, Machine8080, StateError,
                                 StopReason, Timing)
 from controller_fmu.i8080 import CONDITIONS, EMULATOR_EXTRA_T_STATE, OPCODES
+from fmu_common.errors import ProjectError
 
 HLT = 0x76
 CODE = 0x0100
@@ -85,6 +86,7 @@ def test_budget_stops_a_runaway_program() -> None:
     with pytest.raises(CycleBudgetExceeded, match="budget of 5000"):
         m.run(5000)
     assert issubclass(CycleBudgetExceeded, CpuError)
+    assert issubclass(CpuError, ProjectError)  # what the command line and the FMU's guard catch
 
 
 def test_long_runs_cross_the_cores_frame_boundary() -> None:
