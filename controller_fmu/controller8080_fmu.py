@@ -89,9 +89,6 @@ class Controller8080(GuardedSlave):
             result = self._cpu.sample(words, bool(self.error_limiter))
         except FirmwareError as exc:
             self._cpu.rollback(before)
-            # Machine8080.rollback re-marks the HLTs from the register block instead of memory (cpu.py),
-            # so the next HLT would be "unmarked"; a save/restore round trip marks them from memory.
-            self._cpu.restore(self._cpu.save())
             raise ProjectError(f"{exc}; the step is refused and the machine restored") from None
         self.adc_depth, self.adc_pitch, self.adc_speed = words[0], words[1], words[2]
         self.dac_stern, self.dac_bow = result.stern_word, result.bow_word

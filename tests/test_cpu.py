@@ -5,6 +5,7 @@ import pytest
 from controller_fmu.cpu import (HOST_TRAP, STACK_TOP, CpuError, CycleBudgetExceeded, Machine8080, StateError,
                                 StopReason, Timing)
 from controller_fmu.i8080 import CONDITIONS, EMULATOR_EXTRA_T_STATE, OPCODES
+from fmu_common.errors import ProjectError
 
 HLT = 0x76
 CODE = 0x0100
@@ -85,6 +86,7 @@ def test_budget_stops_a_runaway_program() -> None:
     with pytest.raises(CycleBudgetExceeded, match="budget of 5000"):
         m.run(5000)
     assert issubclass(CycleBudgetExceeded, CpuError)
+    assert issubclass(CpuError, ProjectError)  # what the command line and the FMU's guard catch
 
 
 def test_long_runs_cross_the_cores_frame_boundary() -> None:
@@ -205,3 +207,14 @@ def test_snapshot_rollback_is_exact_even_after_a_runaway_rewrote_memory() -> Non
     with pytest.raises(CycleBudgetExceeded):
         twin.run(7_001)
     assert m.save_state() == twin.save_state()   # marks rebuilt identically: the same replay
+
+
+def test_rollback_marks_the_hlts_of_memory_so_the_next_run_stops_at_them():
+    """rollback() rebuilds the HLT marks from the memory it restored (a mark from the whole state image,
+    registers first, would sit 28 bytes off and the next HLT would be an UnexpectedHalt)."""
+    m = Machine8080(bytes(0x10) + bytes([0x76]))       # NOPs, then HLT at 0010H
+    point = m.snapshot()
+    assert m.run(1000).reason is StopReason.HALT
+    m.rollback(point)
+    result = m.run(1000)
+    assert (result.reason, result.pc) == (StopReason.HALT, 0x11)
