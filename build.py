@@ -2,15 +2,19 @@
 
     python build.py            # all FMUs into fmus/ (and the native controller into fmus/native/)
     python build.py --out DIR  # somewhere else
+    python build.py --native-vehicle my-boat.toml   # also compile my-boat into the native plant
 
 Fails (exit 1) with fmpy's validation messages if any FMU has a problem; a failed build leaves no
 half-written FMU behind. Once both the plant and the controller are built it also writes the closed loop
 as system descriptions another master can load: OspSystemStructure.xml (libcosim) and
 SubmarineAutopilot.ssp (SSP 1.0 with both FMUs inside), sample period 0.5 s.
 
-Then it compiles the controller as a native FMU, fmus/native/Controller8080.fmu (controller_fmu/build/
-native.py): a machine without a C/C++ compiler (or offline without the cached z80 sources) skips it and says
-why; the pythonfmu FMUs are built all the same.
+Then it compiles the controller and the plant as native FMUs, fmus/native/Controller8080.fmu
+(controller_fmu/build/native.py) and fmus/native/SubmarinePlant.fmu (plant_fmu/tools/native_fmu.py): a machine
+without a C/C++ compiler (or, for the controller, offline without the cached z80 sources) skips them and says
+why; the pythonfmu FMUs are built all the same. The native plant's equations are compiled in, so it knows the
+bundled vehicles and those given with --native-vehicle FILE.toml (repeatable; selected by the `vehicle`
+parameter as the file's name without .toml); a vehicle file path given at run time is refused.
 """
 
 from __future__ import annotations
@@ -60,9 +64,29 @@ def build_native_controller(pythonfmu_fmu: Path, out: Path, version: str) -> Pat
     return path
 
 
+def build_native_plant(pythonfmu_fmu: Path, out: Path, version: str, vehicles: tuple[Path, ...]) -> Path | None:
+    """fmus/native/SubmarinePlant.fmu, or None (with the reason printed) where it cannot be compiled."""
+    from controller_fmu.build.native import NativeSkipped
+    from plant_fmu.tools.native_fmu import build_native
+    start = time.perf_counter()
+    try:
+        path = build_native(out, pythonfmu_fmu, version, vehicles)
+    except NativeSkipped as exc:
+        print(f"skipped {out / 'native' / 'SubmarinePlant.fmu'}: {exc}")
+        return None
+    extra = f", with {', '.join(p.stem for p in vehicles)}" if vehicles else ""
+    print(f"built {path} ({path.stat().st_size / 1024:.0f} KiB, version {version}{extra}, "
+          f"{time.perf_counter() - start:.1f} s): fmpy validate: no problems; interface = "
+          f"{pythonfmu_fmu.name}'s")
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "fmus", help="output folder (default: fmus/)")
+    parser.add_argument("--native-vehicle", action="append", default=[], type=Path, metavar="FILE.toml",
+                        help="also compile this vehicle file into fmus/native/SubmarinePlant.fmu (repeatable; "
+                             "selected by the file's name without .toml)")
     args = parser.parse_args(argv)
     version = project_version()
     try:
@@ -78,6 +102,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"wrote {path}")
         if "Controller8080" in built:
             build_native_controller(built["Controller8080"], args.out, version)
+        if "SubmarinePlant" in built:
+            build_native_plant(built["SubmarinePlant"], args.out, version, tuple(args.native_vehicle))
     except ProjectError as exc:
         print(f"build.py: error: {exc}", file=sys.stderr)
         return 1

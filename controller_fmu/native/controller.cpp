@@ -345,5 +345,5 @@ constexpr size_t SCRATCH = sizeof(controller_state) > CTL_ROM_MAX + 1 ? sizeof(c
 
 extern "C" const glue_model glue_model_definition = {
     CTL_MODEL_IDENTIFIER, CTL_GUID, CTL_N_VARIABLES, CTL_VARIABLES, sizeof(controller_state), SCRATCH,
-    controller_initialize, controller_do_step,
+    controller_initialize, controller_do_step, nullptr,
 };

@@ -169,6 +169,7 @@ static int copy_values(glue_value *dst, const glue_value *src) {
 
 static void free_instance(glue_instance *inst) {
     if (inst == NULL) return;
+    if (inst->scratch && MODEL.release) MODEL.release(inst);
     if (inst->values) free_strings(inst->values);
     free(inst->values);
     free(inst->state);
@@ -179,6 +180,7 @@ static void free_instance(glue_instance *inst) {
 }
 
 static void reset_instance(glue_instance *inst) {
+    if (MODEL.release) MODEL.release(inst);
     inst->phase = PHASE_INSTANTIATED;
     inst->init_failed = 0;
     inst->time = 0.0;

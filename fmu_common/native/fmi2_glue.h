@@ -55,6 +55,9 @@ typedef struct {
     /* doStep (in step mode, t finite, h finite and > 0): advance and write the outputs, or log why not and
        return fmi2Error with the state and the outputs as they were. */
     fmi2Status (*do_step)(glue_instance *inst, double t, double h);
+    /* Optional (NULL: none): release what the model keeps outside its plain state (e.g. a cache behind a
+       pointer in the scratch buffer); called at fmi2Reset and fmi2FreeInstance, also when never initialised. */
+    void (*release)(glue_instance *inst);
 } glue_model;
 
 /* Provided by the model's sources. */
