@@ -335,6 +335,35 @@ def test_a_bad_step_is_an_error_and_changes_nothing(native_plant):
     s.free()
 
 
+def _runaway(native_plant) -> Slave:
+    """Full orders at 30 m/s with 10 s RK4 steps: the state grows without bound within a few steps."""
+    s = Slave(native_plant)
+    s.start(integration_step=10.0, initial_speed=30.0)
+    s.set(stern_plane_order=10.0, bow_plane_order=-10.0, rudder_order=10.0, command_speed=30.0)
+    return s
+
+
+def test_a_step_to_a_non_finite_state_is_a_discard_once_the_run_is_under_way(native_plant):
+    s = _runaway(native_plant)
+    t = 0.0
+    with pytest.raises(Exception) as info:
+        for _ in range(10):
+            s.step(t, 10.0)
+            before, t = s.outputs(), t + 10.0
+    assert "status 2" in str(info.value), info.value   # fmi2Discard
+    assert t > 0.0 and s.outputs() == before and all(math.isfinite(x) for x in before)
+    assert f"fmi2DoStep at t = {t:g} s: the state became non-finite; the step is discarded" in s.messages[-1]
+    s.free()
+
+
+def test_a_first_step_to_a_non_finite_state_is_an_error(native_plant):
+    s = _runaway(native_plant)
+    start = s.outputs()
+    _status_error(lambda: s.step(0.0, 30.0))   # no step has succeeded: the run cannot start
+    assert s.outputs() == start and "non-finite" in s.messages[-1]
+    s.free()
+
+
 def test_a_parameter_is_fixed_after_initialisation(native_plant):
     s = Slave(native_plant)
     s.start()
