@@ -35,6 +35,17 @@ def native_fmu(fmu_dir) -> Path:
 
 
 @pytest.fixture(scope="session")
+def native_plant_fmu(fmu_dir) -> Path:
+    """fmu_dir/native/SubmarinePlant.fmu, compiled by build.py's native plant build (skips without a compiler)."""
+    from controller_fmu.build.native import NativeSkipped
+    from plant_fmu.tools.native_fmu import build_native
+    try:
+        return build_native(fmu_dir, fmu_dir / "SubmarinePlant.fmu")
+    except NativeSkipped as exc:
+        pytest.skip(f"native plant FMU not buildable here: {exc}")
+
+
+@pytest.fixture(scope="session")
 def plant_fmu(fmu_dir) -> Path:
     return fmu_dir / "SubmarinePlant.fmu"
 

@@ -268,7 +268,8 @@ def test_readme_fmpy_commands_write_a_result(fmu_dir, tmp_path, request):
         if "--output-file" not in words:
             continue
         if "fmus/native/" in command:
-            request.getfixturevalue("native_fmu")  # compiled into fmu_dir/native on demand
+            # compiled into fmu_dir/native on demand
+            request.getfixturevalue("native_plant_fmu" if "SubmarinePlant" in command else "native_fmu")
         words = [str(fmu_dir / w[len("fmus/"):]) if w.startswith("fmus/") else w for w in words[2:]]
         done = _fmpy(*words, cwd=tmp_path)
         assert done.returncode == 0, command

@@ -1,8 +1,9 @@
 /* The shared FMI 2.0 Co-Simulation glue: every fmi2* entry point, written once for the project's native FMUs.
  *
- * A model provides `glue_model_definition` (its variable table, the size of its plain-data state and three
- * hooks); the glue does the rest: instantiation and freeing, logging, the phase checks of each call, typed
- * get/set with the input checks (finite, min/max), FMU state get/set/serialize, the resource URI.
+ * A model provides `glue_model_definition` (its variable table, the size of its plain-data state and its
+ * hooks: initialize, do_step, an optional release); the glue does the rest: instantiation and freeing,
+ * logging, the phase checks of each call, typed get/set with the input checks (finite, min/max), FMU state
+ * get/set/serialize, the resource URI.
  * Semantics per call: docs/fmi-behaviour.md ("Native FMUs").
  *
  * The model's state is one block of plain bytes (no pointers): copying it is a complete FMU state. Variable
