@@ -34,14 +34,9 @@ SCENARIOS = sorted(p.stem for p in (ROOT / "orchestrator" / "scenarios").glob("*
 
 
 @pytest.fixture(scope="module")
-def native_plant(fmu_dir) -> Path:
-    """fmu_dir/native/SubmarinePlant.fmu, compiled by build.py's native build (skips without a compiler)."""
-    from controller_fmu.build.native import NativeSkipped
-    from plant_fmu.tools.native_fmu import build_native
-    try:
-        return build_native(fmu_dir, fmu_dir / "SubmarinePlant.fmu")
-    except NativeSkipped as exc:
-        pytest.skip(f"native plant FMU not buildable here: {exc}")
+def native_plant(native_plant_fmu) -> Path:
+    """fmu_dir/native/SubmarinePlant.fmu (conftest: built once per session, skipped without a compiler)."""
+    return native_plant_fmu
 
 
 class Slave:
@@ -450,3 +445,49 @@ def test_valgrind_finds_nothing_in_the_c_master_over_the_whole_thesis_run(native
     assert len(done.stdout.splitlines()) == 801
     assert "ERROR SUMMARY: 0 errors" in done.stderr
     assert "definitely lost: 0" in done.stderr or "All heap blocks were freed" in done.stderr
+
+
+# --- libcosim's C library (libcosimc, from the libcosimpy wheel) ------------------------------------------------
+
+def _libcosimc() -> Path:
+    try:
+        import libcosimpy
+    except ImportError:
+        pytest.skip("libcosimpy not installed")
+    lib = Path(libcosimpy.__file__).parent / "libcosimc" / "libcosimc.so"
+    if not lib.is_file():
+        pytest.skip(f"no {lib}")
+    return lib
+
+
+def test_libcosimc_from_c_runs_the_native_pair_from_an_osp_file_like_our_jacobi_master(
+        native_plant, native_fmu, tmp_path):
+    """tests/libcosim_pair_host.c: libcosim's C API, no Python in the process, the OSP file our build writes."""
+    import shutil as sh
+    from orchestrator.connections import Endpoint, default_map
+    from orchestrator.master import command_schedule, run
+    from orchestrator.scenario import load_scenario
+    from orchestrator.system_description import write_osp
+    lib = _libcosimc()
+    cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    exe = tmp_path / "libcosim_pair_host"
+    subprocess.run([cc, "-O1", "-Wall", "-Wextra", "-Werror", "-o", str(exe),
+                    str(ROOT / "tests" / "libcosim_pair_host.c"), "-L", str(lib.parent), "-l:libcosimc.so",
+                    f"-Wl,-rpath,{lib.parent}"],
+                   check=True, capture_output=True, text=True)
+    s, cmap = load_scenario("thesis-depth-60ft"), default_map()
+    initial = {ep: s.options()[k] for k, ep in cmap.options.items() if ep is not None}
+    initial.update({Endpoint(r, n): v for (r, n), v in command_schedule(s, cmap, 0.5, 800)[0].items()})
+    work = tmp_path / "osp"
+    work.mkdir()
+    write_osp(Path(sh.copy(native_plant, work)), Path(sh.copy(native_fmu, work)), 0.5, work, initial, cmap)
+    done = subprocess.run([str(exe), str(work)], env={}, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:] + done.stdout[-3000:]
+    rows = [tuple(float(x) for x in line.split()) for line in done.stdout.splitlines()]
+    reference = run(s, native_plant, native_fmu, ordering="jacobi")
+    assert len(rows) == 800
+    assert np.array_equal([t for t, _ in rows], reference.time[1:])
+    assert np.array_equal([d for _, d in rows], reference["plant.depth"][1:])
+    assert rows[-1][1] - reference["plant.depth"][0] > 15.0
