@@ -1,8 +1,9 @@
 /* The shared FMI 2.0 Co-Simulation glue: every fmi2* entry point, written once for the project's native FMUs.
  *
- * A model provides `glue_model_definition` (its variable table, the size of its plain-data state and three
- * hooks); the glue does the rest: instantiation and freeing, logging, the phase checks of each call, typed
- * get/set with the input checks (finite, min/max), FMU state get/set/serialize, the resource URI.
+ * A model provides `glue_model_definition` (its variable table, the size of its plain-data state and its
+ * hooks: initialize, do_step, an optional release); the glue does the rest: instantiation and freeing,
+ * logging, the phase checks of each call, typed get/set with the input checks (finite, min/max), FMU state
+ * get/set/serialize, the resource URI.
  * Semantics per call: docs/fmi-behaviour.md ("Native FMUs").
  *
  * The model's state is one block of plain bytes (no pointers): copying it is a complete FMU state. Variable
@@ -55,6 +56,9 @@ typedef struct {
     /* doStep (in step mode, t finite, h finite and > 0): advance and write the outputs, or log why not and
        return fmi2Error with the state and the outputs as they were. */
     fmi2Status (*do_step)(glue_instance *inst, double t, double h);
+    /* Optional (NULL: none): release what the model keeps outside its plain state (e.g. a cache behind a
+       pointer in the scratch buffer); called at fmi2Reset and fmi2FreeInstance, also when never initialised. */
+    void (*release)(glue_instance *inst);
 } glue_model;
 
 /* Provided by the model's sources. */
