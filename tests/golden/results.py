@@ -36,11 +36,7 @@ def _sha(data: bytes) -> str:
 
 
 def _run(*args: str, cwd: Path = ROOT) -> None:
-    for _ in range(5):  # TEMPORARY while the exit-time abort (issue 9) is open: retry a SIGABRT at exit
-        done = subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, timeout=600)
-        if done.returncode != -6:
-            break
-    done.check_returncode()
+    subprocess.run([sys.executable, *args], cwd=cwd, check=True, capture_output=True, timeout=600)
 
 
 def fmu_resources(controller_fmu: Path) -> dict[str, str]:
