@@ -4,11 +4,13 @@
     python -m orchestrator compare SCENARIO SCENARIO [...] [--plant FMU] [--controller FMU] [--out DIR]
     python -m orchestrator run SCENARIO [--plant FMU] [--controller FMU] [--map FILE] [--out DIR]
                                [--ordering gauss-seidel|jacobi] [--duration S] [--no-plots] [--si-only]
+    python -m orchestrator sweep SPEC.toml [--out DIR] [--workers N | --scheduler tcp://HOST:PORT]
 
 SCENARIO is a bundled name (see `list`), a scenario .toml file or a thesis card deck (.cards). A run writes
 DIR/<scenario>.csv (SI columns and thesis-unit columns, a units row), the thesis's five plots and an
 overview as PNG, and prints a summary. `compare` runs several scenarios with the same FMUs, overlays their
-five plots in DIR/compare_<names>.png and prints their summaries side by side. Exit status 0 on success, 2
+five plots in DIR/compare_<names>.png and prints their summaries side by side. `sweep` runs a spec's
+grid / random samples (orchestrator/sweep.py) into DIR/results.csv, resuming a sweep already there. Exit status 0 on success, 2
 on bad input (one line naming the file, field or option), 1 when an FMU fails, 130 / 143 when SIGINT /
 SIGTERM stopped the run. The inputs (scenarios, map, FMUs, --out) are checked before anything is simulated;
 the outputs appear together at the end or not at all.
@@ -78,7 +80,24 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--map", type=Path, help="connection map (TOML) for FMUs whose names differ")
     c.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
     c.add_argument("--ordering", default=Ordering.GAUSS_SEIDEL.value, choices=[o.value for o in Ordering])
+    w = sub.add_parser("sweep", help="many runs over a grid / random samples of scenario fields")
+    w.add_argument("spec", type=Path, help="sweep spec (TOML; see orchestrator/sweep.py)")
+    w.add_argument("--plant", type=Path, default=DEFAULT_PLANT, help=f"plant FMU (default {DEFAULT_PLANT})")
+    w.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
+                   help=f"controller FMU (default {DEFAULT_CONTROLLER})")
+    w.add_argument("--map", type=Path, help="connection map (TOML) for FMUs whose names differ")
+    w.add_argument("--out", type=Path, default=Path("out/sweep"), help="output folder (default out/sweep/)")
+    w.add_argument("--ordering", default=Ordering.GAUSS_SEIDEL.value, choices=[o.value for o in Ordering])
+    how = w.add_mutually_exclusive_group()
+    how.add_argument("--workers", type=_positive, help="local worker processes (default: the number of cores)")
+    how.add_argument("--scheduler", help="address of a running Dask distributed scheduler, tcp://HOST:PORT")
     return parser
+
+
+def _positive(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive whole number")
+    return int(text)
 
 
 class _StopFlag:
@@ -213,6 +232,25 @@ def _run(args, flag) -> int:
     return 0
 
 
+def _sweep(args, flag) -> int:
+    from orchestrator import sweep
+    spec = sweep.load_spec(args.spec)
+    cmap = load_map(args.map) if args.map else default_map()
+    variables = _fmu_variables(args)
+    resolve(cmap, variables)
+    for role in ("plant", "controller"):
+        check_parameters(spec.base, role, variables[role])
+    if args.out.exists() and not args.out.is_dir():
+        raise InputError(f"--out {args.out}: exists and is not a folder")
+    try:
+        new, total = sweep.sweep(spec, args.out, args.plant, args.controller, cmap, args.ordering,
+                                 args.workers, args.scheduler, flag)
+    except sweep.Stopped as exc:
+        raise _Interrupted(f"{exc}; finished rows kept in {args.out / 'results.csv'}") from None
+    print(f"{new} runs now, {total} in the sweep; wrote {args.out / 'results.csv'}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "list":
@@ -222,11 +260,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     with _StopFlag() as flag:
         try:
-            return (_compare if args.command == "compare" else _run)(args, flag)
+            return {"compare": _compare, "sweep": _sweep, "run": _run}[args.command](args, flag)
         except _Interrupted as exc:
             name = signal.Signals(flag.signum).name
-            print(f"orchestrator: interrupted by {name} {exc.where}; nothing written to {args.out}",
-                  file=sys.stderr)
+            kept = "" if args.command == "sweep" else f"; nothing written to {args.out}"
+            print(f"orchestrator: interrupted by {name} {exc.where}{kept}", file=sys.stderr)
             return 128 + flag.signum
         except InputError as exc:
             print(f"orchestrator: error: {exc}", file=sys.stderr)

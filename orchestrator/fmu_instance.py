@@ -220,6 +220,12 @@ class FmuInstance:
                                                       communicationStepSize=step))
         self.time = time + step
 
+    def reset(self) -> None:
+        """fmi2Reset: back to the state after instantiation, for the next run (a sweep worker's reuse)."""
+        self.time = 0.0
+        self.messages.clear()
+        self._call("reset", self._fmu.reset)
+
     def get_state(self):
         return self._call("getFMUstate", self._fmu.getFMUState)
 

@@ -142,77 +142,90 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
                          f"of sample periods ({h} s)")
     start_wall = wallclock.perf_counter()
     with FmuInstance(plant_fmu, "plant") as plant, FmuInstance(controller_fmu, "controller") as ctrl:
-        fmus = {"plant": plant, "controller": ctrl}
-        variables = {role: f.variables for role, f in fmus.items()}
-        connections = resolve(cmap, variables)
-        # the scenario's [plant]/[controller] tables may set an input by name before initialisation
-        preset = {Endpoint(role, name) for role, table in (("plant", scenario.plant_parameters),
-                                                           ("controller", scenario.controller_parameters))
-                  for name in table}
-        for ep in sorted(preset, key=str):
-            if ep.name not in variables[ep.role]:
-                raise InputError(f"scenario {scenario.source or scenario.name}: [{ep.role}] {ep.name}: the "
-                                 f"{ep.role} FMU ({fmus[ep.role].path.name}) has no variable {ep.name!r}; the "
-                                 f"scenario's [{ep.role}] table is written for another {ep.role} FMU")
-        check_inputs(cmap, variables, connections, preset)
-        roles = resolve_signals(cmap, variables, connections)
-        sides = {"plant": _Side("plant", plant), "controller": _Side("controller", ctrl)}
+        return run_instances(scenario, plant, ctrl, cmap, ordering, should_stop, start_wall)
 
-        # parameters: scenario options, then the scenario's own FMU parameter tables
-        parameters = {"plant": {}, "controller": {}}
-        options = scenario.options()
-        for key, ep in cmap.options.items():
-            if ep is not None:
-                parameters[ep.role][ep.name] = options[key]
-        parameters["plant"].update(scenario.plant_parameters)
-        parameters["controller"].update(scenario.controller_parameters)
 
-        deliveries = command_schedule(scenario, cmap, h, n_steps)
-        for (role, name), value in deliveries.pop(0, {}).items():
+def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
+                  cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL,
+                  should_stop=None, start_wall: float | None = None) -> Result:
+    """run() with two instantiated FMUs, fresh or reset (FmuInstance.reset), which stay open: a sweep
+    worker reuses them for many runs. Errors and `should_stop` as in run()."""
+    ordering = Ordering.parse(ordering)
+    cmap = cmap or default_map()
+    h = scenario.sample_period
+    n_steps = int(round(scenario.duration / h))
+    start_wall = wallclock.perf_counter() if start_wall is None else start_wall
+    fmus = {"plant": plant, "controller": ctrl}
+    variables = {role: f.variables for role, f in fmus.items()}
+    connections = resolve(cmap, variables)
+    # the scenario's [plant]/[controller] tables may set an input by name before initialisation
+    preset = {Endpoint(role, name) for role, table in (("plant", scenario.plant_parameters),
+                                                       ("controller", scenario.controller_parameters))
+              for name in table}
+    for ep in sorted(preset, key=str):
+        if ep.name not in variables[ep.role]:
+            raise InputError(f"scenario {scenario.source or scenario.name}: [{ep.role}] {ep.name}: the "
+                             f"{ep.role} FMU ({fmus[ep.role].path.name}) has no variable {ep.name!r}; the "
+                             f"scenario's [{ep.role}] table is written for another {ep.role} FMU")
+    check_inputs(cmap, variables, connections, preset)
+    roles = resolve_signals(cmap, variables, connections)
+    sides = {"plant": _Side("plant", plant), "controller": _Side("controller", ctrl)}
+
+    # parameters: scenario options, then the scenario's own FMU parameter tables
+    parameters = {"plant": {}, "controller": {}}
+    options = scenario.options()
+    for key, ep in cmap.options.items():
+        if ep is not None:
+            parameters[ep.role][ep.name] = options[key]
+    parameters["plant"].update(scenario.plant_parameters)
+    parameters["controller"].update(scenario.controller_parameters)
+
+    deliveries = command_schedule(scenario, cmap, h, n_steps)
+    for (role, name), value in deliveries.pop(0, {}).items():
+        fmus[role].set(name, value)
+    for role, f in fmus.items():
+        f.initialize(0.0, scenario.duration, parameters[role])
+
+    plant_side, ctrl_side = sides["plant"], sides["controller"]
+    for side in (plant_side, ctrl_side):
+        side.connect_inputs([(sides[frm.role], frm.name, to.name)
+                             for frm, to in connections if to.role == side.role])
+    columns = [f"{role}.{n}" for role in ("plant", "controller") for n in sides[role].names]
+    data = np.empty((n_steps + 1, len(columns)))
+    data[0] = plant_side.read() + ctrl_side.read()
+    times = np.arange(n_steps + 1) * h
+    loop_start = wallclock.perf_counter()
+    for n in range(n_steps):
+        t = n * h
+        if should_stop is not None and should_stop():
+            raise Stopped(scenario, t)
+        for (role, name), value in deliveries.get(n, {}).items():
             fmus[role].set(name, value)
-        for role, f in fmus.items():
-            f.initialize(0.0, scenario.duration, parameters[role])
-
-        plant_side, ctrl_side = sides["plant"], sides["controller"]
-        for side in (plant_side, ctrl_side):
-            side.connect_inputs([(sides[frm.role], frm.name, to.name)
-                                 for frm, to in connections if to.role == side.role])
-        columns = [f"{role}.{n}" for role in ("plant", "controller") for n in sides[role].names]
-        data = np.empty((n_steps + 1, len(columns)))
-        data[0] = plant_side.read() + ctrl_side.read()
-        times = np.arange(n_steps + 1) * h
-        loop_start = wallclock.perf_counter()
-        for n in range(n_steps):
-            t = n * h
-            if should_stop is not None and should_stop():
-                raise Stopped(scenario, t)
-            for (role, name), value in deliveries.get(n, {}).items():
-                fmus[role].set(name, value)
-            if ordering is Ordering.GAUSS_SEIDEL:
-                ctrl_side.write_inputs()     # the plant's outputs at t
-                ctrl_side.step(t, h)
-                ctrl_side.read()
-                plant_side.write_inputs()    # the orders computed from the sample at t
-                plant_side.step(t, h)
-                plant_side.read()
-            else:
-                ctrl_side.write_inputs()     # both from the values at t
-                plant_side.write_inputs()
-                ctrl_side.step(t, h)
-                plant_side.step(t, h)
-                ctrl_side.read()
-                plant_side.read()
-            data[n + 1] = plant_side.values + ctrl_side.values
-        loop_time = wallclock.perf_counter() - loop_start
-        stated = units_of(cmap, variables)
-        for role_name, ep in roles.items():   # interfaces are SI: a role without a unit is in its SI unit
-            stated[ep] = stated[ep] or SIGNAL_ROLES[role_name].unit
-        units = {}
-        for role, side in sides.items():
-            for v in side.recorded:
-                units[f"{role}.{v.name}"] = stated[Endpoint(role, v.name)] or ("1" if v.type != "Real" else "")
-        fmu_time = {role: side.busy for role, side in sides.items()}
-        io_time = {role: side.io for role, side in sides.items()}
+        if ordering is Ordering.GAUSS_SEIDEL:
+            ctrl_side.write_inputs()     # the plant's outputs at t
+            ctrl_side.step(t, h)
+            ctrl_side.read()
+            plant_side.write_inputs()    # the orders computed from the sample at t
+            plant_side.step(t, h)
+            plant_side.read()
+        else:
+            ctrl_side.write_inputs()     # both from the values at t
+            plant_side.write_inputs()
+            ctrl_side.step(t, h)
+            plant_side.step(t, h)
+            ctrl_side.read()
+            plant_side.read()
+        data[n + 1] = plant_side.values + ctrl_side.values
+    loop_time = wallclock.perf_counter() - loop_start
+    stated = units_of(cmap, variables)
+    for role_name, ep in roles.items():   # interfaces are SI: a role without a unit is in its SI unit
+        stated[ep] = stated[ep] or SIGNAL_ROLES[role_name].unit
+    units = {}
+    for role, side in sides.items():
+        for v in side.recorded:
+            units[f"{role}.{v.name}"] = stated[Endpoint(role, v.name)] or ("1" if v.type != "Real" else "")
+    fmu_time = {role: side.busy for role, side in sides.items()}
+    io_time = {role: side.io for role, side in sides.items()}
     return Result(times, {c: data[:, i] for i, c in enumerate(columns)}, units, scenario, ordering,
                   {role: str(ep) for role, ep in roles.items()}, cmap,
                   wallclock.perf_counter() - start_wall, loop_time, fmu_time, io_time)

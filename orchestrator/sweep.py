@@ -1,0 +1,501 @@
+"""Sweeps: many closed-loop runs of one base scenario over a grid and/or random samples of its fields.
+
+A spec (TOML):
+
+    [sweep]
+    scenario = "thesis-depth-60ft"   # bundled name, or a scenario file (relative to the spec's folder)
+    duration_s = 200                 # optional: replaces the scenario's duration
+    [grid]                           # lists per field: every combination
+    iw1 = [1, 3, 5]
+    iw2 = [1, 3, 5]
+    [random]                         # optional: count samples per grid point, [low, high] per field
+    count = 10
+    seed = 1
+    c1 = [0.5, 20.0]                 # floats: uniform in [low, high); integers: uniform in low..high
+    [cost]                           # optional: weight per metric; the best-weights table minimises it
+    settling_time_s = 1.0
+    stern_travel_deg = 0.01
+
+Fields (SWEEP_FIELDS, thesis units): iw1, iw2, c1, c2 (from t = 0, replacing the scenario's changes of
+them), speed_ftps / speed_kn (initial and commanded speed), depth_step_ft (every ordered depth change
+becomes initial depth + step), and `plant.NAME` / `controller.NAME` for any FMU parameter (controller.gains,
+later plant.sea_state ...). A run's id is a hash of its field values: the same parameter set has the same
+id in every sweep of the same spec. Outputs in DIR: results.csv (run_id, the varied fields, every summary
+metric, error; a units row), journal.jsonl (one line per finished run, appended as it finishes: what
+resume reads), spec.toml and version.txt. The rows are in expansion order whatever the completion order.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import tempfile
+import threading
+import time
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from fmu_common.errors import InputError, ProjectError
+from fmu_common.files import atomic_write
+from fmu_common.units import DEG, FT, KNOT
+from orchestrator.report import NA, Summary, summarize, signal
+from orchestrator.scenario import Scenario, bundled_scenarios, check_duration, load_scenario
+
+
+class SpecError(InputError):
+    """A sweep spec is unusable; the message names the file and the field."""
+
+
+# field -> (kind, unit in the CSV); plant.* / controller.* take the FMU parameter's own type
+SWEEP_FIELDS: dict[str, tuple[type, str]] = {
+    "iw1": (int, "1"), "iw2": (int, "1"), "c1": (float, "1"), "c2": (float, "1"),
+    "speed_ftps": (float, "ft/s"), "speed_kn": (float, "kn"), "depth_step_ft": (float, "ft"),
+}
+_SECTIONS = {"sweep", "grid", "random", "cost"}
+_SWEEP_KEYS = {"scenario", "duration_s", "description"}
+MAX_RUNS = 1_000_000
+
+# metrics beyond report.Summary: plane activity, the total travel of each plane (deg)
+EXTRA_METRICS = (("stern_travel_deg", "deg"), ("bow_travel_deg", "deg"))
+
+
+def _metric_unit(name: str) -> str:
+    for suffix, unit in (("_ftps", "ft/s"), ("_ft", "ft"), ("_deg", "deg"), ("_s", "s")):
+        if name.endswith(suffix):
+            return unit
+    return "T-states" if name == "max_cycles" else "1"
+
+
+METRICS: tuple[tuple[str, str], ...] = tuple((f.name, _metric_unit(f.name))
+                                              for f in dataclasses.fields(Summary)) + EXTRA_METRICS
+
+
+@dataclass(frozen=True)
+class Spec:
+    path: Path
+    text: str
+    base: Scenario
+    grid: dict[str, list]
+    random: dict[str, tuple]        # field -> (low, high)
+    count: int
+    seed: int
+    cost: dict[str, float]          # metric -> weight
+
+    @property
+    def fields(self) -> list[str]:
+        return list(self.grid) + [f for f in self.random if f not in self.grid]
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _check_field(where: str, name: str) -> None:
+    role, dot, parameter = name.partition(".")
+    if name in SWEEP_FIELDS or (dot and role in ("plant", "controller") and parameter):
+        return
+    raise SpecError(f"{where}: unknown field {name!r} (known: {', '.join(SWEEP_FIELDS)}, plant.NAME, "
+                    f"controller.NAME)")
+
+
+def _check_value(where: str, name: str, value) -> None:
+    kind = SWEEP_FIELDS.get(name, (None, ""))[0]
+    if kind is int and (isinstance(value, bool) or not isinstance(value, int)):
+        raise SpecError(f"{where}: {value!r}: {name} takes integers")
+    if kind is float and not _is_number(value):
+        raise SpecError(f"{where}: {value!r}: {name} takes finite numbers")
+    if kind is None and not isinstance(value, (bool, int, float, str)):
+        raise SpecError(f"{where}: {value!r}: an FMU parameter takes a number, boolean or string")
+
+
+def load_spec(path: str | Path) -> Spec:
+    """The spec at `path`, checked: SpecError (one line naming the file and field) if unusable."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SpecError(f"{path}: cannot read: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{path}: not valid TOML: {exc}") from None
+    for key in data:
+        if key not in _SECTIONS:
+            raise SpecError(f"{path}: unknown section [{key}] (known: {', '.join(sorted(_SECTIONS))})")
+    for key in _SECTIONS:
+        if key in data and not isinstance(data[key], dict):
+            raise SpecError(f"{path}: [{key}] must be a table")
+    head = data.get("sweep", {})
+    for key in head:
+        if key not in _SWEEP_KEYS:
+            raise SpecError(f"{path}: [sweep] {key}: unknown key (known: {', '.join(sorted(_SWEEP_KEYS))})")
+    name = head.get("scenario")
+    if not isinstance(name, str):
+        raise SpecError(f"{path}: [sweep] scenario: missing; give a bundled name or a scenario file")
+    if name not in bundled_scenarios() and not Path(name).is_absolute():
+        name = str(path.parent / name)
+    base = load_scenario(name)
+    if "duration_s" in head:
+        base = replace(base, duration=check_duration(head["duration_s"], base.sample_period,
+                                                     f"{path}: [sweep] duration_s"))
+    grid = {}
+    for key, values in data.get("grid", {}).items():
+        where = f"{path}: [grid] {key}"
+        _check_field(f"{path}: [grid]", key)
+        if not isinstance(values, list) or not values:
+            raise SpecError(f"{where}: must be a non-empty list of values")
+        for v in values:
+            _check_value(where, key, v)
+        grid[key] = values
+    rnd = dict(data.get("random", {}))
+    count, seed = rnd.pop("count", None), rnd.pop("seed", 0)
+    ranges = {}
+    for key, bounds in rnd.items():
+        where = f"{path}: [random] {key}"
+        _check_field(f"{path}: [random]", key)
+        if key in grid:
+            raise SpecError(f"{where}: also in [grid]; vary a field one way")
+        if not (isinstance(bounds, list) and len(bounds) == 2 and all(_is_number(b) for b in bounds)) \
+                or not bounds[0] <= bounds[1]:
+            raise SpecError(f"{where}: {bounds!r}: must be a range [low, high] of two numbers, low <= high")
+        if SWEEP_FIELDS.get(key, (float,))[0] is int and not all(isinstance(b, int) for b in bounds):
+            raise SpecError(f"{where}: {bounds!r}: {key} takes integers")
+        ranges[key] = tuple(bounds)
+    if ranges or count is not None:
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise SpecError(f"{path}: [random] count: {count!r}: must be a positive integer")
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise SpecError(f"{path}: [random] seed: {seed!r}: must be a non-negative integer")
+        if not ranges:
+            raise SpecError(f"{path}: [random]: count without any field range")
+    if not grid and not ranges:
+        raise SpecError(f"{path}: nothing to vary: give [grid] lists or [random] ranges")
+    known = {m for m, _ in METRICS}
+    cost = {}
+    for key, weight in data.get("cost", {}).items():
+        if key not in known:
+            raise SpecError(f"{path}: [cost] {key}: unknown metric (known: {', '.join(sorted(known))})")
+        if not _is_number(weight):
+            raise SpecError(f"{path}: [cost] {key}: {weight!r}: the weight must be a finite number")
+        cost[key] = float(weight)
+    spec = Spec(path, text, base, grid, ranges, count or 0, seed, cost)
+    n = math.prod(len(v) for v in grid.values()) * (spec.count if ranges else 1)
+    if n > MAX_RUNS:
+        raise SpecError(f"{path}: {n} runs; at most {MAX_RUNS} per sweep")
+    return spec
+
+
+# ---------------------------------------------------------------- runs
+def run_id(values: dict) -> str:
+    """A stable id of a parameter set: the same values give the same id, whatever the expansion order."""
+    canonical = json.dumps(sorted(values.items()), separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()[:12]
+
+
+def expand(spec: Spec) -> list[tuple[str, dict]]:
+    """(run id, field values) of every run, in a fixed order: the grid in the spec's order (last field
+    fastest), each grid point with the same `count` random samples; a repeated parameter set runs once."""
+    points = [dict(zip(spec.grid, combo)) for combo in itertools.product(*spec.grid.values())]
+    samples = [{}]
+    if spec.random:
+        rng = np.random.default_rng(spec.seed)
+        samples = []
+        for _ in range(spec.count):
+            sample = {}
+            for key, (low, high) in spec.random.items():
+                if isinstance(low, int) and isinstance(high, int):
+                    sample[key] = int(rng.integers(low, high, endpoint=True))
+                else:
+                    sample[key] = float(rng.uniform(low, high))
+            samples.append(sample)
+    runs, seen = [], set()
+    for point in points:
+        for sample in samples:
+            values = {**point, **sample}
+            rid = run_id(values)
+            if rid not in seen:
+                seen.add(rid)
+                runs.append((rid, values))
+    return runs
+
+
+def scenario_for(base: Scenario, values: dict, rid: str) -> Scenario:
+    """The base scenario with the run's field values; ScenarioError-like InputError if one is unusable."""
+    initial = dict(base.initial)
+    changes = list(base.changes)
+    plant, controller = dict(base.plant_parameters), dict(base.controller_parameters)
+    speed = depth = None
+    for key, value in values.items():
+        if key in ("iw1", "iw2"):
+            if not 1 <= value <= 5:
+                raise InputError(f"{key} = {value}: weight selector outside 1..5")
+        if key in ("iw1", "iw2", "c1", "c2"):
+            initial[key] = value
+            changes = [replace(c, values={k: v for k, v in c.values.items() if k != key}) for c in changes]
+        elif key in ("speed_ftps", "speed_kn"):
+            if speed is not None:
+                raise InputError("speed_ftps and speed_kn both given")
+            speed = value * (FT if key == "speed_ftps" else KNOT)
+            if not speed > 0:
+                raise InputError(f"{key} = {value}: the speed must be positive")
+        elif key == "depth_step_ft":
+            depth = base.initial_depth + value * FT
+        else:
+            role, _, name = key.partition(".")
+            (plant if role == "plant" else controller)[name] = value
+    if speed is not None:
+        initial["command_speed"] = speed
+    if depth is not None:
+        if not any("ordered_depth" in c.values for c in changes):
+            raise InputError(f"depth_step_ft: the scenario {base.name} has no ordered depth change")
+        changes = [replace(c, values={**c.values, "ordered_depth": depth}) if "ordered_depth" in c.values
+                   else c for c in changes]
+    return replace(base, name=f"{base.name}-{rid}", initial=initial, changes=tuple(changes),
+                   initial_speed=base.initial_speed if speed is None else speed,
+                   plant_parameters=plant, controller_parameters=controller)
+
+
+def metrics(result) -> dict:
+    """Every summary metric of a run (thesis units), and the planes' total travel."""
+    out = dataclasses.asdict(summarize(result))
+    for name, role in (("stern_travel_deg", "stern_plane"), ("bow_travel_deg", "bow_plane")):
+        values = signal(result, role)
+        if values is None:
+            values = signal(result, f"{role}_order")
+        out[name] = None if values is None else float(np.sum(np.abs(np.diff(values)))) / DEG
+    return out
+
+
+class _Fmus:
+    """A worker's FMUs, instantiated once and reset (fmi2Reset) between runs; reopened after a failure.
+
+    Measured (docs/orchestrator.md, Sweeps): reset is bit-identical to fresh instances and saves the
+    unpacking and loading, 30 % of a 400 s run with the Python FMUs, more with the native ones."""
+
+    def __init__(self):
+        self.key = None
+        self.pair = None
+        self.used = False
+        self.folder = None
+
+    def get(self, plant: bytes, controller: bytes):
+        from orchestrator.fmu_instance import FmuInstance
+        key = (hashlib.sha256(plant).hexdigest(), hashlib.sha256(controller).hexdigest())
+        if key != self.key:
+            self.close()
+            # the FMU files come as bytes: a remote worker needs no shared disk
+            self.folder = tempfile.mkdtemp(prefix="sweep-fmus-")
+            paths = []
+            for role, data in (("plant", plant), ("controller", controller)):
+                p = Path(self.folder) / role / "model.fmu"
+                p.parent.mkdir()
+                p.write_bytes(data)
+                paths.append(p)
+            self.pair = (FmuInstance(paths[0], "plant"), FmuInstance(paths[1], "controller"))
+            self.key, self.used = key, False
+        elif self.used:
+            for f in self.pair:
+                f.reset()
+        self.used = True
+        return self.pair
+
+    def close(self):
+        if self.pair:
+            for f in self.pair:
+                f.close()
+        if self.folder:
+            import shutil
+            shutil.rmtree(self.folder, ignore_errors=True)
+        self.key = self.pair = self.folder = None
+
+
+_local = threading.local()   # one FMU pair per worker thread (a Dask worker may run several threads)
+
+
+def run_task(task: tuple) -> dict:
+    """One run in a worker: (run id, values, base scenario, plant bytes, controller bytes, map, ordering)
+    -> {"run_id", "values", "metrics" or "error"}. A failure is a row, never an exception."""
+    from orchestrator.master import run_instances
+    rid, values, base, plant, controller, cmap, ordering = task
+    fmus = getattr(_local, "fmus", None)
+    if fmus is None:
+        fmus = _local.fmus = _Fmus()
+    row = {"run_id": rid, "values": values}
+    try:
+        scenario = scenario_for(base, values, rid)
+        pair = fmus.get(plant, controller)
+        row["metrics"] = metrics(run_instances(scenario, *pair, cmap, ordering))
+    except (ProjectError, ValueError, TypeError) as exc:
+        fmus.close()   # an FMU that failed may be unusable: the next run instantiates afresh
+        row["error"] = " ".join(str(exc).split()) or type(exc).__name__
+    return row
+
+
+def _worker_init() -> None:
+    import signal as signals
+    # Ctrl-C reaches the whole process group; the master decides, a worker finishes its run
+    signals.signal(signals.SIGINT, signals.SIG_IGN)
+
+
+# ---------------------------------------------------------------- outputs
+def read_journal(path: Path) -> dict[str, dict]:
+    """The finished runs by id; a last line cut off by a kill is ignored (that run runs again)."""
+    rows = {}
+    if path.exists():
+        for line in path.read_text(encoding="utf-8").splitlines():
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            rows[row["run_id"]] = row
+    return rows
+
+
+def _drop_cut_line(path: Path) -> None:
+    """Truncate a last line a kill cut off, so that the next append starts a line of its own."""
+    if path.exists():
+        data = path.read_bytes()
+        if data and not data.endswith(b"\n"):
+            with path.open("r+b") as fh:
+                fh.truncate(data.rfind(b"\n") + 1)
+
+
+def _cell(value) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return NA
+    if isinstance(value, bool):
+        return str(int(value))
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def write_results(path: Path, spec: Spec, runs: list[tuple[str, dict]], rows: dict[str, dict]) -> int:
+    """results.csv (atomically): the finished runs in expansion order; returns their number."""
+    fields = spec.fields
+    units = [SWEEP_FIELDS.get(f, (None, ""))[1] for f in fields]
+
+    def write(tmp: Path):
+        with tmp.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["run_id", *fields, *(m for m, _ in METRICS), "error"])
+            w.writerow(["", *units, *(u for _, u in METRICS), ""])
+            for rid, values in runs:
+                row = rows.get(rid)
+                if row is None:
+                    continue
+                m = row.get("metrics") or {}
+                w.writerow([rid, *(_cell(values.get(f)) for f in fields),
+                            *(_cell(m.get(name)) for name, _ in METRICS), row.get("error", "")])
+    atomic_write(path, write)
+    return sum(rid in rows for rid, _ in runs)
+
+
+def cost_of(spec: Spec, metrics_row: dict | None) -> float:
+    """The spec's cost of a run: the weighted sum of its metrics; inf for a failed or unsettled run."""
+    if not metrics_row:
+        return math.inf
+    total = 0.0
+    for name, weight in spec.cost.items():
+        value = metrics_row.get(name)
+        if value is None or not math.isfinite(value):
+            return math.inf
+        total += weight * value
+    return total
+
+
+# ---------------------------------------------------------------- the sweep
+class Stopped(Exception):
+    pass
+
+
+def _progress(done: int, total: int, started: float, new: int, final: bool = False) -> None:
+    import sys
+    elapsed = time.perf_counter() - started
+    rate = new / elapsed if elapsed > 0 else 0.0
+    left = (total - done) / rate if rate > 0 else math.inf
+    text = (f"sweep: {done}/{total} runs, {rate:.2f} runs/s, "
+            f"{'done' if final else ('time left ' + (f'{left:.0f} s' if math.isfinite(left) else '?'))}")
+    end = "\n" if final or not sys.stderr.isatty() else ""
+    print(("\r" if sys.stderr.isatty() else "") + text, end=end, file=sys.stderr, flush=True)
+
+
+def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, workers: int | None = None,
+          scheduler: str | None = None, should_stop=lambda: False) -> tuple[int, int]:
+    """Run the spec's unfinished runs into `out`; returns (runs finished now, runs in the sweep).
+
+    Stopped if `should_stop()` became true: the finished rows are kept (journal and results.csv)."""
+    import concurrent.futures as cf
+    from fmu_common.build.fmu_build import project_version
+
+    runs = expand(spec)
+    out.mkdir(parents=True, exist_ok=True)
+    spec_copy = out / "spec.toml"
+    if spec_copy.exists() and spec_copy.read_text(encoding="utf-8") != spec.text:
+        raise SpecError(f"--out {out}: holds a sweep of another spec (its spec.toml differs); "
+                        f"use another folder")
+    atomic_write(spec_copy, spec.text)
+    atomic_write(out / "version.txt", f"project {project_version()}\nplant {plant}\ncontroller {controller}\n")
+    journal = out / "journal.jsonl"
+    rows = read_journal(journal)
+    _drop_cut_line(journal)
+    todo = [(rid, values) for rid, values in runs if rid not in rows]
+    plant_bytes, controller_bytes = plant.read_bytes(), controller.read_bytes()
+
+    client = None
+    if scheduler:
+        from distributed import Client
+        try:
+            client = Client(scheduler, timeout=10)
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        executor = client.get_executor(pure=False)
+        # sent once to every worker, not with every run
+        plant_bytes, controller_bytes = client.scatter([plant_bytes, controller_bytes], broadcast=True)
+    else:
+        import multiprocessing
+        executor = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count(),
+                                          mp_context=multiprocessing.get_context("spawn"),
+                                          initializer=_worker_init)
+    started, new = time.perf_counter(), 0
+    stopped = False
+    try:
+        pending = {executor.submit(run_task, (rid, values, spec.base, plant_bytes, controller_bytes,
+                                              cmap, ordering)) for rid, values in todo}
+        last_write = 0.0
+        with journal.open("a", encoding="utf-8") as jf:
+            while pending:
+                if should_stop():
+                    stopped = True
+                    break
+                done, pending = cf.wait(pending, timeout=0.2, return_when=cf.FIRST_COMPLETED)
+                for fut in done:
+                    row = fut.result()
+                    # one write of a whole line, flushed: a kill cuts at most the last line
+                    jf.write(json.dumps(row) + "\n")
+                    jf.flush()
+                    rows[row["run_id"]] = row
+                    new += 1
+                now = time.perf_counter()
+                if done and now - last_write > 1.0:
+                    write_results(out / "results.csv", spec, runs, rows)
+                    _progress(len(runs) - len(pending), len(runs), started, new)
+                    last_write = now
+    finally:
+        for fut in pending:
+            fut.cancel()
+        if client is not None:
+            client.close()
+        else:
+            executor.shutdown(wait=True, cancel_futures=True)
+        write_results(out / "results.csv", spec, runs, rows)
+    _progress(sum(rid in rows for rid, _ in runs), len(runs), started, new, final=True)
+    if stopped:
+        raise Stopped(f"after {new} runs ({sum(rid in rows for rid, _ in runs)} of {len(runs)} finished)")
+    return new, len(runs)

@@ -1,0 +1,169 @@
+"""Sweeps (orchestrator/sweep.py): the spec's checks, the rows, resume, failed runs as rows, Ctrl-C, and the
+same rows from 1 or 2 local worker processes and from a real Dask cluster (a scheduler and two worker
+processes on localhost)."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from orchestrator.__main__ import main
+from orchestrator.sweep import expand, load_spec, read_journal
+
+ROOT = Path(__file__).resolve().parent.parent
+SPEC = """[sweep]
+scenario = "thesis-depth-60ft"
+duration_s = {duration}
+[grid]
+iw1 = [1, 5]
+iw2 = [2, 9]
+[random]
+count = 2
+seed = 4
+c1 = [2.0, 20.0]
+"""
+
+
+def _spec(tmp_path: Path, text: str, name: str = "spec.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _sweep(fmu_dir, spec: Path, out: Path, *extra) -> int:
+    return main(["sweep", str(spec), "--out", str(out), "--plant", str(fmu_dir / "SubmarinePlant.fmu"),
+                 "--controller", str(fmu_dir / "Controller8080.fmu"), *extra])
+
+
+@pytest.mark.parametrize("body, message", [
+    ("[grid]\nfoo = [1]\n", "[grid]: unknown field 'foo'"),
+    ("[grid]\niw1 = []\n", "[grid] iw1: must be a non-empty list"),
+    ("[grid]\niw1 = [1.5]\n", "[grid] iw1: 1.5: iw1 takes integers"),
+    ("[random]\ncount = 3\nc1 = [5.0, 1.0]\n", "[random] c1: [5.0, 1.0]: must be a range"),
+    ("[random]\nc1 = [1.0, 2.0]\n", "[random] count: None: must be a positive integer"),
+    ("[cost]\nspeed = 1\n[grid]\niw1 = [1]\n", "[cost] speed: unknown metric"),
+    ("[sweep2]\n", "unknown section [sweep2]"),
+    ("", "nothing to vary"),
+])
+def test_a_bad_spec_is_one_line_naming_the_field_exit_2(body, message, fmu_dir, tmp_path, capsys):
+    spec = _spec(tmp_path, '[sweep]\nscenario = "thesis-depth-60ft"\n' + body.replace("[sweep2]", "[sweep2]"))
+    assert _sweep(fmu_dir, spec, tmp_path / "out") == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err and str(spec) in err, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_runs_expand_deterministically_with_stable_ids(tmp_path):
+    spec = load_spec(_spec(tmp_path, SPEC.format(duration=10)))
+    runs = expand(spec)
+    assert len(runs) == 8 and runs == expand(spec)
+    assert runs[0][1]["iw1"] == 1 and runs[-1][1]["iw1"] == 5 and runs[-1][1]["iw2"] == 9
+    reordered = load_spec(_spec(tmp_path, SPEC.format(duration=10).replace("iw1 = [1, 5]", "iw1 = [5, 1]"),
+                                "other.toml"))
+    assert {rid for rid, _ in expand(reordered)} == {rid for rid, _ in runs}   # an id names the values
+    assert len({rid for rid, _ in runs}) == 8
+
+
+def test_rows_failed_runs_resume_and_workers(fmu_dir, tmp_path, capsys):
+    spec = _spec(tmp_path, SPEC.format(duration=110))
+    one, two = tmp_path / "one", tmp_path / "two"
+    assert _sweep(fmu_dir, spec, one, "--workers", "1") == 0
+    assert "8 runs now, 8 in the sweep" in capsys.readouterr().out
+    lines = (one / "results.csv").read_text().splitlines()
+    head, units = lines[0].split(","), lines[1].split(",")
+    assert head[:4] == ["run_id", "iw1", "iw2", "c1"] and head[-1] == "error"
+    assert units[head.index("settling_time_s")] == "s" and units[head.index("max_abs_bow_deg")] == "deg"
+    rows = [r.split(",") for r in lines[2:]]
+    assert len(rows) == 8
+    bad = [r for r in rows if r[2] == "9"]
+    good = [r for r in rows if r[2] == "2"]
+    assert len(bad) == 4 and all("iw2 = 9: weight selector outside 1..5" in r[-1] for r in bad)
+    assert all(r[-1] == "" and float(r[head.index("depth_step_ft")]) == 60.0 for r in good)
+    assert len({r[head.index("max_abs_pitch_deg")] for r in good}) == 4   # the weights change the run
+    assert (one / "spec.toml").read_text() == spec.read_text()
+    assert (one / "version.txt").read_text().startswith("project ")
+
+    assert _sweep(fmu_dir, spec, two, "--workers", "2") == 0
+    assert (two / "results.csv").read_bytes() == (one / "results.csv").read_bytes()
+
+    # an interrupted sweep: three runs in the journal and half a line; the rerun does the other five
+    journal = (two / "journal.jsonl").read_text().splitlines(keepends=True)
+    (two / "journal.jsonl").write_text("".join(journal[:3]) + journal[3][:40])
+    (two / "results.csv").unlink()
+    capsys.readouterr()
+    assert _sweep(fmu_dir, spec, two, "--workers", "2") == 0
+    assert "5 runs now, 8 in the sweep" in capsys.readouterr().out
+    assert (two / "results.csv").read_bytes() == (one / "results.csv").read_bytes()
+    assert _sweep(fmu_dir, spec, two) == 0
+    assert "0 runs now" in capsys.readouterr().out
+
+    other = _spec(tmp_path, SPEC.format(duration=120), "other.toml")
+    assert _sweep(fmu_dir, other, two) == 2
+    assert "holds a sweep of another spec" in capsys.readouterr().err
+
+
+def test_sigint_stops_the_sweep_and_keeps_the_finished_rows(fmu_dir, tmp_path):
+    spec = _spec(tmp_path, SPEC.format(duration=400).replace("iw2 = [2, 9]", "iw2 = [1, 2, 3, 4, 5]")
+                 .replace("count = 2", "count = 20"))
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "sweep", str(spec), "--out", str(out),
+                             "--workers", "1", "--plant", str(fmu_dir / "SubmarinePlant.fmu"),
+                             "--controller", str(fmu_dir / "Controller8080.fmu")],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    journal = out / "journal.jsonl"
+    deadline = time.monotonic() + 120
+    while not (journal.exists() and journal.read_text().count("\n") >= 2):
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)   # as a terminal's Ctrl-C: the workers get it too
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted by SIGINT after" in err and "finished rows kept in" in err
+    finished = read_journal(journal)
+    assert 2 <= len(finished) < 200
+    rows = (out / "results.csv").read_text().splitlines()[2:]
+    assert {r.split(",")[0] for r in rows} == set(finished)
+
+
+def test_a_dask_cluster_gives_the_rows_of_local_workers(fmu_dir, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    spec = _spec(tmp_path, SPEC.format(duration=110))
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    scheduler_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(scheduler_file)],
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists():
+            assert time.monotonic() < deadline and procs[0].poll() is None
+            time.sleep(0.1)
+        import json
+        address = json.loads(scheduler_file.read_text())["address"]
+        # two worker processes in their own folder: the FMUs reach them as bytes, not through a path
+        work = tmp_path / "workers"
+        work.mkdir()
+        for _ in range(2):
+            procs.append(subprocess.Popen(["dask", "worker", address, "--nthreads", "1", "--no-nanny",
+                                           "--no-dashboard", "--local-directory", str(work)], cwd=work,
+                                          env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+        with Client(address, timeout=30) as client:
+            client.wait_for_workers(2, timeout=60)
+            pids = set(client.run(os.getpid).values())
+        assert len(pids) == 2 and os.getpid() not in pids
+        assert _sweep(fmu_dir, spec, tmp_path / "dask", "--scheduler", address) == 0
+        assert _sweep(fmu_dir, spec, tmp_path / "local", "--workers", "2") == 0
+        assert (tmp_path / "dask" / "results.csv").read_bytes() == \
+            (tmp_path / "local" / "results.csv").read_bytes()
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
