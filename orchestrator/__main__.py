@@ -248,6 +248,12 @@ def _sweep(args, flag) -> int:
     except sweep.Stopped as exc:
         raise _Interrupted(f"{exc}; finished rows kept in {args.out / 'results.csv'}") from None
     print(f"{new} runs now, {total} in the sweep; wrote {args.out / 'results.csv'}")
+    runs, rows = sweep.expand(spec), sweep.read_journal(args.out / "journal.jsonl")
+    for path in sweep.write_heatmaps(spec, runs, rows, args.out):
+        print(f"wrote {path}")
+    if spec.cost and {"iw1", "iw2"} <= set(spec.grid):
+        for line in sweep.write_best(spec, runs, rows, args.out / "best.csv"):
+            print(line)
     return 0
 
 

@@ -60,7 +60,7 @@ SWEEP_FIELDS: dict[str, tuple[type, str]] = {
     "speed_ftps": (float, "ft/s"), "speed_kn": (float, "kn"), "depth_step_ft": (float, "ft"),
 }
 _SECTIONS = {"sweep", "grid", "random", "cost"}
-_SWEEP_KEYS = {"scenario", "duration_s", "description"}
+_SWEEP_KEYS = {"scenario", "duration_s", "description", "plots"}
 MAX_RUNS = 1_000_000
 
 # metrics beyond report.Summary: plane activity, the total travel of each plane (deg)
@@ -88,6 +88,7 @@ class Spec:
     count: int
     seed: int
     cost: dict[str, float]          # metric -> weight
+    plots: tuple[str, ...] = ()     # metrics drawn as heatmaps over (iw1, iw2)
 
     @property
     def fields(self) -> list[str]:
@@ -116,9 +117,15 @@ def _check_value(where: str, name: str, value) -> None:
         raise SpecError(f"{where}: {value!r}: an FMU parameter takes a number, boolean or string")
 
 
+SWEEP_DIR = Path(__file__).resolve().parent / "sweeps"
+
+
 def load_spec(path: str | Path) -> Spec:
-    """The spec at `path`, checked: SpecError (one line naming the file and field) if unusable."""
+    """The spec at `path` or a bundled one by name (orchestrator/sweeps/), checked: SpecError (one line
+    naming the file and field) if unusable."""
     path = Path(path)
+    if not path.exists() and (SWEEP_DIR / f"{path}.toml").is_file():
+        path = SWEEP_DIR / f"{path}.toml"
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -186,7 +193,13 @@ def load_spec(path: str | Path) -> Spec:
         if not _is_number(weight):
             raise SpecError(f"{path}: [cost] {key}: {weight!r}: the weight must be a finite number")
         cost[key] = float(weight)
-    spec = Spec(path, text, base, grid, ranges, count or 0, seed, cost)
+    plots = head.get("plots", [])
+    if not isinstance(plots, list) or not all(isinstance(m, str) and m in known for m in plots):
+        raise SpecError(f"{path}: [sweep] plots: {plots!r}: must be a list of metric names "
+                        f"(known: {', '.join(sorted(known))})")
+    if plots and not {"iw1", "iw2"} <= set(grid):
+        raise SpecError(f"{path}: [sweep] plots: heatmaps are over (iw1, iw2): give both in [grid]")
+    spec = Spec(path, text, base, grid, ranges, count or 0, seed, cost, tuple(plots))
     n = math.prod(len(v) for v in grid.values()) * (spec.count if ranges else 1)
     if n > MAX_RUNS:
         raise SpecError(f"{path}: {n} runs; at most {MAX_RUNS} per sweep")
@@ -499,3 +512,82 @@ def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, 
     if stopped:
         raise Stopped(f"after {new} runs ({sum(rid in rows for rid, _ in runs)} of {len(runs)} finished)")
     return new, len(runs)
+
+
+# ---------------------------------------------------------------- heatmaps and the best weights
+def _conditions(spec: Spec, runs, rows):
+    """{values of the fields other than iw1, iw2: {(iw1, iw2): finished row}}, in expansion order."""
+    out: dict[tuple, dict] = {}
+    others = [f for f in spec.fields if f not in ("iw1", "iw2")]
+    for rid, values in runs:
+        if rid in rows:
+            key = tuple((f, values[f]) for f in others)
+            out.setdefault(key, {})[(values["iw1"], values["iw2"])] = rows[rid]
+    return out
+
+
+def _label(condition: tuple) -> str:
+    return ", ".join(f"{f} = {v:g}" if isinstance(v, float) else f"{f} = {v}" for f, v in condition) or "all"
+
+
+def write_heatmaps(spec: Spec, runs, rows, out: Path) -> list[Path]:
+    """DIR/heatmap_<metric>.png: the metric over (iw1, iw2), one panel per value of the other fields;
+    blank cells: failed or n/a (a run that never settles has no settling time)."""
+    from matplotlib.figure import Figure
+    conditions = _conditions(spec, runs, rows)
+    iw1s, iw2s = sorted(set(spec.grid["iw1"])), sorted(set(spec.grid["iw2"]))
+    paths = []
+    for metric in spec.plots:
+        unit = dict(METRICS)[metric]
+        fig = Figure(figsize=(3.6 * len(conditions) + 0.8, 3.6))
+        axes = fig.subplots(1, len(conditions), squeeze=False)[0]
+        for ax, (condition, cells) in zip(axes, conditions.items()):
+            grid = np.full((len(iw1s), len(iw2s)), np.nan)
+            for (a, b), row in cells.items():
+                value = (row.get("metrics") or {}).get(metric)
+                if value is not None and a in iw1s and b in iw2s:
+                    grid[iw1s.index(a), iw2s.index(b)] = value
+            image = ax.imshow(grid, origin="lower", cmap="viridis")
+            for i, j in np.ndindex(grid.shape):
+                ax.text(j, i, NA if np.isnan(grid[i, j]) else f"{grid[i, j]:.3g}", ha="center", va="center",
+                        fontsize=7, color="black" if np.isnan(grid[i, j]) else "white")
+            ax.set_xticks(range(len(iw2s)), iw2s)
+            ax.set_yticks(range(len(iw1s)), iw1s)
+            ax.set_xlabel("iw2")
+            ax.set_ylabel("iw1")
+            ax.set_title(_label(condition), fontsize=8)
+            fig.colorbar(image, ax=ax, shrink=0.8, label=f"{metric} ({unit})")
+        fig.suptitle(f"{spec.base.name}: {metric}", fontsize=9)
+        fig.tight_layout()
+        path = out / f"heatmap_{metric}.png"
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
+        paths.append(path)
+    return paths
+
+
+def best_weights(spec: Spec, runs, rows) -> list[tuple[str, tuple | None, float]]:
+    """(condition, (iw1, iw2) of the least cost or None if no run has a finite cost, that cost)."""
+    table = []
+    for condition, cells in _conditions(spec, runs, rows).items():
+        costs = {w: cost_of(spec, row.get("metrics")) for w, row in cells.items()}
+        best = min(costs, key=lambda w: (costs[w], w))
+        table.append((_label(condition), best if math.isfinite(costs[best]) else None, costs[best]))
+    return table
+
+
+def write_best(spec: Spec, runs, rows, path: Path) -> list[str]:
+    """DIR/best.csv and its lines as printed: the weights of least cost per condition."""
+    table = best_weights(spec, runs, rows)
+    cost = " + ".join(f"{w:g} {m}" for m, w in spec.cost.items())
+    lines = [f"best weights under cost = {cost}"] + [
+        f"  {label:30s} " + (f"iw1 = {b[0]}, iw2 = {b[1]}, cost {c:.2f}" if b else "none settles")
+        for label, b, c in table]
+
+    def write(tmp: Path):
+        with tmp.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["condition", "iw1", "iw2", "cost"])
+            for label, b, c in table:
+                w.writerow([label, *(b if b else (NA, NA)), _cell(c)])
+    atomic_write(path, write)
+    return lines

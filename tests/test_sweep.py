@@ -167,3 +167,43 @@ def test_a_dask_cluster_gives_the_rows_of_local_workers(fmu_dir, tmp_path, capsy
             p.terminate()
         for p in procs:
             p.wait(timeout=30)
+
+
+def test_the_bundled_weights_by_speed_spec():
+    spec = load_spec("weights-by-speed")
+    runs = expand(spec)
+    assert len(runs) == 75 and {v["speed_kn"] for _, v in runs} == {3.0, 10.0, 15.0}
+    assert spec.cost and "settling_time_s" in spec.plots
+
+
+def test_heatmaps_and_the_best_weights(fmu_dir, tmp_path, capsys):
+    spec = _spec(tmp_path, """[sweep]
+scenario = "thesis-depth-60ft"
+duration_s = 260
+plots = ["settling_time_s"]
+[grid]
+speed_kn = [10.0, 15.0]
+iw1 = [1, 5]
+iw2 = [3]
+[cost]
+settling_time_s = 1.0
+""")
+    out = tmp_path / "out"
+    assert _sweep(fmu_dir, spec, out, "--workers", "2") == 0
+    printed = capsys.readouterr().out
+    png = out / "heatmap_settling_time_s.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    best = (out / "best.csv").read_text().splitlines()
+    assert best[0] == "condition,iw1,iw2,cost" and len(best) == 3
+    # the table's choice is the row of least settling time in results.csv
+    lines = (out / "results.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    rows = [dict(zip(head, r.split(","))) for r in lines[2:]]
+    for line in best[1:]:
+        label, iw1, iw2, cost = line.rsplit(",", 3)
+        speed = label.split("= ")[1]
+        mine = [r for r in rows if float(r["speed_kn"]) == float(speed) and r["settling_time_s"] != "n/a"]
+        assert mine, "the 260 s runs settle"
+        least = min(mine, key=lambda r: float(r["settling_time_s"]))
+        assert (least["iw1"], least["iw2"], least["settling_time_s"]) == (iw1, iw2, cost)
+    assert "best weights under cost = 1 settling_time_s" in printed
