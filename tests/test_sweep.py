@@ -166,7 +166,11 @@ def test_a_dask_cluster_gives_the_rows_of_local_workers(fmu_dir, tmp_path, capsy
         for p in reversed(procs):
             p.terminate()
         for p in procs:
-            p.wait(timeout=30)
+            try:
+                p.wait(timeout=15)
+            except subprocess.TimeoutExpired:  # a worker closing gracefully can wait long for its scheduler
+                p.kill()
+                p.wait(timeout=15)
 
 
 def test_the_bundled_weights_by_speed_spec():
