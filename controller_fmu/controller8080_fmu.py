@@ -50,10 +50,17 @@ class Controller8080(GuardedSlave):
         try:
             self._cpu = ControllerMachine(image, self.sample_period, timing)
         except FirmwareError as exc:
-            rom = f"parameter 'firmware' = {self.firmware!r}" if self.firmware else f"bundled ROM {self.gains!r}"
+            rom = f"parameter 'firmware' = {self.firmware!r}" if self.firmware else \
+                f"bundled ROM {ch.rom_name(ch.GainVariant(self.gains), ch.RateEstimator(self.rate_estimator))!r}"
             raise InputError(f"{rom}: {exc}") from None
 
     def _rom_image(self) -> bytes:
+        try:
+            estimator = ch.RateEstimator(self.rate_estimator)
+        except ValueError:
+            names = ", ".join(repr(v.value) for v in ch.RateEstimator)
+            raise InputError(f"parameter 'rate_estimator' = {self.rate_estimator!r} is unknown; use one of "
+                             f"{names}") from None
         if self.firmware:
             path = Path(self.firmware)
             if not path.is_file():
@@ -71,7 +78,7 @@ class Controller8080(GuardedSlave):
         except ValueError:
             names = ", ".join(repr(v.value) for v in ch.GainVariant)
             raise InputError(f"parameter 'gains' = {self.gains!r} is unknown; use one of {names}") from None
-        return (Path(self.resources) / f"controller_{variant.value}.bin").read_bytes()
+        return (Path(self.resources) / ch.rom_name(variant, estimator)).read_bytes()
 
     def check_step(self, step_size: float) -> str | None:
         # the work needs no bound from h: a doStep is one control pass, cut off at PASS_BUDGET T-states

@@ -77,11 +77,15 @@ CONTROLLER_VARIABLES: tuple[Var, ...] = (
         f"+-{thesis.DEPTH_ERROR_LIMIT_FT:g} ft and +-{thesis.PITCH_ERROR_LIMIT_DEG:g} deg (switch port "
         f"{ch.SWITCH_PORT:02X}H bit {_LIMITER_BIT}); false: unlimited (thesis Fig. 11)"),
     Var("firmware", S, P, "", "path to another ROM image (loaded at 0000H, same port/RAM interface); "
-        "empty: the bundled ROM chosen by `gains`"),
+        "empty: the bundled ROM chosen by `gains` and `rate_estimator`"),
     Var("sample_period", R, P, thesis.SAMPLE_PERIOD, "sampling interval h: every doStep must be this long; "
         f"sets the derivative scale K = 1/({ch.DERIVATIVE_DIVISOR} h) in RAM {ch.RAM_RATE_SCALE:04X}H", "s",
         minimum=1e-3, maximum=60.0),
     Var("gains", S, P, ch.GainVariant.THESIS.value, "bundled ROM: 'thesis' or 'full' gain-table variant"),
     Var("exact_timing", B, P, False, "false: fast emulation, cycles in the z80 package's counts (+1 T-state "
         "per MOV r,M / MOV M,r / XCHG); true: exact Intel data-sheet T-states (slower)"),
+    # last: the value references of the variables before it stay those of the FMUs without it
+    Var("rate_estimator", S, P, ch.RateEstimator.LSQ5.value, "bundled ROM: the depth and pitch rates from "
+        "'lsq5' (the thesis's 5-point least-squares derivative) or 'kalman' (a steady-state Kalman filter "
+        "designed for h = 0.5 s, docs/controller.md)"),
 )

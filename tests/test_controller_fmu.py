@@ -213,6 +213,10 @@ def test_wrong_step_size_and_bad_parameters_are_refused(controller_fmu):
         with pytest.raises(FmuCallError, match="'gains' = 'optimal' is unknown"):
             fmu.do_step(0.0, H)
     with FmuInstance(controller_fmu) as fmu:
+        fmu.initialize(parameters={"rate_estimator": "ekf"})
+        with pytest.raises(FmuCallError, match="'rate_estimator' = 'ekf' is unknown; use one of 'lsq5', 'kalman'"):
+            fmu.do_step(0.0, H)
+    with FmuInstance(controller_fmu) as fmu:
         fmu.initialize(parameters={"firmware": "/nonexistent/rom.bin"})
         with pytest.raises(FmuCallError, match="no such ROM image"):
             fmu.do_step(0.0, H)

@@ -26,13 +26,15 @@ PLANT = sorted(PYTHONFMU_RUNTIME + FMU_COMMON + PYTHONFMU_FILES + [
 CONTROLLER = sorted(PYTHONFMU_RUNTIME + FMU_COMMON + PYTHONFMU_FILES + [
     "binaries/linux64/Controller8080.so", "binaries/win64/Controller8080.dll",
     "documentation/README.md", "documentation/firmware/controller.asm", "documentation/firmware/fp24.asm",
-    "documentation/firmware/fp24_harness.asm",
+    "documentation/firmware/fp24_harness.asm", "documentation/firmware/kalman.asm",
     "resources/controller8080_fmu.py",
     *("resources/controller_fmu/" + n for n in ("__init__.py", "channels.py", "cpu.py", "firmware_runner.py",
                                                 "fp24.py", "i8080.py", "variables.py")),
     "resources/controller_thesis.bin", "resources/controller_full.bin",                 # the ROMs it runs
     "resources/gains_thesis.json", "resources/gains_full.json",                         # what they hold
     "resources/controller.lst", "resources/controller.sym.json",                        # listing, symbols
+    "resources/controller_thesis_kalman.bin", "resources/controller_full_kalman.bin",   # rate_estimator kalman
+    "resources/controller_kalman.lst", "resources/controller_kalman.sym.json",
 ])
 
 

@@ -177,6 +177,8 @@ def test_outputs_are_bit_identical_on_the_thesis_run(fmu_dir, native_fmu, exact_
 
 @pytest.mark.parametrize("parameters", [{"exact_timing": False}, {"exact_timing": True},
                                         {"exact_timing": True, "error_limiter": False, "gains": "full"},
+                                        {"rate_estimator": "kalman"}, {"rate_estimator": "kalman", "gains": "full",
+                                                                       "exact_timing": True},
                                         {"sample_period": 0.25, "clock_frequency": 1.0e6}])
 def test_outputs_are_bit_identical_on_random_inputs(fmu_dir, native_fmu, parameters):
     h = parameters.get("sample_period", 0.5)
@@ -219,6 +221,20 @@ def test_thesis_depth_change_through_our_master_is_bit_identical(fmu_dir, native
         assert np.array_equal(python[name], native[name]), name
     depth = native["plant.depth"]
     assert depth[-1] - depth[0] > 15.0  # the run really dives (60 ft = 18.3 m)
+
+
+def test_the_kalman_depth_change_through_our_master_is_bit_identical(fmu_dir, native_fmu):
+    import dataclasses
+    from orchestrator.master import run
+    from orchestrator.scenario import load_scenario
+    lsq = load_scenario("thesis-depth-60ft")
+    scenario = dataclasses.replace(lsq, controller_parameters={"rate_estimator": "kalman"})
+    python = run(scenario, fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu")
+    native = run(scenario, fmu_dir / "SubmarinePlant.fmu", native_fmu)
+    for name in python.signals:
+        assert np.array_equal(python[name], native[name]), name
+    before = run(lsq, fmu_dir / "SubmarinePlant.fmu", native_fmu)   # and it is another estimator
+    assert not np.array_equal(before["controller.stern_plane_order"], native["controller.stern_plane_order"])
 
 
 # --- FMU state ----------------------------------------------------------------------------------------------
@@ -289,6 +305,7 @@ def test_damaged_state_bytes_are_refused(native_fmu):
     ({"sample_period": math.inf}, "parameter 'sample_period' must be finite"),
     ({"clock_frequency": math.nan}, "parameter 'clock_frequency' must be finite"),
     ({"gains": "nope"}, "parameter 'gains' = 'nope' is unknown; use one of 'thesis', 'full'"),
+    ({"rate_estimator": "ekf"}, "parameter 'rate_estimator' = 'ekf' is unknown; use one of 'lsq5', 'kalman'"),
 ])
 def test_a_bad_parameter_fails_exit_initialization_with_its_name(native_fmu, tmp_path, parameters, said):
     roms = {"{empty}": b"", "{rst7}": b"\xff" * 64, "{hlt}": b"\x76"}  # RST 7 at 38H recurses for ever

@@ -14,7 +14,8 @@ import results  # noqa: E402
 def test_results_are_bit_identical_to_the_recorded_ones(fmu_dir):
     recorded = json.loads(results.RECORD.read_text())
     now = results.digest_all(fmu_dir, sorted(recorded["scenario_runs"]))
-    assert now["fmu_resources"] == recorded["fmu_resources"]
+    # the recorded ROMs and tables must be unchanged; new resources (issue 12's Kalman ROMs) may be added
+    assert {k: now["fmu_resources"].get(k) for k in recorded["fmu_resources"]} == recorded["fmu_resources"]
     assert now["gain_tables"] == recorded["gain_tables"]
     for name, columns in recorded["scenario_runs"].items():
         changed = [col for col, digest in columns.items() if now["scenario_runs"][name].get(col) != digest]

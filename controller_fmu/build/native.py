@@ -208,6 +208,14 @@ def model_header(guid: str) -> str:
         "static const char *const CTL_GAIN_VARIANTS[] = {"
         + ", ".join(_c_string(g.value) for g in ch.GainVariant) + "};",
         "#define CTL_GAIN_VARIANT_LIST " + _c_string(", ".join(repr(g.value) for g in ch.GainVariant)),
+        "/* rate estimators: ROM file suffix (channels.rom_name) */",
+        "static const char *const CTL_RATE_ESTIMATORS[] = {"
+        + ", ".join(_c_string(e.value) for e in ch.RateEstimator) + "};",
+        "static const char *const CTL_RATE_ESTIMATOR_SUFFIXES[] = {"
+        + ", ".join(_c_string(ch.rom_name(ch.GainVariant.THESIS, e)[len("controller_thesis"):-len(".bin")])
+                    for e in ch.RateEstimator) + "};",
+        "#define CTL_N_RATE_ESTIMATORS " + str(len(ch.RateEstimator)),
+        "#define CTL_RATE_ESTIMATOR_LIST " + _c_string(", ".join(repr(e.value) for e in ch.RateEstimator)),
         "",
         "#endif",
     ]

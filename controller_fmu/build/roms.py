@@ -31,6 +31,7 @@ import numpy as np
 
 from controller_fmu import channels as ch
 from controller_fmu import fp24
+from controller_fmu.design import kalman
 from controller_fmu.design.tabulate import gain_table
 from controller_fmu.gain_table import GainTable, Variant
 from controller_fmu.build.toolchain import AssemblyResult, ToolchainError, assemble
@@ -76,8 +77,8 @@ def _db(label: str, values: list[float], comment: str) -> list[str]:
 FIRMWARE_DERIVATIVE_WEIGHTS = (26, -27, -40, -13, 54)
 
 
-def tables_source() -> str:
-    """controller_tables.asm: the constants (the gains follow as a blob)."""
+def tables_source(estimator: ch.RateEstimator = ch.RateEstimator.LSQ5) -> str:
+    """controller_tables.asm: the constants (the gains follow as a blob); the Kalman ROM adds its gains."""
     if tuple(ch.DERIVATIVE_WEIGHTS) != FIRMWARE_DERIVATIVE_WEIGHTS:
         raise RuntimeError(f"channels.DERIVATIVE_WEIGHTS {ch.DERIVATIVE_WEIGHTS} differ from the weights "
                            f"controller.asm's RATE hard-codes {FIRMWARE_DERIVATIVE_WEIGHTS}")
@@ -86,6 +87,9 @@ def tables_source() -> str:
              "; 5-point least-squares quadratic derivative at the newest sample, times 70 h",
              f"DWTS:   DB      {weights}"]
     lines += _db("DEFK", [ch.rate_scale(thesis.SAMPLE_PERIOD)], f"K = 1/(70 h) for h = {thesis.SAMPLE_PERIOD} s (1/s)")
+    if estimator is ch.RateEstimator.KALMAN:
+        for label, values in kalman.rom_constants().items():
+            lines += _db(label, values, f"Kalman filter (design/kalman.py): {label}")
     # The gain table goes in as a blob (table_blob): assembling 10,800 DB bytes takes seconds.
     lines += ["; GAINS follows as a blob appended by roms.rom_image",
               "GAINS:",
@@ -101,16 +105,20 @@ def table_blob(table: GainTable) -> bytes:
     return gains
 
 
-def assemble_code(out_dir: Path) -> AssemblyResult:
-    """Assemble the code and constants (the same for every variant) into out_dir/controller.*."""
+def assemble_code(out_dir: Path, estimator: ch.RateEstimator = ch.RateEstimator.LSQ5) -> AssemblyResult:
+    """Assemble the code and constants (the same for every gain variant) into out_dir/controller.* (the
+    5-point derivative) or out_dir/controller_kalman.* (with kalman.asm)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    kal = estimator is ch.RateEstimator.KALMAN
+    stem = "controller_kalman" if kal else "controller"
     equ = out_dir / "controller_equ.asm"
-    tables = out_dir / "controller_tables.asm"
+    tables = out_dir / f"{stem.replace('controller', 'controller_tables')}.asm"
     atomic_write(equ, ch.firmware_equates())
-    atomic_write(tables, tables_source())
-    result = assemble([equ, FIRMWARE / "controller.asm", FIRMWARE / "fp24.asm", tables], out_dir,
-                      name="controller")
+    atomic_write(tables, tables_source(estimator))
+    extra = [FIRMWARE / "kalman.asm"] if kal else []
+    result = assemble([equ, FIRMWARE / "controller.asm", FIRMWARE / "fp24.asm", *extra, tables], out_dir,
+                      name=stem)
     if result.symbols["GAINS"] != result.origin + len(result.image):
         raise RuntimeError(f"GAINS at {result.symbols['GAINS']:#06x} is not the end of the assembled image")
     return result
@@ -127,25 +135,29 @@ def rom_image(code: AssemblyResult, variant: ch.GainVariant) -> bytes:
     return image
 
 
-def build_roms(out_dir: Path) -> tuple[AssemblyResult, dict[ch.GainVariant, bytes]]:
-    """Assemble once and make every variant's ROM; writes controller_<variant>.bin into out_dir."""
-    code = assemble_code(out_dir)
+def build_roms(out_dir: Path, estimator: ch.RateEstimator = ch.RateEstimator.LSQ5
+               ) -> tuple[AssemblyResult, dict[ch.GainVariant, bytes]]:
+    """Assemble once and make every variant's ROM for one rate estimator; writes channels.rom_name files."""
+    code = assemble_code(out_dir, estimator)
     images = {}
     for variant in ch.GainVariant:
         images[variant] = rom_image(code, variant)
-        atomic_write(Path(out_dir) / f"controller_{variant.value}.bin", images[variant])
+        atomic_write(Path(out_dir) / ch.rom_name(variant, estimator), images[variant])
     return code, images
 
 
 def bundle() -> dict[str, bytes]:
-    """The FMU's resources: per variant the ROM image and the float64 gain table; the listing and symbol
-    map (shared: the variants differ only in the appended tables)."""
+    """The FMU's resources: per variant and rate estimator the ROM image, per variant the float64 gain
+    table; per estimator the listing and symbol map (the variants differ only in the appended tables)."""
+    files = {}
     with tempfile.TemporaryDirectory(prefix="controller-rom-") as tmp:
-        code, images = build_roms(Path(tmp))
-        files = {"controller.lst": code.listing_path.read_bytes(),
-                 "controller.sym.json": code.symbols_path.read_bytes()}
-        for variant, image in images.items():
-            files[f"controller_{variant.value}.bin"] = image
+        for estimator in ch.RateEstimator:
+            code, images = build_roms(Path(tmp), estimator)
+            files[code.listing_path.name] = code.listing_path.read_bytes()
+            files[code.symbols_path.name] = code.symbols_path.read_bytes()
+            for variant, image in images.items():
+                files[ch.rom_name(variant, estimator)] = image
+        for variant in ch.GainVariant:
             files[f"gains_{variant.value}.json"] = table_for(variant).to_json().encode()
     return files
 
@@ -163,8 +175,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"roms: error: --out {args.out}: is a file, not a folder", file=sys.stderr)
         return 2
     try:
-        code, images = build_roms(args.out)
-        for variant in images:
+        built = [build_roms(args.out, estimator) for estimator in ch.RateEstimator]
+        for variant in ch.GainVariant:
             atomic_write(args.out / f"gains_{variant.value}.json", table_for(variant).to_json())
     except ToolchainError as exc:  # the shipped sources do not assemble: say where, in one line
         print(f"roms: error: {str(exc).splitlines()[0]}", file=sys.stderr)
@@ -172,9 +184,11 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"roms: error: --out {args.out}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    for variant, image in images.items():
-        print(f"{args.out / f'controller_{variant.value}.bin'}: {len(image)} bytes ({variant.value} gains)")
-    print(f"{code.listing_path}: listing with T-states; {code.symbols_path}: symbols")
+    for estimator, (code, images) in zip(ch.RateEstimator, built):
+        for variant, image in images.items():
+            print(f"{args.out / ch.rom_name(variant, estimator)}: {len(image)} bytes ({variant.value} gains, "
+                  f"{estimator.value} rates)")
+        print(f"{code.listing_path}: listing with T-states; {code.symbols_path}: symbols")
     print(json.dumps({k: f"{v:04X}H" for k, v in sorted(code.symbols.items())
                       if k in ("START", "PASS", "FADD", "GAINS", "GEND")}))
     return 0

@@ -9,7 +9,8 @@ no D/A rounding), so firmware minus reference is the arithmetic error the thesis
                                                       dtheta/dt (rad/s)]
 
 saturated to the D/A range. Rates: the 5-point least-squares quadratic derivative at the newest sample,
-dy/dt = sum_k w_k y_k / (70 h), w = (26, -27, -40, -13, 54), y_0 oldest.
+dy/dt = sum_k w_k y_k / (70 h), w = (26, -27, -40, -13, 54), y_0 oldest; or, for the Kalman ROMs, the
+rates `kalman_update` gives (the filter of design/kalman.py in float64, passed in as `rates`).
 """
 
 from __future__ import annotations
@@ -80,9 +81,30 @@ def rate(history_words: Sequence[int], sample_period: float) -> float:
     return total / (ch.DERIVATIVE_DIVISOR * sample_period)
 
 
+@dataclass(frozen=True)
+class KalmanState:
+    """One channel of the Kalman ROM's filter (kalman.asm): R = filtered value - newest sample (counts) and
+    P = h * filtered rate (counts). Reset: R = P = 0."""
+
+    r: float = 0.0
+    p: float = 0.0
+
+    def rate(self, sample_period: float) -> float:
+        """counts/s: P / h."""
+        return self.p / sample_period
+
+
+def kalman_update(state: KalmanState, d_counts: int, alpha_minus_1: float, beta: float) -> KalmanState:
+    """One pass of kalman.asm in float64, d = newest minus previous sample (counts; 0 for the first sample,
+    whose history repeats it): e = (d - P) - R, R <- (alpha - 1) e, P <- P + beta e."""
+    e = (d_counts - state.p) - state.r
+    return KalmanState(alpha_minus_1 * e, state.p + beta * e)
+
+
 def control_law(words: AdcWords, depth_history: Sequence[int], pitch_history: Sequence[int],
-                sample_period: float, table: GainTable) -> LawResult:
-    """delta (rad) from the A/D words and the 5-sample histories (oldest first, the last = this sample)."""
+                sample_period: float, table: GainTable, rates: tuple[float, float] | None = None) -> LawResult:
+    """delta (rad) from the A/D words and the 5-sample histories (oldest first, the last = this sample);
+    `rates` (depth, pitch in counts/s) replaces the 5-point derivative (the Kalman ROMs)."""
     if depth_history[-1] != words.depth or pitch_history[-1] != words.pitch:
         raise ValueError("the newest history sample must be this sample's depth and pitch words")
     iu, flags = table_index(words.speed)
@@ -101,8 +123,9 @@ def control_law(words: AdcWords, depth_history: Sequence[int], pitch_history: Se
                   ClampFlag.PITCH_LIMITED)
     flags |= f
     depth_ft = ch.DEPTH_LSB / FT
-    y = (ez * depth_ft, rate(depth_history, sample_period) * depth_ft,
-         et * ch.PITCH_LSB, rate(pitch_history, sample_period) * ch.PITCH_LSB)
+    if rates is None:
+        rates = rate(depth_history, sample_period), rate(pitch_history, sample_period)
+    y = (ez * depth_ft, rates[0] * depth_ft, et * ch.PITCH_LSB, rates[1] * ch.PITCH_LSB)
     f_ij = table.measured_gains()[iu - 1, iw1 - 1, iw2 - 1]
     deltas = []
     for j, (c_counts, channel) in enumerate(((c1, ch.STERN), (c2, ch.BOW))):

@@ -205,6 +205,15 @@ bool read_rom(glue_instance *inst, uint8_t *rom, size_t *length) {
     const char *firmware = v[CTL_VR_FIRMWARE].s;
     char path[4096];
     const char *file = firmware;
+    const char *estimator = v[CTL_VR_RATE_ESTIMATOR].s;
+    int which = -1;
+    for (int i = 0; i < CTL_N_RATE_ESTIMATORS; ++i)
+        if (std::strcmp(estimator, CTL_RATE_ESTIMATORS[i]) == 0) which = i;
+    if (which < 0) {
+        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: parameter 'rate_estimator' = "
+                 "'%s' is unknown; use one of %s", estimator, CTL_RATE_ESTIMATOR_LIST);
+        return false;
+    }
     if (firmware[0] == '\0') {
         const char *gains = v[CTL_VR_GAINS].s;
         bool known = false;
@@ -219,7 +228,9 @@ bool read_rom(glue_instance *inst, uint8_t *rom, size_t *length) {
                      "the FMU's resources, and the host gave no usable fmuResourceLocation", gains);
             return false;
         }
-        std::snprintf(path, sizeof path, "%s/controller_%s.bin", glue_resources(inst), gains);
+        // channels.rom_name: the 5-point ROMs have no suffix, the Kalman ones "_kalman"
+        std::snprintf(path, sizeof path, "%s/controller_%s%s.bin", glue_resources(inst), gains,
+                      CTL_RATE_ESTIMATOR_SUFFIXES[which]);
         file = path;
     }
     const char *what = firmware[0] ? "parameter 'firmware' = '" : "bundled ROM '";
