@@ -140,15 +140,15 @@ def controller_port_map() -> str:
 
 
 def controller_pass_t_states() -> str:
-    from benchmarks.pass_t_states import CLOCK_HZ, POINTS, SEED, markdown, measure
+    from benchmarks.pass_t_states import CLOCK_HZ, POINTS, SEED, longest, markdown, measure_all
     from fmu_common.thesis import SAMPLE_PERIOD
-    code, images = _roms()
-    samples = measure(images, code.symbols, POINTS, SEED)
-    longest = max(int(s.datasheet.max()) for s in samples)
+    with tempfile.TemporaryDirectory() as tmp:
+        samples = measure_all(Path(tmp), POINTS, SEED)
+    worst = max(int(s.datasheet.max()) for s in samples)
     period = SAMPLE_PERIOD
     return (markdown(samples) + "\n\n"
-            f"Longest pass measured: {longest:,} data-sheet T-states = {longest / CLOCK_HZ * 1e3:.1f} ms at 2 MHz,\n"
-            f"1/{period / (longest / CLOCK_HZ):.0f} of the default {period} s sample period.")
+            f"Longest pass measured at 2 MHz: {longest(samples)};\n"
+            f"the longest is 1/{period / (worst / CLOCK_HZ):.0f} of the default {period} s sample period.")
 
 
 def fp24_costs() -> str:

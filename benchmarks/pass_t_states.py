@@ -1,4 +1,4 @@
-"""T-states of one Controller8080 control pass (RST 7 acknowledge to HLT) on the bundled ROMs.
+"""T-states of one Controller8080 control pass (RST 7 acknowledge to HLT) on the bundled ROMs (both rate estimators).
 
     python benchmarks/pass_t_states.py [--points 2000] [--seed 5]
 
@@ -8,6 +8,8 @@ default). Two samples per ROM:
 - random operating points across the envelope (tests/test_controller_firmware.py random_operating_points:
   each with a smooth 5-sample history put into the firmware's RAM before the pass);
 - the boat at rest on its order (the FMU's default inputs, histories full): every error and rate is 0.
+The Kalman ROMs' filter state is what the previous point left (the points are independent: their innovations
+are large, the fp24 operands as varied as they get).
 Deterministic for a given seed; docs/controller.md's timing table is this output (`python gendocs.py`).
 """
 
@@ -46,6 +48,7 @@ REST = AdcWords(ch.DEPTH.word(thesis.TRIM_DEPTH), ch.PITCH.word(0.0), ch.SPEED.w
 class Sample:
     variant: ch.GainVariant
     name: str
+    estimator: ch.RateEstimator
     datasheet: np.ndarray   # T-states per pass, Intel data sheet
     z80: np.ndarray         # the same passes in the z80 package's counts
 
@@ -71,13 +74,31 @@ def at_rest(image: bytes) -> tuple[np.ndarray, ...]:
 
 
 def measure(images: dict[ch.GainVariant, bytes], symbols: dict[str, int], points: int = POINTS,
-            seed: int = SEED) -> list[Sample]:
+            seed: int = SEED, estimator: ch.RateEstimator = ch.RateEstimator.LSQ5) -> list[Sample]:
     samples = []
     for variant, image in images.items():
-        samples.append(Sample(variant, f"{points:,} random operating points, seed {seed}",
+        samples.append(Sample(variant, f"{points:,} random operating points, seed {seed}", estimator,
                               *random_points(image, symbols, points, seed)))
-        samples.append(Sample(variant, "at rest on the order", *at_rest(image)))
+        samples.append(Sample(variant, "at rest on the order", estimator, *at_rest(image)))
     return samples
+
+
+def measure_all(out: Path, points: int = POINTS, seed: int = SEED) -> list[Sample]:
+    """Both rate estimators' ROMs, built into `out`."""
+    samples = []
+    for estimator in ch.RateEstimator:
+        code, images = build_roms(out, estimator)
+        samples += measure(images, code.symbols, points, seed, estimator)
+    return samples
+
+
+def longest(samples: list[Sample]) -> str:
+    """The longest pass per rate estimator, in T-states and ms at the default clock."""
+    parts = []
+    for estimator in ch.RateEstimator:
+        worst = max(int(s.datasheet.max()) for s in samples if s.estimator is estimator)
+        parts.append(f"{estimator.value} {worst:,} data-sheet T-states = {worst / CLOCK_HZ * 1e3:.1f} ms")
+    return "; ".join(parts)
 
 
 def markdown(samples: list[Sample]) -> str:
@@ -86,7 +107,8 @@ def markdown(samples: list[Sample]) -> str:
     for s in samples:
         cells = [f"{int(a[0]):,}" if len(a) == 1 else f"{int(a.min()):,} / {a.mean():,.0f} / {int(a.max()):,}"
                  for a in (s.datasheet, s.z80)]
-        lines.append(f"| {s.variant.value} | {s.name} | {cells[0]} | {cells[1]} |")
+        rom = s.variant.value + ("" if s.estimator is ch.RateEstimator.LSQ5 else f", {s.estimator.value}")
+        lines.append(f"| {rom} | {s.name} | {cells[0]} | {cells[1]} |")
     return "\n".join(lines)
 
 
@@ -96,11 +118,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=SEED)
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        code, images = build_roms(Path(tmp))
-    samples = measure(images, code.symbols, args.points, args.seed)
+        samples = measure_all(Path(tmp), args.points, args.seed)
     print(markdown(samples))
-    longest = max(int(s.datasheet.max()) for s in samples)
-    print(f"longest pass: {longest:,} data-sheet T-states = {longest / CLOCK_HZ * 1e3:.1f} ms at 2 MHz")
+    print(f"longest pass at 2 MHz: {longest(samples)}")
     return 0
 
 
