@@ -13,6 +13,9 @@ centre of gravity, solved as A * DOT = Z:
 
 Forward motion only (u > 0), as the thesis's propulsion data.
 
+The sea (plant_fmu.wave_forces, docs/plant.md "The sea") is not part of these equations: `derivatives` adds
+its generalised forces after them, and only when the model carries one.
+
 State x (SI): [u, v, w, p, q, r, north, east, depth, roll, pitch, heading].
 Inputs: (stern_plane, bow_plane, rudder) actual deflections in rad and command speed u_c in m/s.
 
@@ -233,6 +236,9 @@ class PlantModel:
     vehicle: Vehicle
     source: str = field(repr=False)                       # python_source(vehicle), to read or print
     rhs: Callable = field(repr=False, compare=False)      # the compiled source: (state, inputs) -> d(state)/dt
+    # plant_fmu.wave_forces.SeaForces or None (calm): adds the sea after the calm equations, so a calm run
+    # computes exactly what it did before the sea existed
+    sea: object = field(default=None, repr=False, compare=False)
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle) -> "PlantModel":
@@ -243,6 +249,8 @@ class PlantModel:
 def derivatives(t: float, state, inputs, model: PlantModel) -> list[float]:
     """d(state)/dt for state [u v w p q r north east depth roll pitch heading] (SI) at time t (s).
 
-    The equations do not depend on t explicitly; it is there for the integrator's sake.
+    In a calm the equations do not depend on t explicitly; the sea (model.sea) does.
     """
-    return model.rhs(state, inputs)
+    if model.sea is None:
+        return model.rhs(state, inputs)
+    return model.sea.add(t, state, model.rhs(state, inputs))

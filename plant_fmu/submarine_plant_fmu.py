@@ -9,6 +9,7 @@ docs/fmi-behaviour.md.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -19,8 +20,10 @@ from fmu_common.slave_base import GuardedSlave
 from fmu_common.thesis import SAMPLE_PERIOD
 from plant_fmu.dynamics import PlantModel
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance, step_problem
+from plant_fmu.seaway import Seaway, sea_spec
 from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import VEHICLE_DIR, Vehicle, load_vehicle
+from plant_fmu.wave_forces import SeaForces
 
 
 class SubmarinePlant(GuardedSlave):
@@ -37,12 +40,18 @@ class SubmarinePlant(GuardedSlave):
         self._model: PlantModel | None = None
         self._actuators: ActuatorSettings | None = None
         self._state = PlantState()
+        self._time = 0.0   # s: the time of self._state (for the wave elevation)
 
     def initialize(self) -> None:
         # bundled vehicles from this FMU's own resources (see plant_fmu.vehicle.resolve_vehicle_path)
         vehicle_dir = Path(self.resources) / "plant_fmu" / "vehicles" if self.resources else VEHICLE_DIR
         vehicle = load_vehicle(self.vehicle, vehicle_dir)
         self._model = PlantModel.from_vehicle(vehicle)
+        spec = sea_spec(self.sea_state, self.significant_wave_height, self.peak_period, self.wave_direction,
+                        self.wave_seed, self.spectrum, self.jonswap_gamma)
+        if spec is not None:   # calm: no sea object at all, the calm equations alone
+            sea = SeaForces(vehicle, Seaway.from_spec(spec, vehicle.g))
+            self._model = dataclasses.replace(self._model, sea=sea)
         self._actuators = self._actuator_settings(vehicle)
         state = PlantState()
         state.body[0] = self.initial_speed
@@ -62,6 +71,7 @@ class SubmarinePlant(GuardedSlave):
             raise ProjectError("the state became non-finite; the step is discarded and the state left "
                                "as it was")
         self._state = new
+        self._time = current_time + step_size
         self._publish()
 
     # ----- state get/set: the integrator state travels with the variables -----
@@ -69,15 +79,18 @@ class SubmarinePlant(GuardedSlave):
         state = super()._save_state()
         state["_plant_body"] = list(self._state.body)
         state["_plant_surfaces"] = list(self._state.surfaces)
+        state["_plant_time"] = self._time
         return state
 
     def _restore_state(self, state):
         state = dict(state)
         body = state.pop("_plant_body", None)
         surfaces = state.pop("_plant_surfaces", None)
+        time = state.pop("_plant_time", None)
         super()._restore_state(state)
         if body is not None:
             self._state = PlantState(list(body), list(surfaces))
+            self._time = self._time if time is None else time
             self._publish()
 
     # ----- helpers -----
@@ -97,3 +110,5 @@ class SubmarinePlant(GuardedSlave):
         self.roll, self.pitch, self.heading = b[9], b[10], b[11]
         self.speed, self.heave_velocity, self.pitch_rate = b[0], b[2], b[4]
         self.stern_plane, self.bow_plane, self.rudder = self._state.surfaces
+        sea = self._model.sea if self._model is not None else None
+        self.wave_elevation = 0.0 if sea is None else sea.elevation(self._time, b[6], b[7])

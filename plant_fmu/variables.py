@@ -16,7 +16,7 @@ MAX_ORDER = 10.0
 MAX_SPEED = 30.0
 
 P, I, O = Causality.PARAMETER, Causality.INPUT, Causality.OUTPUT
-R, B, S = Kind.REAL, Kind.BOOLEAN, Kind.STRING
+R, B, S, N = Kind.REAL, Kind.BOOLEAN, Kind.STRING, Kind.INTEGER
 
 PLANT_VARIABLES: tuple[Var, ...] = (
     # inputs
@@ -66,4 +66,20 @@ PLANT_VARIABLES: tuple[Var, ...] = (
     Var("rudder_rate", R, P, -1.0, "rudder rate; negative: the vehicle file's value", "rad/s", "deg/s"),
     Var("integration_step", R, P, DEFAULT_STEP, "internal fixed RK4 step (each doStep is cut into equal "
         "substeps no longer than this)", "s", minimum=1e-5, maximum=10.0),
+    # the sea (plant_fmu.seaway, docs/plant.md "The sea"): appended, so the value references above stay
+    Var("wave_elevation", R, O, 0.0, "sea surface elevation above the mean level at the boat's position "
+        "(north, east), positive up", "m", "ft"),
+    Var("sea_state", N, P, 0, "sea state code: 0 calm; 2-8 H_1/3 and modal period of the North Atlantic "
+        "(Bales 1983); overridden by a positive significant_wave_height", minimum=0, maximum=8),
+    Var("significant_wave_height", R, P, 0.0, "H_1/3 = 4 sqrt(m0) of the sea; 0: from sea_state", "m", "ft",
+        minimum=0.0, maximum=30.0),
+    Var("peak_period", R, P, 0.0, "modal (peak) period of the spectrum, with significant_wave_height",
+        "s", minimum=0.0, maximum=30.0),
+    Var("wave_direction", R, P, 0.0, "direction the waves come FROM, clockwise from north (heading = "
+        "wave_direction: head sea)", "rad", "deg"),
+    Var("wave_seed", N, P, 1, "seed of the realisation (random frequencies in their bins and phases)",
+        minimum=0, maximum=2147483647),
+    Var("spectrum", S, P, "pierson-moskowitz", "wave spectrum: pierson-moskowitz or jonswap"),
+    Var("jonswap_gamma", R, P, 3.3, "JONSWAP peak-enhancement factor gamma (spectrum = jonswap)", "1",
+        minimum=1.0, maximum=10.0),
 )

@@ -16,7 +16,8 @@ ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
 
 def test_a_table_that_disagrees_with_the_slave_fails_and_writes_nothing(tmp_path):
     bad = dataclasses.replace(PLANT_SPEC, variables=PLANT_SPEC.variables[:-1])  # one variable undeclared
-    with pytest.raises(BuildError, match="SubmarinePlant: cannot patch modelDescription.xml: .*integration_step"):
+    dropped = PLANT_SPEC.variables[-1].name
+    with pytest.raises(BuildError, match=f"SubmarinePlant: cannot patch modelDescription.xml: .*{dropped}"):
         build_fmu(bad, tmp_path)
     assert list(tmp_path.iterdir()) == []
 

@@ -252,7 +252,9 @@ def test_a_plane_and_rudder_manoeuvre_is_the_python_plants(lib, vehicle_files, n
 # ----------------------------------------------------------------------------------- state and outputs
 
 def test_the_outputs_are_the_fmus_in_the_variable_tables_order(lib):
-    names = tuple(v.name for v in PLANT_VARIABLES if v.causality is Causality.OUTPUT)
+    # but the sea's: the native plant has no sea yet (its FMU refuses one, test_native_plant_fmu.py)
+    names = tuple(v.name for v in PLANT_VARIABLES if v.causality is Causality.OUTPUT
+                  and v.name not in native_plant.SEA_ONLY_OUTPUTS)
     assert lib.output_names == names
     plant = lib.create()
     plant.set_state([float(i + 1) for i in range(15)])

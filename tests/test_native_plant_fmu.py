@@ -278,6 +278,9 @@ def test_damaged_state_bytes_are_refused(native_plant):
     ({"integration_step": 0.0}, "parameter 'integration_step' = 0 s is below its minimum"),
     ({"initial_depth": math.nan}, "parameter 'initial_depth' must be finite"),
     ({"vehicle": "no-such-boat"}, "vehicle 'no-such-boat': not compiled into this native plant"),
+    # refused, never run calm: the two builds must not silently disagree
+    ({"sea_state": 4}, "sea_state = 4, significant_wave_height = 0 m: the sea is not in the native build yet"),
+    ({"significant_wave_height": 2.0, "peak_period": 9.0}, "the sea is not in the native build yet"),
 ])
 def test_a_bad_parameter_fails_exit_initialization_with_its_name(native_plant, parameters, said):
     s = Slave(native_plant)

@@ -191,3 +191,33 @@ def test_cli_fmpy_simulate_runs_the_fmu(plant_fmu, tmp_path):
                     "--stop-time", "20", "--output-file", str(out)], check=True, capture_output=True)
     header = out.read_text().splitlines()[0]
     assert "depth" in header and "pitch" in header
+
+
+# --- the sea (plant_fmu/seaway.py, docs/plant.md "The sea") ------------------------------------------------
+
+def test_sea_state_4_moves_the_boat_and_reports_the_elevation(plant_fmu):
+    record = ("depth", "pitch", "wave_elevation")
+    calm = run(plant_fmu, 200, record=record)
+    sea = run(plant_fmu, 200, parameters={"sea_state": 4, "initial_depth": 60 * FT}, record=record)
+    deep = run(plant_fmu, 200, parameters={"sea_state": 4, "initial_depth": 400 * FT}, record=record)
+    assert np.all(calm["wave_elevation"] == 0.0)
+    # H_1/3 = 1.88 m: 200 s is some 25 waves, so only a loose check of 4 * std (the tight one: test_seaway)
+    assert 1.0 < 4 * sea["wave_elevation"].std() < 3.0
+    # same realisation at any depth (the boat barely moves horizontally differently): the surface is the sea's
+    pitch_sea, pitch_deep = (np.abs(np.diff(r["pitch"])).mean() for r in (sea, deep))
+    assert pitch_deep < 0.1 * pitch_sea
+
+
+def test_same_seed_same_run_other_seed_other_run(plant_fmu):
+    a, b, c = (run(plant_fmu, 30, parameters={"sea_state": 5, "wave_seed": s, "initial_depth": 20.0},
+                   record=("depth", "wave_elevation"))
+               for s in (5, 5, 6))
+    assert np.array_equal(a["depth"], b["depth"]) and np.array_equal(a["wave_elevation"], b["wave_elevation"])
+    assert not np.array_equal(a["depth"], c["depth"])
+
+
+@pytest.mark.parametrize("parameters", [{"sea_state": 1}, {"sea_state": 4, "spectrum": "bretschneider"},
+                                        {"significant_wave_height": 2.0}])
+def test_a_sea_the_table_cannot_make_is_refused_at_initialisation(plant_fmu, parameters):
+    with pytest.raises(FmuCallError):
+        run(plant_fmu, 1, parameters=parameters)

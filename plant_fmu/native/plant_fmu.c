@@ -96,7 +96,17 @@ static fmi2Status plant_fmu_initialize(glue_instance *inst)
 {
     plant_fmu_state *s = (plant_fmu_state *)glue_state(inst);
     char msg[1024];
-    Plant *plant = current_plant(inst, msg, sizeof msg);
+    const glue_value *v = glue_values(inst);
+    Plant *plant;
+    /* refuse rather than run calm while the Python build runs a sea: the two builds must never disagree */
+    if (v[PFMU_VR_SEA_STATE].i != 0 || v[PFMU_VR_SIGNIFICANT_WAVE_HEIGHT].r != 0.0) {
+        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: sea_state = %d, "
+                 "significant_wave_height = %g m: the sea is not in the native build yet (use the "
+                 "pythonfmu SubmarinePlant.fmu for a seaway)", v[PFMU_VR_SEA_STATE].i,
+                 v[PFMU_VR_SIGNIFICANT_WAVE_HEIGHT].r);
+        return fmi2Error;
+    }
+    plant = current_plant(inst, msg, sizeof msg);
     if (plant == NULL) {
         /* the core's hint names its own library build; this FMU is rebuilt by build.py */
         glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s", msg,

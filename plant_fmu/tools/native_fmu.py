@@ -75,7 +75,8 @@ def model_header(guid: str) -> str:
     """plant_fmu_model.h: the glue's variable table and the value references plant_fmu.c uses."""
     table = PLANT_VARIABLES
     vr = {v.name: i for i, v in enumerate(table)}
-    outputs = [v.name for v in table if v.causality is Causality.OUTPUT]
+    outputs = [v.name for v in table
+               if v.causality is Causality.OUTPUT and v.name not in native_plant.SEA_ONLY_OUTPUTS]
     if outputs != [name for name, _ in native_plant.output_table()]:
         raise BuildError("native SubmarinePlant: the core's output table is not the variable table's outputs")
     lines = [

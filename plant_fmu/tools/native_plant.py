@@ -290,11 +290,16 @@ def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
     return "\n".join(body) + "\n"
 
 
+# Outputs of the variable table the native core does not compute: the sea is not in the native build yet
+# (plant_fmu.c refuses sea_state != 0 and a significant_wave_height), so they keep their start value 0.
+SEA_ONLY_OUTPUTS = ("wave_elevation",)
+
+
 def output_table() -> list[tuple[str, int]]:
-    """(output name, index into FLAT_STATE) in the variable table's order."""
+    """(output name, index into FLAT_STATE) in the variable table's order, SEA_ONLY_OUTPUTS left out."""
     out = []
     for var in PLANT_VARIABLES:
-        if var.causality is Causality.OUTPUT:
+        if var.causality is Causality.OUTPUT and var.name not in SEA_ONLY_OUTPUTS:
             source = OUTPUT_ALIASES.get(var.name, var.name)
             if source not in FLAT_STATE:
                 raise NativeBuildError(f"output {var.name!r} of plant_fmu/variables.py is not a state of the native "
