@@ -179,15 +179,20 @@ class Seaway:
         """Orbital flow at m points: NED velocity (m/s), NED acceleration (m/s^2) and the downward
         component of grad(|u|^2 / 2) (m/s^2), each of shape (3, m) resp. (m,)."""
         theta = self.phases(t, north, east)
-        decay = self.amplitude * self.omega * np.exp(-self.wavenumber * np.asarray(depth)[:, None])
-        c, s = np.cos(theta), np.sin(theta)
-        uh, wd = (decay * c).sum(axis=1), (decay * s).sum(axis=1)
-        dw = decay * self.omega
-        ah, ad = -(dw * s).sum(axis=1), (dw * c).sum(axis=1)
+        decay = np.exp(-self.wavenumber * np.asarray(depth)[:, None])
+        c, s = np.cos(theta) * decay, np.sin(theta) * decay
+        # per component A w, A w^2, A w k: the sums are matrix-vector products (one pass each)
+        aw, aww, awk = self._weights
+        uh, wd = c @ aw, s @ aw
+        ah, ad = -(s @ aww), c @ aww
         # d/d(depth) of each component is -k times it: d(|u|^2/2)/d(depth) = uh duh/dd + wd dwd/dd
-        dk = decay * self.wavenumber
-        grad_down = -(uh * (dk * c).sum(axis=1) + wd * (dk * s).sum(axis=1))
+        grad_down = -(uh * (c @ awk) + wd * (s @ awk))
         cx, sx = math.cos(self.chi), math.sin(self.chi)
         vel = np.array([uh * cx, uh * sx, wd])
         acc = np.array([ah * cx, ah * sx, ad])
         return vel, acc, grad_down
+
+    @property
+    def _weights(self):
+        aw = self.amplitude * self.omega
+        return aw, aw * self.omega, aw * self.wavenumber
