@@ -33,7 +33,8 @@ from fmu_common.errors import InputError
 # code: (H_1/3 in m, most probable modal period T_p in s), the open-ocean North Atlantic rows of
 # S. L. Bales, W. T. Lee, J. M. Voelker, "Standardized wave and wind environments for NATO operational
 # areas", DTNSRDC/SPD-0919-01 (1981), as tabulated in S. L. Bales, "Designing ships to the natural
-# environment", Naval Engineers Journal 95(2), 1983 (mean H_1/3 of the WMO band, most probable T_p).
+# environment", Naval Engineers Journal 95(2), 1983 (mean H_1/3 of the WMO band, most probable T_p);
+# read from a transcription of the 1983 table, not yet checked against the 1981 report.
 # Code 1 (mean 0.05 m) has no period there and code 9 no height: give significant_wave_height and
 # peak_period instead.
 SEA_STATES: dict[int, tuple[float, float]] = {
