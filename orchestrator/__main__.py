@@ -4,7 +4,7 @@
     python -m orchestrator compare SCENARIO SCENARIO [...] [--plant FMU] [--controller FMU] [--out DIR]
     python -m orchestrator run SCENARIO [--plant FMU] [--controller FMU] [--map FILE] [--out DIR]
                                [--ordering gauss-seidel|jacobi] [--duration S] [--no-plots] [--si-only]
-    python -m orchestrator sweep SPEC.toml [--out DIR] [--workers N | --scheduler tcp://HOST:PORT]
+    python -m orchestrator sweep SPEC.toml [--out DIR] [--save-run RUN_ID] [--workers N | --scheduler ADDR]
 
 SCENARIO is a bundled name (see `list`), a scenario .toml file or a thesis card deck (.cards). A run writes
 DIR/<scenario>.csv (SI columns and thesis-unit columns, a units row), the thesis's five plots and an
@@ -88,6 +88,9 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--map", type=Path, help="connection map (TOML) for FMUs whose names differ")
     w.add_argument("--out", type=Path, default=Path("out/sweep"), help="output folder (default out/sweep/)")
     w.add_argument("--ordering", default=Ordering.GAUSS_SEIDEL.value, choices=[o.value for o in Ordering])
+    w.add_argument("--save-run", action="append", default=[], metavar="RUN_ID",
+                   help="also write DIR/runs/RUN_ID.csv (a run_id of results.csv; repeatable; 'all': every "
+                        "run); a finished run is run again for it if the CSV is missing")
     how = w.add_mutually_exclusive_group()
     how.add_argument("--workers", type=_positive, help="local worker processes (default: the number of cores)")
     how.add_argument("--scheduler", help="address of a running Dask distributed scheduler, tcp://HOST:PORT")
@@ -244,7 +247,8 @@ def _sweep(args, flag) -> int:
         raise InputError(f"--out {args.out}: exists and is not a folder")
     try:
         new, total = sweep.sweep(spec, args.out, args.plant, args.controller, cmap, args.ordering,
-                                 args.workers, args.scheduler, flag)
+                                 args.workers, args.scheduler, flag,
+                                 "all" if "all" in args.save_run else args.save_run)
     except sweep.Stopped as exc:
         raise _Interrupted(f"{exc}; finished rows kept in {args.out / 'results.csv'}") from None
     print(f"{new} runs now, {total} in the sweep; wrote {args.out / 'results.csv'}")

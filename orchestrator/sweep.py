@@ -23,6 +23,8 @@ later plant.sea_state ...). A run's id is a hash of its field values: the same p
 id in every sweep of the same spec. Outputs in DIR: results.csv (run_id, the varied fields, every summary
 metric, error; a units row), journal.jsonl (one line per finished run, appended as it finishes: what
 resume reads), spec.toml and version.txt. The rows are in expansion order whatever the completion order.
+runs/<run_id>.csv (report.write_csv) for the runs marked with `save_runs` (the CLI's --save-run): a
+finished run is run again only if its CSV is missing.
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ import numpy as np
 from fmu_common.errors import InputError, ProjectError
 from fmu_common.files import atomic_write
 from fmu_common.units import DEG, FT, KNOT
-from orchestrator.report import NA, Summary, summarize, signal
+from orchestrator.report import NA, Summary, summarize, signal, write_csv
 from orchestrator.scenario import Scenario, bundled_scenarios, check_duration, load_scenario
 
 
@@ -334,10 +336,11 @@ _local = threading.local()   # one FMU pair per worker thread (a Dask worker may
 
 
 def run_task(task: tuple) -> dict:
-    """One run in a worker: (run id, values, base scenario, plant bytes, controller bytes, map, ordering)
-    -> {"run_id", "values", "metrics" or "error"}. A failure is a row, never an exception."""
+    """One run in a worker: (run id, values, base scenario, plant bytes, controller bytes, map, ordering,
+    save) -> {"run_id", "values", "metrics" or "error"}, and "result" (the master.Result, for its CSV) if
+    save. A failure is a row, never an exception."""
     from orchestrator.master import run_instances
-    rid, values, base, plant, controller, cmap, ordering = task
+    rid, values, base, plant, controller, cmap, ordering, save = task
     fmus = getattr(_local, "fmus", None)
     if fmus is None:
         fmus = _local.fmus = _Fmus()
@@ -345,7 +348,10 @@ def run_task(task: tuple) -> dict:
     try:
         scenario = scenario_for(base, values, rid)
         pair = fmus.get(plant, controller)
-        row["metrics"] = metrics(run_instances(scenario, *pair, cmap, ordering))
+        result = run_instances(scenario, *pair, cmap, ordering)
+        row["metrics"] = metrics(result)
+        if save:
+            row["result"] = result   # sent back: a remote worker has no shared disk
     except (ProjectError, ValueError, TypeError) as exc:
         fmus.close()   # an FMU that failed may be unusable: the next run instantiates afresh
         row["error"] = " ".join(str(exc).split()) or type(exc).__name__
@@ -440,14 +446,22 @@ def _progress(done: int, total: int, started: float, new: int, final: bool = Fal
 
 
 def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, workers: int | None = None,
-          scheduler: str | None = None, should_stop=lambda: False) -> tuple[int, int]:
+          scheduler: str | None = None, should_stop=lambda: False,
+          save_runs: str | list[str] = ()) -> tuple[int, int]:
     """Run the spec's unfinished runs into `out`; returns (runs finished now, runs in the sweep).
 
-    Stopped if `should_stop()` became true: the finished rows are kept (journal and results.csv)."""
+    save_runs: run ids, or "all", whose signals go to out/runs/<run_id>.csv; a finished run is run again
+    if its CSV is missing. InputError for an id not in the sweep. Stopped if `should_stop()` became
+    true: the finished rows are kept (journal and results.csv)."""
     import concurrent.futures as cf
     from fmu_common.build.fmu_build import project_version
 
     runs = expand(spec)
+    ids = {rid for rid, _ in runs}
+    save = ids if save_runs == "all" else set(save_runs)
+    unknown = sorted(save - ids)
+    if unknown:
+        raise InputError(f"--save-run {unknown[0]}: no run of this id in the sweep (see results.csv's run_id)")
     out.mkdir(parents=True, exist_ok=True)
     spec_copy = out / "spec.toml"
     if spec_copy.exists() and spec_copy.read_text(encoding="utf-8") != spec.text:
@@ -458,7 +472,10 @@ def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, 
     journal = out / "journal.jsonl"
     rows = read_journal(journal)
     _drop_cut_line(journal)
-    todo = [(rid, values) for rid, values in runs if rid not in rows]
+    saved = out / "runs"
+    todo = [(rid, values) for rid, values in runs
+            if rid not in rows or (rid in save and "error" not in rows[rid]
+                                   and not (saved / f"{rid}.csv").exists())]
     plant_bytes, controller_bytes = plant.read_bytes(), controller.read_bytes()
 
     client = None
@@ -480,7 +497,7 @@ def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, 
     stopped = False
     try:
         pending = {executor.submit(run_task, (rid, values, spec.base, plant_bytes, controller_bytes,
-                                              cmap, ordering)) for rid, values in todo}
+                                              cmap, ordering, rid in save)) for rid, values in todo}
         last_write = 0.0
         with journal.open("a", encoding="utf-8") as jf:
             while pending:
@@ -490,6 +507,9 @@ def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, 
                 done, pending = cf.wait(pending, timeout=0.2, return_when=cf.FIRST_COMPLETED)
                 for fut in done:
                     row = fut.result()
+                    result = row.pop("result", None)
+                    if result is not None:   # before the journal: a journalled saved run has its CSV
+                        write_csv(result, saved / f"{row['run_id']}.csv")
                     # one write of a whole line, flushed: a kill cuts at most the last line
                     jf.write(json.dumps(row) + "\n")
                     jf.flush()

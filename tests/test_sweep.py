@@ -211,3 +211,47 @@ settling_time_s = 1.0
         least = min(mine, key=lambda r: float(r["settling_time_s"]))
         assert (least["iw1"], least["iw2"], least["settling_time_s"]) == (iw1, iw2, cost)
     assert "best weights under cost = 1 settling_time_s" in printed
+
+
+def test_save_run_writes_the_marked_runs_csv_and_resume_reruns_only_a_missing_one(fmu_dir, tmp_path, capsys):
+    spec = _spec(tmp_path, SPEC.format(duration=30))
+    out = tmp_path / "out"
+    assert _sweep(fmu_dir, spec, out, "--workers", "2") == 0
+    runs = expand(load_spec(spec))
+    good = [rid for rid, v in runs if v["iw2"] == 2]
+    bad = next(rid for rid, v in runs if v["iw2"] == 9)
+    assert not (out / "runs").exists()   # nothing marked, nothing saved
+    results = (out / "results.csv").read_bytes()
+    capsys.readouterr()
+
+    # marking finished runs runs them again for their CSV (a failed run has none: not run again)
+    assert _sweep(fmu_dir, spec, out, "--save-run", good[0], "--save-run", good[1], "--save-run", bad) == 0
+    assert "2 runs now, 8 in the sweep" in capsys.readouterr().out
+    assert sorted(p.name for p in (out / "runs").iterdir()) == sorted(f"{rid}.csv" for rid in good[:2])
+    lines = (out / "runs" / f"{good[0]}.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    assert head[0] == "time" and lines[1].split(",")[0] == "s" and "depth[ft]" in head
+    assert float(lines[-1].split(",")[0]) == 30.0
+    # the CSV of a bare run of the same parameter set, byte for byte
+    from orchestrator.master import run
+    from orchestrator.report import write_csv
+    from orchestrator.sweep import scenario_for
+    values = dict(runs)[good[0]]
+    bare = run(scenario_for(load_spec(spec).base, values, good[0]), fmu_dir / "SubmarinePlant.fmu",
+               fmu_dir / "Controller8080.fmu")
+    assert (out / "runs" / f"{good[0]}.csv").read_bytes() == write_csv(bare, tmp_path / "bare.csv").read_bytes()
+    assert (out / "results.csv").read_bytes() == results   # the same rows
+
+    # resume: a saved CSV that exists is not redone, a deleted one is
+    (out / "runs" / f"{good[1]}.csv").unlink()
+    assert _sweep(fmu_dir, spec, out, "--save-run", good[0], "--save-run", good[1]) == 0
+    assert "1 runs now" in capsys.readouterr().out
+    assert (out / "runs" / f"{good[1]}.csv").read_text().splitlines()[0].split(",") == head
+
+    assert _sweep(fmu_dir, spec, out, "--save-run", "all") == 0
+    assert "2 runs now" in capsys.readouterr().out   # the two good runs without a CSV
+    assert len(list((out / "runs").iterdir())) == 4
+
+    assert _sweep(fmu_dir, spec, out, "--save-run", "0123456789ab") == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--save-run 0123456789ab: no run of this id in the sweep" in err
