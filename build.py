@@ -49,7 +49,8 @@ def write_system_descriptions(plant: Path, controller: Path, out: Path) -> list[
 
 def build_native_controller(pythonfmu_fmu: Path, out: Path, version: str) -> Path | None:
     """fmus/native/Controller8080.fmu, or None (with the reason printed) where it cannot be compiled."""
-    from controller_fmu.build.native import NativeSkipped, build_native
+    from controller_fmu.build.native import build_native
+    from fmu_common.build.native import NativeSkipped
     start = time.perf_counter()
     try:
         path = build_native(out, pythonfmu_fmu, version)
@@ -64,7 +65,7 @@ def build_native_controller(pythonfmu_fmu: Path, out: Path, version: str) -> Pat
 
 def build_native_plant(pythonfmu_fmu: Path, out: Path, version: str, vehicles: tuple[Path, ...]) -> Path | None:
     """fmus/native/SubmarinePlant.fmu, or None (with the reason printed) where it cannot be compiled."""
-    from controller_fmu.build.native import NativeSkipped
+    from fmu_common.build.native import NativeSkipped
     from plant_fmu.tools.native_fmu import build_native
     start = time.perf_counter()
     try:

@@ -27,7 +27,8 @@ def fmu_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def native_fmu(fmu_dir) -> Path:
     """fmu_dir/native/Controller8080.fmu, compiled by build.py's native build (skips without a compiler)."""
-    from controller_fmu.build.native import NativeSkipped, build_native
+    from controller_fmu.build.native import build_native
+    from fmu_common.build.native import NativeSkipped
     try:
         return build_native(fmu_dir, fmu_dir / "Controller8080.fmu")
     except NativeSkipped as exc:
@@ -37,7 +38,7 @@ def native_fmu(fmu_dir) -> Path:
 @pytest.fixture(scope="session")
 def native_plant_fmu(fmu_dir) -> Path:
     """fmu_dir/native/SubmarinePlant.fmu, compiled by build.py's native plant build (skips without a compiler)."""
-    from controller_fmu.build.native import NativeSkipped
+    from fmu_common.build.native import NativeSkipped
     from plant_fmu.tools.native_fmu import build_native
     try:
         return build_native(fmu_dir, fmu_dir / "SubmarinePlant.fmu")

@@ -412,7 +412,7 @@ def c_host(tmp_path_factory) -> Path:
     cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
     if cc is None:
         pytest.skip("no C compiler")
-    from controller_fmu.build.native import fmi_headers
+    from fmu_common.build.native import fmi_headers
     # the value references native_host.c hard-codes
     assert [VR[n] for n in ("depth", "pitch", "speed", "ordered_depth", "stern_plane_order", "bow_plane_order",
                             "cycles", "dac_stern", "dac_bow", "clamp_flags", "sample_period", "exact_timing")] == [

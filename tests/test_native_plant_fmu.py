@@ -199,7 +199,7 @@ def test_every_thesis_run_through_our_master_is_bit_identical_in_every_pairing(f
 
 def test_a_user_vehicle_compiled_in_is_selectable_and_agrees(fmu_dir, tmp_path):
     """build.py --native-vehicle FILE.toml: the file's name selects it; the pythonfmu plant reads the file."""
-    from controller_fmu.build.native import NativeSkipped
+    from fmu_common.build.native import NativeSkipped
     from plant_fmu.tools.native_fmu import build_native
     text = (VEHICLE_DIR / "hypothetical-sub.toml").read_text()
     boat = tmp_path / "my-boat.toml"
@@ -377,7 +377,7 @@ def pair_host(tmp_path_factory) -> Path:
     cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
     if cc is None:
         pytest.skip("no C compiler")
-    from controller_fmu.build.native import fmi_headers
+    from fmu_common.build.native import fmi_headers
     exe = tmp_path_factory.mktemp("pair_host") / "native_pair_host"
     subprocess.run([cc, "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off", "-I", str(fmi_headers()),
                     "-o", str(exe), str(ROOT / "tests" / "native_pair_host.c"), "-ldl"],

@@ -1,0 +1,118 @@
+"""What both native FMU builds share (controller_fmu/build/native.py, plant_fmu/tools/native_fmu.py).
+
+The FMI 2.0 headers (taken from fmpy at build time), the C literals of the glue's variable table, the
+check that a native model description declares the pythonfmu FMU's interface, running the compiler, and
+packing, validating and placing the archive.
+"""
+
+from __future__ import annotations
+
+import platform
+import subprocess
+import tempfile
+import zipfile
+from pathlib import Path
+
+from fmu_common.build.fmu_build import BuildError
+from fmu_common.build.model_description import interface_differences
+from fmu_common.files import atomic_write
+from fmu_common.variables import Causality, Kind, Var
+
+FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+
+# The <CoSimulation> capabilities of every native FMU (the shared glue gives them all).
+NATIVE_CO_SIMULATION = {
+    "needsExecutionTool": "false", "canHandleVariableCommunicationStepSize": "true",
+    "canInterpolateInputs": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
+    "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
+    "canNotUseMemoryManagementFunctions": "true",
+}
+
+
+class NativeSkipped(Exception):
+    """A native FMU cannot be built on this machine (no compiler, no headers, no third-party sources)."""
+
+
+def fmi_headers() -> Path:
+    """The folder with fmpy's FMI 2.0 headers."""
+    try:
+        import fmpy
+    except ImportError:
+        raise NativeSkipped("fmpy is not installed: its FMI 2.0 headers (fmpy/c-code) are needed") from None
+    folder = Path(fmpy.__file__).parent / "c-code"
+    missing = [h for h in FMI_HEADERS if not (folder / h).is_file()]
+    if missing:
+        raise NativeSkipped(f"fmpy {fmpy.__version__} has no {', '.join(missing)} in {folder}")
+    return folder
+
+
+def c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def c_double(x: float) -> str:
+    """An exact C literal (hexadecimal floating point): the C code sees Python's very bits."""
+    return float(x).hex()
+
+
+def c_variable(var: Var) -> str:
+    """One row of the glue's variable table (fmi2_glue.h glue_variable)."""
+    kind = {Kind.REAL: "GLUE_REAL", Kind.INTEGER: "GLUE_INTEGER", Kind.BOOLEAN: "GLUE_BOOLEAN",
+            Kind.STRING: "GLUE_STRING"}[var.kind]
+    causality = {Causality.PARAMETER: "GLUE_PARAMETER", Causality.INPUT: "GLUE_INPUT",
+                 Causality.OUTPUT: "GLUE_OUTPUT"}[var.causality]
+    real = c_double(var.start) if var.kind is Kind.REAL else "0.0"
+    integer = int(var.start) if var.kind in (Kind.INTEGER, Kind.BOOLEAN) else 0
+    string = c_string(var.start) if var.kind is Kind.STRING else "NULL"
+    unit = c_string(var.unit) if var.unit else "NULL"
+    low = c_double(var.minimum) if var.minimum is not None else "0.0"
+    high = c_double(var.maximum) if var.maximum is not None else "0.0"
+    return (f"    {{{c_string(var.name)}, {kind}, {causality}, {real}, {integer}, {string}, {unit}, "
+            f"{int(var.minimum is not None)}, {int(var.maximum is not None)}, {low}, {high}}},")
+
+
+def check_against(model: str, native_xml: str, pythonfmu_fmu: Path) -> None:
+    """Fail unless the native description declares the pythonfmu FMU's interface exactly."""
+    with zipfile.ZipFile(pythonfmu_fmu) as z:
+        reference = z.read("modelDescription.xml").decode("utf-8")
+    problems = interface_differences(reference, native_xml)
+    if problems:
+        raise BuildError(f"native {model}: model description differs from {pythonfmu_fmu.name}'s:\n  "
+                         + "\n  ".join(problems))
+
+
+def platform_folder() -> str:
+    """The FMI 2.0 binaries/ folder of this machine (linux64, darwin64, win64, ...)."""
+    system, machine = platform.system(), platform.machine().lower()
+    bits = "64" if machine in ("x86_64", "amd64", "aarch64", "arm64") else "32"
+    name = {"Linux": "linux", "Darwin": "darwin", "Windows": "win"}.get(system)
+    if name is None:
+        raise NativeSkipped(f"no FMI 2.0 platform folder for {system}")
+    return name + bits
+
+
+def run_compiler(model: str, command: list[str], cwd: Path, warnings_fail: bool = False) -> None:
+    """Run one compile or link step; BuildError with the compiler's output if it fails (or, with
+    `warnings_fail`, if it warns)."""
+    done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=600)
+    if done.returncode != 0:
+        raise BuildError(f"native {model}: {' '.join(command)} failed:\n{done.stderr.strip()}")
+    if warnings_fail and done.stderr.strip():
+        raise BuildError(f"native {model}: {' '.join(command)} warned:\n{done.stderr.strip()}")
+
+
+def write_fmu(model: str, files: dict[str, bytes], final: Path) -> Path:
+    """Zip `files` (archive path -> bytes), validate with fmpy, and move the archive to `final` only then."""
+    from fmpy.validation import validate_fmu
+
+    with tempfile.TemporaryDirectory(prefix=f"pack-native-{model}-") as tmp:
+        fmu = Path(tmp) / f"{model}.fmu"
+        with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+            for name, data in files.items():
+                z.writestr(name, data)
+        problems = validate_fmu(str(fmu))
+        if problems:
+            raise BuildError(f"native {model}: fmpy validate found problems:\n  " + "\n  ".join(problems))
+        final.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(final, fmu.read_bytes())
+    return final
