@@ -16,62 +16,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from controller_fmu.variables import CONTROLLER_VARIABLES
+from _fmi_slave import LoggingSlave, value_references
 from fmu_common.build.model_description import interface_differences
 
 ROOT = Path(__file__).resolve().parent.parent
 OUTPUTS = [v for v in CONTROLLER_VARIABLES if v.causality.value == "output"]
-VR = {v.name: i for i, v in enumerate(CONTROLLER_VARIABLES)}
-KIND = {v.name: v.kind.value for v in CONTROLLER_VARIABLES}
+VR, KIND = value_references(CONTROLLER_VARIABLES)
 
 
-class Slave:
-    """An fmpy FMU2Slave that keeps every log message (the native FMU logs errors without loggingOn)."""
-
-    _dirs: dict[Path, str] = {}
-
-    def __init__(self, fmu: Path, name: str = "c", resource_uri: str | None = None):
-        md = read_model_description(str(fmu))
-        if fmu not in self._dirs:
-            self._dirs[fmu] = extract(str(fmu))
-        self.messages: list[str] = []
-        self._callbacks = fmi2CallbackFunctions()
-        self._logger = fmi2CallbackLoggerTYPE(
-            lambda env, inst, status, cat, msg: self.messages.append(msg.decode().replace("%%", "%")))
-        self._callbacks.logger = self._logger
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._dirs[fmu],
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        if resource_uri is not None:  # fmpy always passes Path.as_uri(); other hosts spell it differently
-            self.fmu.unzipDirectory = self._dirs[fmu]
-            original = self.fmu.fmi2Instantiate
-            self.fmu.fmi2Instantiate = lambda n, k, g, r, *rest: original(n, k, g, resource_uri.encode(), *rest)
-        self.fmu.instantiate(callbacks=self._callbacks)
-
-    def start(self, **parameters) -> None:
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.set(**parameters)
-        self.fmu.exitInitializationMode()
-
-    def set(self, **values) -> None:
-        for name, value in values.items():
-            getattr(self.fmu, "set" + KIND[name])([VR[name]], [value])
-
-    def get(self, name):
-        return getattr(self.fmu, "get" + KIND[name])([VR[name]])[0]
-
-    def outputs(self) -> tuple:
-        return tuple(self.get(v.name) for v in OUTPUTS)
-
-    def step(self, t: float, h: float = 0.5) -> None:
-        self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-
-    def free(self) -> None:
-        self.fmu.freeInstance()
+class Slave(LoggingSlave):
+    table = CONTROLLER_VARIABLES
 
 
 def _status_error(call) -> Exception:

@@ -17,19 +17,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from controller_fmu.variables import CONTROLLER_VARIABLES
+from _fmi_slave import LoggingSlave, value_references
 from fmu_common.build.model_description import interface_differences
 from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import VEHICLE_DIR, bundled_vehicles
 
 ROOT = Path(__file__).resolve().parent.parent
 OUTPUTS = [v.name for v in PLANT_VARIABLES if v.causality.value == "output"]
-VR = {v.name: i for i, v in enumerate(PLANT_VARIABLES)}
-KIND = {v.name: v.kind.value for v in PLANT_VARIABLES}
+VR, KIND = value_references(PLANT_VARIABLES)
 SCENARIOS = sorted(p.stem for p in (ROOT / "orchestrator" / "scenarios").glob("*.toml"))
 
 
@@ -39,45 +38,8 @@ def native_plant(native_plant_fmu) -> Path:
     return native_plant_fmu
 
 
-class Slave:
-    """An fmpy FMU2Slave of a plant FMU that keeps every log message."""
-
-    _dirs: dict[Path, str] = {}
-
-    def __init__(self, fmu: Path, name: str = "p"):
-        md = read_model_description(str(fmu))
-        if fmu not in self._dirs:
-            self._dirs[fmu] = extract(str(fmu))
-        self.messages: list[str] = []
-        self._callbacks = fmi2CallbackFunctions()
-        self._logger = fmi2CallbackLoggerTYPE(
-            lambda env, inst, status, cat, msg: self.messages.append(msg.decode().replace("%%", "%")))
-        self._callbacks.logger = self._logger
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._dirs[fmu],
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate(callbacks=self._callbacks)
-
-    def start(self, **parameters) -> None:
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.set(**parameters)
-        self.fmu.exitInitializationMode()
-
-    def set(self, **values) -> None:
-        for name, value in values.items():
-            getattr(self.fmu, "set" + KIND[name])([VR[name]], [value])
-
-    def get(self, name):
-        return getattr(self.fmu, "get" + KIND[name])([VR[name]])[0]
-
-    def outputs(self) -> tuple:
-        return tuple(self.fmu.getReal([VR[n] for n in OUTPUTS]))
-
-    def step(self, t: float, h: float = 0.5) -> None:
-        self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-
-    def free(self) -> None:
-        self.fmu.freeInstance()
+class Slave(LoggingSlave):
+    table = PLANT_VARIABLES
 
 
 def _status_error(call) -> Exception:
