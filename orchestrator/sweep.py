@@ -301,9 +301,9 @@ class _Fmus:
         self.used = False
         self.folder = None
 
-    def get(self, plant: bytes, controller: bytes):
+    def get(self, key: str, plant: bytes, controller: bytes):
+        """The pair for the FMU files whose digest is `key` (computed once by the master, not per run)."""
         from orchestrator.fmu_instance import FmuInstance
-        key = (hashlib.sha256(plant).hexdigest(), hashlib.sha256(controller).hexdigest())
         if key != self.key:
             self.close()
             # the FMU files come as bytes: a remote worker needs no shared disk
@@ -335,19 +335,26 @@ class _Fmus:
 _local = threading.local()   # one FMU pair per worker thread (a Dask worker may run several threads)
 
 
+# A local worker process's FMU files, given once by _worker_init (a Dask worker gets them scattered instead).
+_worker_fmus: tuple[bytes, bytes] | None = None
+
+
 def run_task(task: tuple) -> dict:
-    """One run in a worker: (run id, values, base scenario, plant bytes, controller bytes, map, ordering,
-    save) -> {"run_id", "values", "metrics" or "error"}, and "result" (the master.Result, for its CSV) if
-    save. A failure is a row, never an exception."""
+    """One run in a worker: (run id, values, base scenario, FMU key, plant bytes, controller bytes, map,
+    ordering, save) -> {"run_id", "values", "metrics" or "error"}, and "result" (the master.Result, for its
+    CSV) if save. The bytes are None in a local worker process (it has them from _worker_init). A failure is
+    a row, never an exception."""
     from orchestrator.master import run_instances
-    rid, values, base, plant, controller, cmap, ordering, save = task
+    rid, values, base, key, plant, controller, cmap, ordering, save = task
+    if plant is None:
+        plant, controller = _worker_fmus
     fmus = getattr(_local, "fmus", None)
     if fmus is None:
         fmus = _local.fmus = _Fmus()
     row = {"run_id": rid, "values": values}
     try:
         scenario = scenario_for(base, values, rid)
-        pair = fmus.get(plant, controller)
+        pair = fmus.get(key, plant, controller)
         result = run_instances(scenario, *pair, cmap, ordering)
         row["metrics"] = metrics(result)
         if save:
@@ -358,7 +365,9 @@ def run_task(task: tuple) -> dict:
     return row
 
 
-def _worker_init() -> None:
+def _worker_init(plant: bytes, controller: bytes) -> None:
+    global _worker_fmus
+    _worker_fmus = (plant, controller)   # once per process, not pickled with every run
     import signal as signals
     # Ctrl-C reaches the whole process group; the master decides, a worker finishes its run
     signals.signal(signals.SIGINT, signals.SIG_IGN)
@@ -477,6 +486,7 @@ def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, 
             if rid not in rows or (rid in save and "error" not in rows[rid]
                                    and not (saved / f"{rid}.csv").exists())]
     plant_bytes, controller_bytes = plant.read_bytes(), controller.read_bytes()
+    fmu_key = hashlib.sha256(plant_bytes + b"\0" + controller_bytes).hexdigest()
 
     client = None
     if scheduler:
@@ -487,17 +497,18 @@ def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, 
             raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
         executor = client.get_executor(pure=False)
         # sent once to every worker, not with every run
-        plant_bytes, controller_bytes = client.scatter([plant_bytes, controller_bytes], broadcast=True)
+        task_fmus = client.scatter([plant_bytes, controller_bytes], broadcast=True)
     else:
         import multiprocessing
         executor = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count(),
                                           mp_context=multiprocessing.get_context("spawn"),
-                                          initializer=_worker_init)
+                                          initializer=_worker_init, initargs=(plant_bytes, controller_bytes))
+        task_fmus = (None, None)
     started, new = time.perf_counter(), 0
     stopped = False
     try:
-        pending = {executor.submit(run_task, (rid, values, spec.base, plant_bytes, controller_bytes,
-                                              cmap, ordering, rid in save)) for rid, values in todo}
+        pending = {executor.submit(run_task, (rid, values, spec.base, fmu_key, *task_fmus, cmap, ordering,
+                                              rid in save)) for rid, values in todo}
         last_write = 0.0
         with journal.open("a", encoding="utf-8") as jf:
             while pending:
