@@ -51,6 +51,11 @@ class FmuRefusal(Exception):
     """Raised to pythonfmu on purpose: the call returns fmi2Fatal. The message was logged before."""
 
 
+def _at(t: float) -> str:
+    """Where a doStep message happened (formatted only when there is a message: doStep is the hot path)."""
+    return f"doStep at t = {t:.6g} s"
+
+
 class GuardedSlave(Fmi2Slave):
     """A pythonfmu slave whose subclasses implement `initialize` and `step` and may raise ProjectError."""
 
@@ -100,13 +105,12 @@ class GuardedSlave(Fmi2Slave):
             self.log_error(self._init_error)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        at = f"doStep at t = {current_time:.6g} s"
         if self._fatal is not None:  # the host went on after fmi2Fatal: refuse, don't raise again
-            return self._discard(f"{at} refused: {self._fatal}")
+            return self._discard(f"{_at(current_time)} refused: {self._fatal}")
         if self._init_error is not None:
-            return self._refuse_step(f"{at} refused: {self._init_error}")
+            return self._refuse_step(f"{_at(current_time)} refused: {self._init_error}")
         if not self._initialized:
-            return self._refuse_step(f"{at} refused: doStep before exitInitializationMode")
+            return self._refuse_step(f"{_at(current_time)} refused: doStep before exitInitializationMode")
         if not (math.isfinite(step_size) and step_size > 0.0):
             problem = f"communication step {step_size!r} s must be finite and positive"
         elif not math.isfinite(current_time):
@@ -114,13 +118,13 @@ class GuardedSlave(Fmi2Slave):
         else:
             problem = self.check_step(step_size)
         if problem is not None:  # no later call makes this step possible: fatal, not a discard
-            self._fail_fatally(f"{at}: {problem}")
+            self._fail_fatally(f"{_at(current_time)}: {problem}")
         if self._refused:
-            return self._refuse_step(f"{at} refused: " + "; ".join(self._refused.values()))
+            return self._refuse_step(f"{_at(current_time)} refused: " + "; ".join(self._refused.values()))
         try:
             self.step(current_time, step_size)
         except Exception as exc:  # a ProjectError says what is wrong; anything else is a bug: its type
-            return self._refuse_step(f"{at}: {_describe(exc)}")
+            return self._refuse_step(f"{_at(current_time)}: {_describe(exc)}")
         self._stepped = True
         return True
 
