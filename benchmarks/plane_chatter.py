@@ -1,11 +1,19 @@
-"""Plane chatter after a depth change: the 5-point derivative against the Kalman filter (issue 12).
+"""Plane activity after a depth change: the 5-point derivative against the Kalman filter (issue 12).
 
-    python benchmarks/plane_chatter.py [--scenario thesis-depth-60ft] [--settled 250] [--controller F]
+    python benchmarks/plane_chatter.py [--scenario thesis-depth-60ft] [--duration 4000] [--sea-duration 1000]
+                                       [--settled 250] [--seeds 1 2] [--plant F] [--controller F]
+                                       [--sigma-a DEPTH_FTPS2 PITCH_RADPS2]
 
-Runs the scenario once per controller `rate_estimator` through our master and prints, over t >= --settled
-(the boat at its ordered depth in calm water, so what moves the planes is the quantised depth and pitch):
-per plane the RMS plane rate (deg/s, of the actual plane angle, sample to sample) and the reversals per
-minute (sign changes of that rate), and the RMS depth and pitch errors.
+Runs the scenario once per controller `rate_estimator` in calm water, held to --duration, and in sea state 4
+(head sea, one run per wave seed), held to --sea-duration, through our master, and prints over
+t >= --settled (the boat at its ordered depth: what moves the planes is the quantised depth and pitch, and
+the waves): per plane the RMS plane rate (deg/s, of the actual plane angle, sample to sample) and the reversals per
+minute (sign changes of that rate), and the RMS depth and pitch errors; then the ratios lsq5 / kalman
+(issue 12's goal: both activity ratios >= 3 for both planes at a depth-error ratio kalman / lsq5 <= 1).
+The sea needs the pythonfmu plant (the native one refuses sea_state != 0), so --plant is that one for every
+case.
+--sigma-a runs "kalman" on a Kalman ROM designed for other noise levels (design/kalman.py's DARE, the thesis
+gain table, passed as the `firmware` parameter) instead of the shipped one: how the design was chosen.
 """
 
 from __future__ import annotations
@@ -14,6 +22,7 @@ import argparse
 import dataclasses
 import math
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +34,11 @@ from orchestrator.master import run  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
 
 ESTIMATORS = ("lsq5", "kalman")
+PLANES = ("stern_plane", "bow_plane")
+SEA_STATE = 4
+# The plant starts heading north (heading 0, its default) and the depth change holds it there; waves from
+# north (wave_direction 0 rad, where they come from) meet the bow: a head sea.
+HEAD_SEA_DIRECTION = 0.0   # rad
 
 
 def activity(times: np.ndarray, plane: np.ndarray) -> tuple[float, float]:
@@ -36,45 +50,113 @@ def activity(times: np.ndarray, plane: np.ndarray) -> tuple[float, float]:
     return math.degrees(float(np.sqrt(np.mean(rate ** 2)))), reversals / span * 60.0
 
 
-def measure(scenario, plant: Path, controller: Path, settled: float, estimator: str) -> dict[str, float]:
+def sea_cases(seeds) -> dict[str, dict]:
+    """Case label -> the plant parameters that make it: calm water, then sea state 4 head sea per seed."""
+    cases = {"calm": {}}
+    for seed in seeds:
+        cases[f"sea state {SEA_STATE}, head sea, wave seed {seed}"] = {
+            "sea_state": SEA_STATE, "wave_seed": seed, "wave_direction": HEAD_SEA_DIRECTION}
+    return cases
+
+
+def designed_rom(out_dir: Path, sigma_a_depth_ftps2: float, sigma_a_pitch_radps2: float) -> Path:
+    """A thesis-gain Kalman ROM for other design noise levels (the shipped design: kalman.DEPTH, PITCH)."""
+    from controller_fmu import channels as ch
+    from controller_fmu.build import roms
+    from controller_fmu.design import kalman
+    from fmu_common.units import FT
+    # the ROM's constants come from kalman.DEPTH, PITCH (kalman.rom_constants): swapped for this assembly only
+    shipped = kalman.DEPTH, kalman.PITCH
+    kalman.DEPTH = dataclasses.replace(kalman.DEPTH, sigma_a=sigma_a_depth_ftps2 * FT)
+    kalman.PITCH = dataclasses.replace(kalman.PITCH, sigma_a=sigma_a_pitch_radps2)
+    try:
+        code = roms.assemble_code(out_dir, ch.RateEstimator.KALMAN)
+    finally:
+        kalman.DEPTH, kalman.PITCH = shipped
+    path = out_dir / "controller_thesis_kalman_designed.bin"
+    path.write_bytes(roms.rom_image(code, ch.GainVariant.THESIS))
+    return path
+
+
+def measure(scenario, plant: Path, controller: Path, settled: float, estimator: str,
+            plant_parameters: dict | None = None, firmware: Path | None = None) -> dict[str, float]:
+    """One run with `rate_estimator` = estimator (and extra plant parameters, another ROM): the activity
+    measures."""
     params = {**scenario.controller_parameters, "rate_estimator": estimator}
-    result = run(dataclasses.replace(scenario, controller_parameters=params), plant, controller)
+    if firmware is not None:
+        params["firmware"] = str(firmware)
+    plant_params = {**scenario.plant_parameters, **(plant_parameters or {})}
+    result = run(dataclasses.replace(scenario, controller_parameters=params, plant_parameters=plant_params),
+                 plant, controller)
     t = result.time
     keep = t >= settled
     cols = result.signals
     ordered = np.array([scenario.commands_at(x)["ordered_depth"] for x in t[keep]])
     out = {"depth_rms_ft": float(np.sqrt(np.mean((cols["plant.depth"][keep] - ordered) ** 2))) / 0.3048,
            "pitch_rms_deg": math.degrees(float(np.sqrt(np.mean(cols["plant.pitch"][keep] ** 2))))}
-    for plane in ("stern_plane", "bow_plane"):
+    for plane in PLANES:
         out[f"{plane}_rate_rms_degps"], out[f"{plane}_reversals_per_min"] = activity(t[keep], cols[f"plant.{plane}"][keep])
     return out
+
+
+def ratios(lsq: dict[str, float], kal: dict[str, float]) -> dict[str, float]:
+    """lsq5 / kalman per plane activity measure (higher: calmer with the filter), and the depth error
+    kalman / lsq5 (<= 1: no worse)."""
+    out = {"depth_rms": kal["depth_rms_ft"] / lsq["depth_rms_ft"]}
+    for plane in PLANES:
+        for key in (f"{plane}_rate_rms_degps", f"{plane}_reversals_per_min"):
+            out[key] = lsq[key] / kal[key] if kal[key] > 0.0 else math.inf
+    return out
+
+
+def goal_met(r: dict[str, float], factor: float = 3.0) -> bool:
+    """Issue 12: every activity ratio >= factor at a depth error no worse than lsq5's."""
+    return r["depth_rms"] <= 1.0 and all(v >= factor for k, v in r.items() if k != "depth_rms")
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="thesis-depth-60ft")
+    # calm water: the depth error is a sub-LSB limit cycle whose RMS varies by about 10 % between 750 s
+    # windows (docs/controller.md), so a long run; in the sea the waves make it steady sooner
+    parser.add_argument("--duration", type=float, default=4000.0,
+                        help="calm run length (s): the scenario held longer")
+    parser.add_argument("--sea-duration", type=float, default=1000.0, help="sea-state-4 run length (s)")
     parser.add_argument("--settled", type=float, default=250.0, help="start of the measured window (s)")
+    parser.add_argument("--seeds", type=int, nargs="*", default=[1, 2], help="wave seeds of the sea-state-4 runs")
     parser.add_argument("--plant", type=Path, default=ROOT / "fmus" / "SubmarinePlant.fmu")
     parser.add_argument("--controller", type=Path, default=ROOT / "fmus" / "Controller8080.fmu")
+    parser.add_argument("--sigma-a", type=float, nargs=2, metavar=("DEPTH_FTPS2", "PITCH_RADPS2"),
+                        help="design noise levels of the Kalman ROM to run instead of the shipped one")
     args = parser.parse_args()
     for path in (args.plant, args.controller):
         if not path.is_file():
             print(f"plane_chatter: {path} missing: run python build.py first", file=sys.stderr)
             return 2
     scenario = load_scenario(args.scenario)
-    rows = {e: measure(scenario, args.plant, args.controller, args.settled, e) for e in ESTIMATORS}
-    print(f"{scenario.name}, t >= {args.settled:g} s of {scenario.duration:g} s:")
+    firmware = {e: None for e in ESTIMATORS}
+    if args.sigma_a:
+        firmware["kalman"] = designed_rom(Path(tempfile.mkdtemp(prefix="plane_chatter_")), *args.sigma_a)
+        print(f"kalman: a ROM designed for sigma_a = {args.sigma_a[0]:g} ft/s^2 (depth), "
+              f"{args.sigma_a[1]:g} rad/s^2 (pitch)")
+    print(f"{scenario.name} held to {args.duration:g} s (calm), {args.sea_duration:g} s (sea), measured over "
+          f"t >= {args.settled:g} s:")
     print(f"  {'':8s} {'depth RMS':>10s} {'pitch RMS':>10s} {'stern rate RMS':>15s} {'stern rev/min':>14s} "
           f"{'bow rate RMS':>13s} {'bow rev/min':>12s}")
-    for e, r in rows.items():
-        print(f"  {e:8s} {r['depth_rms_ft']:8.3f} ft {r['pitch_rms_deg']:7.3f} deg "
-              f"{r['stern_plane_rate_rms_degps']:9.3f} deg/s {r['stern_plane_reversals_per_min']:14.1f} "
-              f"{r['bow_plane_rate_rms_degps']:7.3f} deg/s {r['bow_plane_reversals_per_min']:12.1f}")
-    lsq, kal = rows["lsq5"], rows["kalman"]
-    for plane in ("stern_plane", "bow_plane"):
-        print(f"  {plane}: RMS rate {lsq[f'{plane}_rate_rms_degps'] / kal[f'{plane}_rate_rms_degps']:.1f}x lower, "
-              f"reversals {lsq[f'{plane}_reversals_per_min'] / max(kal[f'{plane}_reversals_per_min'], 1e-9):.1f}x "
-              f"fewer with the Kalman filter")
+    for case, plant_parameters in sea_cases(args.seeds).items():
+        held = dataclasses.replace(scenario, duration=args.sea_duration if plant_parameters else args.duration)
+        rows = {e: measure(held, args.plant, args.controller, args.settled, e, plant_parameters, firmware[e])
+                for e in ESTIMATORS}
+        print(f" {case}:")
+        for e, r in rows.items():
+            print(f"  {e:8s} {r['depth_rms_ft']:8.3f} ft {r['pitch_rms_deg']:7.3f} deg "
+                  f"{r['stern_plane_rate_rms_degps']:9.3f} deg/s {r['stern_plane_reversals_per_min']:14.1f} "
+                  f"{r['bow_plane_rate_rms_degps']:7.3f} deg/s {r['bow_plane_reversals_per_min']:12.1f}")
+        r = ratios(rows["lsq5"], rows["kalman"])
+        print(f"  lsq5 / kalman: stern RMS rate {r['stern_plane_rate_rms_degps']:.2f}x, reversals "
+              f"{r['stern_plane_reversals_per_min']:.2f}x; bow RMS rate {r['bow_plane_rate_rms_degps']:.2f}x, "
+              f"reversals {r['bow_plane_reversals_per_min']:.2f}x; depth RMS kalman / lsq5 {r['depth_rms']:.3f}; "
+              f"goal (3x, depth no worse) {'met' if goal_met(r) else 'NOT met'}")
     return 0
 
 

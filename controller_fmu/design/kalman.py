@@ -80,11 +80,12 @@ def kalata_gains(tracking_index: float) -> tuple[float, float]:
     return alpha, beta
 
 
-# The design noise levels: sigma_a is the acceleration the filter must follow without lag (a 60 ft depth
-# change accelerates the boat by a few hundredths of ft/s^2, the pitch by about 1e-3 rad/s^2); below it the
-# filter smooths the 1-count quantisation. Chosen by the calm-water chatter measurement (docs/controller.md).
-DEPTH = ChannelDesign("depth", ch.DEPTH_LSB, sigma_a=0.01 * FT)
-PITCH = ChannelDesign("pitch", ch.PITCH_LSB, sigma_a=1.0e-3)
+# The design noise levels: sigma_a is the acceleration the filter follows without lag; below it the filter
+# smooths the 1-count quantisation. Chosen by the plane-activity measurement (benchmarks/plane_chatter.py,
+# docs/controller.md): a wider depth filter (0.01 ft/s^2) keeps more of the 1-inch toggles in the depth rate
+# and a wider pitch filter (1e-3 rad/s^2, nearly a 2-point difference) makes every pitch count a stern step.
+DEPTH = ChannelDesign("depth", ch.DEPTH_LSB, sigma_a=0.002 * FT)
+PITCH = ChannelDesign("pitch", ch.PITCH_LSB, sigma_a=1.0e-4)
 CHANNELS = (DEPTH, PITCH)
 
 
