@@ -1,8 +1,8 @@
 """Which output feeds which input, where the scenario's commands and options go, and which signal is which.
 
 Two roles, `plant` and `controller`. The default map pairs equal names: every output of one role whose name
-is an input of the other (for our FMUs: depth, pitch, speed to the controller; stern_plane_order,
-bow_plane_order to the plant), and sends the scenario's commands and options to the variables named in
+is an input of the other (for our FMUs: depth and pitch, through the plant's sensors as below, and speed
+to the controller; stern_plane_order, bow_plane_order to the plant), and sends the scenario's commands and options to the variables named in
 docs/CONVENTIONS.md. A map file (TOML) replaces any part of that, for an FMU with other names:
 
     [connections]            # "to" = "from"; if present, replaces the equal-name pairing entirely
@@ -21,9 +21,13 @@ docs/CONVENTIONS.md. A map file (TOML) replaces any part of that, for an FMU wit
     [limits]                 # the plant's plane deflection limit (rad), drawn on the plane plots
     plane = 0.6283185307179586
 
+Our plant's sensors: the default map feeds the controller's `depth` and `pitch` from the plant's
+`measured_depth` and `measured_pitch` (SENSED; a plant without them: from `depth` and `pitch`).
+
 Signal roles are our FMUs' names for what the summary, the CSV's role columns and the plots need
 (SIGNAL_ROLES). Unless [signals] names one, a role is found from the connections (the output that feeds
-the other FMU's input of that name, e.g. the plant output connected to our controller's `depth`), else by
+the other FMU's input of that name, e.g. the plant output connected to our controller's `depth`; when that
+is the plant's sensor output of SENSED and the plant has the true output too, the true one), else by
 name (our plant's `depth`), else it is not provided and reported as "n/a".
 """
 
@@ -40,6 +44,10 @@ from typing import Callable
 from fmu_common.errors import InputError
 
 ROLES = ("plant", "controller")
+# The plant's sensors (plant_fmu.sensors): the default map feeds the controller's input of each key from the
+# plant's measured output when the plant has one (else from the output of the key's name), while the signal
+# role of the key (report, CSV role columns, plots) stays the plant's true value.
+SENSED = {"depth": "measured_depth", "pitch": "measured_pitch"}
 
 DEFAULT_COMMANDS = {
     "command_speed": "plant.command_speed", "rudder": "plant.rudder_order",
@@ -195,6 +203,10 @@ def _did_you_mean(name: str, candidates) -> str:
     return f"; did you mean {close[0]!r}?" if close else ""
 
 
+def _is_output(v) -> bool:
+    return v is not None and v.causality == "output"
+
+
 def _a(word: str) -> str:
     """'an input', 'an output', 'a parameter', 'an Integer'."""
     return f"{'an' if word[:1].lower() in 'aeiou' else 'a'} {word}"
@@ -238,11 +250,15 @@ def resolve(cmap: ConnectionMap, variables: dict[str, dict],
     about a connection with a unit on one side only."""
     if cmap.connections is None:
         pairs = []
+        measured = {m: n for n, m in SENSED.items() if _is_output(variables["plant"].get(m))}
         for src, dst in (("plant", "controller"), ("controller", "plant")):
             for name, v in variables[src].items():
-                w = variables[dst].get(name)
+                if src == "plant" and name in SENSED.keys() and SENSED[name] in measured:
+                    continue   # its sensor's output feeds the controller instead
+                target = measured.get(name, name) if src == "plant" else name
+                w = variables[dst].get(target)
                 if v.causality == "output" and w is not None and w.causality == "input":
-                    pairs.append((Endpoint(src, name), Endpoint(dst, name)))
+                    pairs.append((Endpoint(src, name), Endpoint(dst, target)))
         connections = tuple(pairs)
         if not connections:
             raise MapError("no output of one FMU has the name of an input of the other; give a map file")
@@ -340,6 +356,8 @@ def resolve_signals(cmap: ConnectionMap, variables: dict[str, dict],
             ep = next((frm for frm, to in connections if to == Endpoint(other, role) and frm.role == spec.home),
                       None)
             v = variables[spec.home].get(role)
+            if ep is not None and ep.name == SENSED.get(role) and _is_output(v):
+                ep = Endpoint(spec.home, role)   # the sensor's input: the role is the true value
             if ep is None and v is not None and v.causality == "output":
                 ep = Endpoint(spec.home, role)
             if ep is None:

@@ -17,7 +17,7 @@ and its time derivatives (A_j w_j^2 e^(-k_j d) times -sin, cos). docs/plant.md "
 Frequencies: N_COMPONENTS equal bins on [W_LOW, W_HIGH] x w_p, each w_j uniform at random inside its bin,
 so no two differences w_i - w_j share a common period and the record does not repeat (equal spacing dw
 would repeat after 2 pi / dw, about 500 s in sea state 4). The random numbers come from SplitMix64
-(Steele, Lea & Flood 2014), written out here in a few lines so a C build can draw the same ones.
+(plant_fmu.splitmix), which the native build draws the same.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from enum import Enum
 import numpy as np
 
 from fmu_common.errors import InputError
+from plant_fmu.splitmix import splitmix64
 
 # code: (H_1/3 in m, most probable modal period T_p in s), the open-ocean North Atlantic rows of
 # S. L. Bales, W. T. Lee, J. M. Voelker, "Standardized wave and wind environments for NATO operational
@@ -118,19 +119,6 @@ def spectral_density(w, hs: float, tp: float, spectrum: Spectrum = Spectrum.PIER
         sigma = np.where(w <= wp, JONSWAP_SIGMA[0], JONSWAP_SIGMA[1])
         s = s * gamma ** np.exp(-((w - wp) ** 2) / (2.0 * sigma ** 2 * wp ** 2))
     return s
-
-
-def splitmix64(seed: int):
-    """Uniform doubles on [0, 1): SplitMix64 (Steele, Lea & Flood, OOPSLA 2014), top 53 bits."""
-    mask = (1 << 64) - 1
-    state = seed & mask
-    while True:
-        state = (state + 0x9E3779B97F4A7C15) & mask
-        z = state
-        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
-        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
-        z ^= z >> 31
-        yield (z >> 11) * 2.0 ** -53
 
 
 @dataclass(frozen=True)

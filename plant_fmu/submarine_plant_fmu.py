@@ -21,6 +21,7 @@ from fmu_common.thesis import SAMPLE_PERIOD
 from plant_fmu.dynamics import PlantModel
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance, step_problem
 from plant_fmu.seaway import Seaway, sea_spec
+from plant_fmu.sensors import Sensor
 from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import VEHICLE_DIR, Vehicle, load_vehicle
 from plant_fmu.wave_forces import SeaForces
@@ -41,6 +42,7 @@ class SubmarinePlant(GuardedSlave):
         self._actuators: ActuatorSettings | None = None
         self._state = PlantState()
         self._time = 0.0   # s: the time of self._state (for the wave elevation)
+        self._steps = 0    # doSteps completed since initialisation: the sensor noise's draw number
 
     def initialize(self) -> None:
         # bundled vehicles from this FMU's own resources (see plant_fmu.vehicle.resolve_vehicle_path)
@@ -58,6 +60,7 @@ class SubmarinePlant(GuardedSlave):
         state.body[8] = self.initial_depth
         state.body[11] = self.initial_heading
         self._state = state
+        self._steps = 0
         self._publish()
 
     def check_step(self, step_size: float) -> str | None:
@@ -72,6 +75,7 @@ class SubmarinePlant(GuardedSlave):
                                "as it was")
         self._state = new
         self._time = current_time + step_size
+        self._steps += 1
         self._publish()
 
     # ----- state get/set: the integrator state travels with the variables -----
@@ -80,6 +84,7 @@ class SubmarinePlant(GuardedSlave):
         state["_plant_body"] = list(self._state.body)
         state["_plant_surfaces"] = list(self._state.surfaces)
         state["_plant_time"] = self._time
+        state["_plant_steps"] = self._steps
         return state
 
     def _restore_state(self, state):
@@ -87,10 +92,12 @@ class SubmarinePlant(GuardedSlave):
         body = state.pop("_plant_body", None)
         surfaces = state.pop("_plant_surfaces", None)
         time = state.pop("_plant_time", None)
+        steps = state.pop("_plant_steps", None)
         super()._restore_state(state)
         if body is not None:
             self._state = PlantState(list(body), list(surfaces))
             self._time = self._time if time is None else time
+            self._steps = self._steps if steps is None else steps
             self._publish()
 
     # ----- helpers -----
@@ -112,3 +119,7 @@ class SubmarinePlant(GuardedSlave):
         self.stern_plane, self.bow_plane, self.rudder = self._state.surfaces
         sea = self._model.sea if self._model is not None else None
         self.wave_elevation = 0.0 if sea is None else sea.elevation(self._time, b[6], b[7])
+        self.measured_depth = Sensor.of("depth", self.depth_noise, self.depth_bias, self.noise_seed).measure(
+            b[8], self._steps)
+        self.measured_pitch = Sensor.of("pitch", self.pitch_noise, self.pitch_bias, self.noise_seed).measure(
+            b[10], self._steps)

@@ -15,6 +15,11 @@ MAX_ORDER = 10.0
 # force grows with the speed squared: a command speed of 1e10 m/s makes the state NaN within a step.
 MAX_SPEED = 30.0
 
+# m, rad: the largest sensor noise (standard deviation) or bias accepted; beyond that the "measurement" would
+# say nothing about the boat (the bundled runs change depth by 18 m and pitch by a few degrees).
+MAX_DEPTH_ERROR = 100.0
+MAX_PITCH_ERROR = 1.0
+
 P, I, O = Causality.PARAMETER, Causality.INPUT, Causality.OUTPUT
 R, B, S, N = Kind.REAL, Kind.BOOLEAN, Kind.STRING, Kind.INTEGER
 
@@ -82,4 +87,19 @@ PLANT_VARIABLES: tuple[Var, ...] = (
     Var("spectrum", S, P, "pierson-moskowitz", "wave spectrum: pierson-moskowitz or jonswap"),
     Var("jonswap_gamma", R, P, 3.3, "JONSWAP peak-enhancement factor gamma (spectrum = jonswap)", "1",
         minimum=1.0, maximum=10.0),
+    # the sensors (plant_fmu.sensors, docs/plant.md "Sensors"): appended, so the value references above stay
+    Var("measured_depth", R, O, TRIM_DEPTH, "depth as the depth sensor gives it: depth + depth_bias + "
+        "depth_noise * N(0, 1) (the controller's depth input)", "m", "ft"),
+    Var("measured_pitch", R, O, 0.0, "pitch as the pitch sensor gives it: pitch + pitch_bias + "
+        "pitch_noise * N(0, 1) (the controller's pitch input)", "rad", "deg"),
+    Var("depth_noise", R, P, 0.0, "standard deviation of the depth sensor's noise; 0: none", "m", "ft",
+        minimum=0.0, maximum=MAX_DEPTH_ERROR),
+    Var("pitch_noise", R, P, 0.0, "standard deviation of the pitch sensor's noise; 0: none", "rad", "deg",
+        minimum=0.0, maximum=MAX_PITCH_ERROR),
+    Var("depth_bias", R, P, 0.0, "constant error of the depth sensor", "m", "ft",
+        minimum=-MAX_DEPTH_ERROR, maximum=MAX_DEPTH_ERROR),
+    Var("pitch_bias", R, P, 0.0, "constant error of the pitch sensor", "rad", "deg",
+        minimum=-MAX_PITCH_ERROR, maximum=MAX_PITCH_ERROR),
+    Var("noise_seed", N, P, 1, "seed of the sensor noise (each channel its own stream)",
+        minimum=0, maximum=2147483647),
 )

@@ -6,7 +6,8 @@
  * orchestrator/scenarios/thesis-depth-60ft.toml as orchestrator/master.py sets it up (the test checks these
  * constants against the scenario and both variable tables): sample period 0.5 s, 800 steps (400 s), error
  * limiter and plane limits on, start at 100 ft and 25.34 ft/s, ordered depth 100 ft -> 160 ft at t = 100 s.
- * Each step n: both FMUs get the other's outputs at t_n, then both step (Jacobi). One line per
+ * Each step n: both FMUs get the other's outputs at t_n (the controller the plant's measured depth and
+ * pitch, as the default connection map), then both step (Jacobi). One line per
  * communication point: "t depth" with depth printed exactly (%.17g). Exit 1 on any unexpected status.
  * At the end: an FMU state round trip of both FMUs (get, serialize, deserialize, set) so valgrind sees it.
  */
@@ -20,7 +21,8 @@
 
 /* value references (value reference = row of plant_fmu/variables.py, controller_fmu/variables.py) */
 enum { P_STERN_PLANE_ORDER = 0, P_BOW_PLANE_ORDER = 1, P_RUDDER_ORDER = 2, P_COMMAND_SPEED = 3, P_DEPTH = 4, P_PITCH = 5,
-       P_SPEED = 6, P_INITIAL_DEPTH = 23, P_INITIAL_SPEED = 24, P_PLANE_LIMITS = 26 };
+       P_SPEED = 6, P_INITIAL_DEPTH = 23, P_INITIAL_SPEED = 24, P_PLANE_LIMITS = 26, P_MEASURED_DEPTH = 40,
+       P_MEASURED_PITCH = 41 };
 enum { C_DEPTH = 0, C_PITCH = 1, C_SPEED = 2, C_ORDERED_DEPTH = 3, C_ORDERED_PITCH = 4, C_C1 = 5, C_C2 = 6,
        C_IW1 = 7, C_IW2 = 8, C_STERN_PLANE_ORDER = 9, C_BOW_PLANE_ORDER = 10, C_ERROR_LIMITER = 22, C_SAMPLE_PERIOD = 24 };
 
@@ -187,13 +189,15 @@ int main(int argc, char **argv) {
     if (failures) return 1;
 
     {
-        const fmi2ValueReference plant_out[3] = {P_DEPTH, P_PITCH, P_SPEED};
+        /* the controller reads the plant's sensors (the default map: orchestrator/connections.py SENSED) */
+        const fmi2ValueReference plant_out[3] = {P_MEASURED_DEPTH, P_MEASURED_PITCH, P_SPEED};
+        const fmi2ValueReference true_depth = P_DEPTH;
         const fmi2ValueReference ctrl_in[3] = {C_DEPTH, C_PITCH, C_SPEED};
         const fmi2ValueReference ctrl_out[2] = {C_STERN_PLANE_ORDER, C_BOW_PLANE_ORDER};
         const fmi2ValueReference plant_in[2] = {P_STERN_PLANE_ORDER, P_BOW_PLANE_ORDER};
-        fmi2Real sensed[3], orders[2];
-        EXPECT_OK(plant.get_real(plant.c, plant_out, 3, sensed));
-        printf("%.17g %.17g\n", 0.0, sensed[0]);
+        fmi2Real sensed[3], orders[2], depth;
+        EXPECT_OK(plant.get_real(plant.c, &true_depth, 1, &depth));
+        printf("%.17g %.17g\n", 0.0, depth);
         for (n = 0; n < steps && !failures; ++n) {
             double t = n * H;   /* as the master: t = n * h, not a running sum */
             if (n == CHANGE_STEP) set_real(&ctrl, C_ORDERED_DEPTH, NEW_DEPTH);
@@ -204,8 +208,8 @@ int main(int argc, char **argv) {
             EXPECT_OK(plant.set_real(plant.c, plant_in, 2, orders));
             EXPECT_OK(ctrl.do_step(ctrl.c, t, H, fmi2True));
             EXPECT_OK(plant.do_step(plant.c, t, H, fmi2True));
-            EXPECT_OK(plant.get_real(plant.c, plant_out, 1, sensed));
-            printf("%.17g %.17g\n", (n + 1) * H, sensed[0]);
+            EXPECT_OK(plant.get_real(plant.c, &true_depth, 1, &depth));
+            printf("%.17g %.17g\n", (n + 1) * H, depth);
         }
     }
     state_round_trip(&plant);

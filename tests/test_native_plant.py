@@ -252,9 +252,10 @@ def test_a_plane_and_rudder_manoeuvre_is_the_python_plants(lib, vehicle_files, n
 # ----------------------------------------------------------------------------------- state and outputs
 
 def test_the_outputs_are_the_fmus_in_the_variable_tables_order(lib):
-    # but the sea's: the native plant has no sea yet (its FMU refuses one, test_native_plant_fmu.py)
+    # but the sea's (the native plant has no sea yet: its FMU refuses one, test_native_plant_fmu.py) and the
+    # sensors' (the FMU glue publishes them, test_sensors.py)
     names = tuple(v.name for v in PLANT_VARIABLES if v.causality is Causality.OUTPUT
-                  and v.name not in native_plant.SEA_ONLY_OUTPUTS)
+                  and v.name not in native_plant.NOT_FROM_CORE)
     assert lib.output_names == names
     plant = lib.create()
     plant.set_state([float(i + 1) for i in range(15)])
@@ -403,8 +404,8 @@ def test_the_sources_a_native_fmu_compiles_are_listed_and_machine_independent(tm
     user.write_text((VEHICLE_DIR / "hypothetical-sub.toml").read_text())
     files = native_plant.c_sources(tmp_path / "a", (user,))
     names = [p.name for p in files]
-    assert names == ["plant_generated.h", "actuators.h", "integrator.h", "model.h", "plant.h", "actuators.c",
-                     "integrator.c", "plant.c", "plant_model.c"]
+    assert names == ["plant_generated.h", "actuators.h", "integrator.h", "model.h", "plant.h", "splitmix.h",
+                     "actuators.c", "integrator.c", "plant.c", "sensors.c", "plant_model.c"]
     again = native_plant.c_sources(tmp_path / "b", (user,))
     assert [p.read_bytes() for p in files] == [p.read_bytes() for p in again]   # no path of this build in it
     text = (tmp_path / "a" / "plant_model.c").read_text()

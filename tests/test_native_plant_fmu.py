@@ -82,8 +82,8 @@ def test_native_plant_validates_and_declares_the_pythonfmu_interface(native_plan
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert "binaries/linux64/SubmarinePlant.so" in names
     listed = {f for b in md.buildConfigurations for fs in b.sourceFileSets for f in fs.sourceFiles}
-    assert listed == {"fmi2_glue.c", "fmi2_uri.c", "actuators.c", "integrator.c", "plant.c", "plant_model.c",
-                      "plant_fmu.c"}
+    assert listed == {"fmi2_glue.c", "fmi2_uri.c", "actuators.c", "integrator.c", "plant.c", "sensors.c",
+                      "plant_model.c", "plant_fmu.c"}
     headers = {"fmi2_glue.h", "fmi2Functions.h", "plant.h", "model.h", "plant_generated.h", "plant_fmu_model.h"}
     assert {f"sources/{n}" for n in listed | headers} <= names
 
@@ -109,7 +109,7 @@ def test_the_sources_in_the_fmu_compile_elsewhere(native_plant, tmp_path):
         z.extractall(tmp_path / "fmu")
     src = tmp_path / "fmu" / "sources"
     files = [str(src / f) for f in ("fmi2_glue.c", "fmi2_uri.c", "actuators.c", "integrator.c", "plant.c",
-                                      "plant_model.c", "plant_fmu.c")]
+                                      "sensors.c", "plant_model.c", "plant_fmu.c")]
     out = tmp_path / "fmu" / "binaries" / "linux64" / "SubmarinePlant.so"
     out.unlink()
     subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-ffp-contract=off", "-shared", "-I", str(src), *files,
@@ -369,7 +369,7 @@ def test_the_pair_host_runs_the_scenario_the_master_runs():
         assert re.search(rf"set_\w+\(&{'plant' if role == 'plant' else 'ctrl'}, {key},", source), key
     ctrl = {v.name: i for i, v in enumerate(CONTROLLER_VARIABLES)}
     entries = re.findall(r"\b([PC])_([A-Z0-9_]+) = (\d+)", source)
-    assert len(entries) == 23
+    assert len(entries) == 25
     for prefix, name, vr in entries:
         assert (VR if prefix == "P" else ctrl)[name.lower()] == int(vr), (prefix, name)
 

@@ -81,6 +81,13 @@ PLANT_API PlantStatus plant_set_state(Plant *plant, const double state[PLANT_N_S
 PLANT_API void plant_derivatives(const Plant *plant, const double body[PLANT_N_BODY], const double inputs[PLANT_N_INPUTS],
                        double dot[PLANT_N_BODY]);
 
+/* A sensor's measured value at output instant `index` (doSteps completed since initialisation) of a true
+ * value: true + (bias + std * N(0, 1)), the normal number drawn from channel `channel`'s SplitMix64 stream
+ * of `seed` (plant_fmu/sensors.py: channel 0 depth, 1 pitch); the true value itself when std and bias
+ * are 0. A pure function, so a roll-back replays the same noise. */
+PLANT_API double plant_sensor_measure(double true_value, double std, double bias, long seed, int channel,
+                                      unsigned long long index);
+
 /* The vehicles compiled in (the bundled ones first), and the one a NULL or blank name selects. */
 PLANT_API int plant_vehicle_count(void);
 PLANT_API const char *plant_vehicle_name(int i);  /* NULL outside 0 .. count-1 */

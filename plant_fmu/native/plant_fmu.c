@@ -19,11 +19,13 @@
 #include "fmi2_glue.h"
 #include "plant.h"
 #include "plant_fmu_model.h"
+#include "plant_generated.h"
 
 /* What an FMU state holds besides the variables. */
 typedef struct {
     double x[PLANT_N_STATE];   /* plant_get_state: body, then surfaces */
     int stepped;               /* a doStep has succeeded since initialisation */
+    unsigned long long steps;  /* doSteps completed since initialisation: the sensor noise's draw number */
 } plant_fmu_state;
 
 /* Not in an FMU state: the Plant made from `params` and `vehicle`. */
@@ -84,12 +86,18 @@ static Plant *current_plant(glue_instance *inst, char *msg, size_t msg_size)
 /* The outputs of the plant's present state into the variables (plant_outputs is in the table's order). */
 static void publish(glue_instance *inst, const Plant *plant)
 {
+    const plant_fmu_state *s = (const plant_fmu_state *)glue_state(inst);
     double out[PFMU_N_OUTPUTS];
     glue_value *v = glue_values(inst);
     int i;
     plant_outputs(plant, out);
     for (i = 0; i < PFMU_N_OUTPUTS; ++i)
         v[PFMU_OUTPUT_VR[i]].r = out[i];
+    /* the sensors: from the true depth and pitch just published */
+    v[PFMU_VR_MEASURED_DEPTH].r = plant_sensor_measure(v[PFMU_VR_DEPTH].r, v[PFMU_VR_DEPTH_NOISE].r,
+        v[PFMU_VR_DEPTH_BIAS].r, v[PFMU_VR_NOISE_SEED].i, PFMU_CHANNEL_MEASURED_DEPTH, s->steps);
+    v[PFMU_VR_MEASURED_PITCH].r = plant_sensor_measure(v[PFMU_VR_PITCH].r, v[PFMU_VR_PITCH_NOISE].r,
+        v[PFMU_VR_PITCH_BIAS].r, v[PFMU_VR_NOISE_SEED].i, PFMU_CHANNEL_MEASURED_PITCH, s->steps);
 }
 
 static fmi2Status plant_fmu_initialize(glue_instance *inst)
@@ -115,6 +123,7 @@ static fmi2Status plant_fmu_initialize(glue_instance *inst)
     }
     plant_get_state(plant, s->x);
     s->stepped = 0;
+    s->steps = 0;
     publish(inst, plant);
     return fmi2OK;
 }
@@ -143,6 +152,7 @@ static fmi2Status plant_fmu_do_step(glue_instance *inst, double t, double h)
     if (status == PLANT_OK) {
         plant_get_state(plant, s->x);
         s->stepped = 1;
+        s->steps += 1;
         publish(inst, plant);
         return fmi2OK;
     }

@@ -67,7 +67,7 @@ def model_header(guid: str) -> str:
     table = PLANT_VARIABLES
     vr = {v.name: i for i, v in enumerate(table)}
     outputs = [v.name for v in table
-               if v.causality is Causality.OUTPUT and v.name not in native_plant.SEA_ONLY_OUTPUTS]
+               if v.causality is Causality.OUTPUT and v.name not in native_plant.NOT_FROM_CORE]
     if outputs != [name for name, _ in native_plant.output_table()]:
         raise BuildError("native SubmarinePlant: the core's output table is not the variable table's outputs")
     lines = [
@@ -87,6 +87,10 @@ def model_header(guid: str) -> str:
         "/* the outputs in plant_outputs' order (the table's) */",
         f"#define PFMU_N_OUTPUTS {len(outputs)}",
         "static const int PFMU_OUTPUT_VR[PFMU_N_OUTPUTS] = {" + ", ".join(str(vr[n]) for n in outputs) + "};",
+        "",
+        "/* the sensors the glue publishes: the channel of each measured output */",
+        *(f"#define PFMU_CHANNEL_{name.upper()} PLANT_CHANNEL_{channel.upper()}"
+          for name, channel in native_plant.SENSOR_OUTPUTS.items()),
         "",
         "#endif",
     ]

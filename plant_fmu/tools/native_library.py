@@ -61,6 +61,8 @@ class NativeLibrary:
             "plant_vehicle_count": (ctypes.c_int, []),
             "plant_vehicle_name": (ctypes.c_char_p, [ctypes.c_int]),
             "plant_default_vehicle": (ctypes.c_char_p, []),
+            "plant_sensor_measure": (ctypes.c_double, [ctypes.c_double, ctypes.c_double, ctypes.c_double,
+                                                       ctypes.c_long, ctypes.c_int, ctypes.c_ulonglong]),
         }
         for name, (restype, argtypes) in sig.items():
             fn = getattr(lib, name)
@@ -69,6 +71,10 @@ class NativeLibrary:
         self.output_names = tuple(lib.plant_output_name(i).decode() for i in range(lib.plant_output_count()))
         self.vehicles = tuple(lib.plant_vehicle_name(i).decode() for i in range(lib.plant_vehicle_count()))
         self.default_vehicle = lib.plant_default_vehicle().decode()
+
+    def sensor_measure(self, true: float, std: float, bias: float, seed: int, channel: int, index: int) -> float:
+        """plant_sensor_measure: the C twin of plant_fmu.sensors.Sensor.measure."""
+        return self.lib.plant_sensor_measure(true, std, bias, seed, channel, index)
 
     def default_params(self) -> PlantParams:
         params = PlantParams()

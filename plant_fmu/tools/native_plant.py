@@ -38,13 +38,14 @@ from plant_fmu.dynamics import (
     STATE_NAMES, cross_flow_stations, hydrostatic_constants, inertia_rows, inverse_mass_rows, live_terms,
     needed_factors, propulsion_constants,
 )
+from plant_fmu import sensors, splitmix
 from plant_fmu.integrator import MAX_STEP, MAX_SUBSTEPS
 from plant_fmu.terms import DERIVED_FACTORS, EQUATIONS, PRIMARY_FACTORS, U_FLOOR
 from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import COEFFICIENTS, DEFAULT_VEHICLE, VEHICLE_DIR, Vehicle, bundled_vehicles, load_vehicle
 
 NATIVE_DIR = Path(__file__).resolve().parents[1] / "native"
-HAND_WRITTEN = ("actuators.c", "integrator.c", "plant.c")
+HAND_WRITTEN = ("actuators.c", "integrator.c", "plant.c", "sensors.c")
 LIBRARY = "libsubmarine_plant.so"
 # -std=c99 and -ffp-contract=off: gcc must not fuse a * b + c into one multiply-add (its GNU default may), the C
 # rounds after every operation as Python does. -fvisibility=hidden: only plant.h's API is exported, so an
@@ -293,13 +294,17 @@ def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
 # Outputs of the variable table the native core does not compute: the sea is not in the native build yet
 # (plant_fmu.c refuses sea_state != 0 and a significant_wave_height), so they keep their start value 0.
 SEA_ONLY_OUTPUTS = ("wave_elevation",)
+# Outputs the FMU glue (plant_fmu.c) publishes itself: the sensors need the count of completed doSteps, which
+# the glue keeps (plant_sensor_measure computes them).
+SENSOR_OUTPUTS = {"measured_depth": "depth", "measured_pitch": "pitch"}   # output: the sensors.CHANNELS name
+NOT_FROM_CORE = (*SEA_ONLY_OUTPUTS, *SENSOR_OUTPUTS)
 
 
 def output_table() -> list[tuple[str, int]]:
-    """(output name, index into FLAT_STATE) in the variable table's order, SEA_ONLY_OUTPUTS left out."""
+    """(output name, index into FLAT_STATE) in the variable table's order, NOT_FROM_CORE left out."""
     out = []
     for var in PLANT_VARIABLES:
-        if var.causality is Causality.OUTPUT and var.name not in SEA_ONLY_OUTPUTS:
+        if var.causality is Causality.OUTPUT and var.name not in NOT_FROM_CORE:
             source = OUTPUT_ALIASES.get(var.name, var.name)
             if source not in FLAT_STATE:
                 raise NativeBuildError(f"output {var.name!r} of plant_fmu/variables.py is not a state of the native "
@@ -320,6 +325,14 @@ def generated_header() -> str:
         "",
         f"#define PLANT_MAX_STEP {c_number(MAX_STEP)}        /* s, integrator.MAX_STEP */",
         f"#define PLANT_MAX_SUBSTEPS {int(MAX_SUBSTEPS)}     /* integrator.MAX_SUBSTEPS */",
+        "",
+        "/* plant_fmu/splitmix.py and plant_fmu/sensors.py */",
+        f"#define PLANT_SPLITMIX_GAMMA {splitmix.GAMMA:#x}ULL",
+        f"#define PLANT_SPLITMIX_MIX1 {splitmix.MIX1:#x}ULL",
+        f"#define PLANT_SPLITMIX_MIX2 {splitmix.MIX2:#x}ULL",
+        f"#define PLANT_SPLITMIX_UNIT {c_number(splitmix.UNIT)}",
+        f"#define PLANT_TAU {c_number(math.tau)}   /* math.tau */",
+        *(f"#define PLANT_CHANNEL_{name.upper()} {i}" for i, name in enumerate(sensors.CHANNELS)),
         "",
         "/* name, unit, minimum, maximum of each real parameter and input (HUGE_VAL: no bound) */",
     ]
