@@ -29,20 +29,21 @@ import numpy as np
 
 from fmu_common.errors import InputError
 from plant_fmu.dynamics import cross_flow_stations, inverse_mass_rows
-from plant_fmu.seaway import Seaway
+from plant_fmu.seaway import Seaway, StationLine, sequential_sum
 from plant_fmu.terms import EQUATIONS
 from plant_fmu.vehicle import Vehicle
 
 
-class SeaForces:
-    """The sea acting on one vehicle: built once per run, called at every right-hand-side evaluation."""
+class HullStrips:
+    """The per-station constants of one vehicle's hull that the sea needs (docstring above): computed once,
+    here for the Python plant and at generation time for the native one (plant_fmu.tools.native_plant
+    writes these very numbers as C literals)."""
 
-    def __init__(self, vehicle: Vehicle, seaway: Seaway):
+    def __init__(self, vehicle: Vehicle):
         cf = vehicle.cross_flow
         if cf is None:
             raise InputError(f"vehicle {vehicle.name!r} has no [cross_flow] stations: the sea needs them")
-        self.seaway = seaway
-        self.x = np.array(cf.x)
+        self.line = StationLine(cf.x)
         wt = np.array(cf.trapezoid_weights())
         b, h = np.array(cf.breadth), np.array(cf.height)
         volume = vehicle.buoyancy / (vehicle.rho * vehicle.g)
@@ -51,40 +52,59 @@ class SeaForces:
         mz = b * b * (-vehicle.dimensional("Zwdot") / float(np.dot(wt, b * b)))
         my = h * h * (-vehicle.dimensional("Yvdot") / float(np.dot(wt, h * h)))
         # per-station weights of the body-axis fluid acceleration (kg): FK (+ added mass)
+        self.x = np.array(cf.x)
         self.cx = vehicle.rho * area * wt
         self.cy = (vehicle.rho * area + my) * wt
         self.cz = (vehicle.rho * area + mz) * wt
         self.drag = [(x, cy, cz) for x, cy, cz in cross_flow_stations(vehicle)]
         self.mean_weights = wt / wt.sum()
-        self.lift = {n: vehicle.dimensional(n) for n in ("Yv", "Nv", "Zw", "Mw")}
+        self.lift = {n: vehicle.dimensional(n) for n in LIFT_TERMS}
         self.inverse_mass = inverse_mass_rows(vehicle)
 
+
+LIFT_TERMS = ("Yv", "Nv", "Zw", "Mw")   # the linear lift terms that see the hull mean of the orbital flow
+
+
+class SeaForces:
+    """The sea acting on one vehicle: built once per run, called at every right-hand-side evaluation."""
+
+    def __init__(self, vehicle: Vehicle, seaway: Seaway):
+        self.hull = HullStrips(vehicle)
+        self.seaway = seaway
+
     def generalised_force(self, t: float, state) -> list[float]:
-        """(X, Y, Z, K, M, N) of the sea (N, N m) in body axes about the CG at time t (s)."""
+        """(X, Y, Z, K, M, N) of the sea (N, N m) in body axes about the CG at time t (s).
+
+        Every operation as plant_fmu/native/seaway.c does it: per-station arithmetic elementwise, every sum
+        over the stations left to right."""
+        hull, sea = self.hull, self.seaway
         u, v, w, _p, q, r = state[0:6]
         north, east, depth, phi, theta, psi = state[6:12]
         sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
         ss, cs = math.sin(psi), math.cos(psi)
-        x = self.x
-        # the stations (x, 0, 0) in the earth; above the surface the flow is taken as at the surface
-        sn = north + x * (cs * ct)
-        se = east + x * (ss * ct)
-        sd = np.maximum(depth - x * st, 0.0)
-        vel, acc, grad_down = self.seaway.kinematics(t, sn, se, sd)
-        total = acc.copy()
-        total[2] += grad_down
-        # body = R^T ned, R the z-y-x rotation body -> earth
-        rot = np.array([[cs * ct, ss * ct, -st],
-                        [cs * st * sp - ss * cp, ss * st * sp + cs * cp, ct * sp],
-                        [cs * st * cp + ss * sp, ss * st * cp - cs * sp, ct * cp]])
-        ab = rot @ total
-        vb = rot @ vel
-        fx, fy, fz = self.cx * ab[0], self.cy * ab[1], self.cz * ab[2]
-        X, Y, Z = float(fx.sum()), float(fy.sum()), float(fz.sum())
-        M = -float(np.dot(x, fz))
-        N = float(np.dot(x, fy))
+        # station x (x, 0, 0) lies at along-travel distance s0 + x along and depth depth - x st
+        along = (cs * ct) * sea.cos_chi + (ss * ct) * sea.sin_chi
+        uh, wd, ah, ad, grad_down = sea.line_kinematics(t, hull.line, sea.along(north, east), depth, along, st)
+        # NED velocity and acceleration (+ grad(|u|^2/2) downward) into body axes: body = R^T ned, R the
+        # z-y-x rotation body -> earth
+        vn, ve = uh * sea.cos_chi, uh * sea.sin_chi
+        an, ae, adown = ah * sea.cos_chi, ah * sea.sin_chi, ad + grad_down
+        r00, r01, r02 = cs * ct, ss * ct, -st
+        r10, r11, r12 = cs * st * sp - ss * cp, ss * st * sp + cs * cp, ct * sp
+        r20, r21, r22 = cs * st * cp + ss * sp, ss * st * cp - cs * sp, ct * cp
+        ab0 = r00 * an + r01 * ae + r02 * adown
+        ab1 = r10 * an + r11 * ae + r12 * adown
+        ab2 = r20 * an + r21 * ae + r22 * adown
+        vb1 = (r10 * vn + r11 * ve + r12 * wd).tolist()
+        vb2 = (r20 * vn + r21 * ve + r22 * wd).tolist()
+        fy, fz = hull.cy * ab1, hull.cz * ab2
+        X = sequential_sum((hull.cx * ab0).tolist())
+        Y = sequential_sum(fy.tolist())
+        Z = sequential_sum(fz.tolist())
+        M = -sequential_sum((hull.x * fz).tolist())
+        N = sequential_sum((hull.x * fy).tolist())
         # relative velocity in the cross-flow drag: the difference to the calm drag
-        for (xs, cy, cz), vf, wf in zip(self.drag, vb[1].tolist(), vb[2].tolist()):
+        for (xs, cy, cz), vf, wf in zip(hull.drag, vb1, vb2):
             vl, wl = v + xs * r, w - xs * q
             dy, dz = _drag(cy, cz, vl - vf, wl - wf)
             cy0, cz0 = _drag(cy, cz, vl, wl)
@@ -93,19 +113,23 @@ class SeaForces:
             M -= xs * (dz - cz0)
             N += xs * (dy - cy0)
         # and in the linear lift terms, with the hull mean of the orbital velocity
-        vm, wm = float(np.dot(self.mean_weights, vb[1])), float(np.dot(self.mean_weights, vb[2]))
-        Y -= self.lift["Yv"] * u * vm
-        N -= self.lift["Nv"] * u * vm
-        Z -= self.lift["Zw"] * u * wm
-        M -= self.lift["Mw"] * u * wm
+        vm = sequential_sum((hull.mean_weights * vb1).tolist())
+        wm = sequential_sum((hull.mean_weights * vb2).tolist())
+        Y -= hull.lift["Yv"] * u * vm
+        N -= hull.lift["Nv"] * u * vm
+        Z -= hull.lift["Zw"] * u * wm
+        M -= hull.lift["Mw"] * u * wm
         return [X, Y, Z, 0.0, M, N]   # K: every section force passes through the hull's axis
 
     def add(self, t: float, state, d: list[float]) -> list[float]:
         """d(state)/dt of the calm equations plus A^-1 times the sea's generalised force."""
         force = dict(zip(EQUATIONS, self.generalised_force(t, state)))
         out = list(d)
-        for i, row in enumerate(self.inverse_mass):
-            out[i] += sum(c * force[n] for c, n in row)
+        for i, row in enumerate(self.hull.inverse_mass):
+            total = 0.0   # a plain loop: sum() of floats is compensated from Python 3.12 on, the C is not
+            for c, n in row:
+                total += c * force[n]
+            out[i] += total
         return out
 
     def elevation(self, t: float, north: float, east: float) -> float:

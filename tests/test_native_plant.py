@@ -252,8 +252,7 @@ def test_a_plane_and_rudder_manoeuvre_is_the_python_plants(lib, vehicle_files, n
 # ----------------------------------------------------------------------------------- state and outputs
 
 def test_the_outputs_are_the_fmus_in_the_variable_tables_order(lib):
-    # but the sea's (the native plant has no sea yet: its FMU refuses one, test_native_plant_fmu.py) and the
-    # sensors' (the FMU glue publishes them, test_sensors.py)
+    # but the sensors' (the FMU glue publishes them, test_sensors.py)
     names = tuple(v.name for v in PLANT_VARIABLES if v.causality is Causality.OUTPUT
                   and v.name not in native_plant.NOT_FROM_CORE)
     assert lib.output_names == names
@@ -263,7 +262,7 @@ def test_the_outputs_are_the_fmus_in_the_variable_tables_order(lib):
     body = {n: float(i + 1) for i, n in enumerate(("u", "v", "w", "p", "q", "r", "north", "east", "depth",
                                                     "roll", "pitch", "heading"))}
     expected = {**body, "speed": body["u"], "heave_velocity": body["w"], "pitch_rate": body["q"],
-                "stern_plane": 13.0, "bow_plane": 14.0, "rudder": 15.0}
+                "stern_plane": 13.0, "bow_plane": 14.0, "rudder": 15.0, "wave_elevation": 0.0}   # calm
     assert out == {n: expected[n] for n in names}
 
 
@@ -404,8 +403,8 @@ def test_the_sources_a_native_fmu_compiles_are_listed_and_machine_independent(tm
     user.write_text((VEHICLE_DIR / "hypothetical-sub.toml").read_text())
     files = native_plant.c_sources(tmp_path / "a", (user,))
     names = [p.name for p in files]
-    assert names == ["plant_generated.h", "actuators.h", "integrator.h", "model.h", "plant.h", "splitmix.h",
-                     "actuators.c", "integrator.c", "plant.c", "sensors.c", "plant_model.c"]
+    assert names == ["plant_generated.h", "actuators.h", "integrator.h", "model.h", "plant.h", "seaway.h",
+                     "splitmix.h", "actuators.c", "integrator.c", "plant.c", "seaway.c", "sensors.c", "plant_model.c"]
     again = native_plant.c_sources(tmp_path / "b", (user,))
     assert [p.read_bytes() for p in files] == [p.read_bytes() for p in again]   # no path of this build in it
     text = (tmp_path / "a" / "plant_model.c").read_text()

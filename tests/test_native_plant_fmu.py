@@ -82,9 +82,10 @@ def test_native_plant_validates_and_declares_the_pythonfmu_interface(native_plan
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert "binaries/linux64/SubmarinePlant.so" in names
     listed = {f for b in md.buildConfigurations for fs in b.sourceFileSets for f in fs.sourceFiles}
-    assert listed == {"fmi2_glue.c", "fmi2_uri.c", "actuators.c", "integrator.c", "plant.c", "sensors.c",
-                      "plant_model.c", "plant_fmu.c"}
-    headers = {"fmi2_glue.h", "fmi2Functions.h", "plant.h", "model.h", "plant_generated.h", "plant_fmu_model.h"}
+    assert listed == {"fmi2_glue.c", "fmi2_uri.c", "actuators.c", "integrator.c", "plant.c", "seaway.c",
+                      "sensors.c", "plant_model.c", "plant_fmu.c"}
+    headers = {"fmi2_glue.h", "fmi2Functions.h", "plant.h", "model.h", "seaway.h", "splitmix.h", "plant_generated.h",
+               "plant_fmu_model.h"}
     assert {f"sources/{n}" for n in listed | headers} <= names
 
 
@@ -109,7 +110,7 @@ def test_the_sources_in_the_fmu_compile_elsewhere(native_plant, tmp_path):
         z.extractall(tmp_path / "fmu")
     src = tmp_path / "fmu" / "sources"
     files = [str(src / f) for f in ("fmi2_glue.c", "fmi2_uri.c", "actuators.c", "integrator.c", "plant.c",
-                                      "sensors.c", "plant_model.c", "plant_fmu.c")]
+                                      "seaway.c", "sensors.c", "plant_model.c", "plant_fmu.c")]
     out = tmp_path / "fmu" / "binaries" / "linux64" / "SubmarinePlant.so"
     out.unlink()
     subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-ffp-contract=off", "-shared", "-I", str(src), *files,
@@ -240,9 +241,8 @@ def test_damaged_state_bytes_are_refused(native_plant):
     ({"integration_step": 0.0}, "parameter 'integration_step' = 0 s is below its minimum"),
     ({"initial_depth": math.nan}, "parameter 'initial_depth' must be finite"),
     ({"vehicle": "no-such-boat"}, "vehicle 'no-such-boat': not compiled into this native plant"),
-    # refused, never run calm: the two builds must not silently disagree
-    ({"sea_state": 4}, "sea_state = 4, significant_wave_height = 0 m: the sea is not in the native build yet"),
-    ({"significant_wave_height": 2.0, "peak_period": 9.0}, "the sea is not in the native build yet"),
+    ({"jonswap_gamma": 11.0}, "parameter 'jonswap_gamma' = 11 is above its maximum 10"),
+    # the sea's own refusals, with the Python plant's sentences: tests/test_native_sea.py
 ])
 def test_a_bad_parameter_fails_exit_initialization_with_its_name(native_plant, parameters, said):
     s = Slave(native_plant)

@@ -160,5 +160,5 @@ def test_pm_spectrum_itself_holds_the_requested_m0():
     hs, tp = SEA_STATES[4]
     wp = 2 * math.pi / tp
     w = wp * np.linspace(W_LOW, W_HIGH, 20001)
-    m0 = np.trapezoid(spectral_density(w, hs, tp), w)
+    m0 = np.trapezoid([spectral_density(x, hs, tp) for x in w], w)
     assert m0 / (hs * hs / 16) == pytest.approx(math.exp(-1.25 / W_HIGH ** 4), rel=1e-4)

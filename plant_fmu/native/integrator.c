@@ -2,7 +2,7 @@
  * plant_fmu/integrator.py: n = ceil(step / h) equal substeps; in each the surfaces move exactly
  * (actuators.c) and the 12 body states advance by classical RK4 with the surface positions at the stage
  * times; a substep in which a surface comes to rest is split at that instant, so no RK4 step straddles a
- * kink of the surface motion. The equations are autonomous, so no time is carried. */
+ * kink of the surface motion. The time is carried for the sea (the calm equations are autonomous). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -56,9 +56,17 @@ int plant_step_problem(double step, double h, char *msg, size_t msg_size)
     return 0;
 }
 
-/* One classical RK4 step of the body states, the surfaces moving as `motions` say. */
-static void rk4(double x[PLANT_N_BODY], double dt, const SurfaceMotion motions[3], double command_speed,
-                PlantRhs rhs)
+void plant_body_derivatives(const PlantVehicle *vehicle, PlantSea *sea, double t, const double x[PLANT_N_BODY],
+                            const double inputs[PLANT_N_INPUTS], double dot[PLANT_N_BODY])
+{
+    vehicle->rhs(x, inputs, dot);
+    if (sea)
+        plant_sea_add(sea, t, x, dot);
+}
+
+/* One classical RK4 step of the body states from time t, the surfaces moving as `motions` say. */
+static void rk4(double x[PLANT_N_BODY], double t, double dt, const SurfaceMotion motions[3], double command_speed,
+                const PlantVehicle *vehicle, PlantSea *sea)
 {
     double half = 0.5 * dt;
     const double s_start[4] = {motions[0].start, motions[1].start, motions[2].start, command_speed};
@@ -68,24 +76,24 @@ static void rk4(double x[PLANT_N_BODY], double dt, const SurfaceMotion motions[3
                              plant_motion_at(&motions[2], dt), command_speed};
     double k1[PLANT_N_BODY], k2[PLANT_N_BODY], k3[PLANT_N_BODY], k4[PLANT_N_BODY], xs[PLANT_N_BODY];
     int i;
-    rhs(x, s_start, k1);
+    plant_body_derivatives(vehicle, sea, t, x, s_start, k1);
     for (i = 0; i < PLANT_N_BODY; ++i)
         xs[i] = x[i] + half * k1[i];
-    rhs(xs, s_mid, k2);
+    plant_body_derivatives(vehicle, sea, t + half, xs, s_mid, k2);
     for (i = 0; i < PLANT_N_BODY; ++i)
         xs[i] = x[i] + half * k2[i];
-    rhs(xs, s_mid, k3);
+    plant_body_derivatives(vehicle, sea, t + half, xs, s_mid, k3);
     for (i = 0; i < PLANT_N_BODY; ++i)
         xs[i] = x[i] + dt * k3[i];
-    rhs(xs, s_end, k4);
+    plant_body_derivatives(vehicle, sea, t + dt, xs, s_end, k4);
     double sixth = dt / 6.0;
     for (i = 0; i < PLANT_N_BODY; ++i)
         x[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
 }
 
-void plant_advance(const double state[PLANT_N_STATE], double step, const double orders[3], double command_speed,
-             const PlantVehicle *vehicle, const ActuatorSettings *actuators, double h,
-             double out[PLANT_N_STATE])
+void plant_advance(const double state[PLANT_N_STATE], double t0, double step, const double orders[3],
+                   double command_speed, const PlantVehicle *vehicle, PlantSea *sea,
+                   const ActuatorSettings *actuators, double h, double out[PLANT_N_STATE])
 {
     double n = substeps(step, h);
     double dt = step / n;
@@ -94,6 +102,7 @@ void plant_advance(const double state[PLANT_N_STATE], double step, const double 
     for (i = 0; i < PLANT_N_STATE; ++i)
         out[i] = state[i];
     for (long k = 0; k < (long)n; ++k) {
+        double t = t0 + (double)k * dt;   /* integrator.advance: t = t0 + k * dt, then t += piece */
         double left = dt;
         while (left > 0.0) {
             SurfaceMotion motions[3];
@@ -105,9 +114,10 @@ void plant_advance(const double state[PLANT_N_STATE], double step, const double 
                     stop = motions[i].duration;
             }
             double piece = (stop != HUGE_VAL && stop > 1e-9 * dt) ? stop : left;
-            rk4(x, piece, motions, command_speed, vehicle->rhs);
+            rk4(x, t, piece, motions, command_speed, vehicle, sea);
             for (i = 0; i < 3; ++i)
                 surf[i] = plant_motion_at(&motions[i], piece);
+            t += piece;
             left = piece < left ? left - piece : 0.0;
         }
     }

@@ -19,11 +19,17 @@ typedef struct {
  * PLANT_MAX_SUBSTEPS substeps). */
 int plant_step_problem(double step, double h, char *msg, size_t msg_size);
 
-/* The state (body, surfaces) after `step` s from `state` with orders (rad) and command speed (m/s) held;
- * the step must have passed plant_step_problem. `out` may not alias `state`. */
-void plant_advance(const double state[PLANT_N_STATE], double step, const double orders[3], double command_speed,
-             const PlantVehicle *vehicle, const ActuatorSettings *actuators, double h,
-             double out[PLANT_N_STATE]);
+/* The state (body, surfaces) after `step` s from `state` at time t0 (s) with orders (rad) and command
+ * speed (m/s) held, in the sea `sea` (NULL: calm); the step must have passed plant_step_problem. `out` may
+ * not alias `state`. */
+void plant_advance(const double state[PLANT_N_STATE], double t0, double step, const double orders[3],
+                   double command_speed, const PlantVehicle *vehicle, PlantSea *sea,
+                   const ActuatorSettings *actuators, double h, double out[PLANT_N_STATE]);
+
+/* d(body)/dt at time t: the vehicle's equations, plus the sea's forces when there is a sea
+ * (dynamics.derivatives). */
+void plant_body_derivatives(const PlantVehicle *vehicle, PlantSea *sea, double t, const double x[PLANT_N_BODY],
+                            const double inputs[PLANT_N_INPUTS], double dot[PLANT_N_BODY]);
 
 /* Python-repr-like text of a double: the shortest of %.15g, %.16g, %.17g that reads back as the same
  * number, with ".0" when it would look like an integer. */

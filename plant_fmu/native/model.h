@@ -4,6 +4,7 @@
 #define PLANT_MODEL_H
 
 #include "plant.h"
+#include "seaway.h"
 
 /* d(body)/dt at body state x and inputs (ds, db, dr, u_c): the vehicle's equations, constants inlined. */
 typedef void (*PlantRhs)(const double x[PLANT_N_BODY], const double inputs[PLANT_N_INPUTS],
@@ -18,13 +19,16 @@ typedef struct {
     double rudder_rate;
     double dead_zone;         /* rad */
     double plane_limit;       /* rad */
+    const PlantHull *hull;    /* the sea's hull constants; NULL without cross-flow stations */
+    double g;                 /* m/s^2, the vehicle file's gravity (the waves' dispersion) */
 } PlantVehicle;
 
 extern const PlantVehicle plant_vehicles[];
 extern const int plant_vehicles_count;
 extern const char *const plant_default_vehicle_name;
 
-/* The FMU's outputs in the variable table's order: name and index into the flat state (body, surfaces). */
+/* The FMU's outputs in the variable table's order: name and index into the flat state (body, surfaces);
+ * index -1: the wave elevation. */
 extern const char *const plant_output_names[];
 extern const int plant_output_index[];
 extern const int plant_outputs_count;

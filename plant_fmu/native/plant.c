@@ -10,12 +10,15 @@
 #include "integrator.h"
 #include "plant.h"
 #include "plant_generated.h"
+#include "seaway.h"
 
 struct Plant {
     const PlantVehicle *vehicle;
     ActuatorSettings actuators;
     double h;                      /* integration_step, s */
     double state[PLANT_N_STATE];   /* body, then surfaces */
+    PlantSea *sea;                 /* NULL: calm */
+    double time;                   /* s, the time of the state (for the wave elevation) */
 };
 
 void plant_default_params(PlantParams *params)
@@ -29,6 +32,13 @@ void plant_default_params(PlantParams *params)
     params->plane_rate = PLANT_START_plane_rate;
     params->rudder_rate = PLANT_START_rudder_rate;
     params->integration_step = PLANT_START_integration_step;
+    params->sea_state = (int)PLANT_START_sea_state;
+    params->significant_wave_height = PLANT_START_significant_wave_height;
+    params->peak_period = PLANT_START_peak_period;
+    params->wave_direction = PLANT_START_wave_direction;
+    params->wave_seed = (long)PLANT_START_wave_seed;
+    snprintf(params->spectrum, sizeof params->spectrum, "%s", PLANT_START_spectrum);
+    params->jonswap_gamma = PLANT_START_jonswap_gamma;
 }
 
 static void say(char *msg, size_t msg_size, const char *text)
@@ -109,14 +119,24 @@ Plant *plant_create(const char *vehicle, const PlantParams *params, char *msg, s
         || real_problem("parameter", PLANT_BOUNDS_dead_zone, params->dead_zone, msg, msg_size)
         || real_problem("parameter", PLANT_BOUNDS_plane_rate, params->plane_rate, msg, msg_size)
         || real_problem("parameter", PLANT_BOUNDS_rudder_rate, params->rudder_rate, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_integration_step, params->integration_step, msg, msg_size))
+        || real_problem("parameter", PLANT_BOUNDS_integration_step, params->integration_step, msg, msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_significant_wave_height, params->significant_wave_height, msg,
+                        msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_peak_period, params->peak_period, msg, msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_wave_direction, params->wave_direction, msg, msg_size)
+        || real_problem("parameter", PLANT_BOUNDS_jonswap_gamma, params->jonswap_gamma, msg, msg_size))
+        return NULL;
+    PlantSea *sea = NULL;
+    if (plant_sea_create(params, v->name, v->hull, v->g, &sea, msg, msg_size))
         return NULL;
     Plant *plant = calloc(1, sizeof *plant);
     if (!plant) {
+        plant_sea_free(sea);
         say(msg, msg_size, "plant_create: out of memory");
         return NULL;
     }
     plant->vehicle = v;
+    plant->sea = sea;
     /* SubmarinePlant._actuator_settings: a negative parameter means the vehicle file's value */
     plant->actuators.rates[0] = params->plane_rate < 0 ? v->stern_plane_rate : params->plane_rate;
     plant->actuators.rates[1] = params->plane_rate < 0 ? v->bow_plane_rate : params->plane_rate;
@@ -133,6 +153,8 @@ Plant *plant_create(const char *vehicle, const PlantParams *params, char *msg, s
 
 void plant_free(Plant *plant)
 {
+    if (plant)
+        plant_sea_free(plant->sea);
     free(plant);
 }
 
@@ -160,20 +182,27 @@ PlantStatus plant_step(Plant *plant, double t, double h, const double orders[PLA
         || real_problem("input", PLANT_BOUNDS_command_speed, orders[3], msg, msg_size))
         return PLANT_BAD_ARGUMENT;
     double next[PLANT_N_STATE];
-    plant_advance(plant->state, h, orders, orders[3], plant->vehicle, &plant->actuators, plant->h, next);
+    plant_advance(plant->state, t, h, orders, orders[3], plant->vehicle, plant->sea, &plant->actuators, plant->h,
+                  next);
     for (int i = 0; i < PLANT_N_BODY; ++i)
         if (!isfinite(next[i])) {
             say(msg, msg_size, "the state became non-finite; the step is discarded and the state left as it was");
             return PLANT_NONFINITE;
         }
     memcpy(plant->state, next, sizeof next);
+    plant->time = t + h;
     return PLANT_OK;
 }
 
 void plant_outputs(const Plant *plant, double *out)
 {
-    for (int i = 0; i < plant_outputs_count; ++i)
-        out[i] = plant->state[plant_output_index[i]];
+    for (int i = 0; i < plant_outputs_count; ++i) {
+        const int k = plant_output_index[i];
+        if (k >= 0)
+            out[i] = plant->state[k];
+        else   /* the wave elevation at the boat's (north, east) */
+            out[i] = plant->sea ? plant_sea_elevation(plant->sea, plant->time, plant->state[6], plant->state[7]) : 0.0;
+    }
 }
 
 int plant_output_count(void)
@@ -216,6 +245,12 @@ void plant_derivatives(const Plant *plant, const double body[PLANT_N_BODY], cons
                        double dot[PLANT_N_BODY])
 {
     plant->vehicle->rhs(body, inputs, dot);
+}
+
+void plant_derivatives_at(const Plant *plant, double t, const double body[PLANT_N_BODY],
+                          const double inputs[PLANT_N_INPUTS], double dot[PLANT_N_BODY])
+{
+    plant_body_derivatives(plant->vehicle, plant->sea, t, body, inputs, dot);
 }
 
 int plant_vehicle_count(void)

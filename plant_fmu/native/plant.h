@@ -46,6 +46,14 @@ typedef struct {
     double plane_rate;       /* rad/s, stern and bow plane */
     double rudder_rate;      /* rad/s */
     double integration_step; /* s, 1e-5 .. 10: the longest RK4 substep */
+    /* the sea (plant_fmu/seaway.py): calm with sea_state 0 and significant_wave_height 0 */
+    int sea_state;                  /* 0, 2 .. 8 */
+    double significant_wave_height; /* m; > 0 overrides sea_state */
+    double peak_period;             /* s, with significant_wave_height */
+    double wave_direction;          /* rad, where the waves come from, clockwise from north */
+    long wave_seed;
+    char spectrum[32];              /* "pierson-moskowitz" or "jonswap" */
+    double jonswap_gamma;
 } PlantParams;
 
 typedef struct Plant Plant;
@@ -61,15 +69,21 @@ PLANT_API void plant_free(Plant *plant);
 
 /* Advance the plant from time t by one communication step h with inputs held: orders[0..2] the
  * stern-plane, bow-plane and rudder orders (rad, |order| <= 10), orders[3] the command speed (m/s,
- * 0 .. 30). */
+ * 0 .. 30). The sea's time is t (the time of the state afterwards t + h, for the wave elevation). */
 PLANT_API PlantStatus plant_step(Plant *plant, double t, double h, const double orders[PLANT_N_INPUTS], char *msg,
                        size_t msg_size);
 
 /* The FMU's outputs in the variable table's order (plant_output_name(i)); out holds plant_output_count()
- * numbers. */
+ * numbers. wave_elevation is the sea's at the time of the state (0 at creation, t + h after a step; 0 in
+ * a calm). */
 PLANT_API void plant_outputs(const Plant *plant, double *out);
 PLANT_API int plant_output_count(void);
 PLANT_API const char *plant_output_name(int i);   /* NULL outside 0 .. count-1 */
+
+/* d(body state)/dt with the sea at time t (s): plant_derivatives plus the sea's forces (the same as
+ * plant_derivatives in a calm). */
+PLANT_API void plant_derivatives_at(const Plant *plant, double t, const double body[PLANT_N_BODY],
+                                    const double inputs[PLANT_N_INPUTS], double dot[PLANT_N_BODY]);
 
 /* The whole state, PLANT_N_STATE numbers (body then surfaces), for FMU-state save and restore;
  * plant_set_state refuses a non-finite number and then changes nothing. */

@@ -47,6 +47,14 @@ static void params_of(const glue_value *v, PlantParams *p)
     p->plane_rate = v[PFMU_VR_PLANE_RATE].r;
     p->rudder_rate = v[PFMU_VR_RUDDER_RATE].r;
     p->integration_step = v[PFMU_VR_INTEGRATION_STEP].r;
+    p->sea_state = v[PFMU_VR_SEA_STATE].i;
+    p->significant_wave_height = v[PFMU_VR_SIGNIFICANT_WAVE_HEIGHT].r;
+    p->peak_period = v[PFMU_VR_PEAK_PERIOD].r;
+    p->wave_direction = v[PFMU_VR_WAVE_DIRECTION].r;
+    p->wave_seed = v[PFMU_VR_WAVE_SEED].i;
+    /* a longer name is no known spectrum either: cut, it is still refused (with its first 31 characters) */
+    strncpy(p->spectrum, v[PFMU_VR_SPECTRUM].s, sizeof p->spectrum - 1);
+    p->jonswap_gamma = v[PFMU_VR_JONSWAP_GAMMA].r;
 }
 
 static void plant_fmu_release(glue_instance *inst)
@@ -104,17 +112,7 @@ static fmi2Status plant_fmu_initialize(glue_instance *inst)
 {
     plant_fmu_state *s = (plant_fmu_state *)glue_state(inst);
     char msg[1024];
-    const glue_value *v = glue_values(inst);
-    Plant *plant;
-    /* refuse rather than run calm while the Python build runs a sea: the two builds must never disagree */
-    if (v[PFMU_VR_SEA_STATE].i != 0 || v[PFMU_VR_SIGNIFICANT_WAVE_HEIGHT].r != 0.0) {
-        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: sea_state = %d, "
-                 "significant_wave_height = %g m: the sea is not in the native build yet (use the "
-                 "pythonfmu SubmarinePlant.fmu for a seaway)", v[PFMU_VR_SEA_STATE].i,
-                 v[PFMU_VR_SIGNIFICANT_WAVE_HEIGHT].r);
-        return fmi2Error;
-    }
-    plant = current_plant(inst, msg, sizeof msg);
+    Plant *plant = current_plant(inst, msg, sizeof msg);
     if (plant == NULL) {
         /* the core's hint names its own library build; this FMU is rebuilt by build.py */
         glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s", msg,

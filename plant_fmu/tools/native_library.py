@@ -34,7 +34,10 @@ class PlantParams(ctypes.Structure):
                 ("initial_heading", ctypes.c_double), ("plane_limits", ctypes.c_int),
                 ("plane_limit", ctypes.c_double), ("dead_zone", ctypes.c_double),
                 ("plane_rate", ctypes.c_double), ("rudder_rate", ctypes.c_double),
-                ("integration_step", ctypes.c_double)]
+                ("integration_step", ctypes.c_double),
+                ("sea_state", ctypes.c_int), ("significant_wave_height", ctypes.c_double),
+                ("peak_period", ctypes.c_double), ("wave_direction", ctypes.c_double),
+                ("wave_seed", ctypes.c_long), ("spectrum", ctypes.c_char * 32), ("jonswap_gamma", ctypes.c_double)]
 
 
 _Doubles = ctypes.POINTER(ctypes.c_double)
@@ -58,6 +61,7 @@ class NativeLibrary:
             "plant_get_state": (None, [ctypes.c_void_p, _Doubles]),
             "plant_set_state": (ctypes.c_int, [ctypes.c_void_p, _Doubles, ctypes.c_char_p, ctypes.c_size_t]),
             "plant_derivatives": (None, [ctypes.c_void_p, _Doubles, _Doubles, _Doubles]),
+            "plant_derivatives_at": (None, [ctypes.c_void_p, ctypes.c_double, _Doubles, _Doubles, _Doubles]),
             "plant_vehicle_count": (ctypes.c_int, []),
             "plant_vehicle_name": (ctypes.c_char_p, [ctypes.c_int]),
             "plant_default_vehicle": (ctypes.c_char_p, []),
@@ -82,12 +86,19 @@ class NativeLibrary:
         return params
 
     def create(self, vehicle: str | None = None, **params) -> "NativePlant":
-        """A plant; keyword arguments override the default parameters (plane_limits as a bool)."""
+        """A plant; keyword arguments override the default parameters (plane_limits as a bool, spectrum a
+        str, sea_state and wave_seed integers)."""
         p = self.default_params()
         for key, value in params.items():
             if key not in dict(PlantParams._fields_):
                 raise TypeError(f"unknown parameter {key!r}")
-            setattr(p, key, int(value) if key == "plane_limits" else float(value))
+            if key == "spectrum":
+                value = value.encode()
+            elif key in ("plane_limits", "sea_state", "wave_seed"):
+                value = int(value)
+            else:
+                value = float(value)
+            setattr(p, key, value)
         msg = ctypes.create_string_buffer(MESSAGE_SIZE)
         handle = self.lib.plant_create(None if vehicle is None else vehicle.encode(), ctypes.byref(p), msg,
                                        MESSAGE_SIZE)
@@ -140,9 +151,13 @@ class NativePlant:
         buf = (ctypes.c_double * N_STATE)(*[float(x) for x in state])
         self._check(self._lib.plant_set_state(self._handle, buf, self._msg, MESSAGE_SIZE))
 
-    def derivatives(self, body, inputs) -> list[float]:
+    def derivatives(self, body, inputs, t: float | None = None) -> list[float]:
+        """The calm equations (t None: plant_derivatives), or with the sea at time t (plant_derivatives_at)."""
         x = (ctypes.c_double * N_BODY)(*[float(v) for v in body])
         u = (ctypes.c_double * N_INPUTS)(*[float(v) for v in inputs])
         dot = (ctypes.c_double * N_BODY)()
-        self._lib.plant_derivatives(self._handle, x, u, dot)
+        if t is None:
+            self._lib.plant_derivatives(self._handle, x, u, dot)
+        else:
+            self._lib.plant_derivatives_at(self._handle, float(t), x, u, dot)
         return list(dot)

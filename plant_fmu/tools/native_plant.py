@@ -7,10 +7,12 @@
 - plant_model.c: per vehicle one derivative function, written from the same rows and numbers as the
   Python back end (plant_fmu.dynamics: live_terms, propulsion_constants, cross_flow_stations,
   hydrostatic_constants, inertia_rows, inverse_mass_rows), the same statements in the same order, so C
-  and Python compute the same floating-point operations; the vehicle table (name, actuator data); the
-  output table (the FMU's outputs in the variable table's order, each an index into the flat state);
+  and Python compute the same floating-point operations; per vehicle the sea's hull constants
+  (wave_forces.HullStrips); the vehicle table (name, actuator data, hull, g); the output table (the FMU's
+  outputs in the variable table's order, each an index into the flat state);
 - plant_generated.h: the bounds the Python slave checks (plant_fmu.variables, plant_fmu.integrator),
-  the parameters' start values.
+  the parameters' start values, the sea's table (plant_fmu.seaway) and SplitMix64's constants
+  (plant_fmu.splitmix).
 `build` also compiles them with the hand-written core (plant_fmu/native/*.c: integrator, actuators, C API
 plant.h) into OUTDIR/libsubmarine_plant.so.
 
@@ -38,14 +40,15 @@ from plant_fmu.dynamics import (
     STATE_NAMES, cross_flow_stations, hydrostatic_constants, inertia_rows, inverse_mass_rows, live_terms,
     needed_factors, propulsion_constants,
 )
-from plant_fmu import sensors, splitmix
+from plant_fmu import seaway, sensors, splitmix
 from plant_fmu.integrator import MAX_STEP, MAX_SUBSTEPS
 from plant_fmu.terms import DERIVED_FACTORS, EQUATIONS, PRIMARY_FACTORS, U_FLOOR
 from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import COEFFICIENTS, DEFAULT_VEHICLE, VEHICLE_DIR, Vehicle, bundled_vehicles, load_vehicle
+from plant_fmu.wave_forces import HullStrips
 
 NATIVE_DIR = Path(__file__).resolve().parents[1] / "native"
-HAND_WRITTEN = ("actuators.c", "integrator.c", "plant.c", "sensors.c")
+HAND_WRITTEN = ("actuators.c", "integrator.c", "plant.c", "seaway.c", "sensors.c")
 LIBRARY = "libsubmarine_plant.so"
 # -std=c99 and -ffp-contract=off: gcc must not fuse a * b + c into one multiply-add (its GNU default may), the C
 # rounds after every operation as Python does. -fvisibility=hidden: only plant.h's API is exported, so an
@@ -235,6 +238,49 @@ static void kinematics(const double state[PLANT_N_BODY], double st, double ct, d
 """
 
 
+def vehicle_hull(vehicle: Vehicle, ident: str) -> list[str]:
+    """The sea's constants of one vehicle's hull (wave_forces.HullStrips, the very doubles the Python
+    plant uses) as `static const PlantHull hull_<ident>`; nothing for a vehicle without cross-flow data."""
+    if vehicle.cross_flow is None:
+        return []
+    hull = HullStrips(vehicle)
+    line = hull.line
+    gaps = line.spacings
+
+    def numbers(name: str, values) -> str:
+        return f"static const double {name}_{ident}[] = {{{', '.join(c_number(v) for v in values)}}};"
+
+    def integers(name: str, values) -> str:
+        return f"static const int {name}_{ident}[] = {{{', '.join(str(v) for v in values)}}};"
+
+    inverse = [[0.0] * 6 for _ in range(6)]
+    for i, row in enumerate(hull.inverse_mass):
+        for c, n in row:
+            inverse[i][EQUATIONS.index(n)] = c
+    lines = [
+        f"/* {c_comment(vehicle.name)}: the sea's hull constants (plant_fmu/wave_forces.py HullStrips) */",
+        numbers("hull_x", hull.x), numbers("hull_cx", hull.cx), numbers("hull_cy", hull.cy),
+        numbers("hull_cz", hull.cz),
+        numbers("hull_drag_cy", [cy for _, cy, _ in hull.drag]), numbers("hull_drag_cz", [cz for _, _, cz in hull.drag]),
+        numbers("hull_mean", hull.mean_weights),
+        integers("hull_up", line.ascending[0]),
+        integers("hull_up_gap", [-1] + [gaps.index(g) for g in line.ascending[1][1:]]),
+        integers("hull_down", line.descending[0]),
+        integers("hull_down_gap", [-1] + [gaps.index(g) for g in line.descending[1][1:]]),
+        numbers("hull_gaps", gaps or [0.0]),
+        f"static const PlantHull hull_{ident} = {{",
+        f"    {len(hull.x)}, hull_x_{ident}, hull_cx_{ident}, hull_cy_{ident}, hull_cz_{ident},",
+        f"    hull_drag_cy_{ident}, hull_drag_cz_{ident}, hull_mean_{ident},",
+        "    " + ", ".join(c_number(hull.lift[n]) for n in ("Yv", "Nv", "Zw", "Mw")) + ",",
+        "    {" + ", ".join("{" + ", ".join(c_number(c) for c in row) + "}" for row in inverse) + "},",
+        f"    hull_up_{ident}, hull_up_gap_{ident}, hull_down_{ident}, hull_down_gap_{ident},",
+        f"    {len(gaps)}, hull_gaps_{ident},",
+        "};",
+        "",
+    ]
+    return lines
+
+
 def vehicle_files(extra: tuple[str | Path, ...] = ()) -> list[tuple[str, Path]]:
     """(name, file) of the vehicles to compile in: every bundled one, then each extra file by its stem."""
     chosen = [(name, VEHICLE_DIR / f"{name}.toml") for name in bundled_vehicles()]
@@ -267,14 +313,16 @@ def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
     for name, vehicle in vehicles:
         ident = c_identifier(name) + f"_{len(idents)}"
         idents.append(ident)
-        body += vehicle_rhs(vehicle, ident) + [""]
+        body += vehicle_rhs(vehicle, ident) + [""] + vehicle_hull(vehicle, ident)
     body += ["/* name, vehicle file, derivatives; stern-plane, bow-plane and rudder rate (rad/s), dead zone and",
-             "   plane limit (rad): the file's actuator data, which the parameters may override */",
+             "   plane limit (rad): the file's actuator data, which the parameters may override; the sea's hull",
+             "   constants (NULL: no cross-flow stations) and gravity (m/s^2) */",
              "const PlantVehicle plant_vehicles[] = {"]
     for (name, v), ident in zip(vehicles, idents):
         body += [f"    {{{c_string(name)}, {c_string(v.path.name)}, rhs_{ident},",
                  f"     {c_number(v.stern_plane_rate)}, {c_number(v.bow_plane_rate)}, {c_number(v.rudder_rate)}, "
-                 f"{c_number(v.dead_zone)}, {c_number(v.plane_limit)}}},"]
+                 f"{c_number(v.dead_zone)}, {c_number(v.plane_limit)},",
+                 f"     {'&hull_' + ident if v.cross_flow is not None else 'NULL'}, {c_number(v.g)}}},"]
     outputs = output_table()
     body += [
         "};",
@@ -291,20 +339,23 @@ def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
     return "\n".join(body) + "\n"
 
 
-# Outputs of the variable table the native core does not compute: the sea is not in the native build yet
-# (plant_fmu.c refuses sea_state != 0 and a significant_wave_height), so they keep their start value 0.
-SEA_ONLY_OUTPUTS = ("wave_elevation",)
 # Outputs the FMU glue (plant_fmu.c) publishes itself: the sensors need the count of completed doSteps, which
 # the glue keeps (plant_sensor_measure computes them).
 SENSOR_OUTPUTS = {"measured_depth": "depth", "measured_pitch": "pitch"}   # output: the sensors.CHANNELS name
-NOT_FROM_CORE = (*SEA_ONLY_OUTPUTS, *SENSOR_OUTPUTS)
+NOT_FROM_CORE = tuple(SENSOR_OUTPUTS)
+# Outputs the core computes rather than copies from the state: index -1 in the output table.
+COMPUTED_OUTPUTS = ("wave_elevation",)
 
 
 def output_table() -> list[tuple[str, int]]:
-    """(output name, index into FLAT_STATE) in the variable table's order, NOT_FROM_CORE left out."""
+    """(output name, index into FLAT_STATE, -1 for COMPUTED_OUTPUTS) in the variable table's order,
+    NOT_FROM_CORE left out."""
     out = []
     for var in PLANT_VARIABLES:
         if var.causality is Causality.OUTPUT and var.name not in NOT_FROM_CORE:
+            if var.name in COMPUTED_OUTPUTS:
+                out.append((var.name, -1))
+                continue
             source = OUTPUT_ALIASES.get(var.name, var.name)
             if source not in FLAT_STATE:
                 raise NativeBuildError(f"output {var.name!r} of plant_fmu/variables.py is not a state of the native "
@@ -314,10 +365,11 @@ def output_table() -> list[tuple[str, int]]:
 
 
 def generated_header() -> str:
-    """plant_generated.h: the Python slave's bounds and start values, so the C checks cannot drift."""
+    """plant_generated.h: the Python slave's bounds and start values, the generator's and the sea's constants,
+    so the C cannot drift from the Python."""
     lines = [
-        "/* GENERATED by plant_fmu/tools/native_plant.py from plant_fmu/variables.py and plant_fmu/integrator.py:",
-        " * do not edit. */",
+        "/* GENERATED by plant_fmu/tools/native_plant.py from plant_fmu/variables.py, integrator.py, splitmix.py,",
+        " * sensors.py and seaway.py: do not edit. */",
         "#ifndef PLANT_GENERATED_H",
         "#define PLANT_GENERATED_H",
         "",
@@ -334,11 +386,31 @@ def generated_header() -> str:
         f"#define PLANT_TAU {c_number(math.tau)}   /* math.tau */",
         *(f"#define PLANT_CHANNEL_{name.upper()} {i}" for i, name in enumerate(sensors.CHANNELS)),
         "",
-        "/* name, unit, minimum, maximum of each real parameter and input (HUGE_VAL: no bound) */",
     ]
+    states = sorted(seaway.SEA_STATES)
+    if states != list(range(states[0], states[-1] + 1)):
+        raise NativeBuildError("seaway.SEA_STATES must be consecutive codes for the C table")
+    lines += [
+        "/* plant_fmu/seaway.py */",
+        f"#define PLANT_PI {c_number(math.pi)}   /* math.pi */",
+        f"#define PLANT_SEA_COMPONENTS {int(seaway.N_COMPONENTS)}",
+        f"#define PLANT_SEA_W_LOW {c_number(seaway.W_LOW)}",
+        f"#define PLANT_SEA_W_HIGH {c_number(seaway.W_HIGH)}",
+        f"#define PLANT_JONSWAP_SIGMA_LOW {c_number(seaway.JONSWAP_SIGMA[0])}",
+        f"#define PLANT_JONSWAP_SIGMA_HIGH {c_number(seaway.JONSWAP_SIGMA[1])}",
+        f"#define PLANT_SEA_STATE_FIRST {states[0]}",
+        f"#define PLANT_SEA_STATE_LAST {states[-1]}",
+        "#define PLANT_SEA_STATES {" + ", ".join(
+            f"{{{c_number(seaway.SEA_STATES[c][0])}, {c_number(seaway.SEA_STATES[c][1])}}}" for c in states) + "}",
+        "",
+    ]
+    lines.append("/* name, unit, minimum, maximum of each real parameter and input (HUGE_VAL: no bound) */")
     starts = []
     for var in PLANT_VARIABLES:
-        if var.causality is Causality.OUTPUT or var.kind is Kind.STRING:
+        if var.causality is Causality.OUTPUT:
+            continue
+        if var.kind is Kind.STRING:
+            starts.append(f"#define PLANT_START_{var.name} {c_string(var.start)}")
             continue
         if var.kind is Kind.BOOLEAN:
             starts.append(f"#define PLANT_START_{var.name} {int(bool(var.start))}")

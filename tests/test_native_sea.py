@@ -1,0 +1,165 @@
+"""The sea in the native plant (plant_fmu/native/seaway.c) against the Python plant's (plant_fmu/seaway.py,
+wave_forces.py): the same derivatives bit for bit at random states, times and seas; the closed loop through
+our master bit-identical in sea state 4, head and beam, over the 400 s depth change; FMU state roll-back and
+fmi2Reset in a sea; the refusals, with the Python's sentences."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from _fmi_slave import LoggingSlave
+from fmu_common.errors import InputError
+from fmu_common.units import FT
+from orchestrator.fmu_instance import FmuInstance
+from orchestrator.master import run
+from orchestrator.scenario import load_scenario
+from plant_fmu.dynamics import PlantModel, derivatives
+from plant_fmu.seaway import Seaway, sea_spec
+from plant_fmu.tools import native_plant
+from plant_fmu.tools.native_library import NativeLibrary, NativePlantError
+from plant_fmu.variables import PLANT_VARIABLES
+from plant_fmu.vehicle import load_vehicle
+from plant_fmu.wave_forces import SeaForces
+from test_native_plant import user_vehicles
+
+SEAS = [  # sea_state, significant_wave_height, peak_period, wave_direction, wave_seed, spectrum
+    (4, 0.0, 0.0, 0.0, 1, "pierson-moskowitz"),
+    (6, 0.0, 0.0, 1.3, 77, "jonswap"),
+    (2, 0.0, 0.0, -2.5, 5, "pierson-moskowitz"),
+    (0, 2.5, 5.0, 0.7, 2147483647, "jonswap"),   # short waves: large k, the ratios far below 1
+]
+
+
+@pytest.fixture(scope="module")
+def vehicle_files(tmp_path_factory):
+    return user_vehicles(tmp_path_factory.mktemp("vehicles"))
+
+
+@pytest.fixture(scope="module")
+def lib(tmp_path_factory, vehicle_files) -> NativeLibrary:
+    try:
+        return NativeLibrary(native_plant.build(tmp_path_factory.mktemp("sea_core"), tuple(vehicle_files)))
+    except native_plant.NativeBuildError as exc:
+        pytest.skip(f"native core not buildable here: {exc}")
+
+
+def python_sea_model(vehicle, sea):
+    code, hs, tp, direction, seed, spectrum = sea
+    spec = sea_spec(code, hs, tp, direction, seed, spectrum)
+    return dataclasses.replace(PlantModel.from_vehicle(vehicle),
+                               sea=SeaForces(vehicle, Seaway.from_spec(spec, vehicle.g)))
+
+
+def native_sea_plant(lib, name, sea):
+    code, hs, tp, direction, seed, spectrum = sea
+    return lib.create(name, sea_state=code, significant_wave_height=hs, peak_period=tp, wave_direction=direction,
+                      wave_seed=seed, spectrum=spectrum)
+
+
+@pytest.mark.parametrize("sea", SEAS)
+@pytest.mark.parametrize("name", ["hypothetical-sub", "healey-lienard-sdv", "every-term"])
+def test_the_sea_derivatives_are_the_pythons_bit_for_bit(lib, vehicle_files, name, sea):
+    vehicle = load_vehicle({p.stem: p for p in vehicle_files}.get(name, name))
+    model, plant = python_sea_model(vehicle, sea), native_sea_plant(lib, name, sea)
+    rng = np.random.default_rng(abs(hash((name, sea))) % 2 ** 32)
+    length = vehicle.length
+    for _ in range(150):
+        # depths from broaching (bow or stern above the surface) to deep; pitch of either sign, any heading
+        state = [7.7 + rng.normal(0, 0.3), *rng.normal(0, 0.1, 2), *rng.normal(0, 0.01, 3),
+                 *rng.uniform(-3000, 3000, 2), rng.uniform(-0.1 * length, 2 * length), rng.normal(0, 0.05),
+                 rng.normal(0, 0.3), rng.uniform(-4, 4)]
+        inputs = (*rng.normal(0, 0.1, 3), 7.7)
+        t = float(rng.uniform(0, 2000))
+        python = derivatives(t, state, inputs, model)
+        assert plant.derivatives(state, inputs, t) == python
+        assert python != model.rhs(state, inputs)   # the sea is really there
+
+
+def test_calm_derivatives_are_untouched_by_the_sea_code(lib):
+    plant = lib.create("hypothetical-sub")
+    state, inputs = [7.7, 0.1, 0.05, 0.0, 0.01, 0.0, 10.0, 5.0, 30.0, 0.0, 0.02, 0.3], (0.05, 0.0, 0.0, 7.7)
+    assert plant.derivatives(state, inputs, 123.0) == plant.derivatives(state, inputs)
+
+
+def test_the_sea_wants_cross_flow_stations_as_the_python_says(lib, vehicle_files):
+    bare = load_vehicle(next(p for p in vehicle_files if p.stem == "no-cross-flow"))
+    with pytest.raises(InputError) as python:
+        SeaForces(bare, Seaway.from_spec(sea_spec(4, 0.0, 0.0, 0.0, 1), bare.g))
+    with pytest.raises(NativePlantError) as native:
+        lib.create("no-cross-flow", sea_state=4)
+    # the vehicle's name in the file is the SDV's; the native plant names it as it is selected
+    assert str(native.value) == str(python.value).replace(repr(bare.name), "'no-cross-flow'")
+
+
+# --- the FMU --------------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("direction", [0.0, math.pi / 2], ids=["head", "beam"])
+def test_the_closed_loop_in_sea_state_4_is_bit_identical_with_either_plant(plant_fmu, native_plant_fmu, native_fmu,
+                                                                          direction):
+    s = load_scenario("thesis-depth-60ft")
+    s = dataclasses.replace(s, plant_parameters={"sea_state": 4, "wave_direction": direction})
+    python = run(s, plant_fmu, native_fmu)
+    native = run(s, native_plant_fmu, native_fmu)
+    assert python.time[-1] == 400.0
+    for name in python.signals:
+        assert np.array_equal(python[name], native[name]), name
+    # a real sea: the elevation has the sea state's H_1/3 = 1.88 m roughly, and the boat feels it
+    assert 1.0 < 4 * python["plant.wave_elevation"].std() < 3.0
+    calm = run(load_scenario("thesis-depth-60ft"), native_plant_fmu, native_fmu)
+    assert np.max(np.abs(python["plant.pitch"] - calm["plant.pitch"])) > 1e-4
+
+
+def test_state_roll_back_and_reset_in_a_sea_replay_the_waves(native_plant_fmu):
+    names = ("depth", "pitch", "w", "q", "v", "heading", "wave_elevation")
+    parameters = {"sea_state": 5, "wave_direction": 1.0, "initial_depth": 60 * FT}
+    with FmuInstance(native_plant_fmu) as plant:
+        plant.initialize(parameters=parameters)
+        start = [plant.get(n) for n in names]
+        plant.do_step(0.0, 5.0)
+        saved = plant.get_state()
+        at_save = plant.get("wave_elevation")
+        plant.do_step(5.0, 5.0)
+        first = [plant.get(n) for n in names]
+        plant.set_state(saved)
+        assert plant.get("wave_elevation") == at_save   # the elevation of t = 5 s, not of t = 10 s
+        plant.do_step(5.0, 5.0)
+        assert [plant.get(n) for n in names] == first
+        plant.free_state(saved)
+        plant.reset()
+        plant.initialize(parameters=parameters)
+        assert [plant.get(n) for n in names] == start
+        plant.do_step(0.0, 5.0)
+        assert plant.get("wave_elevation") == at_save
+    assert first[-1] != at_save
+
+
+class Slave(LoggingSlave):
+    table = PLANT_VARIABLES
+
+
+def python_refusal(**sea) -> str:
+    args = dict(sea_state=0, significant_wave_height=0.0, peak_period=0.0, wave_direction=0.0, seed=1)
+    args.update(sea)
+    with pytest.raises(InputError) as exc:
+        sea_spec(**args)
+    return str(exc.value)
+
+
+@pytest.mark.parametrize("parameters", [
+    {"sea_state": 1}, {"sea_state": 4, "spectrum": "bretschneider"}, {"significant_wave_height": 2.0},
+    {"significant_wave_height": 2.0, "peak_period": 9.0, "spectrum": "Jonswap"},
+])
+def test_a_sea_the_table_cannot_make_is_fmi2error_with_the_pythons_sentence(native_plant_fmu, parameters):
+    said = python_refusal(**parameters)
+    s = Slave(native_plant_fmu)
+    s.fmu.setupExperiment(startTime=0.0)
+    s.fmu.enterInitializationMode()
+    s.set(**parameters)
+    with pytest.raises(Exception):
+        s.fmu.exitInitializationMode()
+    assert any(m.endswith(said) and "fmi2ExitInitializationMode" in m for m in s.messages), (said, s.messages)
+    s.free()
