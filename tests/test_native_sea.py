@@ -1,12 +1,16 @@
 """The sea in the native plant (plant_fmu/native/seaway.c) against the Python plant's (plant_fmu/seaway.py,
 wave_forces.py): the same derivatives bit for bit at random states, times and seas; the closed loop through
 our master bit-identical in sea state 4, head and beam, over the 400 s depth change; FMU state roll-back and
-fmi2Reset in a sea; the refusals, with the Python's sentences."""
+fmi2Reset in a sea; the refusals, with the Python's sentences; valgrind on the core in a sea."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import shutil
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +30,7 @@ from plant_fmu.vehicle import load_vehicle
 from plant_fmu.wave_forces import SeaForces
 from test_native_plant import user_vehicles
 
+ROOT = Path(__file__).resolve().parents[1]
 SEAS = [  # sea_state, significant_wave_height, peak_period, wave_direction, wave_seed, spectrum
     (4, 0.0, 0.0, 0.0, 1, "pierson-moskowitz"),
     (6, 0.0, 0.0, 1.3, 77, "jonswap"),
@@ -163,3 +168,21 @@ def test_a_sea_the_table_cannot_make_is_fmi2error_with_the_pythons_sentence(nati
         s.fmu.exitInitializationMode()
     assert any(m.endswith(said) and "fmi2ExitInitializationMode" in m for m in s.messages), (said, s.messages)
     s.free()
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind not installed")
+def test_valgrind_finds_nothing_in_the_core_in_a_sea(tmp_path):
+    cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    sources = [p for p in native_plant.c_sources(tmp_path / "core") if p.suffix == ".c"]
+    exe = tmp_path / "native_sea_host"
+    subprocess.run([cc, "-std=c99", "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off", "-DPLANT_API=",
+                    f"-I{native_plant.NATIVE_DIR}", f"-I{tmp_path / 'core'}", str(ROOT / "tests" / "native_sea_host.c"),
+                    *map(str, sources), "-o", str(exe), "-lm"], check=True, capture_output=True, text=True)
+    done = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=all",
+                           str(exe)], env={}, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in done.stderr and "All heap blocks were freed" in done.stderr
+    depth, elevation = (float(x) for x in done.stdout.split())
+    assert math.isfinite(depth) and elevation != 0.0
