@@ -2,8 +2,9 @@
 
 Two roles, `plant` and `controller`. The default map pairs equal names: every output of one role whose name
 is an input of the other (for our FMUs: depth and pitch, through the plant's sensors as below, and speed
-to the controller; stern_plane_order, bow_plane_order to the plant), and sends the scenario's commands and options to the variables named in
-docs/CONVENTIONS.md. A map file (TOML) replaces any part of that, for an FMU with other names:
+to the controller; stern_plane_order, bow_plane_order to the plant), and sends the scenario's commands and
+options to the variables named in docs/CONVENTIONS.md. A map file (TOML) replaces any part of that, for an
+FMU with other names:
 
     [connections]            # "to" = "from"; if present, replaces the equal-name pairing entirely
     "controller.depth" = "plant.z"

@@ -34,6 +34,9 @@ from plant_fmu.terms import EQUATIONS
 from plant_fmu.vehicle import Vehicle
 
 
+LIFT_TERMS = ("Yv", "Nv", "Zw", "Mw")   # the linear lift terms that see the hull mean of the orbital flow
+
+
 class HullStrips:
     """The per-station constants of one vehicle's hull that the sea needs (docstring above): computed once,
     here for the Python plant and at generation time for the native one (plant_fmu.tools.native_plant
@@ -60,9 +63,6 @@ class HullStrips:
         self.mean_weights = wt / wt.sum()
         self.lift = {n: vehicle.dimensional(n) for n in LIFT_TERMS}
         self.inverse_mass = inverse_mass_rows(vehicle)
-
-
-LIFT_TERMS = ("Yv", "Nv", "Zw", "Mw")   # the linear lift terms that see the hull mean of the orbital flow
 
 
 class SeaForces:

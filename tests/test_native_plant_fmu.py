@@ -372,6 +372,11 @@ def test_the_pair_host_runs_the_scenario_the_master_runs():
     assert len(entries) == 25
     for prefix, name, vr in entries:
         assert (VR if prefix == "P" else ctrl)[name.lower()] == int(vr), (prefix, name)
+    # the controller reads what the default map connects: the plant's sensors for depth and pitch
+    from orchestrator.connections import SENSED
+    plant_out = re.search(r"plant_out\[3\] = \{(.*?)\}", source).group(1).split(", ")
+    ctrl_in = re.search(r"ctrl_in\[3\] = \{(.*?)\}", source).group(1).split(", ")
+    assert [p[2:].lower() for p in plant_out] == [SENSED.get(c[2:].lower(), c[2:].lower()) for c in ctrl_in]
 
 
 def _unzip(fmu: Path, folder: Path) -> Path:

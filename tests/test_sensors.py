@@ -164,3 +164,19 @@ def test_roll_back_and_reset_replay_the_same_noise(build, plant_fmu, native_plan
         assert [plant.get(n) - 100 * FT for n in names[:1]] == at_start
         assert steps(plant, 0.0, 4) == first
     assert len(set(first + after)) == 8   # every instant its own draw
+
+
+def test_an_outside_master_gets_the_same_noise_from_the_osp_system_structure(native_plant_fmu, native_fmu):
+    """The noise lives in the plant FMU, so libcosim (from the OSP file our system description writes, which
+    follows the default map) runs the noisy loop as our Jacobi master does."""
+    pytest.importorskip("libcosimpy")
+    from orchestrator.libcosim_runner import run_libcosim
+    from orchestrator.master import Ordering
+    s = dataclasses.replace(noisy(), duration=100.0)
+    ours = run(s, native_plant_fmu, native_fmu, ordering=Ordering.JACOBI)
+    names = ["depth", "measured_depth", "pitch", "measured_pitch", "stern_plane"]
+    t, theirs, _ = run_libcosim(s, native_plant_fmu, native_fmu, {"plant": names})
+    assert np.array_equal(t, ours.time)
+    for name in names:   # libcosim's observer has no values before the first step
+        assert np.array_equal(theirs[f"plant.{name}"][1:], ours[f"plant.{name}"][1:]), name
+    assert not np.array_equal(ours["plant.measured_depth"], ours["plant.depth"])

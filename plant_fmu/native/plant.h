@@ -62,7 +62,7 @@ PLANT_API void plant_default_params(PlantParams *params);
 
 /* A new plant at its start state (straight and level at initial_speed, initial_depth, initial_heading,
  * surfaces at zero), or NULL with the reason in msg (unknown vehicle, a vehicle file path, a parameter
- * out of range or not finite, no memory). `vehicle` is a vehicle name compiled into the library
+ * out of range or not finite, a sea the parameters cannot make, no memory). `vehicle` is a vehicle name compiled into the library
  * (plant_vehicle_name); NULL or blank means the default vehicle. */
 PLANT_API Plant *plant_create(const char *vehicle, const PlantParams *params, char *msg, size_t msg_size);
 PLANT_API void plant_free(Plant *plant);
