@@ -241,7 +241,7 @@ class Seaway:
 # Spacings of the stations that differ by less than this (relative) are taken as one: stations given as
 # equally spaced in feet differ by an ulp or two in metres (9.143999999999998, 9.144, 9.144000000000002 m
 # for the hypothetical-sub), and each distinct spacing costs one complex exponential per component and
-# RK4 stage. The stations the recurrence reaches then sit within 1e-14 m of the file's.
+# RK4 stage. The stations the recurrence reaches then sit within 1.5e-14 m of the file's (bundled vehicles).
 SAME_SPACING = 1e-9
 
 
