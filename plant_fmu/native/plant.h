@@ -46,6 +46,14 @@ typedef struct {
     double plane_rate;       /* rad/s, stern and bow plane */
     double rudder_rate;      /* rad/s */
     double integration_step; /* s, 1e-5 .. 10: the longest RK4 substep */
+    /* the sea (plant_fmu/seaway.py): calm with sea_state 0 and significant_wave_height 0 */
+    int sea_state;                  /* 0, 2 .. 8 */
+    double significant_wave_height; /* m; > 0 overrides sea_state */
+    double peak_period;             /* s, with significant_wave_height */
+    double wave_direction;          /* rad, where the waves come from, clockwise from north */
+    long wave_seed;
+    char spectrum[32];              /* "pierson-moskowitz" or "jonswap" */
+    double jonswap_gamma;
 } PlantParams;
 
 typedef struct Plant Plant;
@@ -54,22 +62,28 @@ PLANT_API void plant_default_params(PlantParams *params);
 
 /* A new plant at its start state (straight and level at initial_speed, initial_depth, initial_heading,
  * surfaces at zero), or NULL with the reason in msg (unknown vehicle, a vehicle file path, a parameter
- * out of range or not finite, no memory). `vehicle` is a vehicle name compiled into the library
+ * out of range or not finite, a sea the parameters cannot make, no memory). `vehicle` is a vehicle name compiled into the library
  * (plant_vehicle_name); NULL or blank means the default vehicle. */
 PLANT_API Plant *plant_create(const char *vehicle, const PlantParams *params, char *msg, size_t msg_size);
 PLANT_API void plant_free(Plant *plant);
 
 /* Advance the plant from time t by one communication step h with inputs held: orders[0..2] the
  * stern-plane, bow-plane and rudder orders (rad, |order| <= 10), orders[3] the command speed (m/s,
- * 0 .. 30). */
+ * 0 .. 30). The sea's time is t (the time of the state afterwards t + h, for the wave elevation). */
 PLANT_API PlantStatus plant_step(Plant *plant, double t, double h, const double orders[PLANT_N_INPUTS], char *msg,
                        size_t msg_size);
 
 /* The FMU's outputs in the variable table's order (plant_output_name(i)); out holds plant_output_count()
- * numbers. */
+ * numbers. wave_elevation is the sea's at the time of the state (0 at creation, t + h after a step; 0 in
+ * a calm). */
 PLANT_API void plant_outputs(const Plant *plant, double *out);
 PLANT_API int plant_output_count(void);
 PLANT_API const char *plant_output_name(int i);   /* NULL outside 0 .. count-1 */
+
+/* d(body state)/dt with the sea at time t (s): plant_derivatives plus the sea's forces (the same as
+ * plant_derivatives in a calm). */
+PLANT_API void plant_derivatives_at(const Plant *plant, double t, const double body[PLANT_N_BODY],
+                                    const double inputs[PLANT_N_INPUTS], double dot[PLANT_N_BODY]);
 
 /* The whole state, PLANT_N_STATE numbers (body then surfaces), for FMU-state save and restore;
  * plant_set_state refuses a non-finite number and then changes nothing. */
@@ -80,6 +94,13 @@ PLANT_API PlantStatus plant_set_state(Plant *plant, const double state[PLANT_N_S
  * alone, for tests and for comparing with the Python plant. */
 PLANT_API void plant_derivatives(const Plant *plant, const double body[PLANT_N_BODY], const double inputs[PLANT_N_INPUTS],
                        double dot[PLANT_N_BODY]);
+
+/* A sensor's measured value at output instant `index` (doSteps completed since initialisation) of a true
+ * value: true + (bias + std * N(0, 1)), the normal number drawn from channel `channel`'s SplitMix64 stream
+ * of `seed` (plant_fmu/sensors.py: channel 0 depth, 1 pitch); the true value itself when std and bias
+ * are 0. A pure function, so a roll-back replays the same noise. */
+PLANT_API double plant_sensor_measure(double true_value, double std, double bias, long seed, int channel,
+                                      unsigned long long index);
 
 /* The vehicles compiled in (the bundled ones first), and the one a NULL or blank name selects. */
 PLANT_API int plant_vehicle_count(void);

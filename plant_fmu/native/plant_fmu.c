@@ -19,11 +19,13 @@
 #include "fmi2_glue.h"
 #include "plant.h"
 #include "plant_fmu_model.h"
+#include "plant_generated.h"
 
 /* What an FMU state holds besides the variables. */
 typedef struct {
     double x[PLANT_N_STATE];   /* plant_get_state: body, then surfaces */
     int stepped;               /* a doStep has succeeded since initialisation */
+    unsigned long long steps;  /* doSteps completed since initialisation: the sensor noise's draw number */
 } plant_fmu_state;
 
 /* Not in an FMU state: the Plant made from `params` and `vehicle`. */
@@ -45,6 +47,14 @@ static void params_of(const glue_value *v, PlantParams *p)
     p->plane_rate = v[PFMU_VR_PLANE_RATE].r;
     p->rudder_rate = v[PFMU_VR_RUDDER_RATE].r;
     p->integration_step = v[PFMU_VR_INTEGRATION_STEP].r;
+    p->sea_state = v[PFMU_VR_SEA_STATE].i;
+    p->significant_wave_height = v[PFMU_VR_SIGNIFICANT_WAVE_HEIGHT].r;
+    p->peak_period = v[PFMU_VR_PEAK_PERIOD].r;
+    p->wave_direction = v[PFMU_VR_WAVE_DIRECTION].r;
+    p->wave_seed = v[PFMU_VR_WAVE_SEED].i;
+    /* a longer name is no known spectrum either: cut, it is still refused (with its first 31 characters) */
+    strncpy(p->spectrum, v[PFMU_VR_SPECTRUM].s, sizeof p->spectrum - 1);
+    p->jonswap_gamma = v[PFMU_VR_JONSWAP_GAMMA].r;
 }
 
 static void plant_fmu_release(glue_instance *inst)
@@ -84,29 +94,25 @@ static Plant *current_plant(glue_instance *inst, char *msg, size_t msg_size)
 /* The outputs of the plant's present state into the variables (plant_outputs is in the table's order). */
 static void publish(glue_instance *inst, const Plant *plant)
 {
+    const plant_fmu_state *s = (const plant_fmu_state *)glue_state(inst);
     double out[PFMU_N_OUTPUTS];
     glue_value *v = glue_values(inst);
     int i;
     plant_outputs(plant, out);
     for (i = 0; i < PFMU_N_OUTPUTS; ++i)
         v[PFMU_OUTPUT_VR[i]].r = out[i];
+    /* the sensors: from the true depth and pitch just published */
+    v[PFMU_VR_MEASURED_DEPTH].r = plant_sensor_measure(v[PFMU_VR_DEPTH].r, v[PFMU_VR_DEPTH_NOISE].r,
+        v[PFMU_VR_DEPTH_BIAS].r, v[PFMU_VR_NOISE_SEED].i, PFMU_CHANNEL_MEASURED_DEPTH, s->steps);
+    v[PFMU_VR_MEASURED_PITCH].r = plant_sensor_measure(v[PFMU_VR_PITCH].r, v[PFMU_VR_PITCH_NOISE].r,
+        v[PFMU_VR_PITCH_BIAS].r, v[PFMU_VR_NOISE_SEED].i, PFMU_CHANNEL_MEASURED_PITCH, s->steps);
 }
 
 static fmi2Status plant_fmu_initialize(glue_instance *inst)
 {
     plant_fmu_state *s = (plant_fmu_state *)glue_state(inst);
     char msg[1024];
-    const glue_value *v = glue_values(inst);
-    Plant *plant;
-    /* refuse rather than run calm while the Python build runs a sea: the two builds must never disagree */
-    if (v[PFMU_VR_SEA_STATE].i != 0 || v[PFMU_VR_SIGNIFICANT_WAVE_HEIGHT].r != 0.0) {
-        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: sea_state = %d, "
-                 "significant_wave_height = %g m: the sea is not in the native build yet (use the "
-                 "pythonfmu SubmarinePlant.fmu for a seaway)", v[PFMU_VR_SEA_STATE].i,
-                 v[PFMU_VR_SIGNIFICANT_WAVE_HEIGHT].r);
-        return fmi2Error;
-    }
-    plant = current_plant(inst, msg, sizeof msg);
+    Plant *plant = current_plant(inst, msg, sizeof msg);
     if (plant == NULL) {
         /* the core's hint names its own library build; this FMU is rebuilt by build.py */
         glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s", msg,
@@ -115,6 +121,7 @@ static fmi2Status plant_fmu_initialize(glue_instance *inst)
     }
     plant_get_state(plant, s->x);
     s->stepped = 0;
+    s->steps = 0;
     publish(inst, plant);
     return fmi2OK;
 }
@@ -143,6 +150,7 @@ static fmi2Status plant_fmu_do_step(glue_instance *inst, double t, double h)
     if (status == PLANT_OK) {
         plant_get_state(plant, s->x);
         s->stepped = 1;
+        s->steps += 1;
         publish(inst, plant);
         return fmi2OK;
     }
