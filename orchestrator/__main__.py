@@ -30,7 +30,7 @@ from fmu_common.errors import InputError, ProjectError
 from fmu_common.files import OutputFolder
 from orchestrator.connections import default_map, load_map, resolve
 from orchestrator.fmu_instance import read_fmu
-from orchestrator.master import Ordering, Stopped, run
+from orchestrator.master import Ordering, Stopped, option_parameters, run
 from orchestrator.report import compare_lines, summarize, write_comparison, write_csv, write_plots
 from orchestrator.scenario import MAX_DURATION, bundled_scenarios, check_name, check_parameters, load_scenario
 
@@ -173,6 +173,7 @@ def _checked_inputs(args, scenarios):
         check_name(scenario.name, f"scenario {scenario.source or scenario.name}: name")
         for role in ("plant", "controller"):
             check_parameters(scenario, role, variables[role])
+        option_parameters(scenario, cmap, variables)   # the sea, noise, estimator reach an FMU
     if args.out.exists() and not args.out.is_dir():
         raise InputError(f"--out {args.out}: exists and is not a folder")
     try:
@@ -243,6 +244,7 @@ def _sweep(args, flag) -> int:
     resolve(cmap, variables)
     for role in ("plant", "controller"):
         check_parameters(spec.base, role, variables[role])
+    option_parameters(spec.base, cmap, variables)
     if args.out.exists() and not args.out.is_dir():
         raise InputError(f"--out {args.out}: exists and is not a folder")
     try:

@@ -18,8 +18,9 @@ docs/CONVENTIONS.md. A map file (TOML) replaces any part of that, for an FMU wit
     "plant.z" = "m"
     [hold]                   # "role.input" = value (SI): an input deliberately left at this value
     "plant.rudder_cmd" = 0.0
-    [limits]                 # the plant's plane deflection limit (rad), drawn on the plane plots
-    plane = 0.6283185307179586
+    [limits]                 # the plant's plane deflection limit (rad), drawn on the plane plots, and the
+    plane = 0.6283185307179586   # height (m) of the sail's top above the depth point (broaching)
+    sail_height = 11.71956
 
 Signal roles are our FMUs' names for what the summary, the CSV's role columns and the plots need
 (SIGNAL_ROLES). Unless [signals] names one, a role is found from the connections (the output that feeds
@@ -50,7 +51,17 @@ DEFAULT_OPTIONS = {
     "error_limiter": "controller.error_limiter", "plane_limits": "plant.plane_limits",
     "initial_depth": "plant.initial_depth", "initial_speed": "plant.initial_speed",
     "sample_period": "controller.sample_period",   # the firmware's rate weights depend on it
+    # delivered only when a scenario uses them (OPTIONAL_OPTIONS)
+    "sea_state": "plant.sea_state", "wave_seed": "plant.wave_seed", "wave_direction": "plant.wave_direction",
+    "depth_noise": "plant.depth_noise", "pitch_noise": "plant.pitch_noise", "depth_bias": "plant.depth_bias",
+    "pitch_bias": "plant.pitch_bias", "noise_seed": "plant.noise_seed",
+    "rate_estimator": "controller.rate_estimator",
 }
+# Options a scenario sets only when it uses them (the sea, sensor noise, the rate estimator): an FMU
+# without the default map's variable is no error until a scenario gives the option a value
+# (option_targets); a map file that names a variable for one is checked like any other.
+OPTIONAL_OPTIONS = frozenset({"sea_state", "wave_seed", "wave_direction", "depth_noise", "pitch_noise",
+                              "depth_bias", "pitch_bias", "noise_seed", "rate_estimator"})
 
 
 @dataclass(frozen=True)
@@ -75,6 +86,7 @@ SIGNAL_ROLES: dict[str, SignalRole] = {
     "compute_time": SignalRole("controller", "s", ("Real",), "duration of the last control pass"),
     "overrun": SignalRole("controller", None, ("Boolean", "Integer"), "the last pass overran the period"),
     "cycles": SignalRole("controller", None, ("Integer", "Real"), "T-states of the last control pass"),
+    "wave_elevation": SignalRole("plant", "m", ("Real",), "sea surface elevation at the boat, positive up"),
 }
 REQUIRED_ROLES = ("depth",)   # the summary is about a depth change
 
@@ -114,6 +126,8 @@ class ConnectionMap:
     units: dict[Endpoint, str] = field(default_factory=dict)           # units the map states
     hold: dict[Endpoint, bool | int | float] = field(default_factory=dict)  # SI values
     plane_limit: float | None = None   # rad; None: our plant's vehicle file says (report.plane_limit)
+    stated_options: frozenset[str] = frozenset()   # the [options] keys the map file names
+    sail_height: float | None = None   # m above the depth point; None: our plant's vehicle file says
 
 
 def default_map() -> ConnectionMap:
@@ -168,15 +182,20 @@ def load_map(path: str | Path) -> ConnectionMap:
         hold[ep] = value
     limits = data.get("limits", {})
     for key in limits:
-        if key != "plane":
-            raise MapError(f"{path}: [limits] {key}: unknown key (known: plane, in rad)")
+        if key not in ("plane", "sail_height"):
+            raise MapError(f"{path}: [limits] {key}: unknown key (known: plane, in rad; sail_height, in m)")
+    sail = limits.get("sail_height")
+    if sail is not None and (isinstance(sail, bool) or not isinstance(sail, (int, float)) or not 0 < sail < 1e3):
+        raise MapError(f"{path}: [limits] sail_height = {sail!r}: give the height of the sail's (or hull's) top "
+                       f"above the point whose depth the plant reports, in m (0 < sail_height < 1000)")
     plane_limit = limits.get("plane")
     if plane_limit is not None and (isinstance(plane_limit, bool) or not isinstance(plane_limit, (int, float))
                                     or not 0 < plane_limit < math.pi):
         raise MapError(f"{path}: [limits] plane = {plane_limit!r}: give the deflection limit in rad "
                        f"(0 < plane < pi), e.g. 0.6283185307179586 for 36 deg")
     return ConnectionMap(connections, commands, options, str(path), signals, units, hold,
-                         None if plane_limit is None else float(plane_limit))
+                         None if plane_limit is None else float(plane_limit), frozenset(data.get("options", {})),
+                         None if sail is None else float(sail))
 
 
 def _named_table(path: Path, data: dict, section: str, known, base: dict) -> dict:
@@ -273,7 +292,7 @@ def resolve(cmap: ConnectionMap, variables: dict[str, dict],
                  f"[units] of the map: \"{unknown}\" = \"{unit}\")")
     for what, table, causality in (("command", cmap.commands, "input"), ("option", cmap.options, "parameter")):
         for key, ep in table.items():
-            if ep is None:
+            if ep is None or (what == "option" and _optional_absent(cmap, variables, key)):
                 continue
             v = variables[ep.role].get(ep.name)
             if v is None:
@@ -297,6 +316,26 @@ def resolve(cmap: ConnectionMap, variables: dict[str, dict],
         if not isinstance(value, expected) or (v.type != "Boolean" and isinstance(value, bool)):
             raise MapError(f"{cmap.source}: [hold] {ep} = {value!r}: {ep} is {_a(v.type)}")
     return connections
+
+
+def _optional_absent(cmap: ConnectionMap, variables: dict[str, dict], key: str) -> bool:
+    """An optional option the map file does not name, whose default variable the FMU lacks."""
+    ep = cmap.options[key]
+    return key in OPTIONAL_OPTIONS and key not in cmap.stated_options and ep is not None \
+        and ep.name not in variables[ep.role]
+
+
+def option_targets(cmap: ConnectionMap, variables: dict[str, dict]) -> dict[str, Endpoint | str]:
+    """{option: the parameter it goes to, or why it goes nowhere (a sentence)} (after resolve)."""
+    out: dict[str, Endpoint | str] = {}
+    for key, ep in cmap.options.items():
+        if ep is None:
+            out[key] = f"the map {cmap.source} drops it ([options] {key} = \"\")"
+        elif _optional_absent(cmap, variables, key):
+            out[key] = f"the {ep.role} FMU has no parameter {ep.name!r} (route it in [options] {key} of a map)"
+        else:
+            out[key] = ep
+    return out
 
 
 def check_inputs(cmap: ConnectionMap, variables: dict[str, dict],

@@ -48,7 +48,7 @@ def run_libcosim(scenario: Scenario, plant_fmu: Path, controller_fmu: Path, reco
     n_steps = int(round(scenario.duration / h))
     schedule = command_schedule(scenario, cmap, h, n_steps)
     options = scenario.options()
-    initial: dict[Endpoint, object] = {ep: options[k] for k, ep in cmap.options.items() if ep is not None}
+    initial: dict[Endpoint, object] = {cmap.options[k]: v for k, v in options.items() if cmap.options[k]}
     initial.update({Endpoint(role, name): v for (role, name), v in schedule.pop(0).items()})
     initial.update({Endpoint("plant", k): v for k, v in scenario.plant_parameters.items()})
     initial.update({Endpoint("controller", k): v for k, v in scenario.controller_parameters.items()})

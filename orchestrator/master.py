@@ -27,10 +27,10 @@ import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
 
-from orchestrator.connections import (SIGNAL_ROLES, ConnectionMap, Endpoint, check_inputs, default_map,
-                                      resolve, resolve_signals, units_of)
+from orchestrator.connections import (OPTIONAL_OPTIONS, SIGNAL_ROLES, ConnectionMap, Endpoint, check_inputs,
+                                      default_map, option_targets, resolve, resolve_signals, units_of)
 from orchestrator.fmu_instance import FmuInstance
-from orchestrator.scenario import Scenario
+from orchestrator.scenario import OPTION_KEYS, Scenario, ScenarioError
 
 
 class Ordering(Enum):
@@ -173,10 +173,8 @@ def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
 
     # parameters: scenario options, then the scenario's own FMU parameter tables
     parameters = {"plant": {}, "controller": {}}
-    options = scenario.options()
-    for key, ep in cmap.options.items():
-        if ep is not None:
-            parameters[ep.role][ep.name] = options[key]
+    for ep, value in option_parameters(scenario, cmap, variables).items():
+        parameters[ep.role][ep.name] = value
     parameters["plant"].update(scenario.plant_parameters)
     parameters["controller"].update(scenario.controller_parameters)
 
@@ -229,6 +227,26 @@ def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
     return Result(times, {c: data[:, i] for i, c in enumerate(columns)}, units, scenario, ordering,
                   {role: str(ep) for role, ep in roles.items()}, cmap,
                   wallclock.perf_counter() - start_wall, loop_time, fmu_time, io_time)
+
+
+def option_parameters(scenario: Scenario, cmap: ConnectionMap, variables: dict[str, dict]) -> dict[Endpoint, object]:
+    """{FMU parameter: value} of the scenario's options (Scenario.options) through the map. ScenarioError
+    when a sea, sensor-noise or rate-estimator setting reaches no FMU, or its parameter is also set in the
+    scenario's [plant]/[controller] table (which of the two would count is not obvious)."""
+    targets = option_targets(cmap, variables)
+    tables = {"plant": scenario.plant_parameters, "controller": scenario.controller_parameters}
+    out = {}
+    for key, value in scenario.options().items():
+        ep = targets[key]
+        if key in OPTIONAL_OPTIONS:
+            where = f"scenario {scenario.source or scenario.name}: [scenario] {OPTION_KEYS[key]}"
+            if not isinstance(ep, Endpoint):
+                raise ScenarioError(f"{where}: no FMU receives option {key!r}: {ep}")
+            if ep.name in tables[ep.role]:
+                raise ScenarioError(f"{where} sets {ep}, and so does [{ep.role}] {ep.name}; give it once")
+        if isinstance(ep, Endpoint):
+            out[ep] = value
+    return out
 
 
 def command_schedule(scenario: Scenario, cmap: ConnectionMap, h: float, n_steps: int):

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from fmu_common.files import atomic_write
-from fmu_common.units import FT, THESIS_UNITS
+from fmu_common.units import DEG, FT, THESIS_UNITS
 from orchestrator.connections import SIGNAL_ROLES, Endpoint
 from orchestrator.master import Result
 
@@ -103,6 +103,19 @@ def plane_limit(result: Result) -> float | None:
         # unpacked copy, deleted since (docs/orchestrator.md, "Python FMUs in one process")
         vehicle = load_vehicle(sc.plant_parameters.get("vehicle", DEFAULT_VEHICLE), _VEHICLE_DIR)
         return vehicle.plane_limit
+    return None
+
+
+def sail_height(result: Result) -> float | None:
+    """m: the top of the sail (or hull) above the point whose depth the plant reports: the map's [limits]
+    sail_height, else our plant's vehicle file's (the scenario's [plant] vehicle), else None."""
+    cmap, sc = result.cmap, result.scenario
+    if cmap.sail_height is not None:
+        return cmap.sail_height
+    if result.roles.get("depth") == "plant.depth" and cmap.options.get("initial_depth") == \
+            Endpoint("plant", "initial_depth"):   # our plant (a partner states it in the map)
+        from plant_fmu.vehicle import DEFAULT_VEHICLE, load_vehicle
+        return load_vehicle(sc.plant_parameters.get("vehicle", DEFAULT_VEHICLE), _VEHICLE_DIR).sail_height
     return None
 
 
@@ -251,7 +264,48 @@ def write_comparison(results: list[Result], path: Path) -> Path:
     return path
 
 
-# ---------------------------------------------------------------- summary
+# ---------------------------------------------------------------- measures (hand-checkable, tests/test_measures.py)
+REVERSAL_HYSTERESIS = 0.1 * DEG   # rad: a plane must move back this far to count as a reversal
+LIMIT_MARGIN = 1.0 * DEG          # rad: "at the limit" = within this of the stop (the dead zone is 0.5 deg)
+
+
+def rms(values: np.ndarray) -> float | None:
+    """Root mean square, None for no values."""
+    return float(np.sqrt(np.mean(np.square(values)))) if len(values) else None
+
+
+def rms_rate(times: np.ndarray, angle: np.ndarray) -> float | None:
+    """RMS of the sample-to-sample rate (unit of `angle` per s); None with fewer than two samples."""
+    return rms(np.diff(angle) / np.diff(times)) if len(times) > 1 else None
+
+
+def reversals(angle: np.ndarray, hysteresis: float = REVERSAL_HYSTERESIS) -> int:
+    """How often the motion reverses: after moving one way, the angle comes back more than `hysteresis`
+    from its extreme (so moves smaller than the hysteresis never count, and a sine of amplitude above
+    hysteresis / 2 reverses twice per period)."""
+    count, direction = 0, 0
+    extreme = start = float(angle[0]) if len(angle) else 0.0
+    for x in angle[1:]:
+        x = float(x)
+        if direction == 0:                      # not yet moved beyond the hysteresis from the start
+            if abs(x - start) > hysteresis:
+                direction, extreme = (1 if x > start else -1), x
+        elif (x - extreme) * direction > 0:     # further the same way
+            extreme = x
+        elif (extreme - x) * direction > hysteresis:
+            count, direction, extreme = count + 1, -direction, x
+    return count
+
+
+def time_above(times: np.ndarray, values: np.ndarray, level: float) -> float:
+    """s the piecewise-linear signal through the samples spends above `level`."""
+    t0, t1, a, b = times[:-1], times[1:], values[:-1] - level, values[1:] - level
+    both = (a > 0) & (b > 0)
+    cross = (a > 0) != (b > 0)
+    share = np.where(cross, np.maximum(a, b) / np.where(cross, np.abs(b - a), 1.0), 0.0)
+    return float(np.sum((t1 - t0) * np.where(both, 1.0, share)))
+
+
 def _fmt(value, spec: str, unit: str = "") -> str:
     """A number with its unit, or "n/a" for what is not there (None, or not finite)."""
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
@@ -279,6 +333,19 @@ class Summary:
     max_busy_fraction: float | None
     overruns: int | None
     max_cycles: int | None          # T-states of the longest control pass
+    # over the measuring window, t >= window_start_s (Scenario.measuring_window_start); None: no samples
+    window_start_s: float = 0.0
+    depth_rms_error_ft: float | None = None    # depth - ordered depth
+    pitch_rms_error_deg: float | None = None   # pitch - ordered pitch
+    stern_rate_rms_degps: float | None = None  # the actual plane's sample-to-sample rate
+    bow_rate_rms_degps: float | None = None
+    stern_reversals_per_min: float | None = None   # report.reversals, hysteresis REVERSAL_HYSTERESIS
+    bow_reversals_per_min: float | None = None
+    # over the whole run
+    stern_at_limit_s: float | None = None      # within LIMIT_MARGIN of the stop; None: no limit known
+    bow_at_limit_s: float | None = None
+    broach_s: float | None = None              # sail top above the surface; None: no sail height known
+    least_submergence_ft: float | None = None  # least depth of the sail top below the surface
 
     def settling_text(self) -> str:
         return NOT_SETTLED if self.settling_time_s is None else f"{self.settling_time_s:.1f} s"
@@ -286,6 +353,13 @@ class Summary:
     def plane_text(self, which: str) -> str:
         value = getattr(self, f"max_abs_{which}_deg")
         return _fmt(value, ".2f", "deg") + (" (order)" if getattr(self, f"{which}_is_order") else "")
+
+    def activity_text(self, which: str) -> str:
+        rate, rev = getattr(self, f"{which}_rate_rms_degps"), getattr(self, f"{which}_reversals_per_min")
+        limit = getattr(self, f"{which}_at_limit_s")
+        order = " (order)" if getattr(self, f"{which}_is_order") else ""
+        return (f"RMS rate {_fmt(rate, '.2f', 'deg/s')}, {_fmt(rev, '.1f')} reversals/min{order}; "
+                f"at the limit {_fmt(limit, '.1f', 's')}")
 
     def lines(self) -> list[str]:
         why = "" if self.busy_fraction is not None else " (the controller reports no compute time)"
@@ -304,6 +378,14 @@ class Summary:
             f"controller busy         {busy}",
             f"overruns                {_fmt(self.overruns, 'd')}",
             f"longest control pass    {_fmt(self.max_cycles, ',d', 'T-states')}",
+            f"measuring window        t >= {self.window_start_s:.1f} s (last order change + settling "
+            f"allowance){'' if self.depth_rms_error_ft is not None else ': after the end of the run'}",
+            f"RMS depth / pitch error {_fmt(self.depth_rms_error_ft, '.3f', 'ft')} / "
+            f"{_fmt(self.pitch_rms_error_deg, '.3f', 'deg')}",
+            f"stern plane activity    {self.activity_text('stern')}",
+            f"bow plane activity      {self.activity_text('bow')}",
+            f"broaching               {_fmt(self.broach_s, '.1f', 's')} with the sail top above the surface, "
+            f"least submergence {_fmt(self.least_submergence_ft, '.2f', 'ft')}",
         ]
 
 
@@ -320,6 +402,17 @@ COMPARE_ROWS = (
     ("controller busy, mean", lambda s: NA if s.busy_fraction is None else f"{s.busy_fraction:.2%}"),
     ("overruns", lambda s: _fmt(s.overruns, "d")),
     ("longest pass (T-states)", lambda s: _fmt(s.max_cycles, ",d")),
+    ("window from (s)", lambda s: f"{s.window_start_s:.1f}"),
+    ("RMS depth error (ft)", lambda s: _fmt(s.depth_rms_error_ft, ".3f")),
+    ("RMS pitch error (deg)", lambda s: _fmt(s.pitch_rms_error_deg, ".3f")),
+    ("stern RMS rate (deg/s)", lambda s: _fmt(s.stern_rate_rms_degps, ".2f")),
+    ("stern reversals/min", lambda s: _fmt(s.stern_reversals_per_min, ".1f")),
+    ("bow RMS rate (deg/s)", lambda s: _fmt(s.bow_rate_rms_degps, ".2f")),
+    ("bow reversals/min", lambda s: _fmt(s.bow_reversals_per_min, ".1f")),
+    ("stern at limit (s)", lambda s: _fmt(s.stern_at_limit_s, ".1f")),
+    ("bow at limit (s)", lambda s: _fmt(s.bow_at_limit_s, ".1f")),
+    ("broaching (s)", lambda s: _fmt(s.broach_s, ".1f")),
+    ("least submergence (ft)", lambda s: _fmt(s.least_submergence_ft, ".2f")),
 )
 
 
@@ -367,7 +460,7 @@ def summarize(result: Result) -> Summary:
     over = signal(result, "overrun")
     cycles = signal(result, "cycles")
     h = sc.sample_period
-    return Summary(
+    return Summary(**_steady_measures(result, stern, bow), **_event_measures(result, stern, bow),
         depth_step_ft=step, overshoot_ft=overshoot, settling_time_s=settling, band_ft=band,
         max_abs_pitch_deg=largest("pitch", _TO_DEG),
         max_abs_stern_deg=None if stern is None else float(np.max(np.abs(stern))) * _TO_DEG,
@@ -380,3 +473,47 @@ def summarize(result: Result) -> Summary:
         max_busy_fraction=None if ct is None else float(np.max(ct[1:])) / h,
         overruns=None if over is None else int(np.sum(over[1:] > 0.5)),
         max_cycles=None if cycles is None else int(np.max(cycles[1:])))
+
+
+def _steady_measures(result: Result, stern, bow) -> dict:
+    """RMS errors and plane activity over the measuring window (the Summary's fields of that name)."""
+    sc, t = result.scenario, result.time
+    start = sc.measuring_window_start()
+    keep = t >= start - 1e-9
+    tw = t[keep]
+    out = {"window_start_s": start}
+    if not len(tw):
+        return out
+    ordered = ordered_depth(result)
+    depth = signal(result, "depth")[keep]
+    out["depth_rms_error_ft"] = rms(depth - (ordered[keep] if ordered is not None else depth)) / FT
+    pitch = signal(result, "pitch")
+    if pitch is not None:
+        delivered = result.cmap.commands.get("ordered_pitch") is not None
+        ordered_pitch = np.array([sc.commands_at(x)["ordered_pitch"] if delivered else 0.0 for x in tw])
+        out["pitch_rms_error_deg"] = rms(pitch[keep] - ordered_pitch) * _TO_DEG
+    span = tw[-1] - tw[0]
+    for which, plane in (("stern", stern), ("bow", bow)):
+        if plane is None or len(tw) < 2:
+            continue
+        out[f"{which}_rate_rms_degps"] = rms_rate(tw, plane[keep]) * _TO_DEG
+        out[f"{which}_reversals_per_min"] = reversals(plane[keep]) / span * 60.0
+    return out
+
+
+def _event_measures(result: Result, stern, bow) -> dict:
+    """Time at a plane limit and broaching over the whole run (the Summary's fields of that name)."""
+    t, out = result.time, {}
+    limit = plane_limit(result)
+    for which, plane in (("stern", stern), ("bow", bow)):
+        if plane is not None and limit is not None:
+            out[f"{which}_at_limit_s"] = time_above(t, np.abs(plane), limit - LIMIT_MARGIN)
+    height = sail_height(result)
+    if height is not None:
+        pitch = signal(result, "pitch")
+        wave = signal(result, "wave_elevation")   # absent: the mean surface
+        top = signal(result, "depth") - height * (np.cos(pitch) if pitch is not None else 1.0)
+        submergence = top + (wave if wave is not None else 0.0)   # surface at earth z = -wave elevation
+        out["broach_s"] = time_above(t, -submergence, 0.0)
+        out["least_submergence_ft"] = float(np.min(submergence)) / FT
+    return out

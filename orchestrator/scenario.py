@@ -5,7 +5,10 @@ Scenario files and cards keep the thesis's units (ft, ft/s, deg, s); conversion 
 TOML (see orchestrator/scenarios/*.toml):
 
     [scenario]  name, description, duration_s, sample_period_s, error_limiter, plane_limits, thesis_figure
-                (the thesis's figure group of the run: 10 for Figs. 10.1-10.5)
+                (the thesis's figure group of the run: 10 for Figs. 10.1-10.5); the sea, the sensors and the
+                rate estimator: sea_state (0, 2-8), wave_seed, sea_heading, sensor_noise, rate_estimator (see
+                SEA_HEADINGS, DEFAULT_SENSOR_NOISE); settling_allowance_s (the summary's measuring window);
+                extends = "base" (a bundled name or a .toml file beside this one: its keys, this file's win)
     [initial]   depth_ft, speed_ftps, and the command values at t = 0: command_speed_ftps, ordered_depth_ft,
                 ordered_pitch_deg, rudder_deg, c1, c2, iw1, iw2
     [[change]]  time_s and any of the command keys: the new value from that time on
@@ -27,9 +30,12 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from controller_fmu.channels import RateEstimator
 from fmu_common import thesis
 from fmu_common.errors import InputError
 from fmu_common.units import DEG, FT
+from plant_fmu.seaway import SEA_STATES
+
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
 # command name -> (TOML key, factor to SI, kind)
@@ -93,6 +99,39 @@ def _boolean(where: str, key: str, value) -> bool:
     return value
 
 
+# sea_heading names -> where the waves come FROM, off the bow, clockwise (deg): relative to the boat's
+# initial heading, so a head sea stays a head sea whatever the scenario's [plant] initial_heading
+SEA_HEADINGS = {"head": 0.0, "bow": 45.0, "beam": 90.0, "quartering": 135.0, "following": 180.0}
+DEFAULT_WAVE_SEED = 1    # the plant's own default (plant_fmu/variables.py wave_seed)
+DEFAULT_SETTLING_ALLOWANCE = 150.0   # s: the 60 ft depth change settles in 116 s (docs/orchestrator.md)
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """White noise (standard deviations) and constant biases on the plant's measured depth and pitch (SI)."""
+
+    depth: float = 0.0        # m
+    pitch: float = 0.0        # rad
+    depth_bias: float = 0.0   # m
+    pitch_bias: float = 0.0   # rad
+    seed: int = 1
+
+
+# sensor_noise = true: our choice, not a measured sensor. Depth 0.1 ft (1.2 in, about one LSB of the
+# thesis's 1-inch depth A/D): the accuracy class of a quartz pressure depth gauge, 0.01 % of a 1000 ft
+# range. Pitch 0.05 deg: the accuracy class of a ship's gyro / inertial attitude reference. No biases: a
+# bias is a calibration error a scenario states on purpose.
+DEFAULT_SENSOR_NOISE = SensorNoise(depth=0.1 * FT, pitch=0.05 * DEG)
+# sensor_noise table key -> (SensorNoise field, factor to SI)
+_NOISE_KEYS = {"depth_ft": ("depth", FT), "pitch_deg": ("pitch", DEG), "depth_bias_ft": ("depth_bias", FT),
+               "pitch_bias_deg": ("pitch_bias", DEG), "seed": ("seed", 1)}
+# the scenario options a run delivers only when the scenario uses them -> the [scenario] key that sets
+# them (orchestrator.connections.OPTIONAL_OPTIONS routes them; an error names the key)
+OPTION_KEYS = {"sea_state": "sea_state", "wave_seed": "wave_seed", "wave_direction": "sea_heading",
+               "depth_noise": "sensor_noise", "pitch_noise": "sensor_noise", "depth_bias": "sensor_noise",
+               "pitch_bias": "sensor_noise", "noise_seed": "sensor_noise", "rate_estimator": "rate_estimator"}
+
+
 @dataclass(frozen=True)
 class Change:
     """New command values (SI) from `time` (s) on; absent commands keep their value."""
@@ -117,13 +156,40 @@ class Scenario:
     controller_parameters: dict = field(default_factory=dict)
     source: str = ""
     thesis_figure: int | None = None   # the thesis's figures k.1-k.5 show this run (plots say k.n)
+    sea_state: int = 0                  # 0 calm, 2-8 (plant_fmu.seaway.SEA_STATES)
+    wave_seed: int = DEFAULT_WAVE_SEED
+    sea_heading: float = 0.0            # rad: waves come from this far off the bow, clockwise (0 head)
+    sensor_noise: SensorNoise | None = None
+    rate_estimator: str = RateEstimator.LSQ5.value
+    settling_allowance: float = DEFAULT_SETTLING_ALLOWANCE   # s after the last order: the summary's window
 
-    def options(self) -> dict[str, float | bool]:
+    def options(self) -> dict[str, float | bool | int | str]:
         """The values a master sets as FMU parameters before initialisation (SI), by option name
-        (orchestrator.connections.DEFAULT_OPTIONS says where each goes)."""
-        return {"error_limiter": self.error_limiter, "plane_limits": self.plane_limits,
-                "initial_depth": self.initial_depth, "initial_speed": self.initial_speed,
-                "sample_period": self.sample_period}
+        (orchestrator.connections.DEFAULT_OPTIONS says where each goes). The sea, the sensor noise and the
+        rate estimator only when the scenario uses them (OPTION_KEYS): a run in calm water with exact
+        sensors needs no FMU to have those parameters."""
+        options = {"error_limiter": self.error_limiter, "plane_limits": self.plane_limits,
+                   "initial_depth": self.initial_depth, "initial_speed": self.initial_speed,
+                   "sample_period": self.sample_period}
+        if self.sea_state:
+            heading = self.plant_parameters.get("initial_heading", 0.0)
+            heading = heading if isinstance(heading, (int, float)) else 0.0   # check_parameters refuses it
+            options.update(sea_state=self.sea_state, wave_seed=self.wave_seed,
+                           wave_direction=(heading + self.sea_heading) % (2 * math.pi))
+        if self.sensor_noise is not None:
+            n = self.sensor_noise
+            options.update(depth_noise=n.depth, pitch_noise=n.pitch, depth_bias=n.depth_bias,
+                           pitch_bias=n.pitch_bias, noise_seed=n.seed)
+        if self.rate_estimator != RateEstimator.LSQ5.value:
+            options["rate_estimator"] = self.rate_estimator
+        return options
+
+    def measuring_window_start(self) -> float:
+        """s: where the summary's RMS errors and plane activity start: the last depth or pitch order
+        change (0 without one) plus the settling allowance."""
+        last = max((c.time for c in self.changes if {"ordered_depth", "ordered_pitch"} & set(c.values)),
+                   default=0.0)
+        return last + self.settling_allowance
 
     def commands_at(self, t: float) -> dict[str, float | int]:
         """Every command's value at time t (s)."""
@@ -260,7 +326,11 @@ def format_card(time_s: float, values: dict[str, float | int]) -> str:
 
 # ---------------------------------------------------------------- TOML
 _SCENARIO_KEYS = {"name", "description", "duration_s", "sample_period_s", "error_limiter", "plane_limits",
-                  "thesis_figure"}
+                  "thesis_figure", "extends", "sea_state", "wave_seed", "sea_heading", "sensor_noise",
+                  "rate_estimator", "settling_allowance_s"}
+# [scenario] keys a scenario does not take from the one it extends: its own identity
+_NOT_INHERITED = {"name", "thesis_figure", "extends"}
+_CHANGE_KEYS = ("change", "cards", "cards_file")
 _INITIAL_KEYS = {"depth_ft", "speed_ftps", *(k for k, _, _ in COMMANDS.values())}
 
 
@@ -290,11 +360,126 @@ def _commands(where: str, table: dict, allowed_extra: set[str]) -> dict:
     return out
 
 
-def parse_toml(text: str, where: str) -> Scenario:
+def _toml(text: str, where: str) -> dict:
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{where}: not valid TOML: {exc}") from None
+
+
+def _extended(data: dict, where: str, chain: tuple[Path, ...]) -> dict:
+    """`data` with what its [scenario] extends = "base" brings in: the base's tables key by key under this
+    file's (except name and thesis_figure), its command changes unless this file gives its own. `chain`:
+    the files on the way here, to refuse a cycle."""
+    head = data.get("scenario")
+    if not isinstance(head, dict) or "extends" not in head:
+        return data
+    base_name = head["extends"]
+    here = f"{where}: [scenario] extends = {base_name!r}"
+    if not isinstance(base_name, str) or not base_name:
+        raise ScenarioError(f"{here}: must be a bundled scenario name or a .toml file")
+    bundled = bundled_scenarios()
+    path = bundled.get(base_name) or (Path(where).parent / base_name)
+    if not path.is_file() or path.suffix != ".toml":
+        raise ScenarioError(f"{here}: no bundled scenario of that name and no .toml file of that name beside "
+                            f"{Path(where).name}; bundled: {', '.join(bundled)}")
+    if path.resolve() in chain:
+        names = " -> ".join(p.name for p in (*chain, path.resolve()))
+        raise ScenarioError(f"{here}: a cycle: {names}")
+    base = _extended(_toml(_read(path), str(path)), str(path), (*chain, path.resolve()))
+    _scenario(base, str(path))   # a mistake in the base is reported against the base's file
+    if "cards_file" in base:   # relative to the file that names it
+        base["cards_file"] = str(path.parent / base["cards_file"])
+    merged = {k: v for k, v in base.items() if not (k in _CHANGE_KEYS and any(c in data for c in _CHANGE_KEYS))}
+    for key, value in data.items():
+        below = merged.get(key)
+        merged[key] = {**below, **value} if isinstance(value, dict) and isinstance(below, dict) else value
+    inherited = {k: v for k, v in base.get("scenario", {}).items() if k not in _NOT_INHERITED} \
+        if isinstance(base.get("scenario"), dict) else {}
+    merged["scenario"] = {**inherited, **{k: v for k, v in head.items() if k != "extends"}}
+    return merged
+
+
+def _sea_heading(where: str, value) -> float:
+    """rad from a sea_heading name or a number of degrees off the bow (where the waves come from)."""
+    if isinstance(value, str) and value in SEA_HEADINGS:
+        return SEA_HEADINGS[value] * DEG
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and -360.0 <= value <= 360.0:
+        return float(value) * DEG
+    raise ScenarioError(f"{where} sea_heading = {value!r}: give one of {', '.join(map(repr, SEA_HEADINGS))} "
+                        f"or the degrees off the bow, clockwise, the waves come from (-360 to 360)")
+
+
+def _sensor_noise(where: str, value) -> SensorNoise | None:
+    key = f"{where} sensor_noise"
+    if isinstance(value, bool):
+        return DEFAULT_SENSOR_NOISE if value else None
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{key} = {value!r}: give true, false or a table with "
+                            f"{', '.join(_NOISE_KEYS)}")
+    fields = {}
+    for name, raw in value.items():
+        if name not in _NOISE_KEYS:
+            raise ScenarioError(f"{key}: unknown key {name!r} (known: {', '.join(_NOISE_KEYS)})")
+        target, factor = _NOISE_KEYS[name]
+        if target == "seed":
+            if isinstance(raw, bool) or not isinstance(raw, int) or not 0 <= raw <= 2**31 - 1:
+                raise ScenarioError(f"{key}.seed = {raw!r}: must be an integer in 0..2147483647")
+            fields[target] = raw
+            continue
+        number = _number(key, name, raw)
+        if target in ("depth", "pitch") and number < 0:
+            raise ScenarioError(f"{key}.{name} = {raw!r}: a standard deviation must not be negative")
+        fields[target] = number * factor
+    noise = SensorNoise(**fields)
+    if not (noise.depth or noise.pitch or noise.depth_bias or noise.pitch_bias):
+        raise ScenarioError(f"{key}: every level is 0; give depth_ft, pitch_deg, depth_bias_ft or "
+                            f"pitch_bias_deg, or write sensor_noise = false")
+    return noise
+
+
+def _sea_and_sensors(where: str, head: dict) -> dict:
+    """The Scenario fields of [scenario] sea_state, wave_seed, sea_heading, sensor_noise, rate_estimator,
+    settling_allowance_s, checked."""
+    out = {}
+    if "sea_state" in head:
+        code = _number(where, "sea_state", head["sea_state"], int)
+        if code != 0 and code not in SEA_STATES:
+            raise ScenarioError(f"{where} sea_state = {code}: use 0 (calm) or {min(SEA_STATES)}-"
+                                f"{max(SEA_STATES)} (Bales 1983; code 1 has no period in the table: give "
+                                f"[plant] significant_wave_height and peak_period)")
+        out["sea_state"] = code
+    for key in ("wave_seed", "sea_heading"):
+        if key in head and not out.get("sea_state"):
+            raise ScenarioError(f"{where} {key}: means nothing in calm water; give sea_state (2-8) too")
+    if "wave_seed" in head:
+        seed = _number(where, "wave_seed", head["wave_seed"], int)
+        if not 0 <= seed <= 2**31 - 1:
+            raise ScenarioError(f"{where} wave_seed = {seed}: must be in 0..2147483647")
+        out["wave_seed"] = seed
+    if "sea_heading" in head:
+        out["sea_heading"] = _sea_heading(where, head["sea_heading"])
+    if "sensor_noise" in head:
+        out["sensor_noise"] = _sensor_noise(where, head["sensor_noise"])
+    if "rate_estimator" in head:
+        known = [e.value for e in RateEstimator]
+        if head["rate_estimator"] not in known:
+            raise ScenarioError(f"{where} rate_estimator = {head['rate_estimator']!r}: use one of "
+                                f"{', '.join(map(repr, known))}")
+        out["rate_estimator"] = head["rate_estimator"]
+    if "settling_allowance_s" in head:
+        allowance = _number(where, "settling_allowance_s", head["settling_allowance_s"])
+        if allowance < 0:
+            raise ScenarioError(f"{where} settling_allowance_s = {allowance}: must not be negative")
+        out["settling_allowance"] = allowance
+    return out
+
+
+def parse_toml(text: str, where: str) -> Scenario:
+    return _scenario(_extended(_toml(text, where), where, (Path(where).resolve(),)), where)
+
+
+def _scenario(data: dict, where: str) -> Scenario:
     known = {"scenario", "initial", "change", "cards", "cards_file", "plant", "controller"}
     for key in data:
         if key not in known:
@@ -352,7 +537,7 @@ def parse_toml(text: str, where: str) -> Scenario:
     if "cards" in data:
         changes = list(parse_cards(data["cards"], f"{where} (cards)", duration))
     if "cards_file" in data:
-        deck_path = Path(where).parent / data["cards_file"]
+        deck_path = Path(where).parent / data["cards_file"]   # an absolute path (from a base) stays
         try:
             deck = _read(deck_path)
         except ScenarioError as exc:
@@ -371,7 +556,7 @@ def parse_toml(text: str, where: str) -> Scenario:
         error_limiter=_boolean(f"{where}: [scenario]", "error_limiter", head.get("error_limiter", True)),
         plane_limits=_boolean(f"{where}: [scenario]", "plane_limits", head.get("plane_limits", True)),
         plant_parameters=dict(data.get("plant", {})), controller_parameters=dict(data.get("controller", {})),
-        source=where, thesis_figure=figure)
+        source=where, thesis_figure=figure, **_sea_and_sensors(f"{where}: [scenario]", head))
 
 
 _FMU_TYPES = {"Real": "a number", "Integer": "an integer", "Enumeration": "an integer",

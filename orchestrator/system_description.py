@@ -25,6 +25,7 @@ from fmpy import read_model_description
 
 from fmu_common.files import atomic_write
 from orchestrator.connections import ConnectionMap, Endpoint, default_map, resolve
+from orchestrator.master import option_parameters
 from orchestrator.scenario import Scenario, trim_scenario
 
 OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
@@ -61,10 +62,7 @@ def start_values(variables: dict, connections, cmap: ConnectionMap,
             ep = Endpoint(role, name)
             if v.causality == "input" and ep not in connected and _start(v) is not None:
                 values[ep] = _start(v)
-    options = scenario.options()
-    for key, ep in cmap.options.items():
-        if ep is not None:
-            values[ep] = options[key]
+    values.update(option_parameters(scenario, cmap, variables))
     for key, value in scenario.initial.items():
         ep = cmap.commands.get(key)
         if ep is not None and ep not in connected:

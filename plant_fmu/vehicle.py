@@ -86,6 +86,7 @@ _SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
         "Ix": ("kg*m^2", True), "Iy": ("kg*m^2", True), "Iz": ("kg*m^2", True),
         "Ixy": ("kg*m^2", False), "Ixz": ("kg*m^2", False), "Iyz": ("kg*m^2", False),
         "xB": ("m", False), "yB": ("m", False), "zB": ("m", True),
+        "sail_height": ("m", False),
     },
     "actuators": {
         "stern_plane_rate": ("rad/s", True), "bow_plane_rate": ("rad/s", True),
@@ -149,6 +150,7 @@ class Vehicle:
     loading_factor: float
     cross_flow: CrossFlow | None
     coef: dict[str, float] = field(default_factory=dict)  # prime coefficients, absent = 0
+    sail_height: float | None = None   # m: the top of the sail (or hull) above the CG; None: not given
 
     @property
     def weight(self) -> float:
@@ -317,8 +319,8 @@ def _parse(path: Path, data: dict) -> Vehicle:
     for key in ("rho", "g"):
         if env[key] <= 0:
             raise _fail(path, f"[environment] {key}", "must be positive")
-    for key in ("length", "mass", "buoyancy", "Ix", "Iy", "Iz"):
-        if body[key] <= 0:
+    for key in ("length", "mass", "buoyancy", "Ix", "Iy", "Iz", "sail_height"):
+        if key in body and body[key] <= 0:
             raise _fail(path, f"[body] {key}", "must be positive")
     for key in ("stern_plane_rate", "bow_plane_rate", "rudder_rate", "plane_limit"):
         if act[key] <= 0:
@@ -357,7 +359,7 @@ def _parse(path: Path, data: dict) -> Vehicle:
         stern_plane_rate=act["stern_plane_rate"], bow_plane_rate=act["bow_plane_rate"],
         rudder_rate=act["rudder_rate"], plane_limit=act["plane_limit"], dead_zone=act["dead_zone"],
         a1=prop["a1"], a2=prop["a2"], a3=prop["a3"], loading_factor=prop.get("loading_factor", 1.0),
-        cross_flow=cross, coef=coef,
+        cross_flow=cross, coef=coef, sail_height=body.get("sail_height"),
     )
     _check_physics(vehicle)
     return vehicle

@@ -443,7 +443,7 @@ def test_libcosimc_from_c_runs_the_native_pair_from_an_osp_file_like_our_jacobi_
                     f"-Wl,-rpath,{lib.parent}"],
                    check=True, capture_output=True, text=True)
     s, cmap = load_scenario("thesis-depth-60ft"), default_map()
-    initial = {ep: s.options()[k] for k, ep in cmap.options.items() if ep is not None}
+    initial = {cmap.options[k]: v for k, v in s.options().items() if cmap.options[k] is not None}
     initial.update({Endpoint(r, n): v for (r, n), v in command_schedule(s, cmap, 0.5, 800)[0].items()})
     work = tmp_path / "osp"
     work.mkdir()
