@@ -5,7 +5,7 @@
 Runs the scenario once per controller `rate_estimator` through our master and prints, over t >= --settled
 (the boat at its ordered depth in calm water, so what moves the planes is the quantised depth and pitch):
 per plane the RMS plane rate (deg/s, of the actual plane angle, sample to sample) and the reversals per
-minute (sign changes of that rate), and the RMS depth and pitch errors.
+minute (turning points beyond a 0.1 deg hysteresis, report.reversals), and the RMS depth and pitch errors.
 """
 
 from __future__ import annotations
@@ -22,18 +22,17 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.master import run  # noqa: E402
+from orchestrator.report import reversals, rms, rms_rate  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
 
 ESTIMATORS = ("lsq5", "kalman")
 
 
 def activity(times: np.ndarray, plane: np.ndarray) -> tuple[float, float]:
-    """(RMS rate in deg/s, reversals per minute) of a plane angle (rad) sampled at `times`."""
-    rate = np.diff(plane) / np.diff(times)
-    moving = np.sign(rate[rate != 0.0])
-    reversals = int(np.count_nonzero(moving[1:] != moving[:-1]))
+    """(RMS rate in deg/s, reversals per minute) of a plane angle (rad) sampled at `times`, as the run
+    summary defines them (orchestrator/report.py)."""
     span = times[-1] - times[0]
-    return math.degrees(float(np.sqrt(np.mean(rate ** 2)))), reversals / span * 60.0
+    return math.degrees(rms_rate(times, plane)), reversals(plane) / span * 60.0
 
 
 def measure(scenario, plant: Path, controller: Path, settled: float, estimator: str) -> dict[str, float]:
@@ -43,8 +42,8 @@ def measure(scenario, plant: Path, controller: Path, settled: float, estimator: 
     keep = t >= settled
     cols = result.signals
     ordered = np.array([scenario.commands_at(x)["ordered_depth"] for x in t[keep]])
-    out = {"depth_rms_ft": float(np.sqrt(np.mean((cols["plant.depth"][keep] - ordered) ** 2))) / 0.3048,
-           "pitch_rms_deg": math.degrees(float(np.sqrt(np.mean(cols["plant.pitch"][keep] ** 2))))}
+    out = {"depth_rms_ft": rms(cols["plant.depth"][keep] - ordered) / 0.3048,
+           "pitch_rms_deg": math.degrees(rms(cols["plant.pitch"][keep]))}
     for plane in ("stern_plane", "bow_plane"):
         out[f"{plane}_rate_rms_degps"], out[f"{plane}_reversals_per_min"] = activity(t[keep], cols[f"plant.{plane}"][keep])
     return out

@@ -346,6 +346,7 @@ class Summary:
     bow_at_limit_s: float | None = None
     broach_s: float | None = None              # sail top above the surface; None: no sail height known
     least_submergence_ft: float | None = None  # least depth of the sail top below the surface
+    first_broach_s: float | None = None        # first sample with the sail top above it; None: none
 
     def settling_text(self) -> str:
         return NOT_SETTLED if self.settling_time_s is None else f"{self.settling_time_s:.1f} s"
@@ -384,7 +385,8 @@ class Summary:
             f"{_fmt(self.pitch_rms_error_deg, '.3f', 'deg')}",
             f"stern plane activity    {self.activity_text('stern')}",
             f"bow plane activity      {self.activity_text('bow')}",
-            f"broaching               {_fmt(self.broach_s, '.1f', 's')} with the sail top above the surface, "
+            f"broaching               {_fmt(self.broach_s, '.1f', 's')} with the sail top above the surface"
+            f"{'' if self.first_broach_s is None else f' (first at {self.first_broach_s:.1f} s)'}, "
             f"least submergence {_fmt(self.least_submergence_ft, '.2f', 'ft')}",
         ]
 
@@ -413,6 +415,7 @@ COMPARE_ROWS = (
     ("bow at limit (s)", lambda s: _fmt(s.bow_at_limit_s, ".1f")),
     ("broaching (s)", lambda s: _fmt(s.broach_s, ".1f")),
     ("least submergence (ft)", lambda s: _fmt(s.least_submergence_ft, ".2f")),
+    ("first broach (s)", lambda s: _fmt(s.first_broach_s, ".1f")),
 )
 
 
@@ -516,4 +519,6 @@ def _event_measures(result: Result, stern, bow) -> dict:
         submergence = top + (wave if wave is not None else 0.0)   # surface at earth z = -wave elevation
         out["broach_s"] = time_above(t, -submergence, 0.0)
         out["least_submergence_ft"] = float(np.min(submergence)) / FT
+        broached = np.nonzero(submergence < 0)[0]
+        out["first_broach_s"] = float(t[broached[0]]) if broached.size else None
     return out

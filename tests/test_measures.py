@@ -116,6 +116,7 @@ def test_the_summary_measures_a_hand_made_run():
     assert s.least_submergence_ft < -8.0
     assert s.broach_s == pytest.approx(time_above(t, -submergence, 0.0))
     assert 33.0 < s.broach_s < 35.0                  # from about 165.8 s to the end at 200 s
+    assert s.first_broach_s == float(t[np.nonzero(submergence < 0)[0][0]]) and 165.0 <= s.first_broach_s <= 166.5
     text = "\n".join(s.lines())
     assert "RMS depth / pitch error 0.705 ft / 1.000 deg" in text and "nan" not in text.lower()
 

@@ -22,6 +22,7 @@ from fmpy.validation import validate_fmu
 
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from _fmi_slave import LoggingSlave, value_references
+from orchestrator.scenario import bundled_scenarios, load_scenario
 from fmu_common.build.model_description import interface_differences
 from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import VEHICLE_DIR, bundled_vehicles
@@ -29,7 +30,10 @@ from plant_fmu.vehicle import VEHICLE_DIR, bundled_vehicles
 ROOT = Path(__file__).resolve().parent.parent
 OUTPUTS = [v.name for v in PLANT_VARIABLES if v.causality.value == "output"]
 VR, KIND = value_references(PLANT_VARIABLES)
-SCENARIOS = sorted(p.stem for p in (ROOT / "orchestrator" / "scenarios").glob("*.toml"))
+# the bundled runs in calm water that change an order (the native plant refuses a sea so far; a run
+# without a change holds trim: nothing to compare)
+SCENARIOS = [name for name, path in bundled_scenarios().items()
+             if load_scenario(path).sea_state == 0 and load_scenario(path).changes]
 
 
 @pytest.fixture(scope="module")
