@@ -8,7 +8,7 @@ change and calm periscope depth with `rate_estimator` lsq5 and kalman, then ever
 the summary's measures (orchestrator/report.py: RMS errors and plane activity over the measuring window,
 time at a plane limit and broaching over the whole run), then per pair the issue's goal: plane activity
 (RMS rate and reversals of both planes) at least 3x lower with the Kalman filter at an equal or better RMS
-depth error. Not run by the tests: about 15 min on one busy core.
+depth error. Not run by the tests: 99 s of wall time measured here (docs/seaway-runs.md).
 """
 
 from __future__ import annotations
