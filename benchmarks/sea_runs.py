@@ -3,12 +3,13 @@
     python benchmarks/sea_runs.py [--plant fmus/SubmarinePlant.fmu] [--controller fmus/Controller8080.fmu]
 
 Runs, through our master and the pythonfmu FMUs (the native plant has no sea yet), the calm 60 ft depth
-change and calm periscope depth with `rate_estimator` lsq5 and kalman, then every bundled seaway scenario
+change (also with the default sensor noise) and calm periscope depth with `rate_estimator` lsq5 and
+kalman, then every bundled seaway scenario
 (periscope-depth-ss*, depth-60ft-ss4, each with its -kalman twin), and prints one Markdown row per run with
 the summary's measures (orchestrator/report.py: RMS errors and plane activity over the measuring window,
 time at a plane limit and broaching over the whole run), then per pair the issue's goal: plane activity
 (RMS rate and reversals of both planes) at least 3x lower with the Kalman filter at an equal or better RMS
-depth error. Not run by the tests: 99 s of wall time measured here (docs/seaway-runs.md).
+depth error. Not run by the tests: about 2 min of wall time here (docs/seaway-runs.md).
 """
 
 from __future__ import annotations
@@ -23,9 +24,11 @@ sys.path.insert(0, str(ROOT))
 
 from orchestrator.master import run  # noqa: E402
 from orchestrator.report import _fmt, summarize  # noqa: E402
-from orchestrator.scenario import bundled_scenarios, load_scenario  # noqa: E402
+from orchestrator.scenario import DEFAULT_SENSOR_NOISE, bundled_scenarios, load_scenario  # noqa: E402
 
-CALM = ("thesis-depth-60ft", "periscope-depth")
+# calm runs: table label -> (bundled scenario, Scenario fields replaced)
+CALM = {"thesis-depth-60ft": ("thesis-depth-60ft", {}), "periscope-depth": ("periscope-depth", {}),
+        "thesis-depth-60ft` + `sensor_noise = true": ("thesis-depth-60ft", {"sensor_noise": DEFAULT_SENSOR_NOISE})}
 SEA_PREFIXES = ("periscope-depth-ss", "depth-60ft-ss")
 COLUMNS = ("RMS depth error (ft)", "RMS pitch error (deg)", "stern RMS rate (deg/s)", "stern rev/min",
            "bow RMS rate (deg/s)", "bow rev/min", "stern / bow at limit (s)", "broaching (s)",
@@ -66,10 +69,10 @@ def main() -> int:
             print(f"sea_runs: {path} missing: run python build.py first", file=sys.stderr)
             return 2
     pairs = {}   # name -> {estimator: Summary}
-    for name in CALM:
-        base = load_scenario(name)
-        pairs[name] = {e: summarize(run(dataclasses.replace(base, rate_estimator=e), args.plant, args.controller))
-                       for e in ("lsq5", "kalman")}
+    for label, (name, fields) in CALM.items():
+        base = dataclasses.replace(load_scenario(name), **fields)
+        pairs[label] = {e: summarize(run(dataclasses.replace(base, rate_estimator=e), args.plant, args.controller))
+                        for e in ("lsq5", "kalman")}
     for name in bundled_scenarios():
         if name.startswith(SEA_PREFIXES) and not name.endswith("-kalman"):
             pairs[name] = {e: summarize(run(load_scenario(name if e == "lsq5" else f"{name}-kalman"),

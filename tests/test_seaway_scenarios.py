@@ -229,3 +229,24 @@ def test_too_shallow_an_order_broaches_in_a_sea(fmu_dir):
     deep = summarize(run(load_scenario("periscope-depth-ss5-head", 40.0), fmu_dir / "SubmarinePlant.fmu",
                          fmu_dir / "Controller8080.fmu"))
     assert deep.broach_s == 0.0 and deep.least_submergence_ft > 0.0   # at periscope depth, for 40 s
+
+
+def test_sensor_noise_reaches_the_plant_sensors(fmu_dir):
+    """sensor_noise through the default map to the plant's depth_noise ... noise_seed: the measured depth the
+    controller reads is the true one plus the bias and a noise of the asked-for size; the seed changes it."""
+    def noisy(table: str):
+        sc = parse_toml(HEAD + f"sensor_noise = {table}\n", "noisy.toml")
+        return run(sc, fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu")
+    r = noisy("{ depth_ft = 0.5, pitch_deg = 0.2, depth_bias_ft = 2.0, pitch_bias_deg = -1.0, seed = 4 }")
+    depth_error = (r["plant.measured_depth"] - r["plant.depth"]) / FT     # ft
+    pitch_error = (r["plant.measured_pitch"] - r["plant.pitch"]) / DEG
+    # 121 draws each: the mean within 4 standard errors of the bias, the deviation within 25 %
+    assert abs(np.mean(depth_error) - 2.0) < 4 * 0.5 / np.sqrt(121)
+    assert abs(np.mean(pitch_error) + 1.0) < 4 * 0.2 / np.sqrt(121)
+    assert 0.75 * 0.5 < np.std(depth_error) < 1.25 * 0.5 and 0.75 * 0.2 < np.std(pitch_error) < 1.25 * 0.2
+    other = noisy("{ depth_ft = 0.5, pitch_deg = 0.2, depth_bias_ft = 2.0, pitch_bias_deg = -1.0, seed = 5 }")
+    assert not np.array_equal(other["plant.measured_depth"], r["plant.measured_depth"])
+    default = noisy("true")
+    assert np.std(default["plant.measured_depth"] - default["plant.depth"]) / FT == pytest.approx(0.1, rel=0.25)
+    assert not np.array_equal(default["controller.adc_depth"], run(
+        parse_toml(HEAD, "calm.toml"), fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu")["controller.adc_depth"])
