@@ -355,6 +355,9 @@ class Summary:
         value = getattr(self, f"max_abs_{which}_deg")
         return _fmt(value, ".2f", "deg") + (" (order)" if getattr(self, f"{which}_is_order") else "")
 
+    def _window_empty(self) -> bool:
+        return self.depth_rms_error_ft is None and self.pitch_rms_error_deg is None
+
     def activity_text(self, which: str) -> str:
         rate, rev = getattr(self, f"{which}_rate_rms_degps"), getattr(self, f"{which}_reversals_per_min")
         limit = getattr(self, f"{which}_at_limit_s")
@@ -380,7 +383,7 @@ class Summary:
             f"overruns                {_fmt(self.overruns, 'd')}",
             f"longest control pass    {_fmt(self.max_cycles, ',d', 'T-states')}",
             f"measuring window        t >= {self.window_start_s:.1f} s (last order change + settling "
-            f"allowance){'' if self.depth_rms_error_ft is not None else ': after the end of the run'}",
+            f"allowance){': after the end of the run' if self._window_empty() else ''}",
             f"RMS depth / pitch error {_fmt(self.depth_rms_error_ft, '.3f', 'ft')} / "
             f"{_fmt(self.pitch_rms_error_deg, '.3f', 'deg')}",
             f"stern plane activity    {self.activity_text('stern')}",
@@ -487,9 +490,9 @@ def _steady_measures(result: Result, stern, bow) -> dict:
     out = {"window_start_s": start}
     if not len(tw):
         return out
-    ordered = ordered_depth(result)
-    depth = signal(result, "depth")[keep]
-    out["depth_rms_error_ft"] = rms(depth - (ordered[keep] if ordered is not None else depth)) / FT
+    ordered = ordered_depth(result)   # None: the map delivers no depth order, so there is no error
+    if ordered is not None:
+        out["depth_rms_error_ft"] = rms(signal(result, "depth")[keep] - ordered[keep]) / FT
     pitch = signal(result, "pitch")
     if pitch is not None:
         delivered = result.cmap.commands.get("ordered_pitch") is not None

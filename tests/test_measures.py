@@ -57,7 +57,7 @@ def test_time_above_a_level_interpolates_between_samples():
     assert time_above(t, -t, 0.0) == 0.0
 
 
-def _scenario(extra: str = "") -> object:
+def _scenario(extra: str = ""):
     return parse_toml(f"""
 [scenario]
 name = "hand-made"
@@ -82,7 +82,7 @@ def _result(scenario, signals: dict[str, np.ndarray]) -> Result:
 
 def test_the_summary_measures_a_hand_made_run():
     """Depth 1 ft sine about the order, pitch 1 deg above its order, the bow plane parked at its stop for
-    30 s, the sail top through a wave crest: every figure from its closed form."""
+    30 s, the sail top out of a wave trough: every figure from its closed form."""
     sc = _scenario()
     t = np.arange(0.0, sc.duration + H / 2, H)
     period = 10.0                                    # s: 20 samples, whole periods in the window
@@ -105,7 +105,7 @@ def test_the_summary_measures_a_hand_made_run():
     assert s.stern_rate_rms_degps == pytest.approx(3.0 * (2 / H) * math.sin(w * H / 2) / math.sqrt(2), rel=1e-9)
     assert s.stern_reversals_per_min == pytest.approx(20 / 100.0 * 60.0)   # 10 periods in the 100 s window
     assert s.bow_reversals_per_min == pytest.approx(1 / 100.0 * 60.0)      # up at 120 s, back down at 150 s
-    assert limit - 0.5 * DEG >= limit - LIMIT_MARGIN
+    assert limit - 0.5 * DEG >= limit - LIMIT_MARGIN   # parked inside the margin
     # 120 to 150 s, and in each one-sample ramp the share beyond limit - 1 deg: 0.5 deg of the way
     ramp = H * 0.5 * DEG / (limit - 0.5 * DEG)
     assert s.bow_at_limit_s == pytest.approx(30.0 + 2 * ramp, rel=1e-12)
@@ -128,3 +128,15 @@ def test_a_window_after_the_run_gives_n_a_not_nan():
     text = "\n".join(s.lines())
     assert "after the end of the run" in text and "RMS depth / pitch error n/a / n/a" in text
     assert "nan" not in text.lower()
+
+
+def test_without_a_delivered_order_there_is_no_depth_error_and_without_a_sail_no_broaching():
+    sc = _scenario()
+    r = _result(sc, {"depth": np.full(401, 50.0 * FT), "pitch": np.zeros(401)})
+    cmap = default_map()
+    r.cmap = dataclasses.replace(cmap, commands={**cmap.commands, "ordered_depth": None},
+                                 options={**cmap.options, "initial_depth": None})   # not our plant
+    s = summarize(r)
+    assert s.depth_rms_error_ft is None and s.pitch_rms_error_deg == pytest.approx(1.0)
+    assert s.broach_s is None and s.least_submergence_ft is None
+    assert "broaching               n/a" in "\n".join(s.lines())

@@ -85,3 +85,13 @@ def test_untuned_propulsion_is_refused(tmp_path):
     path = _write(tmp_path, lambda s: s.replace("a3 = { value = 0.00385", "a3 = { value = 0.004"))
     with pytest.raises(VehicleError, match=r"\[propulsion\].*must be 0 so that n' = 1 holds u = u_c"):
         load_vehicle(path)
+
+
+def test_the_sail_height_is_optional_and_positive(tmp_path):
+    """[body] sail_height: the sail's top above the CG, for the report's broaching (the plant ignores it)."""
+    assert load_vehicle().sail_height == pytest.approx(38.45 * FT)
+    without = _write(tmp_path, lambda s: "\n".join(l for l in s.splitlines() if not l.startswith("sail_height")))
+    assert load_vehicle(without).sail_height is None
+    negative = _write(tmp_path, lambda s: s.replace("sail_height = { value = 38.45", "sail_height = { value = -1.0"))
+    with pytest.raises(VehicleError, match=r"boat\.toml: \[body\] sail_height: must be positive"):
+        load_vehicle(negative)

@@ -9,6 +9,9 @@ project's own commands so that internal names may change freely:
 - `python -m orchestrator run S --no-plots` for every bundled scenario (each SI column of the CSV as float64).
 A digest is SHA-256 over the raw float64 (or file) bytes: equal digests mean bit-identical results. A numpy or
 scipy upgrade may move the last bit of the gain tables; then re-record deliberately and say why in the commit.
+Re-recorded since: the two gain tables' digests (resources/gains_*.json) at issue 12, when the vehicle file
+gained `sail_height`: a table carries its vehicle file's SHA-256; with the old file's SHA-256 put back, each
+table's bytes give the digest recorded before (the FF values, the ROMs and every run are unchanged).
 """
 
 from __future__ import annotations
