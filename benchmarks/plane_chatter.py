@@ -8,10 +8,8 @@ Runs the scenario once per controller `rate_estimator` in calm water, held to --
 (head sea, one run per wave seed), held to --sea-duration, through our master, and prints over
 t >= --settled (the boat at its ordered depth: what moves the planes is the quantised depth and pitch, and
 the waves): per plane the RMS plane rate (deg/s, of the actual plane angle, sample to sample) and the reversals per
-minute (sign changes of that rate), and the RMS depth and pitch errors; then the ratios lsq5 / kalman
+minute (turning points beyond a 0.1 deg hysteresis, report.reversals), and the RMS depth and pitch errors; then the ratios lsq5 / kalman
 (issue 12's goal: both activity ratios >= 3 for both planes at a depth-error ratio kalman / lsq5 <= 1).
-The sea needs the pythonfmu plant (the native one refuses sea_state != 0), so --plant is that one for every
-case.
 --sigma-a runs "kalman" on a Kalman ROM designed for other noise levels (design/kalman.py's DARE, the thesis
 gain table, passed as the `firmware` parameter) instead of the shipped one: how the design was chosen.
 """
@@ -31,6 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from orchestrator.master import run  # noqa: E402
+from orchestrator.report import reversals, rms, rms_rate  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
 
 ESTIMATORS = ("lsq5", "kalman")
@@ -42,12 +41,10 @@ HEAD_SEA_DIRECTION = 0.0   # rad
 
 
 def activity(times: np.ndarray, plane: np.ndarray) -> tuple[float, float]:
-    """(RMS rate in deg/s, reversals per minute) of a plane angle (rad) sampled at `times`."""
-    rate = np.diff(plane) / np.diff(times)
-    moving = np.sign(rate[rate != 0.0])
-    reversals = int(np.count_nonzero(moving[1:] != moving[:-1]))
+    """(RMS rate in deg/s, reversals per minute) of a plane angle (rad) sampled at `times`, as the run
+    summary defines them (orchestrator/report.py)."""
     span = times[-1] - times[0]
-    return math.degrees(float(np.sqrt(np.mean(rate ** 2)))), reversals / span * 60.0
+    return math.degrees(rms_rate(times, plane)), reversals(plane) / span * 60.0
 
 
 def sea_cases(seeds) -> dict[str, dict]:
@@ -92,8 +89,8 @@ def measure(scenario, plant: Path, controller: Path, settled: float, estimator: 
     keep = t >= settled
     cols = result.signals
     ordered = np.array([scenario.commands_at(x)["ordered_depth"] for x in t[keep]])
-    out = {"depth_rms_ft": float(np.sqrt(np.mean((cols["plant.depth"][keep] - ordered) ** 2))) / 0.3048,
-           "pitch_rms_deg": math.degrees(float(np.sqrt(np.mean(cols["plant.pitch"][keep] ** 2))))}
+    out = {"depth_rms_ft": rms(cols["plant.depth"][keep] - ordered) / 0.3048,
+           "pitch_rms_deg": math.degrees(rms(cols["plant.pitch"][keep]))}
     for plane in PLANES:
         out[f"{plane}_rate_rms_degps"], out[f"{plane}_reversals_per_min"] = activity(t[keep], cols[f"plant.{plane}"][keep])
     return out

@@ -22,6 +22,7 @@ from fmpy.validation import validate_fmu
 
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from _fmi_slave import LoggingSlave, value_references
+from orchestrator.scenario import bundled_scenarios, load_scenario
 from fmu_common.build.model_description import interface_differences
 from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import VEHICLE_DIR, bundled_vehicles
@@ -29,7 +30,10 @@ from plant_fmu.vehicle import VEHICLE_DIR, bundled_vehicles
 ROOT = Path(__file__).resolve().parent.parent
 OUTPUTS = [v.name for v in PLANT_VARIABLES if v.causality.value == "output"]
 VR, KIND = value_references(PLANT_VARIABLES)
-SCENARIOS = sorted(p.stem for p in (ROOT / "orchestrator" / "scenarios").glob("*.toml"))
+# the bundled runs in calm water that change an order (the native plant refuses a sea so far; a run
+# without a change holds trim: nothing to compare)
+SCENARIOS = [name for name, path in bundled_scenarios().items()
+             if load_scenario(path).sea_state == 0 and load_scenario(path).changes]
 
 
 @pytest.fixture(scope="module")
@@ -448,7 +452,7 @@ def test_libcosimc_from_c_runs_the_native_pair_from_an_osp_file_like_our_jacobi_
                     f"-Wl,-rpath,{lib.parent}"],
                    check=True, capture_output=True, text=True)
     s, cmap = load_scenario("thesis-depth-60ft"), default_map()
-    initial = {ep: s.options()[k] for k, ep in cmap.options.items() if ep is not None}
+    initial = {cmap.options[k]: v for k, v in s.options().items() if cmap.options[k] is not None}
     initial.update({Endpoint(r, n): v for (r, n), v in command_schedule(s, cmap, 0.5, 800)[0].items()})
     work = tmp_path / "osp"
     work.mkdir()
