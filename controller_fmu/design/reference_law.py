@@ -102,9 +102,12 @@ def kalman_update(state: KalmanState, d_counts: int, alpha_minus_1: float, beta:
 
 
 def control_law(words: AdcWords, depth_history: Sequence[int], pitch_history: Sequence[int],
-                sample_period: float, table: GainTable, rates: tuple[float, float] | None = None) -> LawResult:
+                sample_period: float, table: GainTable, rates: tuple[float, float] | None = None,
+                values: tuple[float, float] | None = None) -> LawResult:
     """delta (rad) from the A/D words and the 5-sample histories (oldest first, the last = this sample);
-    `rates` (depth, pitch in counts/s) replaces the 5-point derivative (the Kalman ROMs)."""
+    `rates` (depth, pitch in counts/s) replaces the 5-point derivative (the Kalman ROMs); `values` (depth,
+    pitch in counts, e.g. a wave filter's low-frequency values) replaces the sampled depth and pitch in the
+    errors (no ROM does: design/wave_filter.py's study)."""
     if depth_history[-1] != words.depth or pitch_history[-1] != words.pitch:
         raise ValueError("the newest history sample must be this sample's depth and pitch words")
     iu, flags = table_index(words.speed)
@@ -116,10 +119,11 @@ def control_law(words: AdcWords, depth_history: Sequence[int], pitch_history: Se
     flags |= f
     c2, f = clamp_counts(words.c2, ch.C_MIN_COUNTS, ch.C_MAX_COUNTS, ClampFlag.C2)
     flags |= f
-    ez, f = limit(signed(words.depth) - signed(words.ordered_depth), ch.DEPTH_LIMIT_COUNTS, words.limiter,
+    depth, pitch = values if values is not None else (signed(words.depth), signed(words.pitch))
+    ez, f = limit(depth - signed(words.ordered_depth), ch.DEPTH_LIMIT_COUNTS, words.limiter,
                   ClampFlag.DEPTH_LIMITED)
     flags |= f
-    et, f = limit(signed(words.pitch) - signed(words.ordered_pitch), ch.PITCH_LIMIT_COUNTS, words.limiter,
+    et, f = limit(pitch - signed(words.ordered_pitch), ch.PITCH_LIMIT_COUNTS, words.limiter,
                   ClampFlag.PITCH_LIMITED)
     flags |= f
     depth_ft = ch.DEPTH_LSB / FT
