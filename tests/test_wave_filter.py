@@ -89,3 +89,24 @@ def test_law_values_replace_the_sampled_errors():
     assert (same.stern, same.bow) == (plain.stern, plain.bow)
     moved = rl.control_law(words, hist_z, hist_t, 0.5, table, values=(6001.0, 40.0))
     assert moved.y[0] - plain.y[0] == pytest.approx(ch.DEPTH_LSB / 0.3048)
+
+
+def test_wave_filter_calms_the_stern_in_sea_state_4(fmu_dir):
+    """The study's closed loop, short: thesis-depth-60ft to 500 s in sea state 4 (head sea, seed 1), 250-500 s,
+    on plane_chatter's float64 stand-in controller. The wave filter's stern RMS rate is at least 1.4x lower
+    than the float64 "kalman" filter's (measured 1.63x: 2.30 against 1.41 deg/s) at no larger depth error
+    (0.077 against 0.093 ft); the full runs and issue 12's ratios: docs/controller.md."""
+    import dataclasses
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from plane_chatter import HEAD_SEA_DIRECTION, measure
+    from orchestrator.scenario import load_scenario
+    scenario = dataclasses.replace(load_scenario("thesis-depth-60ft"), duration=500.0)
+    sea = {"sea_state": 4, "wave_seed": 1, "wave_direction": HEAD_SEA_DIRECTION}
+    rows = {e: measure(scenario, fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu", 250.0, e, sea,
+                       float64=True) for e in ("kalman", "kalman-wave")}
+    print(f"\nSS4 seed 1, 250-500 s, float64: {rows}")
+    ratio = rows["kalman"]["stern_plane_rate_rms_degps"] / rows["kalman-wave"]["stern_plane_rate_rms_degps"]
+    assert ratio >= 1.4
+    assert rows["kalman-wave"]["depth_rms_ft"] <= rows["kalman"]["depth_rms_ft"]
