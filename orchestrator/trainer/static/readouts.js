@@ -1,0 +1,117 @@
+// The page's text: numeric readouts, the 8080 panel, the exercise scores and the notices.
+// Everything drawn on a canvas is also here as text, for a screen reader and for the tests.
+
+import * as fmt from "./format.js";
+
+const $ = (id) => document.getElementById(id);
+
+function text(id, value) {
+  const element = $(id);
+  if (element.textContent !== value) element.textContent = value;
+}
+
+// controller_fmu/channels.py ClampFlag: what the last control pass had to clamp or limit
+const CLAMP_FLAGS = [
+  [0x0001, "speed below the table (IU clamped to 1)"],
+  [0x0002, "speed above the table (IU clamped to 18)"],
+  [0x0004, "iw1 clamped"],
+  [0x0008, "iw2 clamped"],
+  [0x0010, "c1 clamped"],
+  [0x0020, "c2 clamped"],
+  [0x0040, "depth error limited"],
+  [0x0080, "pitch error limited"],
+  [0x0100, "stern D/A saturated"],
+  [0x0200, "bow D/A saturated"],
+];
+
+export function clampWords(flags) {
+  if (!Number.isFinite(flags)) return "–";
+  const words = CLAMP_FLAGS.filter(([bit]) => flags & bit).map(([, word]) => word);
+  return words.length ? words.join(", ") : "none";
+}
+
+export function showSample(s, samplePeriodS) {
+  text("time-readout", fmt.seconds(s.t_s));
+  text("depth-readout", fmt.ft(s.depth_ft));
+  text("ordered-depth-readout", fmt.ft(s.ordered_depth_ft));
+  text("pitch-readout", fmt.deg(s.pitch_deg, 2));
+  text("ordered-pitch-readout", fmt.deg(s.ordered_pitch_deg, 2));
+  text("stern-plane-readout", fmt.deg(s.stern_plane_deg));
+  text("stern-order-readout", fmt.deg(s.stern_order_deg));
+  text("bow-plane-readout", fmt.deg(s.bow_plane_deg));
+  text("bow-order-readout", fmt.deg(s.bow_order_deg));
+  text("rudder-readout", fmt.deg(s.rudder_deg));
+  text("rudder-order-readout", fmt.deg(s.rudder_order_deg));
+  text("speed-readout", fmt.speed(s.speed_ftps));
+  text("command-speed-readout", fmt.speed(s.command_speed_ftps));
+  text("heading-readout", `${fmt.fixed(((s.heading_deg % 360) + 360) % 360, 1)}°`);
+  text("wave-readout", fmt.ft(s.wave_elevation_ft, 2));
+  text("cycles-readout", fmt.integer(s.cycles, "T-states"));
+  text("busy-readout", Number.isFinite(s.busy_fraction)
+    ? `${fmt.fixed(s.busy_fraction * 100, 2)} % of the ${fmt.seconds(samplePeriodS, 2)} sample period` : "–");
+  text("dac-stern-readout", fmt.word(s.dac_stern));
+  text("dac-bow-readout", fmt.word(s.dac_bow));
+  text("clamp-readout", clampWords(s.clamp_flags));
+  text("table-index-readout", Number.isFinite(s.table_index) ? `${s.table_index} (of 1..18)` : "–");
+}
+
+export function showLimits(limits) {
+  text("plane-limit-readout", `±${fmt.fixed(limits.plane_limit_deg, 0)}°`);
+  text("plane-rate-readout", `${fmt.fixed(limits.plane_rate_deg_s, 1)}°/s`);
+  text("dead-zone-readout", `${fmt.fixed(limits.dead_zone_deg, 1)}°`);
+}
+
+export function showStatus(status) {
+  text("mode-readout", status.mode);
+  text("running-readout", status.running ? "running" : "paused");
+  text("speed-factor-readout", `${fmt.fixed(status.speed_factor, 0)}×`);
+  text("lag-readout", fmt.seconds(status.lag_s, 2));
+  text("autopilot-note", status.mode === "autopilot"
+    ? "The 8080's orders drive the planes."
+    : "Manual mode: the 8080 still computes its orders (shown here), but the planes follow yours.");
+  showExercise(status.exercise);
+}
+
+function scoreCells(prefix, score) {
+  text(`${prefix}settle`, !score ? "–" : score.settle_time_s === null ? "not settled" : fmt.seconds(score.settle_time_s));
+  text(`${prefix}overshoot`, score ? fmt.ft(score.overshoot_ft, 2) : "–");
+  text(`${prefix}activity`, score ? `${fmt.fixed(score.plane_activity_deg_s, 2)}°/s` : "–");
+  text(`${prefix}total`, score ? `${fmt.fixed(score.total, 1)} points` : "–");
+}
+
+let exerciseTitles = {};
+
+export function setExercises(list) {
+  exerciseTitles = Object.fromEntries(list.map((e) => [e.name, e.title]));
+}
+
+function showExercise(exercise) {
+  if (!exercise) {
+    text("exercise-status", "no exercise running");
+  } else {
+    const title = exerciseTitles[exercise.name] || exercise.name;
+    text("exercise-status", exercise.done
+      ? `${title}: done after ${fmt.seconds(exercise.elapsed_s)}`
+      : `${title}: running, ${fmt.seconds(exercise.elapsed_s)}`);
+  }
+  scoreCells("score-", exercise && exercise.score);
+  scoreCells("autopilot-score-", exercise && exercise.autopilot_score);
+}
+
+export function showConnection(message) {
+  text("connection", message);
+}
+
+// A notice fades out on its own; the newest few stay in the page's text.
+const NOTICE_S = 8;
+const NOTICES_KEPT = 4;
+
+export function notice(message, kind = "info") {
+  const box = $("notices");
+  const item = document.createElement("p");
+  item.className = `notice ${kind}`;
+  item.textContent = message;
+  box.append(item);
+  while (box.children.length > NOTICES_KEPT) box.firstElementChild.remove();
+  setTimeout(() => item.remove(), NOTICE_S * 1000);
+}
