@@ -11,7 +11,7 @@ const STYLE = { axis: "#5b6b7b", grid: "#e3e8ee", main: "#1565c0", order: "#d4a0
 // What each plot shows; `range` gives its y range from the samples in view.
 export const TRENDS = {
   depth: {
-    title: "depth (ft, deeper is lower)", unit: "ft", invert: true,
+    title: "depth (ft, deeper is lower)", unit: " ft", invert: true,
     main: (s) => s.depth_ft, order: (s) => s.ordered_depth_ft,
     range: (lo, hi) => padded(lo, hi, 20),
   },
@@ -87,7 +87,7 @@ export function drawTrend(canvas, spec, history, limitDeg) {
     ctx.moveTo(MARGIN.left, y(v));
     ctx.lineTo(width - MARGIN.right, y(v));
     ctx.stroke();
-    ctx.fillText(`${fixed(v, step < 1 ? 1 : 0)} ${spec.unit}`, MARGIN.left - 4, y(v));
+    ctx.fillText(`${fixed(v, step < 1 ? 1 : 0)}${spec.unit}`, MARGIN.left - 4, y(v));
   }
   ctx.textAlign = "center";
   for (let t = Math.ceil(t0 / 60) * 60; t <= t1; t += 60) {
