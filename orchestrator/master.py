@@ -150,85 +150,155 @@ def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
                   should_stop=None, start_wall: float | None = None) -> Result:
     """run() with two instantiated FMUs, fresh or reset (FmuInstance.reset), which stay open: a sweep
     worker reuses them for many runs. Errors and `should_stop` as in run()."""
-    ordering = Ordering.parse(ordering)
-    cmap = cmap or default_map()
+    start_wall = wallclock.perf_counter() if start_wall is None else start_wall
+    stepper = Stepper(scenario, plant, ctrl, cmap, ordering)
     h = scenario.sample_period
     n_steps = int(round(scenario.duration / h))
-    start_wall = wallclock.perf_counter() if start_wall is None else start_wall
-    fmus = {"plant": plant, "controller": ctrl}
-    variables = {role: f.variables for role, f in fmus.items()}
-    connections = resolve(cmap, variables)
-    # the scenario's [plant]/[controller] tables may set an input by name before initialisation
-    preset = {Endpoint(role, name) for role, table in (("plant", scenario.plant_parameters),
-                                                       ("controller", scenario.controller_parameters))
-              for name in table}
-    for ep in sorted(preset, key=str):
-        if ep.name not in variables[ep.role]:
-            raise InputError(f"scenario {scenario.source or scenario.name}: [{ep.role}] {ep.name}: the "
-                             f"{ep.role} FMU ({fmus[ep.role].path.name}) has no variable {ep.name!r}; the "
-                             f"scenario's [{ep.role}] table is written for another {ep.role} FMU")
-    check_inputs(cmap, variables, connections, preset)
-    roles = resolve_signals(cmap, variables, connections)
-    sides = {"plant": _Side("plant", plant), "controller": _Side("controller", ctrl)}
-
-    # parameters: scenario options, then the scenario's own FMU parameter tables
-    parameters = {"plant": {}, "controller": {}}
-    options = scenario.options()
-    for key, ep in cmap.options.items():
-        if ep is not None:
-            parameters[ep.role][ep.name] = options[key]
-    parameters["plant"].update(scenario.plant_parameters)
-    parameters["controller"].update(scenario.controller_parameters)
-
-    deliveries = command_schedule(scenario, cmap, h, n_steps)
-    for (role, name), value in deliveries.pop(0, {}).items():
-        fmus[role].set(name, value)
-    for role, f in fmus.items():
-        f.initialize(0.0, scenario.duration, parameters[role])
-
-    plant_side, ctrl_side = sides["plant"], sides["controller"]
-    for side in (plant_side, ctrl_side):
-        side.connect_inputs([(sides[frm.role], frm.name, to.name)
-                             for frm, to in connections if to.role == side.role])
-    columns = [f"{role}.{n}" for role in ("plant", "controller") for n in sides[role].names]
-    data = np.empty((n_steps + 1, len(columns)))
-    data[0] = plant_side.read() + ctrl_side.read()
+    deliveries = stepper.schedule
+    data = np.empty((n_steps + 1, len(stepper.columns)))
+    data[0] = stepper.row()
     times = np.arange(n_steps + 1) * h
     loop_start = wallclock.perf_counter()
     for n in range(n_steps):
-        t = n * h
         if should_stop is not None and should_stop():
-            raise Stopped(scenario, t)
-        for (role, name), value in deliveries.get(n, {}).items():
+            raise Stopped(scenario, n * h)
+        stepper.deliver(deliveries.get(n))
+        stepper.step()
+        data[n + 1] = stepper.row()
+    loop_time = wallclock.perf_counter() - loop_start
+    return Result(times, {c: data[:, i] for i, c in enumerate(stepper.columns)}, stepper.units(), scenario,
+                  stepper.ordering, {role: str(ep) for role, ep in stepper.roles.items()}, stepper.cmap,
+                  wallclock.perf_counter() - start_wall, loop_time, stepper.fmu_time(), stepper.io_time())
+
+
+class Stepper:
+    """The master's stepping loop, one communication step at a time (run_instances and the trainer use it).
+
+    Made with two instantiated FMUs (fresh or reset): checks the map, sets the parameters and the commands
+    of t = 0, initialises both. Then step() advances [t_n, t_n + h]; row() is the latest recorded outputs
+    ('role.variable' in `columns` order); deliver() sets scenario commands by key (ordered_depth, rudder,
+    ...: SI values) before the next step; override() replaces connected plant inputs by fixed values (the
+    trainer's manual planes: the controller still steps, its orders are not passed on)."""
+
+    def __init__(self, scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
+                 cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL):
+        self.scenario = scenario
+        self.ordering = Ordering.parse(ordering)
+        self.cmap = cmap = cmap or default_map()
+        self.h = h = scenario.sample_period
+        self.n = 0   # communication points stepped: t = n * h
+        self.fmus = fmus = {"plant": plant, "controller": ctrl}
+        self.variables = variables = {role: f.variables for role, f in fmus.items()}
+        connections = resolve(cmap, variables)
+        # the scenario's [plant]/[controller] tables may set an input by name before initialisation
+        preset = {Endpoint(role, name) for role, table in (("plant", scenario.plant_parameters),
+                                                           ("controller", scenario.controller_parameters))
+                  for name in table}
+        for ep in sorted(preset, key=str):
+            if ep.name not in variables[ep.role]:
+                raise InputError(f"scenario {scenario.source or scenario.name}: [{ep.role}] {ep.name}: the "
+                                 f"{ep.role} FMU ({fmus[ep.role].path.name}) has no variable {ep.name!r}; "
+                                 f"the scenario's [{ep.role}] table is written for another {ep.role} FMU")
+        check_inputs(cmap, variables, connections, preset)
+        self.roles = resolve_signals(cmap, variables, connections)
+        self.sides = sides = {"plant": _Side("plant", plant), "controller": _Side("controller", ctrl)}
+
+        # parameters: scenario options, then the scenario's own FMU parameter tables
+        parameters = {"plant": {}, "controller": {}}
+        options = scenario.options()
+        for key, ep in cmap.options.items():
+            if ep is not None:
+                parameters[ep.role][ep.name] = options[key]
+        parameters["plant"].update(scenario.plant_parameters)
+        parameters["controller"].update(scenario.controller_parameters)
+
+        self.schedule = command_schedule(scenario, cmap, h, int(round(scenario.duration / h)))
+        for (role, name), value in self.schedule.pop(0, {}).items():
             fmus[role].set(name, value)
-        if ordering is Ordering.GAUSS_SEIDEL:
+        for role, f in fmus.items():
+            f.initialize(0.0, scenario.duration, parameters[role])
+
+        self._plant, self._ctrl = sides["plant"], sides["controller"]
+        for side in (self._plant, self._ctrl):
+            side.connect_inputs([(sides[frm.role], frm.name, to.name)
+                                 for frm, to in connections if to.role == side.role])
+        self.columns = [f"{role}.{n}" for role in ("plant", "controller") for n in sides[role].names]
+        self._plant.read()
+        self._ctrl.read()
+        self._override = None
+
+    @property
+    def time(self) -> float:
+        """s, the current communication point."""
+        return self.n * self.h
+
+    def row(self) -> list:
+        """The latest recorded outputs, plant then controller, in `columns` order."""
+        return self._plant.values + self._ctrl.values
+
+    def deliver(self, commands: dict | None) -> None:
+        """{(role, variable): SI value} as command_schedule gives them, set before the next step."""
+        if commands:
+            for (role, name), value in commands.items():
+                self.fmus[role].set(name, value)
+
+    def command(self, key: str, value) -> None:
+        """One scenario command by key (connections.DEFAULT_COMMANDS: ordered_depth, rudder, c1...), SI;
+        a command the map does not deliver is ignored, as in a scenario."""
+        ep = self.cmap.commands.get(key)
+        if ep is not None:
+            self.fmus[ep.role].set(ep.name, value)
+
+    def override(self, plant_inputs: dict[str, float] | None) -> None:
+        """Plant inputs set to these values (SI) after the connected ones at every step; None: connected."""
+        self._override = dict(plant_inputs) if plant_inputs else None
+
+    def step(self) -> None:
+        """One communication step [t_n, t_n + h] in the chosen ordering."""
+        t, h = self.n * self.h, self.h
+        ctrl_side, plant_side = self._ctrl, self._plant
+        if self.ordering is Ordering.GAUSS_SEIDEL:
             ctrl_side.write_inputs()     # the plant's outputs at t
             ctrl_side.step(t, h)
             ctrl_side.read()
             plant_side.write_inputs()    # the orders computed from the sample at t
+            self._apply_override()
             plant_side.step(t, h)
             plant_side.read()
         else:
             ctrl_side.write_inputs()     # both from the values at t
             plant_side.write_inputs()
+            self._apply_override()
             ctrl_side.step(t, h)
             plant_side.step(t, h)
             ctrl_side.read()
             plant_side.read()
-        data[n + 1] = plant_side.values + ctrl_side.values
-    loop_time = wallclock.perf_counter() - loop_start
-    stated = units_of(cmap, variables)
-    for role_name, ep in roles.items():   # interfaces are SI: a role without a unit is in its SI unit
-        stated[ep] = stated[ep] or SIGNAL_ROLES[role_name].unit
-    units = {}
-    for role, side in sides.items():
-        for v in side.recorded:
-            units[f"{role}.{v.name}"] = stated[Endpoint(role, v.name)] or ("1" if v.type != "Real" else "")
-    fmu_time = {role: side.busy for role, side in sides.items()}
-    io_time = {role: side.io for role, side in sides.items()}
-    return Result(times, {c: data[:, i] for i, c in enumerate(columns)}, units, scenario, ordering,
-                  {role: str(ep) for role, ep in roles.items()}, cmap,
-                  wallclock.perf_counter() - start_wall, loop_time, fmu_time, io_time)
+        self.n += 1
+
+    def _apply_override(self) -> None:
+        if self._override is not None:
+            plant = self.fmus["plant"]
+            for name, value in self._override.items():
+                plant.set(name, value)
+
+    def units(self) -> dict[str, str]:
+        """'role.variable' -> unit: as declared, as the map states, or as a signal role implies."""
+        stated = units_of(self.cmap, self.variables)
+        for role_name, ep in self.roles.items():   # interfaces are SI: a role without a unit is in its SI unit
+            stated[ep] = stated[ep] or SIGNAL_ROLES[role_name].unit
+        units = {}
+        for role, side in self.sides.items():
+            for v in side.recorded:
+                units[f"{role}.{v.name}"] = stated[Endpoint(role, v.name)] or ("1" if v.type != "Real" else "")
+        return units
+
+    def fmu_time(self) -> dict[str, float]:
+        """s inside each FMU's doStep so far."""
+        return {role: side.busy for role, side in self.sides.items()}
+
+    def io_time(self) -> dict[str, float]:
+        """s inside each FMU's get/set in the loop so far."""
+        return {role: side.io for role, side in self.sides.items()}
 
 
 def command_schedule(scenario: Scenario, cmap: ConnectionMap, h: float, n_steps: int):
