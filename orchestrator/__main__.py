@@ -5,12 +5,15 @@
     python -m orchestrator run SCENARIO [--plant FMU] [--controller FMU] [--map FILE] [--out DIR]
                                [--ordering gauss-seidel|jacobi] [--duration S] [--no-plots] [--si-only]
     python -m orchestrator sweep SPEC.toml [--out DIR] [--save-run RUN_ID] [--workers N | --scheduler ADDR]
+    python -m orchestrator trainer [--port 8000] [--host 127.0.0.1] [--plant FMU] [--controller FMU]
+                                   [--max-sessions N]
 
 SCENARIO is a bundled name (see `list`), a scenario .toml file or a thesis card deck (.cards). A run writes
 DIR/<scenario>.csv (SI columns and thesis-unit columns, a units row), the thesis's five plots and an
 overview as PNG, and prints a summary. `compare` runs several scenarios with the same FMUs, overlays their
 five plots in DIR/compare_<names>.png and prints their summaries side by side. `sweep` runs a spec's
-grid / random samples (orchestrator/sweep.py) into DIR/results.csv, resuming a sweep already there. Exit status 0 on success, 2
+grid / random samples (orchestrator/sweep.py) into DIR/results.csv, resuming a sweep already there. `trainer`
+serves the training simulator (docs/trainer.md) until Ctrl-C. Exit status 0 on success, 2
 on bad input (one line naming the file, field or option), 1 when an FMU fails, 130 / 143 when SIGINT /
 SIGTERM stopped the run. The inputs (scenarios, map, FMUs, --out) are checked before anything is simulated;
 the outputs appear together at the end or not at all.
@@ -94,7 +97,41 @@ def _parser() -> argparse.ArgumentParser:
     how = w.add_mutually_exclusive_group()
     how.add_argument("--workers", type=_positive, help="local worker processes (default: the number of cores)")
     how.add_argument("--scheduler", help="address of a running Dask distributed scheduler, tcp://HOST:PORT")
+    t = sub.add_parser("trainer", help="serve the training simulator page (docs/trainer.md)")
+    t.add_argument("--port", type=_port, default=8000, help="TCP port (default 8000)")
+    t.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1, this machine "
+                                                        "only)")
+    t.add_argument("--plant", type=Path, default=DEFAULT_PLANT, help=f"plant FMU (default {DEFAULT_PLANT})")
+    t.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
+                   help=f"controller FMU (default {DEFAULT_CONTROLLER})")
+    t.add_argument("--max-sessions", type=_positive, default=4,
+                   help="concurrent sessions (browser tabs) at most (default 4)")
     return parser
+
+
+def _port(text: str) -> int:
+    if not text.isdigit() or not 1 <= int(text) <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a TCP port (1..65535)")
+    return int(text)
+
+
+def _trainer(args) -> int:
+    """Checked before anything listens: both FMUs usable and with our variable names, the address free."""
+    variables = _fmu_variables(args)
+    resolve(default_map(), variables)
+    from orchestrator.trainer.server import Trainer, listen, serve
+    try:
+        sock = listen(args.host, args.port)
+    except OSError as exc:
+        raise InputError(f"--host {args.host} --port {args.port}: cannot listen there "
+                         f"({exc.strerror or exc})") from None
+    try:
+        trainer = Trainer(args.plant, args.controller, args.max_sessions)
+    except BaseException:
+        sock.close()
+        raise
+    serve(trainer, sock, lambda line: print(line, flush=True))
+    return 0
 
 
 def _positive(text: str) -> int:
@@ -268,6 +305,15 @@ def main(argv: list[str] | None = None) -> int:
             sc = load_scenario(path)
             print(f"{name:34s} {sc.duration:6.0f} s  {sc.description}")
         return 0
+    if args.command == "trainer":   # uvicorn handles SIGINT / SIGTERM itself (a graceful shutdown)
+        try:
+            return _trainer(args)
+        except InputError as exc:
+            print(f"orchestrator: error: {exc}", file=sys.stderr)
+            return 2
+        except ProjectError as exc:
+            print(f"orchestrator: error: {exc}", file=sys.stderr)
+            return 1
     with _StopFlag() as flag:
         try:
             return {"compare": _compare, "sweep": _sweep, "run": _run}[args.command](args, flag)

@@ -18,6 +18,7 @@ We say "bow plane" throughout (CONVENTIONS: δb, bow / fairwater planes): the th
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -120,6 +121,22 @@ def _atomic_write(path: Path, write) -> None:
 
 
 def write_csv(result: Result, path: Path, thesis_units: bool = True) -> Path:
+    def write(tmp: Path):
+        with tmp.open("w", newline="") as fh:
+            write_csv_to(result, fh, thesis_units)
+    _atomic_write(path, write)
+    return path
+
+
+def csv_text(result: Result, thesis_units: bool = True) -> str:
+    """The CSV of write_csv as a string (the trainer's download)."""
+    buffer = io.StringIO(newline="")
+    write_csv_to(result, buffer, thesis_units)
+    return buffer.getvalue()
+
+
+def write_csv_to(result: Result, fh, thesis_units: bool = True) -> None:
+    """The run's CSV (module docstring) to an open text file."""
     columns = [("time", "s", result.time)]
     for name, values in result.signals.items():
         unit = result.units.get(name, "")
@@ -131,20 +148,15 @@ def write_csv(result: Result, path: Path, thesis_units: bool = True) -> Path:
         for role, unit, k in ROLE_COLUMNS:
             values = signal(result, role)
             columns.append((f"{role}[{unit}]", unit, None if values is None else values * k))
-    n = len(result.time)
 
     def cell(values, i) -> str:
         return NA if values is None else repr(float(values[i]))
 
-    def write(tmp: Path):
-        with tmp.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow([c[0] for c in columns])
-            w.writerow([c[1] for c in columns])
-            for i in range(n):
-                w.writerow([cell(c[2], i) for c in columns])
-    _atomic_write(path, write)
-    return path
+    w = csv.writer(fh)
+    w.writerow([c[0] for c in columns])
+    w.writerow([c[1] for c in columns])
+    for i in range(len(result.time)):
+        w.writerow([cell(c[2], i) for c in columns])
 
 
 # ---------------------------------------------------------------- plots

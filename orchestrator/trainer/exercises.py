@@ -1,0 +1,177 @@
+"""The trainer's exercises, their scores, and the autopilot's own score on each (docs/trainer.md, "Exercises").
+
+An exercise is a scenario (initial state and scheduled commands) plus the depth to hold from an event on.
+Its score, from the recorded depth and plane angles between the event and the end:
+
+- settle_time_s: s from the event to the last entry into the band (ordered depth +- tolerance) that the
+  depth does not leave again before the end; None if it is outside at the end;
+- overshoot_ft: a depth change: how far the depth went past the new ordered depth (>= 0); a hold: the
+  largest excursion from the ordered depth either way;
+- plane_activity_deg_s: RMS plane rate, both planes together (deg/s), from the actual angles sample by sample;
+- total: penalty points, lower is better: settle_time_s / 10 s + overshoot_ft / 1 ft + plane_activity_deg_s
+  / (1 deg/s); not settled counts as settling at the end plus NOT_SETTLED_PENALTY_S.
+
+The autopilot's score is that of a headless orchestrator.master.run of the same scenario with the same two
+FMUs (the 8080 in the loop), computed once per exercise and FMU pair (AutopilotScores).
+"""
+
+from __future__ import annotations
+
+import threading
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from fmu_common import thesis
+from fmu_common.units import DEG, FT
+from orchestrator.fmu_instance import FmuInstance
+from orchestrator.master import run
+from orchestrator.scenario import Change
+
+NOT_SETTLED_PENALTY_S = 100.0
+PERISCOPE_DEPTH_FT = 60.0      # depth of the CG; why: docs/trainer.md, "Exercises"
+PERISCOPE_SEA_STATE = 3        # H1/3 0.88 m, Tp 7.5 s (docs/plant.md, "The sea")
+
+
+@dataclass(frozen=True)
+class Exercise:
+    name: str
+    title: str
+    description: str
+    duration_s: float
+    event_s: float               # scoring starts here
+    target_depth_ft: float       # the depth to hold from the event on
+    tolerance_ft: float
+    change: bool                 # a depth change (overshoot on the far side) or a hold
+    initial_depth_ft: float = thesis.TRIM_DEPTH_FT
+    changes: tuple = ()          # (time s, {scenario command: SI value})
+    sea: bool = False            # in a sea, where the plant has one
+
+    def scenario(self, base, sea_available: bool):
+        """The exercise as a scenario on `base` (the session's free play)."""
+        initial = dict(base.initial, ordered_depth=self.initial_depth_ft * FT)
+        plant = dict(base.plant_parameters)
+        if self.sea and sea_available:
+            plant.update(sea_state=PERISCOPE_SEA_STATE)
+        return replace(base, name=f"trainer-{self.name}", description=self.title, duration=self.duration_s,
+                       initial_depth=self.initial_depth_ft * FT, initial=initial, plant_parameters=plant,
+                       changes=tuple(Change(t, values) for t, values in self.changes))
+
+    def info(self, sea_available: bool) -> dict:
+        extra = ""
+        if self.sea:
+            extra = (f" In sea state {PERISCOPE_SEA_STATE}." if sea_available else
+                     " In calm water: this plant FMU has no sea.")
+        return {"name": self.name, "title": self.title, "description": self.description + extra,
+                "duration_s": self.duration_s, "tolerance_ft": self.tolerance_ft}
+
+
+EXERCISES: dict[str, Exercise] = {e.name: e for e in (
+    Exercise("depth-60ft", "Change depth by 60 ft", "At 10 s the ordered depth goes from 100 ft to 160 ft: "
+             "get there and hold it within 1 ft (thesis Figs. 10).", 300.0, 10.0, 160.0, 1.0, True,
+             changes=((10.0, {"ordered_depth": 160.0 * FT}),)),
+    Exercise("periscope-depth", "Hold periscope depth",
+             f"Hold {PERISCOPE_DEPTH_FT:g} ft within 2 ft for 300 s.", 300.0, 0.0, PERISCOPE_DEPTH_FT, 2.0,
+             False, initial_depth_ft=PERISCOPE_DEPTH_FT, sea=True),
+    Exercise("turn", "The turn", "At 20 s the rudder goes to 20 deg (thesis Figs. 9): hold 100 ft within 1 ft "
+             "through the turn and its 30 % speed loss.", 300.0, 20.0, thesis.TRIM_DEPTH_FT, 1.0, False,
+             changes=((20.0, {"rudder": 20.0 * DEG}),)),
+)}
+
+
+def score(exercise: Exercise, time_s: np.ndarray, depth_m: np.ndarray, stern_rad: np.ndarray,
+          bow_rad: np.ndarray) -> dict:
+    """The score of a run of `exercise` from its recorded time (s), depth (m) and plane angles (rad)."""
+    keep = time_s >= exercise.event_s - 1e-9
+    t, depth = time_s[keep], depth_m[keep] / FT
+    error = depth - exercise.target_depth_ft
+    outside = np.abs(error) > exercise.tolerance_ft
+    if outside[-1]:
+        settle = None
+    else:
+        last_out = np.flatnonzero(outside)
+        settle = 0.0 if len(last_out) == 0 else float(t[last_out[-1] + 1] - exercise.event_s)
+    if exercise.change:
+        direction = np.sign(exercise.target_depth_ft - exercise.initial_depth_ft)
+        overshoot = max(0.0, float(np.max(direction * error)))
+    else:
+        overshoot = float(np.max(np.abs(error)))
+    h = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    rates = np.concatenate([np.diff(stern_rad[keep]), np.diff(bow_rad[keep])]) / h / DEG
+    activity = float(np.sqrt(np.mean(rates ** 2))) if len(rates) else 0.0
+    settle_for_total = settle if settle is not None else float(t[-1] - exercise.event_s) + NOT_SETTLED_PENALTY_S
+    return {"settle_time_s": settle, "overshoot_ft": overshoot, "plane_activity_deg_s": activity,
+            "total": settle_for_total / 10.0 + overshoot + activity}
+
+
+def plant_has_sea(plant_fmu: str | Path) -> bool:
+    """Does this plant FMU accept a sea (sea_state > 0)? Asked of the FMU itself: the native plant refuses
+    one at initialisation (README), a plant without the parameter has none."""
+    with FmuInstance(plant_fmu, "plant-probe") as plant:
+        if "sea_state" not in plant.variables:
+            return False
+        try:
+            plant.initialize(0.0, 10.0, {"sea_state": PERISCOPE_SEA_STATE})
+            plant.do_step(0.0, thesis.SAMPLE_PERIOD)
+        except Exception:   # FmuCallError: the FMU refused it
+            return False
+    return True
+
+
+class AutopilotScores:
+    """The autopilot's score per (exercise, plant, controller), computed once in a background thread."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._futures: dict[tuple, Future] = {}
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="autopilot-score")
+
+    def get(self, exercise: Exercise, scenario, plant_fmu: Path, controller_fmu: Path) -> Future:
+        key = (exercise.name, str(Path(plant_fmu).resolve()), str(Path(controller_fmu).resolve()))
+        with self._lock:
+            future = self._futures.get(key)
+            if future is None:
+                future = self._futures[key] = self._pool.submit(_autopilot, exercise, scenario, plant_fmu,
+                                                                controller_fmu)
+            return future
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _autopilot(exercise: Exercise, scenario, plant_fmu: Path, controller_fmu: Path) -> dict:
+    result = run(scenario, plant_fmu, controller_fmu)
+    return score(exercise, result.time, result["plant.depth"], result["plant.stern_plane"],
+                 result["plant.bow_plane"])
+
+
+class Attempt:
+    """An exercise under way in a session: done at its end, then scored from the session's record."""
+
+    def __init__(self, exercise: Exercise, autopilot: Future | None):
+        self.exercise, self._autopilot = exercise, autopilot
+        self.done = False
+        self.score = None
+        self.elapsed_s = 0.0
+
+    def again(self) -> "Attempt":
+        return Attempt(self.exercise, self._autopilot)
+
+    def update(self, session) -> None:
+        self.elapsed_s = session.stepper.time
+        if not self.done and self.elapsed_s >= self.exercise.duration_s - 1e-9:
+            self.done = True
+            self.score = score(self.exercise, session.recorded_time(), session.recorded("plant.depth"),
+                               session.recorded("plant.stern_plane"), session.recorded("plant.bow_plane"))
+
+    def autopilot_score(self):
+        f = self._autopilot
+        if f is None or not f.done() or f.cancelled() or f.exception() is not None:
+            return None
+        return f.result()
+
+    def status(self) -> dict:
+        return {"name": self.exercise.name, "elapsed_s": self.elapsed_s, "done": self.done,
+                "score": self.score, "autopilot_score": self.autopilot_score()}

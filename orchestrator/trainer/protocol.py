@@ -1,0 +1,155 @@
+"""Every message from the page, validated before anything acts on it (docs/trainer.md, "Protocol").
+
+parse(text) returns a Message (type and its checked fields) or raises Refused naming the field; the server
+answers a Refused with an "error" frame, logs it and goes on. Checked: the frame's size, JSON syntax, that it
+is an object with a known `type`, no field beyond that type's, each field's JSON type (true/false is no
+number), finite numbers, ranges, and the names of actions, modes and exercises.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+from orchestrator.trainer import session as s
+
+MAX_FRAME_BYTES = 4096   # the largest valid message is under 200 bytes
+
+
+class Refused(ValueError):
+    """A client message that is not acted on; `field` names the culprit (None: the frame as a whole)."""
+
+    def __init__(self, message: str, field: str | None = None):
+        super().__init__(message)
+        self.message, self.field = message, field
+
+
+@dataclass(frozen=True)
+class Message:
+    type: str
+    fields: dict
+
+
+def _number(low: float, high: float):
+    def check(name, value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise Refused(f"{name}: must be a number, got {_json_type(value)}", name)
+        if not math.isfinite(value):
+            raise Refused(f"{name}: must be finite", name)
+        if not low <= value <= high:
+            raise Refused(f"{name}: {value!r} is outside {low:g}..{high:g}", name)
+        return float(value)
+    return check
+
+
+def _integer(low: int, high: int):
+    def check(name, value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
+            raise Refused(f"{name}: must be a whole number, got {_json_type(value)} {value!r}", name)
+        if not low <= value <= high:
+            raise Refused(f"{name}: {value!r} is outside {low}..{high}", name)
+        return int(value)
+    return check
+
+
+def _boolean(name, value):
+    if not isinstance(value, bool):
+        raise Refused(f"{name}: must be true or false, got {_json_type(value)}", name)
+    return value
+
+
+def _one_of(*choices):
+    def check(name, value):
+        if value not in choices or not isinstance(value, str):
+            raise Refused(f"{name}: {value!r} is not one of {', '.join(choices)}", name)
+        return value
+    return check
+
+
+def _exercise_name(name, value):
+    from orchestrator.trainer.exercises import EXERCISES
+    if value is None:
+        return None
+    if not isinstance(value, str) or value not in EXERCISES:
+        raise Refused(f"{name}: {value!r} is not an exercise (known: {', '.join(EXERCISES)}; null leaves one)",
+                      name)
+    return value
+
+
+def limits(plane_limit_deg: float, plane_rate_deg_s: float, dead_zone_deg: float) -> dict:
+    """The hello's `limits`: what the page may send, and the actuators' data it draws."""
+    return {"plane_limit_deg": plane_limit_deg, "plane_rate_deg_s": plane_rate_deg_s,
+            "dead_zone_deg": dead_zone_deg, "speed_factor_min": s.SPEED_FACTOR_MIN,
+            "speed_factor_max": s.SPEED_FACTOR_MAX, "depth_max_ft": s.ORDERED_DEPTH_MAX_FT,
+            "pitch_max_deg": s.ORDERED_PITCH_MAX_DEG, "speed_max_ftps": s.SPEED_MAX_FTPS,
+            "iw_min": s.IW_MIN, "iw_max": s.IW_MAX, "c_min": s.C_MIN, "c_max": s.C_MAX}
+
+
+def schema(plane_limit_deg: float) -> dict[str, dict[str, tuple]]:
+    """type -> {field: (checker, required)}."""
+    plane = _number(-plane_limit_deg, plane_limit_deg)
+    return {
+        "control": {"action": (_one_of("play", "pause", "step", "reset"), True)},
+        "speed": {"factor": (_number(s.SPEED_FACTOR_MIN, s.SPEED_FACTOR_MAX), True)},
+        "mode": {"mode": (_one_of(*s.MODES), True)},
+        "manual": {"stern_plane_deg": (plane, False), "bow_plane_deg": (plane, False),
+                   "rudder_deg": (plane, False),
+                   "command_speed_ftps": (_number(0.0, s.SPEED_MAX_FTPS), False)},
+        "orders": {"ordered_depth_ft": (_number(0.0, s.ORDERED_DEPTH_MAX_FT), False),
+                   "ordered_pitch_deg": (_number(-s.ORDERED_PITCH_MAX_DEG, s.ORDERED_PITCH_MAX_DEG), False)},
+        "weights": {"iw1": (_integer(s.IW_MIN, s.IW_MAX), False), "iw2": (_integer(s.IW_MIN, s.IW_MAX), False),
+                    "c1": (_number(s.C_MIN, s.C_MAX), False), "c2": (_number(s.C_MIN, s.C_MAX), False),
+                    "error_limiter": (_boolean, False)},
+        "exercise": {"name": (_exercise_name, True)},
+    }
+
+
+def parse(text: str | bytes, types: dict[str, dict[str, tuple]]) -> Message:
+    """A checked Message from one WebSocket frame; Refused otherwise."""
+    if isinstance(text, bytes):
+        raise Refused("binary frames are not accepted; send JSON text")
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_FRAME_BYTES:
+        raise Refused(f"message too big ({len(text)} characters; at most {MAX_FRAME_BYTES} bytes)")
+    try:
+        data = json.loads(text, parse_constant=_no_constant)
+    except (ValueError, RecursionError) as exc:
+        raise Refused(f"not JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise Refused(f"a message must be a JSON object, got {_json_type(data)}")
+    kind = data.get("type")
+    if not isinstance(kind, str) or kind not in types:
+        raise Refused(f"type: {kind!r} is not a message type (known: {', '.join(types)})", "type")
+    spec = types[kind]
+    fields = {}
+    for name, value in data.items():
+        if name == "type":
+            continue
+        if name not in spec:
+            raise Refused(f"{name}: not a field of a {kind!r} message (fields: {', '.join(spec) or 'none'})",
+                          name)
+        fields[name] = spec[name][0](name, value)
+    for name, (_, required) in spec.items():
+        if required and name not in data:
+            raise Refused(f"{name}: missing (a {kind!r} message needs it)", name)
+    if not fields and not any(required for _, required in spec.values()):
+        raise Refused(f"a {kind!r} message needs at least one of {', '.join(spec)}")
+    return Message(kind, fields)
+
+
+def _no_constant(name):
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def _json_type(value) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float)):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "an array"
+    return "an object"

@@ -1,0 +1,296 @@
+"""The trainer's web server: a Starlette app served by uvicorn (docs/trainer.md).
+
+Routes: `/` the page, `/static/...` its files (orchestrator/trainer/static), the WebSocket `/ws` (one session
+per connection), `GET /session/<id>.csv` (the session's record in the format of `orchestrator run`).
+
+Each session has its own worker thread (a one-thread executor): every FMU call of the session (load, step,
+reset, free) runs there, so the event loop only parses, validates and sends, and an instance is never
+called from two threads. The pump task asks the thread to advance the simulation to its pace every
+FRAME_PERIOD_S and sends what it computed as one frame; client messages are validated on the loop and
+applied on the session's thread, between steps.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import logging
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from starlette.applications import Starlette
+from starlette.responses import FileResponse, HTMLResponse, PlainTextResponse, Response
+from starlette.routing import Mount, Route, WebSocketRoute
+from starlette.staticfiles import StaticFiles
+from starlette.websockets import WebSocket, WebSocketDisconnect, WebSocketState
+
+from fmu_common.units import DEG
+from orchestrator.report import csv_text
+from orchestrator.trainer import exercises, protocol
+from orchestrator.trainer.session import Session, free_play
+
+log = logging.getLogger("orchestrator.trainer")
+
+STATIC_DIR = Path(__file__).resolve().parent / "static"
+FRAME_PERIOD_S = 0.04          # 25 frames per wall-clock second while running
+MAX_STEPS_PER_FRAME = 250      # bounds one advance (about 0.1 s of work with the pythonfmu pair)
+MAX_SESSIONS = 4
+LIFETIME_S = 4 * 3600.0        # a session's longest life (wall-clock s)
+IDLE_S = 30 * 60.0             # closed after this long without a client message (wall-clock s)
+WS_MAX_BYTES = 1 << 20         # uvicorn drops a connection sending a larger frame (protocol refuses > 4 KiB)
+
+CLOSE_FULL = 1013              # WebSocket "try again later": all sessions taken
+CLOSE_IDLE = 4001
+CLOSE_LIFETIME = 4002
+CLOSE_FAILED = 1011            # the simulation failed (an FMU error); the reason says which
+
+
+@dataclass
+class Live:
+    """A session and what serves it."""
+
+    session: Session
+    executor: ThreadPoolExecutor
+    created: float
+    last_message: float
+    tasks: list = field(default_factory=list)
+
+    async def call(self, fn, *args):
+        return await asyncio.get_running_loop().run_in_executor(self.executor, fn, *args)
+
+
+class Trainer:
+    """The app's state: the FMU pair, the live sessions and their bounds."""
+
+    def __init__(self, plant_fmu: Path, controller_fmu: Path, max_sessions: int = MAX_SESSIONS,
+                 lifetime_s: float = LIFETIME_S, idle_s: float = IDLE_S, clock=time.monotonic,
+                 frame_period_s: float = FRAME_PERIOD_S):
+        from plant_fmu.vehicle import DEFAULT_VEHICLE, load_vehicle
+        self.plant_fmu, self.controller_fmu = Path(plant_fmu), Path(controller_fmu)
+        self.max_sessions, self.lifetime_s, self.idle_s = max_sessions, lifetime_s, idle_s
+        self.clock, self.frame_period_s = clock, frame_period_s
+        self.sessions: dict[str, Live] = {}
+        self._reserved = 0     # sessions being created (counted against the limit before they exist)
+        self.sea = exercises.plant_has_sea(self.plant_fmu)
+        self.scores = exercises.AutopilotScores()
+        vehicle = load_vehicle(DEFAULT_VEHICLE, Path(__file__).resolve().parents[2] / "plant_fmu" / "vehicles")
+        self.limits = protocol.limits(vehicle.plane_limit / DEG, vehicle.stern_plane_rate / DEG,
+                                      vehicle.dead_zone / DEG)
+        self.limits["rudder_rate_deg_s"] = vehicle.rudder_rate / DEG
+        self.schema = protocol.schema(vehicle.plane_limit / DEG)
+        self.freed = 0         # sessions closed and freed so far
+
+    def hello(self, session: Session) -> dict:
+        return {"type": "hello", "session": session.id, "sample_period_s": session.h, "limits": self.limits,
+                "exercises": [e.info(self.sea) for e in exercises.EXERCISES.values()]}
+
+    # ----- the WebSocket -----
+    async def websocket(self, ws: WebSocket) -> None:
+        await ws.accept()
+        if len(self.sessions) + self._reserved >= self.max_sessions:
+            log.warning("refused a session: %d of %d in use", len(self.sessions), self.max_sessions)
+            await ws.close(code=CLOSE_FULL, reason=f"the trainer is full: {self.max_sessions} sessions in use; "
+                                                   f"try again later")
+            return
+        self._reserved += 1
+        executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="trainer-session")
+        loop = asyncio.get_running_loop()
+        try:
+            session = await loop.run_in_executor(executor, Session, self.plant_fmu, self.controller_fmu)
+        except Exception as exc:
+            self._reserved -= 1
+            executor.shutdown(wait=False)
+            log.error("cannot start a session: %s", exc)
+            await ws.close(code=CLOSE_FAILED, reason=f"cannot start a session: {exc}"[:120])
+            return
+        now = self.clock()
+        live = Live(session, executor, now, now)
+        self.sessions[session.id] = live
+        self._reserved -= 1
+        log.info("session %s opened (%d of %d)", session.id, len(self.sessions), self.max_sessions)
+        try:
+            await ws.send_text(json.dumps(self.hello(session)))
+            await self._frame(ws, live, [])
+            pump = asyncio.create_task(self._pump(ws, live))
+            live.tasks.append(pump)
+            await self._receive(ws, live)
+        except WebSocketDisconnect:
+            pass
+        finally:
+            await self._free(live)
+            if ws.application_state == WebSocketState.CONNECTED and ws.client_state == WebSocketState.CONNECTED:
+                with contextlib.suppress(Exception):
+                    await ws.close()
+
+    async def _receive(self, ws: WebSocket, live: Live) -> None:
+        while True:
+            message = await ws.receive()
+            if message["type"] == "websocket.disconnect":
+                return
+            raw = message.get("text")
+            if raw is None:
+                raw = message.get("bytes") or b""
+            live.last_message = self.clock()
+            try:
+                parsed = protocol.parse(raw, self.schema)
+            except protocol.Refused as exc:
+                log.warning("session %s: refused a message: %s", live.session.id, exc.message)
+                await ws.send_text(json.dumps({"type": "error", "message": exc.message, "field": exc.field}))
+                continue
+            samples = await live.call(self._apply, live.session, parsed)
+            await self._frame(ws, live, samples)
+
+    def _apply(self, session: Session, message: protocol.Message) -> list[dict]:
+        """Act on a checked message, on the session's thread; the samples it computed (a single step)."""
+        f = message.fields
+        kind = message.type
+        if kind == "control":
+            action = f["action"]
+            if action == "play":
+                session.play()
+            elif action == "pause":
+                session.pause()
+            elif action == "step":
+                return session.single_step()
+            else:
+                session.start(session.scenario)
+        elif kind == "speed":
+            session.set_factor(f["factor"])
+        elif kind == "mode":
+            session.set_mode(f["mode"])
+        elif kind in ("manual", "orders"):
+            session.set_commands(**f)
+        elif kind == "weights":
+            limiter = f.pop("error_limiter", None)
+            if f:
+                session.set_commands(**f)
+            if limiter is not None:
+                session.set_error_limiter(limiter)
+        elif kind == "exercise":
+            name = f["name"]
+            if name is None:
+                session.leave_exercise()
+            else:
+                exercise = exercises.EXERCISES[name]
+                scenario = exercise.scenario(free_play(), self.sea)
+                future = self.scores.get(exercise, scenario, self.plant_fmu, self.controller_fmu)
+                session.start_exercise(exercises.Attempt(exercise, future), scenario)
+        return []
+
+    async def _pump(self, ws: WebSocket, live: Live) -> None:
+        session = live.session
+        try:
+            while True:
+                now = self.clock()
+                if now - live.created > self.lifetime_s:
+                    await ws.close(code=CLOSE_LIFETIME, reason=f"session lifetime of {self.lifetime_s:g} s reached")
+                    return
+                if now - live.last_message > self.idle_s:
+                    await ws.close(code=CLOSE_IDLE, reason=f"no message for {self.idle_s:g} s: session closed")
+                    return
+                was_running = session.running
+                samples = await live.call(session.advance, MAX_STEPS_PER_FRAME)
+                if was_running or samples:
+                    await self._frame(ws, live, samples)
+                await asyncio.sleep(self.frame_period_s)
+        except asyncio.CancelledError:
+            raise
+        except Exception as exc:   # an FMU failed, or the socket went away under us
+            log.error("session %s stopped: %s", session.id, exc)
+            with contextlib.suppress(Exception):
+                await ws.close(code=CLOSE_FAILED, reason=f"simulation stopped: {exc}"[:120])
+
+    async def _frame(self, ws: WebSocket, live: Live, samples: list[dict]) -> None:
+        status = await live.call(live.session.status)
+        await ws.send_text(json.dumps({"type": "frame", "samples": samples, "status": status,
+                                       "sent_s": time.time()}))
+
+    async def _free(self, live: Live) -> None:
+        """Stop the session's tasks, free its FMUs on its thread, forget it."""
+        for task in live.tasks:
+            task.cancel()
+        for task in live.tasks:
+            with contextlib.suppress(BaseException):
+                await task
+        with contextlib.suppress(Exception):
+            await live.call(live.session.close)
+        live.executor.shutdown(wait=True)
+        if self.sessions.pop(live.session.id, None) is not None:
+            self.freed += 1
+            log.info("session %s closed and freed (%d left)", live.session.id, len(self.sessions))
+
+    async def close_all(self) -> None:
+        for live in list(self.sessions.values()):
+            await self._free(live)
+        self.scores.close()
+
+    # ----- HTTP -----
+    async def index(self, request):
+        page = STATIC_DIR / "index.html"
+        if page.is_file():
+            return FileResponse(page, media_type="text/html")
+        return HTMLResponse("<!doctype html><title>trainer</title><p>The trainer's page "
+                            "(orchestrator/trainer/static/index.html) is not installed; the WebSocket is at /ws.")
+
+    async def csv(self, request):
+        live = self.sessions.get(request.path_params["session"])   # looked up, never used as a path
+        if live is None:
+            return PlainTextResponse("no such session (a session's CSV lives as long as its page)", 404)
+        text = await live.call(lambda: csv_text(live.session.result()))
+        return Response(text, media_type="text/csv", headers={
+            "Content-Disposition": f'attachment; filename="trainer-{live.session.id}.csv"'})
+
+
+def make_app(trainer: Trainer) -> Starlette:
+    @contextlib.asynccontextmanager
+    async def lifespan(app):
+        yield
+        await trainer.close_all()
+
+    routes = [Route("/", trainer.index), Route("/session/{session}.csv", trainer.csv),
+              WebSocketRoute("/ws", trainer.websocket),
+              Mount("/static", StaticFiles(directory=STATIC_DIR, check_dir=False), name="static")]
+    app = Starlette(routes=routes, lifespan=lifespan)
+    app.state.trainer = trainer
+    return app
+
+
+def listen(host: str, port: int):
+    """A listening socket on host:port, bound before the server starts so that a port in use is a clear
+    error (OSError) and clients that connect at once wait in the backlog instead of being refused."""
+    import socket
+    infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    family, kind, proto, _, address = infos[0]
+    sock = socket.socket(family, kind, proto)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(address)
+        sock.listen(128)
+    except OSError:
+        sock.close()
+        raise
+    return sock
+
+
+def serve(trainer: Trainer, sock, announce=print) -> None:
+    """Serve until SIGINT / SIGTERM; every session is closed and its FMUs freed before this returns."""
+    import uvicorn
+    logging.basicConfig(level=logging.INFO, format="trainer: %(levelname)s %(message)s")
+    host, port = sock.getsockname()[:2]
+    shown = f"[{host}]" if ":" in host else host
+    announce(f"trainer: open http://{shown}:{port}/ in a browser (Ctrl-C stops; {trainer.max_sessions} "
+             f"sessions at most; plant {trainer.plant_fmu}, controller {trainer.controller_fmu})")
+    config = uvicorn.Config(make_app(trainer), log_level="warning", ws_max_size=WS_MAX_BYTES,
+                            lifespan="on", timeout_graceful_shutdown=5)
+    server = uvicorn.Server(config)
+    try:
+        server.run(sockets=[sock])
+    except KeyboardInterrupt:   # uvicorn shut down gracefully, then re-raised the SIGINT it caught
+        pass
+    finally:
+        asyncio.run(trainer.close_all())   # anything the lifespan did not reach (idempotent)
+        sock.close()
+    announce(f"trainer: stopped; {trainer.freed} sessions closed, their FMUs freed")

@@ -1,0 +1,351 @@
+"""One trainee's simulation: the plant and Controller8080 FMUs stepped by orchestrator.master.Stepper (the
+loop of `orchestrator run`), paced against a clock, in autopilot or manual mode.
+
+Not thread-safe by design: the server calls every method of one session from that session's own worker
+thread, so its FMUs are always called from one thread and never concurrently.
+
+Pacing: while running, the simulation is due at step n0 + floor((clock - w0) * factor / h) (anchor w0, n0
+set at play, at every speed change and after a slip); advance() steps up to that, at most `max_steps` per
+call. `lag_s` is how far behind its pace the simulation is when advance() returns (whole steps due and not
+yet done, in wall-clock s). Behind by more than MAX_LAG_S, the pace is re-anchored (the simulation slows down
+instead of racing to catch up) and the slip is added to `slipped_s`.
+"""
+
+from __future__ import annotations
+
+import math
+import secrets
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from fmu_common import thesis
+from fmu_common.units import DEG, FT
+from orchestrator.connections import default_map
+from orchestrator.fmu_instance import FmuInstance
+from orchestrator.master import Ordering, Result, Stepper
+from orchestrator.scenario import MAX_DURATION, Change, Scenario, trim_scenario
+
+SPEED_FACTOR_MIN, SPEED_FACTOR_MAX = 1.0, 50.0   # time acceleration (simulated s per wall-clock s)
+MAX_LAG_S = 2.0            # wall-clock s behind pace before the pace is re-anchored
+RECORD_LIMIT = 28_800      # samples kept for the CSV: 4 h of simulated time at h = 0.5 s (the oldest go)
+ORDERED_DEPTH_MAX_FT = 800.0   # inside the 8080's ordered-depth A/D range (+-832 ft at 1 inch per count)
+ORDERED_PITCH_MAX_DEG = 30.0
+SPEED_MAX_FTPS = 40.0      # command speed; trim is 25.34 ft/s
+C_MIN, C_MAX = 8.0, 12.0   # control weights the gain table covers (controller_fmu.channels C_MIN/MAX_COUNTS)
+IW_MIN, IW_MAX = 1, 5      # weight selectors (thesis)
+MODES = ("autopilot", "manual")
+
+# SI -> the page's units
+_TO_FT, _TO_DEG = 1.0 / FT, 1.0 / DEG
+
+
+@dataclass
+class Commands:
+    """What the trainee has set (thesis units): orders, weights, manual plane/rudder/speed orders."""
+
+    ordered_depth_ft: float = thesis.TRIM_DEPTH_FT
+    ordered_pitch_deg: float = 0.0
+    command_speed_ftps: float = thesis.TRIM_SPEED_FTPS
+    rudder_deg: float = 0.0
+    stern_plane_deg: float = 0.0
+    bow_plane_deg: float = 0.0
+    iw1: int = thesis.NOMINAL_WEIGHT_SELECTOR
+    iw2: int = thesis.NOMINAL_WEIGHT_SELECTOR
+    c1: float = thesis.NOMINAL_CONTROL_WEIGHT
+    c2: float = thesis.NOMINAL_CONTROL_WEIGHT
+
+    def si(self) -> dict[str, float | int]:
+        """Scenario command keys (orchestrator.scenario.COMMANDS) -> SI values."""
+        return {"ordered_depth": self.ordered_depth_ft * FT, "ordered_pitch": self.ordered_pitch_deg * DEG,
+                "command_speed": self.command_speed_ftps * FT, "rudder": self.rudder_deg * DEG,
+                "c1": self.c1, "c2": self.c2, "iw1": self.iw1, "iw2": self.iw2}
+
+    @classmethod
+    def from_si(cls, values: dict, keep: "Commands") -> "Commands":
+        """The scenario's command values (SI) with the manual plane orders of `keep`."""
+        return cls(values["ordered_depth"] * _TO_FT, values["ordered_pitch"] * _TO_DEG,
+                   values["command_speed"] * _TO_FT, values["rudder"] * _TO_DEG,
+                   keep.stern_plane_deg, keep.bow_plane_deg, int(values["iw1"]), int(values["iw2"]),
+                   float(values["c1"]), float(values["c2"]))
+
+
+def free_play(sample_period: float = thesis.SAMPLE_PERIOD) -> Scenario:
+    """The session's default: trimmed at 100 ft and 25.34 ft/s, nothing scheduled, a day long."""
+    return replace(trim_scenario(sample_period, MAX_DURATION), name="trainer",
+                   description="training session (free play)")
+
+
+class Session:
+    """A live simulation. close() frees both FMUs; a closed session refuses nothing but does nothing."""
+
+    def __init__(self, plant_fmu: str | Path, controller_fmu: str | Path,
+                 clock: Callable[[], float] = time.monotonic, record_limit: int = RECORD_LIMIT,
+                 stamp: Callable[[], float] = time.time):
+        self.id = secrets.token_hex(16)   # 128 random bits: the CSV's address, never a path
+        self.clock, self.stamp = clock, stamp
+        self.mode = "autopilot"
+        self.factor = 1.0
+        self.running = False
+        self.error_limiter = True
+        self.commands = Commands()
+        self.slipped_s = 0.0
+        self.closed = False
+        self.exercise = None          # orchestrator.trainer.exercises.Attempt while one runs
+        self._record_limit = record_limit
+        self.plant = FmuInstance(plant_fmu, "plant")
+        try:
+            self.controller = FmuInstance(controller_fmu, "controller")
+        except BaseException:
+            self.plant.close()
+            raise
+        self._fresh = True
+        try:
+            self.start(free_play())
+        except BaseException:
+            self.close()
+            raise
+
+    # ----- life cycle -----
+    def start(self, scenario: Scenario) -> None:
+        """Back to t = 0 of `scenario` (its initial state and commands, then its schedule), paused; mode,
+        speed factor and the manual plane orders are kept."""
+        if not self._fresh:
+            self.plant.reset()
+            self.controller.reset()
+        self._fresh = False
+        scenario = replace(scenario, error_limiter=self.error_limiter)
+        self.scenario = scenario
+        self.stepper = Stepper(scenario, self.plant, self.controller, default_map(), Ordering.GAUSS_SEIDEL)
+        self.h = scenario.sample_period
+        self._last_step = int(round(scenario.duration / self.h))
+        self.commands = Commands.from_si(scenario.initial, self.commands)
+        self._changes: list[Change] = []
+        self._col = {name: i for i, name in enumerate(self.stepper.columns)}
+        self._rows = np.empty((min(self._record_limit, self._last_step + 1), len(self.stepper.columns)))
+        self._times = np.empty(len(self._rows))
+        self._count = 0            # rows recorded in all (the ring keeps the last len(_rows))
+        self._record()
+        self._apply_manual()
+        self.running = False
+        self.lag_s = 0.0
+        if self.exercise is not None:   # a reset during an exercise starts the attempt again
+            self.exercise = self.exercise.again()
+
+    def start_exercise(self, attempt, scenario: Scenario) -> None:
+        """Start an exercise (orchestrator.trainer.exercises.Attempt) from t = 0 of its scenario, running."""
+        self.exercise = None
+        self.start(scenario)
+        self.exercise = attempt
+        self.play()
+
+    def leave_exercise(self) -> None:
+        """Back to free play at t = 0, paused."""
+        self.exercise = None
+        self.start(free_play())
+
+    def close(self) -> None:
+        """Terminate and free both FMUs (idempotent)."""
+        if self.closed:
+            return
+        self.closed = True
+        self.running = False
+        self.exercise = None
+        for fmu in (getattr(self, "controller", None), self.plant):
+            if fmu is not None:
+                fmu.close()
+
+    # ----- pacing -----
+    def play(self) -> None:
+        if not self.running and self.stepper.n < self._last_step:
+            self.running = True
+            self._anchor()
+
+    def pause(self) -> None:
+        self.running = False
+        self.lag_s = 0.0
+
+    def set_factor(self, factor: float) -> None:
+        self.factor = float(factor)
+        if self.running:
+            self._anchor()
+
+    def _anchor(self) -> None:
+        self._anchor_wall, self._anchor_n = self.clock(), self.stepper.n
+
+    def _due(self) -> int:
+        return self._anchor_n + int(math.floor((self.clock() - self._anchor_wall) * self.factor / self.h))
+
+    def advance(self, max_steps: int) -> list[dict]:
+        """While running: the steps due by now (at most max_steps); the samples computed."""
+        if not self.running or self.closed:
+            return []
+        behind = self._due() - self.stepper.n
+        samples = [self._step() for _ in range(max(0, min(behind, max_steps, self._last_step - self.stepper.n)))]
+        due = self._due()
+        if self.stepper.n >= self._last_step:
+            self.pause()
+            return samples
+        behind_s = max(0, due - self.stepper.n) * self.h / self.factor
+        if behind_s > MAX_LAG_S:
+            self.slipped_s += behind_s
+            self._anchor()
+        self.lag_s = behind_s
+        return samples
+
+    def single_step(self) -> list[dict]:
+        """Pause, then one sample period."""
+        self.pause()
+        if self.closed or self.stepper.n >= self._last_step:
+            return []
+        return [self._step()]
+
+    def _step(self) -> dict:
+        stepper = self.stepper
+        stepper.deliver(stepper.schedule.get(stepper.n))
+        self._note_scheduled(stepper.n)
+        stepper.step()
+        self._record()
+        if self.exercise is not None:
+            self.exercise.update(self)
+        return self.sample()
+
+    # ----- commands -----
+    def set_mode(self, mode: str) -> None:
+        self.mode = mode
+        self._apply_manual()
+
+    def set_commands(self, **changes) -> None:
+        """Thesis-unit fields of Commands; orders and weights reach the FMUs before the next step."""
+        for key, value in changes.items():
+            setattr(self.commands, key, value)
+        si = self.commands.si()
+        delivered = {}
+        for key in ("ordered_depth", "ordered_pitch", "command_speed", "rudder", "c1", "c2", "iw1", "iw2"):
+            field_name = {"ordered_depth": "ordered_depth_ft", "ordered_pitch": "ordered_pitch_deg",
+                          "command_speed": "command_speed_ftps", "rudder": "rudder_deg"}.get(key, key)
+            if field_name in changes:
+                self.stepper.command(key, si[key])
+                delivered[key] = si[key]
+        if delivered:
+            self._changes.append(Change(self.stepper.time, delivered))
+        self._apply_manual()
+
+    def set_error_limiter(self, on: bool) -> None:
+        """The limiter is a fixed parameter of Controller8080 (FMI: set before initialisation only), so a
+        change restarts the session from t = 0 with it."""
+        if bool(on) != self.error_limiter:
+            self.error_limiter = bool(on)
+            keep_running = self.running
+            self.start(self.scenario)
+            if keep_running:
+                self.play()
+
+    def _apply_manual(self) -> None:
+        if self.mode == "manual":
+            self.stepper.override({"stern_plane_order": self.commands.stern_plane_deg * DEG,
+                                   "bow_plane_order": self.commands.bow_plane_deg * DEG})
+        else:
+            self.stepper.override(None)
+
+    def _note_scheduled(self, n: int) -> None:
+        """A scheduled change (an exercise's) shows in the commands and the CSV's ordered depth."""
+        scheduled = self.stepper.schedule.get(n)
+        if not scheduled:
+            return
+        by_endpoint = {(ep.role, ep.name): key for key, ep in self.stepper.cmap.commands.items() if ep}
+        values = {by_endpoint[k]: v for k, v in scheduled.items() if k in by_endpoint}
+        if values:
+            merged = {**self.commands.si(), **values}
+            self.commands = Commands.from_si(merged, self.commands)
+            self._changes.append(Change(self.stepper.time, values))
+
+    # ----- what the page sees -----
+    def value(self, column: str):
+        return self.stepper.row()[self._col[column]] if column in self._col else None
+
+    def sample(self) -> dict:
+        """The latest sample in the page's units (docs/trainer.md, SAMPLE)."""
+        row = self.stepper.row()
+        col = self._col
+
+        def get(name, factor=1.0):
+            i = col.get(name)
+            return None if i is None else row[i] * factor
+
+        c = self.commands
+        manual = self.mode == "manual"
+        ctrl_stern = get("controller.stern_plane_order", _TO_DEG)
+        ctrl_bow = get("controller.bow_plane_order", _TO_DEG)
+        compute = get("controller.compute_time")
+        return {
+            "t_s": self.stepper.time, "wall_s": self.stamp(),
+            "depth_ft": get("plant.depth", _TO_FT), "pitch_deg": get("plant.pitch", _TO_DEG),
+            "speed_ftps": get("plant.speed", _TO_FT), "heading_deg": get("plant.heading", _TO_DEG),
+            "roll_deg": get("plant.roll", _TO_DEG), "wave_elevation_ft": get("plant.wave_elevation", _TO_FT),
+            "stern_plane_deg": get("plant.stern_plane", _TO_DEG), "bow_plane_deg": get("plant.bow_plane", _TO_DEG),
+            "rudder_deg": get("plant.rudder", _TO_DEG),
+            "stern_order_deg": c.stern_plane_deg if manual else ctrl_stern,
+            "bow_order_deg": c.bow_plane_deg if manual else ctrl_bow,
+            "rudder_order_deg": c.rudder_deg,
+            "controller_stern_order_deg": ctrl_stern, "controller_bow_order_deg": ctrl_bow,
+            "ordered_depth_ft": c.ordered_depth_ft, "ordered_pitch_deg": c.ordered_pitch_deg,
+            "command_speed_ftps": c.command_speed_ftps,
+            "cycles": _int(get("controller.cycles")),
+            "busy_fraction": None if compute is None else compute / self.h,
+            "dac_stern": _int(get("controller.dac_stern")), "dac_bow": _int(get("controller.dac_bow")),
+            "clamp_flags": _int(get("controller.clamp_flags")), "table_index": _int(get("controller.table_index")),
+        }
+
+    def status(self) -> dict:
+        c = self.commands
+        return {"mode": self.mode, "running": self.running, "speed_factor": self.factor,
+                "lag_s": self.lag_s, "slipped_s": self.slipped_s, "t_s": self.stepper.time,
+                "end_s": self.scenario.duration,
+                "weights": {"iw1": c.iw1, "iw2": c.iw2, "c1": c.c1, "c2": c.c2},
+                "error_limiter": self.error_limiter,
+                "exercise": None if self.exercise is None else self.exercise.status()}
+
+    # ----- the record -----
+    def _record(self) -> None:
+        i = self._count % len(self._rows)
+        self._rows[i] = self.stepper.row()
+        self._times[i] = self.stepper.time
+        self._count += 1
+
+    def recorded_time(self, since_step: int = 0) -> np.ndarray:
+        times, _ = self._ordered()
+        return times[times >= since_step * self.h - 1e-9]
+
+    def recorded(self, column: str, since_step: int = 0) -> np.ndarray:
+        """One recorded column (SI) from step `since_step` on (as far as the ring still holds it)."""
+        times, rows = self._ordered()
+        keep = times >= since_step * self.h - 1e-9
+        return rows[keep, self._col[column]]
+
+    def _ordered(self) -> tuple[np.ndarray, np.ndarray]:
+        size = len(self._rows)
+        if self._count <= size:
+            return self._times[:self._count], self._rows[:self._count]
+        start = self._count % size
+        order = np.r_[start:size, 0:start]
+        return self._times[order], self._rows[order]
+
+    def result(self) -> Result:
+        """The record as a master Result, for orchestrator.report.write_csv: the scenario carries every
+        command change made, so the CSV's ordered depth is the one delivered."""
+        times, rows = self._ordered()
+        end = float(times[-1]) if len(times) else 0.0
+        scenario = replace(self.scenario, duration=max(end, self.h),
+                           changes=tuple(sorted(self._changes, key=lambda ch: ch.time)))
+        stepper = self.stepper
+        return Result(times.copy(), {c: rows[:, i].copy() for i, c in enumerate(stepper.columns)},
+                      stepper.units(), scenario, stepper.ordering,
+                      {role: str(ep) for role, ep in stepper.roles.items()}, stepper.cmap)
+
+
+def _int(value):
+    return None if value is None else int(value)
