@@ -118,7 +118,11 @@ def _port(text: str) -> int:
 def _trainer(args) -> int:
     """Checked before anything listens: both FMUs usable and with our variable names, the address free."""
     variables = _fmu_variables(args)
-    resolve(default_map(), variables)
+    try:
+        resolve(default_map(), variables)
+    except InputError as exc:
+        raise InputError(f"--plant {args.plant} --controller {args.controller}: not a pair the trainer can "
+                         f"couple by name: {exc}") from None
     from orchestrator.trainer.server import Trainer, listen, serve
     try:
         sock = listen(args.host, args.port)

@@ -73,7 +73,7 @@ EXERCISES: dict[str, Exercise] = {e.name: e for e in (
              "get there and hold it within 1 ft (thesis Figs. 10).", 300.0, 10.0, 160.0, 1.0, True,
              changes=((10.0, {"ordered_depth": 160.0 * FT}),)),
     Exercise("periscope-depth", "Hold periscope depth",
-             f"Hold {PERISCOPE_DEPTH_FT:g} ft within 2 ft for 300 s.", 300.0, 0.0, PERISCOPE_DEPTH_FT, 2.0,
+             f"Hold {PERISCOPE_DEPTH_FT:g} ft within 1 ft for 300 s.", 300.0, 0.0, PERISCOPE_DEPTH_FT, 1.0,
              False, initial_depth_ft=PERISCOPE_DEPTH_FT, sea=True),
     Exercise("turn", "The turn", "At 20 s the rudder goes to 20 deg (thesis Figs. 9): hold 100 ft within 1 ft "
              "through the turn and its 30 % speed loss.", 300.0, 20.0, thesis.TRIM_DEPTH_FT, 1.0, False,

@@ -141,7 +141,7 @@ class Trainer:
                 await ws.send_text(json.dumps({"type": "error", "message": exc.message, "field": exc.field}))
                 continue
             samples = await live.call(self._apply, live.session, parsed)
-            await self._frame(ws, live, samples)
+            await self._frame(ws, live, samples, parsed.type)
 
     def _apply(self, session: Session, message: protocol.Message) -> list[dict]:
         """Act on a checked message, on the session's thread; the samples it computed (a single step)."""
@@ -203,10 +203,10 @@ class Trainer:
             with contextlib.suppress(Exception):
                 await ws.close(code=CLOSE_FAILED, reason=f"simulation stopped: {exc}"[:120])
 
-    async def _frame(self, ws: WebSocket, live: Live, samples: list[dict]) -> None:
+    async def _frame(self, ws: WebSocket, live: Live, samples: list[dict], reply_to: str | None = None) -> None:
         status = await live.call(live.session.status)
         await ws.send_text(json.dumps({"type": "frame", "samples": samples, "status": status,
-                                       "sent_s": time.time()}))
+                                       "reply_to": reply_to, "sent_s": time.time()}))
 
     async def _free(self, live: Live) -> None:
         """Stop the session's tasks, free its FMUs on its thread, forget it."""

@@ -1,0 +1,458 @@
+"""The trainer's server (issue 14): a real uvicorn on a free localhost port in a thread, real FMUs (the
+pythonfmu pair build.py makes), a real WebSocket client (websockets). Pacing is checked on a Session with an
+injected clock (deterministic) and once, loosely, against the real clock through the server."""
+
+from __future__ import annotations
+
+import asyncio
+import csv
+import io
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+import uvicorn
+import websockets
+
+from fmu_common.units import FT
+from orchestrator.master import run
+from orchestrator.report import csv_text
+from orchestrator.scenario import trim_scenario
+from orchestrator.trainer import exercises
+from orchestrator.trainer.server import CLOSE_FULL, Trainer, listen, make_app
+from orchestrator.trainer.session import MAX_LAG_S, Session
+
+ROOT = Path(__file__).resolve().parent.parent
+H = 0.5   # s, the controller's sample period
+
+
+@pytest.fixture(scope="module")
+def pair(fmu_dir):
+    return fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu"
+
+
+class Served:
+    """make_app(Trainer(...)) under uvicorn in a thread, on a port the OS chose."""
+
+    def __init__(self, trainer: Trainer):
+        self.trainer = trainer
+        self.sock = listen("127.0.0.1", 0)
+        self.port = self.sock.getsockname()[1]
+        self.server = uvicorn.Server(uvicorn.Config(make_app(trainer), log_level="warning", lifespan="on"))
+        self.thread = threading.Thread(target=self.server.run, kwargs={"sockets": [self.sock]}, daemon=True)
+        self.thread.start()
+        deadline = time.monotonic() + 20
+        while not self.server.started:
+            assert time.monotonic() < deadline, "uvicorn did not start"
+            time.sleep(0.01)
+
+    @property
+    def ws(self) -> str:
+        return f"ws://127.0.0.1:{self.port}/ws"
+
+    @property
+    def http(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    def stop(self) -> None:
+        self.server.should_exit = True
+        self.thread.join(timeout=30)
+        self.sock.close()
+        assert not self.thread.is_alive()
+
+
+@pytest.fixture
+def served(pair):
+    s = Served(Trainer(*pair, max_sessions=2))
+    yield s
+    s.stop()
+    assert not s.trainer.sessions   # shutting down freed every session
+
+
+def talk(coroutine):
+    return asyncio.run(asyncio.wait_for(coroutine, timeout=60))
+
+
+async def recv(ws, kind: str = "frame") -> dict:
+    """The next message of `kind` (frames from the pump may come between)."""
+    while True:
+        message = json.loads(await ws.recv())
+        if message["type"] == kind:
+            return message
+
+
+async def reply(ws, message: dict | str) -> dict:
+    """Send, and return the server's answer to it: an error, or the frame that answers it."""
+    await ws.send(message if isinstance(message, str) else json.dumps(message))
+    while True:
+        answer = json.loads(await ws.recv())
+        if answer["type"] == "error" or (answer["type"] == "frame" and answer["reply_to"] is not None):
+            return answer
+
+
+# ---------------------------------------------------------------- pacing on an injected clock
+class FakeClock:
+    def __init__(self):
+        self.now = 1000.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def test_pacing_follows_the_factor_without_growing_lag(pair):
+    clock = FakeClock()
+    session = Session(*pair, clock=clock)
+    try:
+        session.set_factor(20.0)
+        session.play()
+        wall = 0.0
+        lags = []
+        for _ in range(320):              # 10 s of wall clock in frames of 1/32 s (exact in binary)
+            clock.now += 0.03125
+            wall += 0.03125
+            session.advance(max_steps=1000)
+            assert session.stepper.n == math.floor(wall * 20.0 / H)
+            lags.append(session.lag_s)
+        assert max(lags) == 0.0 and session.slipped_s == 0.0
+        assert session.stepper.time == pytest.approx(200.0)   # 10 s wall at 20x
+        session.set_factor(1.0)           # a new factor starts a new anchor: no jump
+        n = session.stepper.n
+        clock.now += 1.0
+        session.advance(1000)
+        assert session.stepper.n == n + 2
+    finally:
+        session.close()
+
+
+def test_falling_behind_shows_as_lag_then_the_pace_slips(pair):
+    clock = FakeClock()
+    session = Session(*pair, clock=clock)
+    try:
+        session.set_factor(50.0)
+        session.play()
+        clock.now += 1.0                  # 100 samples due, 10 allowed per call
+        session.advance(max_steps=10)
+        assert session.stepper.n == 10
+        assert session.lag_s == pytest.approx(90 * H / 50.0)     # 0.9 s of wall clock behind
+        assert session.slipped_s == 0.0
+        clock.now += 3.0                  # now more than MAX_LAG_S behind: re-anchored, not raced
+        session.advance(max_steps=10)
+        assert session.lag_s > MAX_LAG_S and session.slipped_s == session.lag_s
+        n = session.stepper.n
+        clock.now += 0.1
+        session.advance(max_steps=1000)
+        assert session.stepper.n == n + 10   # from the new anchor: 0.1 s at 50x
+    finally:
+        session.close()
+
+
+def test_manual_plane_orders_move_the_plants_planes_at_the_rate_limit(pair):
+    session = Session(*pair)
+    try:
+        session.set_mode("manual")
+        session.set_commands(stern_plane_deg=20.0, bow_plane_deg=-6.0)
+        seen = [session.single_step()[0] for _ in range(6)]
+        # 10 deg/s from 0, stopping a dead zone (0.5 deg) short of the order (plant_fmu/actuators.py)
+        assert [round(s["stern_plane_deg"], 9) for s in seen] == [5.0, 10.0, 15.0, 19.5, 19.5, 19.5]
+        assert [round(s["bow_plane_deg"], 9) for s in seen] == [-5.0, -5.5, -5.5, -5.5, -5.5, -5.5]
+        assert seen[-1]["stern_order_deg"] == 20.0
+        assert seen[-1]["cycles"] > 0          # the controller still steps in manual mode
+        assert seen[-1]["controller_stern_order_deg"] != 20.0
+        session.set_mode("autopilot")            # its orders are passed on again
+        after = session.single_step()[0]
+        assert after["stern_order_deg"] == after["controller_stern_order_deg"]
+    finally:
+        session.close()
+
+
+def test_a_session_in_autopilot_scores_what_the_headless_run_scores(pair):
+    """The session steps orchestrator.master's loop: its record of an exercise equals run()'s."""
+    exercise = exercises.EXERCISES["depth-60ft"]
+    scores = exercises.AutopilotScores()
+    session = Session(*pair)
+    try:
+        from orchestrator.trainer.session import free_play
+        scenario = exercise.scenario(free_play(), sea_available=True)
+        autopilot = scores.get(exercise, scenario, *pair)
+        session.start_exercise(exercises.Attempt(exercise, autopilot), scenario)
+        while not session.exercise.done:
+            session.single_step()
+        autopilot.result(timeout=60)
+        status = session.exercise.status()
+        assert status["score"] == status["autopilot_score"]
+        assert status["score"]["settle_time_s"] is not None and status["score"]["overshoot_ft"] < 1.0
+        # the same exercise with the planes held at zero never gets there
+        session.set_mode("manual")
+        session.set_commands(stern_plane_deg=0.0, bow_plane_deg=0.0)
+        session.start_exercise(exercises.Attempt(exercise, autopilot), scenario)
+        while not session.exercise.done:
+            session.single_step()
+        manual = session.exercise.status()["score"]
+        assert manual["settle_time_s"] is None and manual["total"] > status["score"]["total"]
+    finally:
+        session.close()
+        scores.close()
+
+
+def test_scores_follow_their_definitions():
+    exercise = exercises.EXERCISES["depth-60ft"]       # 100 -> 160 ft at 10 s, within 1 ft
+    t = [0.0, 10.0, 10.5, 11.0, 11.5, 12.0]
+    depth = [100.0, 100.0, 150.0, 162.0, 160.5, 160.2]
+    stern = [0.0, 0.0, 0.5, 1.0, 1.0, 1.0]            # deg: one 1 deg/s step each sample for two samples
+    import numpy as np
+    got = exercises.score(exercise, np.array(t), np.array(depth) * FT, np.radians(stern), np.zeros(6))
+    assert got["settle_time_s"] == pytest.approx(1.5)       # inside the band from 11.5 s on
+    assert got["overshoot_ft"] == pytest.approx(2.0)
+    # rates (deg/s) over the 4 intervals from the event at 10 s: stern 1, 1, 0, 0; bow 0, 0, 0, 0
+    assert got["plane_activity_deg_s"] == pytest.approx(math.sqrt(2 / 8))
+    assert got["total"] == pytest.approx(1.5 / 10 + 2.0 + 0.5)
+
+
+# ---------------------------------------------------------------- through the server
+def test_hello_then_frames_and_simulated_time_advances(served):
+    async def go():
+        async with websockets.connect(served.ws) as ws:
+            hello = await recv(ws, "hello")
+            assert len(hello["session"]) == 32 and hello["sample_period_s"] == H
+            assert hello["limits"]["speed_factor_max"] == 50.0
+            assert [e["name"] for e in hello["exercises"]] == ["depth-60ft", "periscope-depth", "turn"]
+            first = await recv(ws)
+            assert first["status"]["t_s"] == 0.0 and not first["status"]["running"]
+            await ws.send(json.dumps({"type": "speed", "factor": 20}))
+            await ws.send(json.dumps({"type": "control", "action": "play"}))
+            start = time.monotonic()
+            times = []
+            while time.monotonic() - start < 1.5:
+                frame = await recv(ws)
+                times += [s["t_s"] for s in frame["samples"]]
+            assert times == [H * (i + 1) for i in range(len(times))]   # every sample, in order
+            wall = time.monotonic() - start
+            # loose: the machine is shared; 20x for 1.5 s is 30 s simulated
+            assert 0.5 * 20 * wall <= times[-1] <= 20 * wall + 2 * H
+            assert frame["samples"][-1]["depth_ft"] == pytest.approx(100.0, abs=0.01)
+    talk(go())
+
+
+def test_pause_step_reset(served):
+    async def go():
+        async with websockets.connect(served.ws) as ws:
+            await recv(ws, "hello")
+            await recv(ws)
+            await ws.send(json.dumps({"type": "speed", "factor": 50}))
+            await ws.send(json.dumps({"type": "control", "action": "play"}))
+            while (await recv(ws))["status"]["t_s"] < 5.0:
+                pass
+            await ws.send(json.dumps({"type": "control", "action": "pause"}))
+            while (await recv(ws))["status"]["running"]:
+                pass
+            paused_at = (await reply(ws, {"type": "control", "action": "step"}))
+            stepped = paused_at["samples"]
+            assert len(stepped) == 1 and not paused_at["status"]["running"]
+            t = stepped[0]["t_s"]
+            await asyncio.sleep(0.3)     # paused: no frames, time stands
+            again = await reply(ws, {"type": "control", "action": "step"})
+            assert again["samples"][0]["t_s"] == t + H
+            reset = await reply(ws, {"type": "control", "action": "reset"})
+            assert reset["status"]["t_s"] == 0.0 and not reset["status"]["running"]
+    talk(go())
+
+
+def test_manual_orders_reach_the_plant_over_the_socket(served):
+    async def go():
+        async with websockets.connect(served.ws) as ws:
+            await recv(ws, "hello")
+            await recv(ws)
+            await reply(ws, {"type": "mode", "mode": "manual"})
+            await reply(ws, {"type": "manual", "stern_plane_deg": -12.0, "rudder_deg": 5.0})
+            samples = [(await reply(ws, {"type": "control", "action": "step"}))["samples"][0] for _ in range(3)]
+            assert [round(s["stern_plane_deg"], 9) for s in samples] == [-5.0, -10.0, -11.5]
+            assert [round(s["rudder_deg"], 9) for s in samples] == [2.5, 4.5, 4.5]     # 5 deg/s rudder
+            assert samples[-1]["stern_order_deg"] == -12.0
+    talk(go())
+
+
+BAD = [
+    ("not json at all", None, "not JSON"),
+    ("[1, 2]", None, "JSON object"),
+    (json.dumps({"type": "fly"}), "type", "not a message type"),
+    (json.dumps({"action": "play"}), "type", "not a message type"),
+    (json.dumps({"type": "control", "action": "jump"}), "action", "not one of"),
+    (json.dumps({"type": "control"}), "action", "missing"),
+    (json.dumps({"type": "control", "action": "play", "path": "/etc/passwd"}), "path", "not a field"),
+    (json.dumps({"type": "speed", "factor": 51}), "factor", "outside 1..50"),
+    (json.dumps({"type": "speed", "factor": 0.5}), "factor", "outside 1..50"),
+    (json.dumps({"type": "speed", "factor": "10"}), "factor", "must be a number"),
+    (json.dumps({"type": "speed", "factor": True}), "factor", "must be a number"),
+    ('{"type": "speed", "factor": NaN}', None, "not JSON"),
+    ('{"type": "orders", "ordered_depth_ft": 1e999}', "ordered_depth_ft", "finite"),
+    (json.dumps({"type": "orders", "ordered_depth_ft": -5}), "ordered_depth_ft", "outside"),
+    (json.dumps({"type": "orders"}), None, "at least one"),
+    (json.dumps({"type": "weights", "iw1": 2.5}), "iw1", "whole number"),
+    (json.dumps({"type": "weights", "iw2": 6}), "iw2", "outside 1..5"),
+    (json.dumps({"type": "weights", "error_limiter": 1}), "error_limiter", "true or false"),
+    (json.dumps({"type": "manual", "stern_plane_deg": 40}), "stern_plane_deg", "outside -36..36"),
+    (json.dumps({"type": "mode", "mode": "auto"}), "mode", "not one of"),
+    (json.dumps({"type": "exercise", "name": "../../etc/passwd"}), "name", "not an exercise"),
+    (json.dumps({"type": "control", "action": "play", "pad": "x" * 5000}), None, "too big"),
+]
+
+
+def test_bad_messages_get_an_error_naming_the_field_and_the_session_goes_on(served, caplog):
+    async def go():
+        async with websockets.connect(served.ws) as ws:
+            await recv(ws, "hello")
+            await recv(ws)
+            for text, field, words in BAD:
+                answer = await reply(ws, text)
+                assert answer["type"] == "error", text
+                assert answer["field"] == field and words in answer["message"], (text, answer)
+            await ws.send(b"\x00\x01binary")
+            assert "binary" in (await recv(ws, "error"))["message"]
+            stepped = await reply(ws, {"type": "control", "action": "step"})   # still alive
+            assert stepped["samples"][0]["t_s"] == H
+    with caplog.at_level("WARNING", logger="orchestrator.trainer"):
+        talk(go())
+    refused = [r for r in caplog.records if "refused a message" in r.getMessage()]
+    assert len(refused) == len(BAD) + 1
+
+
+def test_the_session_limit_refuses_one_more_with_a_reason(served):
+    async def go():
+        async with websockets.connect(served.ws) as a, websockets.connect(served.ws) as b:
+            await recv(a, "hello")
+            await recv(b, "hello")
+            assert len(served.trainer.sessions) == 2
+            async with websockets.connect(served.ws) as c:
+                with pytest.raises(websockets.ConnectionClosed) as closed:
+                    await c.recv()
+            assert closed.value.rcvd.code == CLOSE_FULL and "full: 2 sessions" in closed.value.rcvd.reason
+            await reply(a, {"type": "control", "action": "step"})   # the others go on
+        deadline = time.monotonic() + 10
+        while served.trainer.sessions:
+            assert time.monotonic() < deadline
+            await asyncio.sleep(0.02)
+        async with websockets.connect(served.ws) as d:   # slots freed: a new one is taken
+            await recv(d, "hello")
+    talk(go())
+
+
+def test_closing_the_socket_frees_the_sessions_fmus(served):
+    async def go():
+        async with websockets.connect(served.ws) as ws:
+            hello = await recv(ws, "hello")
+            session = served.trainer.sessions[hello["session"]].session
+            unpacked = [Path(session.plant._unzip), Path(session.controller._unzip)]
+            assert all(p.is_dir() for p in unpacked)
+            await ws.send(json.dumps({"type": "speed", "factor": 50}))
+            await ws.send(json.dumps({"type": "control", "action": "play"}))
+            await recv(ws)
+        deadline = time.monotonic() + 10
+        while served.trainer.sessions:
+            assert time.monotonic() < deadline, "the closed tab's session is still registered"
+            await asyncio.sleep(0.02)
+        return session, unpacked
+    session, unpacked = talk(go())
+    assert session.closed and session.plant._fmu is None and session.controller._fmu is None
+    assert not any(p.exists() for p in unpacked)   # FmuInstance.close removed the unpacked FMUs
+    assert served.trainer.freed == 1
+
+
+def test_the_csv_is_orchestrator_runs_format_and_unknown_ids_are_404(served, pair):
+    async def go():
+        async with websockets.connect(served.ws) as ws:
+            hello = await recv(ws, "hello")
+            await recv(ws)
+            await reply(ws, {"type": "orders", "ordered_depth_ft": 120.0})
+            for _ in range(4):
+                await reply(ws, {"type": "control", "action": "step"})
+            async with httpx.AsyncClient(base_url=served.http) as client:
+                got = await client.get(f"/session/{hello['session']}.csv")
+                missing = [await client.get(f"/session/{'0' * 32}.csv"),
+                           await client.get("/session/..%2F..%2Fetc%2Fpasswd.csv"),
+                           await client.get("/session/%2Fetc%2Fpasswd.csv")]
+                page = await client.get("/")
+            return got, missing, page
+    got, missing, page = talk(go())
+    assert got.status_code == 200 and got.headers["content-type"].startswith("text/csv")
+    rows = list(csv.reader(io.StringIO(got.text)))
+    reference = list(csv.reader(io.StringIO(csv_text(run(trim_scenario(duration=2.0), *pair)))))
+    assert rows[:2] == reference[:2]            # the same columns and units as `orchestrator run`
+    assert len(rows) == 2 + 5                   # t = 0 and four steps
+    assert [float(r[0]) for r in rows[2:]] == [0.0, 0.5, 1.0, 1.5, 2.0]
+    ordered = rows[0].index("ordered_depth[ft]")
+    assert float(rows[-1][ordered]) == pytest.approx(120.0)   # the order as delivered
+    assert all(r.status_code == 404 for r in missing)
+    assert page.status_code == 200 and "text/html" in page.headers["content-type"]
+
+
+def test_an_exercise_over_the_socket_ends_with_both_scores(served):
+    async def go():
+        async with websockets.connect(served.ws) as ws:
+            await recv(ws, "hello")
+            await recv(ws)
+            await ws.send(json.dumps({"type": "speed", "factor": 50}))
+            await ws.send(json.dumps({"type": "exercise", "name": "turn"}))
+            while True:
+                status = (await recv(ws))["status"]
+                if status["exercise"] and status["exercise"]["done"] and status["exercise"]["autopilot_score"]:
+                    return status
+    status = talk(go())
+    done = status["exercise"]
+    assert done["name"] == "turn" and done["elapsed_s"] == 300.0 and not status["running"]
+    assert done["score"] == done["autopilot_score"]       # autopilot mode: the trainee is the autopilot
+    assert set(done["score"]) == {"settle_time_s", "overshoot_ft", "plane_activity_deg_s", "total"}
+
+
+# ---------------------------------------------------------------- the command
+def _env():
+    return {**os.environ, "PYTHONPATH": str(ROOT)}
+
+
+def test_the_command_refuses_bad_arguments_with_exit_2(tmp_path, pair):
+    for args, words in ((["--port", "70000"], "--port"), (["--port", "http"], "--port"),
+                        (["--plant", str(tmp_path / "none.fmu")], "--plant"),
+                        (["--controller", str(pair[0])], "controller"),
+                        (["--max-sessions", "0"], "--max-sessions")):
+        done = subprocess.run([sys.executable, "-m", "orchestrator", "trainer", *args], cwd=ROOT, env=_env(),
+                              capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2, (args, done.stderr)
+        assert words in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
+
+
+def test_the_command_prints_the_address_and_ctrl_c_frees_every_session(pair):
+    holder = listen("127.0.0.1", 0)
+    port = holder.getsockname()[1]
+    holder.close()
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator", "trainer", "--port", str(port),
+                             "--plant", str(pair[0]), "--controller", str(pair[1])],
+                            cwd=ROOT, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()
+        assert f"http://127.0.0.1:{port}/" in line
+
+        async def go():
+            async with websockets.connect(f"ws://127.0.0.1:{port}/ws") as ws:
+                await recv(ws, "hello")
+                await ws.send(json.dumps({"type": "control", "action": "play"}))
+                await recv(ws)
+                proc.send_signal(signal.SIGINT)
+                with pytest.raises(websockets.ConnectionClosed):
+                    while True:
+                        await ws.recv()
+        talk(go())
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err
+    assert "stopped; 1 sessions closed, their FMUs freed" in out
+    assert "Traceback" not in err
