@@ -187,7 +187,9 @@ function showManual(name, value) {
 
 function showDescription(state) {
   const chosen = (state.hello.exercises || []).find((e) => e.name === $("exercise-select").value);
-  $("exercise-description").textContent = chosen ? chosen.description : "";
+  if (!chosen) { $("exercise-description").textContent = ""; return; }
+  const tolerance = Number.isFinite(chosen.tolerance_ft) ? `, tolerance ±${fixed(chosen.tolerance_ft, 1)} ft` : "";
+  $("exercise-description").textContent = `${chosen.description} (${fixed(chosen.duration_s, 0)} s${tolerance})`;
 }
 
 // The limits the server announced set the controls' ranges.
@@ -197,13 +199,16 @@ export function configureControls(state) {
     $(id).min = String(-limits.plane_limit_deg);
     $(id).max = String(limits.plane_limit_deg);
   }
-  if (Number.isFinite(limits.command_speed_min_ftps)) $("speed-order").min = String(limits.command_speed_min_ftps);
-  if (Number.isFinite(limits.command_speed_max_ftps)) $("speed-order").max = String(limits.command_speed_max_ftps);
+  $("speed-order").min = "0";
+  $("speed-order").max = String(limits.speed_max_ftps);
+  $("ordered-pitch").min = String(-limits.pitch_max_deg);
+  $("ordered-pitch").max = String(limits.pitch_max_deg);
   const factor = $("speed-factor");
   factor.min = String(limits.speed_factor_min);
   factor.max = String(limits.speed_factor_max);
   for (const id of ["iw1", "iw2"]) { $(id).min = String(limits.iw_min); $(id).max = String(limits.iw_max); }
   for (const id of ["c1", "c2"]) { $(id).min = String(limits.c_min); $(id).max = String(limits.c_max); }
+  $("ordered-depth").min = "0";
   $("ordered-depth").max = String(limits.depth_max_ft);
   const select = $("exercise-select");
   select.replaceChildren(...exercises.map((e) => new Option(e.title, e.name)));

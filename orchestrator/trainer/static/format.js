@@ -26,6 +26,13 @@ export const ft = (value, digits = 1) => `${fixed(value, digits)} ft`;
 export const deg = (value, digits = 1) => `${signed(value, digits)}°`;
 export const seconds = (value, digits = 1) => `${fixed(value, digits)} s`;
 
+// A compass heading 0.0..359.9° (a heading a hair below zero would otherwise read 360.0°).
+export function heading(degrees) {
+  if (!finite(degrees)) return "–";
+  const h = ((degrees % 360) + 360) % 360;
+  return `${(h >= 359.95 ? 0 : h).toFixed(1)}°`;
+}
+
 export function speed(ftps) {
   if (!finite(ftps)) return "–";
   return `${fixed(ftps, 2)} ft/s (${fixed(ftps / KNOT_FTPS, 1)} kn)`;

@@ -30,8 +30,17 @@ export function clampWords(flags) {
   return words.length ? words.join(", ") : "none";
 }
 
+const SAMPLE_READOUTS = ["depth-readout", "ordered-depth-readout", "pitch-readout", "ordered-pitch-readout",
+  "stern-plane-readout", "stern-order-readout", "bow-plane-readout", "bow-order-readout", "rudder-readout",
+  "rudder-order-readout", "speed-readout", "command-speed-readout", "heading-readout", "wave-readout",
+  "cycles-readout", "busy-readout", "dac-stern-readout", "dac-bow-readout", "controller-stern-readout",
+  "controller-bow-readout", "clamp-readout", "table-index-readout"];
+
+export function clearSample() {
+  for (const id of SAMPLE_READOUTS) text(id, "–");
+}
+
 export function showSample(s, samplePeriodS) {
-  text("time-readout", fmt.seconds(s.t_s));
   text("depth-readout", fmt.ft(s.depth_ft));
   text("ordered-depth-readout", fmt.ft(s.ordered_depth_ft));
   text("pitch-readout", fmt.deg(s.pitch_deg, 2));
@@ -44,13 +53,15 @@ export function showSample(s, samplePeriodS) {
   text("rudder-order-readout", fmt.deg(s.rudder_order_deg));
   text("speed-readout", fmt.speed(s.speed_ftps));
   text("command-speed-readout", fmt.speed(s.command_speed_ftps));
-  text("heading-readout", `${fmt.fixed(((s.heading_deg % 360) + 360) % 360, 1)}°`);
+  text("heading-readout", fmt.heading(s.heading_deg));
   text("wave-readout", fmt.ft(s.wave_elevation_ft, 2));
   text("cycles-readout", fmt.integer(s.cycles, "T-states"));
   text("busy-readout", Number.isFinite(s.busy_fraction)
     ? `${fmt.fixed(s.busy_fraction * 100, 2)} % of the ${fmt.seconds(samplePeriodS, 2)} sample period` : "–");
   text("dac-stern-readout", fmt.word(s.dac_stern));
   text("dac-bow-readout", fmt.word(s.dac_bow));
+  text("controller-stern-readout", fmt.deg(s.controller_stern_order_deg));
+  text("controller-bow-readout", fmt.deg(s.controller_bow_order_deg));
   text("clamp-readout", clampWords(s.clamp_flags));
   text("table-index-readout", Number.isFinite(s.table_index) ? `${s.table_index} (of 1..18)` : "–");
 }
@@ -58,10 +69,13 @@ export function showSample(s, samplePeriodS) {
 export function showLimits(limits) {
   text("plane-limit-readout", `±${fmt.fixed(limits.plane_limit_deg, 0)}°`);
   text("plane-rate-readout", `${fmt.fixed(limits.plane_rate_deg_s, 1)}°/s`);
+  text("rudder-rate-readout", `${fmt.fixed(limits.rudder_rate_deg_s, 1)}°/s`);
   text("dead-zone-readout", `${fmt.fixed(limits.dead_zone_deg, 1)}°`);
 }
 
 export function showStatus(status) {
+  text("time-readout", fmt.seconds(status.t_s));
+  text("end-readout", fmt.integer(status.end_s, "s"));
   text("mode-readout", status.mode);
   text("running-readout", status.running ? "running" : "paused");
   text("speed-factor-readout", `${fmt.fixed(status.speed_factor, 0)}×`);

@@ -4,7 +4,7 @@
 import { configureControls, setupControls } from "./controls.js";
 import * as readouts from "./readouts.js";
 import { TREND_WINDOW_S, TRENDS, drawTrend } from "./trends.js";
-import { drawDepthGauge, drawPitchIndicator, drawPlaneIndicator, drawSideView } from "./views.js";
+import { drawDepthGauge, drawPitchIndicator, drawPlaneIndicator, drawSideView, drawWaiting } from "./views.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -65,6 +65,8 @@ function onHello(hello) {
   state.status = null;
   state.last = null;
   state.history = [];
+  readouts.clearSample();
+  waitForSample();
   reconnectDelayS = 1;
   readouts.showConnection(`connected: session ${hello.session.slice(0, 8)}…`);
   readouts.showLimits(hello.limits);
@@ -77,6 +79,15 @@ function onHello(hello) {
 }
 
 function onFrame(frame) {
+  const restarted = state.last && frame.status.t_s < state.last.t_s;
+  if (restarted && !frame.samples.length) {
+    // a reset, or an exercise started or left: the old samples belong to another run, and the new
+    // run's first sample comes with the first step
+    state.history = [];
+    state.last = null;
+    readouts.clearSample();
+    waitForSample();
+  }
   for (const sample of frame.samples) {
     // a reset or a new exercise starts the time again: the old trends belong to another run
     if (state.last && sample.t_s < state.last.t_s) state.history = [];
@@ -93,23 +104,12 @@ function onFrame(frame) {
   readouts.showStatus(frame.status);
   if (state.last) readouts.showSample(state.last, state.hello.sample_period_s);
   syncControls();
-  requestDraw();
-}
-
-let drawRequested = false;
-
-function requestDraw() {
-  if (drawRequested) return;
-  drawRequested = true;
-  requestAnimationFrame(() => {
-    drawRequested = false;
-    draw();
-  });
+  draw();   // at once, not on an animation frame: text and drawing always show the same sample
 }
 
 function draw() {
   const { last, history, hello } = state;
-  if (!last) return;
+  if (!last) return;   // the pictures say what to do instead (waitForSample)
   const limits = hello.limits;
   drawSideView($("side-view"), last, history);
   drawDepthGauge($("depth-gauge"), last, limits.depth_max_ft);
@@ -124,8 +124,16 @@ function draw() {
   drawTrend($("trend-bow"), TRENDS.bow, history, limits.plane_limit_deg);
 }
 
+const PICTURES = ["side-view", "depth-gauge", "pitch-indicator", "stern-plane-indicator", "bow-plane-indicator",
+                  "trend-depth", "trend-pitch", "trend-stern", "trend-bow"];
+
+function waitForSample() {
+  for (const id of PICTURES) drawWaiting($(id), id === "side-view" ? "Play or Step starts the run" : "");
+}
+
 const syncControls = setupControls({ state, send, notice: readouts.notice });
 $("trend-window").textContent = `${TREND_WINDOW_S} s`;
+waitForSample();
 connect();
 
 // For the browser console and the tests: the state, and a way to send a message the controls would not.

@@ -110,6 +110,10 @@ export function drawTrend(canvas, spec, history, limitDeg) {
   ctx.strokeStyle = STYLE.axis;
   ctx.strokeRect(MARGIN.left, MARGIN.top, plotW, plotH);
 
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(MARGIN.left, MARGIN.top, plotW, plotH);
+  ctx.clip();   // an order beyond the limits would otherwise run over the labels
   const line = (value, color, dash) => {
     ctx.strokeStyle = color;
     ctx.setLineDash(dash);
@@ -121,6 +125,7 @@ export function drawTrend(canvas, spec, history, limitDeg) {
   };
   line(spec.order, STYLE.order, [6, 4]);
   line(spec.main, STYLE.main, []);
+  ctx.restore();
   const end = shown[shown.length - 1];
   canvas.dataset.samples = String(shown.length);
   canvas.dataset.lastYPx = end ? y(spec.main(end)).toFixed(2) : "";

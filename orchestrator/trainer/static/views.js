@@ -19,8 +19,21 @@ function context(canvas) {
 
 function setData(canvas, values) {
   for (const [key, value] of Object.entries(values)) {
-    canvas.dataset[key] = typeof value === "number" ? value.toFixed(2) : String(value);
+    canvas.dataset[key] = typeof value === "number" ? value.toFixed(4) : String(value);
   }
+}
+
+// Before a run's first sample there is nothing to draw but what starts it.
+export function drawWaiting(canvas, message) {
+  const ctx = context(canvas);
+  ctx.fillStyle = COLORS.dial;
+  ctx.fillRect(0, 0, canvas.width, canvas.height);
+  ctx.fillStyle = COLORS.ink;
+  ctx.font = "14px sans-serif";
+  ctx.textAlign = "center";
+  ctx.textBaseline = "middle";
+  if (message) ctx.fillText(message, canvas.width / 2, canvas.height / 2);
+  for (const key of Object.keys(canvas.dataset)) delete canvas.dataset[key];
 }
 
 // --- side view ----------------------------------------------------------------------------------------

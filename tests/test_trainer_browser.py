@@ -1,0 +1,314 @@
+"""The trainer page in a real browser: Debian's Chromium driven by Playwright, against the real server
+(`python -m orchestrator trainer`) on freshly built FMUs.
+
+Skipped only when /usr/bin/chromium is missing and CI is not set (under CI a missing browser fails).
+Screenshots of each mode go to out/test-artifacts/; with TRAINER_DOCS_SCREENSHOTS=1 they also replace
+docs/trainer/autopilot.png and docs/trainer/manual.png.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+CHROMIUM = Path("/usr/bin/chromium")
+# Without the background-networking flags Chromium keeps dialling out, which a closed network refuses.
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+ARTIFACTS = ROOT / "out" / "test-artifacts"
+DOCS_SHOTS = ROOT / "docs" / "trainer"
+SERVER_START_S = 60
+WAIT_MS = 60_000                # the longest wait on a condition (a 60 ft dive takes ~3 s at 50x here)
+MINUS = "\u2212"
+
+if not CHROMIUM.exists():
+    if os.environ.get("CI"):
+        pytest.fail(f"{CHROMIUM} is missing under CI (.ci/run installs Debian's chromium)", pytrace=False)
+    pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium; Playwright's own browsers are not used)",
+                allow_module_level=True)
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the test extra")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server(fmu_dir):
+    """The real trainer server as a subprocess on the built FMUs; yields its base URL."""
+    port = _free_port()
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    process = subprocess.Popen(
+        [sys.executable, "-m", "orchestrator", "trainer", "--host", "127.0.0.1", "--port", str(port),
+         "--plant", str(fmu_dir / "SubmarinePlant.fmu"), "--controller", str(fmu_dir / "Controller8080.fmu")],
+        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + SERVER_START_S
+    while True:
+        try:
+            with urllib.request.urlopen(url + "/", timeout=2) as response:
+                if response.status == 200:
+                    break
+        except OSError:
+            pass
+        if process.poll() is not None or time.monotonic() > deadline:
+            process.kill()
+            pytest.fail(f"the trainer server did not come up on {url}:\n{process.communicate()[0]}")
+        time.sleep(0.1)
+    yield url
+    process.terminate()
+    try:
+        process.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.communicate()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    playwright = sync_api.sync_playwright().start()
+    chromium = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+    yield chromium
+    chromium.close()
+    playwright.stop()
+
+
+class Page:
+    """One page on the trainer, with what it logged and requested."""
+
+    def __init__(self, browser, url):
+        self.url = url
+        self.context = browser.new_context(viewport={"width": 1400, "height": 1100}, accept_downloads=True)
+        self.page = self.context.new_page()
+        self.console_errors: list[str] = []
+        self.requests: list[str] = []
+        self.failed: list[str] = []
+        self.page.on("console", lambda m: m.type == "error" and self.console_errors.append(m.text))
+        self.page.on("pageerror", lambda e: self.console_errors.append(str(e)))
+        self.page.on("request", lambda r: self.requests.append(r.url))
+        self.page.on("requestfailed", lambda r: self.failed.append(r.url))
+        self.page.on("response", lambda r: r.status >= 400 and self.failed.append(f"{r.status} {r.url}"))
+        self.page.goto(url + "/")
+        self.wait_for("document.getElementById('time-readout').textContent.endsWith(' s')")
+
+    def wait_for(self, expression: str, arg=None, timeout=WAIT_MS):
+        self.page.wait_for_function(expression, arg=arg, timeout=timeout)
+
+    def text(self, element_id: str) -> str:
+        return self.page.text_content(f"#{element_id}")
+
+    def number(self, element_id: str) -> float:
+        """The first number in a readout (the page writes a real minus sign)."""
+        match = re.search(r"[-+]?\d+(\.\d+)?", self.text(element_id).replace(MINUS, "-"))
+        assert match, f"#{element_id} holds no number: {self.text(element_id)!r}"
+        return float(match.group())
+
+    def data(self, element_id: str, key: str) -> float:
+        return float(self.page.get_attribute(f"#{element_id}", f"data-{key}"))
+
+    def wait_readout(self, element_id: str, condition: str, timeout=WAIT_MS):
+        """Wait until the readout's number x satisfies the JavaScript condition on x."""
+        self.wait_for(f"""() => {{
+            const m = document.getElementById({element_id!r}).textContent.replace('{MINUS}', '-')
+                .match(/[-+]?\\d+(\\.\\d+)?/);
+            if (!m) return false;
+            const x = Number(m[0]);
+            return {condition};
+        }}""", timeout=timeout)
+
+    def sample_count(self) -> int:
+        return self.page.evaluate("window.trainer.state.history.length")
+
+    def set_speed_factor_max(self):
+        self.page.focus("#speed-factor")
+        self.page.keyboard.press("End")     # a range input's End key: its maximum, as a user would
+        self.page.locator("#speed-factor").blur()
+        self.wait_readout("speed-factor-readout", "x === 50")
+
+    def play(self):
+        if self.text("running-readout") != "running":
+            self.page.click("#play-button")
+        self.wait_for("document.getElementById('running-readout').textContent === 'running'"
+                      " && window.trainer.state.last !== null")
+
+    def pause(self):
+        if self.text("running-readout") != "paused":
+            self.page.click("#play-button")
+        self.wait_for("document.getElementById('running-readout').textContent === 'paused'")
+
+    def screenshot(self, name: str, docs: bool = True):
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        path = ARTIFACTS / f"trainer-{name}.png"
+        self.page.screenshot(path=path, full_page=True)
+        print(f"screenshot: {path}")
+        if docs and os.environ.get("TRAINER_DOCS_SCREENSHOTS"):
+            DOCS_SHOTS.mkdir(parents=True, exist_ok=True)
+            self.page.screenshot(path=DOCS_SHOTS / f"{name}.png", full_page=True)
+            print(f"screenshot: {DOCS_SHOTS / f'{name}.png'}")
+
+    def close(self):
+        self.context.close()
+
+
+@pytest.fixture
+def trainer(browser, server):
+    page = Page(browser, server)
+    yield page
+    page.close()
+
+
+def test_page_loads_without_console_error_and_only_from_our_server(trainer):
+    trainer.play()
+    trainer.wait_for("window.trainer.state.history.length >= 3")
+    assert trainer.console_errors == []
+    assert trainer.failed == []
+    origin = trainer.url.replace("http://", "")
+    foreign = [u for u in trainer.requests if not re.match(rf"(http|ws)://{re.escape(origin)}/", u)]
+    assert foreign == [], "the page must need nothing from the internet"
+    for element_id in ("depth-readout", "pitch-readout", "stern-plane-readout", "bow-plane-readout",
+                       "speed-readout", "time-readout", "cycles-readout", "busy-readout"):
+        assert trainer.text(element_id) != "–", element_id
+    assert trainer.text("depth-readout").endswith(" ft")
+    assert trainer.text("speed-readout").endswith(" kn)")
+    assert trainer.page.get_attribute("#csv-link", "href").endswith(".csv")
+
+
+def test_autopilot_depth_order_makes_the_boat_dive_on_the_page(trainer):
+    assert trainer.text("mode-readout") == "autopilot"
+    trainer.set_speed_factor_max()
+    trainer.play()
+    trainer.wait_for("window.trainer.state.history.length >= 2")
+    target = trainer.number("ordered-depth-readout") + 60
+    boat_y0 = trainer.data("side-view", "boat-y-px")
+    px_per_ft = trainer.data("side-view", "px-per-ft")
+    needle0 = trainer.data("depth-gauge", "needle-deg")
+    trainer.page.fill("#ordered-depth", f"{target:.0f}")
+    trainer.page.click("#orders-button")
+    trainer.wait_readout("ordered-depth-readout", f"Math.abs(x - {target}) < 0.05")
+    # the dashed order line moved at once to 60 ft further down
+    assert trainer.data("side-view", "order-y-px") - boat_y0 == pytest.approx(60 * px_per_ft, abs=2)
+    # the readout reaches the order: within 1 ft, and still there some 20 s (simulated) later
+    trainer.wait_readout("depth-readout", f"Math.abs(x - {target}) < 1")
+    t_reached = trainer.number("time-readout")
+    trainer.wait_readout("time-readout", f"x > {t_reached + 20}")
+    assert trainer.number("depth-readout") == pytest.approx(target, abs=1)
+    # ... and the drawing dived with it: the hull ~60 ft lower, the gauge's needle turned on
+    assert trainer.data("side-view", "boat-y-px") - boat_y0 == pytest.approx(60 * px_per_ft, abs=1.5 * px_per_ft)
+    assert trainer.data("depth-gauge", "needle-deg") > needle0
+    assert int(trainer.page.get_attribute("#trend-depth", "data-samples")) > 100
+    trainer.screenshot("autopilot")
+    assert trainer.console_errors == []
+
+
+def test_manual_keys_move_the_plane_indicators_and_the_boat_responds(trainer):
+    trainer.page.keyboard.press("m")
+    trainer.wait_for("document.getElementById('mode-readout').textContent === 'manual'")
+    trainer.set_speed_factor_max()
+    trainer.play()
+    depth0 = trainer.number("depth-readout")
+    stern_y0 = trainer.data("stern-plane-indicator", "actual-y-px")
+    bow_y0 = trainer.data("bow-plane-indicator", "actual-y-px")
+    stern0 = trainer.number("stern-order-readout")
+    bow0 = trainer.number("bow-order-readout")
+    for _ in range(10):
+        trainer.page.keyboard.press("w")          # stern planes +1 deg each: bow down, the boat dives
+    for _ in range(5):
+        trainer.page.keyboard.press("ArrowDown")  # bow planes -1 deg each: dive too
+    trainer.wait_readout("stern-order-readout", f"Math.abs(x - {stern0 + 10}) < 0.05")
+    trainer.wait_readout("bow-order-readout", f"Math.abs(x - {bow0 - 5}) < 0.05")
+    # the actuators follow at their rate limit and arrive within the dead zone
+    trainer.wait_readout("stern-plane-readout", f"Math.abs(x - {stern0 + 10}) <= 0.55")
+    trainer.wait_readout("bow-plane-readout", f"Math.abs(x - {bow0 - 5}) <= 0.55")
+    assert trainer.data("stern-plane-indicator", "actual-y-px") < stern_y0   # + is up on the indicator
+    assert trainer.data("bow-plane-indicator", "actual-y-px") > bow_y0
+    # bow down and deeper: in the readouts, and in the drawing (its depth read back from the pixels,
+    # which stays right when the view pages down)
+    trainer.wait_readout("pitch-readout", "x < -0.5")
+    trainer.wait_readout("depth-readout", f"x > {depth0 + 5}")
+    trainer.pause()
+    trainer.page.click("#keys summary")       # the key table open in the screenshot
+    drawn_depth = (trainer.data("side-view", "window-top-ft")
+                   + trainer.data("side-view", "boat-y-px") / trainer.data("side-view", "px-per-ft"))
+    assert drawn_depth == pytest.approx(trainer.number("depth-readout"), abs=0.1)
+    assert drawn_depth > depth0 + 5
+    assert trainer.data("side-view", "pitch-deg") == pytest.approx(trainer.number("pitch-readout"), abs=0.01)
+    trainer.screenshot("manual")
+    assert trainer.console_errors == []
+
+
+def test_a_bad_websocket_message_is_refused_and_the_session_goes_on(trainer):
+    session = trainer.page.evaluate("window.trainer.state.hello.session")
+    trainer.play()
+    trainer.page.evaluate("window.trainer.sendRaw('{this is not json')")
+    trainer.wait_for("[...document.querySelectorAll('#notices .notice.error')]"
+                     ".some(n => n.textContent.startsWith('Refused by the server'))")
+    trainer.page.evaluate("window.trainer.send({type: 'orders', ordered_depth_ft: 'deep'})")
+    trainer.wait_for("[...document.querySelectorAll('#notices .notice.error')]"
+                     ".some(n => n.textContent.includes('ordered_depth_ft'))")
+    t = trainer.number("time-readout")
+    trainer.wait_readout("time-readout", f"x > {t + 2}")
+    assert trainer.page.evaluate("window.trainer.state.hello.session") == session
+    assert trainer.text("connection").startswith("connected")
+    assert trainer.number("ordered-depth-readout") == pytest.approx(100, abs=0.05)
+
+
+def test_pause_single_step_and_reset(trainer):
+    trainer.play()
+    trainer.wait_readout("time-readout", "x >= 2")
+    trainer.page.keyboard.press(" ")
+    trainer.wait_for("document.getElementById('running-readout').textContent === 'paused'")
+    period = trainer.page.evaluate("window.trainer.state.hello.sample_period_s")
+    t = trainer.number("time-readout")
+    trainer.page.click("#step-button")
+    trainer.wait_readout("time-readout", f"x > {t}")
+    assert trainer.number("time-readout") == pytest.approx(t + period, abs=1e-6)
+    assert trainer.text("running-readout") == "paused"
+    trainer.page.click("#reset-button")
+    trainer.wait_readout("time-readout", "x === 0")
+
+
+def test_an_exercise_shows_its_score_beside_the_autopilots(trainer):
+    names = trainer.page.evaluate("window.trainer.state.hello.exercises.map(e => e.name)")
+    assert len(names) >= 3
+    trainer.set_speed_factor_max()
+    trainer.page.select_option("#exercise-select", names[0])
+    trainer.page.click("#exercise-start")     # starts it running from its initial state
+    trainer.wait_for("(e => e && e.done && e.score && e.autopilot_score)(window.trainer.state.status.exercise)")
+    for prefix in ("score-", "autopilot-score-"):
+        assert re.fullmatch(r"(\d+\.\d s|not settled)", trainer.text(prefix + "settle")), prefix
+        assert re.fullmatch(r"\d+\.\d\d ft", trainer.text(prefix + "overshoot")), prefix
+        assert re.fullmatch(r"\d+\.\d\d°/s", trainer.text(prefix + "activity")), prefix
+        assert re.fullmatch(r"\d+\.\d points", trainer.text(prefix + "total")), prefix
+    assert "done" in trainer.text("exercise-status")
+    # flown in autopilot mode, the session is the autopilot's own run: the two columns agree
+    assert trainer.text("mode-readout") == "autopilot"
+    for row in ("settle", "overshoot", "activity", "total"):
+        assert trainer.text(f"score-{row}") == trainer.text(f"autopilot-score-{row}"), row
+    trainer.screenshot("exercise", docs=False)
+
+
+def test_the_session_downloads_as_the_csv_of_orchestrator_run(trainer):
+    trainer.play()
+    trainer.wait_readout("time-readout", "x >= 5")
+    trainer.page.keyboard.press(" ")
+    trainer.wait_for("document.getElementById('running-readout').textContent === 'paused'")
+    with trainer.page.expect_download() as download:
+        trainer.page.click("#csv-link")
+    rows = Path(download.value.path()).read_text().splitlines()
+    header, units, last = rows[0].split(","), rows[1].split(","), rows[-1].split(",")
+    assert header[0] == "time" and units[0] == "s"
+    for column in ("plant.depth[ft]", "ordered_depth[ft]", "stern_plane[deg]", "controller.cycles"):
+        assert column in header
+    assert float(last[0]) == pytest.approx(trainer.number("time-readout"), abs=0.05)
+    assert float(last[header.index("depth[ft]")]) == pytest.approx(trainer.number("depth-readout"), abs=0.05)
