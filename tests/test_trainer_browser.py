@@ -29,6 +29,7 @@ DOCS_SHOTS = ROOT / "docs" / "trainer"
 SERVER_START_S = 60
 WAIT_MS = 60_000                # the longest wait on a condition (a 60 ft dive takes ~3 s at 50x here)
 MINUS = "\u2212"
+MAX_SESSIONS = 2                # the server's limit here, so one test can fill it
 
 if not CHROMIUM.exists():
     if os.environ.get("CI"):
@@ -51,7 +52,8 @@ def server(fmu_dir):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     process = subprocess.Popen(
         [sys.executable, "-m", "orchestrator", "trainer", "--host", "127.0.0.1", "--port", str(port),
-         "--plant", str(fmu_dir / "SubmarinePlant.fmu"), "--controller", str(fmu_dir / "Controller8080.fmu")],
+         "--plant", str(fmu_dir / "SubmarinePlant.fmu"), "--controller", str(fmu_dir / "Controller8080.fmu"),
+         "--max-sessions", str(MAX_SESSIONS)],
         cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + SERVER_START_S
@@ -312,3 +314,44 @@ def test_the_session_downloads_as_the_csv_of_orchestrator_run(trainer):
         assert column in header
     assert float(last[0]) == pytest.approx(trainer.number("time-readout"), abs=0.05)
     assert float(last[header.index("depth[ft]")]) == pytest.approx(trainer.number("depth-readout"), abs=0.05)
+
+
+def test_orders_weights_and_the_error_limiter_are_set_while_running(trainer):
+    trainer.set_speed_factor_max()
+    trainer.play()
+    trainer.page.fill("#ordered-pitch", "2")
+    trainer.page.click("#orders-button")
+    trainer.wait_readout("ordered-pitch-readout", "x === 2")
+    for field, value in (("iw1", "2"), ("iw2", "4"), ("c1", "11.5"), ("c2", "8.5")):
+        trainer.page.fill(f"#{field}", value)
+    trainer.page.uncheck("#error-limiter")
+    trainer.page.click("#weights-button")
+    trainer.wait_for("(w => w.iw1 === 2 && w.iw2 === 4 && w.c1 === 11.5 && w.c2 === 8.5)"
+                     "(window.trainer.state.status.weights)")
+    trainer.wait_for("window.trainer.state.status.error_limiter === false")
+    # the form now shows what the server holds, and the run (restarted by the limiter change) goes on
+    assert trainer.page.input_value("#c1") == "11.50"
+    assert not trainer.page.is_checked("#error-limiter")
+    trainer.play()
+    t = trainer.number("time-readout")
+    trainer.wait_readout("time-readout", f"x > {t + 5}")
+    assert trainer.console_errors == []
+
+
+def test_a_refused_connection_is_shown_and_the_page_reconnects(browser, server):
+    pages = [Page(browser, server) for _ in range(MAX_SESSIONS)]
+    extra = Page.__new__(Page)                 # opened without waiting for a session: there is none
+    extra.url = server
+    extra.context = browser.new_context()
+    extra.page = extra.context.new_page()
+    try:
+        extra.page.goto(server + "/")
+        extra.wait_for("document.getElementById('connection').textContent.includes('code 1013')")
+        assert "full" in extra.text("connection")
+        pages.pop().close()                    # a session frees up: the page's next attempt gets it
+        extra.wait_for("document.getElementById('connection').textContent.startsWith('connected')")
+        extra.wait_for("document.getElementById('time-readout').textContent.endsWith(' s')")
+    finally:
+        extra.close()
+        for page in pages:
+            page.close()
