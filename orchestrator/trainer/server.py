@@ -36,7 +36,8 @@ log = logging.getLogger("orchestrator.trainer")
 
 STATIC_DIR = Path(__file__).resolve().parent / "static"
 FRAME_PERIOD_S = 0.04          # 25 frames per wall-clock second while running
-MAX_STEPS_PER_FRAME = 250      # bounds one advance (about 0.1 s of work with the pythonfmu pair)
+MAX_STEPS_PER_FRAME = 250      # bounds one advance: 5 s of wall clock at 50x
+STEP_BUDGET_S = 0.05           # s of stepping per frame at most: samples reach the page within about that
 MAX_SESSIONS = 4
 LIFETIME_S = 4 * 3600.0        # a session's longest life (wall-clock s)
 IDLE_S = 30 * 60.0             # closed after this long without a client message (wall-clock s)
@@ -192,10 +193,12 @@ class Trainer:
                     await ws.close(code=CLOSE_IDLE, reason=f"no message for {self.idle_s:g} s: session closed")
                     return
                 was_running = session.running
-                samples = await live.call(session.advance, MAX_STEPS_PER_FRAME)
+                began = time.perf_counter()
+                samples = await live.call(session.advance, MAX_STEPS_PER_FRAME, STEP_BUDGET_S)
                 if was_running or samples:
                     await self._frame(ws, live, samples)
-                await asyncio.sleep(self.frame_period_s)
+                # the rest of the frame period (none when stepping took it all: behind, catch up)
+                await asyncio.sleep(max(0.0, self.frame_period_s - (time.perf_counter() - began)))
         except asyncio.CancelledError:
             raise
         except Exception as exc:   # an FMU failed, or the socket went away under us

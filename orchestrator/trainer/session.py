@@ -5,8 +5,8 @@ Not thread-safe by design: the server calls every method of one session from tha
 thread, so its FMUs are always called from one thread and never concurrently.
 
 Pacing: while running, the simulation is due at step n0 + floor((clock - w0) * factor / h) (anchor w0, n0
-set at play, at every speed change and after a slip); advance() steps up to that, at most `max_steps` per
-call. `lag_s` is how far behind its pace the simulation is when advance() returns (whole steps due and not
+set at play, at every speed change and after a slip); advance() steps up to that, at most `max_steps` and
+`budget_s` of work per call. `lag_s` is how far behind its pace the simulation is when advance() returns (whole steps due and not
 yet done, in wall-clock s). Behind by more than MAX_LAG_S, the pace is re-anchored (the simulation slows down
 instead of racing to catch up) and the slip is added to `slipped_s`.
 """
@@ -179,12 +179,18 @@ class Session:
     def _due(self) -> int:
         return self._anchor_n + int(math.floor((self.clock() - self._anchor_wall) * self.factor / self.h))
 
-    def advance(self, max_steps: int) -> list[dict]:
-        """While running: the steps due by now (at most max_steps); the samples computed."""
+    def advance(self, max_steps: int, budget_s: float | None = None) -> list[dict]:
+        """While running: the steps due by now, at most max_steps and (if given) no more than budget_s of
+        work (perf_counter s: the frame goes out and the rest follows in the next); the samples computed."""
         if not self.running or self.closed:
             return []
-        behind = self._due() - self.stepper.n
-        samples = [self._step() for _ in range(max(0, min(behind, max_steps, self._last_step - self.stepper.n)))]
+        todo = max(0, min(self._due() - self.stepper.n, max_steps, self._last_step - self.stepper.n))
+        samples = []
+        started = time.perf_counter()
+        for _ in range(todo):
+            samples.append(self._step())
+            if budget_s is not None and time.perf_counter() - started > budget_s:
+                break
         due = self._due()
         if self.stepper.n >= self._last_step:
             self.pause()
