@@ -173,6 +173,29 @@ def test_manual_plane_orders_move_the_plants_planes_at_the_rate_limit(pair):
         session.close()
 
 
+def test_throwing_the_limiter_switch_mid_run_is_as_if_it_had_always_been_there(pair):
+    """In manual mode the plant's path does not depend on the controller, so a session whose limiter goes
+    off at 5 s must show, from then on, the very passes of a session that had it off from the start."""
+    switched, always_off = Session(*pair), Session(*pair)
+    try:
+        always_off.set_error_limiter(False)
+        for session in (switched, always_off):
+            session.set_mode("manual")
+            session.set_commands(ordered_depth_ft=160.0, stern_plane_deg=-5.0)   # the limiter cuts 60 ft
+        before = [(switched.single_step()[0], always_off.single_step()[0]) for _ in range(10)]
+        assert all(a["clamp_flags"] != b["clamp_flags"] for a, b in before)   # it made a difference
+        switched.set_error_limiter(False)
+        assert switched.stepper.time == 5.0                                  # no restart
+        keys = ("depth_ft", "controller_stern_order_deg", "controller_bow_order_deg", "clamp_flags",
+                "dac_stern", "dac_bow", "cycles")
+        after = [(switched.single_step()[0], always_off.single_step()[0]) for _ in range(20)]
+        assert all({k: a[k] for k in keys} == {k: b[k] for k in keys} for a, b in after)
+        assert switched.status()["error_limiter"] is False
+    finally:
+        switched.close()
+        always_off.close()
+
+
 def test_a_session_in_autopilot_scores_what_the_headless_run_scores(pair):
     """The session steps orchestrator.master's loop: its record of an exercise equals run()'s."""
     exercise = exercises.EXERCISES["depth-60ft"]

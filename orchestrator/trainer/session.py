@@ -96,11 +96,14 @@ class Session:
         self.closed = False
         self.exercise = None          # orchestrator.trainer.exercises.Attempt while one runs
         self._record_limit = record_limit
-        self.plant = FmuInstance(plant_fmu, "plant")
+        self.plant = self.controller = self.twin = None
         try:
+            self.plant = FmuInstance(plant_fmu, "plant")
             self.controller = FmuInstance(controller_fmu, "controller")
+            # the same controller with the other error-limiter setting, stepped beside it (set_error_limiter)
+            self.twin = FmuInstance(controller_fmu, "controller-twin")
         except BaseException:
-            self.plant.close()
+            self.close()
             raise
         self._fresh = True
         try:
@@ -114,12 +117,13 @@ class Session:
         """Back to t = 0 of `scenario` (its initial state and commands, then its schedule), paused; mode,
         speed factor and the manual plane orders are kept."""
         if not self._fresh:
-            self.plant.reset()
-            self.controller.reset()
+            for fmu in (self.plant, self.controller, self.twin):
+                fmu.reset()
         self._fresh = False
         scenario = replace(scenario, error_limiter=self.error_limiter)
         self.scenario = scenario
-        self.stepper = Stepper(scenario, self.plant, self.controller, default_map(), Ordering.GAUSS_SEIDEL)
+        self.stepper = Stepper(scenario, self.plant, self.controller, default_map(), Ordering.GAUSS_SEIDEL,
+                               twin=self.twin, twin_parameters={"error_limiter": not self.error_limiter})
         self.h = scenario.sample_period
         self._last_step = int(round(scenario.duration / self.h))
         self.commands = Commands.from_si(scenario.initial, self.commands)
@@ -154,7 +158,7 @@ class Session:
         self.closed = True
         self.running = False
         self.exercise = None
-        for fmu in (getattr(self, "controller", None), self.plant):
+        for fmu in (self.twin, self.controller, self.plant):
             if fmu is not None:
                 fmu.close()
 
@@ -241,14 +245,14 @@ class Session:
         self._apply_manual()
 
     def set_error_limiter(self, on: bool) -> None:
-        """The limiter is a fixed parameter of Controller8080 (FMI: set before initialisation only), so a
-        change restarts the session from t = 0 with it."""
+        """The limiter is a fixed parameter of Controller8080 (FMI: set before initialisation only), so the
+        session steps a twin controller with the other setting on the same inputs and swaps it in. The
+        8080's state carried from pass to pass (the sample histories, the pass counter) does not depend on
+        the switch, which the firmware reads afresh every pass (controller.asm), so the swap is the thesis's
+        switch thrown between two passes."""
         if bool(on) != self.error_limiter:
+            self.stepper.swap_controller()
             self.error_limiter = bool(on)
-            keep_running = self.running
-            self.start(self.scenario)
-            if keep_running:
-                self.play()
 
     def _apply_manual(self) -> None:
         if self.mode == "manual":
