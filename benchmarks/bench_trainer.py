@@ -10,7 +10,9 @@ sessions, sets the factor, plays for --seconds of wall clock and reads every fra
   achieved factor over the last half;
 - lag_s and slipped_s as the server reports them (docs/trainer.md, STATUS);
 - step-to-screen latency: frame arrival at the client minus the sample's `wall_s` (when the server computed
-  it), over every sample: median, 95th percentile, max (ms). Client and server share this machine's clock.
+  it), over every sample: median, 95th percentile, max (ms). Client and server share this machine's clock;
+- reply: how responsive the event loop stays: the time from a message (an `orders` message every second,
+  repeating the order in force) to the frame answering it (ms).
 
 --sea runs the periscope-depth exercise instead of free play (sea state 3 with the pythonfmu plant: the sea
 costs the plant most of its step). Not a test: numbers vary with the machine's load.
@@ -49,13 +51,24 @@ async def one_session(url: str, factor: float, seconds: float, sea: bool) -> dic
         else:
             await ws.send(json.dumps({"type": "control", "action": "play"}))
         start = None
-        behind, lags, latencies = [], [], []
+        behind, lags, latencies, round_trips = [], [], [], []
         last = None
+        asked = None        # monotonic s when the pending probe message went out
         while True:
             message = json.loads(await ws.recv())
             now_wall, now = time.time(), time.monotonic()
-            if message["type"] != "frame" or not message["status"]["running"]:
+            if message["type"] != "frame":
                 continue
+            if message["reply_to"] == "orders" and asked is not None:
+                round_trips.append(now - asked)
+                asked = None
+            if not message["status"]["running"]:
+                continue
+            if asked is None and start is not None and now - start >= len(round_trips) + 0.5:
+                # the order it already has: answered with a frame, changes nothing (a speed message would
+                # re-anchor the pace)
+                await ws.send(json.dumps({"type": "orders", "ordered_depth_ft": 100.0}))
+                asked = time.monotonic()
             if start is None:
                 start = now
                 t0 = message["status"]["t_s"]
@@ -75,7 +88,7 @@ async def one_session(url: str, factor: float, seconds: float, sea: bool) -> dic
     achieved = factor * (1 - (b1 - b0) / (e1 - e0))
     return {"behind_first_s": statistics.mean(quarter), "behind_last_s": statistics.mean(final),
             "achieved": achieved, "lag_max_s": max(lags), "slipped_s": last[1]["slipped_s"],
-            "simulated_s": last[1]["t_s"], "latencies": latencies}
+            "simulated_s": last[1]["t_s"], "latencies": latencies, "round_trips": round_trips}
 
 
 async def run_case(url: str, sessions: int, factor: float, seconds: float, sea: bool) -> list[dict]:
@@ -104,7 +117,7 @@ def main() -> int:
               f"{'periscope-depth exercise, sea state 3' if args.sea else 'free play, calm'}; "
               f"{args.seconds:g} s of wall clock per case")
         print(f"{'case':<14} {'session':>7} {'behind first/last quarter (s)':>30} {'achieved':>9} "
-              f"{'lag max':>8} {'slipped':>8} {'latency median / p95 / max (ms)':>33}")
+              f"{'lag max':>8} {'slipped':>8} {'latency median / p95 / max (ms)':>33} {'reply median / max (ms)':>24}")
         for sessions, factor in ((1, 50.0), (4, 10.0)):
             results = asyncio.run(run_case(url, sessions, factor, args.seconds, args.sea))
             for i, r in enumerate(results):
@@ -113,7 +126,8 @@ def main() -> int:
                 print(f"{f'{sessions} x {factor:g}x':<14} {i + 1:>7} {r['behind_first_s']:>14.3f} / "
                       f"{r['behind_last_s']:<13.3f} {r['achieved']:>8.2f}x {r['lag_max_s']:>7.2f}s "
                       f"{r['slipped_s']:>7.2f}s {1000 * statistics.median(lat):>14.1f} / {1000 * p95:6.1f} / "
-                      f"{1000 * lat[-1]:6.1f}")
+                      f"{1000 * lat[-1]:6.1f} {1000 * statistics.median(r['round_trips']):>14.1f} / "
+                      f"{1000 * max(r['round_trips']):6.1f}")
             time.sleep(1.0)   # the sessions close and free their FMUs
     finally:
         server.terminate()

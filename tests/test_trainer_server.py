@@ -27,7 +27,7 @@ from orchestrator.master import run
 from orchestrator.report import csv_text
 from orchestrator.scenario import trim_scenario
 from orchestrator.trainer import exercises
-from orchestrator.trainer.server import CLOSE_FULL, Trainer, listen, make_app
+from orchestrator.trainer.server import CLOSE_FULL, CLOSE_IDLE, Trainer, listen, make_app
 from orchestrator.trainer.session import MAX_LAG_S, Session
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -386,6 +386,29 @@ def test_closing_the_socket_frees_the_sessions_fmus(served):
     assert session.closed and session.plant._fmu is None and session.controller._fmu is None
     assert not any(p.exists() for p in unpacked)   # FmuInstance.close removed the unpacked FMUs
     assert served.trainer.freed == 1
+
+
+def test_an_idle_session_is_closed_and_freed(pair):
+    served = Served(Trainer(*pair, idle_s=0.5))
+    try:
+        async def go():
+            async with websockets.connect(served.ws) as ws:
+                await recv(ws, "hello")
+                start = time.monotonic()
+                with pytest.raises(websockets.ConnectionClosed) as closed:
+                    while True:
+                        await ws.recv()
+                return closed.value.rcvd, time.monotonic() - start
+        rcvd, after = talk(go())
+        assert rcvd.code == CLOSE_IDLE and "no message for 0.5 s" in rcvd.reason
+        assert 0.4 < after < 10
+        deadline = time.monotonic() + 10
+        while served.trainer.sessions:
+            assert time.monotonic() < deadline
+            time.sleep(0.02)
+        assert served.trainer.freed == 1
+    finally:
+        served.stop()
 
 
 def test_the_csv_is_orchestrator_runs_format_and_unknown_ids_are_404(served, pair):

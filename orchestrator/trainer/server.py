@@ -141,7 +141,12 @@ class Trainer:
                 log.warning("session %s: refused a message: %s", live.session.id, exc.message)
                 await ws.send_text(json.dumps({"type": "error", "message": exc.message, "field": exc.field}))
                 continue
-            samples = await live.call(self._apply, live.session, parsed)
+            try:
+                samples = await live.call(self._apply, live.session, parsed)
+            except Exception as exc:   # an FMU refused or failed: the session cannot go on
+                log.error("session %s stopped: %s", live.session.id, exc)
+                await ws.close(code=CLOSE_FAILED, reason=f"simulation stopped: {exc}"[:120])
+                return
             await self._frame(ws, live, samples, parsed.type)
 
     def _apply(self, session: Session, message: protocol.Message) -> list[dict]:

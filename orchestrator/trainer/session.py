@@ -274,9 +274,6 @@ class Session:
             self._changes.append(Change(self.stepper.time, values))
 
     # ----- what the page sees -----
-    def value(self, column: str):
-        return self.stepper.row()[self._col[column]] if column in self._col else None
-
     def sample(self) -> dict:
         """The latest sample in the page's units (docs/trainer.md, SAMPLE)."""
         row = self.stepper.row()
