@@ -27,7 +27,7 @@ from orchestrator.master import run
 from orchestrator.report import csv_text
 from orchestrator.scenario import trim_scenario
 from orchestrator.trainer import exercises
-from orchestrator.trainer.server import CLOSE_FULL, Trainer, listen, make_app
+from orchestrator.trainer.server import CLOSE_FULL, CLOSE_IDLE, Trainer, listen, make_app
 from orchestrator.trainer.session import MAX_LAG_S, Session
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -171,6 +171,29 @@ def test_manual_plane_orders_move_the_plants_planes_at_the_rate_limit(pair):
         assert after["stern_order_deg"] == after["controller_stern_order_deg"]
     finally:
         session.close()
+
+
+def test_throwing_the_limiter_switch_mid_run_is_as_if_it_had_always_been_there(pair):
+    """In manual mode the plant's path does not depend on the controller, so a session whose limiter goes
+    off at 5 s must show, from then on, the very passes of a session that had it off from the start."""
+    switched, always_off = Session(*pair), Session(*pair)
+    try:
+        always_off.set_error_limiter(False)
+        for session in (switched, always_off):
+            session.set_mode("manual")
+            session.set_commands(ordered_depth_ft=160.0, stern_plane_deg=-5.0)   # the limiter cuts 60 ft
+        before = [(switched.single_step()[0], always_off.single_step()[0]) for _ in range(10)]
+        assert all(a["clamp_flags"] != b["clamp_flags"] for a, b in before)   # it made a difference
+        switched.set_error_limiter(False)
+        assert switched.stepper.time == 5.0                                  # no restart
+        keys = ("depth_ft", "controller_stern_order_deg", "controller_bow_order_deg", "clamp_flags",
+                "dac_stern", "dac_bow", "cycles")
+        after = [(switched.single_step()[0], always_off.single_step()[0]) for _ in range(20)]
+        assert all({k: a[k] for k in keys} == {k: b[k] for k in keys} for a, b in after)
+        assert switched.status()["error_limiter"] is False
+    finally:
+        switched.close()
+        always_off.close()
 
 
 def test_a_session_in_autopilot_scores_what_the_headless_run_scores(pair):
@@ -363,6 +386,29 @@ def test_closing_the_socket_frees_the_sessions_fmus(served):
     assert session.closed and session.plant._fmu is None and session.controller._fmu is None
     assert not any(p.exists() for p in unpacked)   # FmuInstance.close removed the unpacked FMUs
     assert served.trainer.freed == 1
+
+
+def test_an_idle_session_is_closed_and_freed(pair):
+    served = Served(Trainer(*pair, idle_s=0.5))
+    try:
+        async def go():
+            async with websockets.connect(served.ws) as ws:
+                await recv(ws, "hello")
+                start = time.monotonic()
+                with pytest.raises(websockets.ConnectionClosed) as closed:
+                    while True:
+                        await ws.recv()
+                return closed.value.rcvd, time.monotonic() - start
+        rcvd, after = talk(go())
+        assert rcvd.code == CLOSE_IDLE and "no message for 0.5 s" in rcvd.reason
+        assert 0.4 < after < 10
+        deadline = time.monotonic() + 10
+        while served.trainer.sessions:
+            assert time.monotonic() < deadline
+            time.sleep(0.02)
+        assert served.trainer.freed == 1
+    finally:
+        served.stop()
 
 
 def test_the_csv_is_orchestrator_runs_format_and_unknown_ids_are_404(served, pair):

@@ -5,8 +5,8 @@ Not thread-safe by design: the server calls every method of one session from tha
 thread, so its FMUs are always called from one thread and never concurrently.
 
 Pacing: while running, the simulation is due at step n0 + floor((clock - w0) * factor / h) (anchor w0, n0
-set at play, at every speed change and after a slip); advance() steps up to that, at most `max_steps` per
-call. `lag_s` is how far behind its pace the simulation is when advance() returns (whole steps due and not
+set at play, at every speed change and after a slip); advance() steps up to that, at most `max_steps` and
+`budget_s` of work per call. `lag_s` is how far behind its pace the simulation is when advance() returns (whole steps due and not
 yet done, in wall-clock s). Behind by more than MAX_LAG_S, the pace is re-anchored (the simulation slows down
 instead of racing to catch up) and the slip is added to `slipped_s`.
 """
@@ -96,11 +96,14 @@ class Session:
         self.closed = False
         self.exercise = None          # orchestrator.trainer.exercises.Attempt while one runs
         self._record_limit = record_limit
-        self.plant = FmuInstance(plant_fmu, "plant")
+        self.plant = self.controller = self.twin = None
         try:
+            self.plant = FmuInstance(plant_fmu, "plant")
             self.controller = FmuInstance(controller_fmu, "controller")
+            # the same controller with the other error-limiter setting, stepped beside it (set_error_limiter)
+            self.twin = FmuInstance(controller_fmu, "controller-twin")
         except BaseException:
-            self.plant.close()
+            self.close()
             raise
         self._fresh = True
         try:
@@ -114,12 +117,13 @@ class Session:
         """Back to t = 0 of `scenario` (its initial state and commands, then its schedule), paused; mode,
         speed factor and the manual plane orders are kept."""
         if not self._fresh:
-            self.plant.reset()
-            self.controller.reset()
+            for fmu in (self.plant, self.controller, self.twin):
+                fmu.reset()
         self._fresh = False
         scenario = replace(scenario, error_limiter=self.error_limiter)
         self.scenario = scenario
-        self.stepper = Stepper(scenario, self.plant, self.controller, default_map(), Ordering.GAUSS_SEIDEL)
+        self.stepper = Stepper(scenario, self.plant, self.controller, default_map(), Ordering.GAUSS_SEIDEL,
+                               twin=self.twin, twin_parameters={"error_limiter": not self.error_limiter})
         self.h = scenario.sample_period
         self._last_step = int(round(scenario.duration / self.h))
         self.commands = Commands.from_si(scenario.initial, self.commands)
@@ -154,7 +158,7 @@ class Session:
         self.closed = True
         self.running = False
         self.exercise = None
-        for fmu in (getattr(self, "controller", None), self.plant):
+        for fmu in (self.twin, self.controller, self.plant):
             if fmu is not None:
                 fmu.close()
 
@@ -179,12 +183,18 @@ class Session:
     def _due(self) -> int:
         return self._anchor_n + int(math.floor((self.clock() - self._anchor_wall) * self.factor / self.h))
 
-    def advance(self, max_steps: int) -> list[dict]:
-        """While running: the steps due by now (at most max_steps); the samples computed."""
+    def advance(self, max_steps: int, budget_s: float | None = None) -> list[dict]:
+        """While running: the steps due by now, at most max_steps and (if given) no more than budget_s of
+        work (perf_counter s: the frame goes out and the rest follows in the next); the samples computed."""
         if not self.running or self.closed:
             return []
-        behind = self._due() - self.stepper.n
-        samples = [self._step() for _ in range(max(0, min(behind, max_steps, self._last_step - self.stepper.n)))]
+        todo = max(0, min(self._due() - self.stepper.n, max_steps, self._last_step - self.stepper.n))
+        samples = []
+        started = time.perf_counter()
+        for _ in range(todo):
+            samples.append(self._step())
+            if budget_s is not None and time.perf_counter() - started > budget_s:
+                break
         due = self._due()
         if self.stepper.n >= self._last_step:
             self.pause()
@@ -235,14 +245,14 @@ class Session:
         self._apply_manual()
 
     def set_error_limiter(self, on: bool) -> None:
-        """The limiter is a fixed parameter of Controller8080 (FMI: set before initialisation only), so a
-        change restarts the session from t = 0 with it."""
+        """The limiter is a fixed parameter of Controller8080 (FMI: set before initialisation only), so the
+        session steps a twin controller with the other setting on the same inputs and swaps it in. The
+        8080's state carried from pass to pass (the sample histories, the pass counter) does not depend on
+        the switch, which the firmware reads afresh every pass (controller.asm), so the swap is the thesis's
+        switch thrown between two passes."""
         if bool(on) != self.error_limiter:
+            self.stepper.swap_controller()
             self.error_limiter = bool(on)
-            keep_running = self.running
-            self.start(self.scenario)
-            if keep_running:
-                self.play()
 
     def _apply_manual(self) -> None:
         if self.mode == "manual":
@@ -264,9 +274,6 @@ class Session:
             self._changes.append(Change(self.stepper.time, values))
 
     # ----- what the page sees -----
-    def value(self, column: str):
-        return self.stepper.row()[self._col[column]] if column in self._col else None
-
     def sample(self) -> dict:
         """The latest sample in the page's units (docs/trainer.md, SAMPLE)."""
         row = self.stepper.row()
