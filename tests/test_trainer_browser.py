@@ -329,7 +329,8 @@ def test_orders_weights_and_the_error_limiter_are_set_while_running(trainer):
     trainer.wait_for("(w => w.iw1 === 2 && w.iw2 === 4 && w.c1 === 11.5 && w.c2 === 8.5)"
                      "(window.trainer.state.status.weights)")
     trainer.wait_for("window.trainer.state.status.error_limiter === false")
-    # the form now shows what the server holds, and the run (restarted by the limiter change) goes on
+    # the form now shows what the server holds, and the run goes on, with the order set before
+    assert trainer.number("ordered-pitch-readout") == 2
     assert trainer.page.input_value("#c1") == "11.50"
     assert not trainer.page.is_checked("#error-limiter")
     trainer.play()

@@ -88,12 +88,8 @@ export function setupControls({ state, send, notice }) {
   });
   $("weights-form").addEventListener("submit", (event) => {
     event.preventDefault();
-    const limiter = $("error-limiter").checked;
-    // a limiter change restarts the run from t = 0 (a fixed parameter of the FMU): first, so the
-    // restart does not take the new weights back to the run's initial ones
-    if (state.status && limiter !== state.status.error_limiter) send({ type: "weights", error_limiter: limiter });
     send({ type: "weights", iw1: Number($("iw1").value), iw2: Number($("iw2").value),
-           c1: Number($("c1").value), c2: Number($("c2").value) });
+           c1: Number($("c1").value), c2: Number($("c2").value), error_limiter: $("error-limiter").checked });
     for (const id of ["iw1", "iw2", "c1", "c2", "error-limiter"]) dirty.delete(id);
   });
 
