@@ -209,6 +209,11 @@ def test_autopilot_depth_order_makes_the_boat_dive_on_the_page(trainer):
     assert trainer.data("side-view", "boat-y-px") - boat_y0 == pytest.approx(60 * px_per_ft, abs=1.5 * px_per_ft)
     assert trainer.data("depth-gauge", "needle-deg") > needle0
     assert int(trainer.page.get_attribute("#trend-depth", "data-samples")) > 100
+    # the 8080 panel: its last pass, as text
+    assert re.fullmatch(r"\d{1,2},\d{3} T-states", trainer.text("cycles-readout"))
+    assert re.fullmatch(r"\d\.\d\d % of the 0\.50 s sample period", trainer.text("busy-readout"))
+    assert re.fullmatch(r"[0-9A-F]{4}H \([+−]?\d+ LSB\)", trainer.text("dac-stern-readout"))
+    assert trainer.text("table-index-readout") == "15 (of 1..18)"   # 25.3 ft/s = 15 kn: IU 15
     trainer.screenshot("autopilot")
     assert trainer.console_errors == []
 
@@ -356,3 +361,27 @@ def test_a_refused_connection_is_shown_and_the_page_reconnects(browser, server):
         extra.close()
         for page in pages:
             page.close()
+
+
+def test_on_screen_controls_give_the_same_orders_as_the_keys(trainer):
+    trainer.set_speed_factor_max()
+    trainer.play()
+    # in autopilot the planes refuse manual orders, with a notice, and the 8080 keeps them
+    trainer.page.click('button[data-nudge="stern"][data-step="1"]')
+    trainer.wait_for("[...document.querySelectorAll('#notices .notice')]"
+                     ".some(n => n.textContent.includes('manual mode only'))")
+    trainer.page.check("#mode-manual")
+    trainer.wait_for("document.getElementById('mode-readout').textContent === 'manual'")
+    stern0 = trainer.number("stern-order-readout")
+    for _ in range(3):
+        trainer.page.click('button[data-nudge="stern"][data-step="1"]')
+    trainer.wait_readout("stern-order-readout", f"Math.abs(x - {stern0 + 3}) < 0.05")
+    trainer.page.focus("#rudder-order")
+    for _ in range(4):
+        trainer.page.keyboard.press("ArrowRight")     # the slider's own step: 0.5 deg
+    trainer.wait_readout("rudder-order-readout", "Math.abs(x - 2) < 0.05")
+    trainer.wait_readout("rudder-readout", "Math.abs(x - 2) <= 0.55")
+    speed0 = trainer.number("command-speed-readout")
+    trainer.page.click('button[data-nudge="speed"][data-step="-1"]')
+    trainer.wait_readout("command-speed-readout", f"Math.abs(x - {speed0 - 1}) < 0.005")
+    assert trainer.console_errors == []
