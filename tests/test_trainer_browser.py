@@ -376,6 +376,14 @@ def test_on_screen_controls_give_the_same_orders_as_the_keys(trainer):
     for _ in range(3):
         trainer.page.click('button[data-nudge="stern"][data-step="1"]')
     trainer.wait_readout("stern-order-readout", f"Math.abs(x - {stern0 + 3}) < 0.05")
+    # the keys still work with the focus on the mode's radio button, and its arrows do not switch the mode
+    bow0 = trainer.number("bow-order-readout")
+    trainer.page.focus("#mode-manual")
+    trainer.page.keyboard.press("ArrowDown")
+    trainer.wait_readout("bow-order-readout", f"Math.abs(x - {bow0 - 1}) < 0.05")
+    trainer.page.keyboard.press("w")
+    trainer.wait_readout("stern-order-readout", f"Math.abs(x - {stern0 + 4}) < 0.05")
+    assert trainer.page.is_checked("#mode-manual")
     trainer.page.focus("#rudder-order")
     for _ in range(4):
         trainer.page.keyboard.press("ArrowRight")     # the slider's own step: 0.5 deg

@@ -6,7 +6,8 @@ import { fixed } from "./format.js";
 
 const $ = (id) => document.getElementById(id);
 
-// The manual orders: the page's field name, the protocol's, the key step.
+// Each manual order: its protocol field, the sample field that reports it, its slider, and whether it
+// is a plane (those act in manual mode only).
 const MANUAL = {
   stern: { field: "stern_plane_deg", sample: "stern_order_deg", slider: "stern-order", planes: true },
   bow: { field: "bow_plane_deg", sample: "bow_order_deg", slider: "bow-order", planes: true },
@@ -110,8 +111,12 @@ export function setupControls({ state, send, notice }) {
   document.addEventListener("keydown", (event) => {
     const target = event.target;
     if (event.ctrlKey || event.metaKey || event.altKey) return;
-    if (target.closest && target.closest("input, select, textarea")) return;
-    if (target.tagName === "BUTTON" && (event.key === " " || event.key === "Enter")) return;
+    // typing in a field, or a slider's and a list's own keys; a radio button (the mode) does not keep them
+    if (target.closest && target.closest('input:not([type="radio"]):not([type="checkbox"]), select, textarea')) {
+      return;
+    }
+    const clickable = target.tagName === "BUTTON" || target.type === "radio" || target.type === "checkbox";
+    if (clickable && (event.key === " " || event.key === "Enter")) return;
     const key = event.key.length === 1 ? event.key.toLowerCase() : event.key;
     if (KEYS[key]) {
       event.preventDefault();   // the arrows would scroll the page
