@@ -14,6 +14,9 @@ Scenario commands are delivered at the first communication point at or after the
 inputs ([hold]) at t = 0. Before anything steps, the map is checked against both model descriptions
 (connections.resolve), every input must be connected, commanded or held (connections.check_inputs), and
 the signal roles the report reads are found (connections.resolve_signals); Result.roles keeps them.
+
+Stepper is that loop one step at a time: run_instances drives one to the end, the trainer
+(orchestrator/trainer/session.py) paces one against the wall clock.
 """
 
 from __future__ import annotations
@@ -176,9 +179,10 @@ class Stepper:
 
     Made with two instantiated FMUs (fresh or reset): checks the map, sets the parameters and the commands
     of t = 0, initialises both. Then step() advances [t_n, t_n + h]; row() is the latest recorded outputs
-    ('role.variable' in `columns` order); deliver() sets scenario commands by key (ordered_depth, rudder,
-    ...: SI values) before the next step; override() replaces connected plant inputs by fixed values (the
-    trainer's manual planes: the controller still steps, its orders are not passed on)."""
+    ('role.variable' in `columns` order); deliver() sets commands as command_schedule gives them ({(role,
+    variable): SI value}; `schedule` holds the scenario's from step 1 on) and command() one by scenario key
+    (ordered_depth, rudder, ...), both before the next step; override() replaces connected plant inputs by
+    fixed values (the trainer's manual planes: the controller still steps, its orders are not passed on)."""
 
     def __init__(self, scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
                  cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL,

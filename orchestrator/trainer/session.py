@@ -80,7 +80,8 @@ def free_play(sample_period: float = thesis.SAMPLE_PERIOD) -> Scenario:
 
 
 class Session:
-    """A live simulation. close() frees both FMUs; a closed session refuses nothing but does nothing."""
+    """A live simulation: a plant and two Controller8080 instances (set_error_limiter says why two). close()
+    frees them; a closed session does nothing more."""
 
     def __init__(self, plant_fmu: str | Path, controller_fmu: str | Path,
                  clock: Callable[[], float] = time.monotonic, record_limit: int = RECORD_LIMIT,
@@ -152,7 +153,7 @@ class Session:
         self.start(free_play())
 
     def close(self) -> None:
-        """Terminate and free both FMUs (idempotent)."""
+        """Terminate and free its FMU instances (idempotent)."""
         if self.closed:
             return
         self.closed = True
