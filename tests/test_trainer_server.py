@@ -27,7 +27,7 @@ from orchestrator.master import run
 from orchestrator.report import csv_text
 from orchestrator.scenario import trim_scenario
 from orchestrator.trainer import exercises
-from orchestrator.trainer.server import CLOSE_FULL, CLOSE_IDLE, Trainer, listen, make_app
+from orchestrator.trainer.server import CLOSE_FULL, CLOSE_IDLE, CLOSE_LIFETIME, Trainer, listen, make_app
 from orchestrator.trainer.session import MAX_LAG_S, Session
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -388,8 +388,10 @@ def test_closing_the_socket_frees_the_sessions_fmus(served):
     assert served.trainer.freed == 1
 
 
-def test_an_idle_session_is_closed_and_freed(pair):
-    served = Served(Trainer(*pair, idle_s=0.5))
+@pytest.mark.parametrize("bound, code, reason", [("idle_s", CLOSE_IDLE, "no message for 0.5 s"),
+                                                  ("lifetime_s", CLOSE_LIFETIME, "lifetime of 0.5 s")])
+def test_an_idle_or_old_session_is_closed_and_freed(pair, bound, code, reason):
+    served = Served(Trainer(*pair, **{bound: 0.5}))
     try:
         async def go():
             async with websockets.connect(served.ws) as ws:
@@ -400,7 +402,7 @@ def test_an_idle_session_is_closed_and_freed(pair):
                         await ws.recv()
                 return closed.value.rcvd, time.monotonic() - start
         rcvd, after = talk(go())
-        assert rcvd.code == CLOSE_IDLE and "no message for 0.5 s" in rcvd.reason
+        assert rcvd.code == code and reason in rcvd.reason
         assert 0.4 < after < 10
         deadline = time.monotonic() + 10
         while served.trainer.sessions:

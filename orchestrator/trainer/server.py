@@ -151,7 +151,7 @@ class Trainer:
 
     def _apply(self, session: Session, message: protocol.Message) -> list[dict]:
         """Act on a checked message, on the session's thread; the samples it computed (a single step)."""
-        f = message.fields
+        f = dict(message.fields)
         kind = message.type
         if kind == "control":
             action = f["action"]
