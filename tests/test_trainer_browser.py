@@ -27,7 +27,7 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
 ARTIFACTS = ROOT / "out" / "test-artifacts"
 DOCS_SHOTS = ROOT / "docs" / "trainer"
 SERVER_START_S = 60
-WAIT_MS = 60_000                # the longest wait on a condition (a 60 ft dive takes ~3 s at 50x here)
+WAIT_MS = 60_000                # the longest wait on a condition (the whole 60 ft depth-change test: 3.4-3.6 s here)
 MINUS = "\u2212"
 MAX_SESSIONS = 2                # the server's limit here, so one test can fill it
 
@@ -36,7 +36,7 @@ if not CHROMIUM.exists():
         pytest.fail(f"{CHROMIUM} is missing under CI (.ci/run installs Debian's chromium)", pytrace=False)
     pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium; Playwright's own browsers are not used)",
                 allow_module_level=True)
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the test extra")
+from playwright import sync_api  # noqa: E402  (the test extra; a missing package is an error, not a skip)
 
 
 def _free_port() -> int:
@@ -46,15 +46,17 @@ def _free_port() -> int:
 
 
 @pytest.fixture(scope="module")
-def server(fmu_dir):
+def server(fmu_dir, tmp_path_factory):
     """The real trainer server as a subprocess on the built FMUs; yields its base URL."""
     port = _free_port()
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    log_path = tmp_path_factory.mktemp("trainer") / "server.log"
+    log = log_path.open("w")     # a file, not a pipe nobody reads, which would fill and stop the server
     process = subprocess.Popen(
         [sys.executable, "-m", "orchestrator", "trainer", "--host", "127.0.0.1", "--port", str(port),
          "--plant", str(fmu_dir / "SubmarinePlant.fmu"), "--controller", str(fmu_dir / "Controller8080.fmu"),
          "--max-sessions", str(MAX_SESSIONS)],
-        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT, text=True)
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + SERVER_START_S
     while True:
@@ -66,15 +68,18 @@ def server(fmu_dir):
             pass
         if process.poll() is not None or time.monotonic() > deadline:
             process.kill()
-            pytest.fail(f"the trainer server did not come up on {url}:\n{process.communicate()[0]}")
-        time.sleep(0.1)
+            process.wait()
+            log.close()
+            pytest.fail(f"the trainer server did not come up on {url}:\n{log_path.read_text()}")
+        time.sleep(0.1)     # the poll interval while it starts
     yield url
     process.terminate()
     try:
-        process.communicate(timeout=10)
+        process.wait(timeout=10)
     except subprocess.TimeoutExpired:
         process.kill()
-        process.communicate()
+        process.wait()
+    log.close()
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +94,7 @@ def browser():
 class Page:
     """One page on the trainer, with what it logged and requested."""
 
-    def __init__(self, browser, url):
+    def __init__(self, browser, url, wait_for_session=True):
         self.url = url
         self.context = browser.new_context(viewport={"width": 1400, "height": 1100}, accept_downloads=True)
         self.page = self.context.new_page()
@@ -102,7 +107,8 @@ class Page:
         self.page.on("requestfailed", lambda r: self.failed.append(r.url))
         self.page.on("response", lambda r: r.status >= 400 and self.failed.append(f"{r.status} {r.url}"))
         self.page.goto(url + "/")
-        self.wait_for("document.getElementById('time-readout').textContent.endsWith(' s')")
+        if wait_for_session:    # the first frame's status gives the simulated time
+            self.wait_for("document.getElementById('time-readout').textContent.endsWith(' s')")
 
     def wait_for(self, expression: str, arg=None, timeout=WAIT_MS):
         self.page.wait_for_function(expression, arg=arg, timeout=timeout)
@@ -128,9 +134,6 @@ class Page:
             const x = Number(m[0]);
             return {condition};
         }}""", timeout=timeout)
-
-    def sample_count(self) -> int:
-        return self.page.evaluate("window.trainer.state.history.length")
 
     def set_speed_factor_max(self):
         self.page.focus("#speed-factor")
@@ -256,6 +259,7 @@ def test_manual_keys_move_the_plane_indicators_and_the_boat_responds(trainer):
 
 def test_a_bad_websocket_message_is_refused_and_the_session_goes_on(trainer):
     session = trainer.page.evaluate("window.trainer.state.hello.session")
+    trainer.set_speed_factor_max()
     trainer.play()
     trainer.page.evaluate("window.trainer.sendRaw('{this is not json')")
     trainer.wait_for("[...document.querySelectorAll('#notices .notice.error')]"
@@ -264,15 +268,16 @@ def test_a_bad_websocket_message_is_refused_and_the_session_goes_on(trainer):
     trainer.wait_for("[...document.querySelectorAll('#notices .notice.error')]"
                      ".some(n => n.textContent.includes('ordered_depth_ft'))")
     t = trainer.number("time-readout")
-    trainer.wait_readout("time-readout", f"x > {t + 2}")
+    trainer.wait_readout("time-readout", f"x > {t + 20}")
     assert trainer.page.evaluate("window.trainer.state.hello.session") == session
     assert trainer.text("connection").startswith("connected")
     assert trainer.number("ordered-depth-readout") == pytest.approx(100, abs=0.05)
 
 
 def test_pause_single_step_and_reset(trainer):
+    trainer.set_speed_factor_max()
     trainer.play()
-    trainer.wait_readout("time-readout", "x >= 2")
+    trainer.wait_readout("time-readout", "x >= 20")
     trainer.page.keyboard.press(" ")
     trainer.wait_for("document.getElementById('running-readout').textContent === 'paused'")
     period = trainer.page.evaluate("window.trainer.state.hello.sample_period_s")
@@ -306,8 +311,9 @@ def test_an_exercise_shows_its_score_beside_the_autopilots(trainer):
 
 
 def test_the_session_downloads_as_the_csv_of_orchestrator_run(trainer):
+    trainer.set_speed_factor_max()
     trainer.play()
-    trainer.wait_readout("time-readout", "x >= 5")
+    trainer.wait_readout("time-readout", "x >= 20")
     trainer.page.keyboard.press(" ")
     trainer.wait_for("document.getElementById('running-readout').textContent === 'paused'")
     with trainer.page.expect_download() as download:
@@ -346,12 +352,8 @@ def test_orders_weights_and_the_error_limiter_are_set_while_running(trainer):
 
 def test_a_refused_connection_is_shown_and_the_page_reconnects(browser, server):
     pages = [Page(browser, server) for _ in range(MAX_SESSIONS)]
-    extra = Page.__new__(Page)                 # opened without waiting for a session: there is none
-    extra.url = server
-    extra.context = browser.new_context()
-    extra.page = extra.context.new_page()
+    extra = Page(browser, server, wait_for_session=False)     # there is no session left for it
     try:
-        extra.page.goto(server + "/")
         extra.wait_for("document.getElementById('connection').textContent.includes('code 1013')")
         assert "full" in extra.text("connection")
         pages.pop().close()                    # a session frees up: the page's next attempt gets it
