@@ -187,6 +187,10 @@ def test_page_loads_without_console_error_and_only_from_our_server(trainer):
     assert trainer.text("depth-readout").endswith(" ft")
     assert trainer.text("speed-readout").endswith(" kn)")
     assert trainer.page.get_attribute("#csv-link", "href").endswith(".csv")
+    unlabelled = trainer.page.evaluate("""[...document.querySelectorAll('input, select, button')]
+        .filter(e => !(e.labels && e.labels.length) && !e.getAttribute('aria-label') && !e.textContent.trim())
+        .map(e => e.outerHTML)""")
+    assert unlabelled == [], "every control has a label"
 
 
 def test_autopilot_depth_order_makes_the_boat_dive_on_the_page(trainer):
@@ -245,13 +249,13 @@ def test_manual_keys_move_the_plane_indicators_and_the_boat_responds(trainer):
     # bow down and deeper: in the readouts, and in the drawing (its depth read back from the pixels,
     # which stays right when the view pages down)
     trainer.wait_readout("pitch-readout", "x < -0.5")
-    trainer.wait_readout("depth-readout", f"x > {depth0 + 5}")
+    trainer.wait_readout("depth-readout", f"x > {depth0 + 10}")
     trainer.pause()
     trainer.page.click("#keys summary")       # the key table open in the screenshot
     drawn_depth = (trainer.data("side-view", "window-top-ft")
                    + trainer.data("side-view", "boat-y-px") / trainer.data("side-view", "px-per-ft"))
     assert drawn_depth == pytest.approx(trainer.number("depth-readout"), abs=0.1)
-    assert drawn_depth > depth0 + 5
+    assert drawn_depth > depth0 + 10
     assert trainer.data("side-view", "pitch-deg") == pytest.approx(trainer.number("pitch-readout"), abs=0.01)
     trainer.screenshot("manual")
     assert trainer.console_errors == []

@@ -50,7 +50,7 @@ function niceStep(span, count) {
 export function drawTrend(canvas, spec, history, limitDeg) {
   const ctx = canvas.getContext("2d");
   const { width, height } = canvas;
-  ctx.clearRect(0, 0, width, height);
+  ctx.reset();    // cleared, and the state (alignment, dashes) back to its defaults
   const last = history.length ? history[history.length - 1].t_s : 0;
   const t1 = Math.max(last, TREND_WINDOW_S);
   const t0 = t1 - TREND_WINDOW_S;

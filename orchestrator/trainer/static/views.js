@@ -2,7 +2,7 @@
 // Each draw function also writes what it drew (pixel positions, angles) into the canvas's data
 // attributes, so a test can check that the drawing moves and not only the text.
 
-import { deg, fixed } from "./format.js";
+import { deg, fixed, seconds, speed } from "./format.js";
 
 const RAD = Math.PI / 180;
 const COLORS = {
@@ -11,9 +11,11 @@ const COLORS = {
   dial: "#f6f8fa", needle: "#c62828", actual: "#1565c0", limit: "#c62828", deadZone: "rgba(0,0,0,0.12)",
 };
 
+// A cleared canvas with the drawing state at its defaults (a canvas keeps alignment, dashes and widths
+// from one draw to the next).
 function context(canvas) {
   const ctx = canvas.getContext("2d");
-  ctx.clearRect(0, 0, canvas.width, canvas.height);
+  ctx.reset();
   return ctx;
 }
 
@@ -147,6 +149,13 @@ export function drawSideView(canvas, sample, history) {
   ctx.quadraticCurveTo(length / 2, radius, length / 2, 0);
   ctx.fill();
   ctx.restore();
+
+  // time and speed in the picture's corner (dark on the sky, light on the sea when the view is deep)
+  ctx.fillStyle = surfaceY > 20 ? COLORS.ink : COLORS.scale;
+  ctx.font = "12px sans-serif";
+  ctx.textAlign = "right";
+  ctx.textBaseline = "top";
+  ctx.fillText(`t = ${seconds(sample.t_s)}   ${speed(sample.speed_ftps)}`, width - 6, 4);
 
   setData(canvas, { boatXPx: boatX, boatYPx: boatY, pitchDeg: sample.pitch_deg, orderYPx: orderY,
                     surfaceYPx: wave(sample), windowTopFt: topFt, pxPerFt });
