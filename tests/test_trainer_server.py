@@ -27,7 +27,7 @@ from orchestrator.master import run
 from orchestrator.report import csv_text
 from orchestrator.scenario import trim_scenario
 from orchestrator.trainer import exercises
-from orchestrator.trainer.server import CLOSE_FULL, CLOSE_IDLE, CLOSE_LIFETIME, Trainer, listen, make_app
+from orchestrator.trainer.server import CLOSE_FULL, CLOSE_IDLE, CLOSE_LIFETIME, Trainer, listen, uvicorn_config
 from orchestrator.trainer.session import MAX_LAG_S, Session
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -46,7 +46,7 @@ class Served:
         self.trainer = trainer
         self.sock = listen("127.0.0.1", 0)
         self.port = self.sock.getsockname()[1]
-        self.server = uvicorn.Server(uvicorn.Config(make_app(trainer), log_level="warning", lifespan="on"))
+        self.server = uvicorn.Server(uvicorn_config(trainer))
         self.thread = threading.Thread(target=self.server.run, kwargs={"sockets": [self.sock]}, daemon=True)
         self.thread.start()
         deadline = time.monotonic() + 20
@@ -347,6 +347,23 @@ def test_bad_messages_get_an_error_naming_the_field_and_the_session_goes_on(serv
     assert len(refused) == len(BAD) + 1
 
 
+def test_a_frame_beyond_uvicorns_limit_closes_the_connection_and_frees_the_session(served):
+    async def go():
+        async with websockets.connect(served.ws, max_size=None) as ws:
+            await recv(ws, "hello")
+            await ws.send("x" * (2 << 20))     # 2 MiB: over WS_MAX_BYTES
+            with pytest.raises(websockets.ConnectionClosed) as closed:
+                while True:
+                    await ws.recv()
+            assert closed.value.rcvd.code == 1009     # message too big
+        deadline = time.monotonic() + 10
+        while served.trainer.sessions:
+            assert time.monotonic() < deadline
+            await asyncio.sleep(0.02)
+    talk(go())
+    assert served.trainer.freed == 1
+
+
 def test_the_session_limit_refuses_one_more_with_a_reason(served):
     async def go():
         async with websockets.connect(served.ws) as a, websockets.connect(served.ws) as b:
@@ -465,7 +482,10 @@ def _env():
 
 
 def test_the_command_refuses_bad_arguments_with_exit_2(tmp_path, pair):
+    taken = listen("127.0.0.1", 0)
     for args, words in ((["--port", "70000"], "--port"), (["--port", "http"], "--port"),
+                        (["--port", str(taken.getsockname()[1]), "--plant", str(pair[0]), "--controller",
+                          str(pair[1])], "Address already in use"),
                         (["--plant", str(tmp_path / "none.fmu")], "--plant"),
                         (["--controller", str(pair[0])], "controller"),
                         (["--max-sessions", "0"], "--max-sessions")):
@@ -473,6 +493,7 @@ def test_the_command_refuses_bad_arguments_with_exit_2(tmp_path, pair):
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 2, (args, done.stderr)
         assert words in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    taken.close()
 
 
 def test_the_command_prints_the_address_and_ctrl_c_frees_every_session(pair):

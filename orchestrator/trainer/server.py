@@ -283,6 +283,13 @@ def listen(host: str, port: int):
     return sock
 
 
+def uvicorn_config(trainer: Trainer):
+    """How uvicorn serves the app (the command and the tests alike)."""
+    import uvicorn
+    return uvicorn.Config(make_app(trainer), log_level="warning", ws_max_size=WS_MAX_BYTES, lifespan="on",
+                          timeout_graceful_shutdown=5)
+
+
 def serve(trainer: Trainer, sock, announce=print) -> None:
     """Serve until SIGINT / SIGTERM; every session is closed and its FMUs freed before this returns."""
     import uvicorn
@@ -291,9 +298,7 @@ def serve(trainer: Trainer, sock, announce=print) -> None:
     shown = f"[{host}]" if ":" in host else host
     announce(f"trainer: open http://{shown}:{port}/ in a browser (Ctrl-C stops; {trainer.max_sessions} "
              f"sessions at most; plant {trainer.plant_fmu}, controller {trainer.controller_fmu})")
-    config = uvicorn.Config(make_app(trainer), log_level="warning", ws_max_size=WS_MAX_BYTES,
-                            lifespan="on", timeout_graceful_shutdown=5)
-    server = uvicorn.Server(config)
+    server = uvicorn.Server(uvicorn_config(trainer))
     try:
         server.run(sockets=[sock])
     except KeyboardInterrupt:   # uvicorn shut down gracefully, then re-raised the SIGINT it caught
