@@ -117,13 +117,15 @@ def _port(text: str) -> int:
 
 def _trainer(args) -> int:
     """Checked before anything listens: both FMUs usable and with our variable names, the address free."""
-    variables = _fmu_variables(args)
-    try:
-        resolve(default_map(), variables)
-    except InputError as exc:
-        raise InputError(f"--plant {args.plant} --controller {args.controller}: not a pair the trainer can "
-                         f"couple by name: {exc}") from None
     from orchestrator.trainer.server import Trainer, listen, serve
+    from orchestrator.trainer.session import VARIABLES_USED
+    variables = _fmu_variables(args)
+    for role, names in VARIABLES_USED.items():
+        missing = [n for n in names if n not in variables[role]]
+        if missing:
+            raise InputError(f"--{role} {getattr(args, role)}: has no {', '.join(missing)}; the trainer couples "
+                             f"the FMUs by our variable names (docs/CONVENTIONS.md) and takes no map")
+    resolve(default_map(), variables)
     try:
         sock = listen(args.host, args.port)
     except OSError as exc:

@@ -39,6 +39,14 @@ C_MIN, C_MAX = 8.0, 12.0   # control weights the gain table covers (controller_f
 IW_MIN, IW_MAX = 1, 5      # weight selectors (thesis)
 MODES = ("autopilot", "manual")
 
+# what a session reads and sets by name (docs/CONVENTIONS.md): the trainer takes no connection map
+VARIABLES_USED = {
+    "plant": ("stern_plane_order", "bow_plane_order", "rudder_order", "command_speed", "depth", "pitch",
+              "speed", "stern_plane", "bow_plane", "rudder"),
+    "controller": ("depth", "pitch", "speed", "ordered_depth", "ordered_pitch", "c1", "c2", "iw1", "iw2",
+                   "error_limiter", "stern_plane_order", "bow_plane_order"),
+}
+
 # SI -> the page's units
 _TO_FT, _TO_DEG = 1.0 / FT, 1.0 / DEG
 
