@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+import threading
 import zipfile
 import zlib
 from pathlib import Path
@@ -72,6 +73,11 @@ _TYPES = {"Real": ("Real", float), "Integer": ("Integer", int), "Enumeration": (
 _CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Enumeration": fmi2Integer, "Boolean": fmi2Boolean}
 
 
+# fmpy loads a binary between os.chdir(its folder) and os.chdir(back), for the whole process: two threads
+# loading at once (the trainer's sessions) could leave the process in a deleted temporary folder. One at a time.
+_LOADING = threading.Lock()
+
+
 class FmuInstance:
     """An instantiated co-simulation FMU. Use as a context manager, or call close()."""
 
@@ -89,9 +95,10 @@ class FmuInstance:
         try:
             extract(str(self.path), unzipdir=self._unzip)
             try:
-                self._fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self._unzip,
-                                      modelIdentifier=self.description.coSimulation.modelIdentifier,
-                                      instanceName=self.name)
+                with _LOADING:
+                    self._fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self._unzip,
+                                          modelIdentifier=self.description.coSimulation.modelIdentifier,
+                                          instanceName=self.name)
             except Exception as exc:  # fmpy: no binary for this platform, or it does not load
                 raise FmuFileError(f"{what}: cannot load its binary: {_one_line(exc)}") from None
             self._callbacks = fmi2CallbackFunctions()

@@ -239,6 +239,19 @@ def test_scores_follow_their_definitions():
     assert got["total"] == pytest.approx(1.5 / 10 + 2.0 + 0.5)
 
 
+def test_sessions_made_in_threads_at_once_leave_the_process_in_its_folder(pair):
+    """fmpy changes the process's folder while it loads a binary; without one-at-a-time loading, threads
+    loading at once leave it in a temporary folder (seen: a relative FMU path then fails)."""
+    from concurrent.futures import ThreadPoolExecutor
+    folder = os.getcwd()
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        for _ in range(3):
+            sessions = list(pool.map(lambda _: Session(*pair), range(4)))
+            assert os.getcwd() == folder
+            for session in sessions:
+                session.close()
+
+
 # ---------------------------------------------------------------- through the server
 def test_hello_then_frames_and_simulated_time_advances(served):
     async def go():

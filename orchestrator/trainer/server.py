@@ -70,7 +70,8 @@ class Trainer:
                  lifetime_s: float = LIFETIME_S, idle_s: float = IDLE_S, clock=time.monotonic,
                  frame_period_s: float = FRAME_PERIOD_S):
         from plant_fmu.vehicle import DEFAULT_VEHICLE, load_vehicle
-        self.plant_fmu, self.controller_fmu = Path(plant_fmu), Path(controller_fmu)
+        # absolute: fmpy changes the process's folder while it loads a binary (fmu_instance._LOADING)
+        self.plant_fmu, self.controller_fmu = Path(plant_fmu).resolve(), Path(controller_fmu).resolve()
         self.max_sessions, self.lifetime_s, self.idle_s = max_sessions, lifetime_s, idle_s
         self.clock, self.frame_period_s = clock, frame_period_s
         self.sessions: dict[str, Live] = {}
@@ -247,7 +248,10 @@ class Trainer:
         live = self.sessions.get(request.path_params["session"])   # looked up, never used as a path
         if live is None:
             return PlainTextResponse("no such session (a session's CSV lives as long as its page)", 404)
-        text = await live.call(lambda: csv_text(live.session.result()))
+        try:
+            text = await live.call(lambda: csv_text(live.session.result()))
+        except RuntimeError:   # its thread was shut down meanwhile: the tab has just closed
+            return PlainTextResponse("no such session (it has just closed)", 404)
         return Response(text, media_type="text/csv", headers={
             "Content-Disposition": f'attachment; filename="trainer-{live.session.id}.csv"'})
 
