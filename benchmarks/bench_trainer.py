@@ -15,7 +15,8 @@ sessions, sets the factor, plays for --seconds of wall clock and reads every fra
   repeating the order in force) to the frame answering it (ms).
 
 --sea runs the periscope-depth exercise instead of free play (sea state 3 with the pythonfmu plant: the sea
-costs the plant most of its step). Not a test: numbers vary with the machine's load.
+costs the plant most of its step); the exercise is 300 s simulated, so a case ends there if that comes first
+(6 s of wall clock at 50x). Not a test: numbers vary with the machine's load.
 """
 
 from __future__ import annotations
@@ -63,6 +64,8 @@ async def one_session(url: str, factor: float, seconds: float, sea: bool) -> dic
                 round_trips.append(now - asked)
                 asked = None
             if not message["status"]["running"]:
+                if start is not None and message["reply_to"] is None:   # the run reached its end
+                    break
                 continue
             if asked is None and start is not None and now - start >= len(round_trips) + 0.5:
                 # the order it already has: answered with a frame, changes nothing (a speed message would
@@ -81,14 +84,15 @@ async def one_session(url: str, factor: float, seconds: float, sea: bool) -> dic
             if elapsed >= seconds:
                 break
         await ws.send(json.dumps({"type": "control", "action": "pause"}))
-    quarter = [b for e, b in behind if e <= seconds / 4]
-    final = [b for e, b in behind if e >= 3 * seconds / 4]
-    half = [(e, b) for e, b in behind if e >= seconds / 2]
+    length = behind[-1][0]    # s of wall clock played (less than `seconds` if the run ended first)
+    quarter = [b for e, b in behind if e <= length / 4]
+    final = [b for e, b in behind if e >= 3 * length / 4]
+    half = [(e, b) for e, b in behind if e >= length / 2]
     (e0, b0), (e1, b1) = half[0], half[-1]
     achieved = factor * (1 - (b1 - b0) / (e1 - e0))
     return {"behind_first_s": statistics.mean(quarter), "behind_last_s": statistics.mean(final),
             "achieved": achieved, "lag_max_s": max(lags), "slipped_s": last[1]["slipped_s"],
-            "simulated_s": last[1]["t_s"], "latencies": latencies, "round_trips": round_trips}
+            "simulated_s": last[1]["t_s"], "played_s": length, "latencies": latencies, "round_trips": round_trips}
 
 
 async def run_case(url: str, sessions: int, factor: float, seconds: float, sea: bool) -> list[dict]:
@@ -117,7 +121,8 @@ def main() -> int:
               f"{'periscope-depth exercise, sea state 3' if args.sea else 'free play, calm'}; "
               f"{args.seconds:g} s of wall clock per case")
         print(f"{'case':<14} {'session':>7} {'behind first/last quarter (s)':>30} {'achieved':>9} "
-              f"{'lag max':>8} {'slipped':>8} {'latency median / p95 / max (ms)':>33} {'reply median / max (ms)':>24}")
+              f"{'lag max':>8} {'slipped':>8} {'latency median / p95 / max (ms)':>33} {'reply median / max (ms)':>24} "
+              f"{'played':>7}")
         for sessions, factor in ((1, 50.0), (4, 10.0)):
             results = asyncio.run(run_case(url, sessions, factor, args.seconds, args.sea))
             for i, r in enumerate(results):
@@ -127,7 +132,7 @@ def main() -> int:
                       f"{r['behind_last_s']:<13.3f} {r['achieved']:>8.2f}x {r['lag_max_s']:>7.2f}s "
                       f"{r['slipped_s']:>7.2f}s {1000 * statistics.median(lat):>14.1f} / {1000 * p95:6.1f} / "
                       f"{1000 * lat[-1]:6.1f} {1000 * statistics.median(r['round_trips']):>14.1f} / "
-                      f"{1000 * max(r['round_trips']):6.1f}")
+                      f"{1000 * max(r['round_trips']):6.1f} {r['played_s']:>6.1f}s")
             time.sleep(1.0)   # the sessions close and free their FMUs
     finally:
         server.terminate()
