@@ -443,6 +443,47 @@ def test_an_idle_or_old_session_is_closed_and_freed(pair, bound, code, reason):
         served.stop()
 
 
+def test_a_running_session_is_not_idle(pair):
+    """Only a stopped session without messages is idle: one playing on unattended is left running until
+    its run ends, then closed."""
+    served = Served(Trainer(*pair, idle_s=0.5))
+    try:
+        async def go():
+            async with websockets.connect(served.ws) as ws:
+                await recv(ws, "hello")
+                await reply(ws, {"type": "speed", "factor": 50})
+                await reply(ws, {"type": "control", "action": "play"})
+                start = time.monotonic()
+                frames = 0
+                while time.monotonic() - start < 1.5:   # three idle periods: still open
+                    frames += (await recv(ws))["type"] == "frame"
+                await reply(ws, {"type": "control", "action": "pause"})
+                with pytest.raises(websockets.ConnectionClosed) as closed:
+                    while True:
+                        await ws.recv()
+                return frames, closed.value.rcvd
+        frames, rcvd = talk(go())
+        assert frames > 10 and rcvd.code == CLOSE_IDLE
+    finally:
+        served.stop()
+
+
+def test_the_boat_at_t0_comes_with_the_hello_a_reset_and_an_exercise(served, pair):
+    async def go():
+        async with websockets.connect(served.ws) as ws:
+            await recv(ws, "hello")
+            first = await recv(ws)
+            await reply(ws, {"type": "control", "action": "step"})
+            reset = await reply(ws, {"type": "control", "action": "reset"})
+            exercise = await reply(ws, {"type": "exercise", "name": "depth-60ft"})
+            return first, reset, exercise
+    first, reset, exercise = talk(go())
+    for frame in (first, reset, exercise):
+        assert [s["t_s"] for s in frame["samples"]] == [0.0], frame
+        assert frame["samples"][0]["depth_ft"] is not None and frame["samples"][0]["cycles"] is not None
+    assert first["samples"][0]["depth_ft"] == pytest.approx(100.0)   # free play starts trimmed at 100 ft
+
+
 def test_the_csv_is_orchestrator_runs_format_and_unknown_ids_are_404(served, pair):
     async def go():
         async with websockets.connect(served.ws) as ws:

@@ -115,7 +115,7 @@ class Trainer:
         log.info("session %s opened (%d of %d)", session.id, len(self.sessions), self.max_sessions)
         try:
             await ws.send_text(json.dumps(self.hello(session)))
-            await self._frame(ws, live, [])
+            await self._frame(ws, live, [await live.call(session.sample)])   # the boat at t = 0
             pump = asyncio.create_task(self._pump(ws, live))
             live.tasks.append(pump)
             await self._receive(ws, live)
@@ -164,6 +164,7 @@ class Trainer:
                 return session.single_step()
             else:
                 session.start(session.scenario)
+                return [session.sample()]   # the boat back at t = 0, before any step
         elif kind == "speed":
             session.set_factor(f["factor"])
         elif kind == "mode":
@@ -185,6 +186,7 @@ class Trainer:
                 scenario = exercise.scenario(free_play(), self.sea)
                 future = self.scores.get(exercise, scenario, self.plant_fmu, self.controller_fmu)
                 session.start_exercise(exercises.Attempt(exercise, future), scenario)
+            return [session.sample()]   # the run (re)started at t = 0
         return []
 
     async def _pump(self, ws: WebSocket, live: Live) -> None:
@@ -195,7 +197,8 @@ class Trainer:
                 if now - live.created > self.lifetime_s:
                     await ws.close(code=CLOSE_LIFETIME, reason=f"session lifetime of {self.lifetime_s:g} s reached")
                     return
-                if now - live.last_message > self.idle_s:
+                # a tab watching a running simulation is not idle: only a stopped one without messages is
+                if now - live.last_message > self.idle_s and not session.running:
                     await ws.close(code=CLOSE_IDLE, reason=f"no message for {self.idle_s:g} s: session closed")
                     return
                 was_running = session.running
