@@ -107,8 +107,8 @@ def score(exercise: Exercise, time_s: np.ndarray, depth_m: np.ndarray, stern_rad
 
 
 def plant_has_sea(plant_fmu: str | Path) -> bool:
-    """Does this plant FMU accept a sea (sea_state > 0)? Asked of the FMU itself: the native plant refuses
-    one at initialisation (README), a plant without the parameter has none."""
+    """Does this plant FMU accept a sea (sea_state > 0)? Asked of the FMU itself: a partner's plant may
+    refuse one at initialisation or lack the parameter."""
     with FmuInstance(plant_fmu, "plant-probe") as plant:
         if "sea_state" not in plant.variables:
             return False
