@@ -239,11 +239,16 @@ class PlantModel:
     # plant_fmu.wave_forces.SeaForces or None (calm): adds the sea after the calm equations, so a calm run
     # computes exactly what it did before the sea existed
     sea: object = field(default=None, repr=False, compare=False)
+    # plant_fmu.wave_forces.FreeSurface (the calm surface's lost buoyancy of emerged sections; a sea
+    # carries its own) or None: a vehicle without cross-flow stations has no sections to emerge
+    surface: object = field(default=None, repr=False, compare=False)
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle) -> "PlantModel":
+        from plant_fmu.wave_forces import FreeSurface   # it imports this module
         source = python_source(vehicle)
-        return cls(vehicle, source, _compile(source, f"<plant equations of {vehicle.name}>"))
+        surface = FreeSurface(vehicle) if vehicle.cross_flow is not None else None
+        return cls(vehicle, source, _compile(source, f"<plant equations of {vehicle.name}>"), surface=surface)
 
 
 def derivatives(t: float, state, inputs, model: PlantModel) -> list[float]:
@@ -252,5 +257,6 @@ def derivatives(t: float, state, inputs, model: PlantModel) -> list[float]:
     In a calm the equations do not depend on t explicitly; the sea (model.sea) does.
     """
     if model.sea is None:
-        return model.rhs(state, inputs)
+        d = model.rhs(state, inputs)
+        return d if model.surface is None else model.surface.add(state, d)
     return model.sea.add(t, state, model.rhs(state, inputs))

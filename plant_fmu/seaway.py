@@ -185,10 +185,18 @@ class Seaway:
 
     def elevation(self, t: float, north: float, east: float) -> float:
         """zeta (m, positive up) at one earth point."""
+        return self.elevation_along(t, self.along(north, east))
+
+    def elevation_along(self, t: float, s: float) -> float:
+        """zeta (m, positive up) at along-travel distance s (m)."""
         z = np.empty(len(self.omega), dtype=complex)
         z.real = 0.0
-        z.imag = self.omega * t - self.wavenumber * self.along(north, east) + self.phase
+        z.imag = self.omega * t - self.wavenumber * s + self.phase
         return float(np.cumsum(self.amplitude * np.exp(z).real)[-1])
+
+    def elevation_bound(self) -> float:
+        """sum_j A_j (m): no elevation the sum can give exceeds it (the free surface's guard)."""
+        return sequential_sum(self.amplitude.tolist())
 
     def line_kinematics(self, t: float, line: "StationLine", s0: float, depth: float, along: float,
                         st: float):

@@ -19,6 +19,12 @@ in that box, areas scaled so that their trapezoidal sum is the displaced volume 
 files' boxes hold 22 % of it); its added mass per length rho pi b^2 / 4 (heave) and rho pi h^2 / 4 (sway)
 (an ellipse, Newman 1977 Table 4.1), scaled so the hull sums equal the file's -Zwdot and -Yvdot, so a
 neutrally buoyant boat at rest in a uniformly accelerating flow moves with it.
+
+The free surface (docs/plant.md "The free surface"): a section whose ellipse reaches above the local sea
+surface loses the buoyancy of its emerged segment, rho g A_emerged dx, downward (earth frame) at the
+section's centre; its wave forces (1-3) scale with its submerged fraction. The section is taken as the
+vertical ellipse b x h at its centre's depth (a small-angle choice: the pitch does not tilt it). In calm
+water too (FreeSurface); a hull wholly below the highest surface the sea can make computes nothing of it.
 """
 
 from __future__ import annotations
@@ -35,6 +41,17 @@ from plant_fmu.vehicle import Vehicle
 
 
 LIFT_TERMS = ("Yv", "Nv", "Zw", "Mw")   # the linear lift terms that see the hull mean of the orbital flow
+
+
+def emerged_fraction(eta: float) -> float:
+    """The share of an ellipse's area above a horizontal line eta semi-heights above its centre: the
+    segment's area a c (acos eta - eta sqrt(1 - eta^2)) over the ellipse's pi a c (a, c the semi-axes;
+    the share does not depend on the breadth)."""
+    if eta >= 1.0:
+        return 0.0
+    if eta <= -1.0:
+        return 1.0
+    return (math.acos(eta) - eta * math.sqrt(1.0 - eta * eta)) / math.pi
 
 
 class HullStrips:
@@ -63,6 +80,66 @@ class HullStrips:
         self.mean_weights = wt / wt.sum()
         self.lift = {n: vehicle.dimensional(n) for n in LIFT_TERMS}
         self.inverse_mass = inverse_mass_rows(vehicle)
+        # the free surface: section centres on the hull's axis, at the CB's body z (m); each strip's
+        # buoyancy when wholly submerged, rho g A dx (N: they sum to B); the ellipse's semi-height (m)
+        self.centre_z = float(vehicle.r_b[2])
+        self.buoyancy = ((vehicle.rho * vehicle.g) * area * wt).tolist()
+        self.semi_height = (0.5 * h).tolist()
+        self.ones = np.ones(len(cf.x))
+        # no section's top rises above depth - reach |pitch| - top (|sin| <= |angle|): the cheap guard
+        self.reach = float(np.max(np.abs(self.x)))
+        self.top = abs(self.centre_z) + max(self.semi_height)
+
+    def may_emerge(self, depth: float, theta: float, highest: float) -> bool:
+        """False if every section's top is surely below a surface no higher than `highest` (m, up)."""
+        return not depth - self.reach * abs(theta) - self.top > highest
+
+    def free_surface(self, depth: float, st: float, ct: float, sp: float, cp: float, highest: float,
+                     elevation=None) -> tuple[list[float], list[float]]:
+        """Per station the submerged fraction of the section, and (X, Y, Z, K, M, N) (N, N m, body axes
+        about the CG) of the buoyancy the emerged segments lose: rho g A_emerged dx downward at (x, 0,
+        centre_z). elevation(i): the surface's elevation (m, up) at station i (None: calm, 0); a section
+        whose top is below `highest` (m, up) is taken as submerged without asking it."""
+        x, c, zc = self.x, self.semi_height, self.centre_z
+        wet, lost, moment = [], 0.0, 0.0
+        for i in range(len(c)):
+            dc = depth - x[i] * st + zc * (ct * cp)   # the section centre's depth (m)
+            f = 0.0
+            if not dc - c[i] > highest:
+                zeta = 0.0 if elevation is None else elevation(i)
+                f = emerged_fraction((zeta + dc) / c[i])
+            load = self.buoyancy[i] * f
+            lost += load
+            moment += x[i] * load
+            wet.append(1.0 - f)
+        fx, fy, fz = -st * lost, (ct * sp) * lost, (ct * cp) * lost
+        return wet, [fx, fy, fz, -zc * fy, zc * fx - (ct * cp) * moment, (ct * sp) * moment]
+
+    def add(self, force: list[float], d: list[float]) -> list[float]:
+        """d plus A^-1 times the generalised force (X, Y, Z, K, M, N)."""
+        force = dict(zip(EQUATIONS, force))
+        out = list(d)
+        for i, row in enumerate(self.inverse_mass):
+            total = 0.0   # a plain loop: sum() of floats is compensated from Python 3.12 on, the C is not
+            for c, n in row:
+                total += c * force[n]
+            out[i] += total
+        return out
+
+
+class FreeSurface:
+    """The calm sea's surface (depth 0) for a vehicle with cross-flow stations: the lost buoyancy of
+    emerged sections, nothing computed while the hull is below the surface."""
+
+    def __init__(self, vehicle: Vehicle):
+        self.hull = HullStrips(vehicle)
+
+    def add(self, state, d: list[float]) -> list[float]:
+        depth, phi, theta = state[8], state[9], state[10]
+        if not self.hull.may_emerge(depth, theta, 0.0):
+            return d
+        st, ct, sp, cp = math.sin(theta), math.cos(theta), math.sin(phi), math.cos(phi)
+        return self.hull.add(self.hull.free_surface(depth, st, ct, sp, cp, 0.0)[1], d)
 
 
 class SeaForces:
@@ -71,6 +148,7 @@ class SeaForces:
     def __init__(self, vehicle: Vehicle, seaway: Seaway):
         self.hull = HullStrips(vehicle)
         self.seaway = seaway
+        self.highest = seaway.elevation_bound()   # m: no surface the sum makes is higher
 
     def generalised_force(self, t: float, state) -> list[float]:
         """(X, Y, Z, K, M, N) of the sea (N, N m) in body axes about the CG at time t (s).
@@ -84,7 +162,14 @@ class SeaForces:
         ss, cs = math.sin(psi), math.cos(psi)
         # station x (x, 0, 0) lies at along-travel distance s0 + x along and depth depth - x st
         along = (cs * ct) * sea.cos_chi + (ss * ct) * sea.sin_chi
-        uh, wd, ah, ad, grad_down = sea.line_kinematics(t, hull.line, sea.along(north, east), depth, along, st)
+        s0 = sea.along(north, east)
+        uh, wd, ah, ad, grad_down = sea.line_kinematics(t, hull.line, s0, depth, along, st)
+        # the submerged fraction of each section (1: no water above it) and the buoyancy emerged ones lose
+        wet, lost = hull.ones, None
+        if hull.may_emerge(depth, theta, self.highest):
+            wet, lost = hull.free_surface(depth, st, ct, sp, cp, self.highest,
+                                          lambda i: sea.elevation_along(t, s0 + hull.x[i] * along))
+            wet = np.array(wet)
         # NED velocity and acceleration (+ grad(|u|^2/2) downward) into body axes: body = R^T ned, R the
         # z-y-x rotation body -> earth
         vn, ve = uh * sea.cos_chi, uh * sea.sin_chi
@@ -95,42 +180,41 @@ class SeaForces:
         ab0 = r00 * an + r01 * ae + r02 * adown
         ab1 = r10 * an + r11 * ae + r12 * adown
         ab2 = r20 * an + r21 * ae + r22 * adown
-        vb1 = (r10 * vn + r11 * ve + r12 * wd).tolist()
-        vb2 = (r20 * vn + r21 * ve + r22 * wd).tolist()
-        fy, fz = hull.cy * ab1, hull.cz * ab2
-        X = sequential_sum((hull.cx * ab0).tolist())
+        vb1 = r10 * vn + r11 * ve + r12 * wd
+        vb2 = r20 * vn + r21 * ve + r22 * wd
+        # no water, no wave force: FK, added mass and suction of a section times its submerged fraction
+        fy, fz = hull.cy * ab1 * wet, hull.cz * ab2 * wet
+        X = sequential_sum((hull.cx * ab0 * wet).tolist())
         Y = sequential_sum(fy.tolist())
         Z = sequential_sum(fz.tolist())
         M = -sequential_sum((hull.x * fz).tolist())
         N = sequential_sum((hull.x * fy).tolist())
         # relative velocity in the cross-flow drag: the difference to the calm drag
-        for (xs, cy, cz), vf, wf in zip(hull.drag, vb1, vb2):
+        for (xs, cy, cz), vf, wf, s in zip(hull.drag, vb1.tolist(), vb2.tolist(), wet.tolist()):
             vl, wl = v + xs * r, w - xs * q
             dy, dz = _drag(cy, cz, vl - vf, wl - wf)
             cy0, cz0 = _drag(cy, cz, vl, wl)
-            Y += dy - cy0
-            Z += dz - cz0
-            M -= xs * (dz - cz0)
-            N += xs * (dy - cy0)
-        # and in the linear lift terms, with the hull mean of the orbital velocity
-        vm = sequential_sum((hull.mean_weights * vb1).tolist())
-        wm = sequential_sum((hull.mean_weights * vb2).tolist())
+            ey, ez = (dy - cy0) * s, (dz - cz0) * s
+            Y += ey
+            Z += ez
+            M -= xs * ez
+            N += xs * ey
+        # and in the linear lift terms, with the hull mean of the orbital velocity (dry sections: none)
+        vm = sequential_sum((hull.mean_weights * vb1 * wet).tolist())
+        wm = sequential_sum((hull.mean_weights * vb2 * wet).tolist())
         Y -= hull.lift["Yv"] * u * vm
         N -= hull.lift["Nv"] * u * vm
         Z -= hull.lift["Zw"] * u * wm
         M -= hull.lift["Mw"] * u * wm
-        return [X, Y, Z, 0.0, M, N]   # K: every section force passes through the hull's axis
+        K = 0.0   # every wave force passes through the hull's axis
+        if lost is not None:
+            X, Y, Z = X + lost[0], Y + lost[1], Z + lost[2]
+            K, M, N = K + lost[3], M + lost[4], N + lost[5]
+        return [X, Y, Z, K, M, N]
 
     def add(self, t: float, state, d: list[float]) -> list[float]:
         """d(state)/dt of the calm equations plus A^-1 times the sea's generalised force."""
-        force = dict(zip(EQUATIONS, self.generalised_force(t, state)))
-        out = list(d)
-        for i, row in enumerate(self.hull.inverse_mass):
-            total = 0.0   # a plain loop: sum() of floats is compensated from Python 3.12 on, the C is not
-            for c, n in row:
-                total += c * force[n]
-            out[i] += total
-        return out
+        return self.hull.add(self.generalised_force(t, state), d)
 
     def elevation(self, t: float, north: float, east: float) -> float:
         return self.seaway.elevation(t, north, east)

@@ -57,6 +57,7 @@ def random_state(rng, boat):
     x[1:3] = rng.normal(0.0, 0.05 * u0, 2)
     x[3:6] = rng.normal(0.0, 0.03, 3) * u0 / boat.length * 20
     x[6:9] = rng.normal(0.0, 100.0, 3)
+    x[8] = 400.0 + abs(x[8])   # m: deep, so the free surface (docs/plant.md) takes no part
     x[9:12] = rng.uniform(-0.5, 0.5, 3)
     inputs = (*rng.uniform(-0.4, 0.4, 3), u0 * rng.uniform(0.6, 1.4))
     return x, inputs
@@ -90,7 +91,7 @@ def test_at_rest_only_the_buoyancy_couple_acts(name):
     bg = -boat.r_b[2]
     assert bg > 0 and boat.r_b[:2] == (0.0, 0.0) and boat.weight == pytest.approx(boat.buoyancy, rel=1e-12)
     for phi, theta, psi in [(0.0, 0.3, 0.0), (0.0, -0.5, 1.0), (0.2, 0.1, -0.4), (-0.6, 0.0, 2.0)]:
-        x = [0, 0, 0, 0, 0, 0, 0, 0, 20.0, phi, theta, psi]
+        x = [0, 0, 0, 0, 0, 0, 0, 0, 200.0, phi, theta, psi]   # deep: no section near the surface
         d = np.array(derivatives(0.0, x, (0.0, 0.0, 0.0, 0.0), model))
         r = body_to_ned(phi, theta, psi)
         weight = r.T @ [0.0, 0.0, boat.weight]

@@ -62,6 +62,8 @@ void plant_body_derivatives(const PlantVehicle *vehicle, PlantSea *sea, double t
     vehicle->rhs(x, inputs, dot);
     if (sea)
         plant_sea_add(sea, t, x, dot);
+    else if (vehicle->hull)
+        plant_surface_add(vehicle->hull, x, dot);   /* the calm surface (dynamics.derivatives) */
 }
 
 /* One classical RK4 step of the body states from time t, the surfaces moving as `motions` say. */

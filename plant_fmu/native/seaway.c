@@ -22,12 +22,13 @@ struct PlantSea {
     double phase[PLANT_SEA_COMPONENTS];       /* rad */
     double weight[3][PLANT_SEA_COMPONENTS];   /* A w, A w^2, A w k */
     double chi, cos_chi, sin_chi;             /* direction of travel, clockwise from north */
+    double highest;                           /* m: sum of A, no surface the sum makes is higher */
     const PlantHull *hull;
     double *flow_re, *flow_im;    /* hull->n x components: the complex flow factor of each station */
     double *ratio_re, *ratio_im;  /* hull->n_gaps x components */
     int *have_ratio;          /* hull->n_gaps flags for one evaluation */
-    /* per station: the sums over the components and the body-axis flow */
-    double *scratch;          /* 8 x hull->n */
+    /* per station: the sums over the components, the body-axis flow and the submerged fraction */
+    double *scratch;          /* 9 x hull->n */
 };
 
 /* c = a + ib without complex arithmetic (C99: a complex is an array of two doubles) */
@@ -120,7 +121,7 @@ int plant_sea_create(const PlantParams *params, const char *vehicle_name, const 
         sea->ratio_re = malloc(sizeof(double) * (size_t)(hull->n_gaps ? hull->n_gaps : 1) * (size_t)n);
         sea->ratio_im = malloc(sizeof(double) * (size_t)(hull->n_gaps ? hull->n_gaps : 1) * (size_t)n);
         sea->have_ratio = malloc(sizeof(int) * (size_t)(hull->n_gaps ? hull->n_gaps : 1));
-        sea->scratch = malloc(sizeof(double) * 8 * (size_t)hull->n);
+        sea->scratch = malloc(sizeof(double) * 9 * (size_t)hull->n);
     }
     if (!sea || !sea->flow_re || !sea->flow_im || !sea->ratio_re || !sea->ratio_im || !sea->have_ratio
         || !sea->scratch) {
@@ -153,6 +154,9 @@ int plant_sea_create(const PlantParams *params, const char *vehicle_name, const 
         sea->weight[1][j] = aw * sea->omega[j];
         sea->weight[2][j] = aw * sea->wavenumber[j];
     }
+    sea->highest = sea->amplitude[0];   /* Seaway.elevation_bound */
+    for (j = 1; j < n; ++j)
+        sea->highest += sea->amplitude[j];
     sea->chi = params->wave_direction + PLANT_PI;
     sea->cos_chi = cos(sea->chi);
     sea->sin_chi = sin(sea->chi);
@@ -173,9 +177,9 @@ void plant_sea_free(PlantSea *sea)
     free(sea);
 }
 
-double plant_sea_elevation(const PlantSea *sea, double t, double north, double east)
+/* Seaway.elevation_along: zeta (m) at along-travel distance s (m) */
+static double elevation_along(const PlantSea *sea, double t, double s)
 {
-    const double s = north * sea->cos_chi + east * sea->sin_chi;
     double total = 0.0;
     for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
         const double theta = sea->omega[j] * t - sea->wavenumber[j] * s + sea->phase[j];
@@ -183,6 +187,79 @@ double plant_sea_elevation(const PlantSea *sea, double t, double north, double e
         total = j == 0 ? term : total + term;
     }
     return total;
+}
+
+double plant_sea_elevation(const PlantSea *sea, double t, double north, double east)
+{
+    return elevation_along(sea, t, north * sea->cos_chi + east * sea->sin_chi);
+}
+
+/* wave_forces.emerged_fraction: the share of an ellipse above a line eta semi-heights above its centre */
+static double emerged_fraction(double eta)
+{
+    if (eta >= 1.0)
+        return 0.0;
+    if (eta <= -1.0)
+        return 1.0;
+    return (acos(eta) - eta * sqrt(1.0 - eta * eta)) / PLANT_PI;
+}
+
+/* HullStrips.may_emerge */
+static int may_emerge(const PlantHull *hull, double depth, double theta, double highest)
+{
+    return !(depth - hull->reach * fabs(theta) - hull->top > highest);
+}
+
+/* HullStrips.free_surface: wet[i] the submerged fraction of each section, f the lost buoyancy's (X..N);
+ * (wet NULL: not wanted); sea NULL: the calm surface (elevation 0), else the elevation at station i from
+ * the sea at (t, s0, along) */
+static void free_surface(const PlantHull *hull, double depth, double st, double ct, double sp, double cp,
+                         double highest, const PlantSea *sea, double t, double s0, double along, double *wet,
+                         double f[6])
+{
+    const double zc = hull->centre_z;
+    double lost = 0.0, moment = 0.0;
+    for (int i = 0; i < hull->n; ++i) {
+        const double dc = depth - hull->x[i] * st + zc * (ct * cp);
+        double e = 0.0;
+        if (!(dc - hull->semi_height[i] > highest)) {
+            const double zeta = sea ? elevation_along(sea, t, s0 + hull->x[i] * along) : 0.0;
+            e = emerged_fraction((zeta + dc) / hull->semi_height[i]);
+        }
+        const double load = hull->buoyancy[i] * e;
+        lost += load;
+        moment += hull->x[i] * load;
+        if (wet)
+            wet[i] = 1.0 - e;
+    }
+    f[0] = -st * lost;
+    f[1] = (ct * sp) * lost;
+    f[2] = (ct * cp) * lost;
+    f[3] = -zc * f[1];
+    f[4] = zc * f[0] - (ct * cp) * moment;
+    f[5] = (ct * sp) * moment;
+}
+
+/* HullStrips.add: dot += A^-1 f */
+static void add_force(const PlantHull *hull, const double f[6], double dot[PLANT_N_BODY])
+{
+    for (int i = 0; i < 6; ++i) {
+        double acc = 0.0;   /* Python's sum() of the non-zero entries, from 0 */
+        for (int e = 0; e < 6; ++e)
+            if (hull->inverse_mass[i][e] != 0.0)
+                acc += hull->inverse_mass[i][e] * f[e];
+        dot[i] += acc;
+    }
+}
+
+void plant_surface_add(const PlantHull *hull, const double x[PLANT_N_BODY], double dot[PLANT_N_BODY])
+{
+    double f[6];
+    const double depth = x[8], phi = x[9], theta = x[10];
+    if (!may_emerge(hull, depth, theta, 0.0))
+        return;
+    free_surface(hull, depth, sin(theta), cos(theta), sin(phi), cos(phi), 0.0, NULL, 0.0, 0.0, 0.0, NULL, f);
+    add_force(hull, f, dot);
 }
 
 /* acc[h][0..5] += the products of components 1 .. n-1 of station h's flow (re, im) with the weights */
@@ -303,11 +380,20 @@ static void generalised_force(PlantSea *sea, double t, const double x[PLANT_N_BO
     const double sp = sin(phi), cp = cos(phi), st = sin(theta), ct = cos(theta);
     const double ss = sin(psi), cs = cos(psi);
     const double along = (cs * ct) * sea->cos_chi + (ss * ct) * sea->sin_chi;
-    double *sums[6], *vb1 = sea->scratch + 6 * m, *vb2 = sea->scratch + 7 * m;
+    double *sums[6], *vb1 = sea->scratch + 6 * m, *vb2 = sea->scratch + 7 * m, *wet = sea->scratch + 8 * m;
+    double lost[6];
     int i;
     for (i = 0; i < 6; ++i)
         sums[i] = sea->scratch + i * m;
-    line_sums(sea, t, north * sea->cos_chi + east * sea->sin_chi, depth, along, st, sums);
+    const double s0 = north * sea->cos_chi + east * sea->sin_chi;
+    line_sums(sea, t, s0, depth, along, st, sums);
+    /* the submerged fraction of each section (1: no water above it) and the buoyancy emerged ones lose */
+    const int emerging = may_emerge(hull, depth, theta, sea->highest);
+    if (emerging)
+        free_surface(hull, depth, st, ct, sp, cp, sea->highest, sea, t, s0, along, wet, lost);
+    else
+        for (i = 0; i < m; ++i)
+            wet[i] = 1.0;
     const double r00 = cs * ct, r01 = ss * ct, r02 = -st;
     const double r10 = cs * st * sp - ss * cp, r11 = ss * st * sp + cs * cp, r12 = ct * sp;
     const double r20 = cs * st * cp + ss * sp, r21 = ss * st * cp - cs * sp, r22 = ct * cp;
@@ -323,7 +409,8 @@ static void generalised_force(PlantSea *sea, double t, const double x[PLANT_N_BO
         const double ab2 = r20 * an + r21 * ae + r22 * adown;
         vb1[i] = r10 * vn + r11 * ve + r12 * wd;
         vb2[i] = r20 * vn + r21 * ve + r22 * wd;
-        const double fx = hull->cx[i] * ab0, fy = hull->cy[i] * ab1, fz = hull->cz[i] * ab2;
+        /* no water, no wave force: FK, added mass and suction times the submerged fraction */
+        const double fx = hull->cx[i] * ab0 * wet[i], fy = hull->cy[i] * ab1 * wet[i], fz = hull->cz[i] * ab2 * wet[i];
         const double mz = hull->x[i] * fz, ny = hull->x[i] * fy;
         /* left to right from the first station, as sequential_sum */
         X = i == 0 ? fx : X + fx;
@@ -340,15 +427,16 @@ static void generalised_force(PlantSea *sea, double t, const double x[PLANT_N_BO
         double dy, dz, cy0, cz0;
         drag(hull->drag_cy[i], hull->drag_cz[i], vl - vb1[i], wl - vb2[i], &dy, &dz);
         drag(hull->drag_cy[i], hull->drag_cz[i], vl, wl, &cy0, &cz0);
-        Y += dy - cy0;
-        Z += dz - cz0;
-        M -= xs * (dz - cz0);
-        N += xs * (dy - cy0);
+        const double ey = (dy - cy0) * wet[i], ez = (dz - cz0) * wet[i];
+        Y += ey;
+        Z += ez;
+        M -= xs * ez;
+        N += xs * ey;
     }
-    /* and in the linear lift terms, with the hull mean of the orbital velocity */
+    /* and in the linear lift terms, with the hull mean of the orbital velocity (dry sections: none) */
     double vm = 0.0, wm = 0.0;
     for (i = 0; i < m; ++i) {
-        const double a = hull->mean_weight[i] * vb1[i], b = hull->mean_weight[i] * vb2[i];
+        const double a = hull->mean_weight[i] * vb1[i] * wet[i], b = hull->mean_weight[i] * vb2[i] * wet[i];
         vm = i == 0 ? a : vm + a;
         wm = i == 0 ? b : wm + b;
     }
@@ -356,10 +444,19 @@ static void generalised_force(PlantSea *sea, double t, const double x[PLANT_N_BO
     N -= hull->Nv * u * vm;
     Z -= hull->Zw * u * wm;
     M -= hull->Mw * u * wm;
+    double K = 0.0;   /* every wave force passes through the hull's axis */
+    if (emerging) {
+        X = X + lost[0];
+        Y = Y + lost[1];
+        Z = Z + lost[2];
+        K = K + lost[3];
+        M = M + lost[4];
+        N = N + lost[5];
+    }
     f[0] = X;
     f[1] = Y;
     f[2] = Z;
-    f[3] = 0.0;   /* K: every section force passes through the hull's axis */
+    f[3] = K;
     f[4] = M;
     f[5] = N;
 }
@@ -368,11 +465,5 @@ void plant_sea_add(PlantSea *sea, double t, const double x[PLANT_N_BODY], double
 {
     double f[6];
     generalised_force(sea, t, x, f);
-    for (int i = 0; i < 6; ++i) {
-        double acc = 0.0;   /* Python's sum() of the non-zero entries, from 0 */
-        for (int e = 0; e < 6; ++e)
-            if (sea->hull->inverse_mass[i][e] != 0.0)
-                acc += sea->hull->inverse_mass[i][e] * f[e];
-        dot[i] += acc;
-    }
+    add_force(sea->hull, f, dot);
 }

@@ -27,6 +27,11 @@ typedef struct {
     const int *descending, *descending_gap;  /* pitch > 0: by decreasing x */
     int n_gaps;
     const double *gaps;          /* the distinct signed spacings, m */
+    /* the free surface (HullStrips.free_surface) */
+    double centre_z;             /* m, body z of the section centres (the CB's) */
+    const double *buoyancy;      /* N, rho g A dx of each strip */
+    const double *semi_height;   /* m */
+    double reach, top;           /* m: the guard's max |x| and |centre_z| + max semi-height */
 } PlantHull;
 
 typedef struct PlantSea PlantSea;
@@ -44,5 +49,8 @@ double plant_sea_elevation(const PlantSea *sea, double t, double north, double e
 
 /* dot += A^-1 (X, Y, Z, K, M, N) of the sea at time t and body state x: SeaForces.add. */
 void plant_sea_add(PlantSea *sea, double t, const double x[PLANT_N_BODY], double dot[PLANT_N_BODY]);
+
+/* dot += A^-1 (X, Y, Z, K, M, N) of the calm surface's lost buoyancy (emerged sections): FreeSurface.add. */
+void plant_surface_add(const PlantHull *hull, const double x[PLANT_N_BODY], double dot[PLANT_N_BODY]);
 
 #endif

@@ -268,6 +268,7 @@ def vehicle_hull(vehicle: Vehicle, ident: str) -> list[str]:
         integers("hull_down", line.descending[0]),
         integers("hull_down_gap", [-1] + [gaps.index(g) for g in line.descending[1][1:]]),
         numbers("hull_gaps", gaps or [0.0]),
+        numbers("hull_buoyancy", hull.buoyancy), numbers("hull_semi_height", hull.semi_height),
         f"static const PlantHull hull_{ident} = {{",
         f"    {len(hull.x)}, hull_x_{ident}, hull_cx_{ident}, hull_cy_{ident}, hull_cz_{ident},",
         f"    hull_drag_cy_{ident}, hull_drag_cz_{ident}, hull_mean_{ident},",
@@ -275,6 +276,8 @@ def vehicle_hull(vehicle: Vehicle, ident: str) -> list[str]:
         "    {" + ", ".join("{" + ", ".join(c_number(c) for c in row) + "}" for row in inverse) + "},",
         f"    hull_up_{ident}, hull_up_gap_{ident}, hull_down_{ident}, hull_down_gap_{ident},",
         f"    {len(gaps)}, hull_gaps_{ident},",
+        f"    {c_number(hull.centre_z)}, hull_buoyancy_{ident}, hull_semi_height_{ident},",
+        f"    {c_number(hull.reach)}, {c_number(hull.top)},",
         "};",
         "",
     ]

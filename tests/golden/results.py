@@ -12,6 +12,11 @@ scipy upgrade may move the last bit of the gain tables; then re-record deliberat
 Re-recorded since: the two gain tables' digests (resources/gains_*.json) at issue 12, when the vehicle file
 gained `sail_height`: a table carries its vehicle file's SHA-256; with the old file's SHA-256 put back, each
 table's bytes give the digest recorded before (the FF values, the ROMs and every run are unchanged).
+Re-recorded at the free surface (docs/plant.md "The free surface"): the thesis-depth-60ft-unconstrained run
+alone (its other scenarios' digests are unchanged). Its bow breaks the calm surface at t = 117.0 s (pitch up to
+90 deg in the old run), and the trajectory first differs from the old one at exactly that sample: compared
+by running it with the old native plant (commit a427f9b) and the new one, --no-plots, the first differing
+depth or pitch sample is the first whose highest section top is above the surface (1.87 ft above it).
 """
 
 from __future__ import annotations
