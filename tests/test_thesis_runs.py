@@ -50,7 +50,7 @@ def test_without_limiter_and_plane_limits_the_planes_go_far_past_36_degrees(runs
     law does worse than the thesis shows: the orders run to the D/A limit and the boat departs."""
     s = summarize(runs["thesis-depth-60ft-unconstrained"])
     assert s.max_abs_bow_deg > 90.0 and s.max_abs_stern_deg > 90.0   # measured 458 deg (D/A stop)
-    assert s.overshoot_ft > 50.0                                      # measured 225 ft
+    assert s.overshoot_ft > 50.0                                      # measured 165 ft (225 ft before the free surface)
 
 
 def test_with_5_degree_per_second_planes_the_lqr_law_limit_cycles(runs):
