@@ -45,6 +45,7 @@ def plant_linearisation(vehicle, u_ftps):
     u = u_ftps * FT
     x0 = np.zeros(12)
     x0[0] = u
+    x0[8] = 100.0   # m: deep (at depth 0 the hull would be half out of the water: the free surface)
     inp0 = np.array([0.0, 0.0, 0.0, u])
     idx = [8, 2, 10, 4]  # depth, w, pitch, q in the plant's state
     g = np.zeros((4, 4))
