@@ -475,6 +475,18 @@ def _sea_and_sensors(where: str, head: dict) -> dict:
     return out
 
 
+SEA_AND_SENSOR_KEYS = ("sea_state", "wave_seed", "sea_heading", "sensor_noise", "rate_estimator")
+
+
+def with_sea_and_sensors(base: Scenario, fields: dict, where: str) -> Scenario:
+    """`base` with [scenario]-style sea, sensor and estimator keys (SEA_AND_SENSOR_KEYS) replaced, checked
+    as in a scenario file (a sweep varies them); the base's sea state stands unless `fields` gives one."""
+    head = dict(fields)
+    if "sea_state" not in head and base.sea_state:
+        head["sea_state"] = base.sea_state
+    return replace(base, **_sea_and_sensors(where, head))
+
+
 def parse_toml(text: str, where: str) -> Scenario:
     return _scenario(_extended(_toml(text, where), where, (Path(where).resolve(),)), where)
 

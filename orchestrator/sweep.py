@@ -18,8 +18,9 @@ A spec (TOML):
 
 Fields (SWEEP_FIELDS, thesis units): iw1, iw2, c1, c2 (from t = 0, replacing the scenario's changes of
 them), speed_ftps / speed_kn (initial and commanded speed), depth_step_ft (every ordered depth change
-becomes initial depth + step), and `plant.NAME` / `controller.NAME` for any FMU parameter (controller.gains,
-later plant.sea_state ...). A run's id is a hash of its field values: the same parameter set has the same
+becomes initial depth + step), the scenario file's sea_state, wave_seed, sea_heading, sensor_noise and
+rate_estimator (checked per run as in a scenario file: a bad value is a failed row), and `plant.NAME` /
+`controller.NAME` for any FMU parameter (controller.gains, plant.significant_wave_height ...). A run's id is a hash of its field values: the same parameter set has the same
 id in every sweep of the same spec. Outputs in DIR: results.csv (run_id, the varied fields, every summary
 metric, error; a units row), journal.jsonl (one line per finished run, appended as it finishes: what
 resume reads), spec.toml and version.txt. The rows are in expansion order whatever the completion order.
@@ -49,7 +50,8 @@ from fmu_common.errors import InputError, ProjectError
 from fmu_common.files import atomic_write
 from fmu_common.units import DEG, FT, KNOT
 from orchestrator.report import NA, Summary, summarize, signal, write_csv
-from orchestrator.scenario import Scenario, bundled_scenarios, check_duration, load_scenario
+from orchestrator.scenario import (SEA_AND_SENSOR_KEYS, Scenario, bundled_scenarios, check_duration,
+                                   load_scenario, with_sea_and_sensors)
 
 
 class SpecError(InputError):
@@ -60,6 +62,9 @@ class SpecError(InputError):
 SWEEP_FIELDS: dict[str, tuple[type, str]] = {
     "iw1": (int, "1"), "iw2": (int, "1"), "c1": (float, "1"), "c2": (float, "1"),
     "speed_ftps": (float, "ft/s"), "speed_kn": (float, "kn"), "depth_step_ft": (float, "ft"),
+    # the scenario file's [scenario] keys, checked per run as a scenario file's are (scenario.py)
+    "sea_state": (int, "1"), "wave_seed": (int, "1"), "sea_heading": (object, "deg"),
+    "sensor_noise": (bool, "1"), "rate_estimator": (str, "1"),
 }
 _SECTIONS = {"sweep", "grid", "random", "cost"}
 _SWEEP_KEYS = {"scenario", "duration_s", "description", "plots"}
@@ -116,6 +121,12 @@ def _check_value(where: str, name: str, value) -> None:
         raise SpecError(f"{where}: {value!r}: {name} takes integers")
     if kind is float and not _is_number(value):
         raise SpecError(f"{where}: {value!r}: {name} takes finite numbers")
+    if kind is bool and not isinstance(value, bool):
+        raise SpecError(f"{where}: {value!r}: {name} takes true or false")
+    if kind is str and not isinstance(value, str):
+        raise SpecError(f"{where}: {value!r}: {name} takes a string")
+    if kind is object and not (isinstance(value, str) or _is_number(value)):
+        raise SpecError(f"{where}: {value!r}: {name} takes a name or a number of degrees")
     if kind is None and not isinstance(value, (bool, int, float, str)):
         raise SpecError(f"{where}: {value!r}: an FMU parameter takes a number, boolean or string")
 
@@ -176,6 +187,8 @@ def load_spec(path: str | Path) -> Spec:
         if not (isinstance(bounds, list) and len(bounds) == 2 and all(_is_number(b) for b in bounds)) \
                 or not bounds[0] <= bounds[1]:
             raise SpecError(f"{where}: {bounds!r}: must be a range [low, high] of two numbers, low <= high")
+        if SWEEP_FIELDS.get(key, (float,))[0] in (bool, str):
+            raise SpecError(f"{where}: {key} is not a number: list its values in [grid]")
         if SWEEP_FIELDS.get(key, (float,))[0] is int and not all(isinstance(b, int) for b in bounds):
             raise SpecError(f"{where}: {bounds!r}: {key} takes integers")
         ranges[key] = tuple(bounds)
@@ -249,7 +262,12 @@ def scenario_for(base: Scenario, values: dict, rid: str) -> Scenario:
     changes = list(base.changes)
     plant, controller = dict(base.plant_parameters), dict(base.controller_parameters)
     speed = depth = None
+    sea = {key: value for key, value in values.items() if key in SEA_AND_SENSOR_KEYS}
+    if sea:
+        base = with_sea_and_sensors(base, sea, "sweep field")
     for key, value in values.items():
+        if key in SEA_AND_SENSOR_KEYS:
+            continue
         if key in ("iw1", "iw2"):
             if not 1 <= value <= 5:
                 raise InputError(f"{key} = {value}: weight selector outside 1..5")
@@ -565,6 +583,8 @@ def _label(condition: tuple) -> str:
 def write_heatmaps(spec: Spec, runs, rows, out: Path) -> list[Path]:
     """DIR/heatmap_<metric>.png: the metric over (iw1, iw2), one panel per value of the other fields;
     blank cells: failed or n/a (a run that never settles has no settling time)."""
+    if not spec.plots:   # plots need iw1 and iw2 in the grid (load_spec); without plots there may be none
+        return []
     from matplotlib.figure import Figure
     conditions = _conditions(spec, runs, rows)
     iw1s, iw2s = sorted(set(spec.grid["iw1"])), sorted(set(spec.grid["iw2"]))

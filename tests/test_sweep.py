@@ -12,7 +12,9 @@ from pathlib import Path
 import pytest
 
 from orchestrator.__main__ import main
-from orchestrator.sweep import expand, load_spec, read_journal
+from orchestrator.master import run
+from orchestrator.scenario import load_scenario
+from orchestrator.sweep import expand, load_spec, metrics, read_journal
 
 ROOT = Path(__file__).resolve().parent.parent
 SPEC = """[sweep]
@@ -47,6 +49,9 @@ def _sweep(fmu_dir, spec: Path, out: Path, *extra) -> int:
     ("[random]\nc1 = [1.0, 2.0]\n", "[random] count: None: must be a positive integer"),
     ("[cost]\nspeed = 1\n[grid]\niw1 = [1]\n", "[cost] speed: unknown metric"),
     ("[sweep2]\n", "unknown section [sweep2]"),
+    ("[grid]\nrate_estimator = [1]\n", "[grid] rate_estimator: 1: rate_estimator takes a string"),
+    ("[grid]\nsensor_noise = [1]\n", "[grid] sensor_noise: 1: sensor_noise takes true or false"),
+    ("[random]\ncount = 2\nsensor_noise = [0, 1]\n", "[random] sensor_noise: sensor_noise is not a number"),
     ("", "nothing to vary"),
 ])
 def test_a_bad_spec_is_one_line_naming_the_field_exit_2(body, message, fmu_dir, tmp_path, capsys):
@@ -178,6 +183,44 @@ def test_the_bundled_weights_by_speed_spec():
     runs = expand(spec)
     assert len(runs) == 75 and {v["speed_kn"] for _, v in runs} == {3.0, 10.0, 15.0}
     assert spec.cost and "settling_time_s" in spec.plots
+
+
+def test_the_bundled_weights_by_sea_state_spec():
+    spec = load_spec("weights-by-sea-state")
+    runs = expand(spec)
+    assert len(runs) == 150 and {v["sea_state"] for _, v in runs} == {3, 4, 5}
+    assert spec.base.name == "periscope-depth" and "broach_s" in spec.cost
+
+
+def test_sea_fields_reach_the_fmus_and_a_bad_one_is_a_row(fmu_dir, tmp_path, capsys):
+    """The scenario's sea and estimator keys as sweep fields: a row equals the run of the same scenario
+    file, the fields change the run, a value the scenario file would refuse is a failed row."""
+    spec = _spec(tmp_path, """[sweep]
+scenario = "periscope-depth"
+duration_s = 40
+[grid]
+sea_state = [3]
+wave_seed = [1, 2]
+rate_estimator = ["lsq5", "kalman", "lsq7"]
+""")
+    out = tmp_path / "out"
+    assert _sweep(fmu_dir, spec, out, "--workers", "1") == 0
+    rows = {(r["values"]["wave_seed"], r["values"]["rate_estimator"]): r
+            for r in read_journal(out / "journal.jsonl").values()}
+    assert all("rate_estimator = 'lsq7': use one of 'lsq5', 'kalman'" in rows[seed, "lsq7"]["error"]
+               for seed in (1, 2))
+    good = [rows[seed, est]["metrics"] for seed in (1, 2) for est in ("lsq5", "kalman")]
+    assert len({m["max_abs_stern_deg"] for m in good}) == 4   # each field changes the run
+
+    scenario = load_scenario(_spec(tmp_path, """[scenario]
+extends = "periscope-depth"
+duration_s = 40.0
+sea_state = 3
+wave_seed = 2
+rate_estimator = "kalman"
+""", "direct.toml"))
+    direct = run(scenario, fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu")
+    assert metrics(direct) == rows[2, "kalman"]["metrics"]
 
 
 def test_heatmaps_and_the_best_weights(fmu_dir, tmp_path, capsys):
