@@ -541,7 +541,7 @@ def test_the_command_refuses_bad_arguments_with_exit_2(tmp_path, pair):
                         (["--port", str(taken.getsockname()[1]), "--plant", str(pair[0]), "--controller",
                           str(pair[1])], "Address already in use"),
                         (["--plant", str(tmp_path / "none.fmu")], "--plant"),
-                        (["--controller", str(pair[0])], "controller"),
+                        (["--plant", str(pair[0]), "--controller", str(pair[0])], "controller"),
                         (["--max-sessions", "0"], "--max-sessions")):
         done = subprocess.run([sys.executable, "-m", "orchestrator", "trainer", *args], cwd=ROOT, env=_env(),
                               capture_output=True, text=True, timeout=60)
