@@ -2,7 +2,8 @@
 
     python benchmarks/sea_runs.py [--plant fmus/SubmarinePlant.fmu] [--controller fmus/Controller8080.fmu]
 
-Runs, through our master and the pythonfmu FMUs (the native plant has no sea yet), the calm 60 ft depth
+Runs, through our master and the pythonfmu FMUs by default (the native pair gives the same rows, bit for
+bit, faster), the calm 60 ft depth
 change (also with the default sensor noise) and calm periscope depth with `rate_estimator` lsq5 and
 kalman, then every bundled seaway scenario
 (periscope-depth-ss*, depth-60ft-ss4, each with its -kalman twin), and prints one Markdown row per run with
