@@ -306,6 +306,12 @@ def _sweep(args, flag) -> int:
     return 0
 
 
+def _failed(exc: ProjectError) -> int:
+    """One line on stderr; exit 2 for bad input (InputError), 1 for anything else that went wrong."""
+    print(f"orchestrator: error: {exc}", file=sys.stderr)
+    return 2 if isinstance(exc, InputError) else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "list":
@@ -316,12 +322,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "trainer":   # uvicorn handles SIGINT / SIGTERM itself (a graceful shutdown)
         try:
             return _trainer(args)
-        except InputError as exc:
-            print(f"orchestrator: error: {exc}", file=sys.stderr)
-            return 2
         except ProjectError as exc:
-            print(f"orchestrator: error: {exc}", file=sys.stderr)
-            return 1
+            return _failed(exc)
     with _StopFlag() as flag:
         try:
             return {"compare": _compare, "sweep": _sweep, "run": _run}[args.command](args, flag)
@@ -330,12 +332,8 @@ def main(argv: list[str] | None = None) -> int:
             kept = "" if args.command == "sweep" else f"; nothing written to {args.out}"
             print(f"orchestrator: interrupted by {name} {exc.where}{kept}", file=sys.stderr)
             return 128 + flag.signum
-        except InputError as exc:
-            print(f"orchestrator: error: {exc}", file=sys.stderr)
-            return 2
         except ProjectError as exc:
-            print(f"orchestrator: error: {exc}", file=sys.stderr)
-            return 1
+            return _failed(exc)
         except OSError as exc:  # writing the outputs: a full disk, a folder removed meanwhile
             print(f"orchestrator: error: --out {args.out}: {exc}", file=sys.stderr)
             return 1
