@@ -118,10 +118,12 @@ def test_the_closed_loop_in_sea_state_4_is_bit_identical_with_either_plant(plant
     assert np.max(np.abs(python["plant.pitch"] - calm["plant.pitch"])) > 1e-4
 
 
-def test_state_roll_back_and_reset_in_a_sea_replay_the_waves(native_plant_fmu):
+@pytest.mark.parametrize("build", ["plant_fmu", "native_plant_fmu"])
+def test_state_roll_back_and_reset_in_a_sea_replay_the_waves(build, request):
+    """Both builds: a restored FMU state restores the waves' time, and a reset starts the same sea again."""
     names = ("depth", "pitch", "w", "q", "v", "heading", "wave_elevation")
     parameters = {"sea_state": 5, "wave_direction": 1.0, "initial_depth": 60 * FT}
-    with FmuInstance(native_plant_fmu) as plant:
+    with FmuInstance(request.getfixturevalue(build)) as plant:
         plant.initialize(parameters=parameters)
         start = [plant.get(n) for n in names]
         plant.do_step(0.0, 5.0)

@@ -221,20 +221,3 @@ def test_same_seed_same_run_other_seed_other_run(plant_fmu):
 def test_a_sea_the_table_cannot_make_is_refused_at_initialisation(plant_fmu, parameters):
     with pytest.raises(FmuCallError):
         run(plant_fmu, 1, parameters=parameters)
-
-
-def test_state_roll_back_in_a_sea_restores_the_time_of_the_waves(plant_fmu):
-    names = ("depth", "pitch", "w", "q", "wave_elevation")
-    with FmuInstance(plant_fmu) as plant:
-        plant.initialize(parameters={"sea_state": 5, "initial_depth": 20.0})
-        plant.do_step(0.0, 5.0)
-        saved = plant.get_state()
-        at_save = plant.get("wave_elevation")
-        plant.do_step(5.0, 5.0)
-        first = [plant.get(n) for n in names]
-        plant.set_state(saved)
-        assert plant.get("wave_elevation") == at_save   # the elevation of t = 5 s, not of t = 10 s
-        plant.do_step(5.0, 5.0)
-        again = [plant.get(n) for n in names]
-        plant.free_state(saved)
-    assert first == again and first[-1] != at_save
