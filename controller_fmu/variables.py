@@ -75,7 +75,8 @@ CONTROLLER_VARIABLES: tuple[Var, ...] = (
     Var("clock_frequency", R, P, thesis.CLOCK_FREQUENCY, "8080 clock frequency", "Hz", minimum=1.0),
     Var("error_limiter", B, P, True, f"true: depth and pitch errors are limited to "
         f"+-{thesis.DEPTH_ERROR_LIMIT_FT:g} ft and +-{thesis.PITCH_ERROR_LIMIT_DEG:g} deg (switch port "
-        f"{ch.SWITCH_PORT:02X}H bit {_LIMITER_BIT}); false: unlimited (thesis Fig. 11)"),
+        f"{ch.SWITCH_PORT:02X}H bit {_LIMITER_BIT}); false: unlimited (thesis Fig. 11). Tunable: the firmware "
+        f"reads the switch at every pass, so it may be thrown during the run", tunable=True),
     Var("firmware", S, P, "", "path to another ROM image (loaded at 0000H, same port/RAM interface); "
         "empty: the bundled ROM chosen by `gains` and `rate_estimator`"),
     Var("sample_period", R, P, thesis.SAMPLE_PERIOD, "sampling interval h: every doStep must be this long; "

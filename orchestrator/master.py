@@ -185,11 +185,7 @@ class Stepper:
     fixed values (the trainer's manual planes: the controller still steps, its orders are not passed on)."""
 
     def __init__(self, scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
-                 cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL,
-                 twin: FmuInstance | None = None, twin_parameters: dict | None = None):
-        """`twin`: a second instance of the controller FMU, initialised with the same parameters updated by
-        `twin_parameters`, fed the same inputs and commands and stepped beside it; swap_controller() puts it
-        in the loop (the trainer's error-limiter switch, a fixed parameter: docs/trainer.md)."""
+                 cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL):
         self.scenario = scenario
         self.ordering = Ordering.parse(ordering)
         self.cmap = cmap = cmap or default_map()
@@ -222,39 +218,16 @@ class Stepper:
         at_zero = self.schedule.pop(0, {})
         for (role, name), value in at_zero.items():
             fmus[role].set(name, value)
-            if twin is not None and role == "controller":
-                twin.set(name, value)
         for role, f in fmus.items():
             f.initialize(0.0, scenario.duration, parameters[role])
-        self._connections = connections
         self._plant, self._ctrl = sides["plant"], sides["controller"]
-        self._twin = None
-        if twin is not None:
-            twin.initialize(0.0, scenario.duration, {**parameters["controller"], **(twin_parameters or {})})
-            self._twin = _Side("controller", twin)
-        self._connect()
+        for side in (self._plant, self._ctrl):
+            side.connect_inputs([(sides[frm.role], frm.name, to.name)
+                                 for frm, to in connections if to.role == side.role])
         self.columns = [f"{role}.{n}" for role in ("plant", "controller") for n in sides[role].names]
         self._plant.read()
         self._ctrl.read()
-        if self._twin is not None:
-            self._twin.read()
         self._override = None
-
-    def _connect(self) -> None:
-        sides = {"plant": self._plant, "controller": self._ctrl}
-        for side in (self._plant, self._ctrl, self._twin):
-            if side is not None:
-                side.connect_inputs([(sides[frm.role], frm.name, to.name)
-                                     for frm, to in self._connections if to.role == side.role])
-
-    def swap_controller(self) -> None:
-        """Put the twin in the loop and the controller beside it (their states are as stepped so far)."""
-        if self._twin is None:
-            raise ProjectError("this Stepper has no twin controller")
-        self._ctrl, self._twin = self._twin, self._ctrl
-        self.sides["controller"] = self._ctrl
-        self.fmus["controller"] = self._ctrl.fmu
-        self._connect()
 
     @property
     def time(self) -> float:
@@ -270,8 +243,6 @@ class Stepper:
         if commands:
             for (role, name), value in commands.items():
                 self.fmus[role].set(name, value)
-                if self._twin is not None and role == "controller":
-                    self._twin.fmu.set(name, value)
 
     def command(self, key: str, value) -> None:
         """One scenario command by key (connections.DEFAULT_COMMANDS: ordered_depth, rudder, c1...), SI;
@@ -288,10 +259,6 @@ class Stepper:
         """One communication step [t_n, t_n + h] in the chosen ordering."""
         t, h = self.n * self.h, self.h
         ctrl_side, plant_side = self._ctrl, self._plant
-        if self._twin is not None:       # fed and stepped as the controller, its orders go nowhere
-            self._twin.write_inputs()
-            self._twin.step(t, h)
-            self._twin.read()
         if self.ordering is Ordering.GAUSS_SEIDEL:
             ctrl_side.write_inputs()     # the plant's outputs at t
             ctrl_side.step(t, h)

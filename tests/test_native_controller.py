@@ -157,6 +157,25 @@ def test_outputs_are_bit_identical_on_random_inputs(fmu_dir, native_fmu, paramet
         nat.free()
 
 
+def test_the_error_limiter_is_tunable_in_both_builds(fmu_dir, native_fmu):
+    """error_limiter is a tunable parameter: thrown during the run, both builds accept it and agree bit for
+    bit, and the next pass obeys it (a 30 ft depth error: limited to 4 ft with the switch on)."""
+    big_error = {"depth": 130 * 0.3048, "ordered_depth": 100 * 0.3048}
+    rows = [big_error] * 4 + [{"error_limiter": False, **big_error}] * 4
+    assert _side_by_side(fmu_dir, native_fmu, rows) == 8
+    s = Slave(native_fmu)
+    try:
+        s.start()
+        stern = []
+        for k, limiter in enumerate((True, True, False, False)):
+            s.set(error_limiter=limiter, **big_error)
+            s.step(k * 0.5)
+            stern.append(s.fmu.getReal([VR["stern_plane_order"]])[0])
+        assert stern[0] == stern[1] and abs(stern[3]) > abs(stern[1])   # the unlimited error orders more
+    finally:
+        s.free()
+
+
 def test_exact_timing_reports_fewer_t_states(native_fmu):
     counts = []
     for exact in (False, True):

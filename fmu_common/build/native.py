@@ -68,7 +68,8 @@ def c_variable(var: Var) -> str:
     low = c_double(var.minimum) if var.minimum is not None else "0.0"
     high = c_double(var.maximum) if var.maximum is not None else "0.0"
     return (f"    {{{c_string(var.name)}, {kind}, {causality}, {real}, {integer}, {string}, {unit}, "
-            f"{int(var.minimum is not None)}, {int(var.maximum is not None)}, {low}, {high}}},")
+            f"{int(var.minimum is not None)}, {int(var.maximum is not None)}, {low}, {high}, "
+            f"{int(var.tunable)}}},")
 
 
 def check_against(model: str, native_xml: str, pythonfmu_fmu: Path) -> None:

@@ -333,8 +333,8 @@ static const glue_variable *lookup(glue_instance *inst, const char *call, fmi2Va
     return &MODEL.variables[vr];
 }
 
-/* May the host set v now? Inputs always (before terminate); fixed parameters only before the end of
-   initialisation; outputs never. */
+/* May the host set v now? Inputs and tunable parameters always (before terminate); fixed parameters only
+   before the end of initialisation; outputs never. */
 static int set_refused(glue_instance *inst, const char *call, const glue_variable *v) {
     if (v->causality == GLUE_OUTPUT) {
         LOG_ERROR(inst, "%s: '%s' is an output; the FMU computes it", call, v->name);
@@ -344,7 +344,7 @@ static int set_refused(glue_instance *inst, const char *call, const glue_variabl
         LOG_ERROR(inst, "%s: '%s' cannot be set after fmi2Terminate", call, v->name);
         return 1;
     }
-    if (v->causality == GLUE_PARAMETER && inst->phase == PHASE_STEP) {
+    if (v->causality == GLUE_PARAMETER && !v->tunable && inst->phase == PHASE_STEP) {
         LOG_ERROR(inst, "%s: parameter '%s' is fixed: set it before fmi2ExitInitializationMode", call, v->name);
         return 1;
     }

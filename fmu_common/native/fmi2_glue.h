@@ -33,6 +33,7 @@ typedef struct {
     const char *unit;           /* for messages; NULL or "1": none */
     int has_min, has_max;
     double min, max;            /* REAL / INTEGER bounds; inputs outside are refused, parameters fail init */
+    int tunable;                /* GLUE_PARAMETER: may also be set in step mode (variability "tunable") */
 } glue_variable;
 
 typedef union {

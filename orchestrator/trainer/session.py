@@ -105,12 +105,10 @@ class Session:
         self.closed = False
         self.exercise = None          # orchestrator.trainer.exercises.Attempt while one runs
         self._record_limit = record_limit
-        self.plant = self.controller = self.twin = None
+        self.plant = self.controller = None
         try:
             self.plant = FmuInstance(plant_fmu, "plant")
             self.controller = FmuInstance(controller_fmu, "controller")
-            # the same controller with the other error-limiter setting, stepped beside it (set_error_limiter)
-            self.twin = FmuInstance(controller_fmu, "controller-twin")
         except BaseException:
             self.close()
             raise
@@ -126,13 +124,12 @@ class Session:
         """Back to t = 0 of `scenario` (its initial state and commands, then its schedule), paused; mode,
         speed factor and the manual plane orders are kept."""
         if not self._fresh:
-            for fmu in (self.plant, self.controller, self.twin):
+            for fmu in (self.plant, self.controller):
                 fmu.reset()
         self._fresh = False
         scenario = replace(scenario, error_limiter=self.error_limiter)
         self.scenario = scenario
-        self.stepper = Stepper(scenario, self.plant, self.controller, default_map(), Ordering.GAUSS_SEIDEL,
-                               twin=self.twin, twin_parameters={"error_limiter": not self.error_limiter})
+        self.stepper = Stepper(scenario, self.plant, self.controller, default_map(), Ordering.GAUSS_SEIDEL)
         self.h = scenario.sample_period
         self._last_step = int(round(scenario.duration / self.h))
         self.commands = Commands.from_si(scenario.initial, self.commands)
@@ -167,7 +164,7 @@ class Session:
         self.closed = True
         self.running = False
         self.exercise = None
-        for fmu in (self.twin, self.controller, self.plant):
+        for fmu in (self.controller, self.plant):
             if fmu is not None:
                 fmu.close()
 
@@ -254,13 +251,10 @@ class Session:
         self._apply_manual()
 
     def set_error_limiter(self, on: bool) -> None:
-        """The limiter is a fixed parameter of Controller8080 (FMI: set before initialisation only), so the
-        session steps a twin controller with the other setting on the same inputs and swaps it in. The
-        8080's state carried from pass to pass (the sample histories, the pass counter) does not depend on
-        the switch, which the firmware reads afresh every pass (controller.asm), so the swap is the thesis's
-        switch thrown between two passes."""
+        """Controller8080's `error_limiter` is a tunable parameter (the firmware reads the switch at every
+        pass, controller.asm), set before the next pass: the thesis's switch thrown between two passes."""
         if bool(on) != self.error_limiter:
-            self.stepper.swap_controller()
+            self.controller.set("error_limiter", bool(on))
             self.error_limiter = bool(on)
 
     def _apply_manual(self) -> None:
