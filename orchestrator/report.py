@@ -133,6 +133,25 @@ def _atomic_write(path: Path, write) -> None:
     atomic_write(path, write)
 
 
+def csv_cell(value) -> str:
+    """The one cell formatter of every CSV the project writes (run CSVs, the trainer's download, a sweep's
+    results.csv and best.csv): a number as Python writes it (repr of a float, so it reads back bit for
+    bit; nan and inf as Python reads them back), a bool as 1 / 0, text as is, "n/a" for None. Anything else is
+    a TypeError: numpy 2's repr would write `np.float64(56.4)`, and a type that arrives in some process and
+    not in another would make the same file differ between local workers, Dask workers and a resume."""
+    if value is None:
+        return NA
+    if isinstance(value, bool):   # before int: a bool is an int
+        return "1" if value else "0"
+    if isinstance(value, int):
+        return str(int(value))
+    if isinstance(value, float):   # np.float64 is a float: written as the plain number
+        return repr(float(value))
+    if isinstance(value, str):
+        return value
+    raise TypeError(f"a CSV cell takes a number, a string or None, not {type(value).__name__} ({value!r})")
+
+
 def write_csv(result: Result, path: Path, thesis_units: bool = True) -> Path:
     def write(tmp: Path):
         with tmp.open("w", newline="") as fh:
@@ -163,7 +182,7 @@ def write_csv_to(result: Result, fh, thesis_units: bool = True) -> None:
             columns.append((f"{role}[{unit}]", unit, None if values is None else values * k))
 
     def cell(values, i) -> str:
-        return NA if values is None else repr(float(values[i]))
+        return NA if values is None else csv_cell(float(values[i]))   # float(): a numpy scalar
 
     w = csv.writer(fh)
     w.writerow([c[0] for c in columns])
@@ -515,7 +534,8 @@ def _steady_measures(result: Result, stern, bow) -> dict:
         if plane is None or len(tw) < 2:
             continue
         out[f"{which}_rate_rms_degps"] = rms_rate(tw, plane[keep]) * _TO_DEG
-        out[f"{which}_reversals_per_min"] = reversals(plane[keep]) / span * 60.0
+        # float(): a numpy span would make the measure np.float64 (written np.float64(..) by repr)
+        out[f"{which}_reversals_per_min"] = reversals(plane[keep]) / float(span) * 60.0
     return out
 
 

@@ -13,8 +13,8 @@ import pytest
 from fmu_common.units import DEG, FT
 from orchestrator.connections import default_map
 from orchestrator.master import Ordering, Result
-from orchestrator.report import (LIMIT_MARGIN, REVERSAL_HYSTERESIS, reversals, rms, rms_rate, summarize,
-                                 time_above)
+from orchestrator.report import (LIMIT_MARGIN, REVERSAL_HYSTERESIS, csv_cell, csv_text, reversals, rms,
+                                 rms_rate, summarize, time_above)
 from orchestrator.scenario import parse_toml
 from plant_fmu.vehicle import load_vehicle
 
@@ -119,6 +119,35 @@ def test_the_summary_measures_a_hand_made_run():
     assert s.first_broach_s == float(t[np.nonzero(submergence < 0)[0][0]]) and 165.0 <= s.first_broach_s <= 166.5
     text = "\n".join(s.lines())
     assert "RMS depth / pitch error 0.705 ft / 1.000 deg" in text and "nan" not in text.lower()
+    # plain Python numbers, not numpy scalars (numpy 2's repr is np.float64(6.0)): what a sweep journals and
+    # writes must be the same in every process
+    kinds = {f.name: type(getattr(s, f.name)) for f in dataclasses.fields(s)}
+    assert {name: k for name, k in kinds.items() if k not in (float, int, bool, type(None))} == {}
+
+
+def test_the_csv_cell_writes_plain_numbers_and_refuses_other_types():
+    assert [csv_cell(v) for v in (np.float64(56.4), 56.4, 3, True, False, None, "x", math.inf, math.nan)] == \
+        ["56.4", "56.4", "3", "1", "0", "n/a", "x", "inf", "nan"]
+    assert float(csv_cell(0.1 + 0.2)) == 0.1 + 0.2   # reads back bit for bit
+    for bad in (np.float32(1.5), np.int64(3), np.array([1.0]), [1.0], b"1"):
+        with pytest.raises(TypeError, match="a CSV cell takes a number, a string or None"):
+            csv_cell(bad)
+
+
+def test_a_run_csv_holds_plain_numbers_or_n_a():
+    """The run CSV (report.write_csv_to, also the trainer's download) of the hand-made run: every cell
+    below the two header rows reads as a float, or is n/a for a role the run does not have."""
+    import csv
+    import io
+    sc = _scenario()
+    t = np.arange(0.0, sc.duration + H / 2, H)
+    r = _result(sc, {"depth": np.full(len(t), 50.0 * FT), "pitch": np.zeros(len(t), dtype=np.float32)})
+    rows = list(csv.reader(io.StringIO(csv_text(r))))
+    assert len(rows) == len(t) + 2
+    cells = {cell for row in rows[2:] for cell in row}
+    assert "n/a" in cells   # no plane roles in this run
+    for cell in cells - {"n/a"}:
+        float(cell)
 
 
 def test_a_window_after_the_run_gives_n_a_not_nan():
