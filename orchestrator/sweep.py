@@ -37,6 +37,8 @@ import itertools
 import json
 import math
 import os
+import re
+import shutil
 import tempfile
 import threading
 import time
@@ -49,7 +51,7 @@ import numpy as np
 from fmu_common.errors import InputError, ProjectError
 from fmu_common.files import atomic_write
 from fmu_common.units import DEG, FT, KNOT
-from orchestrator.report import NA, Summary, summarize, signal, write_csv
+from orchestrator.report import NA, Summary, csv_cell, summarize, signal, write_csv
 from orchestrator.scenario import (SEA_AND_SENSOR_KEYS, Scenario, bundled_scenarios, check_duration,
                                    load_scenario, with_sea_and_sensors)
 
@@ -312,13 +314,15 @@ class _Fmus:
     """A worker's FMUs, instantiated once and reset (fmi2Reset) between runs; reopened after a failure.
 
     Measured (docs/orchestrator.md, Sweeps): reset is bit-identical to fresh instances and saves the
-    unpacking and loading, 30 % of a 400 s run with the Python FMUs, more with the native ones."""
+    unpacking and loading, 30 % of a 400 s run with the Python FMUs, more with the native ones.
+    `busy` is held during a run, so close_worker_fmus (from another thread) never closes a pair in use."""
 
     def __init__(self):
         self.key = None
         self.pair = None
         self.used = False
         self.folder = None
+        self.busy = threading.Lock()
 
     def get(self, key: str, plant: bytes, controller: bytes):
         """The pair for the FMU files whose digest is `key` (computed once by the master, not per run)."""
@@ -333,7 +337,13 @@ class _Fmus:
                 p.parent.mkdir()
                 p.write_bytes(data)
                 paths.append(p)
-            self.pair = (FmuInstance(paths[0], "plant"), FmuInstance(paths[1], "controller"))
+            plant_fmu = FmuInstance(paths[0], "plant")
+            try:
+                controller_fmu = FmuInstance(paths[1], "controller")
+            except BaseException:
+                plant_fmu.close()
+                raise
+            self.pair = (plant_fmu, controller_fmu)
             self.key, self.used = key, False
         elif self.used:
             for f in self.pair:
@@ -346,22 +356,39 @@ class _Fmus:
             for f in self.pair:
                 f.close()
         if self.folder:
-            import shutil
             shutil.rmtree(self.folder, ignore_errors=True)
         self.key = self.pair = self.folder = None
 
 
 _local = threading.local()   # one FMU pair per worker thread (a Dask worker may run several threads)
+_all_fmus: list[_Fmus] = []  # every thread's pair in this process, for close_worker_fmus
+_all_fmus_lock = threading.Lock()
 
 
-# A local worker process's FMU files, given once by _worker_init (a Dask worker gets them scattered instead).
+def close_worker_fmus() -> int:
+    """Close this process's idle FMU pairs and remove what they unpacked; returns how many were closed.
+    The master calls it on every Dask worker at the end of a sweep (a Dask worker outlives the sweep, and
+    its unpacked FMUs would stay in its temporary folder until it exits)."""
+    closed = 0
+    with _all_fmus_lock:
+        for fmus in _all_fmus:
+            if fmus.pair is not None and fmus.busy.acquire(blocking=False):
+                try:
+                    fmus.close()
+                    closed += 1
+                finally:
+                    fmus.busy.release()
+    return closed
+
+
+# A local worker process's FMU files, given once at its start (a Dask worker gets them scattered instead).
 _worker_fmus: tuple[bytes, bytes] | None = None
 
 
 def run_task(task: tuple) -> dict:
     """One run in a worker: (run id, values, base scenario, FMU key, plant bytes, controller bytes, map,
     ordering, save) -> {"run_id", "values", "metrics" or "error"}, and "result" (the master.Result, for its
-    CSV) if save. The bytes are None in a local worker process (it has them from _worker_init). A failure is
+    CSV) if save. The bytes are None in a local worker process (it has them from its start). A failure is
     a row, never an exception."""
     from orchestrator.master import run_instances
     rid, values, base, key, plant, controller, cmap, ordering, save = task
@@ -370,26 +397,232 @@ def run_task(task: tuple) -> dict:
     fmus = getattr(_local, "fmus", None)
     if fmus is None:
         fmus = _local.fmus = _Fmus()
+        with _all_fmus_lock:
+            _all_fmus.append(fmus)
     row = {"run_id": rid, "values": values}
-    try:
-        scenario = scenario_for(base, values, rid)
-        pair = fmus.get(key, plant, controller)
-        result = run_instances(scenario, *pair, cmap, ordering)
-        row["metrics"] = metrics(result)
-        if save:
-            row["result"] = result   # sent back: a remote worker has no shared disk
-    except (ProjectError, ValueError, TypeError) as exc:
-        fmus.close()   # an FMU that failed may be unusable: the next run instantiates afresh
-        row["error"] = " ".join(str(exc).split()) or type(exc).__name__
+    with fmus.busy:
+        try:
+            scenario = scenario_for(base, values, rid)
+            pair = fmus.get(key, plant, controller)
+            result = run_instances(scenario, *pair, cmap, ordering)
+            row["metrics"] = metrics(result)
+            if save:
+                row["result"] = result   # sent back: a remote worker has no shared disk
+        except (ProjectError, ValueError, TypeError) as exc:
+            fmus.close()   # an FMU that failed may be unusable: the next run instantiates afresh
+            row["error"] = " ".join(str(exc).split()) or type(exc).__name__
     return row
 
 
-def _worker_init(plant: bytes, controller: bytes) -> None:
+# ---------------------------------------------------------------- local worker processes
+WATCH_PERIOD_S = 0.2   # how often a local worker checks that its master is alive
+
+
+def _exit_with_master(master_pid: int, folder: Path) -> None:
+    """A worker's watch thread: when the master is gone (kill -9 re-parents the worker), remove what the
+    worker unpacked and exit at once, even in the middle of a run (its result has no one to go to)."""
+    while os.getppid() == master_pid:
+        time.sleep(WATCH_PERIOD_S)
+    shutil.rmtree(folder, ignore_errors=True)
+    try:
+        folder.parent.rmdir()   # the sweep's scratch folder, once its last worker has gone
+    except OSError:
+        pass
+    os._exit(1)
+
+
+def _worker_main(conn, plant: bytes, controller: bytes, folder: str, master_pid: int) -> None:
+    """A local worker process: runs the tasks it receives on `conn`, one at a time, until None or EOF."""
     global _worker_fmus
-    _worker_fmus = (plant, controller)   # once per process, not pickled with every run
     import signal as signals
     # Ctrl-C reaches the whole process group; the master decides, a worker finishes its run
     signals.signal(signals.SIGINT, signals.SIG_IGN)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    tempfile.tempdir = str(folder)   # everything the FMUs unpack goes there: one folder to remove
+    threading.Thread(target=_exit_with_master, args=(master_pid, folder), daemon=True).start()
+    _worker_fmus = (plant, controller)   # once per process, not pickled with every run
+    try:
+        while True:
+            try:
+                task = conn.recv()
+            except (EOFError, OSError):
+                break
+            if task is None:
+                break
+            conn.send(run_task(task))
+    finally:
+        close_worker_fmus()
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+@dataclass
+class _Worker:
+    process: object
+    conn: object
+    folder: Path
+    task: tuple | None = None
+    attempt: int = 0
+
+
+class LocalPool:
+    """Local worker processes (spawn), each given one run at a time, so the master knows which run a worker
+    had when it died: that run is given to a new worker once more, and a second death makes it a failed row.
+    Every worker unpacks its FMUs into its own folder under one scratch folder of the system's temporary
+    directory, which the pool removes (also a dead worker's) and each worker removes as it exits."""
+
+    def __init__(self, size: int, plant: bytes, controller: bytes):
+        import multiprocessing
+        self._context = multiprocessing.get_context("spawn")
+        self._size, self._fmus = size, (plant, controller)
+        self.scratch = Path(tempfile.mkdtemp(prefix=f"sweep-{os.getpid()}-"))
+        self._queue: list[tuple[tuple, int]] = []   # (task, attempt), next first
+        self._idle: list[_Worker] = []
+        self._busy: list[_Worker] = []
+        self._started = 0
+
+    def submit(self, task: tuple) -> None:
+        self._queue.append((task, 0))
+
+    def pending(self) -> int:
+        return len(self._queue) + len(self._busy)
+
+    def running(self) -> dict[str, int]:
+        """run id -> the pid of the worker process it is on."""
+        return {w.task[0]: w.process.pid for w in self._busy}
+
+    def _start(self) -> _Worker:
+        parent, child = self._context.Pipe()
+        folder = self.scratch / f"worker-{self._started}"
+        self._started += 1
+        process = self._context.Process(target=_worker_main, daemon=True, name=f"sweep worker {self._started}",
+                                        args=(child, *self._fmus, str(folder), os.getpid()))
+        process.start()
+        child.close()   # the worker holds the only other end: its death closes the pipe
+        return _Worker(process, parent, folder)
+
+    def _dispatch(self) -> None:
+        while self._queue and (self._idle or len(self._busy) < self._size):
+            worker = self._idle.pop() if self._idle else self._start()
+            task, attempt = self._queue.pop(0)
+            try:
+                worker.conn.send(task)
+            except OSError:   # died while idle: not this run's fault
+                self._bury(worker)
+                self._queue.insert(0, (task, attempt))
+                continue
+            worker.task, worker.attempt = task, attempt
+            self._busy.append(worker)
+
+    def _bury(self, worker: _Worker) -> str:
+        """Reap a dead worker, remove its folder; returns how it ended."""
+        worker.conn.close()
+        worker.process.join(timeout=5)
+        code = worker.process.exitcode
+        shutil.rmtree(worker.folder, ignore_errors=True)
+        if code is not None and code < 0:
+            import signal as signals
+            try:
+                return f"killed by {signals.Signals(-code).name}"
+            except ValueError:
+                return f"killed by signal {-code}"
+        return f"exit status {code}"
+
+    def wait(self, timeout: float) -> list[dict]:
+        """The rows finished within `timeout` s (or at once if some are ready)."""
+        from multiprocessing.connection import wait
+        self._dispatch()
+        if not self._busy:
+            return []
+        rows = []
+        for conn in wait([w.conn for w in self._busy], timeout):
+            worker = next(w for w in self._busy if w.conn is conn)
+            self._busy.remove(worker)
+            try:
+                rows.append(conn.recv())
+                self._idle.append(worker)
+                continue
+            except (EOFError, OSError):
+                how = self._bury(worker)
+            rid, values = worker.task[:2]
+            if worker.attempt == 0:
+                self._queue.insert(0, (worker.task, 1))   # once more, on a new worker
+            else:
+                rows.append({"run_id": rid, "values": values,
+                             "error": f"the worker process died during this run twice ({how})"})
+        self._dispatch()
+        return rows
+
+    def close(self, finish: bool) -> list[dict]:
+        """Stop the workers; with `finish`, first wait for the runs they have (returned as rows). The
+        queued runs are dropped. Removes the scratch folder."""
+        self._queue.clear()
+        rows = []
+        while finish and self._busy:
+            rows += self.wait(1.0)
+            self._queue.clear()   # a died run's retry: not now
+        for worker in self._idle + self._busy:
+            try:
+                worker.conn.send(None)
+            except OSError:
+                pass
+        for worker in self._idle + self._busy:
+            worker.process.join(timeout=10)
+            if worker.process.is_alive():
+                worker.process.kill()
+                worker.process.join()
+            worker.conn.close()
+        self._idle, self._busy = [], []
+        shutil.rmtree(self.scratch, ignore_errors=True)
+        return rows
+
+
+class DaskPool:
+    """The runs on a running Dask cluster: the FMU files scattered once to every worker; a run whose future
+    fails (Dask gave up after its own retries on lost workers: KilledWorker) is a failed row."""
+
+    def __init__(self, scheduler: str, plant: bytes, controller: bytes):
+        from distributed import Client
+        try:
+            self._client = Client(scheduler, timeout=10)
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        self._executor = self._client.get_executor(pure=False)
+        # sent once to every worker, not with every run
+        self.fmus = tuple(self._client.scatter([plant, controller], broadcast=True))
+        self._futures: dict = {}
+
+    def submit(self, task: tuple) -> None:
+        self._futures[self._executor.submit(run_task, task)] = task
+
+    def pending(self) -> int:
+        return len(self._futures)
+
+    def wait(self, timeout: float) -> list[dict]:
+        import concurrent.futures as cf
+        done, _ = cf.wait(list(self._futures), timeout=timeout, return_when=cf.FIRST_COMPLETED)
+        rows = []
+        for fut in done:
+            rid, values = self._futures.pop(fut)[:2]
+            try:
+                rows.append(fut.result())
+            except Exception as exc:   # the run's worker died (every retry), or it could not be sent
+                said = " ".join(str(exc).split())
+                rows.append({"run_id": rid, "values": values,
+                             "error": f"the Dask worker failed: {type(exc).__name__}" + (f": {said}" if said else "")})
+        return rows
+
+    def close(self, finish: bool) -> list[dict]:
+        """Cancel the runs not finished (a Dask run cannot be told to finish and report)."""
+        for fut in self._futures:
+            fut.cancel()
+        self._futures = {}
+        try:
+            self._client.run(close_worker_fmus)   # the workers outlive the sweep; their unpacked FMUs not
+        except Exception:   # a worker gone meanwhile: nothing of it to clean
+            pass
+        self._client.close()
+        return []
 
 
 # ---------------------------------------------------------------- outputs
@@ -416,11 +649,10 @@ def _drop_cut_line(path: Path) -> None:
 
 
 def _cell(value) -> str:
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return NA
-    if isinstance(value, bool):
-        return str(int(value))
-    return repr(value) if isinstance(value, float) else str(value)
+    """report.csv_cell, with "n/a" also for a value that is not finite (an infinite cost, a diverged run)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        value = None
+    return csv_cell(value)
 
 
 def write_results(path: Path, spec: Spec, runs: list[tuple[str, dict]], rows: dict[str, dict]) -> int:
@@ -473,15 +705,54 @@ def _progress(done: int, total: int, started: float, new: int, final: bool = Fal
     print(("\r" if sys.stderr.isatty() else "") + text, end=end, file=sys.stderr, flush=True)
 
 
+_LOCK_NAME = ".sweep.lock"
+_held_locks: dict[Path, int] = {}   # out folder -> the lock file's descriptor, held until this process ends
+_STALE_TEMPORARY = re.compile(r"\..+\.[0-9a-f]{8}\.tmp")   # fmu_common.files.atomic_write's names
+
+
+def lock_out(out: Path) -> None:
+    """Take `out` for this process until it ends (an flock on out/.sweep.lock, which the system releases
+    whatever way the process ends, kill -9 too): one sweep at a time per folder, and the heatmaps and
+    best.csv written after sweep() returns are still under it. InputError if another process has it."""
+    import fcntl
+    key = out.resolve()
+    if key in _held_locks:
+        return
+    fd = os.open(out / _LOCK_NAME, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "?"
+        os.close(fd)
+        raise InputError(f"--out {out}: another sweep (pid {holder}) is running into this folder; "
+                         f"wait for it to end or use another folder") from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+    _held_locks[key] = fd
+
+
+def remove_stale_temporaries(out: Path) -> list[Path]:
+    """Remove what a killed sweep left half-written (atomic_write's hidden temporaries) in `out` and
+    out/runs; call only under lock_out, when no other sweep can be writing there."""
+    removed = []
+    for folder in (out, out / "runs"):
+        if folder.is_dir():
+            for path in folder.iterdir():
+                if _STALE_TEMPORARY.fullmatch(path.name) and path.is_file():
+                    path.unlink(missing_ok=True)
+                    removed.append(path)
+    return removed
+
+
 def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, workers: int | None = None,
           scheduler: str | None = None, should_stop=lambda: False,
           save_runs: str | list[str] = ()) -> tuple[int, int]:
     """Run the spec's unfinished runs into `out`; returns (runs finished now, runs in the sweep).
 
     save_runs: run ids, or "all", whose signals go to out/runs/<run_id>.csv; a finished run is run again
-    if its CSV is missing. InputError for an id not in the sweep. Stopped if `should_stop()` became
-    true: the finished rows are kept (journal and results.csv)."""
-    import concurrent.futures as cf
+    if its CSV is missing. InputError for an id not in the sweep, or if another sweep is running into
+    `out`. Stopped if `should_stop()` became true: the finished rows are kept (journal and results.csv),
+    and so are those of the runs the local workers were in (they finish them)."""
     from fmu_common.build.fmu_build import project_version
 
     runs = expand(spec)
@@ -491,6 +762,8 @@ def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, 
     if unknown:
         raise InputError(f"--save-run {unknown[0]}: no run of this id in the sweep (see results.csv's run_id)")
     out.mkdir(parents=True, exist_ok=True)
+    lock_out(out)
+    remove_stale_temporaries(out)
     spec_copy = out / "spec.toml"
     if spec_copy.exists() and spec_copy.read_text(encoding="utf-8") != spec.text:
         raise SpecError(f"--out {out}: holds a sweep of another spec (its spec.toml differs); "
@@ -507,57 +780,46 @@ def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, 
     plant_bytes, controller_bytes = plant.read_bytes(), controller.read_bytes()
     fmu_key = hashlib.sha256(plant_bytes + b"\0" + controller_bytes).hexdigest()
 
-    client = None
     if scheduler:
-        from distributed import Client
-        try:
-            client = Client(scheduler, timeout=10)
-        except (OSError, TimeoutError) as exc:
-            raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
-        executor = client.get_executor(pure=False)
-        # sent once to every worker, not with every run
-        task_fmus = client.scatter([plant_bytes, controller_bytes], broadcast=True)
+        pool = DaskPool(scheduler, plant_bytes, controller_bytes)
+        task_fmus = pool.fmus
     else:
-        import multiprocessing
-        executor = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count(),
-                                          mp_context=multiprocessing.get_context("spawn"),
-                                          initializer=_worker_init, initargs=(plant_bytes, controller_bytes))
+        pool = LocalPool(workers or os.cpu_count() or 1, plant_bytes, controller_bytes)
         task_fmus = (None, None)
     started, new = time.perf_counter(), 0
     stopped = False
-    try:
-        pending = {executor.submit(run_task, (rid, values, spec.base, fmu_key, *task_fmus, cmap, ordering,
-                                              rid in save)) for rid, values in todo}
-        last_write = 0.0
-        with journal.open("a", encoding="utf-8") as jf:
-            while pending:
+    with journal.open("a", encoding="utf-8") as jf:
+
+        def record(finished: list[dict]) -> None:
+            nonlocal new
+            for row in finished:
+                result = row.pop("result", None)
+                if result is not None:   # before the journal: a journalled saved run has its CSV
+                    write_csv(result, saved / f"{row['run_id']}.csv")
+                # one write of a whole line, flushed: a kill cuts at most the last line
+                jf.write(json.dumps(row) + "\n")
+                jf.flush()
+                rows[row["run_id"]] = row
+                new += 1
+
+        try:
+            for rid, values in todo:
+                pool.submit((rid, values, spec.base, fmu_key, *task_fmus, cmap, ordering, rid in save))
+            last_write = 0.0
+            while pool.pending():
                 if should_stop():
                     stopped = True
                     break
-                done, pending = cf.wait(pending, timeout=0.2, return_when=cf.FIRST_COMPLETED)
-                for fut in done:
-                    row = fut.result()
-                    result = row.pop("result", None)
-                    if result is not None:   # before the journal: a journalled saved run has its CSV
-                        write_csv(result, saved / f"{row['run_id']}.csv")
-                    # one write of a whole line, flushed: a kill cuts at most the last line
-                    jf.write(json.dumps(row) + "\n")
-                    jf.flush()
-                    rows[row["run_id"]] = row
-                    new += 1
+                finished = pool.wait(0.2)
+                record(finished)
                 now = time.perf_counter()
-                if done and now - last_write > 1.0:
+                if finished and now - last_write > 1.0:
                     write_results(out / "results.csv", spec, runs, rows)
-                    _progress(len(runs) - len(pending), len(runs), started, new)
+                    _progress(sum(rid in rows for rid, _ in runs), len(runs), started, new)
                     last_write = now
-    finally:
-        for fut in pending:
-            fut.cancel()
-        if client is not None:
-            client.close()
-        else:
-            executor.shutdown(wait=True, cancel_futures=True)
-        write_results(out / "results.csv", spec, runs, rows)
+        finally:
+            record(pool.close(finish=stopped))
+            write_results(out / "results.csv", spec, runs, rows)
     _progress(sum(rid in rows for rid, _ in runs), len(runs), started, new, final=True)
     if stopped:
         raise Stopped(f"after {new} runs ({sum(rid in rows for rid, _ in runs)} of {len(runs)} finished)")
