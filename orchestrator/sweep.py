@@ -25,7 +25,10 @@ id in every sweep of the same spec. Outputs in DIR: results.csv (run_id, the var
 metric, error; a units row), journal.jsonl (one line per finished run, appended as it finishes: what
 resume reads), spec.toml and version.txt. The rows are in expansion order whatever the completion order.
 runs/<run_id>.csv (report.write_csv) for the runs marked with `save_runs` (the CLI's --save-run): a
-finished run is run again only if its CSV is missing.
+finished run is run again only if its CSV is missing. One sweep at a time per DIR (DIR/.sweep.lock).
+Local workers (LocalPool) take one run at a time: a run whose worker died goes to a new one once more, then
+is a failed row; a worker exits when its master is gone; nothing they unpack outlives the sweep
+(docs/orchestrator.md, Sweeps).
 """
 
 from __future__ import annotations
@@ -726,6 +729,10 @@ def lock_out(out: Path) -> None:
         os.close(fd)
         raise InputError(f"--out {out}: another sweep (pid {holder}) is running into this folder; "
                          f"wait for it to end or use another folder") from None
+    except OSError as exc:   # a file system without locks (some network mounts)
+        os.close(fd)
+        raise InputError(f"--out {out}: cannot lock {_LOCK_NAME} there ({exc.strerror or exc}); "
+                         f"use a local folder") from None
     os.ftruncate(fd, 0)
     os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
     _held_locks[key] = fd
