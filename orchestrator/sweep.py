@@ -453,7 +453,12 @@ def _worker_main(conn, plant: bytes, controller: bytes, folder: str, master_pid:
                 break
             if task is None:
                 break
-            conn.send(run_task(task))
+            try:
+                row = run_task(task)
+            except Exception as exc:   # not an FMU's or an input's fault (those are rows): still a row
+                row = {"run_id": task[0], "values": task[1],
+                       "error": f"{type(exc).__name__}: {' '.join(str(exc).split())}"}
+            conn.send(row)
     finally:
         close_worker_fmus()
         shutil.rmtree(folder, ignore_errors=True)
@@ -610,7 +615,7 @@ class DaskPool:
             try:
                 rows.append(fut.result())
             except Exception as exc:   # the run's worker died (every retry), or it could not be sent
-                said = " ".join(str(exc).split())
+                said = " ".join(str(exc).split()).split(". ")[0]   # KilledWorker's first sentence says it
                 rows.append({"run_id": rid, "values": values,
                              "error": f"the Dask worker failed: {type(exc).__name__}" + (f": {said}" if said else "")})
         return rows
@@ -909,6 +914,6 @@ def write_best(spec: Spec, runs, rows, path: Path) -> list[str]:
             w = csv.writer(fh)
             w.writerow(["condition", "iw1", "iw2", "cost"])
             for label, b, c in table:
-                w.writerow([label, *(b if b else (NA, NA)), _cell(c)])
+                w.writerow([label, *(_cell(x) for x in (b or (None, None))), _cell(c)])
     atomic_write(path, write)
     return lines

@@ -227,3 +227,35 @@ def test_a_second_sweep_into_the_same_folder_is_refused_in_one_line_exit_2(fmu_d
     assert proc.returncode == 130
     rows = (out / "journal.jsonl").read_text().splitlines()
     assert len(rows) == len({r.split('"run_id": "')[1][:12] for r in rows})
+
+
+def test_a_run_whose_dask_worker_is_killed_is_a_failed_row_and_the_sweep_goes_on(fmu_dir, tmp_path, capsys):
+    """Dask reschedules a lost worker's runs itself; here it may not (allowed-failures 0), so the run's
+    future fails with KilledWorker: a failed row, not a traceback."""
+    distributed = pytest.importorskip("distributed")
+    import dask
+    spec = _spec(tmp_path, duration=400.0, iw2="[1, 2, 3, 4]")
+    out = tmp_path / "out"
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
+            distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                     local_directory=str(tmp_path / "dask-space")) as cluster, \
+            distributed.Client(cluster) as client:
+        victim = next(iter(client.run(os.getpid).values()))
+        import threading
+
+        def kill_when_a_run_is_done():
+            deadline = time.monotonic() + DEADLINE_S
+            journal = out / "journal.jsonl"
+            while not (journal.exists() and journal.read_text().count("\n") >= 1) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            os.kill(victim, signal.SIGKILL)
+        killer = threading.Thread(target=kill_when_a_run_is_done)
+        killer.start()
+        code = main(["sweep", str(spec), "--out", str(out), "--scheduler", cluster.scheduler_address,
+                     *_fmus(fmu_dir)])
+        killer.join()
+    assert code == 0, capsys.readouterr().err
+    rows = read_journal(out / "journal.jsonl")
+    failed = [r["error"] for r in rows.values() if "error" in r]
+    assert len(rows) == 8 and failed and all(e.startswith("the Dask worker failed: KilledWorker") for e in failed)
+    assert len(failed) < 8   # the other worker's runs went on
