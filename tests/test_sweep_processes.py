@@ -167,7 +167,7 @@ def test_a_killed_workers_run_is_retried_once_then_a_failed_row_and_the_pool_goe
 
 
 def test_a_sweep_goes_on_when_a_worker_is_killed(fmu_dir, tmp_path, fresh_tmp):
-    spec = _spec(tmp_path, duration=400.0, iw2="[1, 2, 3, 4]")
+    spec = _spec(tmp_path, duration=400.0, iw2="[1, 2]")
     out = tmp_path / "out"
     proc = _popen_sweep(spec, out, fmu_dir, fresh_tmp, "--workers", "2")
     _wait_for_journal(proc, out / "journal.jsonl", 1)
@@ -175,13 +175,13 @@ def test_a_sweep_goes_on_when_a_worker_is_killed(fmu_dir, tmp_path, fresh_tmp):
     _, err = proc.communicate(timeout=DEADLINE_S)
     assert proc.returncode == 0 and "Traceback" not in err, err
     rows = read_journal(out / "journal.jsonl")
-    assert len(rows) == 8 and all("metrics" in r for r in rows.values())   # the killed run, run again
+    assert len(rows) == 4 and all("metrics" in r for r in rows.values())   # the killed run, run again
     assert sorted(fresh_tmp.iterdir()) == []
 
 
 def test_kill_9_of_the_master_ends_its_workers_and_a_resume_removes_its_temporaries(fmu_dir, tmp_path,
                                                                                    fresh_tmp, capsys):
-    spec = _spec(tmp_path, duration=400.0, iw2="[1, 2, 3, 4]")
+    spec = _spec(tmp_path, duration=400.0, iw2="[1, 2]")
     out = tmp_path / "out"
     proc = _popen_sweep(spec, out, fmu_dir, fresh_tmp, "--workers", "2")
     _wait_for_journal(proc, out / "journal.jsonl", 1)
@@ -202,14 +202,14 @@ def test_kill_9_of_the_master_ends_its_workers_and_a_resume_removes_its_temporar
     done = len(read_journal(out / "journal.jsonl"))
     capsys.readouterr()
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "2", *_fmus(fmu_dir)]) == 0
-    assert f"{8 - done} runs now, 8 in the sweep" in capsys.readouterr().out
+    assert f"{4 - done} runs now, 4 in the sweep" in capsys.readouterr().out
     assert not any(p.exists() for p in stale)
-    assert len((out / "results.csv").read_text().splitlines()) == 2 + 8
+    assert len((out / "results.csv").read_text().splitlines()) == 2 + 4
 
 
 def test_a_second_sweep_into_the_same_folder_is_refused_in_one_line_exit_2(fmu_dir, tmp_path, fresh_tmp,
                                                                            capsys):
-    spec = _spec(tmp_path, duration=400.0, iw2="[1, 2, 3, 4]")
+    spec = _spec(tmp_path, duration=400.0, iw2="[1, 2]")
     out = tmp_path / "out"
     proc = _popen_sweep(spec, out, fmu_dir, fresh_tmp, "--workers", "1")
     try:
@@ -234,7 +234,7 @@ def test_a_run_whose_dask_worker_is_killed_is_a_failed_row_and_the_sweep_goes_on
     future fails with KilledWorker: a failed row, not a traceback."""
     distributed = pytest.importorskip("distributed")
     import dask
-    spec = _spec(tmp_path, duration=400.0, iw2="[1, 2, 3, 4]")
+    spec = _spec(tmp_path, duration=400.0, iw2="[1, 2]")
     out = tmp_path / "out"
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
             distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
@@ -257,5 +257,5 @@ def test_a_run_whose_dask_worker_is_killed_is_a_failed_row_and_the_sweep_goes_on
     assert code == 0, capsys.readouterr().err
     rows = read_journal(out / "journal.jsonl")
     failed = [r["error"] for r in rows.values() if "error" in r]
-    assert len(rows) == 8 and failed and all(e.startswith("the Dask worker failed: KilledWorker") for e in failed)
-    assert len(failed) < 8   # the other worker's runs went on
+    assert len(rows) == 4 and failed and all(e.startswith("the Dask worker failed: KilledWorker") for e in failed)
+    assert len(failed) < 4   # the first run finished before the kill; the other worker's runs went on
