@@ -136,11 +136,12 @@ def _atomic_write(path: Path, write) -> None:
 def csv_cell(value) -> str:
     """The one cell formatter of every CSV the project writes (run CSVs, the trainer's download, a sweep's
     results.csv and best.csv): a number as Python writes it (repr of a float, so it reads back bit for
-    bit; nan and inf as Python reads them back), a bool as 1 / 0, text as is, "n/a" for None. Anything else is
+    bit; nan and inf as Python reads them back), a bool as 1 / 0, text as is, an empty cell for None (no
+    value: a CSV reader sees a missing number, not a string). Anything else is
     a TypeError: numpy 2's repr would write `np.float64(56.4)`, and a type that arrives in some process and
     not in another would make the same file differ between local workers, Dask workers and a resume."""
     if value is None:
-        return NA
+        return ""
     if isinstance(value, bool):   # before int: a bool is an int
         return "1" if value else "0"
     if isinstance(value, int):
@@ -182,7 +183,7 @@ def write_csv_to(result: Result, fh, thesis_units: bool = True) -> None:
             columns.append((f"{role}[{unit}]", unit, None if values is None else values * k))
 
     def cell(values, i) -> str:
-        return NA if values is None else csv_cell(float(values[i]))   # float(): a numpy scalar
+        return csv_cell(None if values is None else float(values[i]))   # float(): a numpy scalar
 
     w = csv.writer(fh)
     w.writerow([c[0] for c in columns])

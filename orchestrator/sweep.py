@@ -657,7 +657,7 @@ def _drop_cut_line(path: Path) -> None:
 
 
 def _cell(value) -> str:
-    """report.csv_cell, with "n/a" also for a value that is not finite (an infinite cost, a diverged run)."""
+    """report.csv_cell, with an empty cell also for a value that is not finite (an infinite cost, a diverged run)."""
     if isinstance(value, float) and not math.isfinite(value):
         value = None
     return csv_cell(value)

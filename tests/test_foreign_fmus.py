@@ -117,7 +117,7 @@ def test_our_plant_with_a_partner_controller_runs_and_says_n_a_for_what_it_canno
     header, units, rows = _csv(tmp_path / "thesis-depth-60ft.csv")
     for column in ("compute_time[ms]", "overrun[1]", "cycles[T-states]"):
         i = header.index(column)
-        assert {row[i] for row in rows} == {"n/a"}, column
+        assert {row[i] for row in rows} == {""}, column   # no value: an empty cell
     assert not any("nan" in cell.lower() for row in rows for cell in row)
     assert len(list(tmp_path.glob("*.png"))) == 6
 

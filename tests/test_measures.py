@@ -127,16 +127,16 @@ def test_the_summary_measures_a_hand_made_run():
 
 def test_the_csv_cell_writes_plain_numbers_and_refuses_other_types():
     assert [csv_cell(v) for v in (np.float64(56.4), 56.4, 3, True, False, None, "x", math.inf, math.nan)] == \
-        ["56.4", "56.4", "3", "1", "0", "n/a", "x", "inf", "nan"]
+        ["56.4", "56.4", "3", "1", "0", "", "x", "inf", "nan"]
     assert float(csv_cell(0.1 + 0.2)) == 0.1 + 0.2   # reads back bit for bit
     for bad in (np.float32(1.5), np.int64(3), np.array([1.0]), [1.0], b"1"):
         with pytest.raises(TypeError, match="a CSV cell takes a number, a string or None"):
             csv_cell(bad)
 
 
-def test_a_run_csv_holds_plain_numbers_or_n_a():
+def test_a_run_csv_holds_plain_numbers_or_empty_cells():
     """The run CSV (report.write_csv_to, also the trainer's download) of the hand-made run: every cell
-    below the two header rows reads as a float, or is n/a for a role the run does not have."""
+    below the two header rows reads as a float, or is empty for a role the run does not have."""
     import csv
     import io
     sc = _scenario()
@@ -145,8 +145,8 @@ def test_a_run_csv_holds_plain_numbers_or_n_a():
     rows = list(csv.reader(io.StringIO(csv_text(r))))
     assert len(rows) == len(t) + 2
     cells = {cell for row in rows[2:] for cell in row}
-    assert "n/a" in cells   # no plane roles in this run
-    for cell in cells - {"n/a"}:
+    assert "" in cells   # no plane roles in this run
+    for cell in cells - {""}:
         float(cell)
 
 

@@ -249,7 +249,7 @@ settling_time_s = 1.0
     for line in best[1:]:
         label, iw1, iw2, cost = line.rsplit(",", 3)
         speed = label.split("= ")[1]
-        mine = [r for r in rows if float(r["speed_kn"]) == float(speed) and r["settling_time_s"] != "n/a"]
+        mine = [r for r in rows if float(r["speed_kn"]) == float(speed) and r["settling_time_s"] != ""]
         assert mine, "the 260 s runs settle"
         least = min(mine, key=lambda r: float(r["settling_time_s"]))
         assert (least["iw1"], least["iw2"], least["settling_time_s"]) == (iw1, iw2, cost)

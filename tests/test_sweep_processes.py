@@ -101,9 +101,9 @@ def test_results_csv_is_plain_numbers_and_the_same_bytes_locally_after_a_resume_
     rows = list(csv.reader(text.splitlines()))
     head = rows[0]
     assert len(rows) == 2 + 4 and all(r[-1] == "" for r in rows[2:])
-    for row in rows[2:]:   # every metric a plain number or n/a (numpy 2's repr wrote np.float64(...))
+    for row in rows[2:]:   # every metric a plain number or empty (numpy 2's repr wrote np.float64(...))
         for name, cell in zip(head[3:-1], row[3:-1]):
-            assert cell == "n/a" or float(cell) == float(cell), (name, cell)
+            assert cell == "" or float(cell) == float(cell), (name, cell)
     reversal_cells = [r[head.index("stern_reversals_per_min")] for r in rows[2:]]
     assert all(float(c) > 0 for c in reversal_cells)   # the window holds reversals: the cells are measured
 
