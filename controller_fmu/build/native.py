@@ -33,9 +33,9 @@ from controller_fmu.i8080 import EMULATOR_EXTRA_T_STATE
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from fmu_common.build.fmu_build import BuildError, project_version
 from fmu_common.build.model_description import base_model_description, fixed_guid, patch_model_description
-from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, NativeSkipped, c_double, c_string,
-                                     c_variable, check_against, fmi_headers, platform_folder, run_compiler,
-                                     write_fmu)
+from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, SANITIZER_FLAGS, NativeSkipped, c_double,
+                                     c_string, c_variable, check_against, fmi_headers, platform_folder,
+                                     run_compiler, sanitizers_missing, write_fmu)
 from fmu_common.files import atomic_write
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -219,15 +219,16 @@ def stage_sources(folder: Path, guid: str) -> dict[str, bytes]:
     return {f"sources/{name}": data for name, data in files.items()}
 
 
-def compile_binary(sources: Path, target: Path) -> None:
+def compile_binary(sources: Path, target: Path, extra_flags: tuple[str, ...] = ()) -> None:
+    """Compile and link; `extra_flags` go to every step (SANITIZER_FLAGS for the tests' sanitizer build)."""
     cc, cxx = compilers()
     objects = []
     for name in COMPILED:
         obj = target.parent / (name + ".o")
         compiler, flags = (cxx, CXXFLAGS) if name.endswith(".cpp") else (cc, CFLAGS)
-        run_compiler(MODEL, [*compiler.split(), *flags, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources)
+        run_compiler(MODEL, [*compiler.split(), *flags, *extra_flags, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources)
         objects.append(str(obj))
-    run_compiler(MODEL, [*cxx.split(), *LDFLAGS, "-o", str(target), *objects, "-lm"], sources)
+    run_compiler(MODEL, [*cxx.split(), *LDFLAGS, *extra_flags, "-o", str(target), *objects, "-lm"], sources)
 
 
 def _extra_files() -> dict[str, bytes]:
@@ -242,12 +243,20 @@ def _extra_files() -> dict[str, bytes]:
     return files
 
 
-def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str | None = None) -> Path:
+def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str | None = None,
+                 sanitize: bool = False) -> Path:
     """Build out_dir/native/Controller8080.fmu; NativeSkipped if this machine cannot, BuildError if it fails.
 
     `pythonfmu_fmu` (the pythonfmu Controller8080.fmu just built) is the reference the model description
-    is checked against."""
-    compilers()  # fail fast, before downloading anything
+    is checked against. `sanitize`: a binary with SANITIZER_FLAGS, for the tests (NativeSkipped if the
+    compilers lack the sanitizers)."""
+    cc, cxx = compilers()  # fail fast, before downloading anything
+    extra_flags = ()
+    if sanitize:
+        missing = sanitizers_missing(cc) or sanitizers_missing(cxx)
+        if missing:
+            raise NativeSkipped(f"no sanitizer build: {missing}")
+        extra_flags = SANITIZER_FLAGS
     version = version or project_version()
     final = Path(out_dir) / "native" / f"{MODEL}.fmu"
     xml = model_description(version)
@@ -259,7 +268,7 @@ def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str 
         files.update(stage_sources(tmp / "sources", native_guid(version)))
         binary = tmp / "bin" / f"{MODEL}.so"
         binary.parent.mkdir()
-        compile_binary(tmp / "sources", binary)
+        compile_binary(tmp / "sources", binary, extra_flags)
         files[f"binaries/{platform_folder()}/{MODEL}.so"] = binary.read_bytes()
         files.update(_extra_files())
         write_fmu(MODEL, files, final)

@@ -169,6 +169,11 @@ bool interrupt(controller_state &s, unsigned n) {
 // channels.Channel.word: nearest count (halves away from zero; int() truncates toward zero), saturated.
 int adc_word(double value, double lsb) {
     double scaled = value / lsb;
+    // Beyond +-2^20 counts the word saturates whatever the rounding: clamp first, so that no value converts
+    // out of long long's range (undefined behaviour) and NaN (refused before it gets here) gives the zero word.
+    const double beyond = 1048576.0;
+    if (std::isnan(scaled)) scaled = 0.0;
+    scaled = scaled > beyond ? beyond : (scaled < -beyond ? -beyond : scaled);
     long long counts = scaled >= 0.0 ? static_cast<long long>(scaled + 0.5)
                                      : -static_cast<long long>(0.5 - scaled);
     long long w = counts + CTL_ZERO_WORD;
@@ -356,5 +361,5 @@ constexpr size_t SCRATCH = sizeof(controller_state) > CTL_ROM_MAX + 1 ? sizeof(c
 
 extern "C" const glue_model glue_model_definition = {
     CTL_MODEL_IDENTIFIER, CTL_GUID, CTL_N_VARIABLES, CTL_VARIABLES, sizeof(controller_state), SCRATCH,
-    controller_initialize, controller_do_step, nullptr,
+    controller_initialize, controller_do_step, nullptr, nullptr,
 };

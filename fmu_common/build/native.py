@@ -92,6 +92,29 @@ def platform_folder() -> str:
     return name + bits
 
 
+# A build for the tests only (build_native(..., sanitize=True)): every invalid memory access, leak and undefined
+# behaviour an FMI call sequence reaches is reported. Its binary needs the compiler's sanitizer runtimes, and the
+# host must be built with them too (or preload libasan): never shipped.
+SANITIZER_FLAGS = ("-fsanitize=address,undefined,float-cast-overflow", "-fno-omit-frame-pointer", "-g", "-O1")
+
+
+def sanitizers_missing(compiler: str) -> str | None:
+    """Why `compiler` cannot build and run a program with SANITIZER_FLAGS, or None if it can."""
+    with tempfile.TemporaryDirectory(prefix="sanitizer-probe-") as tmp:
+        source, exe = Path(tmp) / "probe.c", Path(tmp) / "probe"
+        source.write_text("int main(void) { return 0; }\n")
+        try:
+            done = subprocess.run([*compiler.split(), *SANITIZER_FLAGS, str(source), "-o", str(exe)],
+                                  capture_output=True, text=True, timeout=120)
+            if done.returncode == 0:
+                done = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+        except (OSError, subprocess.SubprocessError) as exc:
+            return f"{compiler}: {exc}"
+        if done.returncode != 0:
+            return f"{compiler} {' '.join(SANITIZER_FLAGS)}: " + (done.stderr.strip().splitlines() or ["failed"])[-1]
+    return None
+
+
 def run_compiler(model: str, command: list[str], cwd: Path, warnings_fail: bool = False) -> None:
     """Run one compile or link step; BuildError with the compiler's output if it fails (or, with
     `warnings_fail`, if it warns)."""

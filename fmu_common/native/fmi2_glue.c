@@ -4,7 +4,10 @@
  * - a call the host may not make now, a wrong value reference or a refused value returns fmi2Error with a
  *   logged message naming the call and the variable; nothing of that call is applied;
  * - errors and warnings always reach the logger; debug messages only with loggingOn;
- * - nothing ever exits or aborts the host; every allocation is released in fmi2FreeInstance.
+ * - nothing ever exits or aborts the host; every allocation is released in fmi2FreeInstance;
+ * - an instance or FMU state of another FMU on this glue, or a state of another build, is refused by its tag
+ *   (glue_tag) before anything else of it is used; deserialized values pass the checks they passed on
+ *   their way in (restored_refused).
  */
 #include <math.h>
 #include <stdarg.h>
@@ -21,7 +24,18 @@ typedef enum { PHASE_INSTANTIATED, PHASE_INITIALIZATION, PHASE_STEP, PHASE_TERMI
 
 static const char *const PHASE_NAMES[] = {"instantiated", "initialization mode", "step mode", "terminated"};
 
+/* What every instance and every FMU state of this glue begins with. A host may hand one library another
+   library's handle (both native FMUs share this glue and its layouts): the tag tells ours from theirs
+   before anything else of the handle is used. */
+typedef struct {
+    uint32_t magic;         /* INSTANCE_MAGIC or SAVED_MAGIC: the layout that follows */
+    uint64_t build;         /* build_tag() of the model that made it */
+} glue_tag;
+
 struct glue_instance {
+    /* the head, up to logging_on, is what INSTANCE_MAGIC promises: another library reads it to refuse and log */
+    glue_tag tag;
+    const glue_model *model;   /* &glue_model_definition of the library that made it */
     char *name;
     fmi2CallbackLogger logger;
     fmi2ComponentEnvironment environment;
@@ -39,7 +53,7 @@ struct glue_instance {
 
 /* An FMU state: a copy of the instance's state part. */
 typedef struct {
-    uint32_t magic;
+    glue_tag tag;
     glue_phase phase;
     int init_failed;
     double time;
@@ -47,8 +61,37 @@ typedef struct {
     void *state;
 } glue_saved;
 
-#define SAVED_MAGIC 0x46534731u            /* "1GSF": a glue_saved of this library */
-static const char SERIAL_MAGIC[8] = {'F', 'M', 'I', '2', 'G', 'L', 'U', '1'};
+/* Both magics changed with the tag: a handle of an older build of the glue is refused on its first word. */
+#define INSTANCE_MAGIC 0x49534732u         /* "2GSI" */
+#define SAVED_MAGIC 0x46534732u            /* "2GSF" */
+static const char SERIAL_MAGIC[8] = {'F', 'M', 'I', '2', 'G', 'L', 'U', '2'};
+
+/* A 64-bit FNV-1a digest of what a state's layout and meaning rest on: the model, its GUID, its variable
+   table (names, kinds, causalities) and the size of its plain state. A state of another model or of
+   another build of this one (other GUID, other table) has another tag. */
+static uint64_t fnv1a(uint64_t h, const void *data, size_t size) {
+    const unsigned char *p = (const unsigned char *)data;
+    size_t i;
+    for (i = 0; i < size; ++i) h = (h ^ p[i]) * 0x100000001B3ull;
+    return h;
+}
+
+static uint64_t build_tag(void) {
+    uint64_t h = 0xCBF29CE484222325ull, size = MODEL.state_size, n = MODEL.n_variables;
+    size_t vr;
+    h = fnv1a(h, MODEL.model_identifier, strlen(MODEL.model_identifier) + 1);
+    h = fnv1a(h, MODEL.guid, strlen(MODEL.guid) + 1);
+    h = fnv1a(h, &size, sizeof size);
+    h = fnv1a(h, &n, sizeof n);
+    for (vr = 0; vr < MODEL.n_variables; ++vr) {
+        const glue_variable *v = &MODEL.variables[vr];
+        uint32_t kind = (uint32_t)v->kind, causality = (uint32_t)v->causality;
+        h = fnv1a(h, v->name, strlen(v->name) + 1);
+        h = fnv1a(h, &kind, sizeof kind);
+        h = fnv1a(h, &causality, sizeof causality);
+    }
+    return h;
+}
 
 /* ----- logging ----- */
 
@@ -71,6 +114,21 @@ void glue_log(glue_instance *inst, fmi2Status status, const char *category, cons
 }
 
 #define LOG_ERROR(inst, ...) glue_log((inst), fmi2Error, "logStatusError", __VA_ARGS__)
+
+/* The instance behind a host's component, or NULL when it is none of this library's. An instance of
+   another FMU on this glue (same head, see glue_tag) is told so through its own logger; of anything else
+   nothing can be read, so nothing is logged. */
+static glue_instance *instance_of(fmi2Component c, const char *call) {
+    glue_instance *inst = (glue_instance *)c;
+    if (inst == NULL || inst->tag.magic != INSTANCE_MAGIC) return NULL;
+    if (inst->model != &MODEL) {
+        LOG_ERROR(inst, "%s: the component '%s' is an instance of %s (GUID %s), not of this %s (GUID %s); "
+                  "call refused", call, inst->name, inst->model->model_identifier, inst->model->guid,
+                  MODEL.model_identifier, MODEL.guid);
+        return NULL;
+    }
+    return inst;
+}
 
 glue_value *glue_values(glue_instance *inst) { return inst->values; }
 void *glue_state(glue_instance *inst) { return inst->state; }
@@ -176,6 +234,7 @@ static void free_instance(glue_instance *inst) {
     free(inst->scratch);
     free(inst->resources);
     free(inst->name);
+    *(volatile uint32_t *)&inst->tag.magic = 0;   /* a use after free: more likely refused than obeyed */
     free(inst);
 }
 
@@ -212,6 +271,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     inst = (glue_instance *)calloc(1, sizeof *inst);
     if (inst == NULL) goto out_of_memory;
+    inst->tag.magic = INSTANCE_MAGIC;
+    inst->tag.build = build_tag();
+    inst->model = &MODEL;
     inst->logger = functions->logger;
     inst->environment = functions->componentEnvironment;
     inst->logging_on = loggingOn != fmi2False;
@@ -236,14 +298,14 @@ out_of_memory:
     return NULL;
 }
 
-void fmi2FreeInstance(fmi2Component c) { free_instance((glue_instance *)c); }
+void fmi2FreeInstance(fmi2Component c) { free_instance(instance_of(c, "fmi2FreeInstance")); }
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2SetDebugLogging");
     (void)nCategories; (void)categories;   /* errors and warnings always go out; loggingOn adds the rest */
     if (inst == NULL) return fmi2Error;
     inst->logging_on = loggingOn != fmi2False;
@@ -262,7 +324,7 @@ static int phase_refused(glue_instance *inst, const char *call, unsigned allowed
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2SetupExperiment");
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
     if (inst == NULL) return fmi2Error;
     if (phase_refused(inst, "fmi2SetupExperiment", BIT(PHASE_INSTANTIATED))) return fmi2Error;
@@ -275,7 +337,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2EnterInitializationMode");
     if (inst == NULL) return fmi2Error;
     if (phase_refused(inst, "fmi2EnterInitializationMode", BIT(PHASE_INSTANTIATED))) return fmi2Error;
     inst->phase = PHASE_INITIALIZATION;
@@ -283,7 +345,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2ExitInitializationMode");
     char why[512];
     size_t vr;
     int bad = 0;
@@ -308,7 +370,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2Terminate");
     if (inst == NULL) return fmi2Error;
     if (phase_refused(inst, "fmi2Terminate", BIT(PHASE_STEP) | BIT(PHASE_INITIALIZATION))) return fmi2Error;
     inst->phase = PHASE_TERMINATED;
@@ -316,7 +378,7 @@ fmi2Status fmi2Terminate(fmi2Component c) {
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2Reset");
     if (inst == NULL) return fmi2Error;
     reset_instance(inst);
     return fmi2OK;
@@ -361,7 +423,7 @@ static int set_refused(glue_instance *inst, const char *call, const glue_variabl
     } while (0)
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2GetReal");
     size_t k;
     CHECK_ARRAYS(inst, "fmi2GetReal", nvr, vr, value);
     for (k = 0; k < nvr; ++k) {
@@ -372,7 +434,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2GetInteger");
     size_t k;
     CHECK_ARRAYS(inst, "fmi2GetInteger", nvr, vr, value);
     for (k = 0; k < nvr; ++k) {
@@ -383,7 +445,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2GetBoolean");
     size_t k;
     CHECK_ARRAYS(inst, "fmi2GetBoolean", nvr, vr, value);
     for (k = 0; k < nvr; ++k) {
@@ -394,7 +456,7 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2GetString");
     size_t k;
     CHECK_ARRAYS(inst, "fmi2GetString", nvr, vr, value);
     for (k = 0; k < nvr; ++k) {
@@ -406,7 +468,7 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* Setters check every value of the call first and apply them only if all are accepted. */
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2SetReal");
     char why[512];
     size_t k;
     CHECK_ARRAYS(inst, "fmi2SetReal", nvr, vr, value);
@@ -425,7 +487,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2SetInteger");
     char why[512];
     size_t k;
     CHECK_ARRAYS(inst, "fmi2SetInteger", nvr, vr, value);
@@ -443,7 +505,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2SetBoolean");
     size_t k;
     CHECK_ARRAYS(inst, "fmi2SetBoolean", nvr, vr, value);
     for (k = 0; k < nvr; ++k) {
@@ -455,7 +517,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2SetString");
     size_t k;
     CHECK_ARRAYS(inst, "fmi2SetString", nvr, vr, value);
     for (k = 0; k < nvr; ++k) {
@@ -482,7 +544,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2DoStep");
     fmi2Status status;
     (void)noSetFMUStatePriorToCurrentPoint;
     if (inst == NULL) return fmi2Error;
@@ -507,53 +569,55 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2CancelStep");
     if (inst == NULL) return fmi2Error;
     LOG_ERROR(inst, "fmi2CancelStep: doStep always completes synchronously; nothing to cancel");
     return fmi2Error;
 }
 
-static fmi2Status no_async_status(fmi2Component c, const char *call) {
-    glue_instance *inst = (glue_instance *)c;
-    if (inst != NULL) LOG_ERROR(inst, "%s: no asynchronous doStep, so no such status", call);
-    return fmi2Discard;  /* the standard's answer for a status that is not available */
+/* The answer for a status that is not available: fmi2Discard, the standard's; a component that is not one
+   of ours gets fmi2Error, as in every other call. */
+static fmi2Status no_async_status(glue_instance *inst, const char *call) {
+    if (inst == NULL) return fmi2Error;
+    LOG_ERROR(inst, "%s: no asynchronous doStep, so no such status", call);
+    return fmi2Discard;
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
     (void)s; (void)value;
-    return no_async_status(c, "fmi2GetStatus");
+    return no_async_status(instance_of(c, "fmi2GetStatus"), "fmi2GetStatus");
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2GetRealStatus");
     if (inst != NULL && s == fmi2LastSuccessfulTime && value != NULL) {
         *value = inst->time;
         return fmi2OK;
     }
-    return no_async_status(c, "fmi2GetRealStatus");
+    return no_async_status(inst, "fmi2GetRealStatus");
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
     (void)s; (void)value;
-    return no_async_status(c, "fmi2GetIntegerStatus");
+    return no_async_status(instance_of(c, "fmi2GetIntegerStatus"), "fmi2GetIntegerStatus");
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2GetBooleanStatus");
     if (inst != NULL && s == fmi2Terminated && value != NULL) {
         *value = fmi2False;   /* the FMU never asks to end the simulation */
         return fmi2OK;
     }
-    return no_async_status(c, "fmi2GetBooleanStatus");
+    return no_async_status(inst, "fmi2GetBooleanStatus");
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
     (void)s; (void)value;
-    return no_async_status(c, "fmi2GetStringStatus");
+    return no_async_status(instance_of(c, "fmi2GetStringStatus"), "fmi2GetStringStatus");
 }
 
 static fmi2Status unsupported(fmi2Component c, const char *call, const char *why) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, call);
     if (inst != NULL) LOG_ERROR(inst, "%s: not supported (%s)", call, why);
     return fmi2Error;
 }
@@ -584,31 +648,41 @@ static void free_saved(glue_saved *saved) {
     if (saved->values) free_strings(saved->values);
     free(saved->values);
     free(saved->state);
+    *(volatile uint32_t *)&saved->tag.magic = 0;   /* a use after free: more likely refused than obeyed */
     free(saved);
 }
 
-static glue_saved *new_saved(void) {
+static glue_saved *new_saved(const glue_instance *inst) {
     glue_saved *saved = (glue_saved *)calloc(1, sizeof *saved);
     if (saved == NULL) return NULL;
-    saved->magic = SAVED_MAGIC;
+    saved->tag.magic = SAVED_MAGIC;
+    saved->tag.build = inst->tag.build;
     saved->values = (glue_value *)calloc(MODEL.n_variables ? MODEL.n_variables : 1, sizeof *saved->values);
     saved->state = malloc(MODEL.state_size ? MODEL.state_size : 1);
     if (!saved->values || !saved->state) { free_saved(saved); return NULL; }
     return saved;
 }
 
-/* The saved state behind a host's handle, or NULL (logged) if it is none of ours. */
+/* The saved state behind a host's handle, or NULL (logged) if it is none of this model's and build's: only
+   its tag is read, which a state of the other native FMU (same glue) also has. */
 static glue_saved *saved_of(glue_instance *inst, const char *call, fmi2FMUstate state) {
     glue_saved *saved = (glue_saved *)state;
-    if (saved == NULL || saved->magic != SAVED_MAGIC) {
-        LOG_ERROR(inst, "%s: not an FMU state of %s", call, MODEL.model_identifier);
+    if (saved == NULL || saved->tag.magic != SAVED_MAGIC) {
+        LOG_ERROR(inst, "%s: the handle is no FMU state of this %s (GUID %s); call refused", call,
+                  MODEL.model_identifier, MODEL.guid);
+        return NULL;
+    }
+    if (saved->tag.build != inst->tag.build) {
+        LOG_ERROR(inst, "%s: the FMU state was made by another FMU or another build (its tag %016llx, this %s "
+                  "build's %016llx); call refused", call, (unsigned long long)saved->tag.build,
+                  MODEL.model_identifier, (unsigned long long)inst->tag.build);
         return NULL;
     }
     return saved;
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2GetFMUstate");
     glue_saved *saved;
     if (inst == NULL) return fmi2Error;
     if (FMUstate == NULL) {
@@ -620,7 +694,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
         if (saved == NULL) return fmi2Error;
         free_strings(saved->values);
     } else {
-        saved = new_saved();
+        saved = new_saved(inst);
         if (saved == NULL) {
             LOG_ERROR(inst, "fmi2GetFMUstate: out of memory");
             return fmi2Error;
@@ -640,7 +714,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2SetFMUstate");
     glue_saved *saved;
     glue_value *values;
     if (inst == NULL) return fmi2Error;
@@ -663,7 +737,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2FreeFMUstate");
     if (inst == NULL || FMUstate == NULL) return fmi2Error;
     if (*FMUstate == NULL) return fmi2OK;
     if (saved_of(inst, "fmi2FreeFMUstate", *FMUstate) == NULL) return fmi2Error;
@@ -672,8 +746,8 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     return fmi2OK;
 }
 
-/* Serialized form (native byte order: a state moves between instances of the same binary):
-   magic[8] | guid length u32 | guid | n_variables u32 | state_size u64 | phase u32 | init_failed u32 |
+/* Serialized form (native byte order: a state moves between instances of the same build):
+   magic[8] | guid length u32 | guid | build tag u64 | n_variables u32 | state_size u64 | phase u32 | init_failed u32 |
    time f64 | each value (Real f64, Integer/Boolean i32, String u32 length + bytes) | state bytes. */
 
 typedef struct { unsigned char *p; size_t n; } writer;
@@ -690,6 +764,7 @@ static size_t serialize(const glue_saved *saved, unsigned char *out) {
     size_t vr;
     put(&w, SERIAL_MAGIC, sizeof SERIAL_MAGIC);
     u = (uint32_t)strlen(MODEL.guid); put(&w, &u, 4); put(&w, MODEL.guid, u);
+    put(&w, &saved->tag.build, 8);
     u = (uint32_t)MODEL.n_variables; put(&w, &u, 4);
     put(&w, &size, 8);
     u = (uint32_t)saved->phase; put(&w, &u, 4);
@@ -710,7 +785,7 @@ static size_t serialize(const glue_saved *saved, unsigned char *out) {
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2SerializedFMUstateSize");
     glue_saved *saved;
     if (inst == NULL || size == NULL) return fmi2Error;
     saved = saved_of(inst, "fmi2SerializedFMUstateSize", FMUstate);
@@ -720,7 +795,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2SerializeFMUstate");
     glue_saved *saved;
     size_t needed;
     if (inst == NULL) return fmi2Error;
@@ -743,20 +818,50 @@ static void get(reader *r, void *out, size_t size) {
     r->at += size;
 }
 
+/* Why a deserialized state is none this build could have made (message into why), or 0. Its values must
+   pass the checks they passed on their way in: inputs those of fmi2SetReal / fmi2SetInteger (in any phase),
+   parameters those of fmi2ExitInitializationMode once the state is in step mode (before, a host may still
+   set anything, and exitInitializationMode checks it then); a Boolean is 0 or 1 as fmi2SetBoolean stores it;
+   the time is finite; the model's own bytes pass its state_refused. */
+static int restored_refused(const glue_saved *saved, char *why, size_t size) {
+    size_t vr;
+    if (!isfinite(saved->time)) {
+        snprintf(why, size, "its time %g is not finite", saved->time);
+        return 1;
+    }
+    for (vr = 0; vr < MODEL.n_variables; ++vr) {
+        const glue_variable *v = &MODEL.variables[vr];
+        const glue_value *x = &saved->values[vr];
+        int checked = v->causality == GLUE_INPUT || (v->causality == GLUE_PARAMETER && saved->phase == PHASE_STEP);
+        if (v->kind == GLUE_BOOLEAN && x->i != 0 && x->i != 1) {
+            snprintf(why, size, "%s '%s' = %d is neither 0 (false) nor 1 (true)", causality_name(v->causality),
+                     v->name, x->i);
+            return 1;
+        }
+        if (checked && ((v->kind == GLUE_REAL && real_refused(v, x->r, why, size)) ||
+                        (v->kind == GLUE_INTEGER && integer_refused(v, x->i, why, size))))
+            return 1;
+    }
+    return MODEL.state_refused != NULL && MODEL.state_refused(saved->state, why, size);
+}
+
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
-    glue_instance *inst = (glue_instance *)c;
+    glue_instance *inst = instance_of(c, "fmi2DeSerializeFMUstate");
     reader r;
-    glue_saved *saved;
-    char magic[8];
+    glue_saved *saved, *reused = NULL;
+    char magic[8], why[512];
     uint32_t u, phase, failed;
-    uint64_t state_size;
+    uint64_t state_size, build;
     size_t vr, guid_length = strlen(MODEL.guid);
     if (inst == NULL) return fmi2Error;
     if (FMUstate == NULL || (serializedState == NULL && size > 0)) {
         LOG_ERROR(inst, "fmi2DeSerializeFMUstate: null argument");
         return fmi2Error;
     }
+    /* a host may hand in a state to re-use (fmpy does): it must be ours, and it is overwritten only at the end */
+    if (*FMUstate != NULL && (reused = saved_of(inst, "fmi2DeSerializeFMUstate", *FMUstate)) == NULL)
+        return fmi2Error;
     r.p = (const unsigned char *)serializedState; r.n = size; r.at = 0; r.bad = 0;
     get(&r, magic, 8);
     get(&r, &u, 4);
@@ -767,7 +872,14 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         return fmi2Error;
     }
     r.at += guid_length;
-    saved = new_saved();
+    get(&r, &build, 8);
+    if (!r.bad && build != inst->tag.build) {
+        LOG_ERROR(inst, "fmi2DeSerializeFMUstate: these %zu bytes are a state of another build of %s with this "
+                  "GUID (build tag %016llx, this one's %016llx: other variables or state layout)", size,
+                  MODEL.model_identifier, (unsigned long long)build, (unsigned long long)inst->tag.build);
+        return fmi2Error;
+    }
+    saved = new_saved(inst);
     if (saved == NULL) {
         LOG_ERROR(inst, "fmi2DeSerializeFMUstate: out of memory");
         return fmi2Error;
@@ -777,7 +889,8 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     get(&r, &phase, 4);
     get(&r, &failed, 4);
     get(&r, &saved->time, 8);
-    if (u != MODEL.n_variables || state_size != MODEL.state_size || phase > PHASE_TERMINATED) r.bad = 1;
+    if (u != MODEL.n_variables || state_size != MODEL.state_size || phase > PHASE_TERMINATED || failed > 1)
+        r.bad = 1;
     for (vr = 0; vr < MODEL.n_variables && !r.bad; ++vr) {
         glue_value *v = &saved->values[vr];
         int32_t i;
@@ -803,7 +916,20 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         return fmi2Error;
     }
     saved->phase = (glue_phase)phase;
-    saved->init_failed = failed != 0;
+    saved->init_failed = (int)failed;
+    if (restored_refused(saved, why, sizeof why)) {
+        free_saved(saved);
+        LOG_ERROR(inst, "fmi2DeSerializeFMUstate: %s; these %zu bytes are no state this %s could be in "
+                  "(forged or damaged), state refused", why, size, MODEL.model_identifier);
+        return fmi2Error;
+    }
+    if (reused != NULL) {   /* the new contents into the host's state; the old ones go with `saved` */
+        glue_saved old = *reused;
+        *reused = *saved;
+        *saved = old;
+        free_saved(saved);
+        saved = reused;
+    }
     *FMUstate = saved;
     return fmi2OK;
 }

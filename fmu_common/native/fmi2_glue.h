@@ -60,6 +60,9 @@ typedef struct {
     /* Optional (NULL: none): release what the model keeps outside its plain state (e.g. a cache behind a
        pointer in the scratch buffer); called at fmi2Reset and fmi2FreeInstance, also when never initialised. */
     void (*release)(glue_instance *inst);
+    /* Optional (NULL: any bytes will do): why the plain state bytes of a deserialized FMU state cannot be
+       this model's (message into why, e.g. a non-finite number), or 0. Values and phase the glue checks. */
+    int (*state_refused)(const void *state, char *why, size_t size);
 } glue_model;
 
 /* Provided by the model's sources. */

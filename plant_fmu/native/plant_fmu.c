@@ -13,6 +13,8 @@
  * fmi2Discard once a step has succeeded, fmi2Error before (a run that cannot start must fail). Inputs are
  * refused by the glue at fmi2SetReal from the table's bounds, the same bounds the core checks.
  */
+#include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -163,7 +165,24 @@ static fmi2Status plant_fmu_do_step(glue_instance *inst, double t, double h)
     return fmi2Error;
 }
 
+/* A deserialized state's own bytes: the 15 numbers finite (as plant_set_state wants them) and the flag 0 or 1. */
+static int plant_fmu_state_refused(const void *state, char *why, size_t size)
+{
+    const plant_fmu_state *s = (const plant_fmu_state *)state;
+    int i;
+    for (i = 0; i < PLANT_N_STATE; ++i)
+        if (!isfinite(s->x[i])) {
+            snprintf(why, size, "plant state element %d is %g, not finite", i, s->x[i]);
+            return 1;
+        }
+    if (s->stepped != 0 && s->stepped != 1) {
+        snprintf(why, size, "its stepped flag is %d, neither 0 nor 1", s->stepped);
+        return 1;
+    }
+    return 0;
+}
+
 const glue_model glue_model_definition = {
     PFMU_MODEL_IDENTIFIER, PFMU_GUID, PFMU_N_VARIABLES, PFMU_VARIABLES, sizeof(plant_fmu_state),
-    sizeof(plant_cache), plant_fmu_initialize, plant_fmu_do_step, plant_fmu_release,
+    sizeof(plant_cache), plant_fmu_initialize, plant_fmu_do_step, plant_fmu_release, plant_fmu_state_refused,
 };

@@ -25,8 +25,9 @@ from pathlib import Path
 
 from fmu_common.build.fmu_build import BuildError, project_version
 from fmu_common.build.model_description import base_model_description, fixed_guid, patch_model_description
-from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, NativeSkipped, c_string, c_variable,
-                                     check_against, fmi_headers, platform_folder, run_compiler, write_fmu)
+from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, SANITIZER_FLAGS, NativeSkipped, c_string,
+                                     c_variable, check_against, fmi_headers, platform_folder, run_compiler,
+                                     sanitizers_missing, write_fmu)
 from fmu_common.variables import Causality
 from plant_fmu.tools import native_plant
 from plant_fmu.variables import PLANT_VARIABLES
@@ -127,14 +128,15 @@ def stage_sources(folder: Path, guid: str, extra_vehicles: tuple[str | Path, ...
     return {f"sources/{name}": data for name, data in files.items()}
 
 
-def compile_binary(sources: Path, target: Path) -> None:
+def compile_binary(sources: Path, target: Path, extra_flags: tuple[str, ...] = ()) -> None:
+    """Compile and link; `extra_flags` go to every step (SANITIZER_FLAGS for the tests' sanitizer build)."""
     cc = compiler()
     objects = []
     for name in COMPILED:
         obj = target.parent / (name + ".o")
-        run_compiler(MODEL, [*cc.split(), *CFLAGS, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources, warnings_fail=True)
+        run_compiler(MODEL, [*cc.split(), *CFLAGS, *extra_flags, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources, warnings_fail=True)
         objects.append(str(obj))
-    run_compiler(MODEL, [*cc.split(), *LDFLAGS, "-o", str(target), *objects, "-lm"], sources, warnings_fail=True)
+    run_compiler(MODEL, [*cc.split(), *LDFLAGS, *extra_flags, "-o", str(target), *objects, "-lm"], sources, warnings_fail=True)
 
 
 def _extra_files(extra_vehicles: tuple[str | Path, ...]) -> dict[str, bytes]:
@@ -149,12 +151,19 @@ def _extra_files(extra_vehicles: tuple[str | Path, ...]) -> dict[str, bytes]:
 
 
 def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str | None = None,
-                 extra_vehicles: tuple[str | Path, ...] = ()) -> Path:
+                 extra_vehicles: tuple[str | Path, ...] = (), sanitize: bool = False) -> Path:
     """Build out_dir/native/SubmarinePlant.fmu; NativeSkipped if this machine cannot, BuildError if it fails.
 
     `pythonfmu_fmu` (the SubmarinePlant.fmu just built) is the reference the model description is checked
-    against; `extra_vehicles` are vehicle TOML files compiled in beside the bundled ones."""
-    compiler()  # fail fast
+    against; `extra_vehicles` are vehicle TOML files compiled in beside the bundled ones. `sanitize`: a
+    binary with SANITIZER_FLAGS, for the tests (NativeSkipped if the compiler lacks the sanitizers)."""
+    cc = compiler()  # fail fast
+    extra_flags = ()
+    if sanitize:
+        missing = sanitizers_missing(cc)
+        if missing:
+            raise NativeSkipped(f"no sanitizer build: {missing}")
+        extra_flags = SANITIZER_FLAGS
     version = version or project_version()
     extra_vehicles = tuple(extra_vehicles)
     final = Path(out_dir) / "native" / f"{MODEL}.fmu"
@@ -167,7 +176,7 @@ def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str 
         files.update(stage_sources(tmp / "sources", native_guid(version, extra_vehicles), extra_vehicles))
         binary = tmp / "bin" / f"{MODEL}.so"
         binary.parent.mkdir()
-        compile_binary(tmp / "sources", binary)
+        compile_binary(tmp / "sources", binary, extra_flags)
         files[f"binaries/{platform_folder()}/{MODEL}.so"] = binary.read_bytes()
         files.update(_extra_files(extra_vehicles))
         write_fmu(MODEL, files, final)
