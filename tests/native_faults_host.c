@@ -13,6 +13,7 @@
  * A check that does not get its status prints "FAIL line N: call"; the last line is "N checks, M failed"; exit 1
  * if any failed. The FMUs' log messages are kept, not printed (a refused call is expected to log one).
  */
+#define _DEFAULT_SOURCE   /* realpath */
 #include <dlfcn.h>
 #include <math.h>
 #include <stdarg.h>
@@ -118,7 +119,8 @@ static void load(fmu *f, const char *folder, const char *model) {
     if (!f->lib) { fprintf(stderr, "dlopen: %s\n", dlerror()); exit(1); }
     f->guid = read_guid(folder);
     if (!f->guid) { fprintf(stderr, "no guid in %s/modelDescription.xml\n", folder); exit(1); }
-    snprintf(f->uri, sizeof f->uri, "file://%s/resources", folder);
+    if (realpath(folder, path) == NULL) { fprintf(stderr, "no folder %s\n", folder); exit(1); }
+    snprintf(f->uri, sizeof f->uri, "file://%s/resources", path);   /* a URI needs the absolute path */
 #define LOAD(field, name) f->field = (name##TYPE *)symbol(f->lib, #name)
     LOAD(instantiate, fmi2Instantiate);
     LOAD(free_instance, fmi2FreeInstance);
@@ -400,6 +402,7 @@ static void forged_bytes(const fmu *f) {
 int main(int argc, char **argv) {
     fmu controller, plant;
     if (argc != 3) { fprintf(stderr, "usage: native_faults_host CONTROLLER_FOLDER PLANT_FOLDER\n"); return 2; }
+    setvbuf(stdout, NULL, _IOLBF, 0);   /* each FAIL line out before a crash could lose it */
     load(&controller, argv[1], "Controller8080");
     load(&plant, argv[2], "SubmarinePlant");
     call_sequence(&controller);

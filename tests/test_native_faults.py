@@ -72,17 +72,21 @@ def test_a_state_of_the_other_native_fmu_is_refused_by_every_state_call(pair, ow
     _refused(lambda: other.fmu.serializeFMUState(state))   # fmi2SerializedFMUstateSize refuses first
     handle = state.value
     _refused(lambda: other.fmu.fmi2GetFMUstate(other.fmu.component, byref(state)))   # "overwrite" it
-    _refused(lambda: other.fmu.deSerializeFMUstate(other.fmu.serializeFMUState(other.fmu.getFMUState()), state))
+    own = other.fmu.getFMUState()
+    blob = other.fmu.serializeFMUState(own)
+    _refused(lambda: other.fmu.deSerializeFMUstate(blob, state))       # "re-use" it
     assert state.value == handle and all(said in m for m in other.messages[-4:])
     # both go on: the other steps, the owner takes its state back and frees it
+    other.fmu.freeFMUState(own)
     other.step(1.0)
     owner.fmu.setFMUState(state)
     owner.step(1.0)
     owner.fmu.freeFMUState(state)
 
 
-def test_an_instance_of_the_other_native_fmu_is_refused_by_every_call(pair):
+def test_an_instance_of_the_other_native_fmu_is_refused_by_every_call(pair, native_fmu):
     c, p = pair
+    twin = _started(Controller, native_fmu, "twin")
     foreign = c.fmu.component            # the controller's instance, handed to the plant's library
     value, size, state = c_double(1.0), c_size_t(), fmi2FMUstate()
     refs = (fmi2ValueReference * 1)(0)
@@ -105,10 +109,12 @@ def test_an_instance_of_the_other_native_fmu_is_refused_by_every_call(pair):
     p.fmu.fmi2FreeInstance(foreign)      # must free nothing of the controller's
     assert "fmi2FreeInstance: the component 'ctrl' is an instance of Controller8080" in c.messages[-1]
     assert state.value is None
-    before = c.get("stern_plane_order")
-    c.step(1.0)                          # the controller is whole and in step mode
-    assert c.get("cycles") > 0 and math.isfinite(before)
+    for x in (c, twin):                  # the controller is whole, in step mode and as its twin
+        x.set(depth=40.0)
+        x.step(1.0)
+    assert c.outputs() == twin.outputs()
     p.step(1.0)
+    twin.free()
 
 
 # --- another build of the same model ------------------------------------------------------------------------
@@ -302,8 +308,10 @@ SANITIZER_ENV = {"ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1:abort_on_error=
 
 def test_the_call_sequences_and_faults_run_clean_under_address_and_undefined_sanitizers(sanitized_fmus, tmp_path):
     controller, plant, flags = sanitized_fmus
-    with zipfile.ZipFile(controller) as z:
-        assert b"libasan" in z.read("binaries/linux64/Controller8080.so")   # really the sanitizer build
+    for fmu in (controller, plant):      # really the sanitizer builds
+        with zipfile.ZipFile(fmu) as z:
+            binary = z.read(f"binaries/linux64/{fmu.stem}.so")
+        assert b"libasan" in binary and b"libubsan" in binary, fmu
     done = _run_host(_faults_host(tmp_path, flags), controller, plant, tmp_path, env=SANITIZER_ENV)
     assert "Sanitizer" not in done.stderr and "runtime error" not in done.stderr, done.stderr[-3000:]
 
