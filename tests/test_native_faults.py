@@ -329,3 +329,9 @@ def test_the_closed_loop_runs_clean_under_the_sanitizers(sanitized_fmus, tmp_pat
     assert done.returncode == 0, done.stderr[-3000:]
     assert len(done.stdout.splitlines()) == 801
     assert "Sanitizer" not in done.stderr and "runtime error" not in done.stderr, done.stderr[-3000:]
+
+
+def test_a_compiler_without_the_sanitizers_gives_the_reason_to_skip():
+    from fmu_common.build.native import sanitizers_missing
+    assert sanitizers_missing("false").startswith("false -fsanitize=address,undefined")   # it cannot compile
+    assert "/no/such/cc" in sanitizers_missing("/no/such/cc")
