@@ -61,7 +61,8 @@ typedef struct {
     void *state;
 } glue_saved;
 
-/* Both magics changed with the tag: a handle of an older build of the glue is refused on its first word. */
+/* Both magics changed with the tag: a handle of an older build of the glue is refused on its first word.
+   Change INSTANCE_MAGIC whenever the instance's head changes, SAVED_MAGIC whenever glue_tag does. */
 #define INSTANCE_MAGIC 0x49534732u         /* "2GSI" */
 #define SAVED_MAGIC 0x46534732u            /* "2GSF" */
 static const char SERIAL_MAGIC[8] = {'F', 'M', 'I', '2', 'G', 'L', 'U', '2'};
