@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import base64
 import math
+import os
+import stat
 from pathlib import Path
 
 from pythonfmu.default_experiment import DefaultExperiment
@@ -62,17 +64,7 @@ class Controller8080(GuardedSlave):
             raise InputError(f"parameter 'rate_estimator' = {self.rate_estimator!r} is unknown; use one of "
                              f"{names}") from None
         if self.firmware:
-            path = Path(self.firmware)
-            if not path.is_file():
-                raise InputError(f"parameter 'firmware' = {self.firmware!r}: no such ROM image file")
-            try:
-                image = path.read_bytes()
-            except OSError as exc:
-                raise InputError(f"parameter 'firmware' = {self.firmware!r}: cannot read it "
-                                 f"({exc.strerror or exc})") from None
-            if not 0 < len(image) <= 0x8000:
-                raise InputError(f"ROM image {self.firmware!r} is {len(image)} bytes; expected 1..32768")
-            return image
+            return _read_rom_image(self.firmware)
         try:
             variant = ch.GainVariant(self.gains)
         except ValueError:
@@ -125,6 +117,36 @@ class Controller8080(GuardedSlave):
                 self._cpu.restore(base64.b64decode(machine))
             except (CpuError, ValueError) as exc:  # a state made by something else, or damaged
                 raise ProjectError(f"the 8080 machine state is unusable: {exc}") from None
+
+
+MAX_ROM_IMAGE = 0x8000   # bytes: the ROM window of the memory map (channels.py), 0000H-7FFFH
+
+
+def _read_rom_image(name: str) -> bytes:
+    """The ROM image file `name`: a regular file of 1..MAX_ROM_IMAGE bytes, else InputError naming it.
+
+    Opened without blocking and checked on the open file (a FIFO would block the FMU's host forever, a
+    device such as /dev/zero never ends); at most one byte more than allowed is read. (The commands'
+    fmu_common.files.read_bounded does the same; that module is not in the FMU's archive.)"""
+    where = f"parameter 'firmware' = {name!r}"
+    try:
+        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise InputError(f"{where}: no such ROM image file") from None
+    except OSError as exc:
+        raise InputError(f"{where}: cannot read it ({exc.strerror or exc})") from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise InputError(f"{where}: not a regular file (a folder, FIFO or device); give a ROM image file")
+        image = os.read(fd, MAX_ROM_IMAGE + 1)
+    except OSError as exc:
+        raise InputError(f"{where}: cannot read it ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+    if not 0 < len(image) <= MAX_ROM_IMAGE:
+        size = "over 32768" if len(image) > MAX_ROM_IMAGE else "0"
+        raise InputError(f"ROM image {name!r} is {size} bytes; expected 1..{MAX_ROM_IMAGE}")
+    return image
 
 
 _LSBS = (ch.DEPTH.lsb, ch.PITCH.lsb, ch.SPEED.lsb, ch.ORDERED_DEPTH.lsb, ch.ORDERED_PITCH.lsb, ch.C1.lsb,

@@ -38,12 +38,12 @@ from __future__ import annotations
 import difflib
 import math
 import sys
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 from fmu_common.errors import InputError
+from fmu_common.files import parse_toml, read_text
 
 ROLES = ("plant", "controller")
 # The plant's sensors (plant_fmu.sensors): the default map feeds the controller's input of each key from the
@@ -149,12 +149,7 @@ _SECTIONS = ("connections", "commands", "options", "signals", "units", "hold", "
 
 def load_map(path: str | Path) -> ConnectionMap:
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MapError(f"map file {path}: cannot read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise MapError(f"map file {path}: not valid TOML: {exc}") from None
+    data = parse_toml(read_text(path, f"map file {path}", MapError), f"map file {path}", MapError)
     for key, value in data.items():
         if key not in _SECTIONS:
             raise MapError(f"{path}: unknown section [{key}] (known: {', '.join(_SECTIONS)})")

@@ -26,13 +26,13 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from controller_fmu.channels import RateEstimator
 from fmu_common import thesis
 from fmu_common.errors import InputError
+from fmu_common.files import parse_toml as _parse_toml, read_text
 from fmu_common.units import DEG, FT
 from plant_fmu.seaway import SEA_STATES
 
@@ -230,7 +230,7 @@ def load_scenario(spec: str | Path, duration: float | None = None, duration_from
         path = bundled[text]
     else:
         path = Path(text)
-        if not path.is_file():
+        if not path.exists():   # anything else there (a folder, a FIFO, a device) _read refuses, naming it
             raise ScenarioError(f"scenario {text!r}: no bundled scenario of that name and no such file; "
                                 f"bundled: {', '.join(bundled)}")
     if path.suffix == ".cards":
@@ -252,10 +252,7 @@ def load_scenario(spec: str | Path, duration: float | None = None, duration_from
 
 
 def _read(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc}") from None
+    return read_text(path, str(path), ScenarioError)
 
 
 # ---------------------------------------------------------------- cards
@@ -361,10 +358,7 @@ def _commands(where: str, table: dict, allowed_extra: set[str]) -> dict:
 
 
 def _toml(text: str, where: str) -> dict:
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{where}: not valid TOML: {exc}") from None
+    return _parse_toml(text, where, ScenarioError)
 
 
 def _extended(data: dict, where: str, chain: tuple[Path, ...]) -> dict:
@@ -380,7 +374,7 @@ def _extended(data: dict, where: str, chain: tuple[Path, ...]) -> dict:
         raise ScenarioError(f"{here}: must be a bundled scenario name or a .toml file")
     bundled = bundled_scenarios()
     path = bundled.get(base_name) or (Path(where).parent / base_name)
-    if not path.is_file() or path.suffix != ".toml":
+    if not path.exists() or path.suffix != ".toml":   # not a regular file: _read names what it is
         raise ScenarioError(f"{here}: no bundled scenario of that name and no .toml file of that name beside "
                             f"{Path(where).name}; bundled: {', '.join(bundled)}")
     if path.resolve() in chain:

@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
-from fmu_common.files import atomic_write
+from fmu_common.files import atomic_write, read_text
 from fmu_common.units import DEG, FT, KNOT
 from orchestrator.report import NA, Summary, summarize, signal, write_csv
 from orchestrator.scenario import (SEA_AND_SENSOR_KEYS, Scenario, bundled_scenarios, check_duration,
@@ -140,10 +140,7 @@ def load_spec(path: str | Path) -> Spec:
     path = Path(path)
     if not path.exists() and (SWEEP_DIR / f"{path}.toml").is_file():
         path = SWEEP_DIR / f"{path}.toml"
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"{path}: cannot read: {exc}") from None
+    text = read_text(path, str(path), SpecError)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
