@@ -27,6 +27,7 @@ import math
 import signal
 import sys
 import threading
+from contextlib import contextmanager
 from pathlib import Path
 
 from fmu_common.errors import InputError, ProjectError
@@ -147,10 +148,13 @@ def _positive(text: str) -> int:
 
 
 class _StopFlag:
-    """SIGINT and SIGTERM only set a flag, which the master checks between steps.
+    """SIGINT and SIGTERM: raise _Interrupted at once, except inside `with flag.deferred():`, where they
+    only set the flag, which the master checks between steps.
 
-    The handler must not raise: pythonfmu runs the FMUs' Python in this interpreter, so a KeyboardInterrupt
-    would surface inside FMU code (an FMU fatal error, then a crash at exit). A signal the process was
+    Deferred: while FMUs run (pythonfmu runs the FMUs' Python in this interpreter, so an exception raised
+    there would be an FMU fatal error, then a crash at exit) and while the outputs are moved into place (all
+    of them or none). Everything else (reading and checking the inputs, making the plots) is plain Python
+    that a raise ends cleanly, within a second however long it would have taken. A signal the process was
     started ignoring (a background job's SIGINT) stays ignored.
     """
 
@@ -159,6 +163,8 @@ class _StopFlag:
     def __init__(self):
         self.signum: int | None = None
         self._old: dict = {}
+        self._deferred = False
+        self._where = "while reading and checking the inputs"
 
     def __enter__(self) -> "_StopFlag":
         if threading.current_thread() is threading.main_thread():
@@ -170,8 +176,25 @@ class _StopFlag:
         return self
 
     def _set(self, signum, frame) -> None:
-        if self.signum is None:
-            self.signum = signum
+        if self.signum is not None:
+            return   # a second signal: the first one's cleanup is under way
+        self.signum = signum
+        if not self._deferred:
+            raise _Interrupted(self._where)
+
+    def phase(self, where: str) -> None:
+        """From here on an interrupt says it came `where`; one already flagged raises now."""
+        if self.signum is not None:
+            raise _Interrupted(where)
+        self._where = where
+
+    @contextmanager
+    def deferred(self):
+        self._deferred = True
+        try:
+            yield
+        finally:
+            self._deferred = False
 
     def __call__(self) -> bool:
         return self.signum is not None
@@ -185,11 +208,6 @@ class _Interrupted(Exception):
     def __init__(self, where: str):
         super().__init__(where)
         self.where = where
-
-
-def _check_interrupt(flag: _StopFlag, where: str) -> None:
-    if flag():
-        raise _Interrupted(where)
 
 
 def _fmu_variables(args) -> dict[str, dict]:
@@ -228,10 +246,13 @@ def _checked_inputs(args, scenarios):
 
 def _run_one(scenario, args, cmap, flag):
     try:
-        return run(scenario, args.plant, args.controller, cmap, args.ordering, should_stop=flag)
+        with flag.deferred():
+            result = run(scenario, args.plant, args.controller, cmap, args.ordering, should_stop=flag)
     except Stopped as exc:
         raise _Interrupted(f"at t = {exc.time:.10g} s of {scenario.duration:.10g} s simulated "
                            f"(scenario {scenario.name})") from None
+    flag.phase(f"after the run of scenario {scenario.name}")   # a signal during its last step raises here
+    return result
 
 
 def _compare(args, flag) -> int:
@@ -245,13 +266,10 @@ def _compare(args, flag) -> int:
         stem = f"compare_{'_'.join(names)}"
         if len(stem) > 200:  # a file name has at most 255 bytes
             stem = f"{stem[:190]}-{hashlib.sha256(stem.encode()).hexdigest()[:8]}"
-        _check_interrupt(flag, f"after the runs of {', '.join(names)}")
+        flag.phase(f"while writing the comparison of {', '.join(names)} (their runs had finished)")
         write_comparison(results, out.staging / f"{stem}.png")
-        _check_interrupt(flag, f"while writing the comparison of {', '.join(names)}")
-        out.commit()
-    for line in compare_lines(names, [summarize(r) for r in results]):
-        print(line)
-    print(f"wrote {args.out / f'{stem}.png'}")
+        lines = [*compare_lines(names, [summarize(r) for r in results]), f"wrote {args.out / f'{stem}.png'}"]
+        _commit_and_print(out, lines, flag)
     return 0
 
 
@@ -260,23 +278,26 @@ def _run(args, flag) -> int:
     cmap, out = _checked_inputs(args, [scenario])
     with out:
         result = _run_one(scenario, args, cmap, flag)
-        where = f"while writing the outputs of {scenario.name} (its run had finished)"
-        _check_interrupt(flag, where)
+        flag.phase(f"while writing the outputs of {scenario.name} (its run had finished)")
         staged = [write_csv(result, out.staging / f"{scenario.name}.csv", thesis_units=not args.si_only)]
-        _check_interrupt(flag, where)
         if not args.no_plots:
             staged += write_plots(result, out.staging)
-        _check_interrupt(flag, where)
-        out.commit()
-    print(f"{scenario.name}: {scenario.description}")
-    print(f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
-          f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
-          f"sample period {scenario.sample_period} s")
-    for line in summarize(result).lines():
-        print("  " + line)
-    for path in staged:
-        print(f"  wrote {args.out / path.name}")
+        lines = [f"{scenario.name}: {scenario.description}",
+                 f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
+                 f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
+                 f"sample period {scenario.sample_period} s",
+                 *("  " + line for line in summarize(result).lines()),
+                 *(f"  wrote {args.out / path.name}" for path in staged)]
+        _commit_and_print(out, lines, flag)
     return 0
+
+
+def _commit_and_print(out: OutputFolder, lines: list[str], flag: _StopFlag) -> None:
+    """All outputs or none: a signal from here on lets the commit and the summary finish (exit 0)."""
+    with flag.deferred():
+        out.commit()
+        for line in lines:
+            print(line)
 
 
 def _sweep(args, flag) -> int:
@@ -291,11 +312,13 @@ def _sweep(args, flag) -> int:
     if args.out.exists() and not args.out.is_dir():
         raise InputError(f"--out {args.out}: exists and is not a folder")
     try:
-        new, total = sweep.sweep(spec, args.out, args.plant, args.controller, cmap, args.ordering,
-                                 args.workers, args.scheduler, flag,
-                                 "all" if "all" in args.save_run else args.save_run)
+        with flag.deferred():   # the sweep stops its workers and keeps its finished rows itself
+            new, total = sweep.sweep(spec, args.out, args.plant, args.controller, cmap, args.ordering,
+                                     args.workers, args.scheduler, flag,
+                                     "all" if "all" in args.save_run else args.save_run)
     except sweep.Stopped as exc:
         raise _Interrupted(f"{exc}; finished rows kept in {args.out / 'results.csv'}") from None
+    flag.phase(f"while drawing the sweep's heatmaps; finished rows kept in {args.out / 'results.csv'}")
     print(f"{new} runs now, {total} in the sweep; wrote {args.out / 'results.csv'}")
     runs, rows = sweep.expand(spec), sweep.read_journal(args.out / "journal.jsonl")
     for path in sweep.write_heatmaps(spec, runs, rows, args.out):
@@ -303,6 +326,13 @@ def _sweep(args, flag) -> int:
     if spec.cost and {"iw1", "iw2"} <= set(spec.grid):
         for line in sweep.write_best(spec, runs, rows, args.out / "best.csv"):
             print(line)
+    return 0
+
+
+def _list(args, flag) -> int:
+    for name, path in bundled_scenarios().items():
+        sc = load_scenario(path)
+        print(f"{name:34s} {sc.duration:6.0f} s  {sc.description}")
     return 0
 
 
@@ -314,11 +344,6 @@ def _failed(exc: ProjectError) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    if args.command == "list":
-        for name, path in bundled_scenarios().items():
-            sc = load_scenario(path)
-            print(f"{name:34s} {sc.duration:6.0f} s  {sc.description}")
-        return 0
     if args.command == "trainer":   # uvicorn handles SIGINT / SIGTERM itself (a graceful shutdown)
         try:
             return _trainer(args)
@@ -326,10 +351,10 @@ def main(argv: list[str] | None = None) -> int:
             return _failed(exc)
     with _StopFlag() as flag:
         try:
-            return {"compare": _compare, "sweep": _sweep, "run": _run}[args.command](args, flag)
+            return {"compare": _compare, "sweep": _sweep, "run": _run, "list": _list}[args.command](args, flag)
         except _Interrupted as exc:
             name = signal.Signals(flag.signum).name
-            kept = "" if args.command == "sweep" else f"; nothing written to {args.out}"
+            kept = "" if args.command in ("sweep", "list") else f"; nothing written to {args.out}"
             print(f"orchestrator: interrupted by {name} {exc.where}{kept}", file=sys.stderr)
             return 128 + flag.signum
         except ProjectError as exc:

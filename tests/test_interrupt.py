@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -81,3 +82,50 @@ def test_a_signal_stops_compare_and_names_the_scenario(fmu_dir, tmp_path):
     assert STOPPED.match(lines[0]).group(3) == "long-run"
     assert not out.exists() or list(out.iterdir()) == []
     assert list(tmp.iterdir()) == []
+
+
+def _fmu_with_a_long_model_description(plant_fmu: Path, tmp_path: Path) -> Path:
+    """The plant FMU with 100,000 more (local) variables: a legal FMU whose model description takes seconds
+    to read, most of it in Python (where a signal is handled at once), the XML parse and schema check in C
+    (about 0.3 s each here)."""
+    big = tmp_path / "BigPlant.fmu"
+    pad = "".join(f'<ScalarVariable name="pad{i}" valueReference="{100000 + i}" causality="local" '
+                  f'variability="continuous"><Real/></ScalarVariable>' for i in range(100_000))
+    with zipfile.ZipFile(plant_fmu) as zin, zipfile.ZipFile(big, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in zin.infolist():
+            data = zin.read(info)
+            if info.filename == "modelDescription.xml":
+                data = data.replace(b"</ModelVariables>", pad.encode() + b"</ModelVariables>")
+            zout.writestr(info.filename, data)
+    return big
+
+
+def _wait_until_reading(proc, path: Path) -> None:
+    """Until the process has `path` open (it is reading that FMU's archive)."""
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            links = [os.readlink(f"/proc/{proc.pid}/fd/{fd}") for fd in os.listdir(f"/proc/{proc.pid}/fd")]
+        except OSError:   # an fd closed while we looked
+            links = []
+        if str(path) in links:
+            return
+        time.sleep(0.005)
+    pytest.fail(f"the command never read {path}: {proc.communicate()}")
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_while_the_inputs_are_read_ends_the_command_within_a_second(sig, code, plant_fmu, fmu_dir,
+                                                                            tmp_path):
+    big = _fmu_with_a_long_model_description(plant_fmu, tmp_path)
+    proc, out, tmp = _start(["run", "thesis-depth-60ft", "--plant", big,
+                             "--controller", fmu_dir / "Controller8080.fmu"], tmp_path)
+    _wait_until_reading(proc, big)
+    sent = time.monotonic()
+    stdout, stderr = _interrupt(proc, sig)
+    took = time.monotonic() - sent
+    assert proc.returncode == code, stderr
+    assert stderr == (f"orchestrator: interrupted by {sig.name} while reading and checking the inputs; nothing "
+                      f"written to {out}\n")
+    assert stdout == "" and not out.exists() and list(tmp.iterdir()) == []
+    assert took < 1.0, f"{took:.2f} s from the signal to the end"
