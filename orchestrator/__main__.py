@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import math
+import os
 import signal
 import sys
 import threading
@@ -36,7 +37,8 @@ from orchestrator.connections import default_map, load_map, resolve
 from orchestrator.fmu_instance import read_fmu
 from orchestrator.master import Ordering, Stopped, option_parameters, run
 from orchestrator.report import compare_lines, summarize, write_comparison, write_csv, write_plots
-from orchestrator.scenario import MAX_DURATION, bundled_scenarios, check_name, check_parameters, load_scenario
+from orchestrator.scenario import (MAX_DURATION, bundled_scenarios, check_name, check_parameters, check_range,
+                                   load_scenario)
 
 DEFAULT_PLANT = Path("fmus/SubmarinePlant.fmu")
 DEFAULT_CONTROLLER = Path("fmus/Controller8080.fmu")
@@ -232,16 +234,29 @@ def _checked_inputs(args, scenarios):
     resolve(cmap, variables)
     for scenario in scenarios:
         check_name(scenario.name, f"scenario {scenario.source or scenario.name}: name")
-        for role in ("plant", "controller"):
-            check_parameters(scenario, role, variables[role])
-        option_parameters(scenario, cmap, variables)   # the sea, noise, estimator reach an FMU
-    if args.out.exists() and not args.out.is_dir():
-        raise InputError(f"--out {args.out}: exists and is not a folder")
+        _check_scenario_parameters(scenario, cmap, variables)
+    _check_out(args.out)
     try:
         out = OutputFolder(args.out)
     except OSError as exc:
         raise InputError(f"--out {args.out}: cannot write there ({exc.strerror or exc})") from None
     return cmap, out
+
+
+def _check_scenario_parameters(scenario, cmap, variables) -> None:
+    """The scenario's FMU parameters, from its [plant] / [controller] tables and its options (start depth and
+    speed, the sea, ...), each of its FMU's type and within the FMU's declared minimum and maximum."""
+    for role in ("plant", "controller"):
+        check_parameters(scenario, role, variables[role])
+    for ep, value in option_parameters(scenario, cmap, variables).items():   # the sea, noise... reach an FMU
+        check_range(f"{scenario.source or scenario.name}: {ep}", ep.role, variables[ep.role][ep.name], value)
+
+
+def _check_out(out: Path) -> None:
+    if out.is_symlink() and not out.exists():
+        raise InputError(f"--out {out}: a symbolic link to {os.readlink(out)}, which does not exist")
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a folder")
 
 
 def _run_one(scenario, args, cmap, flag):
@@ -306,11 +321,8 @@ def _sweep(args, flag) -> int:
     cmap = load_map(args.map) if args.map else default_map()
     variables = _fmu_variables(args)
     resolve(cmap, variables)
-    for role in ("plant", "controller"):
-        check_parameters(spec.base, role, variables[role])
-    option_parameters(spec.base, cmap, variables)
-    if args.out.exists() and not args.out.is_dir():
-        raise InputError(f"--out {args.out}: exists and is not a folder")
+    _check_scenario_parameters(spec.base, cmap, variables)
+    _check_out(args.out)
     try:
         with flag.deferred():   # the sweep stops its workers and keeps its finished rows itself
             new, total = sweep.sweep(spec, args.out, args.plant, args.controller, cmap, args.ordering,

@@ -10,12 +10,13 @@ is an FmuFileError, an input error, with the FMU's own logged reason.
 
 from __future__ import annotations
 
+import ctypes
 import shutil
 import tempfile
 import threading
 import zipfile
 import zlib
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any, Callable, Sequence
 
 from fmpy import extract, read_model_description
@@ -50,6 +51,7 @@ def read_fmu(path: str | Path, what: str | None = None):
         raise FmuFileError(f"{what}: not a file")
     try:
         with zipfile.ZipFile(path) as z:
+            _check_entries(z.infolist(), what)
             if "modelDescription.xml" not in z.namelist():
                 raise FmuFileError(f"{what}: not an FMU: the archive has no modelDescription.xml")
             damaged = z.testzip()  # reads every member: a damaged archive fails here, not half-unpacked
@@ -65,6 +67,34 @@ def read_fmu(path: str | Path, what: str | None = None):
     if description.coSimulation is None:
         raise FmuFileError(f"{what}: not a co-simulation FMU")
     return description
+
+
+# What an FMU may unpack to: ours are 0.3-1.3 MB in 27-43 entries (python build.py), a large foreign FMU a few
+# hundred MB. The declared sizes bound the work, as zipfile stops each entry at its declared size (and its CRC
+# check then fails): a zip bomb is refused before anything is decompressed.
+MAX_FMU_ENTRIES = 10_000
+MAX_FMU_UNPACKED = 1 << 30   # bytes, all entries together (1 GiB)
+
+
+def _check_entries(entries: list[zipfile.ZipInfo], what: str) -> None:
+    """FmuFileError naming `what` if the archive holds too many entries, would unpack to too much, names an
+    entry twice (which one would a reader take?) or has an entry that would unpack outside its folder."""
+    if len(entries) > MAX_FMU_ENTRIES:
+        raise FmuFileError(f"{what}: not unpacked: {len(entries)} entries; at most {MAX_FMU_ENTRIES}")
+    total = sum(e.file_size for e in entries)
+    if total > MAX_FMU_UNPACKED:
+        raise FmuFileError(f"{what}: not unpacked: its entries would unpack to {total} bytes; at most "
+                           f"{MAX_FMU_UNPACKED} (1 GiB)")
+    seen = set()
+    for entry in entries:
+        name = entry.filename
+        if name in seen:
+            raise FmuFileError(f"{what}: damaged FMU: two entries named {name!r}")
+        seen.add(name)
+        parts = PurePosixPath(name.replace("\\", "/")).parts
+        if name.startswith(("/", "\\")) or ".." in parts or (parts and ":" in parts[0]):
+            raise FmuFileError(f"{what}: not unpacked: entry {name!r} would land outside the folder it is "
+                               f"unpacked into")
 
 
 # FMI type of a variable -> (fmpy method suffix, Python conversion)

@@ -587,3 +587,17 @@ def check_parameters(scenario: Scenario, role: str, variables: dict) -> None:
         if not ok:
             raise ScenarioError(f"{where} = {value!r}: must be {_FMU_TYPES.get(v.type, v.type)}: "
                                 f"a {v.type} parameter of the {role} FMU")
+        check_range(where, role, v, value)
+
+
+def check_range(where: str, role: str, variable, value) -> None:
+    """A number against the minimum and maximum the FMU declares for `variable` (an fmpy ScalarVariable);
+    ScenarioError naming `where` outside them. The FMU would refuse it too, but only once it runs."""
+    if variable.type not in ("Real", "Integer") or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return
+    unit = f" {variable.unit}" if variable.unit not in (None, "", "1") else ""
+    for bound, beyond, side in ((variable.min, lambda b: value < b, "below"),
+                                (variable.max, lambda b: value > b, "above")):
+        if bound is not None and beyond(float(bound)):
+            raise ScenarioError(f"{where} = {value!r}{unit}: {side} the {role} FMU's "
+                                f"{'minimum' if side == 'below' else 'maximum'}, {float(bound):g}{unit}")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from fmu_common.thesis import TRIM_DEPTH, TRIM_SPEED
 from fmu_common.variables import Causality, Kind, Var
 
@@ -14,6 +16,18 @@ MAX_ORDER = 10.0
 # m/s: the largest speed accepted (58 kn; the fastest submarine built made about 23 m/s). The propulsion
 # force grows with the speed squared: a command speed of 1e10 m/s makes the state NaN within a step.
 MAX_SPEED = 30.0
+
+# m: the start depths accepted (positive down). 11,000 m: the deepest ocean (Challenger Deep, 10,935 m);
+# -50 m: the CG that far above the mean surface, the boat clear of the water (the bundled boats are under
+# 10 m high) even in the highest sea accepted (significant_wave_height <= 30 m). 1e300 m was accepted.
+MIN_DEPTH = -50.0
+MAX_DEPTH = 11_000.0
+# rad: a start heading or wave direction, +-one full turn (as a scenario's sea_heading, -360..360 deg)
+MAX_TURN = 2 * math.pi
+# rad: a plane or rudder limit or dead zone, at most at right angles to the flow
+MAX_DEFLECTION = math.pi / 2
+# rad/s: a plane or rudder rate, at most a full turn per second (the bundled boats: 10 deg/s)
+MAX_RATE = 2 * math.pi
 
 # m, rad: the largest sensor noise (standard deviation) or bias accepted; beyond that the "measurement" would
 # say nothing about the boat (the bundled runs change depth by 18 m and pitch by a few degrees).
@@ -56,19 +70,20 @@ PLANT_VARIABLES: tuple[Var, ...] = (
     # parameters
     Var("vehicle", S, P, "hypothetical-sub", "bundled vehicle name (hypothetical-sub, healey-lienard-sdv) "
         "or path to a vehicle TOML file"),
-    Var("initial_depth", R, P, TRIM_DEPTH, "depth at the start", "m", "ft"),
+    Var("initial_depth", R, P, TRIM_DEPTH, "depth at the start", "m", "ft", minimum=MIN_DEPTH, maximum=MAX_DEPTH),
     Var("initial_speed", R, P, TRIM_SPEED, "surge speed at the start (straight, level flight)",
         "m/s", "ft/s", minimum=0.0, maximum=MAX_SPEED),
-    Var("initial_heading", R, P, 0.0, "heading at the start", "rad", "deg"),
+    Var("initial_heading", R, P, 0.0, "heading at the start", "rad", "deg", minimum=-MAX_TURN, maximum=MAX_TURN),
     Var("plane_limits", B, P, True, "true: surfaces stop at +-plane_limit (thesis runs); "
         "false: no deflection limit (thesis Fig. 11)"),
     Var("plane_limit", R, P, -1.0, "deflection limit of planes and rudder; negative: the vehicle "
-        "file's value (hypothetical-sub: 36 deg)", "rad", "deg"),
+        "file's value (hypothetical-sub: 36 deg)", "rad", "deg", maximum=MAX_DEFLECTION),
     Var("dead_zone", R, P, -1.0, "actuator dead zone; negative: the vehicle file's value "
-        "(hypothetical-sub: 0.5 deg)", "rad", "deg"),
+        "(hypothetical-sub: 0.5 deg)", "rad", "deg", maximum=MAX_DEFLECTION),
     Var("plane_rate", R, P, -1.0, "stern- and bow-plane rate; negative: the vehicle file's values "
-        "(hypothetical-sub: 10 deg/s)", "rad/s", "deg/s"),
-    Var("rudder_rate", R, P, -1.0, "rudder rate; negative: the vehicle file's value", "rad/s", "deg/s"),
+        "(hypothetical-sub: 10 deg/s)", "rad/s", "deg/s", maximum=MAX_RATE),
+    Var("rudder_rate", R, P, -1.0, "rudder rate; negative: the vehicle file's value", "rad/s", "deg/s",
+        maximum=MAX_RATE),
     Var("integration_step", R, P, DEFAULT_STEP, "internal fixed RK4 step (each doStep is cut into equal "
         "substeps no longer than this)", "s", minimum=1e-5, maximum=10.0),
     # the sea (plant_fmu.seaway, docs/plant.md "The sea"): appended, so the value references above stay
@@ -81,7 +96,7 @@ PLANT_VARIABLES: tuple[Var, ...] = (
     Var("peak_period", R, P, 0.0, "modal (peak) period of the spectrum, with significant_wave_height",
         "s", minimum=0.0, maximum=30.0),
     Var("wave_direction", R, P, 0.0, "direction the waves come FROM, clockwise from north (heading = "
-        "wave_direction: head sea)", "rad", "deg"),
+        "wave_direction: head sea)", "rad", "deg", minimum=-MAX_TURN, maximum=MAX_TURN),
     Var("wave_seed", N, P, 1, "seed of the realisation (random frequencies in their bins and phases)",
         minimum=0, maximum=2147483647),
     Var("spectrum", S, P, "pierson-moskowitz", "wave spectrum: pierson-moskowitz or jonswap"),

@@ -2,17 +2,22 @@
 traceback, nothing written, and found before anything is simulated. Real subprocesses: the exit code and
 the absence of a traceback are the point."""
 
+import ctypes
 import os
 import shutil
+import struct
 import subprocess
 import sys
+import typing
+import warnings
 import zipfile
 from pathlib import Path
 
 import pytest
 
 from orchestrator.connections import MapError, load_map
-from orchestrator.fmu_instance import FmuCallError, FmuInstance
+from orchestrator.fmu_instance import (MAX_FMU_ENTRIES, FmuCallError, FmuFileError, FmuInstance, read_fmu,
+                                       release_pythonfmu_state)
 from orchestrator.scenario import ScenarioError, parse_toml
 from plant_fmu.vehicle import VEHICLE_DIR, VehicleError, load_vehicle
 
@@ -171,3 +176,86 @@ def test_map_and_vehicle_files_refuse_values_of_the_wrong_type(tmp_path):
     v.write_text(text.replace('unit = "kg/m^3"', 'unit = ["kg/m^3"]'))
     with pytest.raises(VehicleError, match=r"\[environment\] rho: unit must be a string"):
         load_vehicle(v)
+
+
+def _with_entry(src: Path, dst: Path, name: str, data: bytes, declared_size: int | None = None) -> Path:
+    """`src` with one more entry; `declared_size`: the size its headers claim (a zip bomb's: far more than the
+    few KB its data takes), patched into the local and the central header."""
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in zin.infolist():
+            zout.writestr(info.filename, zin.read(info))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)   # "Duplicate name": the point of one case
+            zout.writestr(name, data)
+    if declared_size is not None:
+        raw = bytearray(dst.read_bytes())
+        central = raw.rfind(b"PK\x01\x02")   # the last entry's central header: ours
+        assert raw[central + 46:central + 46 + len(name)] == name.encode()
+        local = struct.unpack_from("<I", raw, central + 42)[0]
+        struct.pack_into("<I", raw, central + 24, declared_size)
+        struct.pack_into("<I", raw, local + 22, declared_size)
+        dst.write_bytes(bytes(raw))
+    return dst
+
+
+@pytest.mark.parametrize("name, data, declared, reason", [
+    ("resources/bomb.bin", bytes(1 << 20), 2 << 30, "would unpack to 2148"),       # 2 GiB declared, 1 KB stored
+    ("../../escaped.txt", b"x", None, "entry '../../escaped.txt' would land outside"),
+    ("/etc/escaped.txt", b"x", None, "entry '/etc/escaped.txt' would land outside"),
+    ("modelDescription.xml", b"<fmiModelDescription/>", None, "two entries named 'modelDescription.xml'"),
+])
+def test_an_fmu_that_would_unpack_badly_is_refused_before_unpacking(name, data, declared, reason, plant_fmu,
+                                                                   fmu_dir, tmp_path):
+    bad = _with_entry(plant_fmu, tmp_path / "bad.fmu", name, data, declared)
+    assert bad.stat().st_size < 2 * plant_fmu.stat().st_size
+    out = tmp_path / "out"
+    proc = cli("run", "thesis-depth-60ft", "--plant", bad, "--controller", fmu_dir / "Controller8080.fmu",
+               "--out", out, cwd=tmp_path)
+    refused(proc, f"--plant {bad}", reason)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.fmu"]
+
+
+def test_an_fmu_of_too_many_entries_is_refused(plant_fmu, tmp_path):
+    many = tmp_path / "many.fmu"
+    with zipfile.ZipFile(plant_fmu) as zin, zipfile.ZipFile(many, "w") as zout:
+        for info in zin.infolist():
+            zout.writestr(info.filename, zin.read(info))
+        for i in range(MAX_FMU_ENTRIES):
+            zout.writestr(f"resources/e{i}", b"")
+    with pytest.raises(FmuFileError, match=f"entries; at most {MAX_FMU_ENTRIES}$"):
+        read_fmu(many)
+
+
+def test_deeply_nested_toml_and_a_dangling_out_are_one_line_and_exit_2(fmu_dir, tmp_path):
+    deep = _scenario(tmp_path, "[plant]\nx = " + "{ a = " * 2000 + "1" + " }" * 2000 + "\n")
+    refused(_run(tmp_path, fmu_dir, deep), str(deep), "nested too deeply")
+    link = tmp_path / "out-link"
+    link.symlink_to(tmp_path / "nowhere")
+    refused(_run(tmp_path, fmu_dir, "thesis-depth-60ft", "--duration", LONG, out=link),
+            f"--out {link}: a symbolic link to {tmp_path / 'nowhere'}, which does not exist")
+    assert not (tmp_path / "nowhere").exists()
+
+
+@pytest.mark.parametrize("text, words", [
+    ("[initial]\ndepth_ft = 1e300\n", ["plant.initial_depth = 3.04", "above the plant FMU's maximum, 11000 m"]),
+    ("[plant]\ninitial_heading = 100.0\n", ["[plant] initial_heading = 100.0 rad", "maximum, 6.28319 rad"]),
+])
+def test_a_start_value_outside_the_fmus_bounds_is_refused_before_running(text, words, fmu_dir, tmp_path):
+    path = _scenario(tmp_path, text)
+    refused(_run(tmp_path, fmu_dir, path), str(path), *words)
+
+
+@pytest.mark.parametrize("build", ["pythonfmu", "native"])
+def test_both_plant_builds_refuse_a_start_depth_of_1e300_m(build, plant_fmu, request):
+    fmu = plant_fmu if build == "pythonfmu" else request.getfixturevalue("native_plant_fmu")
+    with FmuInstance(fmu, "plant") as plant:
+        with pytest.raises(FmuCallError):
+            plant.initialize(0.0, 10.0, {"initial_depth": 1e300})
+            plant.do_step(0.0, 0.5)   # where a pythonfmu FMU says so
+        assert any("parameter 'initial_depth' = 1" in m and "is above its maximum 11000" in m
+                   for m in plant.errors()), plant.errors()
+
+
+def test_release_pythonfmu_states_annotations_resolve():
+    """The module imports what its annotations name (ctypes was used without an import)."""
+    assert typing.get_type_hints(release_pythonfmu_state)["dll"] is ctypes.CDLL
