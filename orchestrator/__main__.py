@@ -36,6 +36,7 @@ from fmu_common.files import OutputFolder
 from orchestrator.connections import default_map, load_map, resolve
 from orchestrator.fmu_instance import read_fmu
 from orchestrator.master import Ordering, Stopped, option_parameters, run
+from orchestrator.progress import Progress, simulated
 from orchestrator.report import compare_lines, summarize, write_comparison, write_csv, write_plots
 from orchestrator.scenario import (MAX_DURATION, bundled_scenarios, check_name, check_parameters, check_range,
                                    load_scenario)
@@ -259,10 +260,12 @@ def _check_out(out: Path) -> None:
         raise InputError(f"--out {out}: exists and is not a folder")
 
 
-def _run_one(scenario, args, cmap, flag):
+def _run_one(scenario, args, cmap, flag, label: str = ""):
+    """One run; on a terminal, a progress line on stderr once it takes more than a few seconds."""
     try:
-        with flag.deferred():
-            result = run(scenario, args.plant, args.controller, cmap, args.ordering, should_stop=flag)
+        with flag.deferred(), Progress(simulated(label or scenario.name, scenario.duration)) as progress:
+            result = run(scenario, args.plant, args.controller, cmap, args.ordering, should_stop=flag,
+                         progress=progress.update)
     except Stopped as exc:
         raise _Interrupted(f"at t = {exc.time:.10g} s of {scenario.duration:.10g} s simulated "
                            f"(scenario {scenario.name})") from None
@@ -276,7 +279,8 @@ def _compare(args, flag) -> int:
     scenarios = [load_scenario(name) for name in args.scenarios]
     cmap, out = _checked_inputs(args, scenarios)
     with out:
-        results = [_run_one(scenario, args, cmap, flag) for scenario in scenarios]
+        results = [_run_one(scenario, args, cmap, flag, f"{scenario.name} ({i} of {len(scenarios)})")
+                   for i, scenario in enumerate(scenarios, start=1)]
         names = [r.scenario.name for r in results]
         stem = f"compare_{'_'.join(names)}"
         if len(stem) > 200:  # a file name has at most 255 bytes

@@ -131,11 +131,12 @@ class Stopped(ProjectError):
 
 def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
         cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL,
-        should_stop=None) -> Result:
+        should_stop=None, progress=None) -> Result:
     """Run `scenario` with the two FMUs; FmuCallError names the FMU, the call and the time on failure.
 
     `should_stop()` (e.g. a signal flag) is asked between steps; when true the FMUs are terminated and
-    freed and Stopped is raised (a signal handler must not raise: it would fire inside an FMU's Python)."""
+    freed and Stopped is raised (a signal handler must not raise: it would fire inside an FMU's Python).
+    `progress(t)` (orchestrator.progress.Progress.update) is told the simulated time after each step."""
     ordering = Ordering.parse(ordering)
     cmap = cmap or default_map()
     h = scenario.sample_period
@@ -145,14 +146,14 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
                          f"of sample periods ({h} s)")
     start_wall = wallclock.perf_counter()
     with FmuInstance(plant_fmu, "plant") as plant, FmuInstance(controller_fmu, "controller") as ctrl:
-        return run_instances(scenario, plant, ctrl, cmap, ordering, should_stop, start_wall)
+        return run_instances(scenario, plant, ctrl, cmap, ordering, should_stop, start_wall, progress)
 
 
 def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
                   cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL,
-                  should_stop=None, start_wall: float | None = None) -> Result:
+                  should_stop=None, start_wall: float | None = None, progress=None) -> Result:
     """run() with two instantiated FMUs, fresh or reset (FmuInstance.reset), which stay open: a sweep
-    worker reuses them for many runs. Errors and `should_stop` as in run()."""
+    worker reuses them for many runs. Errors, `should_stop` and `progress` as in run()."""
     start_wall = wallclock.perf_counter() if start_wall is None else start_wall
     stepper = Stepper(scenario, plant, ctrl, cmap, ordering)
     h = scenario.sample_period
@@ -168,6 +169,8 @@ def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
         stepper.deliver(deliveries.get(n))
         stepper.step()
         data[n + 1] = stepper.row()
+        if progress is not None:
+            progress((n + 1) * h)
     loop_time = wallclock.perf_counter() - loop_start
     return Result(times, {c: data[:, i] for i, c in enumerate(stepper.columns)}, stepper.units(), scenario,
                   stepper.ordering, {role: str(ep) for role, ep in stepper.roles.items()}, stepper.cmap,
