@@ -54,8 +54,11 @@ def test_a_signal_stops_the_run_between_steps_and_leaves_nothing(sig, code, fmu_
                              "--plant", fmu_dir / "SubmarinePlant.fmu",
                              "--controller", fmu_dir / "Controller8080.fmu"], tmp_path)
     _wait_until_stepping(proc, tmp)
+    sent = time.monotonic()
     stdout, stderr = _interrupt(proc, sig)
+    took = time.monotonic() - sent
     assert proc.returncode == code, stderr
+    assert took < 1.0, f"{took:.2f} s from the signal to the end"   # FMUs freed, process gone
     assert stdout == ""
     lines = stderr.strip().splitlines()
     assert len(lines) == 1, stderr
