@@ -62,6 +62,7 @@ CARD_FACTORS = {"time": 1.0, **{name: f for name, (_, f, _) in COMMANDS.items()}
 
 MAX_DURATION = 86400.0   # s: a day of simulated time (the thesis's runs: thesis.RUN_DURATION)
 MAX_STEPS = 200_000      # communication points a run records (a day at the thesis's sample period)
+MAX_EXTENDS = 32         # files in one chain of extends (the bundled chains: at most 3)
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._+-]{0,99}")
 
 
@@ -380,6 +381,8 @@ def _extended(data: dict, where: str, chain: tuple[Path, ...]) -> dict:
     if path.resolve() in chain:
         names = " -> ".join(p.name for p in (*chain, path.resolve()))
         raise ScenarioError(f"{here}: a cycle: {names}")
+    if len(chain) >= MAX_EXTENDS:   # each level is a recursion: a chain of thousands would overflow the stack
+        raise ScenarioError(f"{here}: more than {MAX_EXTENDS} files extend one another")
     base = _extended(_toml(_read(path), str(path)), str(path), (*chain, path.resolve()))
     _scenario(base, str(path))   # a mistake in the base is reported against the base's file
     if "cards_file" in base:   # relative to the file that names it

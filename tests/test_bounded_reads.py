@@ -17,7 +17,7 @@ from fmu_common.errors import InputError
 from fmu_common.files import MAX_TEXT_INPUT, parse_toml, read_bounded, read_text
 from orchestrator.connections import MapError, load_map
 from orchestrator.fmu_instance import FmuCallError, FmuInstance
-from orchestrator.scenario import ScenarioError, load_scenario
+from orchestrator.scenario import MAX_EXTENDS, ScenarioError, load_scenario
 from orchestrator.sweep import SpecError, load_spec
 from plant_fmu.vehicle import MAX_VEHICLE_FILE, VehicleError, load_vehicle
 
@@ -182,3 +182,12 @@ def test_the_command_refuses_such_a_map_with_one_line_and_exit_2(not_a_file, fmu
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr == f"orchestrator: error: map file {not_a_file}: is {_kind(not_a_file)}, not a regular file\n"
     assert proc.stdout == "" and not out.exists()
+
+
+def test_a_chain_of_extends_is_bounded(tmp_path):
+    for i in range(MAX_EXTENDS + 1):   # s0 extends s1 extends ... one file too many
+        text = "[scenario]\nduration_s = 10.0\nsample_period_s = 0.5\n" if i == MAX_EXTENDS else ""
+        (tmp_path / f"s{i}.toml").write_text(f'[scenario]\nextends = "s{i + 1}.toml"\n' if not text else text)
+    with pytest.raises(ScenarioError, match=f"more than {MAX_EXTENDS} files extend one another"):
+        load_scenario(tmp_path / "s0.toml")
+    assert load_scenario(tmp_path / "s1.toml").duration == 10.0   # one fewer is fine
