@@ -132,3 +132,22 @@ def test_a_signal_while_the_inputs_are_read_ends_the_command_within_a_second(sig
                       f"written to {out}\n")
     assert stdout == "" and not out.exists() and list(tmp.iterdir()) == []
     assert took < 1.0, f"{took:.2f} s from the signal to the end"
+
+
+def test_a_signal_while_the_plots_are_drawn_ends_the_command_within_a_second(fmu_dir, tmp_path):
+    """The plots take seconds (matplotlib, six figures); the CSV is staged first, so once it is there the
+    command is drawing."""
+    proc, out, tmp = _start(["run", "thesis-depth-60ft", "--plant", fmu_dir / "SubmarinePlant.fmu",
+                             "--controller", fmu_dir / "Controller8080.fmu"], tmp_path)
+    deadline = time.monotonic() + 60
+    while not list(out.glob(".staging-*/thesis-depth-60ft.csv")) and proc.poll() is None \
+            and time.monotonic() < deadline:
+        time.sleep(0.005)
+    sent = time.monotonic()
+    stdout, stderr = _interrupt(proc, signal.SIGINT)
+    took = time.monotonic() - sent
+    assert proc.returncode == 130, stderr
+    assert stderr == ("orchestrator: interrupted by SIGINT while writing the outputs of thesis-depth-60ft (its "
+                      f"run had finished); nothing written to {out}\n")
+    assert stdout == "" and not out.exists() and list(tmp.iterdir()) == []
+    assert took < 1.0, f"{took:.2f} s from the signal to the end"
