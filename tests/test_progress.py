@@ -38,11 +38,15 @@ def test_the_line_is_written_to_a_terminal_only_and_wiped_at_the_end():
     assert piped.getvalue() == ""
 
     master, slave = pty.openpty()
-    with os.fdopen(slave, "w") as terminal, os.fdopen(master, "rb", buffering=0) as screen:
+    with os.fdopen(slave, "w") as terminal:
         with Progress(simulated("run", 100.0), terminal, show_after=0.0) as progress:
             progress.update(50.0)
             progress.update(60.0)   # within EVERY of the first: not written
-        written = _read_available(screen.fileno(), 5.0).decode()
+    written = b""
+    while chunk := _read_available(master, 5.0):   # until the closed terminal has nothing more
+        written += chunk
+    os.close(master)
+    written = written.decode()
     assert re.fullmatch(r"\rrun: 50 s of 100 s simulated, \d+x real time, (\d+ s|\d+ min \d\d s|\d+ h \d\d min|\?) "
                         r"left\x1b\[K\r\x1b\[K", written), repr(written)
 
