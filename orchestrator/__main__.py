@@ -24,9 +24,11 @@ from __future__ import annotations
 import argparse
 import hashlib
 import math
+import os
 import signal
 import sys
 import threading
+from contextlib import contextmanager
 from pathlib import Path
 
 from fmu_common.errors import InputError, ProjectError
@@ -34,8 +36,10 @@ from fmu_common.files import OutputFolder
 from orchestrator.connections import default_map, load_map, resolve
 from orchestrator.fmu_instance import read_fmu
 from orchestrator.master import Ordering, Stopped, option_parameters, run
+from orchestrator.progress import Progress, simulated
 from orchestrator.report import compare_lines, summarize, write_comparison, write_csv, write_plots
-from orchestrator.scenario import MAX_DURATION, bundled_scenarios, check_name, check_parameters, load_scenario
+from orchestrator.scenario import (MAX_DURATION, bundled_scenarios, check_name, check_parameters, check_range,
+                                   load_scenario)
 
 DEFAULT_PLANT = Path("fmus/SubmarinePlant.fmu")
 DEFAULT_CONTROLLER = Path("fmus/Controller8080.fmu")
@@ -147,10 +151,13 @@ def _positive(text: str) -> int:
 
 
 class _StopFlag:
-    """SIGINT and SIGTERM only set a flag, which the master checks between steps.
+    """SIGINT and SIGTERM: raise _Interrupted at once, except inside `with flag.deferred():`, where they
+    only set the flag, which the master checks between steps.
 
-    The handler must not raise: pythonfmu runs the FMUs' Python in this interpreter, so a KeyboardInterrupt
-    would surface inside FMU code (an FMU fatal error, then a crash at exit). A signal the process was
+    Deferred: while FMUs run (pythonfmu runs the FMUs' Python in this interpreter, so an exception raised
+    there would be an FMU fatal error, then a crash at exit) and while the outputs are moved into place (all
+    of them or none). Everything else (reading and checking the inputs, making the plots) is plain Python
+    that a raise ends cleanly, within a second however long it would have taken. A signal the process was
     started ignoring (a background job's SIGINT) stays ignored.
     """
 
@@ -159,6 +166,8 @@ class _StopFlag:
     def __init__(self):
         self.signum: int | None = None
         self._old: dict = {}
+        self._deferred = False
+        self._where = "while reading and checking the inputs"
 
     def __enter__(self) -> "_StopFlag":
         if threading.current_thread() is threading.main_thread():
@@ -170,8 +179,25 @@ class _StopFlag:
         return self
 
     def _set(self, signum, frame) -> None:
-        if self.signum is None:
-            self.signum = signum
+        if self.signum is not None:
+            return   # a second signal: the first one's cleanup is under way
+        self.signum = signum
+        if not self._deferred:
+            raise _Interrupted(self._where)
+
+    def phase(self, where: str) -> None:
+        """From here on an interrupt says it came `where`; one already flagged raises now."""
+        if self.signum is not None:
+            raise _Interrupted(where)
+        self._where = where
+
+    @contextmanager
+    def deferred(self):
+        self._deferred = True
+        try:
+            yield
+        finally:
+            self._deferred = False
 
     def __call__(self) -> bool:
         return self.signum is not None
@@ -185,11 +211,6 @@ class _Interrupted(Exception):
     def __init__(self, where: str):
         super().__init__(where)
         self.where = where
-
-
-def _check_interrupt(flag: _StopFlag, where: str) -> None:
-    if flag():
-        raise _Interrupted(where)
 
 
 def _fmu_variables(args) -> dict[str, dict]:
@@ -214,11 +235,8 @@ def _checked_inputs(args, scenarios):
     resolve(cmap, variables)
     for scenario in scenarios:
         check_name(scenario.name, f"scenario {scenario.source or scenario.name}: name")
-        for role in ("plant", "controller"):
-            check_parameters(scenario, role, variables[role])
-        option_parameters(scenario, cmap, variables)   # the sea, noise, estimator reach an FMU
-    if args.out.exists() and not args.out.is_dir():
-        raise InputError(f"--out {args.out}: exists and is not a folder")
+        _check_scenario_parameters(scenario, cmap, variables)
+    _check_out(args.out)
     try:
         out = OutputFolder(args.out)
     except OSError as exc:
@@ -226,12 +244,33 @@ def _checked_inputs(args, scenarios):
     return cmap, out
 
 
-def _run_one(scenario, args, cmap, flag):
+def _check_scenario_parameters(scenario, cmap, variables) -> None:
+    """The scenario's FMU parameters, from its [plant] / [controller] tables and its options (start depth and
+    speed, the sea, ...), each of its FMU's type and within the FMU's declared minimum and maximum."""
+    for role in ("plant", "controller"):
+        check_parameters(scenario, role, variables[role])
+    for ep, value in option_parameters(scenario, cmap, variables).items():   # the sea, noise... reach an FMU
+        check_range(f"{scenario.source or scenario.name}: {ep}", ep.role, variables[ep.role][ep.name], value)
+
+
+def _check_out(out: Path) -> None:
+    if out.is_symlink() and not out.exists():
+        raise InputError(f"--out {out}: a symbolic link to {os.readlink(out)}, which does not exist")
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a folder")
+
+
+def _run_one(scenario, args, cmap, flag, label: str = ""):
+    """One run; on a terminal, a progress line on stderr once it takes more than a few seconds."""
     try:
-        return run(scenario, args.plant, args.controller, cmap, args.ordering, should_stop=flag)
+        with flag.deferred(), Progress(simulated(label or scenario.name, scenario.duration)) as progress:
+            result = run(scenario, args.plant, args.controller, cmap, args.ordering, should_stop=flag,
+                         progress=progress.update)
     except Stopped as exc:
         raise _Interrupted(f"at t = {exc.time:.10g} s of {scenario.duration:.10g} s simulated "
                            f"(scenario {scenario.name})") from None
+    flag.phase(f"after the run of scenario {scenario.name}")   # a signal during its last step raises here
+    return result
 
 
 def _compare(args, flag) -> int:
@@ -240,18 +279,16 @@ def _compare(args, flag) -> int:
     scenarios = [load_scenario(name) for name in args.scenarios]
     cmap, out = _checked_inputs(args, scenarios)
     with out:
-        results = [_run_one(scenario, args, cmap, flag) for scenario in scenarios]
+        results = [_run_one(scenario, args, cmap, flag, f"{scenario.name} ({i} of {len(scenarios)})")
+                   for i, scenario in enumerate(scenarios, start=1)]
         names = [r.scenario.name for r in results]
         stem = f"compare_{'_'.join(names)}"
         if len(stem) > 200:  # a file name has at most 255 bytes
             stem = f"{stem[:190]}-{hashlib.sha256(stem.encode()).hexdigest()[:8]}"
-        _check_interrupt(flag, f"after the runs of {', '.join(names)}")
+        flag.phase(f"while writing the comparison of {', '.join(names)} (their runs had finished)")
         write_comparison(results, out.staging / f"{stem}.png")
-        _check_interrupt(flag, f"while writing the comparison of {', '.join(names)}")
-        out.commit()
-    for line in compare_lines(names, [summarize(r) for r in results]):
-        print(line)
-    print(f"wrote {args.out / f'{stem}.png'}")
+        lines = [*compare_lines(names, [summarize(r) for r in results]), f"wrote {args.out / f'{stem}.png'}"]
+        _commit_and_print(out, lines, flag)
     return 0
 
 
@@ -260,23 +297,26 @@ def _run(args, flag) -> int:
     cmap, out = _checked_inputs(args, [scenario])
     with out:
         result = _run_one(scenario, args, cmap, flag)
-        where = f"while writing the outputs of {scenario.name} (its run had finished)"
-        _check_interrupt(flag, where)
+        flag.phase(f"while writing the outputs of {scenario.name} (its run had finished)")
         staged = [write_csv(result, out.staging / f"{scenario.name}.csv", thesis_units=not args.si_only)]
-        _check_interrupt(flag, where)
         if not args.no_plots:
             staged += write_plots(result, out.staging)
-        _check_interrupt(flag, where)
-        out.commit()
-    print(f"{scenario.name}: {scenario.description}")
-    print(f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
-          f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
-          f"sample period {scenario.sample_period} s")
-    for line in summarize(result).lines():
-        print("  " + line)
-    for path in staged:
-        print(f"  wrote {args.out / path.name}")
+        lines = [f"{scenario.name}: {scenario.description}",
+                 f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
+                 f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
+                 f"sample period {scenario.sample_period} s",
+                 *("  " + line for line in summarize(result).lines()),
+                 *(f"  wrote {args.out / path.name}" for path in staged)]
+        _commit_and_print(out, lines, flag)
     return 0
+
+
+def _commit_and_print(out: OutputFolder, lines: list[str], flag: _StopFlag) -> None:
+    """All outputs or none: a signal from here on lets the commit and the summary finish (exit 0)."""
+    with flag.deferred():
+        out.commit()
+        for line in lines:
+            print(line)
 
 
 def _sweep(args, flag) -> int:
@@ -285,17 +325,16 @@ def _sweep(args, flag) -> int:
     cmap = load_map(args.map) if args.map else default_map()
     variables = _fmu_variables(args)
     resolve(cmap, variables)
-    for role in ("plant", "controller"):
-        check_parameters(spec.base, role, variables[role])
-    option_parameters(spec.base, cmap, variables)
-    if args.out.exists() and not args.out.is_dir():
-        raise InputError(f"--out {args.out}: exists and is not a folder")
+    _check_scenario_parameters(spec.base, cmap, variables)
+    _check_out(args.out)
     try:
-        new, total = sweep.sweep(spec, args.out, args.plant, args.controller, cmap, args.ordering,
-                                 args.workers, args.scheduler, flag,
-                                 "all" if "all" in args.save_run else args.save_run)
+        with flag.deferred():   # the sweep stops its workers and keeps its finished rows itself
+            new, total = sweep.sweep(spec, args.out, args.plant, args.controller, cmap, args.ordering,
+                                     args.workers, args.scheduler, flag,
+                                     "all" if "all" in args.save_run else args.save_run)
     except sweep.Stopped as exc:
         raise _Interrupted(f"{exc}; finished rows kept in {args.out / 'results.csv'}") from None
+    flag.phase(f"while drawing the sweep's heatmaps; finished rows kept in {args.out / 'results.csv'}")
     print(f"{new} runs now, {total} in the sweep; wrote {args.out / 'results.csv'}")
     runs, rows = sweep.expand(spec), sweep.read_journal(args.out / "journal.jsonl")
     for path in sweep.write_heatmaps(spec, runs, rows, args.out):
@@ -303,6 +342,13 @@ def _sweep(args, flag) -> int:
     if spec.cost and {"iw1", "iw2"} <= set(spec.grid):
         for line in sweep.write_best(spec, runs, rows, args.out / "best.csv"):
             print(line)
+    return 0
+
+
+def _list(args, flag) -> int:
+    for name, path in bundled_scenarios().items():
+        sc = load_scenario(path)
+        print(f"{name:34s} {sc.duration:6.0f} s  {sc.description}")
     return 0
 
 
@@ -314,11 +360,6 @@ def _failed(exc: ProjectError) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    if args.command == "list":
-        for name, path in bundled_scenarios().items():
-            sc = load_scenario(path)
-            print(f"{name:34s} {sc.duration:6.0f} s  {sc.description}")
-        return 0
     if args.command == "trainer":   # uvicorn handles SIGINT / SIGTERM itself (a graceful shutdown)
         try:
             return _trainer(args)
@@ -326,10 +367,10 @@ def main(argv: list[str] | None = None) -> int:
             return _failed(exc)
     with _StopFlag() as flag:
         try:
-            return {"compare": _compare, "sweep": _sweep, "run": _run}[args.command](args, flag)
+            return {"compare": _compare, "sweep": _sweep, "run": _run, "list": _list}[args.command](args, flag)
         except _Interrupted as exc:
             name = signal.Signals(flag.signum).name
-            kept = "" if args.command == "sweep" else f"; nothing written to {args.out}"
+            kept = "" if args.command in ("sweep", "list") else f"; nothing written to {args.out}"
             print(f"orchestrator: interrupted by {name} {exc.where}{kept}", file=sys.stderr)
             return 128 + flag.signum
         except ProjectError as exc:

@@ -26,13 +26,13 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from controller_fmu.channels import RateEstimator
 from fmu_common import thesis
 from fmu_common.errors import InputError
+from fmu_common.files import parse_toml as _parse_toml, read_text
 from fmu_common.units import DEG, FT
 from plant_fmu.seaway import SEA_STATES
 
@@ -62,6 +62,7 @@ CARD_FACTORS = {"time": 1.0, **{name: f for name, (_, f, _) in COMMANDS.items()}
 
 MAX_DURATION = 86400.0   # s: a day of simulated time (the thesis's runs: thesis.RUN_DURATION)
 MAX_STEPS = 200_000      # communication points a run records (a day at the thesis's sample period)
+MAX_EXTENDS = 32         # files in one chain of extends (the bundled chains: at most 3)
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._+-]{0,99}")
 
 
@@ -230,7 +231,7 @@ def load_scenario(spec: str | Path, duration: float | None = None, duration_from
         path = bundled[text]
     else:
         path = Path(text)
-        if not path.is_file():
+        if not path.exists():   # anything else there (a folder, a FIFO, a device) _read refuses, naming it
             raise ScenarioError(f"scenario {text!r}: no bundled scenario of that name and no such file; "
                                 f"bundled: {', '.join(bundled)}")
     if path.suffix == ".cards":
@@ -252,10 +253,7 @@ def load_scenario(spec: str | Path, duration: float | None = None, duration_from
 
 
 def _read(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc}") from None
+    return read_text(path, str(path), ScenarioError)
 
 
 # ---------------------------------------------------------------- cards
@@ -361,10 +359,7 @@ def _commands(where: str, table: dict, allowed_extra: set[str]) -> dict:
 
 
 def _toml(text: str, where: str) -> dict:
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{where}: not valid TOML: {exc}") from None
+    return _parse_toml(text, where, ScenarioError)
 
 
 def _extended(data: dict, where: str, chain: tuple[Path, ...]) -> dict:
@@ -380,12 +375,14 @@ def _extended(data: dict, where: str, chain: tuple[Path, ...]) -> dict:
         raise ScenarioError(f"{here}: must be a bundled scenario name or a .toml file")
     bundled = bundled_scenarios()
     path = bundled.get(base_name) or (Path(where).parent / base_name)
-    if not path.is_file() or path.suffix != ".toml":
+    if not path.exists() or path.suffix != ".toml":   # not a regular file: _read names what it is
         raise ScenarioError(f"{here}: no bundled scenario of that name and no .toml file of that name beside "
                             f"{Path(where).name}; bundled: {', '.join(bundled)}")
     if path.resolve() in chain:
         names = " -> ".join(p.name for p in (*chain, path.resolve()))
         raise ScenarioError(f"{here}: a cycle: {names}")
+    if len(chain) >= MAX_EXTENDS:   # each level is a recursion: a chain of thousands would overflow the stack
+        raise ScenarioError(f"{here}: more than {MAX_EXTENDS} files extend one another")
     base = _extended(_toml(_read(path), str(path)), str(path), (*chain, path.resolve()))
     _scenario(base, str(path))   # a mistake in the base is reported against the base's file
     if "cards_file" in base:   # relative to the file that names it
@@ -593,3 +590,17 @@ def check_parameters(scenario: Scenario, role: str, variables: dict) -> None:
         if not ok:
             raise ScenarioError(f"{where} = {value!r}: must be {_FMU_TYPES.get(v.type, v.type)}: "
                                 f"a {v.type} parameter of the {role} FMU")
+        check_range(where, role, v, value)
+
+
+def check_range(where: str, role: str, variable, value) -> None:
+    """A number against the minimum and maximum the FMU declares for `variable` (an fmpy ScalarVariable);
+    ScenarioError naming `where` outside them. The FMU would refuse it too, but only once it runs."""
+    if variable.type not in ("Real", "Integer") or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return
+    unit = f" {variable.unit}" if variable.unit not in (None, "", "1") else ""
+    for bound, beyond, side in ((variable.min, lambda b: value < b, "below"),
+                                (variable.max, lambda b: value > b, "above")):
+        if bound is not None and beyond(float(bound)):
+            raise ScenarioError(f"{where} = {value!r}{unit}: {side} the {role} FMU's "
+                                f"{'minimum' if side == 'below' else 'maximum'}, {float(bound):g}{unit}")
