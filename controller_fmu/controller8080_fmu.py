@@ -15,7 +15,6 @@ from __future__ import annotations
 import base64
 import math
 import os
-import stat
 from pathlib import Path
 
 from pythonfmu.default_experiment import DefaultExperiment
@@ -26,6 +25,7 @@ from controller_fmu.firmware_runner import ControllerMachine, FirmwareError
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from fmu_common import thesis
 from fmu_common.errors import InputError, ProjectError
+from fmu_common.files import read_bounded
 from fmu_common.slave_base import GuardedSlave
 
 _STATE_KEY = "_machine_state"
@@ -123,29 +123,14 @@ MAX_ROM_IMAGE = 0x8000   # bytes: the ROM window of the memory map (channels.py)
 
 
 def _read_rom_image(name: str) -> bytes:
-    """The ROM image file `name`: a regular file of 1..MAX_ROM_IMAGE bytes, else InputError naming it.
-
-    Opened without blocking and checked on the open file (a FIFO would block the FMU's host forever, a
-    device such as /dev/zero never ends); at most one byte more than allowed is read. (The commands'
-    fmu_common.files.read_bounded does the same; that module is not in the FMU's archive.)"""
+    """The ROM image file `name`: a regular file of 1..MAX_ROM_IMAGE bytes, else InputError naming it (read
+    bounded: a FIFO would block the FMU's host forever, a device such as /dev/zero never ends)."""
     where = f"parameter 'firmware' = {name!r}"
-    try:
-        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except FileNotFoundError:
-        raise InputError(f"{where}: no such ROM image file") from None
-    except OSError as exc:
-        raise InputError(f"{where}: cannot read it ({exc.strerror or exc})") from None
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise InputError(f"{where}: not a regular file (a folder, FIFO or device); give a ROM image file")
-        image = os.read(fd, MAX_ROM_IMAGE + 1)
-    except OSError as exc:
-        raise InputError(f"{where}: cannot read it ({exc.strerror or exc})") from None
-    finally:
-        os.close(fd)
-    if not 0 < len(image) <= MAX_ROM_IMAGE:
-        size = "over 32768" if len(image) > MAX_ROM_IMAGE else "0"
-        raise InputError(f"ROM image {name!r} is {size} bytes; expected 1..{MAX_ROM_IMAGE}")
+    if not os.path.lexists(name):
+        raise InputError(f"{where}: no such ROM image file")
+    image = read_bounded(name, MAX_ROM_IMAGE, where)
+    if not image:
+        raise InputError(f"ROM image {name!r} is 0 bytes; expected 1..{MAX_ROM_IMAGE}")
     return image
 
 

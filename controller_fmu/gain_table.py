@@ -19,7 +19,7 @@ import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
 from fmu_common.thesis import SPEED_STEP_FTPS
-from fmu_common.files import atomic_write
+from fmu_common.files import atomic_write, read_text
 
 FORMAT = "dockhorn-gains/1"
 T_FINAL = 200.0          # s, length of the thesis's GAIN run (the backward Riccati integration)
@@ -30,6 +30,10 @@ STATE_UNITS = ("ft", "ft/s", "rad", "rad/s")
 CONTROL_NAMES = ("stern_plane", "bow_plane")
 # F(I, J) multiplies y_I (unit STATE_UNITS[I]) and, divided by c_J, gives delta_J in rad.
 F_ROW_UNITS = ("rad/ft", "rad/(ft/s)", "rad/rad", "rad/(rad/s)")
+
+
+# bytes: the most of a gain table file that is read (a bundled table's JSON is 134 KB)
+MAX_GAIN_TABLE_FILE = 1 << 23
 
 
 class GainsError(InputError):
@@ -192,9 +196,7 @@ class GainTable:
     def from_json(cls, path: str | Path) -> "GainTable":
         path = Path(path)
         try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError) as exc:
-            raise GainsError(f"{path}: cannot read: {exc}") from None
+            data = json.loads(read_text(path, f"{path}: cannot read", GainsError, limit=MAX_GAIN_TABLE_FILE))
         except json.JSONDecodeError as exc:
             raise GainsError(f"{path}: not valid JSON: {exc}") from None
         return cls.from_dict(data, str(path))

@@ -1,5 +1,5 @@
 """Every file the project writes goes through here: atomically, with ordinary permissions; and every
-file a command reads: bounded.
+file a command or an FMU reads: bounded.
 
 atomic_write puts the data in a hidden temporary file in the target's folder and renames it over the target
 only once it is complete, so a failed or interrupted write leaves the old file (or none) and no temporary.

@@ -45,14 +45,13 @@ import shutil
 import tempfile
 import threading
 import time
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
-from fmu_common.files import atomic_write, read_text
+from fmu_common.files import atomic_write, parse_toml, read_text
 from fmu_common.units import DEG, FT, KNOT
 from orchestrator.report import NA, Summary, csv_cell, summarize, signal, write_csv
 from orchestrator.scenario import (SEA_AND_SENSOR_KEYS, Scenario, bundled_scenarios, check_duration,
@@ -146,10 +145,7 @@ def load_spec(path: str | Path) -> Spec:
     if not path.exists() and (SWEEP_DIR / f"{path}.toml").is_file():
         path = SWEEP_DIR / f"{path}.toml"
     text = read_text(path, str(path), SpecError)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path}: not valid TOML: {exc}") from None
+    data = parse_toml(text, str(path), SpecError)
     for key in data:
         if key not in _SECTIONS:
             raise SpecError(f"{path}: unknown section [{key}] (known: {', '.join(sorted(_SECTIONS))})")

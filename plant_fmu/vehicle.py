@@ -14,15 +14,13 @@ from __future__ import annotations
 
 import difflib
 import math
-import os
-import stat
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from fmu_common.errors import InputError
+from fmu_common.files import parse_toml, read_text
 from fmu_common.units import FILE_UNITS
 
 VEHICLE_DIR = Path(__file__).resolve().parent / "vehicles"
@@ -226,36 +224,9 @@ def resolve_vehicle_path(spec: str | Path, vehicle_dir: Path = VEHICLE_DIR) -> P
 def load_vehicle(spec: str | Path = DEFAULT_VEHICLE, vehicle_dir: Path = VEHICLE_DIR) -> Vehicle:
     """Read and check a vehicle file (bundled name or path). Raises VehicleError naming file and key."""
     path = resolve_vehicle_path(spec, vehicle_dir)
-    try:
-        data = tomllib.loads(_read_bounded(path).decode("utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise VehicleError(f"{path}: cannot read vehicle file: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise VehicleError(f"{path}: not valid TOML: {exc}") from None
-    except RecursionError:
-        raise VehicleError(f"{path}: cannot be parsed: tables or arrays nested too deeply (the TOML reader "
-                           f"recurses once per level)") from None
-    return _parse(path, data)
-
-
-def _read_bounded(path: Path) -> bytes:
-    """The file's bytes if it is a regular file of at most MAX_VEHICLE_FILE bytes, else VehicleError.
-
-    fmu_common.files.read_bounded does the same for the commands, but this module also runs inside the
-    plant FMU, whose archive does not carry fmu_common/files.py: without O_NONBLOCK a FIFO put in the
-    file's place would block the FMU's host forever, and /dev/zero would fill its memory."""
-    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    try:
-        info = os.fstat(fd)
-        if not stat.S_ISREG(info.st_mode):
-            raise VehicleError(f"{path}: cannot read vehicle file: not a regular file")
-        data = os.read(fd, MAX_VEHICLE_FILE + 1) if info.st_size <= MAX_VEHICLE_FILE else b""
-        if info.st_size > MAX_VEHICLE_FILE or len(data) > MAX_VEHICLE_FILE:
-            raise VehicleError(f"{path}: cannot read vehicle file: {max(info.st_size, len(data))} bytes; "
-                               f"at most {MAX_VEHICLE_FILE} are read")
-        return data
-    finally:
-        os.close(fd)
+    # bounded: a FIFO in the file's place would block the FMU's host forever, /dev/zero fill its memory
+    text = read_text(path, f"{path}", VehicleError, limit=MAX_VEHICLE_FILE)
+    return _parse(path, parse_toml(text, f"{path}", VehicleError))
 
 
 def _fail(path: Path, where: str, problem: str) -> VehicleError:

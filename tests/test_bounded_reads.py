@@ -152,13 +152,22 @@ def test_the_controller_refuses_a_firmware_file_that_is_not_a_rom_image_file(kin
             "too-long": tmp_path / "long.bin"}[kind]
     if kind == "too-long":
         path.write_bytes(bytes(MAX_ROM_IMAGE + 1))
-    reason = "is over 32768 bytes" if kind == "too-long" else "not a regular file"
+    reason = "32769 bytes; at most 32768 are read" if kind == "too-long" else "not a regular file"
     with _fifo(path) if kind == "fifo" else nullcontext(), \
             FmuInstance(fmu_dir / "Controller8080.fmu", "controller") as fmu:
         with pytest.raises(FmuCallError):
             fmu.initialize(0.0, 10.0, {"firmware": str(path)})   # a pythonfmu FMU says so at its doStep
             fmu.do_step(0.0, 0.5)
         assert any(f"'{path}'" in m and reason in m for m in fmu.errors()), fmu.errors()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "zero", "folder"])
+def test_the_native_controller_refuses_a_firmware_file_that_is_not_a_regular_file(kind, native_fmu, tmp_path):
+    path = {"fifo": tmp_path / "rom.bin", "zero": Path("/dev/zero"), "folder": tmp_path}[kind]
+    with _fifo(path) if kind == "fifo" else nullcontext(), FmuInstance(native_fmu, "controller") as fmu:
+        with pytest.raises(FmuCallError):
+            fmu.initialize(0.0, 10.0, {"firmware": str(path)})   # the native FMU says so at initialisation
+        assert any(f"'{path}': not a regular file" in m for m in fmu.errors()), fmu.errors()
 
 
 @pytest.mark.parametrize("kind", ["fifo", "zero"])

@@ -10,7 +10,7 @@ import zipfile
 PYTHONFMU_RUNTIME = ["resources/pythonfmu/" + n for n in (
     "__init__.py", "_version.py", "builder.py", "default_experiment.py", "enums.py", "fmi2slave.py", "logmsg.py",
     "osutil.py", "variables.py")]
-FMU_COMMON = ["resources/fmu_common/" + n for n in ("__init__.py", "errors.py", "slave_base.py", "thesis.py",
+FMU_COMMON = ["resources/fmu_common/" + n for n in ("__init__.py", "errors.py", "files.py", "slave_base.py", "thesis.py",
                                                     "units.py", "variables.py")]
 PYTHONFMU_FILES = ["modelDescription.xml", "resources/requirements.txt", "resources/slavemodule.txt"]
 

@@ -34,7 +34,7 @@ from pathlib import Path
 
 from controller_fmu.i8080 import OPCODES
 from fmu_common.errors import InputError, ProjectError
-from fmu_common.files import atomic_write
+from fmu_common.files import MAX_TEXT_INPUT, atomic_write, read_bounded
 
 
 class ToolchainError(ProjectError):
@@ -303,10 +303,7 @@ def _write_atomic(target: Path, data: bytes) -> None:
 
 def _read_source(path: Path) -> str:
     """The text of a source file; a binary or undecodable file is an AssemblyError naming the byte."""
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise AssemblyError(f"{path}: cannot read: {exc.strerror}") from exc
+    data = read_bounded(path, MAX_TEXT_INPUT, f"{path}: cannot read", AssemblyError)
     try:
         text = data.decode("utf-8")
         bad = data.find(b"\0")  # valid UTF-8, but no source has NUL bytes: a binary file

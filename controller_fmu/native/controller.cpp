@@ -19,6 +19,14 @@
 #include <cstdio>
 #include <cstring>
 
+#ifdef _WIN32
+#include <sys/stat.h>
+#else
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#endif
+
 #include "z80.h"
 
 #include "fmi2_glue.h"
@@ -205,6 +213,33 @@ void fp24_from_float(double value, uint8_t out[3]) {
 unsigned word_at(const uint8_t *ports, unsigned port) { return ports[port] | ports[port + 1] << 8; }
 
 // The ROM image named by the parameters into rom (size in *length); false with a message naming the parameter.
+// The file `name` opened for reading if it is a regular file; nullptr if it cannot be opened, or (with
+// *regular false) if it is a folder, FIFO or device. POSIX: opened without blocking and checked on the open
+// file, since fopen of a FIFO waits for a writer for ever (the host hangs) and /dev/zero never ends.
+static FILE *open_regular(const char *name, bool *regular) {
+    *regular = true;
+#ifdef _WIN32
+    struct _stat64 info;
+    if (_stat64(name, &info) == 0 && (info.st_mode & _S_IFMT) != _S_IFREG) {
+        *regular = false;
+        return nullptr;
+    }
+    return std::fopen(name, "rb");
+#else
+    int fd = open(name, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) return nullptr;
+    struct stat info;
+    if (fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+        *regular = false;
+        close(fd);
+        return nullptr;
+    }
+    FILE *fp = fdopen(fd, "rb");
+    if (fp == nullptr) close(fd);
+    return fp;
+#endif
+}
+
 bool read_rom(glue_instance *inst, uint8_t *rom, size_t *length) {
     glue_value *v = glue_values(inst);
     const char *firmware = v[CTL_VR_FIRMWARE].s;
@@ -240,7 +275,13 @@ bool read_rom(glue_instance *inst, uint8_t *rom, size_t *length) {
     }
     const char *what = firmware[0] ? "parameter 'firmware' = '" : "bundled ROM '";
     const char *name = firmware[0] ? firmware : path;
-    FILE *fp = std::fopen(file, "rb");
+    bool regular = true;
+    FILE *fp = open_regular(file, &regular);
+    if (!regular) {
+        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s': not a regular file (a "
+                 "folder, FIFO or device); give a ROM image file", what, name);
+        return false;
+    }
     if (fp == nullptr) {
         glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s': no such ROM image file "
                  "(or not readable)", what, name);

@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 # The files of fmu_common that run inside every FMU.
 FMU_COMMON_RUNTIME = tuple(f"fmu_common/{name}" for name in (
-    "__init__.py", "errors.py", "slave_base.py", "thesis.py", "units.py", "variables.py"))
+    "__init__.py", "errors.py", "files.py", "slave_base.py", "thesis.py", "units.py", "variables.py"))
 
 # pythonfmu copies its whole package into every FMU; these of its modules are build-time tools that nothing
 # inside the FMU imports (its __init__ imports builder, fmi2slave, enums, variables, default_experiment).
