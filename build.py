@@ -80,6 +80,19 @@ def build_native_plant(pythonfmu_fmu: Path, out: Path, version: str, vehicles: t
     return path
 
 
+def build_fmi3(out: Path, version: str, vehicles: tuple[Path, ...]) -> None:
+    """fmus/fmi3/Controller8080.fmu and SubmarinePlant.fmu (FMI 3.0), each skipped with the reason printed."""
+    from controller_fmu.build.native import build_native_fmi3 as controller
+    from fmu_common.build.native import NativeSkipped
+    from plant_fmu.tools.native_fmu import build_native_fmi3 as plant
+    for name, build in (("Controller8080", lambda: controller(out, version)),
+                        ("SubmarinePlant", lambda: plant(out, version, vehicles))):
+        try:
+            print(f"built {build()} (FMI 3.0, version {version}): fmpy validate: no problems")
+        except NativeSkipped as exc:
+            print(f"skipped {out / 'fmi3' / (name + '.fmu')}: {exc}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "fmus", help="output folder (default: fmus/)")
@@ -103,6 +116,7 @@ def main(argv: list[str] | None = None) -> int:
             build_native_controller(built["Controller8080"], args.out, version)
         if "SubmarinePlant" in built:
             build_native_plant(built["SubmarinePlant"], args.out, version, tuple(args.native_vehicle))
+        build_fmi3(args.out, version, tuple(args.native_vehicle))
     except ProjectError as exc:
         print(f"build.py: error: {exc}", file=sys.stderr)
         return 1

@@ -59,18 +59,19 @@ CONTROLLER_VARIABLES: tuple[Var, ...] = (
     Var("bow_plane_order", R, O, 0.0, f"bow (fairwater) plane order from the D/A word (1 LSB = {ch.BOW.lsb_text})",
         "rad", "deg"),
     Var("cycles", N, O, 0, "T-states of the last control pass (RST 7 to HLT); exact_timing false: the z80 "
-        "package's counts (+1 per MOV r,M / MOV M,r / XCHG), true: Intel data-sheet counts"),
+        "package's counts (+1 per MOV r,M / MOV M,r / XCHG), true: Intel data-sheet counts", fmi3_type="UInt64"),
     Var("compute_time", R, O, 0.0, "cycles / clock_frequency: the pass's duration on the emulated CPU", "s"),
     Var("overrun", B, O, False, "compute_time > sample period: the pass would not fit between samples"),
-    Var("adc_depth", N, O, ch.ZERO_WORD, "depth A/D word of the last sample (offset binary)"),
-    Var("adc_pitch", N, O, ch.ZERO_WORD, "pitch A/D word of the last sample"),
-    Var("adc_speed", N, O, ch.ZERO_WORD, "speed A/D word of the last sample"),
-    Var("dac_stern", N, O, ch.ZERO_WORD, "stern-plane D/A word of the last pass (offset binary)"),
-    Var("dac_bow", N, O, ch.ZERO_WORD, "bow-plane D/A word of the last pass"),
+    Var("adc_depth", N, O, ch.ZERO_WORD, "depth A/D word of the last sample (offset binary)", fmi3_type="UInt16"),
+    Var("adc_pitch", N, O, ch.ZERO_WORD, "pitch A/D word of the last sample", fmi3_type="UInt16"),
+    Var("adc_speed", N, O, ch.ZERO_WORD, "speed A/D word of the last sample", fmi3_type="UInt16"),
+    Var("dac_stern", N, O, ch.ZERO_WORD, "stern-plane D/A word of the last pass (offset binary)",
+        fmi3_type="UInt16"),
+    Var("dac_bow", N, O, ch.ZERO_WORD, "bow-plane D/A word of the last pass", fmi3_type="UInt16"),
     Var("clamp_flags", N, O, 0, "what the last pass clamped (bits: 1 speed below table, 2 above, 4 iw1, "
         "8 iw2, 16 c1, 32 c2, 64 depth error limited, 128 pitch error limited, 256 stern D/A saturated, "
-        "512 bow D/A saturated)"),
-    Var("table_index", N, O, 0, "the speed index IU (1..18) the last pass used"),
+        "512 bow D/A saturated)", fmi3_type="UInt16"),
+    Var("table_index", N, O, 0, "the speed index IU (1..18) the last pass used", fmi3_type="UInt8"),
     # parameters
     Var("clock_frequency", R, P, thesis.CLOCK_FREQUENCY, "8080 clock frequency", "Hz", minimum=1.0),
     Var("error_limiter", B, P, True, f"true: depth and pitch errors are limited to "

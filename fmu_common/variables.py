@@ -47,6 +47,9 @@ class Var:
     tunable: bool = False  # parameters only: may change during the run
     minimum: float | None = None
     maximum: float | None = None
+    # FMI 3.0 builds only: the integer width where the value has one (the 8080's words "UInt16", its cycle
+    # counts "UInt64", ...); None: Float64 / Int32 / Boolean / String by `kind` (fmu_common/build/fmi3.py)
+    fmi3_type: str | None = None
 
     @property
     def variability(self) -> Fmi2Variability:

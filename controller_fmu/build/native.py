@@ -36,7 +36,9 @@ from fmu_common.build.model_description import base_model_description, fixed_gui
 from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, NativeSkipped, c_double, c_string,
                                      c_variable, check_against, fmi_headers, platform_folder, run_compiler,
                                      write_fmu)
+from fmu_common.build import fmi3
 from fmu_common.files import atomic_write
+from fmu_common.variables import by_name
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = "Controller8080"
@@ -263,4 +265,70 @@ def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str 
         files[f"binaries/{platform_folder()}/{MODEL}.so"] = binary.read_bytes()
         files.update(_extra_files())
         write_fmu(MODEL, files, final)
+    return final
+
+
+# --- FMI 3.0 build (fmus/fmi3/Controller8080.fmu): the same controller on the FMI 3.0 glue -------------
+
+FMI3_COMPILED = (*fmi3.GLUE_COMPILED, "controller.cpp")
+
+
+def fmi3_token(version: str) -> str:
+    return fmi3.instantiation_token(native_guid(version), version)
+
+
+def fmi3_model_description(version: str) -> str:
+    from controller_fmu.controller8080_fmu import Controller8080  # its description and default experiment
+    exp = Controller8080.default_experiment
+    return fmi3.model_description(
+        MODEL, CONTROLLER_VARIABLES, token=fmi3_token(version), version=version,
+        description=Controller8080.description, author=Controller8080.author,
+        generation_tool=f"submarine-autopilot native FMI 3.0 build (z80 {Z80_VERSION} i8080 core)",
+        default_experiment=(exp.start_time, exp.stop_time, exp.step_size),
+        # the firmware samples once per step: its default period is the one step it takes
+        fixed_internal_step=by_name(CONTROLLER_VARIABLES)["sample_period"].start)
+
+
+def compile_fmi3_binary(sources: Path, folder: Path, target: str) -> Path:
+    """The FMI 3.0 binary for `target` (fmi3.TARGETS) from `sources`, in `folder`."""
+    target, extension, link_flags = fmi3.target_of(target)
+    cc, cxx = compilers()
+    objects = []
+    for name in FMI3_COMPILED:
+        obj = folder / (name + ".o")
+        compiler, flags = (cxx, CXXFLAGS) if name.endswith(".cpp") else (cc, CFLAGS)
+        run_compiler(MODEL, [*compiler.split(), *flags, "-I", str(sources), "-c", str(sources / name), "-o",
+                             str(obj)], sources)
+        objects.append(str(obj))
+    binary = folder / f"{MODEL}{extension}"
+    run_compiler(MODEL, [*cxx.split(), *LDFLAGS, *link_flags, "-o", str(binary), *objects, "-lm"], sources)
+    return binary
+
+
+def build_native_fmi3(out_dir: Path, version: str | None = None, target: str | None = None) -> Path:
+    """Build out_dir/fmi3/Controller8080.fmu (FMI 3.0 Co-Simulation) for `target` (None: this machine);
+    NativeSkipped if this machine cannot, BuildError if it fails."""
+    compilers()
+    version = version or project_version()
+    target = fmi3.target_of(target)[0]
+    final = Path(out_dir) / "fmi3" / f"{MODEL}.fmu"
+    with tempfile.TemporaryDirectory(prefix=f"build-fmi3-{MODEL}-") as tmp:
+        sources = Path(tmp) / "sources"
+        sources.mkdir()
+        files = fmi3.glue_files()
+        files.update({name: (ROOT / "controller_fmu" / "native" / name).read_bytes() for name in MODEL_SOURCES})
+        files["z80.h"] = (z80_sources() / "z80.h").read_bytes()
+        files["controller_model.h"] = model_header(fmi3_token(version)).encode()
+        files["fmi3_types.c"] = fmi3.types_source(CONTROLLER_VARIABLES).encode()
+        files["buildDescription.xml"] = fmi3.build_description(
+            MODEL, {"C99": fmi3.GLUE_COMPILED, "C++17": MODEL_SOURCES}).encode()
+        for name, data in files.items():
+            (sources / name).write_bytes(data)
+        binary = compile_fmi3_binary(sources, Path(tmp), target)
+        archive = {"modelDescription.xml": fmi3_model_description(version).encode()}
+        archive.update({f"sources/{name}": data for name, data in files.items()})
+        archive[f"binaries/{target}/{binary.name}"] = binary.read_bytes()
+        archive.update(_extra_files())
+        archive["documentation/licenses/README.md"] += fmi3.LICENSE_NOTE
+        write_fmu(MODEL, archive, final)
     return final

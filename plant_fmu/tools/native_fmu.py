@@ -23,6 +23,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from fmu_common.build import fmi3
 from fmu_common.build.fmu_build import BuildError, project_version
 from fmu_common.build.model_description import base_model_description, fixed_guid, patch_model_description
 from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, NativeSkipped, c_string, c_variable,
@@ -171,4 +172,74 @@ def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str 
         files[f"binaries/{platform_folder()}/{MODEL}.so"] = binary.read_bytes()
         files.update(_extra_files(extra_vehicles))
         write_fmu(MODEL, files, final)
+    return final
+
+
+# --- FMI 3.0 build (fmus/fmi3/SubmarinePlant.fmu): the same plant on the FMI 3.0 glue -------------------
+
+FMI3_COMPILED = (*fmi3.GLUE_COMPILED, *native_plant.HAND_WRITTEN, "plant_model.c", "plant_fmu.c")
+
+
+def fmi3_token(version: str, extra_vehicles: tuple[str | Path, ...] = ()) -> str:
+    return fmi3.instantiation_token(native_guid(version, extra_vehicles), version)
+
+
+def fmi3_model_description(version: str, extra_vehicles: tuple[str | Path, ...] = ()) -> str:
+    from plant_fmu.submarine_plant_fmu import SubmarinePlant  # its description and default experiment
+    exp = SubmarinePlant.default_experiment
+    return fmi3.model_description(
+        MODEL, PLANT_VARIABLES, token=fmi3_token(version, extra_vehicles), version=version,
+        description=SubmarinePlant.description, author=SubmarinePlant.author,
+        generation_tool="submarine-autopilot native FMI 3.0 build (plant core generated from the term table)",
+        default_experiment=(exp.start_time, exp.stop_time, exp.step_size))
+
+
+def compile_fmi3_binary(sources: Path, folder: Path, target: str) -> Path:
+    """The FMI 3.0 binary for `target` (fmi3.TARGETS) from `sources`, in `folder`; a warning fails it."""
+    target, extension, link_flags = fmi3.target_of(target)
+    cc = compiler()
+    objects = []
+    for name in FMI3_COMPILED:
+        obj = folder / (name + ".o")
+        run_compiler(MODEL, [*cc.split(), *CFLAGS, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)],
+                     sources, warnings_fail=True)
+        objects.append(str(obj))
+    binary = folder / f"{MODEL}{extension}"
+    run_compiler(MODEL, [*cc.split(), *LDFLAGS, *link_flags, "-o", str(binary), *objects, "-lm"], sources,
+                 warnings_fail=True)
+    return binary
+
+
+def build_native_fmi3(out_dir: Path, version: str | None = None, extra_vehicles: tuple[str | Path, ...] = (),
+                      target: str | None = None) -> Path:
+    """Build out_dir/fmi3/SubmarinePlant.fmu (FMI 3.0 Co-Simulation) for `target` (None: this machine);
+    NativeSkipped if this machine cannot, BuildError if it fails."""
+    compiler()
+    version = version or project_version()
+    extra_vehicles = tuple(extra_vehicles)
+    target = fmi3.target_of(target)[0]
+    final = Path(out_dir) / "fmi3" / f"{MODEL}.fmu"
+    with tempfile.TemporaryDirectory(prefix=f"build-fmi3-{MODEL}-") as tmp:
+        sources = Path(tmp) / "sources"
+        sources.mkdir()
+        files = fmi3.glue_files()
+        try:
+            core = native_plant.c_sources(sources, extra_vehicles)   # generates into sources
+        except native_plant.NativeBuildError as exc:
+            raise BuildError(f"native {MODEL}: {exc}") from None
+        files.update({p.name: p.read_bytes() for p in core})
+        files["plant_fmu.c"] = (native_plant.NATIVE_DIR / "plant_fmu.c").read_bytes()
+        files["plant_fmu_model.h"] = model_header(fmi3_token(version, extra_vehicles)).encode()
+        files["fmi3_types.c"] = fmi3.types_source(PLANT_VARIABLES).encode()
+        files["buildDescription.xml"] = fmi3.build_description(MODEL, {"C99": FMI3_COMPILED}).encode()
+        for name, data in files.items():
+            (sources / name).write_bytes(data)
+        binary = compile_fmi3_binary(sources, Path(tmp), target)
+        archive = {"modelDescription.xml": fmi3_model_description(version, extra_vehicles).encode()}
+        archive.update({f"sources/{name}": data for name, data in files.items()})
+        archive[f"binaries/{target}/{binary.name}"] = binary.read_bytes()
+        extra = _extra_files(extra_vehicles)
+        extra["documentation/licenses/README.md"] += fmi3.LICENSE_NOTE
+        archive.update(extra)
+        write_fmu(MODEL, archive, final)
     return final
