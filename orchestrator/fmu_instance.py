@@ -10,6 +10,7 @@ is an FmuFileError, an input error, with the FMU's own logged reason.
 
 from __future__ import annotations
 
+import re
 import shutil
 import tempfile
 import threading
@@ -19,10 +20,13 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from fmpy import extract, read_model_description
+from fmpy.model_description import ModelVariable
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.fmi2 import calloc, fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference, fmi2Warning, free
+from fmpy.fmi3 import (FMU3Slave, fmi3Boolean, fmi3Float32, fmi3Float64, fmi3Int8, fmi3Int16, fmi3Int32,
+                       fmi3Int64, fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference)
 
 from fmu_common.errors import InputError, ProjectError
 
@@ -64,7 +68,7 @@ def read_fmu(path: str | Path, what: str | None = None):
         raise FmuFileError(f"{what}: unusable modelDescription.xml: {_one_line(exc)}") from None
     if description.coSimulation is None:
         raise FmuFileError(f"{what}: not a co-simulation FMU")
-    return description
+    return fmi2_types(description)
 
 
 # FMI type of a variable -> (fmpy method suffix, Python conversion)
@@ -79,7 +83,13 @@ _LOADING = threading.Lock()
 
 
 class FmuInstance:
-    """An instantiated co-simulation FMU. Use as a context manager, or call close()."""
+    """An instantiated co-simulation FMU. Use as a context manager, or call close(). An FMI 3.0 file makes
+    an Fmi3Instance (below), with the same methods."""
+
+    def __new__(cls, fmu_path: str | Path, *args, **kwargs):
+        if cls is FmuInstance and fmi_version(fmu_path) == "3.0":
+            cls = Fmi3Instance
+        return super().__new__(cls)
 
     def __init__(self, fmu_path: str | Path, instance_name: str | None = None, logging_on: bool = True):
         self.path = Path(fmu_path)
@@ -296,3 +306,156 @@ def release_pythonfmu_state(dll: ctypes.CDLL) -> None:
     release.argtypes = []
     release.restype = None
     release()
+
+
+# --- FMI 3.0 ----------------------------------------------------------------------------------------------
+
+# FMI 3.0 type -> the FMI 2.0 name the master, the maps and the scenario checks use
+_FMI2_TYPE = {"Float64": "Real", "Float32": "Real", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer",
+              "UInt16": "Integer", "Int32": "Integer", "UInt32": "Integer", "Int64": "Integer",
+              "UInt64": "Integer", "Boolean": "Boolean", "String": "String", "Enumeration": "Enumeration"}
+_FMI3_CTYPES = {"Float64": fmi3Float64, "Float32": fmi3Float32, "Int8": fmi3Int8, "UInt8": fmi3UInt8,
+                "Int16": fmi3Int16, "UInt16": fmi3UInt16, "Int32": fmi3Int32, "UInt32": fmi3UInt32,
+                "Int64": fmi3Int64, "UInt64": fmi3UInt64, "Boolean": fmi3Boolean}
+_FMI3_CONVERT = {"Float64": float, "Float32": float, "Boolean": bool, "String": str}
+
+
+def fmi_version(path: str | Path) -> str | None:
+    """The fmiVersion a file's modelDescription.xml declares, or None when it cannot be read (read_fmu then
+    says why)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            head = z.read("modelDescription.xml")[:4096].decode("utf-8", "replace")
+    except (OSError, KeyError, zipfile.BadZipFile, zlib.error, EOFError):
+        return None
+    found = re.search(r"""fmiVersion\s*=\s*["']([^"']+)["']""", head)
+    return found.group(1) if found else None
+
+
+class Fmi3Variable(ModelVariable):
+    """An FMI 3.0 variable as the master sees it: `type` in FMI 2.0's name, `fmi3_type` its own."""
+    __slots__ = ("fmi3_type",)   # fmpy's variables are slotted (attrs): no new attribute without one
+
+
+def fmi2_types(description):
+    """The description with each FMI 3.0 variable's type named as FMI 2.0 names it (Float64 -> Real, the
+    integer types -> Integer), its own type kept as `fmi3_type`: the master, the maps and the scenario checks
+    then treat 2.0 and 3.0 units alike. A 2.0 description is returned as it is."""
+    if not description.fmiVersion.startswith("3."):
+        return description
+    variables = []
+    for v in description.modelVariables:
+        copy = Fmi3Variable.__new__(Fmi3Variable)
+        for a in ModelVariable.__attrs_attrs__:
+            setattr(copy, a.name, getattr(v, a.name))
+        copy.fmi3_type, copy.type = v.type, _FMI2_TYPE.get(v.type, v.type)
+        variables.append(copy)
+    description.modelVariables = variables
+    return description
+
+
+class Fmi3Instance(FmuInstance):
+    """An instantiated FMI 3.0 co-simulation FMU (fmpy's FMU3Slave): FmuInstance's methods and errors, with
+    each value moved in its declared FMI 3.0 type."""
+
+    def __init__(self, fmu_path: str | Path, instance_name: str | None = None, logging_on: bool = True):
+        self.path = Path(fmu_path)
+        what = f"{instance_name} FMU {self.path}" if instance_name else f"FMU {self.path}"
+        self.description = read_fmu(self.path, what)
+        self.name = instance_name or self.description.modelName
+        self.variables = {v.name: v for v in self.description.modelVariables}
+        self.messages: list[tuple[int, str]] = []
+        self.time = 0.0
+        self._open = False
+        self._fmu = None
+        self._unzip = tempfile.mkdtemp(prefix=f"{self.name}-")
+        try:
+            extract(str(self.path), unzipdir=self._unzip)
+            try:
+                with _LOADING:
+                    self._fmu = FMU3Slave(guid=self.description.guid, unzipDirectory=self._unzip,
+                                          modelIdentifier=self.description.coSimulation.modelIdentifier,
+                                          instanceName=self.name)
+            except Exception as exc:  # fmpy: no binary for this platform, or it does not load
+                raise FmuFileError(f"{what}: cannot load its binary: {_one_line(exc)}") from None
+            try:
+                self._fmu.instantiate(loggingOn=logging_on, logMessage=self._log3)
+            except Exception:  # fmpy raises a plain Exception; the FMU's logger said why
+                said = "; ".join(_one_line(m) for s, m in self.messages if s >= 2) or "no log message"
+                raise FmuFileError(f"{what}: cannot instantiate: {said}") from None
+            self._open = True
+        except BaseException:
+            self.close()
+            raise
+
+    def _log3(self, environment, status, category, message):
+        self.messages.append((int(status), message.decode("utf-8", "replace")))
+
+    def _failed(self, what: str, exc: FMICallException) -> FmuCallError:
+        if exc.function.startswith("fmi2"):  # FmuInstance's reader and writer name the FMI 2.0 call
+            exc = FMICallException("fmi3" + exc.function[4:], exc.status)
+        return super()._failed(what, exc)
+
+    def set(self, name: str, value: Any) -> None:
+        var = self._variable(name)
+        kind = var.fmi3_type
+        if kind == "Boolean" and type(value).__name__ not in ("bool", "bool_"):  # bool("no") is True
+            raise FmuCallError(f"{self.name}: {name} is a Boolean; {value!r} is not true or false")
+        setter = getattr(self._fmu, f"set{kind}")
+        convert = _FMI3_CONVERT.get(kind, int)
+        self._call(f"set{kind}({name})", lambda: setter([var.valueReference], [convert(value)]))
+
+    def get(self, name: str) -> Any:
+        var = self._variable(name)
+        getter = getattr(self._fmu, f"get{var.fmi3_type}")
+        return self._call(f"get{var.fmi3_type}({name})", lambda: getter([var.valueReference]))[0]
+
+    def _groups(self, names: Sequence[str], direction: str) -> list[tuple]:
+        """As FmuInstance._groups, per FMI 3.0 type; each function takes FMI 2.0's four arguments (FMI 3.0's
+        nValues is the count again: every variable here is a scalar)."""
+        by_type: dict[str, list[int]] = {}
+        for i, name in enumerate(names):
+            var = self._variable(name)
+            if var.fmi3_type not in _FMI3_CTYPES:
+                raise FmuCallError(f"{self.name}: {name} is a {var.fmi3_type}; only numeric and Boolean "
+                                   f"variables are read and written in bulk")
+            by_type.setdefault(var.fmi3_type, []).append(i)
+        groups = []
+        for kind, positions in by_type.items():
+            vrs = [self.variables[names[i]].valueReference for i in positions]
+            n = len(positions)
+            function = getattr(self._fmu.dll, f"fmi3{direction}{kind}")
+            groups.append((lambda c, v, k, b, f=function: f(c, v, k, b, k), (fmi3ValueReference * n)(*vrs), n,
+                           (_FMI3_CTYPES[kind] * n)(), positions, f"{direction.lower()}{kind}"))
+        return groups
+
+    def initialize(self, start_time: float = 0.0, stop_time: float | None = None,
+                   parameters: dict[str, Any] | None = None) -> None:
+        """Parameters (FMI 3.0 sets start values before initialisation mode), enterInitializationMode with
+        the experiment, exitInitializationMode."""
+        self.time = start_time
+        for name, value in (parameters or {}).items():
+            self.set(name, value)
+        self._call("enterInitializationMode", lambda: self._fmu.enterInitializationMode(startTime=start_time,
+                                                                                        stopTime=stop_time))
+        self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+
+    def do_step(self, time: float, step: float) -> None:
+        self.time = time
+        self._call("doStep", lambda: self._fmu.doStep(currentCommunicationPoint=time,
+                                                      communicationStepSize=step))
+        self.time = time + step
+
+    def close(self) -> None:
+        if self._open:
+            self._open = False
+            try:
+                self._fmu.terminate()
+            except FMICallException:
+                pass  # terminating an instance that already failed: nothing more to report
+            self._fmu.freeInstance()   # fmi3FreeInstance + dlclose
+            self._fmu = None
+        elif self._fmu is not None:
+            self._fmu.freeLibrary()  # loaded but never instantiated
+            self._fmu = None
+        shutil.rmtree(self._unzip, ignore_errors=True)
