@@ -44,6 +44,7 @@ struct glue_instance {
 /* An FMU state: a copy of the instance's state part. */
 typedef struct {
     uint32_t magic;
+    const glue_model *model;   /* whose state: the model definition of the binary that made it */
     glue_phase phase;
     int init_failed;
     double time;
@@ -878,6 +879,7 @@ static glue_saved *new_saved(void) {
     glue_saved *saved = (glue_saved *)calloc(1, sizeof *saved);
     if (saved == NULL) return NULL;
     saved->magic = SAVED_MAGIC;
+    saved->model = &MODEL;
     saved->values = (glue_value *)calloc(MODEL.n_variables ? MODEL.n_variables : 1, sizeof *saved->values);
     saved->state = malloc(MODEL.state_size ? MODEL.state_size : 1);
     if (!saved->values || !saved->state) { free_saved(saved); return NULL; }
@@ -887,7 +889,7 @@ static glue_saved *new_saved(void) {
 /* The saved state behind a host's handle, or NULL (logged) if it is none of ours. */
 static glue_saved *saved_of(glue_instance *inst, const char *call, fmi3FMUState state) {
     glue_saved *saved = (glue_saved *)state;
-    if (saved == NULL || saved->magic != SAVED_MAGIC) {
+    if (saved == NULL || saved->magic != SAVED_MAGIC || saved->model != &MODEL) {
         LOG_ERROR(inst, "%s: not an FMI 3.0 FMU state of %s", call, MODEL.model_identifier);
         return NULL;
     }

@@ -1,0 +1,314 @@
+"""The FMI 3.0 builds of the native units (fmus/fmi3/): valid, bit-identical to the FMI 2.0 native units
+alone and through our master, FMU state replay, refused states and inputs with fmi3Error and a message,
+valgrind clean."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+
+from controller_fmu.variables import CONTROLLER_VARIABLES
+from fmu_common.build.fmi3 import fmi3_type
+from orchestrator.master import run
+from orchestrator.scenario import load_scenario
+from plant_fmu.variables import PLANT_VARIABLES
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def fmi3_dir(tmp_path_factory) -> Path:
+    from controller_fmu.build.native import build_native_fmi3 as controller
+    from fmu_common.build.native import NativeSkipped
+    from plant_fmu.tools.native_fmu import build_native_fmi3 as plant
+    out = tmp_path_factory.mktemp("fmus3")
+    try:
+        controller(out)
+        plant(out)
+    except NativeSkipped as exc:
+        pytest.skip(f"FMI 3.0 units not buildable here: {exc}")
+    return out / "fmi3"
+
+
+@pytest.fixture(scope="module")
+def controller3(fmi3_dir) -> Path:
+    return fmi3_dir / "Controller8080.fmu"
+
+
+@pytest.fixture(scope="module")
+def plant3(fmi3_dir) -> Path:
+    return fmi3_dir / "SubmarinePlant.fmu"
+
+
+class Unit:
+    """An FMI 3.0 unit instantiated through fmpy's FMU3Slave, keeping its log."""
+
+    def __init__(self, fmu: Path, folder: Path, name: str = "unit"):
+        self.md = read_model_description(str(fmu))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.messages: list[tuple[int, str]] = []
+        self.slave = FMU3Slave(guid=self.md.guid, unzipDirectory=extract(str(fmu), str(folder)),
+                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.slave.instantiate(logMessage=self._log)
+
+    def _log(self, environment, status, category, message):
+        self.messages.append((int(status), message.decode()))
+
+    def start(self):
+        self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+
+    def floats(self, names):
+        return self.slave.getFloat64([self.vr[n] for n in names])
+
+    def refused(self, call, *args) -> str:
+        """Make a call that must fail with fmi3Error; the message it logged."""
+        self.messages.clear()
+        with pytest.raises(FMICallException) as info:
+            call(*args)
+        assert info.value.status == 3, info.value
+        assert self.messages and self.messages[-1][0] == 3, self.messages
+        return self.messages[-1][1]
+
+    def close(self):
+        self.slave.freeInstance()
+
+
+@pytest.fixture
+def unit(tmp_path):
+    opened = []
+
+    def open_unit(fmu, name="unit"):
+        u = Unit(fmu, tmp_path / f"{name}-{len(opened)}", name)
+        opened.append(u)
+        return u
+    yield open_unit
+    for u in opened:
+        u.close()
+
+
+# ----- the build -----
+
+def test_each_unit_is_valid_fmi3_with_the_8080_widths(controller3, plant3):
+    for fmu, table in ((controller3, CONTROLLER_VARIABLES), (plant3, PLANT_VARIABLES)):
+        assert validate_fmu(str(fmu)) == []
+        md = read_model_description(str(fmu))
+        assert md.fmiVersion == "3.0"
+        declared = {v.name: v.type for v in md.modelVariables}
+        assert declared == {**{v.name: fmi3_type(v) for v in table}, "time": "Float64"}
+    types = {v.name: v.type for v in read_model_description(str(controller3)).modelVariables}
+    assert [types[n] for n in ("adc_depth", "dac_stern", "cycles", "clamp_flags", "table_index")] == [
+        "UInt16", "UInt16", "UInt64", "UInt16", "UInt8"]
+    cs = read_model_description(str(controller3)).coSimulation
+    assert float(cs.fixedInternalStepSize) == 0.5
+    assert read_model_description(str(plant3)).coSimulation.fixedInternalStepSize is None
+
+
+# ----- alone, against the FMI 2.0 native unit -----
+
+def _same_columns(a, b):
+    assert sorted(a.dtype.names) == sorted(b.dtype.names)   # fmpy orders the columns by type
+    for name in a.dtype.names:
+        assert np.array_equal(a[name].astype(float), b[name].astype(float)), name
+
+
+def test_controller_alone_is_bit_identical_to_the_fmi2_native_controller(controller3, native_fmu):
+    t = np.arange(0.0, 60.5, 0.5)
+    # a depth ramp and a pitch wobble through every A/D path
+    inputs = np.array(list(zip(t, 30.48 + 0.2 * t, 0.01 * np.sin(t / 7.0))),
+                      dtype=[("time", float), ("depth", float), ("pitch", float)])
+    options = dict(stop_time=60.0, output_interval=0.5, input=inputs)
+    b = simulate_fmu(str(controller3), **options)
+    _same_columns(simulate_fmu(str(native_fmu), **options), b)
+    assert b["adc_depth"].dtype == np.uint16 and b["cycles"].dtype == np.uint64
+    assert b["cycles"].max() > 0
+
+
+@pytest.mark.parametrize("start_values", [{}, {"sea_state": 4, "depth_noise": 0.05, "pitch_noise": 0.002}],
+                         ids=["calm", "sea-state-4"])
+def test_plant_alone_is_bit_identical_to_the_fmi2_native_plant(plant3, native_plant_fmu, start_values):
+    t = np.arange(0.0, 121.0, 1.0)
+    orders = np.array([(x, 0.087 if 20 <= x < 60 else 0.0) for x in t],
+                      dtype=[("time", float), ("stern_plane_order", float)])
+    options = dict(stop_time=120.0, output_interval=0.5, input=orders, start_values=start_values)
+    a = simulate_fmu(str(native_plant_fmu), **options)
+    _same_columns(a, simulate_fmu(str(plant3), **options))
+    assert np.ptp(a["depth"]) > 0.1
+
+
+# ----- FMU state -----
+
+def test_state_get_set_and_serialized_replay_are_bit_identical(controller3, plant3, unit):
+    for fmu, inputs, watched in ((controller3, {"depth": 31.0}, ("stern_plane_order", "bow_plane_order")),
+                                 (plant3, {"stern_plane_order": 0.1}, ("depth", "pitch", "w"))):
+        first = unit(fmu, "first")
+        h = 0.5
+        first.start()
+        first.slave.setFloat64([first.vr[n] for n in inputs], list(inputs.values()))
+        for k in range(6):
+            first.slave.doStep(k * h, h)
+        state = first.slave.getFMUState()
+        blob = first.slave.serializeFMUState(state)
+
+        def run_on(u, start):
+            got = []
+            for k in range(start, start + 6):
+                u.slave.doStep(k * h, h)
+                got.append(u.floats(watched))
+            return got
+        reference = run_on(first, 6)
+        first.slave.setFMUState(state)                     # the same instance rolled back
+        assert run_on(first, 6) == reference
+        other = unit(fmu, "other")                         # a fresh instance, never initialised
+        restored = other.slave.deserializeFMUState(blob)
+        other.slave.setFMUState(restored)
+        assert run_on(other, 6) == reference
+        assert other.floats(["time"]) == [12 * h]          # the time came with the state
+        first.slave.freeFMUState(state)
+        other.slave.freeFMUState(restored)
+
+
+def test_fmi2_and_foreign_states_are_refused(controller3, plant3, native_fmu, unit, tmp_path):
+    controller = unit(controller3, "controller")
+    plant = unit(plant3, "plant")
+    plant.start()
+    md2 = read_model_description(str(native_fmu))
+    fmi2 = FMU2Slave(guid=md2.guid, unzipDirectory=extract(str(native_fmu), str(tmp_path / "fmi2")),
+                     modelIdentifier="Controller8080", instanceName="fmi2")
+    fmi2.instantiate()
+    try:
+        fmi2.setupExperiment(startTime=0.0)
+        fmi2.enterInitializationMode()
+        fmi2.exitInitializationMode()
+        fmi2_state = fmi2.getFMUState()
+        fmi2_blob = fmi2.serializeFMUState(fmi2_state)
+        said = controller.refused(controller.slave.setFMUState, fmi2_state)   # a 2.0 handle
+        assert said == "fmi3SetFMUState: not an FMI 3.0 FMU state of Controller8080"
+        fmi2.freeFMUState(fmi2_state)
+    finally:
+        fmi2.terminate()
+        fmi2.freeInstance()
+    said = controller.refused(controller.slave.deserializeFMUState, fmi2_blob)
+    assert "no serialized FMI 3.0 state of this Controller8080 build" in said and "FMI 2.0 state" in said
+    plant_state = plant.slave.getFMUState()
+    plant_blob = plant.slave.serializeFMUState(plant_state)
+    said = controller.refused(controller.slave.deserializeFMUState, plant_blob)
+    assert "no serialized FMI 3.0 state of this Controller8080 build" in said
+    said = controller.refused(controller.slave.setFMUState, plant_state)     # another model's handle
+    assert said == "fmi3SetFMUState: not an FMI 3.0 FMU state of Controller8080"
+    said = plant.refused(plant.slave.deserializeFMUState, plant_blob[:-1])
+    assert "damaged or truncated" in said
+    said = plant.refused(plant.slave.deserializeFMUState, plant_blob + b"\0")
+    assert "damaged or truncated" in said
+    plant.slave.freeFMUState(plant_state)
+
+
+# ----- refused calls -----
+
+def test_bad_inputs_and_calls_are_refused_with_fmi3error_and_a_message(controller3, plant3, unit):
+    c = unit(controller3, "controller")
+    depth = c.vr["depth"]
+    said = c.refused(c.slave.setFloat64, [depth], [math.nan])
+    assert said == "fmi3SetFloat64: input 'depth' must be finite, got nan; value refused, 'depth' keeps 30.48"
+    assert c.slave.getFloat64([depth]) == [30.48]
+    said = c.refused(c.slave.setFloat64, [depth], [-1e308])
+    assert "is below its minimum" in said
+    assert "is an output" in c.refused(c.slave.setUInt16, [c.vr["adc_depth"]], [1])
+    assert "no Float64 variable has value reference" in c.refused(c.slave.getFloat64, [c.vr["adc_depth"]])
+    assert "no UInt16 variable" in c.refused(c.slave.getUInt16, [c.vr["cycles"]])
+    assert "not allowed in instantiated" in c.refused(c.slave.doStep, 0.0, 0.5)
+    c.start()
+    said = c.refused(c.slave.doStep, 0.0, 0.25)
+    assert said.startswith("fmi3DoStep at t = 0 s: communication step 0.25 s differs from sample_period 0.5 s")
+    said = c.refused(c.slave.setFloat64, [c.vr["sample_period"]], [0.1])
+    assert said == "fmi3SetFloat64: parameter 'sample_period' is fixed: set it before fmi3ExitInitializationMode"
+    assert "Co-Simulation FMU without event mode" in c.refused(c.slave.enterEventMode)
+
+    p = unit(plant3, "plant")
+    p.slave.setFloat64([p.vr["initial_speed"]], [40.0])        # a parameter: checked at exit
+    p.slave.enterInitializationMode()
+    said = p.refused(p.slave.exitInitializationMode)
+    assert said == "fmi3ExitInitializationMode: parameter 'initial_speed' = 40 m/s is above its maximum 30 m/s"
+    assert "fmi3ExitInitializationMode failed" in p.refused(p.slave.doStep, 0.0, 0.5)
+    p.slave.reset()
+    p.slave.setString([p.vr["vehicle"]], ["no-such-boat"])
+    p.slave.enterInitializationMode()
+    assert "vehicle 'no-such-boat'" in p.refused(p.slave.exitInitializationMode)
+    p.slave.reset()
+    p.start()
+    assert "must be finite and positive" in p.refused(p.slave.doStep, 0.0, -1.0)
+
+
+def test_event_mode_and_a_foreign_token_are_refused_at_instantiation(controller3, tmp_path):
+    md = read_model_description(str(controller3))
+    messages = []
+    slave = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(controller3), str(tmp_path / "c")),
+                      modelIdentifier="Controller8080", instanceName="c")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        slave.instantiate(eventModeUsed=True, logMessage=lambda e, s, c, m: messages.append(m.decode()))
+    assert messages == ["fmi3InstantiateCoSimulation: Controller8080 has no event mode (hasEventMode is false)"]
+    slave.guid = "{00000000-0000-0000-0000-000000000000}"
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        slave.instantiate(logMessage=lambda e, s, c, m: messages.append(m.decode()))
+    assert "is not this binary's" in messages[-1]
+    slave.freeLibrary()
+
+
+# ----- valgrind -----
+
+@pytest.fixture(scope="module")
+def fmi3_host(tmp_path_factory) -> Path:
+    cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    from fmu_common.build.native import fmi_headers
+    exe = tmp_path_factory.mktemp("host3") / "fmi3_host"
+    subprocess.run([cc, "-O1", "-g", "-Wall", "-I", str(fmi_headers()), "-o", str(exe),
+                    str(ROOT / "tests" / "fmi3_host.c"), "-ldl", "-lm"], check=True, capture_output=True, text=True)
+    return exe
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind not installed")
+@pytest.mark.parametrize("which, input_name, parameter, steps",
+                         [("controller", "depth", "sample_period", 12), ("plant", "command_speed", "initial_speed", 20)])
+def test_valgrind_finds_no_leak_and_no_invalid_access(controller3, plant3, fmi3_host, tmp_path, which, input_name,
+                                                     parameter, steps):
+    fmu = controller3 if which == "controller" else plant3
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    folder = Path(extract(str(fmu), str(tmp_path / which)))
+    binary = folder / "binaries" / "x86_64-linux" / f"{md.coSimulation.modelIdentifier}.so"
+    done = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=all",
+                           str(fmi3_host), str(binary), md.guid, str(folder / "resources") + "/", "0.5", str(steps),
+                           str(vr[input_name]), str(vr[parameter])], env={}, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in done.stderr
+    assert "definitely lost: 0" in done.stderr or "All heap blocks were freed" in done.stderr
+    assert f"input '{input_name}' must be finite, got nan" in done.stderr   # the refused paths did run
+
+
+# ----- through our master -----
+
+@pytest.mark.parametrize("scenario", ["thesis-depth-60ft", "depth-60ft-ss4"])
+def test_the_fmi3_pair_through_our_master_is_bit_identical_to_the_fmi2_native_pair(
+        plant3, controller3, native_plant_fmu, native_fmu, scenario):
+    sc = load_scenario(scenario)
+    reference = run(sc, native_plant_fmu, native_fmu)
+    for plant, controller in ((plant3, controller3), (plant3, native_fmu), (native_plant_fmu, controller3)):
+        got = run(sc, plant, controller)
+        assert got.signals.keys() == reference.signals.keys()
+        for name, values in reference.signals.items():
+            assert np.array_equal(got.signals[name], values), (plant.parent.name, controller.parent.name, name)
+    assert np.ptp(reference.signals["plant.depth"]) > 15.0
