@@ -16,17 +16,18 @@ import tempfile
 import threading
 import zipfile
 import zlib
+from ctypes import byref
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from fmpy import extract, read_model_description
-from fmpy.model_description import ModelVariable
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.fmi2 import calloc, fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference, fmi2Warning, free
 from fmpy.fmi3 import (FMU3Slave, fmi3Boolean, fmi3Float32, fmi3Float64, fmi3Int8, fmi3Int16, fmi3Int32,
-                       fmi3Int64, fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference)
+                       fmi3Int64, fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference, fmi3Warning)
+from fmpy.model_description import ModelVariable
 
 from fmu_common.errors import InputError, ProjectError
 
@@ -368,6 +369,7 @@ class Fmi3Instance(FmuInstance):
         self.time = 0.0
         self._open = False
         self._fmu = None
+        self._step = None   # do_step's C function and arguments, made at the first step
         self._unzip = tempfile.mkdtemp(prefix=f"{self.name}-")
         try:
             extract(str(self.path), unzipdir=self._unzip)
@@ -391,11 +393,6 @@ class Fmi3Instance(FmuInstance):
     def _log3(self, environment, status, category, message):
         self.messages.append((int(status), message.decode("utf-8", "replace")))
 
-    def _failed(self, what: str, exc: FMICallException) -> FmuCallError:
-        if exc.function.startswith("fmi2"):  # FmuInstance's reader and writer name the FMI 2.0 call
-            exc = FMICallException("fmi3" + exc.function[4:], exc.status)
-        return super()._failed(what, exc)
-
     def set(self, name: str, value: Any) -> None:
         var = self._variable(name)
         kind = var.fmi3_type
@@ -410,9 +407,17 @@ class Fmi3Instance(FmuInstance):
         getter = getattr(self._fmu, f"get{var.fmi3_type}")
         return self._call(f"get{var.fmi3_type}({name})", lambda: getter([var.valueReference]))[0]
 
-    def _groups(self, names: Sequence[str], direction: str) -> list[tuple]:
-        """As FmuInstance._groups, per FMI 3.0 type; each function takes FMI 2.0's four arguments (FMI 3.0's
-        nValues is the count again: every variable here is a scalar)."""
+    def reader(self, names: Sequence[str]) -> Callable[[], list]:
+        """As FmuInstance.reader: one fmi3Get<type> per FMI 3.0 type of `names`, into buffers made here."""
+        return self._bulk(names, "Get")
+
+    def writer(self, names: Sequence[str]) -> Callable[[Sequence], None]:
+        """As FmuInstance.writer: one fmi3Set<type> per FMI 3.0 type of `names`."""
+        return self._bulk(names, "Set")
+
+    def _bulk(self, names: Sequence[str], direction: str):
+        """The loop's reader (direction "Get") or writer ("Set"): per FMI 3.0 type one C call with its
+        arguments made once (fmpy's wrappers check and log in Python and make new arrays at every call)."""
         by_type: dict[str, list[int]] = {}
         for i, name in enumerate(names):
             var = self._variable(name)
@@ -422,12 +427,34 @@ class Fmi3Instance(FmuInstance):
             by_type.setdefault(var.fmi3_type, []).append(i)
         groups = []
         for kind, positions in by_type.items():
-            vrs = [self.variables[names[i]].valueReference for i in positions]
             n = len(positions)
-            function = getattr(self._fmu.dll, f"fmi3{direction}{kind}")
-            groups.append((lambda c, v, k, b, f=function: f(c, v, k, b, k), (fmi3ValueReference * n)(*vrs), n,
-                           (_FMI3_CTYPES[kind] * n)(), positions, f"{direction.lower()}{kind}"))
-        return groups
+            vrs = (fmi3ValueReference * n)(*(self.variables[names[i]].valueReference for i in positions))
+            buf = (_FMI3_CTYPES[kind] * n)()
+            groups.append((getattr(self._fmu.dll, f"fmi3{direction}{kind}"), (self._fmu.component, vrs, n, buf, n),
+                           buf, positions, f"fmi3{direction}{kind}"))
+        failed = self._failed
+        if direction == "Get":
+            order = [i for *_, positions, _ in groups for i in positions]
+            inverse = None if order == list(range(len(names))) else [order.index(i) for i in range(len(names))]
+
+            def read() -> list:
+                values: list = []
+                for function, args, buf, _, call in groups:
+                    status = function(*args)
+                    if status > fmi3Warning:
+                        raise failed(call, FMICallException(call, status))
+                    values += buf
+                return values if inverse is None else [values[i] for i in inverse]
+            return read
+
+        def write(values: Sequence) -> None:
+            for function, args, buf, positions, call in groups:
+                for j, i in enumerate(positions):
+                    buf[j] = values[i]
+                status = function(*args)
+                if status > fmi3Warning:
+                    raise failed(call, FMICallException(call, status))
+        return write
 
     def initialize(self, start_time: float = 0.0, stop_time: float | None = None,
                    parameters: dict[str, Any] | None = None) -> None:
@@ -441,9 +468,16 @@ class Fmi3Instance(FmuInstance):
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
 
     def do_step(self, time: float, step: float) -> None:
+        """fmi3DoStep, straight to the C function with its four out-arguments made once (no event mode, no
+        early return: they stay false)."""
         self.time = time
-        self._call("doStep", lambda: self._fmu.doStep(currentCommunicationPoint=time,
-                                                      communicationStepSize=step))
+        if self._step is None:
+            self._step = (self._fmu.dll.fmi3DoStep, self._fmu.component,
+                          *(byref(x) for x in (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())))
+        function, component, *out = self._step
+        status = function(component, time, step, True, *out)
+        if status > fmi3Warning:
+            raise self._failed("doStep", FMICallException("fmi3DoStep", status))
         self.time = time + step
 
     def close(self) -> None:

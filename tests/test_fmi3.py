@@ -149,6 +149,14 @@ def test_plant_alone_is_bit_identical_to_the_fmi2_native_plant(plant3, native_pl
 
 # ----- FMU state -----
 
+def _six_steps(u: Unit, start: int, h: float, watched) -> list:
+    got = []
+    for k in range(start, start + 6):
+        u.slave.doStep(k * h, h)
+        got.append(u.floats(watched))
+    return got
+
+
 def test_state_get_set_and_serialized_replay_are_bit_identical(controller3, plant3, unit):
     for fmu, inputs, watched in ((controller3, {"depth": 31.0}, ("stern_plane_order", "bow_plane_order")),
                                  (plant3, {"stern_plane_order": 0.1}, ("depth", "pitch", "w"))):
@@ -160,20 +168,13 @@ def test_state_get_set_and_serialized_replay_are_bit_identical(controller3, plan
             first.slave.doStep(k * h, h)
         state = first.slave.getFMUState()
         blob = first.slave.serializeFMUState(state)
-
-        def run_on(u, start):
-            got = []
-            for k in range(start, start + 6):
-                u.slave.doStep(k * h, h)
-                got.append(u.floats(watched))
-            return got
-        reference = run_on(first, 6)
+        reference = _six_steps(first, 6, h, watched)
         first.slave.setFMUState(state)                     # the same instance rolled back
-        assert run_on(first, 6) == reference
+        assert _six_steps(first, 6, h, watched) == reference
         other = unit(fmu, "other")                         # a fresh instance, never initialised
         restored = other.slave.deserializeFMUState(blob)
         other.slave.setFMUState(restored)
-        assert run_on(other, 6) == reference
+        assert _six_steps(other, 6, h, watched) == reference
         assert other.floats(["time"]) == [12 * h]          # the time came with the state
         first.slave.freeFMUState(state)
         other.slave.freeFMUState(restored)
