@@ -1,10 +1,11 @@
 /* A minimal FMI 3.0 host with no Python, for valgrind: dlopen a native FMI 3.0 unit, run it on its start
  * values, make the refused calls, a state round trip, and an instance whose initialisation fails.
  *
- *   fmi3_host BINARY TOKEN RESOURCES STEP STEPS INPUT_VR PARAMETER_VR
+ *   fmi3_host BINARY TOKEN RESOURCES STEP STEPS INPUT_VR PARAMETER_VR [ARRAY_VR ARRAY_SIZE]
  *
  * INPUT_VR: a Float64 input (set to NaN: refused); PARAMETER_VR: a Float64 parameter with a minimum (set to
- * NaN: exitInitializationMode refuses it). tests/test_fmi3.py passes them from the model description.
+ * NaN: exitInitializationMode refuses it); ARRAY_VR: a Float64 array parameter, read and set back before
+ * initialisation (so the model takes it). tests/test_fmi3.py passes them from the model description.
  * Exit status 1 on any unexpected status.
  */
 #include <dlfcn.h>
@@ -27,7 +28,8 @@ int main(int argc, char **argv) {
     const char *token, *resources;
     double step;
     int steps, k, failures = 0;
-    fmi3ValueReference input, parameter;
+    fmi3ValueReference input, parameter, array = 0;
+    size_t array_size = 0;
     void *lib;
     if (argc < 8) {
         fprintf(stderr, "usage: fmi3_host BINARY TOKEN RESOURCES STEP STEPS INPUT_VR PARAMETER_VR\n");
@@ -39,6 +41,10 @@ int main(int argc, char **argv) {
     steps = atoi(argv[5]);
     input = (fmi3ValueReference)atoi(argv[6]);
     parameter = (fmi3ValueReference)atoi(argv[7]);
+    if (argc > 9) {
+        array = (fmi3ValueReference)atoi(argv[8]);
+        array_size = (size_t)atol(argv[9]);
+    }
     lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
     if (!lib) { fprintf(stderr, "dlopen: %s\n", dlerror()); return 1; }
     {
@@ -55,6 +61,13 @@ int main(int argc, char **argv) {
         fmi3Instance c = fmi3InstantiateCoSimulation("host", token, resources, 0, 0, 0, 0, NULL, 0, NULL, logger,
                                                      NULL);
         if (!c) { fprintf(stderr, "fmi3InstantiateCoSimulation failed\n"); return 1; }
+        if (array_size > 0) {
+            fmi3Float64 *table = malloc(array_size * sizeof *table);
+            EXPECT(fmi3GetFloat64(c, &array, 1, table, array_size), fmi3OK);
+            EXPECT(fmi3SetFloat64(c, &array, 1, table, array_size - 1), fmi3Error);
+            EXPECT(fmi3SetFloat64(c, &array, 1, table, array_size), fmi3OK);
+            free(table);
+        }
         EXPECT(fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0), fmi3OK);
         EXPECT(fmi3ExitInitializationMode(c), fmi3OK);
         for (k = 0; k < steps; ++k) {

@@ -105,13 +105,16 @@ def test_each_unit_is_valid_fmi3_with_the_8080_widths(controller3, plant3):
         assert validate_fmu(str(fmu)) == []
         md = read_model_description(str(fmu))
         assert md.fmiVersion == "3.0"
-        declared = {v.name: v.type for v in md.modelVariables}
+        declared = {v.name: v.type for v in md.modelVariables if v.name != "gain_table"}
         assert declared == {**{v.name: fmi3_type(v) for v in table}, "time": "Float64"}
     types = {v.name: v.type for v in read_model_description(str(controller3)).modelVariables}
     assert [types[n] for n in ("adc_depth", "dac_stern", "cycles", "clamp_flags", "table_index")] == [
         "UInt16", "UInt16", "UInt64", "UInt16", "UInt8"]
     cs = read_model_description(str(controller3)).coSimulation
     assert float(cs.fixedInternalStepSize) == 0.5
+    gains = next(v for v in read_model_description(str(controller3)).modelVariables if v.name == "gain_table")
+    assert (gains.type, gains.causality, gains.variability, gains.shape) == (
+        "Float64", "parameter", "fixed", (18, 5, 5, 4, 2))
     assert read_model_description(str(plant3)).coSimulation.fixedInternalStepSize is None
 
 
@@ -266,6 +269,52 @@ def test_event_mode_and_a_foreign_token_are_refused_at_instantiation(controller3
     slave.freeLibrary()
 
 
+# ----- the gain table as an array parameter -----
+
+def _ramp_inputs():
+    t = np.arange(0.0, 60.5, 0.5)
+    return np.array(list(zip(t, 30.48 + 0.2 * t, 0.01 * np.sin(t / 7.0))),
+                    dtype=[("time", float), ("depth", float), ("pitch", float)])
+
+
+def test_a_gain_table_set_as_start_value_runs_the_firmware_on_it(controller3, native_fmu):
+    from controller_fmu import channels as ch
+    from controller_fmu.build.roms import table_for
+    options = dict(stop_time=60.0, output_interval=0.5, input=_ramp_inputs())
+    thesis, full = (table_for(v).measured_gains() for v in (ch.GainVariant.THESIS, ch.GainVariant.FULL))
+    thesis_rom = simulate_fmu(str(native_fmu), **options)
+    full_rom = simulate_fmu(str(native_fmu), start_values={"gains": "full"}, **options)
+    assert not np.array_equal(thesis_rom["stern_plane_order"], full_rom["stern_plane_order"])
+    # the 'full' table on the 'thesis' ROM: what the 'full' ROM gives, so the rounding is the ROM build's
+    got = simulate_fmu(str(controller3), start_values={"gain_table": full.reshape(-1)}, **options)
+    _same_columns(full_rom, got)
+    got = simulate_fmu(str(controller3), start_values={"gain_table": thesis.reshape(-1)}, **options)
+    _same_columns(thesis_rom, got)
+
+
+def test_a_gain_table_that_does_not_fit_fp24_is_refused_naming_the_entry(controller3, unit):
+    from controller_fmu import channels as ch
+    from controller_fmu.build.roms import table_for
+    table = table_for(ch.GainVariant.THESIS).measured_gains().copy()
+    table[2, 0, 1, 3, 1] = 1e30
+    c = unit(controller3, "controller")
+    gains = c.vr["gain_table"]
+    c.slave.setFloat64([gains], list(table.reshape(-1)))
+    c.slave.enterInitializationMode()
+    said = c.refused(c.slave.exitInitializationMode)
+    assert said.startswith("fmi3ExitInitializationMode: parameter 'gain_table': FF(3, 1, 2, 4, 2) = 1e+30 gives the "
+                           "ROM gain 2.56")
+    assert "does not fit the 8080's fp24" in said
+    c.slave.reset()
+    table[2, 0, 1, 3, 1] = math.nan
+    said = c.refused(c.slave.setFloat64, [gains], list(table.reshape(-1)))
+    assert "value 416 of 3600 (row-major) must be finite, got nan" in said
+    said = c.refused(c.slave.setFloat64, [gains], [1.0])
+    assert said == "fmi3SetFloat64: 1 values for value references that take 3600"
+    c.start()
+    assert "'gain_table' is fixed" in c.refused(c.slave.setFloat64, [gains], list(table.reshape(-1)))
+
+
 # ----- valgrind -----
 
 @pytest.fixture(scope="module")
@@ -288,11 +337,13 @@ def test_valgrind_finds_no_leak_and_no_invalid_access(controller3, plant3, fmi3_
     fmu = controller3 if which == "controller" else plant3
     md = read_model_description(str(fmu))
     vr = {v.name: v.valueReference for v in md.modelVariables}
+    # the controller's gain table set (to its start): the glue's arrays and the model's fp24 loader run too
+    array = [str(vr["gain_table"]), str(18 * 5 * 5 * 4 * 2)] if which == "controller" else []
     folder = Path(extract(str(fmu), str(tmp_path / which)))
     binary = folder / "binaries" / "x86_64-linux" / f"{md.coSimulation.modelIdentifier}.so"
     done = subprocess.run(["valgrind", "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=all",
                            str(fmi3_host), str(binary), md.guid, str(folder / "resources") + "/", "0.5", str(steps),
-                           str(vr[input_name]), str(vr[parameter])], env={}, capture_output=True, text=True,
+                           str(vr[input_name]), str(vr[parameter]), *array], env={}, capture_output=True, text=True,
                           timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "ERROR SUMMARY: 0 errors" in done.stderr

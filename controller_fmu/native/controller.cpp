@@ -358,3 +358,10 @@ extern "C" const glue_model glue_model_definition = {
     CTL_MODEL_IDENTIFIER, CTL_GUID, CTL_N_VARIABLES, CTL_VARIABLES, sizeof(controller_state), SCRATCH,
     controller_initialize, controller_do_step, nullptr,
 };
+
+// For controller_gains.cpp (the FMI 3.0 build's gain_table parameter): the 8080's memory and fp24 rounding.
+extern "C" uint8_t *controller_memory(glue_instance *inst) {
+    return static_cast<controller_state *>(glue_state(inst))->cpu.memory;
+}
+
+extern "C" void controller_fp24(double value, uint8_t out[3]) { fp24_from_float(value, out); }

@@ -20,6 +20,7 @@
 #define MODEL (glue_model_definition)
 /* the independent variable "time" of the model description: the value reference after the table's */
 #define TIME_VR (MODEL.n_variables)
+#define FIRST_ARRAY_VR (MODEL.n_variables + 1)
 
 typedef enum { PHASE_INSTANTIATED, PHASE_INITIALIZATION, PHASE_STEP, PHASE_TERMINATED } glue_phase;
 
@@ -37,6 +38,8 @@ struct glue_instance {
     double time;
     glue_value *values;
     void *state;
+    double *arrays;         /* every array's values, one after the other */
+    int *array_set;         /* per array: the host set it */
     /* not in an FMU state: */
     void *scratch;
 };
@@ -50,6 +53,8 @@ typedef struct {
     double time;
     glue_value *values;
     void *state;
+    double *arrays;
+    int *array_set;
 } glue_saved;
 
 #define SAVED_MAGIC 0x46534733u            /* "3GSF": a glue_saved of the FMI 3.0 glue (2.0's is "1GSF") */
@@ -181,11 +186,49 @@ static int copy_values(glue_value *dst, const glue_value *src) {
 
 /* ----- instance life ----- */
 
+/* ----- arrays ----- */
+
+static size_t arrays_size(void) {
+    size_t k, n = 0;
+    for (k = 0; k < glue_fmi3_n_arrays; ++k) n += glue_fmi3_arrays[k].size;
+    return n;
+}
+
+/* The array behind value reference vr (its first value's offset in *offset), or NULL. */
+static const glue3_array *array_of(fmi3ValueReference vr, size_t *offset) {
+    size_t k, at = 0;
+    if (vr < FIRST_ARRAY_VR) return NULL;
+    for (k = 0; k < glue_fmi3_n_arrays; ++k) {
+        if (vr == FIRST_ARRAY_VR + k) { *offset = at; return &glue_fmi3_arrays[k]; }
+        at += glue_fmi3_arrays[k].size;
+    }
+    return NULL;
+}
+
+static void set_array_starts(double *arrays, int *set) {
+    size_t k, at = 0;
+    for (k = 0; k < glue_fmi3_n_arrays; ++k) {
+        memcpy(arrays + at, glue_fmi3_arrays[k].start, glue_fmi3_arrays[k].size * sizeof *arrays);
+        at += glue_fmi3_arrays[k].size;
+        set[k] = 0;
+    }
+}
+
+static double *new_arrays(void) { return (double *)malloc((arrays_size() ? arrays_size() : 1) * sizeof(double)); }
+static int *new_flags(void) { return (int *)calloc(glue_fmi3_n_arrays ? glue_fmi3_n_arrays : 1, sizeof(int)); }
+
+static void copy_arrays(double *dst, int *dst_set, const double *src, const int *src_set) {
+    memcpy(dst, src, arrays_size() * sizeof *dst);
+    memcpy(dst_set, src_set, glue_fmi3_n_arrays * sizeof *dst_set);
+}
+
 static void free_instance(glue_instance *inst) {
     if (inst == NULL) return;
     if (inst->scratch && MODEL.release) MODEL.release(inst);
     if (inst->values) free_strings(inst->values);
     free(inst->values);
+    free(inst->arrays);
+    free(inst->array_set);
     free(inst->state);
     free(inst->scratch);
     free(inst->resources);
@@ -200,6 +243,7 @@ static void reset_instance(glue_instance *inst) {
     inst->time = 0.0;
     memset(inst->state, 0, MODEL.state_size);
     set_start_values(inst);
+    set_array_starts(inst->arrays, inst->array_set);
 }
 
 /* FMI 3.0 passes the resource folder as a path (with a trailing separator), not a URI. */
@@ -270,7 +314,10 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     inst->values = (glue_value *)calloc(MODEL.n_variables ? MODEL.n_variables : 1, sizeof *inst->values);
     inst->state = calloc(1, MODEL.state_size ? MODEL.state_size : 1);
     inst->scratch = calloc(1, MODEL.scratch_size ? MODEL.scratch_size : 1);
-    if (!inst->name || !inst->values || !inst->state || !inst->scratch) goto out_of_memory;
+    inst->arrays = new_arrays();
+    inst->array_set = new_flags();
+    if (!inst->name || !inst->values || !inst->state || !inst->scratch || !inst->arrays || !inst->array_set)
+        goto out_of_memory;
     reset_instance(inst);
     for (vr = 0; vr < MODEL.n_variables; ++vr)
         if (MODEL.variables[vr].kind == GLUE_STRING && inst->values[vr].s == NULL) goto out_of_memory;
@@ -372,6 +419,15 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
         inst->init_failed = 1;   /* stays in initialization mode: a host can only reset or free */
         return fmi3Error;
     }
+    {
+        size_t k, at = 0;
+        for (k = 0; k < glue_fmi3_n_arrays; at += glue_fmi3_arrays[k].size, ++k) {
+            if (inst->array_set[k] && glue_fmi3_arrays[k].apply(inst, inst->arrays + at) != fmi2OK) {
+                inst->init_failed = 1;
+                return fmi3Error;
+            }
+        }
+    }
     inst->phase = PHASE_STEP;
     return fmi3OK;
 }
@@ -435,15 +491,49 @@ static int set_refused(glue_instance *inst, const char *call, const glue_variabl
         }                                                                                            \
     } while (0)
 
+/* How many values the Float64 value references take (a scalar one, an array its size); 0 after logging
+   when one is no Float64 variable. */
+static size_t float64_count(glue_instance *inst, const char *call, const fmi3ValueReference vr[], size_t nvr) {
+    size_t k, n = 0, offset;
+    for (k = 0; k < nvr; ++k) {
+        const glue3_array *array = array_of(vr[k], &offset);
+        if (array != NULL) n += array->size;
+        else if (vr[k] == TIME_VR || lookup(inst, call, vr[k], GLUE3_FLOAT64)) n += 1;
+        else return 0;
+    }
+    return n;
+}
+
+#define CHECK_FLOAT64(inst, call, nvr, vr, values, nValues)                                             \
+    do {                                                                                                \
+        size_t expected_;                                                                               \
+        if ((inst) == NULL) return fmi3Error;                                                           \
+        if ((nvr) > 0 && ((vr) == NULL || (values) == NULL)) {                                          \
+            LOG_ERROR((inst), "%s: null value reference or value array", (call));                      \
+            return fmi3Error;                                                                           \
+        }                                                                                               \
+        expected_ = float64_count((inst), (call), (vr), (nvr));                                         \
+        if (expected_ == 0 && (nvr) > 0) return fmi3Error;                                              \
+        if ((nValues) != expected_) {                                                                   \
+            LOG_ERROR((inst), "%s: %zu values for value references that take %zu", (call), (size_t)(nValues), \
+                      expected_);                                                                       \
+            return fmi3Error;                                                                           \
+        }                                                                                               \
+    } while (0)
+
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t nValues) {
     glue_instance *inst = (glue_instance *)instance;
-    size_t k;
-    CHECK_ARRAYS(inst, "fmi3GetFloat64", nvr, vr, values, nValues);
+    size_t k, at = 0, offset;
+    CHECK_FLOAT64(inst, "fmi3GetFloat64", nvr, vr, values, nValues);
     for (k = 0; k < nvr; ++k) {
-        if (vr[k] == TIME_VR) { values[k] = inst->time; continue; }
-        if (!lookup(inst, "fmi3GetFloat64", vr[k], GLUE3_FLOAT64)) return fmi3Error;
-        values[k] = inst->values[vr[k]].r;
+        const glue3_array *array = array_of(vr[k], &offset);
+        if (array != NULL) {
+            memcpy(values + at, inst->arrays + offset, array->size * sizeof *values);
+            at += array->size;
+        } else {
+            values[at++] = vr[k] == TIME_VR ? inst->time : inst->values[vr[k]].r;
+        }
     }
     return fmi3OK;
 }
@@ -453,19 +543,52 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
                           const fmi3Float64 values[], size_t nValues) {
     glue_instance *inst = (glue_instance *)instance;
     char why[512];
-    size_t k;
-    CHECK_ARRAYS(inst, "fmi3SetFloat64", nvr, vr, values, nValues);
+    size_t k, j, at = 0, offset;
+    CHECK_FLOAT64(inst, "fmi3SetFloat64", nvr, vr, values, nValues);
     for (k = 0; k < nvr; ++k) {
-        const glue_variable *v = lookup(inst, "fmi3SetFloat64", vr[k], GLUE3_FLOAT64);
-        if (v == NULL || set_refused(inst, "fmi3SetFloat64", v)) return fmi3Error;
+        const glue3_array *array = array_of(vr[k], &offset);
+        const glue_variable *v;
+        if (vr[k] == TIME_VR) {
+            LOG_ERROR(inst, "fmi3SetFloat64: 'time' is the independent variable; the host sets it by stepping");
+            return fmi3Error;
+        }
+        if (array != NULL) {   /* a fixed parameter: set before the end of initialisation, finite values */
+            if (inst->phase == PHASE_STEP || inst->phase == PHASE_TERMINATED) {
+                LOG_ERROR(inst, "fmi3SetFloat64: parameter '%s' is fixed: set it before "
+                          "fmi3ExitInitializationMode", array->name);
+                return fmi3Error;
+            }
+            for (j = 0; j < array->size; ++j) {
+                if (!isfinite(values[at + j])) {
+                    LOG_ERROR(inst, "fmi3SetFloat64: parameter '%s': value %zu of %zu (row-major) must be finite, "
+                              "got %g; the array is refused and keeps its values", array->name, j + 1, array->size,
+                              values[at + j]);
+                    return fmi3Error;
+                }
+            }
+            at += array->size;
+            continue;
+        }
+        v = &MODEL.variables[vr[k]];
+        if (set_refused(inst, "fmi3SetFloat64", v)) return fmi3Error;
         /* an input is checked now (the step must not see it); a parameter at exitInitializationMode */
-        if (v->causality == GLUE_INPUT && real_refused(v, values[k], why, sizeof why)) {
+        if (v->causality == GLUE_INPUT && real_refused(v, values[at], why, sizeof why)) {
             LOG_ERROR(inst, "fmi3SetFloat64: %s; value refused, '%s' keeps %.17g", why, v->name,
                       inst->values[vr[k]].r);
             return fmi3Error;
         }
+        at += 1;
     }
-    for (k = 0; k < nvr; ++k) inst->values[vr[k]].r = values[k];
+    for (k = at = 0; k < nvr; ++k) {
+        const glue3_array *array = array_of(vr[k], &offset);
+        if (array != NULL) {
+            memcpy(inst->arrays + offset, values + at, array->size * sizeof *values);
+            inst->array_set[vr[k] - FIRST_ARRAY_VR] = 1;
+            at += array->size;
+        } else {
+            inst->values[vr[k]].r = values[at++];
+        }
+    }
     return fmi3OK;
 }
 
@@ -871,6 +994,8 @@ static void free_saved(glue_saved *saved) {
     if (saved == NULL) return;
     if (saved->values) free_strings(saved->values);
     free(saved->values);
+    free(saved->arrays);
+    free(saved->array_set);
     free(saved->state);
     free(saved);
 }
@@ -882,7 +1007,9 @@ static glue_saved *new_saved(void) {
     saved->model = &MODEL;
     saved->values = (glue_value *)calloc(MODEL.n_variables ? MODEL.n_variables : 1, sizeof *saved->values);
     saved->state = malloc(MODEL.state_size ? MODEL.state_size : 1);
-    if (!saved->values || !saved->state) { free_saved(saved); return NULL; }
+    saved->arrays = new_arrays();
+    saved->array_set = new_flags();
+    if (!saved->values || !saved->state || !saved->arrays || !saved->array_set) { free_saved(saved); return NULL; }
     return saved;
 }
 
@@ -924,6 +1051,7 @@ fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     saved->init_failed = inst->init_failed;
     saved->time = inst->time;
     memcpy(saved->state, inst->state, MODEL.state_size);
+    copy_arrays(saved->arrays, saved->array_set, inst->arrays, inst->array_set);
     *FMUState = saved;
     return fmi3OK;
 }
@@ -948,6 +1076,7 @@ fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
     inst->init_failed = saved->init_failed;
     inst->time = saved->time;
     memcpy(inst->state, saved->state, MODEL.state_size);
+    copy_arrays(inst->arrays, inst->array_set, saved->arrays, saved->array_set);
     return fmi3OK;
 }
 
@@ -964,7 +1093,8 @@ fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
 /* Serialized form (native byte order: a state moves between instances of the same binary):
    magic[8] "FMI3GLU1" | model identifier length u32 | model identifier | instantiation token length u32 |
    instantiation token | n_variables u32 | state_size u64 | phase u32 | init_failed u32 | time f64 |
-   each value (Float64 f64, integers and Boolean i32, String u32 length + bytes) | state bytes. */
+   each value (Float64 f64, integers and Boolean i32, String u32 length + bytes) | state bytes |
+   per array: set flag u32, then its values f64. */
 
 typedef struct { unsigned char *p; size_t n; } writer;
 
@@ -983,7 +1113,7 @@ static size_t serialize(const glue_saved *saved, unsigned char *out) {
     writer w = {out, 0};
     uint32_t u;
     uint64_t size = MODEL.state_size;
-    size_t vr;
+    size_t vr, at;
     put(&w, SERIAL_MAGIC, sizeof SERIAL_MAGIC);
     put_text(&w, MODEL.model_identifier);
     put_text(&w, MODEL.guid);
@@ -1003,6 +1133,10 @@ static size_t serialize(const glue_saved *saved, unsigned char *out) {
         }
     }
     put(&w, saved->state, MODEL.state_size);
+    for (vr = 0, at = 0; vr < glue_fmi3_n_arrays; at += glue_fmi3_arrays[vr].size, ++vr) {
+        u = (uint32_t)saved->array_set[vr]; put(&w, &u, 4);
+        put(&w, saved->arrays + at, glue_fmi3_arrays[vr].size * sizeof(double));
+    }
     return w.n;
 }
 
@@ -1062,7 +1196,7 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
     char magic[8];
     uint32_t u, phase, failed;
     uint64_t state_size;
-    size_t vr;
+    size_t vr, at;
     if (inst == NULL) return fmi3Error;
     if (FMUState == NULL || (serializedState == NULL && size > 0)) {
         LOG_ERROR(inst, "fmi3DeserializeFMUState: null argument");
@@ -1109,6 +1243,11 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
         }
     }
     get(&r, saved->state, MODEL.state_size);
+    for (vr = 0, at = 0; vr < glue_fmi3_n_arrays && !r.bad; at += glue_fmi3_arrays[vr].size, ++vr) {
+        get(&r, &u, 4);
+        saved->array_set[vr] = u != 0;
+        get(&r, saved->arrays + at, glue_fmi3_arrays[vr].size * sizeof(double));
+    }
     if (r.bad || r.at != r.n) {
         free_saved(saved);
         LOG_ERROR(inst, "fmi3DeserializeFMUState: damaged or truncated state (%zu bytes)", size);

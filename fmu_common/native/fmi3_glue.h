@@ -30,6 +30,22 @@ typedef enum {
 extern const glue3_type glue_fmi3_types[];
 extern const size_t glue_fmi3_n_types;
 
+/* An FMI 3.0 array parameter (Float64, fixed) the FMI 2.0 build has no way to declare. Its values live in
+ * the glue (part of every FMU state); value reference = the table's rows, then "time", then the arrays in
+ * order. After the model's initialize, the glue hands each array the host has set to `apply` (an array never
+ * set leaves the model as its scalars made it). */
+typedef struct {
+    const char *name;
+    size_t size;                 /* number of values: the product of the dimensions (row-major) */
+    const double *start;
+    /* write the values into the model, or log why not (naming the entry) and return fmi2Error */
+    fmi2Status (*apply)(glue_instance *inst, const double *values);
+} glue3_array;
+
+/* Generated (fmi3_types.c) too; none for a model without arrays. */
+extern const glue3_array glue_fmi3_arrays[];
+extern const size_t glue_fmi3_n_arrays;
+
 #ifdef __cplusplus
 }
 #endif
