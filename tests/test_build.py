@@ -36,10 +36,12 @@ def test_build_py_builds_both_fmus_and_the_system_descriptions(tmp_path):
     names = {p.name for p in tmp_path.iterdir()}
     assert {"SubmarinePlant.fmu", "Controller8080.fmu", "OspSystemStructure.xml",
             "SubmarineAutopilot.ssp"} <= names
-    # the two pythonfmu FMUs and the two native ones (this machine has a compiler)
-    assert out.stdout.count("fmpy validate: no problems") == 4, out.stdout
+    # the two pythonfmu FMUs, the two native ones and their FMI 3.0 builds (this machine has a compiler)
+    assert out.stdout.count("fmpy validate: no problems") == 6, out.stdout
     assert (tmp_path / "native" / "Controller8080.fmu").is_file()
     assert (tmp_path / "native" / "SubmarinePlant.fmu").is_file()
+    assert (tmp_path / "fmi3" / "Controller8080.fmu").is_file()
+    assert (tmp_path / "fmi3" / "SubmarinePlant.fmu").is_file()
 
 
 def test_without_a_compiler_build_py_builds_the_pythonfmu_fmus_and_says_why_not_the_native_one(tmp_path):
@@ -51,3 +53,5 @@ def test_without_a_compiler_build_py_builds_the_pythonfmu_fmus_and_says_why_not_
     assert not (tmp_path / "native").exists()
     assert "skipped" in out.stdout and "no C compiler found" in out.stdout, out.stdout
     assert f"skipped {tmp_path / 'native' / 'SubmarinePlant.fmu'}: no C compiler found" in out.stdout, out.stdout
+    assert f"skipped {tmp_path / 'fmi3' / 'Controller8080.fmu'}: no C compiler found" in out.stdout, out.stdout
+    assert not (tmp_path / "fmi3").exists()

@@ -118,6 +118,17 @@ def test_each_unit_is_valid_fmi3_with_the_8080_widths(controller3, plant3):
     assert read_model_description(str(plant3)).coSimulation.fixedInternalStepSize is None
 
 
+@pytest.mark.skipif(shutil.which("nm") is None, reason="nm not installed")
+def test_each_binary_exports_the_fmi3_functions_only(controller3, plant3, tmp_path):
+    for fmu in (controller3, plant3):
+        folder = Path(extract(str(fmu), str(tmp_path / fmu.stem)))
+        binary = folder / "binaries" / "x86_64-linux" / f"{fmu.stem}.so"
+        done = subprocess.run(["nm", "-D", "--defined-only", str(binary)], capture_output=True, text=True, check=True)
+        exported = {line.split()[-1] for line in done.stdout.splitlines() if " T " in line}
+        assert "fmi3DoStep" in exported and "fmi3InstantiateCoSimulation" in exported
+        assert all(name.startswith("fmi3") for name in exported), exported
+
+
 # ----- alone, against the FMI 2.0 native unit -----
 
 def _same_columns(a, b):
@@ -353,7 +364,7 @@ def test_valgrind_finds_no_leak_and_no_invalid_access(controller3, plant3, fmi3_
 
 # ----- through our master -----
 
-@pytest.mark.parametrize("scenario", ["thesis-depth-60ft", "depth-60ft-ss4"])
+@pytest.mark.parametrize("scenario", ["thesis-depth-60ft", "thesis-speed-change", "thesis-turn", "depth-60ft-ss4"])
 def test_the_fmi3_pair_through_our_master_is_bit_identical_to_the_fmi2_native_pair(
         plant3, controller3, native_plant_fmu, native_fmu, scenario):
     sc = load_scenario(scenario)
@@ -363,4 +374,4 @@ def test_the_fmi3_pair_through_our_master_is_bit_identical_to_the_fmi2_native_pa
         assert got.signals.keys() == reference.signals.keys()
         for name, values in reference.signals.items():
             assert np.array_equal(got.signals[name], values), (plant.parent.name, controller.parent.name, name)
-    assert np.ptp(reference.signals["plant.depth"]) > 15.0
+    assert max(np.ptp(v) for k, v in reference.signals.items() if k.startswith("plant.")) > 0.1   # a manoeuvre
