@@ -375,3 +375,15 @@ def test_the_fmi3_pair_through_our_master_is_bit_identical_to_the_fmi2_native_pa
         for name, values in reference.signals.items():
             assert np.array_equal(got.signals[name], values), (plant.parent.name, controller.parent.name, name)
     assert max(np.ptp(v) for k, v in reference.signals.items() if k.startswith("plant.")) > 0.1   # a manoeuvre
+
+
+def test_a_refusal_through_our_master_names_the_fmu_the_call_and_the_fmus_message(plant3, controller3):
+    from orchestrator.fmu_instance import FmuCallError
+    from orchestrator.scenario import parse_toml
+    sc = parse_toml('[scenario]\nname = "short"\ndescription = "d"\nduration_s = 5.0\nsample_period_s = 0.5\n'
+                    '[initial]\ndepth_ft = 100.0\nspeed_ftps = 25.34\n[plant]\ninitial_speed = 40.0\n', "s.toml")
+    with pytest.raises(FmuCallError) as info:
+        run(sc, plant3, controller3)
+    assert str(info.value) == ("plant: exitInitializationMode at t = 0 s failed (fmi3ExitInitializationMode failed "
+                               "with status 3 (error).): fmi3ExitInitializationMode: parameter 'initial_speed' = 40 "
+                               "m/s is above its maximum 30 m/s")
