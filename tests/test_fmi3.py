@@ -129,6 +129,40 @@ def test_each_binary_exports_the_fmi3_functions_only(controller3, plant3, tmp_pa
         assert all(name.startswith("fmi3") for name in exported), exported
 
 
+def test_the_sources_in_each_fmu_build_a_working_binary_from_its_build_description(controller3, plant3, tmp_path):
+    """sources/buildDescription.xml is complete: a user with only the FMU compiles a binary that gives the
+    shipped one's outputs."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+    cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    cxx = shutil.which(os.environ.get("CXX", "g++")) or shutil.which("c++")
+    if cc is None or cxx is None:
+        pytest.skip("no C and C++ compiler")
+    for fmu in (controller3, plant3):
+        folder = tmp_path / fmu.stem
+        with zipfile.ZipFile(fmu) as z:
+            z.extractall(folder)
+        src = folder / "sources"
+        objects = []
+        for source_set in ET.parse(src / "buildDescription.xml").iter("SourceFileSet"):
+            compiler = [cxx, "-std=c++17"] if source_set.get("language").startswith("C++") else [cc, "-std=c99"]
+            for f in source_set.iter("SourceFile"):
+                obj = folder / (f.get("name") + ".o")
+                subprocess.run([*compiler, "-O2", "-fPIC", "-ffp-contract=off", "-fvisibility=hidden", "-I", str(src),
+                                "-c", str(src / f.get("name")), "-o", str(obj)], check=True, capture_output=True)
+                objects.append(str(obj))
+        binary = folder / "binaries" / "x86_64-linux" / f"{fmu.stem}.so"
+        binary.unlink()
+        subprocess.run([cxx, "-shared", "-o", str(binary), *objects, "-lm"], check=True, capture_output=True)
+        rebuilt = tmp_path / f"rebuilt-{fmu.name}"
+        with zipfile.ZipFile(rebuilt, "w") as z:
+            for p in folder.rglob("*"):
+                if p.is_file() and p.suffix != ".o":
+                    z.write(p, p.relative_to(folder))
+        options = dict(stop_time=20.0, output_interval=0.5, input=_ramp_inputs() if fmu == controller3 else _orders())
+        _same_columns(simulate_fmu(str(fmu), **options), simulate_fmu(str(rebuilt), **options))
+
+
 # ----- alone, against the FMI 2.0 native unit -----
 
 def _same_columns(a, b):
@@ -149,13 +183,17 @@ def test_controller_alone_is_bit_identical_to_the_fmi2_native_controller(control
     assert b["cycles"].max() > 0
 
 
+def _orders():
+    """Stern planes 5 deg from 5 s to 60 s."""
+    t = np.arange(0.0, 121.0, 1.0)
+    return np.array([(x, 0.087 if 5 <= x < 60 else 0.0) for x in t],
+                    dtype=[("time", float), ("stern_plane_order", float)])
+
+
 @pytest.mark.parametrize("start_values", [{}, {"sea_state": 4, "depth_noise": 0.05, "pitch_noise": 0.002}],
                          ids=["calm", "sea-state-4"])
 def test_plant_alone_is_bit_identical_to_the_fmi2_native_plant(plant3, native_plant_fmu, start_values):
-    t = np.arange(0.0, 121.0, 1.0)
-    orders = np.array([(x, 0.087 if 20 <= x < 60 else 0.0) for x in t],
-                      dtype=[("time", float), ("stern_plane_order", float)])
-    options = dict(stop_time=120.0, output_interval=0.5, input=orders, start_values=start_values)
+    options = dict(stop_time=120.0, output_interval=0.5, input=_orders(), start_values=start_values)
     a = simulate_fmu(str(native_plant_fmu), **options)
     _same_columns(a, simulate_fmu(str(plant3), **options))
     assert np.ptp(a["depth"]) > 0.1
