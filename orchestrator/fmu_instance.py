@@ -11,11 +11,13 @@ is an FmuFileError, an input error, with the FMU's own logged reason.
 from __future__ import annotations
 
 import ctypes
+import re
 import shutil
 import tempfile
 import threading
 import zipfile
 import zlib
+from ctypes import byref
 from pathlib import Path, PurePosixPath
 from typing import Any, Callable, Sequence
 
@@ -24,6 +26,9 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.fmi2 import calloc, fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference, fmi2Warning, free
+from fmpy.fmi3 import (FMU3Slave, fmi3Boolean, fmi3Float32, fmi3Float64, fmi3Int8, fmi3Int16, fmi3Int32,
+                       fmi3Int64, fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference, fmi3Warning)
+from fmpy.model_description import ModelVariable
 
 from fmu_common.errors import InputError, ProjectError
 
@@ -66,7 +71,7 @@ def read_fmu(path: str | Path, what: str | None = None):
         raise FmuFileError(f"{what}: unusable modelDescription.xml: {_one_line(exc)}") from None
     if description.coSimulation is None:
         raise FmuFileError(f"{what}: not a co-simulation FMU")
-    return description
+    return fmi2_types(description)
 
 
 # What an FMU may unpack to: ours are 0.3-1.3 MB in 27-43 entries (python build.py), a large foreign FMU a few
@@ -109,7 +114,13 @@ _LOADING = threading.Lock()
 
 
 class FmuInstance:
-    """An instantiated co-simulation FMU. Use as a context manager, or call close()."""
+    """An instantiated co-simulation FMU. Use as a context manager, or call close(). An FMI 3.0 file makes
+    an Fmi3Instance (below), with the same methods."""
+
+    def __new__(cls, fmu_path: str | Path, *args, **kwargs):
+        if cls is FmuInstance and fmi_version(fmu_path) == "3.0":
+            cls = Fmi3Instance
+        return super().__new__(cls)
 
     def __init__(self, fmu_path: str | Path, instance_name: str | None = None, logging_on: bool = True):
         self.path = Path(fmu_path)
@@ -326,3 +337,189 @@ def release_pythonfmu_state(dll: ctypes.CDLL) -> None:
     release.argtypes = []
     release.restype = None
     release()
+
+
+# --- FMI 3.0 ----------------------------------------------------------------------------------------------
+
+# FMI 3.0 type -> the FMI 2.0 name the master, the maps and the scenario checks use
+_FMI2_TYPE = {"Float64": "Real", "Float32": "Real", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer",
+              "UInt16": "Integer", "Int32": "Integer", "UInt32": "Integer", "Int64": "Integer",
+              "UInt64": "Integer", "Boolean": "Boolean", "String": "String", "Enumeration": "Enumeration"}
+_FMI3_CTYPES = {"Float64": fmi3Float64, "Float32": fmi3Float32, "Int8": fmi3Int8, "UInt8": fmi3UInt8,
+                "Int16": fmi3Int16, "UInt16": fmi3UInt16, "Int32": fmi3Int32, "UInt32": fmi3UInt32,
+                "Int64": fmi3Int64, "UInt64": fmi3UInt64, "Boolean": fmi3Boolean}
+_FMI3_CONVERT = {"Float64": float, "Float32": float, "Boolean": bool, "String": str}
+
+
+def fmi_version(path: str | Path) -> str | None:
+    """The fmiVersion a file's modelDescription.xml declares, or None when it cannot be read (read_fmu then
+    says why)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            head = z.read("modelDescription.xml")[:4096].decode("utf-8", "replace")
+    except (OSError, KeyError, zipfile.BadZipFile, zlib.error, EOFError):
+        return None
+    found = re.search(r"""fmiVersion\s*=\s*["']([^"']+)["']""", head)
+    return found.group(1) if found else None
+
+
+class Fmi3Variable(ModelVariable):
+    """An FMI 3.0 variable as the master sees it: `type` in FMI 2.0's name, `fmi3_type` its own."""
+    __slots__ = ("fmi3_type",)   # fmpy's variables are slotted (attrs): no new attribute without one
+
+
+def fmi2_types(description):
+    """The description with each FMI 3.0 variable's type named as FMI 2.0 names it (Float64 -> Real, the
+    integer types -> Integer), its own type kept as `fmi3_type`: the master, the maps and the scenario checks
+    then treat 2.0 and 3.0 units alike. A 2.0 description is returned as it is."""
+    if not description.fmiVersion.startswith("3."):
+        return description
+    variables = []
+    for v in description.modelVariables:
+        copy = Fmi3Variable.__new__(Fmi3Variable)
+        for a in ModelVariable.__attrs_attrs__:
+            setattr(copy, a.name, getattr(v, a.name))
+        copy.fmi3_type, copy.type = v.type, _FMI2_TYPE.get(v.type, v.type)
+        variables.append(copy)
+    description.modelVariables = variables
+    return description
+
+
+class Fmi3Instance(FmuInstance):
+    """An instantiated FMI 3.0 co-simulation FMU (fmpy's FMU3Slave): FmuInstance's methods and errors, with
+    each value moved in its declared FMI 3.0 type."""
+
+    def __init__(self, fmu_path: str | Path, instance_name: str | None = None, logging_on: bool = True):
+        self.path = Path(fmu_path)
+        what = f"{instance_name} FMU {self.path}" if instance_name else f"FMU {self.path}"
+        self.description = read_fmu(self.path, what)
+        self.name = instance_name or self.description.modelName
+        self.variables = {v.name: v for v in self.description.modelVariables}
+        self.messages: list[tuple[int, str]] = []
+        self.time = 0.0
+        self._open = False
+        self._fmu = None
+        self._step = None   # do_step's C function and arguments, made at the first step
+        self._unzip = tempfile.mkdtemp(prefix=f"{self.name}-")
+        try:
+            extract(str(self.path), unzipdir=self._unzip)
+            try:
+                with _LOADING:
+                    self._fmu = FMU3Slave(guid=self.description.guid, unzipDirectory=self._unzip,
+                                          modelIdentifier=self.description.coSimulation.modelIdentifier,
+                                          instanceName=self.name)
+            except Exception as exc:  # fmpy: no binary for this platform, or it does not load
+                raise FmuFileError(f"{what}: cannot load its binary: {_one_line(exc)}") from None
+            try:
+                self._fmu.instantiate(loggingOn=logging_on, logMessage=self._log3)
+            except Exception:  # fmpy raises a plain Exception; the FMU's logger said why
+                said = "; ".join(_one_line(m) for s, m in self.messages if s >= 2) or "no log message"
+                raise FmuFileError(f"{what}: cannot instantiate: {said}") from None
+            self._open = True
+        except BaseException:
+            self.close()
+            raise
+
+    def _log3(self, environment, status, category, message):
+        self.messages.append((int(status), message.decode("utf-8", "replace")))
+
+    def set(self, name: str, value: Any) -> None:
+        var = self._variable(name)
+        kind = var.fmi3_type
+        if kind == "Boolean" and type(value).__name__ not in ("bool", "bool_"):  # bool("no") is True
+            raise FmuCallError(f"{self.name}: {name} is a Boolean; {value!r} is not true or false")
+        setter = getattr(self._fmu, f"set{kind}")
+        convert = _FMI3_CONVERT.get(kind, int)
+        self._call(f"set{kind}({name})", lambda: setter([var.valueReference], [convert(value)]))
+
+    def get(self, name: str) -> Any:
+        var = self._variable(name)
+        getter = getattr(self._fmu, f"get{var.fmi3_type}")
+        return self._call(f"get{var.fmi3_type}({name})", lambda: getter([var.valueReference]))[0]
+
+    def reader(self, names: Sequence[str]) -> Callable[[], list]:
+        """As FmuInstance.reader: one fmi3Get<type> per FMI 3.0 type of `names`, into buffers made here."""
+        return self._bulk(names, "Get")
+
+    def writer(self, names: Sequence[str]) -> Callable[[Sequence], None]:
+        """As FmuInstance.writer: one fmi3Set<type> per FMI 3.0 type of `names`."""
+        return self._bulk(names, "Set")
+
+    def _bulk(self, names: Sequence[str], direction: str):
+        """The loop's reader (direction "Get") or writer ("Set"): per FMI 3.0 type one C call with its
+        arguments made once (fmpy's wrappers check and log in Python and make new arrays at every call)."""
+        by_type: dict[str, list[int]] = {}
+        for i, name in enumerate(names):
+            var = self._variable(name)
+            if var.fmi3_type not in _FMI3_CTYPES:
+                raise FmuCallError(f"{self.name}: {name} is a {var.fmi3_type}; only numeric and Boolean "
+                                   f"variables are read and written in bulk")
+            by_type.setdefault(var.fmi3_type, []).append(i)
+        groups = []
+        for kind, positions in by_type.items():
+            n = len(positions)
+            vrs = (fmi3ValueReference * n)(*(self.variables[names[i]].valueReference for i in positions))
+            buf = (_FMI3_CTYPES[kind] * n)()
+            groups.append((getattr(self._fmu.dll, f"fmi3{direction}{kind}"), (self._fmu.component, vrs, n, buf, n),
+                           buf, positions, f"fmi3{direction}{kind}"))
+        failed = self._failed
+        if direction == "Get":
+            order = [i for *_, positions, _ in groups for i in positions]
+            inverse = None if order == list(range(len(names))) else [order.index(i) for i in range(len(names))]
+
+            def read() -> list:
+                values: list = []
+                for function, args, buf, _, call in groups:
+                    status = function(*args)
+                    if status > fmi3Warning:
+                        raise failed(call, FMICallException(call, status))
+                    values += buf
+                return values if inverse is None else [values[i] for i in inverse]
+            return read
+
+        def write(values: Sequence) -> None:
+            for function, args, buf, positions, call in groups:
+                for j, i in enumerate(positions):
+                    buf[j] = values[i]
+                status = function(*args)
+                if status > fmi3Warning:
+                    raise failed(call, FMICallException(call, status))
+        return write
+
+    def initialize(self, start_time: float = 0.0, stop_time: float | None = None,
+                   parameters: dict[str, Any] | None = None) -> None:
+        """Parameters (FMI 3.0 sets start values before initialisation mode), enterInitializationMode with
+        the experiment, exitInitializationMode."""
+        self.time = start_time
+        for name, value in (parameters or {}).items():
+            self.set(name, value)
+        self._call("enterInitializationMode", lambda: self._fmu.enterInitializationMode(startTime=start_time,
+                                                                                        stopTime=stop_time))
+        self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+
+    def do_step(self, time: float, step: float) -> None:
+        """fmi3DoStep, straight to the C function with its four out-arguments made once (no event mode, no
+        early return: they stay false)."""
+        self.time = time
+        if self._step is None:
+            self._step = (self._fmu.dll.fmi3DoStep, self._fmu.component,
+                          *(byref(x) for x in (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())))
+        function, component, *out = self._step
+        status = function(component, time, step, True, *out)
+        if status > fmi3Warning:
+            raise self._failed("doStep", FMICallException("fmi3DoStep", status))
+        self.time = time + step
+
+    def close(self) -> None:
+        if self._open:
+            self._open = False
+            try:
+                self._fmu.terminate()
+            except FMICallException:
+                pass  # terminating an instance that already failed: nothing more to report
+            self._fmu.freeInstance()   # fmi3FreeInstance + dlclose
+            self._fmu = None
+        elif self._fmu is not None:
+            self._fmu.freeLibrary()  # loaded but never instantiated
+            self._fmu = None
+        shutil.rmtree(self._unzip, ignore_errors=True)
