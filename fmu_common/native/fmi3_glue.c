@@ -58,7 +58,7 @@ typedef struct {
 } glue_saved;
 
 #define SAVED_MAGIC 0x46534733u            /* "3GSF": a glue_saved of the FMI 3.0 glue (2.0's is "1GSF") */
-/* The serialized form names the FMI version: bytes of the FMI 2.0 glue ("FMI2GLU1") are refused. */
+/* The serialized form names the FMI version: bytes of the FMI 2.0 glue ("FMI2GLU" and its format digit) are refused. */
 static const char SERIAL_MAGIC[8] = {'F', 'M', 'I', '3', 'G', 'L', 'U', '1'};
 
 /* ----- logging ----- */
@@ -1210,7 +1210,7 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
     if (r.bad) {
         LOG_ERROR(inst, "fmi3DeserializeFMUState: these %zu bytes are no serialized FMI 3.0 state of this %s "
                   "build (instantiation token %s)%s", size, MODEL.model_identifier, MODEL.guid,
-                  size >= 8 && memcmp(serializedState, "FMI2GLU1", 8) == 0 ? "; they are an FMI 2.0 state" : "");
+                  size >= 8 && memcmp(serializedState, "FMI2GLU", 7) == 0 ? "; they are an FMI 2.0 state" : "");
         return fmi3Error;
     }
     saved = new_saved();
