@@ -9,7 +9,6 @@ docs/fmi-behaviour.md.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from pathlib import Path
 
@@ -24,7 +23,6 @@ from plant_fmu.seaway import Seaway, sea_spec
 from plant_fmu.sensors import Sensor
 from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import VEHICLE_DIR, Vehicle, load_vehicle
-from plant_fmu.wave_forces import SeaForces
 
 
 class SubmarinePlant(GuardedSlave):
@@ -48,12 +46,10 @@ class SubmarinePlant(GuardedSlave):
         # bundled vehicles from this FMU's own resources (see plant_fmu.vehicle.resolve_vehicle_path)
         vehicle_dir = Path(self.resources) / "plant_fmu" / "vehicles" if self.resources else VEHICLE_DIR
         vehicle = load_vehicle(self.vehicle, vehicle_dir)
-        self._model = PlantModel.from_vehicle(vehicle)
         spec = sea_spec(self.sea_state, self.significant_wave_height, self.peak_period, self.wave_direction,
                         self.wave_seed, self.spectrum, self.jonswap_gamma)
-        if spec is not None:   # calm: no sea object at all, the calm equations alone
-            sea = SeaForces(vehicle, Seaway.from_spec(spec, vehicle.g))
-            self._model = dataclasses.replace(self._model, sea=sea)
+        # calm (spec None): no sea object at all, the calm equations alone
+        self._model = PlantModel.from_vehicle(vehicle, None if spec is None else Seaway.from_spec(spec, vehicle.g))
         self._actuators = self._actuator_settings(vehicle)
         state = PlantState()
         state.body[0] = self.initial_speed

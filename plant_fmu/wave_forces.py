@@ -11,7 +11,7 @@ turned into accelerations by the same A^-1 (docs/plant.md "The sea" derives each
    acceleration Du/Dt (G. I. Taylor 1928: a body in a non-uniform flow feels (rho V + m_a) Du/Dt); its
    mean is the suction toward the surface, rho S (1 + C_a) sum_j k_j A_j^2 w_j^2 e^(-2 k_j d) per length;
 3. the orbital velocity in the relative-velocity terms: the cross-flow drag of each station
-   (plant_fmu.dynamics) with (v + x r - v_f, w - x q - w_f) instead of (v + x r, w - x q), and the linear
+   (plant_fmu.equations) with (v + x r - v_f, w - x q - w_f) instead of (v + x r, w - x q), and the linear
    lift terms Yv, Nv, Zw, Mw with the hull mean of v_f, w_f; added as the difference to the calm terms.
 
 Sections: the vehicle file gives breadth b and height h per cross-flow station. The section is the ellipse
@@ -34,7 +34,7 @@ import math
 import numpy as np
 
 from fmu_common.errors import InputError
-from plant_fmu.dynamics import cross_flow_stations, inverse_mass_rows
+from plant_fmu.hull import CROSS_FLOW_CUTOFF, cross_flow_stations, inverse_mass_rows
 from plant_fmu.seaway import Seaway, StationLine, sequential_sum
 from plant_fmu.terms import EQUATIONS
 from plant_fmu.vehicle import Vehicle
@@ -221,9 +221,9 @@ class SeaForces:
 
 
 def _drag(cy: float, cz: float, vl: float, wl: float) -> tuple[float, float]:
-    """The cross-flow drag of one station (plant_fmu.dynamics._cross_flow) at local flow (vl, wl)."""
+    """The cross-flow drag of one station (plant_fmu.equations._cross_flow) at local flow (vl, wl)."""
     ucf = math.sqrt(vl * vl + wl * wl)
-    if ucf <= 1e-9:
+    if ucf <= CROSS_FLOW_CUTOFF:
         return 0.0, 0.0
     drag = (cy * vl * vl + cz * wl * wl) / ucf
     return -drag * vl, -drag * wl

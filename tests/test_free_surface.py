@@ -24,7 +24,7 @@ from plant_fmu.seaway import Seaway, sea_spec
 from plant_fmu.tools import native_plant
 from plant_fmu.tools.native_library import NativeLibrary
 from plant_fmu.vehicle import load_vehicle
-from plant_fmu.wave_forces import FreeSurface, HullStrips, SeaForces, emerged_fraction
+from plant_fmu.wave_forces import HullStrips, SeaForces, emerged_fraction
 
 SUB = load_vehicle("hypothetical-sub")
 HULL = HullStrips(SUB)
@@ -161,7 +161,7 @@ def test_both_builds_agree_bit_for_bit_with_the_hull_out_of_the_water(lib, sea):
         code, direction = sea
         hs, tp = (0.0, 0.0) if code else (4.0, 8.0)
         spec = sea_spec(code, hs, tp, direction, 9)
-        model = dataclasses.replace(PlantModel.from_vehicle(SUB), sea=SeaForces(SUB, Seaway.from_spec(spec, SUB.g)))
+        model = PlantModel.from_vehicle(SUB, Seaway.from_spec(spec, SUB.g))
         plant = lib.create("hypothetical-sub", sea_state=code, significant_wave_height=hs, peak_period=tp,
                            wave_direction=direction, wave_seed=9)
     rng = np.random.default_rng(11 if sea is None else 12 + sea[0])

@@ -55,8 +55,7 @@ def lib(tmp_path_factory, vehicle_files) -> NativeLibrary:
 def python_sea_model(vehicle, sea):
     code, hs, tp, direction, seed, spectrum = sea
     spec = sea_spec(code, hs, tp, direction, seed, spectrum)
-    return dataclasses.replace(PlantModel.from_vehicle(vehicle),
-                               sea=SeaForces(vehicle, Seaway.from_spec(spec, vehicle.g)))
+    return PlantModel.from_vehicle(vehicle, Seaway.from_spec(spec, vehicle.g))
 
 
 def native_sea_plant(lib, name, sea):

@@ -10,7 +10,8 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from plant_fmu.dynamics import PlantModel, derivatives, python_factors
+from plant_fmu.dynamics import PlantModel, derivatives
+from plant_fmu.equations import factor_expressions
 from plant_fmu.terms import ADDED_MASS, DERIVED_FACTORS, EQUATIONS, PRIMARY_FACTORS, TERMS, U_FLOOR
 from plant_fmu.vehicle import COEFFICIENTS, bundled_vehicles, load_vehicle
 
@@ -68,10 +69,10 @@ def test_each_term_multiplies_the_product_the_vehicle_file_states(term):
     assert term_symbols(term.factors) == notation_symbols(COEFFICIENTS[term.coefficient][2])
 
 
-def test_factors_are_declared_and_have_a_python_form():
+def test_factors_are_declared_and_have_an_expression():
     used = {f for t in TERMS for f in t.factors}
     assert used <= set(PRIMARY_FACTORS) | set(DERIVED_FACTORS)
-    assert set(DERIVED_FACTORS) == set(SYMBOLS_OF) == set(python_factors(load_vehicle()))
+    assert set(DERIVED_FACTORS) == set(SYMBOLS_OF) == set(factor_expressions(load_vehicle()))
 
 
 @pytest.mark.parametrize("name", bundled_vehicles())

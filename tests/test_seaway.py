@@ -149,7 +149,7 @@ def test_calm_model_has_no_sea_and_sea_changes_the_motion():
     inputs = (0.0, 0.0, 0.0, 7.72)
     assert model.sea is None
     assert derivatives(5.0, state, inputs, model) == model.rhs(state, inputs)
-    sea = dataclasses.replace(model, sea=SeaForces(VEHICLE, Seaway.from_spec(sea_spec(4, 0, 0, 0, 1), G)))
+    sea = PlantModel.from_vehicle(VEHICLE, Seaway.from_spec(sea_spec(4, 0, 0, 0, 1), G))
     assert derivatives(5.0, state, inputs, sea)[2] != model.rhs(state, inputs)[2]
 
 

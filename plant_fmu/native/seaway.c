@@ -360,7 +360,7 @@ static void line_sums(PlantSea *sea, double t, double s0, double depth, double a
 static void drag(double cy, double cz, double vl, double wl, double *fy, double *fz)
 {
     const double ucf = sqrt(vl * vl + wl * wl);
-    if (ucf <= 1e-9) {
+    if (ucf <= PLANT_CROSS_FLOW_CUTOFF) {
         *fy = 0.0;
         *fz = 0.0;
         return;

@@ -4,15 +4,14 @@
     python -m plant_fmu.tools.native_plant build OUTDIR [--vehicle FILE.toml ...] [--cc gcc]
 
 `generate` writes two files into OUTDIR:
-- plant_model.c: per vehicle one derivative function, written from the same rows and numbers as the
-  Python back end (plant_fmu.dynamics: live_terms, propulsion_constants, cross_flow_stations,
-  hydrostatic_constants, inertia_rows, inverse_mass_rows), the same statements in the same order, so C
-  and Python compute the same floating-point operations; per vehicle the sea's hull constants
-  (wave_forces.HullStrips); the vehicle table (name, actuator data, hull, g); the output table (the FMU's
-  outputs in the variable table's order, each an index into the flat state);
+- plant_model.c: per vehicle one derivative function, plant_fmu.equations.statements(vehicle) printed in
+  C by the printer below (the Python back end prints the same statements with equations.python_source),
+  so C and Python compute the same floating-point operations in the same order; per vehicle the sea's hull
+  constants (wave_forces.HullStrips); the vehicle table (name, actuator data, hull, g); the output table
+  (the FMU's outputs in the variable table's order, each an index into the flat state);
 - plant_generated.h: the bounds the Python slave checks (plant_fmu.variables, plant_fmu.integrator),
-  the parameters' start values, the sea's table (plant_fmu.seaway) and SplitMix64's constants
-  (plant_fmu.splitmix).
+  the parameters' start values, the equations' named constants, the sea's table (plant_fmu.seaway) and
+  SplitMix64's constants (plant_fmu.splitmix).
 `build` also compiles them with the hand-written core (plant_fmu/native/*.c: integrator, actuators, C API
 plant.h) into OUTDIR/libsubmarine_plant.so.
 
@@ -26,6 +25,7 @@ name without .toml), since the core reads no file at run time.
 from __future__ import annotations
 
 import argparse
+import ast
 import math
 import os
 import shutil
@@ -36,15 +36,13 @@ from pathlib import Path
 from fmu_common.errors import ProjectError
 from fmu_common.files import atomic_write
 from fmu_common.variables import Causality, Kind
-from plant_fmu.dynamics import (
-    STATE_NAMES, cross_flow_stations, hydrostatic_constants, inertia_rows, inverse_mass_rows, live_terms,
-    needed_factors, propulsion_constants,
-)
 from plant_fmu import seaway, sensors, splitmix
+from plant_fmu.dynamics import STATE_NAMES
+from plant_fmu.equations import CONSTANTS, Add, Comment, Let, Result, Scope, Sum, When, statements
 from plant_fmu.integrator import MAX_STEP, MAX_SUBSTEPS
-from plant_fmu.terms import DERIVED_FACTORS, EQUATIONS, PRIMARY_FACTORS, U_FLOOR
+from plant_fmu.terms import EQUATIONS
 from plant_fmu.variables import PLANT_VARIABLES
-from plant_fmu.vehicle import COEFFICIENTS, DEFAULT_VEHICLE, VEHICLE_DIR, Vehicle, bundled_vehicles, load_vehicle
+from plant_fmu.vehicle import DEFAULT_VEHICLE, VEHICLE_DIR, Vehicle, bundled_vehicles, load_vehicle
 from plant_fmu.wave_forces import HullStrips
 
 NATIVE_DIR = Path(__file__).resolve().parents[1] / "native"
@@ -102,20 +100,50 @@ def c_identifier(name: str) -> str:
     return "".join(ch if ch.isalnum() and ch.isascii() else "_" for ch in name)
 
 
-def c_factors(vehicle: Vehicle) -> dict[str, str]:
-    """plant_fmu.terms.DERIVED_FACTORS as C expressions, term for term as dynamics.python_factors."""
-    floor = c_number(U_FLOOR)
-    return {
-        "uu": "u * u",
-        "abs_p": "fabs(p)",
-        "abs_w": "fabs(w)",
-        "vw": "sqrt(v * v + w * w)",
-        "n1u": f"(uc - u) * {c_number(vehicle.loading_factor)}",
-        "n1": f"n1u / (fabs(u) > {floor} ? u : {floor})",
-    }
+# ------------------------------------------------------------------ the C printer of plant_fmu.equations
+
+_C_FUNCTIONS = {"abs": "fabs", "sqrt": "sqrt", "sin": "sin", "cos": "cos"}
+_C_BINARY = {ast.Add: ("+", 1), ast.Sub: ("-", 1), ast.Mult: ("*", 2), ast.Div: ("/", 2)}
+_C_COMPARE = {ast.Gt: ">", ast.GtE: ">=", ast.Lt: "<", ast.LtE: "<="}
+_ATOM, _UNARY = 4, 3   # precedences above the binary operators'
 
 
-def _sum(lhs: str, parts: list[tuple[str, str]], indent: str = "    ") -> list[str]:
+def c_expression(text: str) -> str:
+    """An expression of plant_fmu.equations in C, parenthesised so that C groups every operation as Python
+    does (both are left-associative with the same precedences); a construct of another kind is refused."""
+    return _c_node(ast.parse(text, mode="eval").body)[0]
+
+
+def _c_node(node: ast.expr) -> tuple[str, int]:
+    """(C text, its precedence)."""
+    if isinstance(node, ast.Constant) and type(node.value) is float:
+        return c_number(node.value), _ATOM
+    if isinstance(node, ast.Name):
+        return (f"PLANT_{node.id}" if node.id in CONSTANTS else node.id), _ATOM
+    if (isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name) and isinstance(node.slice, ast.Constant)
+            and type(node.slice.value) is int):
+        return f"{node.value.id}[{node.slice.value}]", _ATOM
+    if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _C_FUNCTIONS
+            and len(node.args) == 1 and not node.keywords):
+        return f"{_C_FUNCTIONS[node.func.id]}({_c_node(node.args[0])[0]})", _ATOM
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+        text, prec = _c_node(node.operand)
+        return "-" + (text if prec >= _UNARY and not text.startswith("-") else f"({text})"), _UNARY
+    if isinstance(node, ast.BinOp) and type(node.op) in _C_BINARY:
+        symbol, prec = _C_BINARY[type(node.op)]
+        left, lp = _c_node(node.left)
+        right, rp = _c_node(node.right)
+        left = left if lp >= prec else f"({left})"
+        right = right if rp > prec else f"({right})"   # a - (b - c): the right operand keeps its parentheses
+        return f"{left} {symbol} {right}", prec
+    if isinstance(node, ast.Compare) and len(node.ops) == 1 and type(node.ops[0]) in _C_COMPARE:
+        return f"{_c_node(node.left)[0]} {_C_COMPARE[type(node.ops[0])]} {_c_node(node.comparators[0])[0]}", 0
+    if isinstance(node, ast.IfExp):
+        return f"({_c_node(node.test)[0]} ? {_c_node(node.body)[0]} : {_c_node(node.orelse)[0]})", _ATOM
+    raise NativeBuildError(f"no C form for the expression {ast.unparse(node)!r}")
+
+
+def _sum(lhs: str, parts: list[tuple[str, str]], indent: str) -> list[str]:
     """`lhs = a + b + ...` one term a line, each with its comment; "0.0" when there is none."""
     if not parts:
         return [f"{indent}{lhs} = 0.0;"]
@@ -124,118 +152,45 @@ def _sum(lhs: str, parts: list[tuple[str, str]], indent: str = "    ") -> list[s
     for i, (part, comment) in enumerate(parts):
         lead = "      " if i == 0 else "    + "
         end = ";" if i == len(parts) - 1 else ""
-        lines.append(f"{indent}{lead}{part}{end}{' ' * (width - len(part) + (1 if end else 2))}/* {comment} */")
+        lines.append(f"{indent}{lead}{part}{end}{' ' * (width - len(part) + (1 if end else 2))}/* {c_comment(comment)} */")
+    return lines
+
+
+def c_statements(body, indent: str = "    ") -> list[str]:
+    """plant_fmu.equations statements as C: a Let is a const local, a Sum a local later statements add to,
+    the Result is written into dot[]."""
+    lines = []
+    for s in body:
+        if isinstance(s, Comment):
+            lines += ["", f"{indent}/* {c_comment(s.text)} */"]
+        elif isinstance(s, Let):
+            lines.append(f"{indent}const double {s.name} = {c_expression(s.expr)};")
+        elif isinstance(s, Sum):
+            lines += _sum(f"double {s.name}", [(c_expression(p), c) for p, c in s.parts], indent)
+        elif isinstance(s, Add):
+            lines.append(f"{indent}{s.target} {s.op}= {c_expression(s.expr)};")
+        elif isinstance(s, When):
+            lines += [f"{indent}if ({c_expression(s.test)}) {{", *c_statements(s.body, indent + "    "), f"{indent}}}"]
+        elif isinstance(s, Scope):
+            lines += [f"{indent}{{", *c_statements(s.body, indent + "    "), f"{indent}}}"]
+        elif isinstance(s, Result):
+            lines += [f"{indent}dot[{i}] = {c_expression(e)};" for i, e in enumerate(s.exprs)]
+        else:
+            raise NativeBuildError(f"not a plant statement: {s!r}")
     return lines
 
 
 def vehicle_rhs(vehicle: Vehicle, ident: str) -> list[str]:
-    """The C derivative function of one vehicle: the sections of dynamics.python_source, in its order."""
-    live = live_terms(vehicle)
-    needed = needed_factors(vehicle)
-    used_primary = {f for t, _ in live for f in t.factors} & {"ds", "db", "dr"}
-    inputs = [f"{name} = inputs[{i}]" for i, name in enumerate(("ds", "db", "dr")) if name in used_primary]
-    lines = [
+    """The C derivative function of one vehicle: plant_fmu.equations.statements(vehicle) printed in C."""
+    return [
         f"/* {c_comment(vehicle.name)}: {c_comment(vehicle.description)}",
         f" * generated from {c_comment(vehicle.path.name)} */",
         f"static void rhs_{ident}(const double state[PLANT_N_BODY], const double inputs[PLANT_N_INPUTS],",
         f"{' ' * (len(ident) + 17)}double dot[PLANT_N_BODY])",
         "{",
-        "    const double u = state[0], v = state[1], w = state[2], p = state[3], q = state[4], r = state[5];",
-        "    const double phi = state[9], theta = state[10];",
-        "    const double " + ", ".join(inputs + ["uc = inputs[3]"]) + ";",
-        "",
-        "    /* derived factors (plant_fmu.terms.DERIVED_FACTORS), those the terms use */",
+        *c_statements(statements(vehicle))[1:],   # no blank line after the brace
+        "}",
     ]
-    lines += [f"    const double {name} = {expr};" for name, expr in c_factors(vehicle).items() if name in needed]
-    lines += ["", "    /* hydrodynamic terms rho/2 L^k C' (factors), table order, zero coefficients left out */"]
-    for eq in EQUATIONS:
-        parts = [(f"{c_number(c)} * {' * '.join(t.factors)}",
-                  f"{t.coefficient}: {COEFFICIENTS[t.coefficient][2]}") for t, c in live if t.equation == eq]
-        lines += _sum(f"double {eq}", parts)
-    a1, a2, a3 = propulsion_constants(vehicle)
-    lines += [
-        "",
-        "    /* propulsion (Fx)_P = rho/2 L^2 (a1 u^2 + a2 u u_c + a3 u_c^2) */",
-        f"    X += {c_number(a1)} * uu + {c_number(a2)} * u * uc + {c_number(a3)} * uc * uc;",
-    ]
-    stations = cross_flow_stations(vehicle)
-    if stations:
-        lines += [
-            "",
-            "    /* strip-theory cross-flow drag: per station x (m), 1/2 rho Cdy h w and 1/2 rho Cdz b w with the",
-            "       trapezoidal weight w; local cross-flow (v + x r, w - x q), drag along -(vl, wl) */",
-            "    static const double station[][3] = {",
-            *[f"        {{{c_number(x)}, {c_number(cy)}, {c_number(cz)}}}," for x, cy, cz in stations],
-            "    };",
-            "    for (size_t i = 0; i < sizeof station / sizeof station[0]; ++i) {",
-            "        const double x = station[i][0];",
-            "        const double vl = v + x * r;",
-            "        const double wl = w - x * q;",
-            "        const double ucf = sqrt(vl * vl + wl * wl);",
-            "        if (ucf > 1e-9) {",
-            "            const double drag = (station[i][1] * vl * vl + station[i][2] * wl * wl) / ucf;",
-            "            const double fy = -drag * vl;",
-            "            const double fz = -drag * wl;",
-            "            Y += fy;",
-            "            Z += fz;",
-            "            M -= x * fz;",
-            "            N += x * fy;",
-            "        }",
-            "    }",
-        ]
-    h = hydrostatic_constants(vehicle)
-    m = c_number(vehicle.mass)
-    (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = (tuple(c_number(c) for c in row)
-                                                         for row in inertia_rows(vehicle))
-    lines += [
-        "",
-        "    /* hydrostatics: weight W at the CG, buoyancy B at r_B; F = (W - B)(-st, ct sp, ct cp), r_B x F_B */",
-        "    const double st = sin(theta), ct = cos(theta);",
-        "    const double sp = sin(phi), cp = cos(phi);",
-        f"    X += {c_number(h['X'])} * st;",
-        f"    Y += {c_number(h['YZ'])} * ct * sp;",
-        f"    Z += {c_number(h['YZ'])} * ct * cp;",
-        f"    K += {c_number(h['K_cp'])} * ct * cp + {c_number(h['K_sp'])} * ct * sp;",
-        f"    M += {c_number(h['M_st'])} * st + {c_number(h['M_cp'])} * ct * cp;",
-        f"    N += {c_number(h['N_sp'])} * ct * sp + {c_number(h['N_st'])} * st;",
-        "",
-        "    /* rigid body: m (vr - wq, wp - ur, uq - vp) and -omega x (I omega), inertia about the CG */",
-        f"    X += {m} * (v * r - w * q);",
-        f"    Y += {m} * (w * p - u * r);",
-        f"    Z += {m} * (u * q - v * p);",
-        f"    const double hx = {i11} * p + {i12} * q + {i13} * r;",
-        f"    const double hy = {i21} * p + {i22} * q + {i23} * r;",
-        f"    const double hz = {i31} * p + {i32} * q + {i33} * r;",
-        "    K -= q * hz - r * hy;",
-        "    M -= r * hx - p * hz;",
-        "    N -= p * hy - q * hx;",
-        "",
-        "    /* accelerations DOT = A^-1 Z: A^-1 by numpy.linalg.inv at generation time, zero entries left out */",
-    ]
-    for i, row in enumerate(inverse_mass_rows(vehicle)):
-        lines += _sum(f"dot[{i}]", [(f"{c_number(c)} * {n}", f"A^-1[{i}][{n}]") for c, n in row])
-    lines += ["", "    kinematics(state, st, ct, sp, cp, dot);", "}"]
-    return lines
-
-
-KINEMATICS = """\
-/* Earth-fixed kinematics (z-y-x Euler angles), as dynamics._kinematics: the north-east-down velocity and
-   the Euler-angle rates. The same for every vehicle. */
-static void kinematics(const double state[PLANT_N_BODY], double st, double ct, double sp, double cp,
-                       double dot[PLANT_N_BODY])
-{
-    const double u = state[0], v = state[1], w = state[2], p = state[3], q = state[4], r = state[5];
-    const double psi = state[11];
-    const double spsi = sin(psi), cpsi = cos(psi);
-    const double qs_rc = q * sp + r * cp;
-    dot[6] = u * cpsi * ct + v * (cpsi * st * sp - spsi * cp) + w * (spsi * sp + cpsi * cp * st);
-    dot[7] = u * spsi * ct + v * (cpsi * cp + sp * st * spsi) + w * (st * spsi * cp - cpsi * sp);
-    dot[8] = -u * st + v * ct * sp + w * ct * cp;
-    dot[9] = p + qs_rc * st / ct;
-    dot[10] = q * cp - r * sp;
-    dot[11] = qs_rc / ct;
-}
-"""
 
 
 def vehicle_hull(vehicle: Vehicle, ident: str) -> list[str]:
@@ -302,15 +257,16 @@ def vehicle_files(extra: tuple[str | Path, ...] = ()) -> list[tuple[str, Path]]:
 def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
     """plant_model.c for these (name, vehicle) pairs."""
     body = [
-        "/* GENERATED by plant_fmu/tools/native_plant.py from plant_fmu/terms.py and the vehicle files:",
-        " * do not edit. Each derivative function is dynamics.python_source(vehicle) in C, statement for",
-        " * statement and constant for constant, so both back ends round the same operations the same way. */",
+        "/* GENERATED by plant_fmu/tools/native_plant.py from plant_fmu/equations.py and the vehicle files:",
+        " * do not edit. Each derivative function prints equations.statements(vehicle) in C, as",
+        " * equations.python_source prints them in Python, so both back ends round the same operations the",
+        " * same way. */",
         "#include <math.h>",
         "#include <stddef.h>",
         "",
         '#include "model.h"',
+        '#include "plant_generated.h"',
         "",
-        KINEMATICS,
     ]
     idents = []
     for name, vehicle in vehicles:
@@ -380,6 +336,9 @@ def generated_header() -> str:
         "",
         f"#define PLANT_MAX_STEP {c_number(MAX_STEP)}        /* s, integrator.MAX_STEP */",
         f"#define PLANT_MAX_SUBSTEPS {int(MAX_SUBSTEPS)}     /* integrator.MAX_SUBSTEPS */",
+        "",
+        "/* the named constants of the equations (plant_fmu.equations.CONSTANTS) */",
+        *(f"#define PLANT_{name} {c_macro_number(value)}" for name, value in CONSTANTS.items()),
         "",
         "/* plant_fmu/splitmix.py and plant_fmu/sensors.py */",
         f"#define PLANT_SPLITMIX_GAMMA {splitmix.GAMMA:#x}ULL",
