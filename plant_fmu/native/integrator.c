@@ -9,20 +9,9 @@
 #include <string.h>
 
 #include "actuators.h"
+#include "format.h"
 #include "integrator.h"
 #include "plant_generated.h"
-
-const char *plant_format_double(double x, char buf[32])
-{
-    for (int digits = 15; digits <= 17; ++digits) {
-        snprintf(buf, 32, "%.*g", digits, x);
-        if (strtod(buf, NULL) == x || x != x)
-            break;
-    }
-    if (isfinite(x) && !strpbrk(buf, ".e"))
-        strcat(buf, ".0");  /* 3601 -> 3601.0, as Python writes a float */
-    return buf;
-}
 
 /* integrator.substeps: a tiny tolerance avoids 1.0000000001 -> 2; a double, so a huge count cannot
  * overflow an int before it is refused */

@@ -31,8 +31,4 @@ void plant_advance(const double state[PLANT_N_STATE], double t0, double step, co
 void plant_body_derivatives(const PlantVehicle *vehicle, PlantSea *sea, double t, const double x[PLANT_N_BODY],
                             const double inputs[PLANT_N_INPUTS], double dot[PLANT_N_BODY]);
 
-/* Python-repr-like text of a double: the shortest of %.15g, %.16g, %.17g that reads back as the same
- * number, with ".0" when it would look like an integer. */
-const char *plant_format_double(double x, char buf[32]);
-
 #endif

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "format.h"
 #include "integrator.h"
 #include "plant.h"
 #include "plant_generated.h"

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "integrator.h"
+#include "format.h"
 #include "plant_generated.h"
 #include "seaway.h"
 #include "splitmix.h"

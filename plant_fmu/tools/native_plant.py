@@ -46,7 +46,7 @@ from plant_fmu.vehicle import DEFAULT_VEHICLE, VEHICLE_DIR, Vehicle, bundled_veh
 from plant_fmu.wave_forces import HullStrips
 
 NATIVE_DIR = Path(__file__).resolve().parents[1] / "native"
-HAND_WRITTEN = ("actuators.c", "integrator.c", "plant.c", "seaway.c", "sensors.c")
+HAND_WRITTEN = ("actuators.c", "format.c", "integrator.c", "plant.c", "seaway.c", "sensors.c")
 LIBRARY = "libsubmarine_plant.so"
 # -std=c99 and -ffp-contract=off: gcc must not fuse a * b + c into one multiply-add (its GNU default may), the C
 # rounds after every operation as Python does. -fvisibility=hidden: only plant.h's API is exported, so an
