@@ -403,7 +403,7 @@ def test_the_sources_a_native_fmu_compiles_are_listed_and_machine_independent(tm
     user.write_text((VEHICLE_DIR / "hypothetical-sub.toml").read_text())
     files = native_plant.c_sources(tmp_path / "a", (user,))
     names = [p.name for p in files]
-    assert names == ["plant_generated.h", "actuators.h", "format.h", "integrator.h", "model.h", "plant.h", "seaway.h",
+    assert names == ["plant_generated.h", "plant_params.h", "actuators.h", "format.h", "integrator.h", "model.h", "plant.h", "seaway.h",
                      "splitmix.h", "actuators.c", "format.c", "integrator.c", "plant.c", "seaway.c", "sensors.c",
                      "plant_model.c"]
     again = native_plant.c_sources(tmp_path / "b", (user,))

@@ -89,7 +89,7 @@ def test_native_plant_validates_and_declares_the_pythonfmu_interface(native_plan
     assert listed == {"fmi2_glue.c", "fmi2_uri.c", "actuators.c", "format.c", "integrator.c", "plant.c", "seaway.c",
                       "sensors.c", "plant_model.c", "plant_fmu.c"}
     headers = {"fmi2_glue.h", "fmi2Functions.h", "plant.h", "model.h", "seaway.h", "splitmix.h", "format.h",
-               "plant_generated.h", "plant_fmu_model.h"}
+               "plant_generated.h", "plant_params.h", "plant_fmu_model.h"}
     assert {f"sources/{n}" for n in listed | headers} <= names
 
 

@@ -24,22 +24,11 @@ struct Plant {
 
 void plant_default_params(PlantParams *params)
 {
-    params->initial_depth = PLANT_START_initial_depth;
-    params->initial_speed = PLANT_START_initial_speed;
-    params->initial_heading = PLANT_START_initial_heading;
-    params->plane_limits = PLANT_START_plane_limits;
-    params->plane_limit = PLANT_START_plane_limit;
-    params->dead_zone = PLANT_START_dead_zone;
-    params->plane_rate = PLANT_START_plane_rate;
-    params->rudder_rate = PLANT_START_rudder_rate;
-    params->integration_step = PLANT_START_integration_step;
-    params->sea_state = (int)PLANT_START_sea_state;
-    params->significant_wave_height = PLANT_START_significant_wave_height;
-    params->peak_period = PLANT_START_peak_period;
-    params->wave_direction = PLANT_START_wave_direction;
-    params->wave_seed = (long)PLANT_START_wave_seed;
-    snprintf(params->spectrum, sizeof params->spectrum, "%s", PLANT_START_spectrum);
-    params->jonswap_gamma = PLANT_START_jonswap_gamma;
+#define NUMBER(name) params->name = PLANT_START_##name;
+#define TEXT(name) snprintf(params->name, sizeof params->name, "%s", PLANT_START_##name);
+    PLANT_PARAMETERS(NUMBER, NUMBER, NUMBER, TEXT)
+#undef NUMBER
+#undef TEXT
 }
 
 static void say(char *msg, size_t msg_size, const char *text)
@@ -113,19 +102,13 @@ Plant *plant_create(const char *vehicle, const PlantParams *params, char *msg, s
     const PlantVehicle *v = find_vehicle(vehicle, msg, msg_size);
     if (!v)
         return NULL;
-    if (real_problem("parameter", PLANT_BOUNDS_initial_depth, params->initial_depth, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_initial_speed, params->initial_speed, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_initial_heading, params->initial_heading, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_plane_limit, params->plane_limit, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_dead_zone, params->dead_zone, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_plane_rate, params->plane_rate, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_rudder_rate, params->rudder_rate, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_integration_step, params->integration_step, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_significant_wave_height, params->significant_wave_height, msg,
-                        msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_peak_period, params->peak_period, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_wave_direction, params->wave_direction, msg, msg_size)
-        || real_problem("parameter", PLANT_BOUNDS_jonswap_gamma, params->jonswap_gamma, msg, msg_size))
+    /* the real parameters against the table's bounds, in its order (the sea checks sea_state and spectrum) */
+#define CHECK(name) || real_problem("parameter", PLANT_BOUNDS_##name, params->name, msg, msg_size)
+#define UNCHECKED(name)
+    const int bad_parameter = 0 PLANT_PARAMETERS(CHECK, UNCHECKED, UNCHECKED, UNCHECKED);
+#undef CHECK
+#undef UNCHECKED
+    if (bad_parameter)
         return NULL;
     PlantSea *sea = NULL;
     if (plant_sea_create(params, v->name, v->hull, v->g, &sea, msg, msg_size))

@@ -33,28 +33,11 @@ typedef enum {
     PLANT_NONFINITE = 3     /* the step would make the state non-finite; discarded, state unchanged */
 } PlantStatus;
 
-/* The FMU's parameters except `vehicle` (plant_fmu/variables.py); plant_default_params fills the
- * table's start values. A negative plane_limit, dead_zone, plane_rate or rudder_rate means "the vehicle
- * file's value", as in the Python slave. */
-typedef struct {
-    double initial_depth;    /* m */
-    double initial_speed;    /* m/s, 0 .. 30 */
-    double initial_heading;  /* rad */
-    int plane_limits;        /* non-zero: surfaces stop at +-plane_limit; 0: no deflection limit */
-    double plane_limit;      /* rad */
-    double dead_zone;        /* rad */
-    double plane_rate;       /* rad/s, stern and bow plane */
-    double rudder_rate;      /* rad/s */
-    double integration_step; /* s, 1e-5 .. 10: the longest RK4 substep */
-    /* the sea (plant_fmu/seaway.py): calm with sea_state 0 and significant_wave_height 0 */
-    int sea_state;                  /* 0, 2 .. 8 */
-    double significant_wave_height; /* m; > 0 overrides sea_state */
-    double peak_period;             /* s, with significant_wave_height */
-    double wave_direction;          /* rad, where the waves come from, clockwise from north */
-    long wave_seed;
-    char spectrum[32];              /* "pierson-moskowitz" or "jonswap" */
-    double jonswap_gamma;
-} PlantParams;
+/* The FMU's parameters except `vehicle` and the sensors' (plant_fmu/variables.py), generated from the
+ * variable table into plant_params.h; plant_default_params fills the table's start values. A negative
+ * plane_limit, dead_zone, plane_rate or rudder_rate means "the vehicle file's value", as in the Python
+ * slave; sea_state 0 with significant_wave_height 0 is a calm. */
+#include "plant_params.h"
 
 typedef struct Plant Plant;
 

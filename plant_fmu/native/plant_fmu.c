@@ -35,28 +35,6 @@ typedef struct {
     char *vehicle;
 } plant_cache;
 
-static void params_of(const glue_value *v, PlantParams *p)
-{
-    memset(p, 0, sizeof *p);   /* padding too: the cache compares with memcmp */
-    p->initial_depth = v[PFMU_VR_INITIAL_DEPTH].r;
-    p->initial_speed = v[PFMU_VR_INITIAL_SPEED].r;
-    p->initial_heading = v[PFMU_VR_INITIAL_HEADING].r;
-    p->plane_limits = v[PFMU_VR_PLANE_LIMITS].i != 0;
-    p->plane_limit = v[PFMU_VR_PLANE_LIMIT].r;
-    p->dead_zone = v[PFMU_VR_DEAD_ZONE].r;
-    p->plane_rate = v[PFMU_VR_PLANE_RATE].r;
-    p->rudder_rate = v[PFMU_VR_RUDDER_RATE].r;
-    p->integration_step = v[PFMU_VR_INTEGRATION_STEP].r;
-    p->sea_state = v[PFMU_VR_SEA_STATE].i;
-    p->significant_wave_height = v[PFMU_VR_SIGNIFICANT_WAVE_HEIGHT].r;
-    p->peak_period = v[PFMU_VR_PEAK_PERIOD].r;
-    p->wave_direction = v[PFMU_VR_WAVE_DIRECTION].r;
-    p->wave_seed = v[PFMU_VR_WAVE_SEED].i;
-    /* a longer name is no known spectrum either: cut, it is still refused (with its first 31 characters) */
-    strncpy(p->spectrum, v[PFMU_VR_SPECTRUM].s, sizeof p->spectrum - 1);
-    p->jonswap_gamma = v[PFMU_VR_JONSWAP_GAMMA].r;
-}
-
 static void plant_fmu_release(glue_instance *inst)
 {
     plant_cache *cache = (plant_cache *)glue_scratch(inst);

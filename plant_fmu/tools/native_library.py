@@ -15,6 +15,8 @@ import ctypes
 from pathlib import Path
 
 from fmu_common.errors import ProjectError
+from fmu_common.variables import Kind
+from plant_fmu.tools.native_plant import PARAM_STRING_SIZE, core_parameters
 
 N_BODY, N_STATE, N_INPUTS = 12, 15, 4
 MESSAGE_SIZE = 1024
@@ -29,15 +31,15 @@ class NativePlantError(ProjectError):
         self.status = status
 
 
+# the ctypes twin of native_plant.PARAM_C_TYPES
+_CTYPES = {Kind.REAL: ctypes.c_double, Kind.INTEGER: ctypes.c_int, Kind.BOOLEAN: ctypes.c_int,
+           Kind.STRING: ctypes.c_char * PARAM_STRING_SIZE}
+PARAM_KINDS = {v.name: v.kind for v in core_parameters()}
+
+
 class PlantParams(ctypes.Structure):
-    _fields_ = [("initial_depth", ctypes.c_double), ("initial_speed", ctypes.c_double),
-                ("initial_heading", ctypes.c_double), ("plane_limits", ctypes.c_int),
-                ("plane_limit", ctypes.c_double), ("dead_zone", ctypes.c_double),
-                ("plane_rate", ctypes.c_double), ("rudder_rate", ctypes.c_double),
-                ("integration_step", ctypes.c_double),
-                ("sea_state", ctypes.c_int), ("significant_wave_height", ctypes.c_double),
-                ("peak_period", ctypes.c_double), ("wave_direction", ctypes.c_double),
-                ("wave_seed", ctypes.c_long), ("spectrum", ctypes.c_char * 32), ("jonswap_gamma", ctypes.c_double)]
+    """plant_params.h's struct, from the same table (native_plant.core_parameters)."""
+    _fields_ = [(v.name, _CTYPES[v.kind]) for v in core_parameters()]
 
 
 _Doubles = ctypes.POINTER(ctypes.c_double)
@@ -90,14 +92,15 @@ class NativeLibrary:
         str, sea_state and wave_seed integers)."""
         p = self.default_params()
         for key, value in params.items():
-            if key not in dict(PlantParams._fields_):
+            if key not in PARAM_KINDS:
                 raise TypeError(f"unknown parameter {key!r}")
-            if key == "spectrum":
+            kind = PARAM_KINDS[key]
+            if kind is Kind.STRING:
                 value = value.encode()
-            elif key in ("plane_limits", "sea_state", "wave_seed"):
-                value = int(value)
-            else:
+            elif kind is Kind.REAL:
                 value = float(value)
+            else:
+                value = int(value)
             setattr(p, key, value)
         msg = ctypes.create_string_buffer(MESSAGE_SIZE)
         handle = self.lib.plant_create(None if vehicle is None else vehicle.encode(), ctypes.byref(p), msg,
