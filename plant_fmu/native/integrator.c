@@ -11,7 +11,7 @@
 #include "actuators.h"
 #include "format.h"
 #include "integrator.h"
-#include "plant_generated.h"
+#include "generated/plant_generated.h"
 
 /* integrator.substeps: a tiny tolerance avoids 1.0000000001 -> 2; a double, so a huge count cannot
  * overflow an int before it is refused */

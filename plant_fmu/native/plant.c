@@ -10,7 +10,7 @@
 #include "format.h"
 #include "integrator.h"
 #include "plant.h"
-#include "plant_generated.h"
+#include "generated/plant_generated.h"
 #include "seaway.h"
 
 struct Plant {

@@ -37,7 +37,7 @@ typedef enum {
  * variable table into plant_params.h; plant_default_params fills the table's start values. A negative
  * plane_limit, dead_zone, plane_rate or rudder_rate means "the vehicle file's value", as in the Python
  * slave; sea_state 0 with significant_wave_height 0 is a calm. */
-#include "plant_params.h"
+#include "generated/plant_params.h"
 
 typedef struct Plant Plant;
 

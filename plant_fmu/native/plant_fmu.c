@@ -18,8 +18,8 @@
 
 #include "fmi2_glue.h"
 #include "plant.h"
-#include "plant_fmu_model.h"
-#include "plant_generated.h"
+#include "generated/plant_fmu_model.h"
+#include "generated/plant_generated.h"
 
 /* What an FMU state holds besides the variables. */
 typedef struct {

@@ -11,7 +11,7 @@
 #include <string.h>
 
 #include "format.h"
-#include "plant_generated.h"
+#include "generated/plant_generated.h"
 #include "seaway.h"
 #include "splitmix.h"
 

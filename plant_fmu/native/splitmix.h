@@ -6,7 +6,7 @@
 #include <math.h>
 #include <stdint.h>
 
-#include "plant_generated.h"
+#include "generated/plant_generated.h"
 
 static inline uint64_t plant_splitmix_mix(uint64_t z)
 {

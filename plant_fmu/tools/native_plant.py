@@ -3,7 +3,7 @@
     python -m plant_fmu.tools.native_plant generate OUTDIR [--vehicle FILE.toml ...]
     python -m plant_fmu.tools.native_plant build OUTDIR [--vehicle FILE.toml ...] [--cc gcc]
 
-`generate` writes two files into OUTDIR:
+`generate` writes three files into OUTDIR/generated/, each with a banner saying so:
 - plant_model.c: per vehicle one derivative function, plant_fmu.equations.statements(vehicle) printed in
   C by the printer below (the Python back end prints the same statements with equations.python_source),
   so C and Python compute the same floating-point operations in the same order; per vehicle the sea's hull
@@ -11,7 +11,9 @@
   (the FMU's outputs in the variable table's order, each an index into the flat state);
 - plant_generated.h: the bounds the Python slave checks (plant_fmu.variables, plant_fmu.integrator),
   the parameters' start values, the equations' named constants, the sea's table (plant_fmu.seaway) and
-  SplitMix64's constants (plant_fmu.splitmix).
+  SplitMix64's constants (plant_fmu.splitmix);
+- plant_params.h: the PlantParams struct of plant.h's API and the list of its fields (PLANT_PARAMETERS),
+  from the variable table's parameters.
 `build` also compiles them with the hand-written core (plant_fmu/native/*.c: integrator, actuators, C API
 plant.h) into OUTDIR/libsubmarine_plant.so.
 
@@ -48,6 +50,9 @@ from plant_fmu.wave_forces import HullStrips
 NATIVE_DIR = Path(__file__).resolve().parents[1] / "native"
 HAND_WRITTEN = ("actuators.c", "format.c", "integrator.c", "plant.c", "seaway.c", "sensors.c")
 LIBRARY = "libsubmarine_plant.so"
+# The generated files go into this folder of the output (and of a native FMU's sources/); every #include
+# names a file relative to the sources' root, so the hand-written files include "generated/...".
+GENERATED_DIR = "generated"
 # -std=c99 and -ffp-contract=off: gcc must not fuse a * b + c into one multiply-add (its GNU default may), the C
 # rounds after every operation as Python does. -fvisibility=hidden: only plant.h's API is exported, so an
 # internal name cannot be bound to a same-named function of another library in the process.
@@ -264,8 +269,8 @@ def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
         "#include <math.h>",
         "#include <stddef.h>",
         "",
+        '#include "generated/plant_generated.h"',
         '#include "model.h"',
-        '#include "plant_generated.h"',
         "",
     ]
     idents = []
@@ -434,13 +439,13 @@ def generated_header() -> str:
 
 
 def generate(outdir: str | Path, extra_vehicles: tuple[str | Path, ...] = ()) -> list[Path]:
-    """Write plant_model.c, plant_generated.h and plant_params.h into outdir; the vehicle files are loaded and checked as
-    the Python plant loads them."""
-    outdir = Path(outdir)
+    """Write plant_model.c, plant_generated.h and plant_params.h into outdir/GENERATED_DIR; the vehicle
+    files are loaded and checked as the Python plant loads them."""
+    folder = Path(outdir) / GENERATED_DIR
     vehicles = [(name, load_vehicle(path)) for name, path in vehicle_files(tuple(extra_vehicles))]
-    return [atomic_write(outdir / "plant_model.c", model_source(vehicles)),
-            atomic_write(outdir / "plant_generated.h", generated_header()),
-            atomic_write(outdir / "plant_params.h", params_header())]
+    return [atomic_write(folder / "plant_model.c", model_source(vehicles)),
+            atomic_write(folder / "plant_generated.h", generated_header()),
+            atomic_write(folder / "plant_params.h", params_header())]
 
 
 def c_sources(outdir: str | Path, extra_vehicles: tuple[str | Path, ...] = ()) -> list[Path]:
