@@ -258,10 +258,11 @@ def _kinematics() -> list[Statement]:
 # ------------------------------------------------------------------------------------ the Python printer
 
 def python_source(vehicle: Vehicle) -> str:
-    """The statements of this vehicle as the source of `rhs(state, inputs)` -> d(state)/dt (a list),
-    preceded by the named constants; it needs sqrt, sin and cos (math's) and abs in its namespace."""
-    lines = [f"{name} = {value!r}" for name, value in CONSTANTS.items()]
-    lines += ["", "", "def rhs(state, inputs):"]
+    """The statements of this vehicle as the source of `rhs(state, inputs)` -> d(state)/dt (a list); it
+    needs sqrt, sin and cos (math's) and abs in its namespace. The named constants are its first locals (a
+    local is read faster than a global, and the cross-flow reads one per station)."""
+    lines = ["def rhs(state, inputs):", "    # named constants (plant_fmu.equations.CONSTANTS)"]
+    lines += [f"    {name} = {value!r}" for name, value in CONSTANTS.items()]
     lines += _python_lines(statements(vehicle), "    ")
     return "\n".join(lines) + "\n"
 

@@ -146,6 +146,27 @@ def test_the_generated_c_is_commented_and_names_each_term(lib, tmp_path):
     assert "static void rhs_hypothetical_sub_1(" in text
 
 
+@pytest.mark.parametrize("python, c", [
+    ("a - (b - c)", "a - (b - c)"),
+    ("(a - b) - c", "a - b - c"),
+    ("a / (b * c)", "a / (b * c)"),
+    ("a * b / c", "a * b / c"),
+    ("-(-x)", "-(-x)"),
+    ("-(a + b) * c", "-(a + b) * c"),
+    ("w - -1.5 * q", "w - -1.5 * q"),
+    ("n1u / (u if abs(u) > U_FLOOR else U_FLOOR)", "n1u / (fabs(u) > PLANT_U_FLOOR ? u : PLANT_U_FLOOR)"),
+    ("sqrt(state[1] * state[1]) * 1e-09", "sqrt(state[1] * state[1]) * 1e-09"),
+])
+def test_the_c_printer_groups_every_operation_as_python_does(python, c):
+    assert native_plant.c_expression(python) == c
+
+
+@pytest.mark.parametrize("python", ["a ** 2", "2 * a", "max(a, b)", "a < b < c", "a and b"])
+def test_the_c_printer_refuses_what_c_would_read_otherwise(python):
+    with pytest.raises(native_plant.NativeBuildError, match="no C form"):
+        native_plant.c_expression(python)
+
+
 # ----------------------------------------------------------------------------------------- trajectories
 
 def python_run(boat, act, h, steps, dt, inputs_at, start):
