@@ -19,7 +19,7 @@ typedef struct {
     int n;
     const double *x;             /* m, body x of each station */
     const double *cx, *cy, *cz;  /* kg: weights of the body-axis fluid acceleration (FK + added mass) */
-    const double *drag_cy, *drag_cz;  /* dynamics.cross_flow_stations' cy, cz */
+    const double *drag_cy, *drag_cz;  /* hull.cross_flow_stations' cy, cz */
     const double *mean_weight;   /* trapezoidal weights / their sum */
     double Yv, Nv, Zw, Mw;       /* the linear lift terms (dimensional) */
     double inverse_mass[6][6];   /* A^-1: rows u..r, columns X..N; zero entries are skipped as the Python's */
