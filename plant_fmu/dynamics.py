@@ -41,7 +41,7 @@ N_STATES = len(STATE_NAMES)
 
 
 def _compile(source: str, label: str) -> Callable:
-    namespace = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "abs": abs}
+    namespace = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "abs": abs}   # EXPRESSION_FUNCTIONS
     exec(compile(source, label, "exec"), namespace)
     return namespace["rhs"]
 

@@ -40,7 +40,9 @@ from fmu_common.files import atomic_write
 from fmu_common.variables import Causality, Kind, Var
 from plant_fmu import seaway, sensors, splitmix
 from plant_fmu.dynamics import STATE_NAMES
-from plant_fmu.equations import CONSTANTS, Add, Comment, Let, Result, Scope, Sum, When, statements
+from plant_fmu.equations import (
+    CONSTANTS, EXPRESSION_FUNCTIONS, Add, Comment, Let, Result, Scope, Sum, When, statements,
+)
 from plant_fmu.integrator import MAX_STEP, MAX_SUBSTEPS
 from plant_fmu.terms import EQUATIONS
 from plant_fmu.variables import PLANT_VARIABLES
@@ -107,7 +109,7 @@ def c_identifier(name: str) -> str:
 
 # ------------------------------------------------------------------ the C printer of plant_fmu.equations
 
-_C_FUNCTIONS = {"abs": "fabs", "sqrt": "sqrt", "sin": "sin", "cos": "cos"}
+_C_RENAMED = {"abs": "fabs"}   # the C name of an equations.EXPRESSION_FUNCTIONS function, where it differs
 _C_BINARY = {ast.Add: ("+", 1), ast.Sub: ("-", 1), ast.Mult: ("*", 2), ast.Div: ("/", 2)}
 _C_COMPARE = {ast.Gt: ">", ast.GtE: ">=", ast.Lt: "<", ast.LtE: "<="}
 _ATOM, _UNARY = 4, 3   # precedences above the binary operators'
@@ -128,9 +130,9 @@ def _c_node(node: ast.expr) -> tuple[str, int]:
     if (isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name) and isinstance(node.slice, ast.Constant)
             and type(node.slice.value) is int):
         return f"{node.value.id}[{node.slice.value}]", _ATOM
-    if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _C_FUNCTIONS
+    if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in EXPRESSION_FUNCTIONS
             and len(node.args) == 1 and not node.keywords):
-        return f"{_C_FUNCTIONS[node.func.id]}({_c_node(node.args[0])[0]})", _ATOM
+        return f"{_C_RENAMED.get(node.func.id, node.func.id)}({_c_node(node.args[0])[0]})", _ATOM
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
         text, prec = _c_node(node.operand)
         return "-" + (text if prec >= _UNARY and not text.startswith("-") else f"({text})"), _UNARY
