@@ -147,7 +147,7 @@ def test_the_sources_in_each_fmu_build_a_working_binary_from_its_build_descripti
         for source_set in ET.parse(src / "buildDescription.xml").iter("SourceFileSet"):
             compiler = [cxx, "-std=c++17"] if source_set.get("language").startswith("C++") else [cc, "-std=c99"]
             for f in source_set.iter("SourceFile"):
-                obj = folder / (f.get("name") + ".o")
+                obj = folder / (Path(f.get("name")).name + ".o")   # generated/x.c -> x.c.o
                 subprocess.run([*compiler, "-O2", "-fPIC", "-ffp-contract=off", "-fvisibility=hidden", "-I", str(src),
                                 "-c", str(src / f.get("name")), "-o", str(obj)], check=True, capture_output=True)
                 objects.append(str(obj))
