@@ -15,7 +15,6 @@ Target (issue 5): <= 200 us per full control pass with exact_timing false (aim 1
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path

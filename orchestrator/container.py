@@ -45,7 +45,7 @@ def make_container(plant_fmu: Path, controller_fmu: Path, out: Path, sample_peri
         node.add_fmu(names["plant"])
         for frm, to in connections:
             node.add_link(names[frm.role], frm.name, names[to.role], to.name)
-        for command, ep in cmap.commands.items():
+        for ep in cmap.commands.values():
             if ep is not None:
                 node.add_input(ep.name, names[ep.role], ep.name)
         for name, v in variables["plant"].items():

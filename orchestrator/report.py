@@ -280,7 +280,7 @@ def write_plots(result: Result, out_dir: Path) -> list[Path]:
     paths = []
     for stem, fig in thesis_figures(result):
         path = out_dir / f"{stem}.png"
-        _atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
+        _atomic_write(path, lambda tmp, fig=fig: fig.savefig(tmp, dpi=90, format="png"))
         paths.append(path)
     sc = result.scenario
     fig = overview_figure([result], f"{sc.name}: {sc.description}")

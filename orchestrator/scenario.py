@@ -315,7 +315,7 @@ def parse_cards(deck: str, where: str, duration: float) -> tuple[Change, ...]:
 def format_card(time_s: float, values: dict[str, float | int]) -> str:
     """One Figure-6 card from SI command values (used to write the bundled decks and in tests)."""
     out = f"{time_s:10.4f}"
-    for name, first, last, target, kind in CARD_FIELDS[1:]:
+    for _name, first, last, target, kind in CARD_FIELDS[1:]:
         width = last - first + 1
         v = values[target]
         out += f"{int(v):{width}d}" if kind is int else f"{v / CARD_FACTORS[target]:{width}.4f}"

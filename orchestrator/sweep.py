@@ -879,7 +879,7 @@ def write_heatmaps(spec: Spec, runs, rows, out: Path) -> list[Path]:
         fig.suptitle(f"{spec.base.name}: {metric}", fontsize=9)
         fig.tight_layout()
         path = out / f"heatmap_{metric}.png"
-        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
+        atomic_write(path, lambda tmp, fig=fig: fig.savefig(tmp, dpi=80, format="png"))
         paths.append(path)
     return paths
 

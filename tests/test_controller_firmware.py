@@ -17,10 +17,10 @@ from controller_fmu.build.roms import build_roms, rom_gains, table_for
 from controller_fmu.firmware_runner import ControllerMachine
 from controller_fmu.channels import AdcWords
 from controller_fmu.design.reference_law import control_law, rate
-
-THESIS_BOUND = 0.001190  # rad, thesis section III.B.2: max |De| of the 16-bit floating point law
 from fmu_common.thesis import SAMPLE_PERIOD as H, TRIM_DEPTH_FT, TRIM_SPEED_FTPS
 from fmu_common.units import FT
+
+THESIS_BOUND = 0.001190  # rad, thesis section III.B.2: max |De| of the 16-bit floating point law
 
 
 @pytest.fixture(scope="module")
@@ -279,7 +279,7 @@ def test_words_go_to_the_ports_of_the_channel_table(roms):
 
 def test_a_pass_reports_the_words_the_rom_wrote_at_the_output_ports(roms):
     cm = fresh(roms)
-    for w, dw, pw in random_operating_points(np.random.default_rng(9), 30):
+    for w, _dw, _pw in random_operating_points(np.random.default_rng(9), 30):
         got = cm.sample(*w.sample())
         out = cm.machine.output_ports
         assert got.stern_word == out[ch.STERN.port] | out[ch.STERN.port + 1] << 8

@@ -175,7 +175,7 @@ def test_rate_of_a_constant_descent_drives_the_planes(ctl):
     """1 ft/s descent at the ordered depth: only the rate term acts once 5 samples exist."""
     table = table_for(ch.GainVariant.THESIS)
     z = 100.0
-    for k in range(8):
+    for _ in range(8):
         level(ctl, depth_ft=z, ordered_depth=z * FT)
         step(ctl)
         z += 1.0 * H

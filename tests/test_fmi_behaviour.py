@@ -23,7 +23,6 @@ from orchestrator.fmu_instance import FmuCallError, FmuInstance
 from plant_fmu.variables import PLANT_VARIABLES
 
 ROOT = Path(__file__).resolve().parent.parent
-from fmu_common.units import FT
 
 
 def _fmpy(*args: str, cwd: Path) -> subprocess.CompletedProcess:

@@ -16,7 +16,6 @@ from controller_fmu.design import kalman
 from controller_fmu.design.reference_law import KalmanState, control_law, kalman_update, rate
 from controller_fmu.firmware_runner import ControllerMachine
 from fmu_common.thesis import SAMPLE_PERIOD as H, TRIM_SPEED_FTPS
-from fmu_common.units import FT
 
 from test_controller_firmware import THESIS_BOUND, random_operating_points, set_history, words
 
@@ -213,7 +212,6 @@ def test_a_long_run_stays_within_the_bound_of_the_float64_filter(roms):
 def test_kalman_pass_timing_fits_the_sample_period_with_todays_margin(roms):
     """Data-sheet T-states per pass: the filter costs more than the 5-point sums but stays under the same
     48,000 T-state ceiling the 5-point pass is held to (24 ms at 2 MHz, 5 % of h = 0.5 s)."""
-    kal = roms[1][0]
     cm = machine(roms, timing=Timing.DATASHEET)
     lsq = ControllerMachine(roms[0][1][ch.GainVariant.THESIS], H, Timing.DATASHEET)
     costs, lsq_costs = [], []

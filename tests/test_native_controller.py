@@ -263,7 +263,7 @@ def test_damaged_state_bytes_are_refused(native_fmu):
     s.start()
     blob = s.fmu.serializeFMUState(s.fmu.getFMUState())
     for bad in (b"not a state", blob[:-1], blob + b"\0"):
-        _status_error(lambda: s.fmu.deserializeFMUState(bad))
+        _status_error(lambda bad=bad: s.fmu.deserializeFMUState(bad))
     assert "no serialized state" in s.messages[0] and "damaged or truncated" in s.messages[-1]
     s.step(0.0)  # the instance is unharmed
     s.free()

@@ -241,7 +241,7 @@ def test_damaged_state_bytes_are_refused(native_plant):
     s.start()
     blob = s.fmu.serializeFMUState(s.fmu.getFMUState())
     for bad in (blob[:-1], blob + b"\0", b"x" + blob[1:]):
-        _status_error(lambda: s.fmu.deserializeFMUState(bad))
+        _status_error(lambda bad=bad: s.fmu.deserializeFMUState(bad))
     s.free()
 
 
@@ -298,7 +298,7 @@ def test_a_bad_step_is_an_error_and_changes_nothing(native_plant):
     s.step(0.0)
     before = s.outputs()
     for h in (0.0, -0.5, math.nan, 4000.0):
-        _status_error(lambda: s.step(0.5, h))
+        _status_error(lambda h=h: s.step(0.5, h))
         assert s.outputs() == before
     assert any("4000" in m for m in s.messages), s.messages
     s.step(0.5)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 
 from _fmi_slave import LoggingSlave
 from fmu_common.errors import InputError
@@ -165,7 +166,7 @@ def test_a_sea_the_table_cannot_make_is_fmi2error_with_the_pythons_sentence(nati
     s.fmu.setupExperiment(startTime=0.0)
     s.fmu.enterInitializationMode()
     s.set(**parameters)
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException):   # fmi2Error
         s.fmu.exitInitializationMode()
     assert any(m.endswith(said) and "fmi2ExitInitializationMode" in m for m in s.messages), (said, s.messages)
     s.free()

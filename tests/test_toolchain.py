@@ -79,7 +79,7 @@ def test_every_documented_opcode_assembles_to_what_it_says(tmp_path: Path) -> No
     image = assemble(src, tmp_path).image
     assert image == b"".join(_expected_bytes(c) for c in OPCODES)
     pos = 0
-    for code, op in OPCODES.items():
+    for op in OPCODES.values():
         text, size = _z80_disasm_as_intel(image[pos:pos + 4])
         assert size == op.length, op.mnemonic
         assert text == _intel_text(op.mnemonic), op.mnemonic
