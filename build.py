@@ -7,7 +7,9 @@
 Fails (exit 1) with fmpy's validation messages if any FMU has a problem; a failed build leaves no
 half-written FMU behind. Once both the plant and the controller are built it also writes the closed loop
 as system descriptions another master can load: OspSystemStructure.xml (libcosim) and
-SubmarineAutopilot.ssp (SSP 1.0 with both FMUs inside), sample period 0.5 s.
+SubmarineAutopilot.ssp (SSP 1.0 with both FMUs inside), sample period 0.5 s. It ends with the SHA-256 of
+every file it wrote: the build is reproducible (fixed zip dates, modes and order; gain tables read from
+checked-in data, no LAPACK), so the same commit gives the same bytes on every build.
 
 Then it compiles the controller and the plant as native FMUs, fmus/native/Controller8080.fmu
 (controller_fmu/build/native.py) and fmus/native/SubmarinePlant.fmu (plant_fmu/tools/native_fmu.py): a machine
@@ -20,6 +22,7 @@ parameter as the file's name without .toml); a vehicle file path given at run ti
 from __future__ import annotations
 
 import argparse
+import hashlib
 import signal
 import sys
 import time
@@ -96,16 +99,24 @@ def main(argv: list[str] | None = None) -> int:
             built[spec.model_name] = path
             print(f"built {path} ({path.stat().st_size / 1024:.0f} KiB, version {version}, "
                   f"{time.perf_counter() - start:.1f} s): fmpy validate: no problems")
+        outputs = list(built.values())
         if {"SubmarinePlant", "Controller8080"} <= set(built):
             for path in write_system_descriptions(built["SubmarinePlant"], built["Controller8080"], args.out):
                 print(f"wrote {path}")
+                outputs.append(path)
         if "Controller8080" in built:
-            build_native_controller(built["Controller8080"], args.out, version)
+            outputs.append(build_native_controller(built["Controller8080"], args.out, version))
         if "SubmarinePlant" in built:
-            build_native_plant(built["SubmarinePlant"], args.out, version, tuple(args.native_vehicle))
+            outputs.append(build_native_plant(built["SubmarinePlant"], args.out, version,
+                                              tuple(args.native_vehicle)))
     except ProjectError as exc:
         print(f"build.py: error: {exc}", file=sys.stderr)
         return 1
+    # in sha256sum's format: `sha256sum -c` checks another build of the same commit against these lines
+    print("SHA-256 (the same commit builds the same bytes):")
+    for path in outputs:
+        if path is not None:
+            print(f"{hashlib.sha256(path.read_bytes()).hexdigest()}  {path}")
     return 0
 
 

@@ -17,12 +17,12 @@ their values. libcosim applies the bindings by variable name.
 from __future__ import annotations
 
 import os
-import zipfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from fmpy import read_model_description
 
+from fmu_common.build.zips import write_zip
 from fmu_common.files import atomic_write
 from orchestrator.connections import ConnectionMap, Endpoint, default_map, resolve
 from orchestrator.master import option_parameters
@@ -171,12 +171,9 @@ def ssp_archive(plant_fmu: Path, controller_fmu: Path, sample_period: float, out
     ET.indent(root)
     ssd = '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
-    def write(tmp: Path) -> None:
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("SystemStructure.ssd", ssd)
-            for fmu in (plant_fmu, controller_fmu):
-                z.write(fmu, f"resources/{Path(fmu).name}")
-    return atomic_write(Path(out), write)
+    files = {"SystemStructure.ssd": ssd.encode("utf-8"),
+             **{f"resources/{Path(fmu).name}": Path(fmu).read_bytes() for fmu in (plant_fmu, controller_fmu)}}
+    return atomic_write(Path(out), lambda tmp: write_zip(tmp, files))   # no mtimes: reproducible bytes
 
 
 def write_osp(plant_fmu: Path, controller_fmu: Path, sample_period: float, out_dir: Path,

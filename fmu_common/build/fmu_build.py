@@ -51,10 +51,13 @@ class FmuSpec:
 
 
 def project_version() -> str:
-    """The package version, stamped with the git commit (and '.dirty' for uncommitted changes)."""
+    """The package version, stamped with the git commit (and '.dirty' for uncommitted changes).
+
+    The hash is abbreviated to a fixed 12 digits: git's default length grows with the number of objects in
+    a clone, so two clones of the same commit would stamp (and GUID) it differently."""
     base = "0.1.0"
     try:
-        sha = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty=.dirty"],
+        sha = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--abbrev=12", "--dirty=.dirty"],
                              capture_output=True, text=True, check=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return base

@@ -13,6 +13,7 @@ import zipfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from fmu_common.build.zips import write_zip
 from fmu_common.files import atomic_write
 from fmu_common.units import SI_UNITS
 from fmu_common.variables import Causality, Kind, Var
@@ -106,22 +107,19 @@ def patch_model_description(xml_text: str, table: tuple[Var, ...], version: str)
 def patch_fmu(fmu_path: Path, table: tuple[Var, ...], version: str,
               extra_files: dict[str, bytes] | None = None, omit: tuple[str, ...] = ()) -> None:
     """Rewrite the FMU archive with a patched model description, extra files (archive path -> bytes) added
-    or replaced, and the entries named in `omit` left out."""
+    or replaced, and the entries named in `omit` left out; reproducibly (fmu_common.build.zips)."""
     fmu_path = Path(fmu_path)
     with zipfile.ZipFile(fmu_path) as src:
         entries = [(info, src.read(info)) for info in src.infolist()]
 
-    def write(tmp: Path) -> None:
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
-            for info, data in entries:
-                if info.filename == "modelDescription.xml":
-                    data = patch_model_description(data.decode("utf-8"), table, version).encode("utf-8")
-                if (extra_files and info.filename in extra_files) or info.filename in omit:
-                    continue
-                dst.writestr(info.filename, data)
-            for name, data in (extra_files or {}).items():
-                dst.writestr(name, data)
-    atomic_write(fmu_path, write)
+    files = {}
+    for info, data in entries:
+        if info.filename == "modelDescription.xml":
+            data = patch_model_description(data.decode("utf-8"), table, version).encode("utf-8")
+        if info.filename not in omit and not info.is_dir():
+            files[info.filename] = data
+    files.update(extra_files or {})
+    atomic_write(fmu_path, lambda tmp: write_zip(tmp, files))
 
 
 # --- model descriptions written without pythonfmu (native FMUs) ------------------------------------------

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from fmu_common.build.fmu_build import BuildError
 from fmu_common.build.model_description import interface_differences
+from fmu_common.build.zips import write_zip
 from fmu_common.files import atomic_write
 from fmu_common.variables import Causality, Kind, Var
 
@@ -103,14 +104,12 @@ def run_compiler(model: str, command: list[str], cwd: Path, warnings_fail: bool 
 
 
 def write_fmu(model: str, files: dict[str, bytes], final: Path) -> Path:
-    """Zip `files` (archive path -> bytes), validate with fmpy, and move the archive to `final` only then."""
+    """Zip `files` (archive path -> bytes) reproducibly, validate with fmpy, and move the archive to `final` only then."""
     from fmpy.validation import validate_fmu
 
     with tempfile.TemporaryDirectory(prefix=f"pack-native-{model}-") as tmp:
         fmu = Path(tmp) / f"{model}.fmu"
-        with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
-            for name, data in files.items():
-                z.writestr(name, data)
+        write_zip(fmu, files)
         problems = validate_fmu(str(fmu))
         if problems:
             raise BuildError(f"native {model}: fmpy validate found problems:\n  " + "\n  ".join(problems))
