@@ -4,7 +4,7 @@ Equations: the Gertler-Hagen standard submarine equations as the thesis gives th
 Appendix A1-A2; Gertler & Hagen, NSRDC report 2510, 1967), written about body axes with the origin at the
 centre of gravity, solved as A * DOT = Z:
 
-- A: rigid-body mass and inertia plus the added-mass derivatives (constant, inverted once);
+- A: rigid-body mass and inertia plus the added-mass derivatives (constant, inverted once, in plain floats);
 - Z: the remaining terms - the hydrodynamic terms rho/2 L^k C' (products) of the table plant_fmu.terms;
   propulsion (Fx)_P = rho/2 L^2 (a1 u^2 + a2 u u_c + a3 u_c^2), the thesis's rho/2 L^2 u^2 (a1 + a2 n' +
   a3 n'^2); strip-theory cross-flow drag; hydrostatics (weight at the CG, buoyancy at r_B); rigid-body
@@ -30,8 +30,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import numpy as np
-
+from plant_fmu.linear_solve import inverse
 from plant_fmu.terms import EQUATIONS, TERMS, U_FLOOR, Term
 from plant_fmu.vehicle import Vehicle
 
@@ -119,11 +118,11 @@ def inertia_rows(vehicle: Vehicle) -> tuple[tuple[float, ...], ...]:
 
 
 def inverse_mass_rows(vehicle: Vehicle) -> list[list[tuple[float, str]]]:
-    """A^-1, inverted once per vehicle by numpy.linalg.inv (LU with partial pivoting, LAPACK): per
-    acceleration its non-zero (entry, equation) pairs. Back ends multiply these numbers, so none of them
-    solves A * DOT = Z again (and all get the same bits)."""
-    return [[(float(c), n) for c, n in zip(row, EQUATIONS) if c != 0.0]
-            for row in np.linalg.inv(vehicle.mass_matrix())]
+    """A^-1, inverted once per vehicle in plain floats (linear_solve.inverse, not LAPACK: the same bits on
+    every machine): per acceleration its non-zero (entry, equation) pairs. Back ends multiply these numbers,
+    so none of them solves A * DOT = Z again (and all get the same bits)."""
+    return [[(c, n) for c, n in zip(row, EQUATIONS) if c != 0.0]
+            for row in inverse(vehicle.mass_matrix().tolist())]
 
 
 def _hydrodynamics(vehicle: Vehicle) -> list[str]:

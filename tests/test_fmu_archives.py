@@ -20,7 +20,7 @@ PLANT = sorted(PYTHONFMU_RUNTIME + FMU_COMMON + PYTHONFMU_FILES + [
     "resources/submarine_plant_fmu.py",
     *("resources/plant_fmu/" + n for n in ("__init__.py", "actuators.py", "dynamics.py", "integrator.py",
                                            "terms.py", "variables.py", "vehicle.py", "seaway.py",
-                                           "wave_forces.py", "splitmix.py", "sensors.py")),
+                                           "wave_forces.py", "splitmix.py", "sensors.py", "linear_solve.py")),
     "resources/plant_fmu/vehicles/healey-lienard-sdv.toml", "resources/plant_fmu/vehicles/hypothetical-sub.toml",
 ])
 

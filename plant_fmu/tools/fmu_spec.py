@@ -12,7 +12,7 @@ PLANT_SPEC = FmuSpec(
     script=PACKAGE / "submarine_plant_fmu.py",
     runtime=FMU_COMMON_RUNTIME + tuple(f"plant_fmu/{name}" for name in (
         "__init__.py", "actuators.py", "dynamics.py", "integrator.py", "terms.py", "variables.py",
-        "vehicle.py", "seaway.py", "wave_forces.py", "splitmix.py", "sensors.py")) + tuple(sorted(str(p.relative_to(ROOT)) for p in (PACKAGE / "vehicles").glob("*.toml"))),
+        "vehicle.py", "seaway.py", "wave_forces.py", "splitmix.py", "sensors.py", "linear_solve.py")) + tuple(sorted(str(p.relative_to(ROOT)) for p in (PACKAGE / "vehicles").glob("*.toml"))),
     variables=PLANT_VARIABLES,
     requirements=("numpy>=1.26,<3",),
     extra_files=lambda: {"documentation/README.md": (PACKAGE / "README.md").read_bytes()},

@@ -210,7 +210,7 @@ def vehicle_rhs(vehicle: Vehicle, ident: str) -> list[str]:
         "    M -= r * hx - p * hz;",
         "    N -= p * hy - q * hx;",
         "",
-        "    /* accelerations DOT = A^-1 Z: A^-1 by numpy.linalg.inv at generation time, zero entries left out */",
+        "    /* accelerations DOT = A^-1 Z: A^-1 by plant_fmu/linear_solve.py at generation time, zero entries left out */",
     ]
     for i, row in enumerate(inverse_mass_rows(vehicle)):
         lines += _sum(f"dot[{i}]", [(f"{c_number(c)} * {n}", f"A^-1[{i}][{n}]") for c, n in row])
