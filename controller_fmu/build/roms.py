@@ -6,7 +6,7 @@ Sources, in assembly order:
   fp24.asm               the floating-point library
   controller_tables.asm  generated: derivative weights and constants; then, appended to the image as a
                          blob at GAINS, the gain table (18 x 5 x 5 rows of 8 fp24 gains, 10,800 bytes)
-                         from gains.gain_table()
+                         from the stored table (design/stored_tables.py)
 
 ROM gain layout: row n = (IU-1)*25 + (IW1-1)*5 + (IW2-1) at GAINS + 24 n holds G(1,1) G(2,1) G(3,1) G(4,1)
 G(1,2) .. G(4,2), with G(I,J) = F(I,J) * LSB_I * 2^10 / DAC_LSB (F in the thesis units rad/ft, rad/(ft/s),
@@ -32,8 +32,8 @@ import numpy as np
 from controller_fmu import channels as ch
 from controller_fmu import fp24
 from controller_fmu.design import kalman
-from controller_fmu.design.tabulate import gain_table
-from controller_fmu.gain_table import GainTable, Variant
+from controller_fmu.design.stored_tables import stored_table, table_path
+from controller_fmu.gain_table import GainsError, GainTable, Variant
 from controller_fmu.build.toolchain import AssemblyResult, ToolchainError, assemble
 from fmu_common import thesis
 from fmu_common.files import atomic_write
@@ -52,9 +52,15 @@ STATE_LSB = (ch.DEPTH_LSB / FT, ch.DEPTH_LSB / FT, ch.PITCH_LSB, ch.PITCH_LSB)
 
 @functools.lru_cache(maxsize=None)
 def table_for(variant: ch.GainVariant) -> GainTable:
-    """The float64 gain table a ROM is built from (thesis program GAIN, bundled vehicle)."""
-    from plant_fmu.vehicle import load_vehicle
-    return gain_table(load_vehicle(VEHICLE), _VARIANT[variant], integrate=False)
+    """The float64 gain table a ROM is built from (thesis program GAIN, bundled vehicle): the stored one,
+    not computed here, so no LAPACK runs at build time (design/stored_tables.py says why)."""
+    return stored_table(VEHICLE, _VARIANT[variant])
+
+
+def table_json(variant: ch.GainVariant) -> bytes:
+    """resources/gains_<variant>.json: the stored table's file as it is."""
+    table_for(variant)                      # checks it was made from the bundled vehicle file
+    return table_path(VEHICLE, _VARIANT[variant]).read_bytes()
 
 
 def rom_gains(table: GainTable) -> np.ndarray:
@@ -158,7 +164,7 @@ def bundle() -> dict[str, bytes]:
             for variant, image in images.items():
                 files[ch.rom_name(variant, estimator)] = image
         for variant in ch.GainVariant:
-            files[f"gains_{variant.value}.json"] = table_for(variant).to_json().encode()
+            files[f"gains_{variant.value}.json"] = table_json(variant)
     return files
 
 
@@ -177,8 +183,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         built = [build_roms(args.out, estimator) for estimator in ch.RateEstimator]
         for variant in ch.GainVariant:
-            atomic_write(args.out / f"gains_{variant.value}.json", table_for(variant).to_json())
-    except ToolchainError as exc:  # the shipped sources do not assemble: say where, in one line
+            atomic_write(args.out / f"gains_{variant.value}.json", table_json(variant))
+    except (ToolchainError, GainsError) as exc:  # the shipped sources do not assemble: say where, in one line
         print(f"roms: error: {str(exc).splitlines()[0]}", file=sys.stderr)
         return 2
     except OSError as exc:

@@ -14,6 +14,8 @@ Riccati equation P = F P F^T - F P H^T (H P H^T + R)^-1 H P F^T + Q (scipy.linal
 a = F^T, b = H^T), and the gain is K = P H^T (H P H^T + R)^-1 = [alpha, beta / h]: the alpha-beta filter,
 whose alpha and beta also follow in closed form from the tracking index lambda = sigma_a h^2 / sqrt(R)
 (Kalata 1984, "The tracking index", IEEE Trans. AES-20(2), eqs. 27-28; tests check the DARE against it).
+The ROM takes the closed form (rom_constants): plain floats, the same bits on every machine, where the
+DARE's LAPACK moves in the last bits with the CPU's BLAS kernel (docs/gains.md "Reproducibility").
 
 The firmware keeps the rate as P = h * rate (counts per sample) and the filtered value relative to the
 newest sample, R = x - y (fp24's 16-bit mantissa would hold x itself, up to 2^15 counts, only to 0.5 count).
@@ -89,8 +91,16 @@ PITCH = ChannelDesign("pitch", ch.PITCH_LSB, sigma_a=1.0e-4)
 CHANNELS = (DEPTH, PITCH)
 
 
+def closed_form_gains(channel: ChannelDesign, h: float = DESIGN_PERIOD) -> tuple[float, float]:
+    """(alpha, beta) of `channel` from Kalata's closed form, in plain Python floats: correctly rounded
+    operations and math.sqrt give the same bits on every machine, where the DARE (ChannelDesign.gains, on
+    LAPACK) moves in its last bits with the BLAS kernel. Tests check both agree."""
+    return kalata_gains(channel.sigma_a / channel.lsb * h * h / math.sqrt(channel.r_counts()))
+
+
 def rom_constants(h: float = DESIGN_PERIOD) -> dict[str, list[float]]:
-    """The Kalman ROM's constants, label -> fp24 values: per channel alpha - 1 and beta, and 70."""
+    """The Kalman ROM's constants, label -> fp24 values: per channel alpha - 1 and beta, and 70 (from the
+    closed form, so the ROM is the same on every machine)."""
     d = ch.DERIVATIVE_DIVISOR
-    (az, bz), (at, bt) = DEPTH.gains(h), PITCH.gains(h)
+    (az, bz), (at, bt) = closed_form_gains(DEPTH, h), closed_form_gains(PITCH, h)
     return {"KGZ": [az - 1.0, bz], "KGT": [at - 1.0, bt], "K70": [float(d)]}

@@ -1,0 +1,123 @@
+"""The gain tables of the bundled vehicles, stored as data (controller_fmu/design/tables/): the ROM build
+reads them and runs no LAPACK, so the same commit builds the same Controller8080.fmu on every machine.
+
+Why stored: a table comes from eigen-decompositions and linear solves (numpy and scipy on OpenBLAS/LAPACK),
+and OpenBLAS picks its kernels by CPU, so a table's last bits differ between machines (and between
+OPENBLAS_CORETYPE values on one machine). docs/gains.md "Reproducibility" gives the measured movement, the
+tolerance derived from it and why the fp24 ROM words cannot move.
+
+    python -m controller_fmu.design.stored_tables           # regenerate, print each table's movement
+    python -m controller_fmu.design.stored_tables --write   # rewrite the tables that moved beyond TOLERANCE
+
+A stored table is the JSON `python -m controller_fmu.design.gains` writes, without the settle times (the ROM
+needs the steady gains only); the FMU carries it as resources/gains_<variant>.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from controller_fmu.gain_table import GainsError, GainTable, Variant
+from fmu_common.errors import ProjectError
+
+TABLES_DIR = Path(__file__).resolve().with_name("tables")
+VEHICLES = ("hypothetical-sub", "healey-lienard-sdv")
+REGENERATE = "python -m controller_fmu.design.stored_tables --write"
+
+# A regenerated table agrees with the stored one if no entry moves by more than TOLERANCE times its scale:
+# for F(I, J) the largest |F(I', J)| of its gain set and plane, for G and B the largest entry of the speed's
+# matrix. Measured between OpenBLAS kernels: at most 2.7e-14 (docs/gains.md); the smallest distance of a ROM
+# gain from an fp24 rounding boundary is 3.6e-9 of the gain.
+TOLERANCE = 1e-11
+
+
+def table_path(vehicle: str, variant: Variant, folder: Path = TABLES_DIR) -> Path:
+    return Path(folder) / f"{vehicle}_{variant.value}.json"
+
+
+def _vehicle_sha256(vehicle: str) -> str:
+    from plant_fmu.vehicle import VEHICLE_DIR
+    return hashlib.sha256((VEHICLE_DIR / f"{vehicle}.toml").read_bytes()).hexdigest()
+
+
+def stored_table(vehicle: str, variant: Variant, folder: Path = TABLES_DIR) -> GainTable:
+    """The stored table; GainsError if it was made from another version of the vehicle file."""
+    path = table_path(vehicle, variant, folder)
+    if not path.is_file():
+        raise GainsError(f"{path}: no stored gain table; make it with {REGENERATE}")
+    table = GainTable.from_json(path)
+    if table.vehicle_sha256 != _vehicle_sha256(vehicle):
+        raise GainsError(f"{path}: made from another {vehicle}.toml (sha256 {table.vehicle_sha256}); "
+                         f"regenerate it with {REGENERATE}")
+    return table
+
+
+def computed_table(vehicle: str, variant: Variant) -> GainTable:
+    """The table as the design computes it on this machine (LAPACK): what the stored one is made from."""
+    from controller_fmu.design.tabulate import gain_table
+    from plant_fmu.vehicle import load_vehicle
+    return gain_table(load_vehicle(vehicle), variant, integrate=False)
+
+
+def movement(table: GainTable, reference: GainTable) -> float:
+    """The largest difference between the two tables' F, G and B, in units of each entry's scale (see
+    TOLERANCE); inf if their shapes differ."""
+    pairs = ((table.ff, reference.ff, (-2,)), (table.g, reference.g, (-2, -1)), (table.b, reference.b, (-2, -1)))
+    worst = 0.0
+    for a, b, axes in pairs:
+        if a.shape != b.shape:
+            return float("inf")
+        scale = np.max(np.abs(b), axis=axes, keepdims=True)
+        diff = np.abs(a - b)
+        worst = max(worst, float(np.max(np.where(scale > 0, diff / np.where(scale > 0, scale, 1.0),
+                                                 np.where(diff > 0, np.inf, 0.0)))))
+    return worst
+
+
+def described_alike(table: GainTable, reference: GainTable) -> bool:
+    """Everything but the numbers F, G, B is the same (vehicle file, schedule, weights, variant, format)."""
+    def rest(t):
+        return {k: v for k, v in t.to_dict().items() if k not in ("ff", "G", "B")}
+    return rest(table) == rest(reference)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m controller_fmu.design.stored_tables",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true",
+                        help="rewrite each stored table that is missing, describes another design or moved "
+                             f"beyond the tolerance ({TOLERANCE:g}); keep the others byte for byte")
+    args = parser.parse_args(argv)
+    moved = []
+    try:
+        for vehicle in VEHICLES:
+            for variant in Variant:
+                path = table_path(vehicle, variant)
+                table = computed_table(vehicle, variant)
+                old = GainTable.from_json(path) if path.is_file() else None
+                far = old is None or not described_alike(table, old) or movement(table, old) > TOLERANCE
+                what = ("no stored table" if old is None else "another design" if not described_alike(table, old)
+                        else f"largest movement {movement(table, old):.2e} of the scale (tolerance {TOLERANCE:g})")
+                if far and args.write:
+                    table.write_json(path)
+                    what += f": wrote {path}"
+                elif far:
+                    moved.append(path)
+                print(f"{vehicle} {variant.value}: {what}")
+    except ProjectError as exc:
+        print(f"stored_tables: error: {exc}", file=sys.stderr)
+        return 2
+    if moved:
+        print(f"stored_tables: {len(moved)} table(s) differ beyond the tolerance; after checking why, "
+              f"{REGENERATE}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
