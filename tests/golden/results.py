@@ -1,14 +1,18 @@
 """Digests of the project's results, for the test that a restructuring changed none of them.
 
     python tests/golden/results.py --record    # rewrite results.json from the checked-out code
+                                               # (the scenarios it already holds; all bundled ones if new)
 
 Recorded at commit d8db0a4 (before the issue-10 restructuring). What is digested, each through the
 project's own commands so that internal names may change freely:
 - the ROM images and gain tables inside the built Controller8080.fmu (the bytes the 8080 runs);
 - `python -m controller_fmu.design.gains` for each bundled vehicle and model variant (the FF table's float64 values);
 - `python -m orchestrator run S --no-plots` for every bundled scenario (each SI column of the CSV as float64).
-A digest is SHA-256 over the raw float64 (or file) bytes: equal digests mean bit-identical results. A numpy or
-scipy upgrade may move the last bit of the gain tables; then re-record deliberately and say why in the commit.
+- the stored gain tables (controller_fmu/design/tables/, F, G and B), exactly; and how far the CLI's tables,
+  recomputed through LAPACK, moved from them: compared with stored_tables.TOLERANCE, not recorded.
+A digest is SHA-256 over the raw float64 (or file) bytes: equal digests mean bit-identical results. Every
+recorded digest is the same on any x86-64 machine (docs/gains.md "Reproducibility" says why each is exact);
+LAPACK's last bits, which move with the CPU's OpenBLAS kernel, reach none of them.
 Re-recorded since: the two gain tables' digests (resources/gains_*.json) at issue 12, when the vehicle file
 gained `sail_height`: a table carries its vehicle file's SHA-256; with the old file's SHA-256 put back, each
 table's bytes give the digest recorded before (the FF values, the ROMs and every run are unchanged).
@@ -17,6 +21,18 @@ alone (its other scenarios' digests are unchanged). Its bow breaks the calm surf
 90 deg in the old run), and the trajectory first differs from the old one at exactly that sample: compared
 by running it with the old native plant (commit a427f9b) and the new one, --no-plots, the first differing
 depth or pitch sample is the first whose highest section top is above the surface (1.87 ft above it).
+Re-recorded at issue 18 (the same results on every machine):
+- resources/gains_thesis.json, gains_full.json: the FMU now carries the stored tables. The old digests were
+  the recording machine's LAPACK bits, which no OpenBLAS kernel of another machine reproduced (16 kernels
+  tried); the stored ones are this machine's (Haswell kernel) and within 3e-13 of every other kernel's, entry
+  by entry. The ROMs are unchanged (both lsq5 ROMs byte for byte; the Kalman ROMs, recorded now, too).
+- the "gain_tables" digests of the CLI's tables became the within-tolerance comparison above.
+- the plant columns of six scenarios (not thesis-speed-change): the plant's A^-1 is now inverted in plain
+  floats (plant_fmu/linear_solve.py), not by numpy.linalg.inv, whose bits depended on the BLAS kernel; the
+  new A^-1 differs from LAPACK's in 13 of its 36 entries by at most 2.6e-17 of its largest (hypothetical-sub).
+  Measured (old tree e83db96 against this one, `python -m orchestrator run S --no-plots`, each SI column):
+  thesis-depth-60ft differs by at most 3.0e-14 of a column's largest value, thesis-turn by 2.7e-15; every
+  controller column (A/D counts, orders, D/A words) is bit-identical, so the 8080 saw the same inputs.
 """
 
 from __future__ import annotations
@@ -34,6 +50,10 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+from controller_fmu.design import stored_tables  # noqa: E402
+from controller_fmu.gain_table import GainTable, Variant  # noqa: E402
+
 RECORD = Path(__file__).with_name("results.json")
 VEHICLES = ("hypothetical-sub", "healey-lienard-sdv")
 VARIANTS = ("thesis", "full")
@@ -55,14 +75,27 @@ def fmu_resources(controller_fmu: Path) -> dict[str, str]:
                 and "/" not in name[len("resources/"):] and not name.endswith(".sym.json")}
 
 
-def gain_tables(tmp: Path) -> dict[str, str]:
+def gain_tables(tmp: Path) -> dict[str, float]:
+    """Per vehicle and variant, how far `python -m controller_fmu.design.gains` moved from the stored table
+    (stored_tables.movement, in units of each entry's scale): within stored_tables.TOLERANCE on any machine."""
     out = {}
     for vehicle in VEHICLES:
         for variant in VARIANTS:
             path = tmp / f"gains-{vehicle}-{variant}.json"
             _run("-m", "controller_fmu.design.gains", "--vehicle", vehicle, "--variant", variant, "--out", str(path))
-            ff = np.asarray(json.loads(path.read_text())["ff"], dtype=np.float64)
-            out[f"{vehicle}/{variant}"] = _sha(ff.tobytes())
+            stored = stored_tables.stored_table(vehicle, Variant(variant))
+            out[f"{vehicle}/{variant}"] = stored_tables.movement(GainTable.from_json(path), stored)
+    return out
+
+
+def stored_gain_tables() -> dict[str, str]:
+    """The stored tables' F, G and B, digested: exact, so a rewritten table is a change of results too."""
+    out = {}
+    for vehicle in VEHICLES:
+        for variant in VARIANTS:
+            t = stored_tables.stored_table(vehicle, Variant(variant))
+            out[f"{vehicle}/{variant}"] = _sha(b"".join(np.ascontiguousarray(a, dtype=np.float64).tobytes()
+                                                      for a in (t.ff, t.g, t.b)))
     return out
 
 
@@ -96,6 +129,7 @@ def digest_all(fmu_dir: Path, scenarios: list[str] | None = None) -> dict:
         tmp = Path(tmp)
         return {"fmu_resources": fmu_resources(fmu_dir / "Controller8080.fmu"),
                 "gain_tables": gain_tables(tmp),
+                "stored_gain_tables": stored_gain_tables(),
                 "scenario_runs": scenario_runs(fmu_dir, tmp, scenarios or bundled_scenarios())}
 
 
@@ -103,9 +137,14 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--record", action="store_true", help="rewrite results.json")
     args = parser.parse_args()
+    # the scenarios already recorded (the test's cost stays what it was); every bundled one for a new record
+    scenarios = sorted(json.loads(RECORD.read_text())["scenario_runs"]) if RECORD.is_file() else None
     with tempfile.TemporaryDirectory() as fmus:
         _run("build.py", "--out", fmus)
-        digests = digest_all(Path(fmus))
+        digests = digest_all(Path(fmus), scenarios)
+    movements = digests.pop("gain_tables")      # not recorded: within the tolerance is the record
+    print(f"gain tables moved from the stored ones by at most {max(movements.values()):.2e} of their scale "
+          f"(tolerance {stored_tables.TOLERANCE:g})", file=sys.stderr)
     text = json.dumps(digests, indent=1, sort_keys=True) + "\n"
     if args.record:
         RECORD.write_text(text)
