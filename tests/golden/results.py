@@ -7,12 +7,15 @@ Recorded at commit d8db0a4 (before the issue-10 restructuring). What is digested
 project's own commands so that internal names may change freely:
 - the ROM images and gain tables inside the built Controller8080.fmu (the bytes the 8080 runs);
 - `python -m controller_fmu.design.gains` for each bundled vehicle and model variant (the FF table's float64 values);
-- `python -m orchestrator run S --no-plots` for every bundled scenario (each SI column of the CSV as float64).
+- `python -m orchestrator run S --no-plots` for every bundled scenario (each SI column of the CSV as float64),
+  and of each plant column a fingerprint (`fingerprint`) for machines whose libm rounds differently;
 - the stored gain tables (controller_fmu/design/tables/, F, G and B), exactly; and how far the CLI's tables,
   recomputed through LAPACK, moved from them: compared with stored_tables.TOLERANCE, not recorded.
-A digest is SHA-256 over the raw float64 (or file) bytes: equal digests mean bit-identical results. Every
-recorded digest is the same on any x86-64 machine (docs/gains.md "Reproducibility" says why each is exact);
-LAPACK's last bits, which move with the CPU's OpenBLAS kernel, reach none of them.
+A digest is SHA-256 over the raw float64 (or file) bytes: equal digests mean bit-identical results. The
+ROMs, gain tables and every controller column are the same on any x86-64 machine (docs/gains.md
+"Reproducibility" says why each is exact), and LAPACK's last bits, which move with the CPU's OpenBLAS kernel,
+reach none of the results. The plant columns are exact where libm rounds sin/cos/exp alike; elsewhere their
+fingerprints agree within TRAJECTORY_TOLERANCE.
 Re-recorded since: the two gain tables' digests (resources/gains_*.json) at issue 12, when the vehicle file
 gained `sail_height`: a table carries its vehicle file's SHA-256; with the old file's SHA-256 put back, each
 table's bytes give the digest recorded before (the FF values, the ROMs and every run are unchanged).
@@ -41,6 +44,7 @@ import argparse
 import csv
 import hashlib
 import json
+import math
 import subprocess
 import sys
 import tempfile
@@ -99,8 +103,39 @@ def stored_gain_tables() -> dict[str, str]:
     return out
 
 
-def scenario_runs(fmu_dir: Path, tmp: Path, scenarios: list[str]) -> dict[str, dict[str, str]]:
-    out = {}
+# The plant's trajectories are exact on one machine but not across CPUs: glibc's libm takes another path
+# for sin, cos, exp without FMA (GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-AVX), which moved two recorded
+# scenarios' lateral columns by at most 2.3e-16 of a column's largest value (docs/gains.md "Reproducibility").
+# A plant column whose digest differs is compared by its fingerprint within this fraction of its largest |x|.
+TRAJECTORY_TOLERANCE = 1e-12
+FINGERPRINT_STRIDE = 20          # samples between two stored checkpoints
+
+
+def fingerprint(values: list[float]) -> dict:
+    """What a plant column is compared by when its digest differs: the largest |x|, the exactly rounded sums
+    of |x| and x^2 (math.fsum: the same on every machine; a change of one sample by more than the tolerance
+    times the sum shows there), and every FINGERPRINT_STRIDE-th sample and the last."""
+    return {"max_abs": max(abs(x) for x in values), "sum_abs": math.fsum(abs(x) for x in values),
+            "sum_sq": math.fsum(x * x for x in values),
+            "samples": values[::FINGERPRINT_STRIDE] + values[-1:]}
+
+
+def fingerprint_differences(now: dict, recorded: dict) -> list[str]:
+    """The parts of a fingerprint beyond TRAJECTORY_TOLERANCE (relative to the recorded largest |x|)."""
+    scale = recorded["max_abs"]
+    n = len(recorded["samples"])
+    limits = {"max_abs": scale, "sum_abs": recorded["sum_abs"], "sum_sq": 2.0 * recorded["sum_sq"]}
+    far = [k for k, limit in limits.items() if not abs(now[k] - recorded[k]) <= TRAJECTORY_TOLERANCE * limit]
+    if len(now["samples"]) != n:
+        return far + [f"{len(now['samples'])} checkpoints, not {n}"]
+    far += [f"sample {i * FINGERPRINT_STRIDE}" for i, (a, b) in enumerate(zip(now["samples"], recorded["samples"]))
+            if not abs(a - b) <= TRAJECTORY_TOLERANCE * scale]
+    return far
+
+
+def scenario_runs(fmu_dir: Path, tmp: Path, scenarios: list[str]) -> tuple[dict, dict]:
+    """Per scenario: each SI column's digest, and each plant column's fingerprint."""
+    digests, fingerprints = {}, {}
     for name in scenarios:
         run_dir = tmp / f"run-{name}"
         _run("-m", "orchestrator", "run", name, "--no-plots", "--plant", str(fmu_dir / "SubmarinePlant.fmu"),
@@ -109,13 +144,15 @@ def scenario_runs(fmu_dir: Path, tmp: Path, scenarios: list[str]) -> dict[str, d
         with csv_path.open(newline="") as f:
             rows = list(csv.reader(f))
         header, data = rows[0], rows[2:]          # row 1 is the units row
-        columns = {}
+        digests[name], fingerprints[name] = {}, {}
         for j, col in enumerate(header):
             if "[" in col:                        # thesis-unit copies: derived from the SI column
                 continue
-            columns[col] = _sha(np.array([float(r[j]) for r in data], dtype=np.float64).tobytes())
-        out[name] = columns
-    return out
+            values = [float(r[j]) for r in data]
+            digests[name][col] = _sha(np.array(values, dtype=np.float64).tobytes())
+            if col.startswith("plant."):
+                fingerprints[name][col] = fingerprint(values)
+    return digests, fingerprints
 
 
 def bundled_scenarios() -> list[str]:
@@ -130,7 +167,8 @@ def digest_all(fmu_dir: Path, scenarios: list[str] | None = None) -> dict:
         return {"fmu_resources": fmu_resources(fmu_dir / "Controller8080.fmu"),
                 "gain_tables": gain_tables(tmp),
                 "stored_gain_tables": stored_gain_tables(),
-                "scenario_runs": scenario_runs(fmu_dir, tmp, scenarios or bundled_scenarios())}
+                **dict(zip(("scenario_runs", "plant_fingerprints"),
+                           scenario_runs(fmu_dir, tmp, scenarios or bundled_scenarios())))}
 
 
 def main() -> int:
