@@ -54,6 +54,12 @@ def emerged_fraction(eta: float) -> float:
     return (math.acos(eta) - eta * math.sqrt(1.0 - eta * eta)) / math.pi
 
 
+def _integral(weights, values) -> float:
+    """sum w_i v_i, exactly rounded (math.fsum): numpy.dot is BLAS, whose kernel (chosen by the CPU) sums
+    in another order, which gave the hull other last bits on other machines."""
+    return math.fsum(float(w) * float(v) for w, v in zip(weights, values))
+
+
 class HullStrips:
     """The per-station constants of one vehicle's hull that the sea needs (docstring above): computed once,
     here for the Python plant and at generation time for the native one (plant_fmu.tools.native_plant
@@ -68,9 +74,9 @@ class HullStrips:
         b, h = np.array(cf.breadth), np.array(cf.height)
         volume = vehicle.buoyancy / (vehicle.rho * vehicle.g)
         area = math.pi * b * h / 4.0
-        area *= volume / float(np.dot(wt, area))
-        mz = b * b * (-vehicle.dimensional("Zwdot") / float(np.dot(wt, b * b)))
-        my = h * h * (-vehicle.dimensional("Yvdot") / float(np.dot(wt, h * h)))
+        area *= volume / _integral(wt, area)
+        mz = b * b * (-vehicle.dimensional("Zwdot") / _integral(wt, b * b))
+        my = h * h * (-vehicle.dimensional("Yvdot") / _integral(wt, h * h))
         # per-station weights of the body-axis fluid acceleration (kg): FK (+ added mass)
         self.x = np.array(cf.x)
         self.cx = vehicle.rho * area * wt

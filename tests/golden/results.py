@@ -36,6 +36,10 @@ Re-recorded at issue 18 (the same results on every machine):
   Measured (old tree e83db96 against this one, `python -m orchestrator run S --no-plots`, each SI column):
   thesis-depth-60ft differs by at most 3.0e-14 of a column's largest value, thesis-turn by 2.7e-15; every
   controller column (A/D counts, orders, D/A words) is bit-identical, so the 8080 saw the same inputs.
+- then thesis-depth-60ft-unconstrained's plant columns again: the free surface's strip buoyancies
+  (wave_forces.HullStrips) are scaled by sums that numpy.dot left to BLAS; math.fsum now. Its bow breaks
+  the surface, so it alone uses them; its columns moved by at most 1.1e-14 of a column's largest value.
+- added: each plant column's fingerprint (TRAJECTORY_TOLERANCE above).
 """
 
 from __future__ import annotations
