@@ -3,6 +3,7 @@ agrees within the derived tolerance, rounds to the very fp24 ROM words, and so u
 
 import dataclasses
 import json
+import math
 import os
 import subprocess
 import sys
@@ -91,3 +92,12 @@ def test_the_command_reports_every_table_within_the_tolerance():
                           text=True, cwd=ROOT, timeout=300)
     assert done.returncode == 0, done.stderr
     assert done.stdout.count(f"(tolerance {TOLERANCE:g})") == len(TABLES), done.stdout
+
+
+def test_the_fp24_margin_is_the_distance_from_the_boundary_where_the_fp24_word_changes():
+    from controller_fmu import fp24
+    boundary = 32768.5 / 65536.0                  # mantissa exactly half-way between two fp24 words
+    assert stored_tables.fp24_margin([boundary]) == 0.0
+    below, above = (math.nextafter(boundary, x) for x in (0.0, 1.0))
+    assert fp24.from_float(below) != fp24.from_float(above)
+    assert stored_tables.fp24_margin([0.5, -0.75, 0.0]) == 0.5 / 49152.0   # 0.75: mantissa 49152

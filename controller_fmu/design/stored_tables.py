@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import math
 import sys
 from pathlib import Path
 
@@ -79,6 +80,24 @@ def movement(table: GainTable, reference: GainTable) -> float:
     return worst
 
 
+def entry_movement(table: GainTable, reference: GainTable) -> float:
+    """The largest difference of an F entry relative to that entry (what its fp24 rounding sees)."""
+    ref = reference.ff[reference.ff != 0.0]
+    return float(np.max(np.abs(table.ff[reference.ff != 0.0] - ref) / np.abs(ref)))
+
+
+def fp24_margin(values) -> float:
+    """The smallest distance of any value from an fp24 rounding boundary, relative to the value: fp24 rounds
+    the 16-bit mantissa half away from zero (fp24.from_float), so a value whose mantissa m * 2^16 lies this
+    close to floor(m * 2^16) + 1/2 changes its fp24 word when it moves by more. Zeros are skipped."""
+    worst = math.inf
+    for v in values:
+        if v != 0.0:
+            m = math.frexp(abs(float(v)))[0] * 65536.0
+            worst = min(worst, abs(m - (math.floor(m) + 0.5)) / m)
+    return worst
+
+
 def described_alike(table: GainTable, reference: GainTable) -> bool:
     """Everything but the numbers F, G, B is the same (vehicle file, schedule, weights, variant, format)."""
     def rest(t):
@@ -93,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="rewrite each stored table that is missing, describes another design or moved "
                              f"beyond the tolerance ({TOLERANCE:g}); keep the others byte for byte")
     args = parser.parse_args(argv)
+    from controller_fmu.build import roms      # the ROM's scaling, to show its fp24 margin (outside the FMU both)
+    rom_vehicle = roms.VEHICLE
     moved = []
     try:
         for vehicle in VEHICLES:
@@ -102,13 +123,17 @@ def main(argv: list[str] | None = None) -> int:
                 old = GainTable.from_json(path) if path.is_file() else None
                 far = old is None or not described_alike(table, old) or movement(table, old) > TOLERANCE
                 what = ("no stored table" if old is None else "another design" if not described_alike(table, old)
-                        else f"largest movement {movement(table, old):.2e} of the scale (tolerance {TOLERANCE:g})")
+                        else f"largest movement {movement(table, old):.2e} of the scale (tolerance {TOLERANCE:g}), "
+                             f"{entry_movement(table, old):.2e} of an entry")
                 if far and args.write:
                     table.write_json(path)
                     what += f": wrote {path}"
                 elif far:
                     moved.append(path)
                 print(f"{vehicle} {variant.value}: {what}")
+                if vehicle == rom_vehicle:
+                    print(f"  ROM gains: smallest distance from an fp24 rounding boundary "
+                          f"{fp24_margin(roms.rom_gains(table).reshape(-1)):.2e} of the gain")
     except ProjectError as exc:
         print(f"stored_tables: error: {exc}", file=sys.stderr)
         return 2
