@@ -11,7 +11,6 @@ from pathlib import Path
 import pytest
 
 from fmu_common.build.fmu_build import BuildError, build_fmu
-from fmu_common.variables import Causality, Kind, Var
 from plant_fmu.tools.fmu_spec import PLANT_SPEC
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -20,7 +20,6 @@ listing (T-states) and symbol map of the code; exit 2 with one line if the outpu
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import functools
 import json
 import sys
