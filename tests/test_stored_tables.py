@@ -101,3 +101,11 @@ def test_the_fp24_margin_is_the_distance_from_the_boundary_where_the_fp24_word_c
     below, above = (math.nextafter(boundary, x) for x in (0.0, 1.0))
     assert fp24.from_float(below) != fp24.from_float(above)
     assert stored_tables.fp24_margin([0.5, -0.75, 0.0]) == 0.5 / 49152.0   # 0.75: mantissa 49152
+
+
+def test_an_unknown_option_is_one_line_and_exit_2():
+    done = subprocess.run([sys.executable, "-m", "controller_fmu.design.stored_tables", "--rewrite"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert (done.returncode, done.stdout) == (2, "")
+    assert done.stderr == ("python -m controller_fmu.design.stored_tables: error: unrecognized arguments: "
+                           "--rewrite\n")

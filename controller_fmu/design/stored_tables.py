@@ -75,8 +75,8 @@ def movement(table: GainTable, reference: GainTable) -> float:
             return float("inf")
         scale = np.max(np.abs(b), axis=axes, keepdims=True)
         diff = np.abs(a - b)
-        worst = max(worst, float(np.max(np.where(scale > 0, diff / np.where(scale > 0, scale, 1.0),
-                                                 np.where(diff > 0, np.inf, 0.0)))))
+        with np.errstate(divide="ignore", invalid="ignore"):   # a zero scale: any difference is infinite
+            worst = max(worst, float(np.max(np.where(diff == 0.0, 0.0, diff / scale))))
     return worst
 
 
@@ -105,9 +105,13 @@ def described_alike(table: GainTable, reference: GainTable) -> bool:
     return rest(table) == rest(reference)
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit code 2, as for every other bad input
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m controller_fmu.design.stored_tables",
-                                     description=__doc__.splitlines()[0])
+    parser = _Parser(prog="python -m controller_fmu.design.stored_tables", description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true",
                         help="rewrite each stored table that is missing, describes another design or moved "
                              f"beyond the tolerance ({TOLERANCE:g}); keep the others byte for byte")
