@@ -5,8 +5,7 @@ back end multiplies these very numbers, so none of them computes them again (and
 
 from __future__ import annotations
 
-import numpy as np
-
+from plant_fmu.linear_solve import inverse
 from plant_fmu.terms import EQUATIONS
 from plant_fmu.vehicle import Vehicle
 
@@ -26,8 +25,8 @@ def cross_flow_stations(vehicle: Vehicle) -> list[tuple[float, float, float]]:
 
 
 def inverse_mass_rows(vehicle: Vehicle) -> list[list[tuple[float, str]]]:
-    """A^-1, inverted once per vehicle by numpy.linalg.inv (LU with partial pivoting, LAPACK): per
-    acceleration its non-zero (entry, equation) pairs. Back ends multiply these numbers, so none of them
-    solves A * DOT = Z again (and all get the same bits)."""
-    return [[(float(c), n) for c, n in zip(row, EQUATIONS) if c != 0.0]
-            for row in np.linalg.inv(vehicle.mass_matrix())]
+    """A^-1, inverted once per vehicle in plain floats (linear_solve.inverse, not LAPACK: the same bits on
+    every machine): per acceleration its non-zero (entry, equation) pairs. Back ends multiply these numbers,
+    so none of them solves A * DOT = Z again (and all get the same bits)."""
+    return [[(c, n) for c, n in zip(row, EQUATIONS) if c != 0.0]
+            for row in inverse(vehicle.mass_matrix().tolist())]

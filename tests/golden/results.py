@@ -1,14 +1,21 @@
 """Digests of the project's results, for the test that a restructuring changed none of them.
 
     python tests/golden/results.py --record    # rewrite results.json from the checked-out code
+                                               # (the scenarios it already holds; all bundled ones if new)
 
 Recorded at commit d8db0a4 (before the issue-10 restructuring). What is digested, each through the
 project's own commands so that internal names may change freely:
 - the ROM images and gain tables inside the built Controller8080.fmu (the bytes the 8080 runs);
 - `python -m controller_fmu.design.gains` for each bundled vehicle and model variant (the FF table's float64 values);
-- `python -m orchestrator run S --no-plots` for every bundled scenario (each SI column of the CSV as float64).
-A digest is SHA-256 over the raw float64 (or file) bytes: equal digests mean bit-identical results. A numpy or
-scipy upgrade may move the last bit of the gain tables; then re-record deliberately and say why in the commit.
+- `python -m orchestrator run S --no-plots` for every bundled scenario (each SI column of the CSV as float64),
+  and of each plant column a fingerprint (`fingerprint`) for machines whose libm rounds differently;
+- the stored gain tables (controller_fmu/design/tables/, F, G and B), exactly; and how far the CLI's tables,
+  recomputed through LAPACK, moved from them: compared with stored_tables.TOLERANCE, not recorded.
+A digest is SHA-256 over the raw float64 (or file) bytes: equal digests mean bit-identical results. The
+ROMs, gain tables and every controller column are the same on any x86-64 machine (docs/gains.md
+"Reproducibility" says why each is exact), and LAPACK's last bits, which move with the CPU's OpenBLAS kernel,
+reach none of the results. The plant columns are exact where libm rounds sin/cos/exp alike; elsewhere their
+fingerprints agree within TRAJECTORY_TOLERANCE.
 Re-recorded since: the two gain tables' digests (resources/gains_*.json) at issue 12, when the vehicle file
 gained `sail_height`: a table carries its vehicle file's SHA-256; with the old file's SHA-256 put back, each
 table's bytes give the digest recorded before (the FF values, the ROMs and every run are unchanged).
@@ -17,6 +24,22 @@ alone (its other scenarios' digests are unchanged). Its bow breaks the calm surf
 90 deg in the old run), and the trajectory first differs from the old one at exactly that sample: compared
 by running it with the old native plant (commit a427f9b) and the new one, --no-plots, the first differing
 depth or pitch sample is the first whose highest section top is above the surface (1.87 ft above it).
+Re-recorded at issue 18 (the same results on every machine):
+- resources/gains_thesis.json, gains_full.json: the FMU now carries the stored tables. The old digests were
+  the recording machine's LAPACK bits, which no OpenBLAS kernel of another machine reproduced (16 kernels
+  tried); the stored ones are this machine's (Haswell kernel) and within 3e-13 of every other kernel's, entry
+  by entry. The ROMs are unchanged (both lsq5 ROMs byte for byte; the Kalman ROMs, recorded now, too).
+- the "gain_tables" digests of the CLI's tables became the within-tolerance comparison above.
+- the plant columns of six scenarios (not thesis-speed-change): the plant's A^-1 is now inverted in plain
+  floats (plant_fmu/linear_solve.py), not by numpy.linalg.inv, whose bits depended on the BLAS kernel; the
+  new A^-1 differs from LAPACK's in 13 of its 36 entries by at most 2.6e-17 of its largest (hypothetical-sub).
+  Measured (old tree e83db96 against this one, `python -m orchestrator run S --no-plots`, each SI column):
+  thesis-depth-60ft differs by at most 3.0e-14 of a column's largest value, thesis-turn by 2.7e-15; every
+  controller column (A/D counts, orders, D/A words) is bit-identical, so the 8080 saw the same inputs.
+- then thesis-depth-60ft-unconstrained's plant columns again: the free surface's strip buoyancies
+  (wave_forces.HullStrips) are scaled by sums that numpy.dot left to BLAS; math.fsum now. Its bow breaks
+  the surface, so it alone uses them; its columns moved by at most 1.1e-14 of a column's largest value.
+- added: each plant column's fingerprint (TRAJECTORY_TOLERANCE above).
 """
 
 from __future__ import annotations
@@ -25,6 +48,7 @@ import argparse
 import csv
 import hashlib
 import json
+import math
 import subprocess
 import sys
 import tempfile
@@ -34,6 +58,10 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+from controller_fmu.design import stored_tables  # noqa: E402
+from controller_fmu.gain_table import GainTable, Variant  # noqa: E402
+
 RECORD = Path(__file__).with_name("results.json")
 VEHICLES = ("hypothetical-sub", "healey-lienard-sdv")
 VARIANTS = ("thesis", "full")
@@ -55,19 +83,63 @@ def fmu_resources(controller_fmu: Path) -> dict[str, str]:
                 and "/" not in name[len("resources/"):] and not name.endswith(".sym.json")}
 
 
-def gain_tables(tmp: Path) -> dict[str, str]:
+def gain_tables(tmp: Path) -> dict[str, float]:
+    """Per vehicle and variant, how far `python -m controller_fmu.design.gains` moved from the stored table
+    (stored_tables.movement, in units of each entry's scale): within stored_tables.TOLERANCE on any machine."""
     out = {}
     for vehicle in VEHICLES:
         for variant in VARIANTS:
             path = tmp / f"gains-{vehicle}-{variant}.json"
             _run("-m", "controller_fmu.design.gains", "--vehicle", vehicle, "--variant", variant, "--out", str(path))
-            ff = np.asarray(json.loads(path.read_text())["ff"], dtype=np.float64)
-            out[f"{vehicle}/{variant}"] = _sha(ff.tobytes())
+            stored = stored_tables.stored_table(vehicle, Variant(variant))
+            out[f"{vehicle}/{variant}"] = stored_tables.movement(GainTable.from_json(path), stored)
     return out
 
 
-def scenario_runs(fmu_dir: Path, tmp: Path, scenarios: list[str]) -> dict[str, dict[str, str]]:
+def stored_gain_tables() -> dict[str, str]:
+    """The stored tables' F, G and B, digested: exact, so a rewritten table is a change of results too."""
     out = {}
+    for vehicle in VEHICLES:
+        for variant in VARIANTS:
+            t = stored_tables.stored_table(vehicle, Variant(variant))
+            out[f"{vehicle}/{variant}"] = _sha(b"".join(np.ascontiguousarray(a, dtype=np.float64).tobytes()
+                                                      for a in (t.ff, t.g, t.b)))
+    return out
+
+
+# The plant's trajectories are exact on one machine but not across CPUs: glibc's libm takes another path
+# for sin, cos, exp without FMA (GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-AVX), which moved two recorded
+# scenarios' lateral columns by at most 2.3e-16 of a column's largest value (docs/gains.md "Reproducibility").
+# A plant column whose digest differs is compared by its fingerprint within this fraction of its largest |x|.
+TRAJECTORY_TOLERANCE = 1e-12
+FINGERPRINT_STRIDE = 20          # samples between two stored checkpoints
+
+
+def fingerprint(values: list[float]) -> dict:
+    """What a plant column is compared by when its digest differs: the largest |x|, the exactly rounded sums
+    of |x| and x^2 (math.fsum: the same on every machine; a change of one sample by more than the tolerance
+    times the sum shows there), and every FINGERPRINT_STRIDE-th sample and the last."""
+    return {"max_abs": max(abs(x) for x in values), "sum_abs": math.fsum(abs(x) for x in values),
+            "sum_sq": math.fsum(x * x for x in values),
+            "samples": values[::FINGERPRINT_STRIDE] + values[-1:]}
+
+
+def fingerprint_differences(now: dict, recorded: dict) -> list[str]:
+    """The parts of a fingerprint beyond TRAJECTORY_TOLERANCE (relative to the recorded largest |x|)."""
+    scale = recorded["max_abs"]
+    n = len(recorded["samples"])
+    limits = {"max_abs": scale, "sum_abs": recorded["sum_abs"], "sum_sq": 2.0 * recorded["sum_sq"]}
+    far = [k for k, limit in limits.items() if not abs(now[k] - recorded[k]) <= TRAJECTORY_TOLERANCE * limit]
+    if len(now["samples"]) != n:
+        return far + [f"{len(now['samples'])} checkpoints, not {n}"]
+    far += [f"sample {i * FINGERPRINT_STRIDE}" for i, (a, b) in enumerate(zip(now["samples"], recorded["samples"]))
+            if not abs(a - b) <= TRAJECTORY_TOLERANCE * scale]
+    return far
+
+
+def scenario_runs(fmu_dir: Path, tmp: Path, scenarios: list[str]) -> tuple[dict, dict]:
+    """Per scenario: each SI column's digest, and each plant column's fingerprint."""
+    digests, fingerprints = {}, {}
     for name in scenarios:
         run_dir = tmp / f"run-{name}"
         _run("-m", "orchestrator", "run", name, "--no-plots", "--plant", str(fmu_dir / "SubmarinePlant.fmu"),
@@ -76,13 +148,15 @@ def scenario_runs(fmu_dir: Path, tmp: Path, scenarios: list[str]) -> dict[str, d
         with csv_path.open(newline="") as f:
             rows = list(csv.reader(f))
         header, data = rows[0], rows[2:]          # row 1 is the units row
-        columns = {}
+        digests[name], fingerprints[name] = {}, {}
         for j, col in enumerate(header):
             if "[" in col:                        # thesis-unit copies: derived from the SI column
                 continue
-            columns[col] = _sha(np.array([float(r[j]) for r in data], dtype=np.float64).tobytes())
-        out[name] = columns
-    return out
+            values = [float(r[j]) for r in data]
+            digests[name][col] = _sha(np.array(values, dtype=np.float64).tobytes())
+            if col.startswith("plant."):
+                fingerprints[name][col] = fingerprint(values)
+    return digests, fingerprints
 
 
 def bundled_scenarios() -> list[str]:
@@ -96,16 +170,23 @@ def digest_all(fmu_dir: Path, scenarios: list[str] | None = None) -> dict:
         tmp = Path(tmp)
         return {"fmu_resources": fmu_resources(fmu_dir / "Controller8080.fmu"),
                 "gain_tables": gain_tables(tmp),
-                "scenario_runs": scenario_runs(fmu_dir, tmp, scenarios or bundled_scenarios())}
+                "stored_gain_tables": stored_gain_tables(),
+                **dict(zip(("scenario_runs", "plant_fingerprints"),
+                           scenario_runs(fmu_dir, tmp, scenarios or bundled_scenarios())))}
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--record", action="store_true", help="rewrite results.json")
     args = parser.parse_args()
+    # the scenarios already recorded (the test's cost stays what it was); every bundled one for a new record
+    scenarios = sorted(json.loads(RECORD.read_text())["scenario_runs"]) if RECORD.is_file() else None
     with tempfile.TemporaryDirectory() as fmus:
         _run("build.py", "--out", fmus)
-        digests = digest_all(Path(fmus))
+        digests = digest_all(Path(fmus), scenarios)
+    movements = digests.pop("gain_tables")      # not recorded: within the tolerance is the record
+    print(f"gain tables moved from the stored ones by at most {max(movements.values()):.2e} of their scale "
+          f"(tolerance {stored_tables.TOLERANCE:g})", file=sys.stderr)
     text = json.dumps(digests, indent=1, sort_keys=True) + "\n"
     if args.record:
         RECORD.write_text(text)
