@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from plant_fmu.dynamics import inverse_mass_rows
+from plant_fmu.hull import inverse_mass_rows
 from plant_fmu.linear_solve import inverse
 from plant_fmu.vehicle import load_vehicle
 
