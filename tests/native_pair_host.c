@@ -10,8 +10,36 @@
  * pitch, as the default connection map), then both step (Jacobi). One line per
  * communication point: "t depth" with depth printed exactly (%.17g). Exit 1 on any unexpected status.
  * At the end: an FMU state round trip of both FMUs (get, serialize, deserialize, set) so valgrind sees it.
+ *
+ * Portable to Windows (tests/test_platforms.py cross-compiles it with mingw-w64 and runs it under Wine):
+ * LoadLibrary for dlopen, binaries/win64/MODEL.dll, a file:///C:/... resource URI. -DFMU_PLATFORM="..."
+ * picks another binaries/ folder (aarch64-linux: FMI 2.0 names none).
  */
+#ifdef _WIN32
+#define __USE_MINGW_ANSI_STDIO 1   /* C99 printf: %.17g exact, as glibc's (the output is compared bit for bit) */
+#include <stdio.h>
+#include <windows.h>
+typedef HMODULE library;
+static library library_open(const char *path) { return LoadLibraryA(path); }
+static void *library_symbol(library lib, const char *name) { return (void *)GetProcAddress(lib, name); }
+static void library_close(library lib) { FreeLibrary(lib); }
+static const char *library_error(void) { static char text[32]; sprintf(text, "error %lu", GetLastError()); return text; }
+#define LIBRARY_SUFFIX ".dll"
+#ifndef FMU_PLATFORM
+#define FMU_PLATFORM "win64"
+#endif
+#else
 #include <dlfcn.h>
+typedef void *library;
+static library library_open(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *library_symbol(library lib, const char *name) { return dlsym(lib, name); }
+static void library_close(library lib) { dlclose(lib); }
+static const char *library_error(void) { return dlerror(); }
+#define LIBRARY_SUFFIX ".so"
+#ifndef FMU_PLATFORM
+#define FMU_PLATFORM "linux64"
+#endif
+#endif
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -49,7 +77,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 
 /* The functions of one loaded FMU. */
 typedef struct {
-    void *lib;
+    library lib;
     fmi2InstantiateTYPE *instantiate;
     fmi2FreeInstanceTYPE *free_instance;
     fmi2SetupExperimentTYPE *setup;
@@ -91,18 +119,26 @@ static char *read_guid(const char *folder) {
     return text;
 }
 
-static void *symbol(void *lib, const char *name) {
-    void *f = dlsym(lib, name);
+static void *symbol(library lib, const char *name) {
+    void *f = library_symbol(lib, name);
     if (!f) { fprintf(stderr, "no %s\n", name); exit(1); }
     return f;
 }
 
-/* dlopen folder/binaries/linux64/MODEL.so and instantiate it (exit 1 on failure). */
+/* The resource folder's URI: file:///path, or on Windows file:///C:/path (a drive path's '\\' as '/'). */
+static void resource_uri(char *uri, size_t size, const char *folder) {
+    char *c;
+    snprintf(uri, size, "file://%s%s/resources", folder[0] == '/' ? "" : "/", folder);
+    for (c = uri; *c; ++c)
+        if (*c == '\\') *c = '/';
+}
+
+/* load folder/binaries/FMU_PLATFORM/MODEL.so (.dll) and instantiate it (exit 1 on failure). */
 static void load(fmu *f, const char *folder, const char *model, const fmi2CallbackFunctions *callbacks) {
     char path[4096], uri[4200], *guid;
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", folder, model);
-    f->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!f->lib) { fprintf(stderr, "dlopen: %s\n", dlerror()); exit(1); }
+    snprintf(path, sizeof path, "%s/binaries/%s/%s%s", folder, FMU_PLATFORM, model, LIBRARY_SUFFIX);
+    f->lib = library_open(path);
+    if (!f->lib) { fprintf(stderr, "cannot load %s: %s\n", path, library_error()); exit(1); }
     f->instantiate = (fmi2InstantiateTYPE *)symbol(f->lib, "fmi2Instantiate");
     f->free_instance = (fmi2FreeInstanceTYPE *)symbol(f->lib, "fmi2FreeInstance");
     f->setup = (fmi2SetupExperimentTYPE *)symbol(f->lib, "fmi2SetupExperiment");
@@ -122,7 +158,7 @@ static void load(fmu *f, const char *folder, const char *model, const fmi2Callba
     f->deserialize = (fmi2DeSerializeFMUstateTYPE *)symbol(f->lib, "fmi2DeSerializeFMUstate");
     guid = read_guid(folder);
     if (!guid) { fprintf(stderr, "no guid in %s/modelDescription.xml\n", folder); exit(1); }
-    snprintf(uri, sizeof uri, "file://%s/resources", folder);
+    resource_uri(uri, sizeof uri, folder);
     f->c = f->instantiate(model, fmi2CoSimulation, guid, uri, callbacks, fmi2False, fmi2False);
     free(guid);
     if (!f->c) { fprintf(stderr, "fmi2Instantiate of %s failed\n", model); exit(1); }
@@ -218,7 +254,7 @@ int main(int argc, char **argv) {
     EXPECT_OK(ctrl.terminate(ctrl.c));
     plant.free_instance(plant.c);
     ctrl.free_instance(ctrl.c);
-    dlclose(plant.lib);
-    dlclose(ctrl.lib);
+    library_close(plant.lib);
+    library_close(ctrl.lib);
     return failures ? 1 : 0;
 }

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import shutil
 import subprocess
 import sys
 import tarfile
@@ -34,8 +33,8 @@ from controller_fmu.variables import CONTROLLER_VARIABLES
 from fmu_common.build.fmu_build import BuildError, project_version
 from fmu_common.build.model_description import base_model_description, fixed_guid, patch_model_description
 from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, NativeSkipped, c_double, c_string,
-                                     c_variable, check_against, fmi_headers, platform_folder, run_compiler,
-                                     write_fmu)
+                                     c_variable, check_against, fmi_headers, run_compiler, write_fmu)
+from fmu_common.build.platforms import Target, fmi2_binaries, host_target
 from fmu_common.files import atomic_write
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -55,15 +54,10 @@ LDFLAGS = ("-shared", "-static-libstdc++", "-static-libgcc")
 
 # --- inputs ------------------------------------------------------------------------------------------
 
-def compilers() -> tuple[str, str]:
-    """(C compiler, C++ compiler): $CC / $CXX, else gcc/g++, cc/c++, clang/clang++."""
-    cc = os.environ.get("CC") or next((c for c in ("gcc", "cc", "clang") if shutil.which(c)), None)
-    cxx = os.environ.get("CXX") or next((c for c in ("g++", "c++", "clang++") if shutil.which(c)), None)
-    if not cc or not shutil.which(cc.split()[0]):
-        raise NativeSkipped("no C compiler found (set CC, or install gcc or clang)")
-    if not cxx or not shutil.which(cxx.split()[0]):
-        raise NativeSkipped("no C++ compiler found (set CXX, or install g++ or clang++)")
-    return cc, cxx
+def compilers(platform: Target | None = None) -> tuple[str, str]:
+    """(C compiler, C++ compiler) for `platform` (default this machine: $CC / $CXX, else gcc/g++, ...)."""
+    platform = platform or host_target()
+    return platform.c_compiler(), platform.cxx_compiler()
 
 
 def cache_dir() -> Path:
@@ -219,15 +213,17 @@ def stage_sources(folder: Path, guid: str) -> dict[str, bytes]:
     return {f"sources/{name}": data for name, data in files.items()}
 
 
-def compile_binary(sources: Path, target: Path) -> None:
-    cc, cxx = compilers()
+def compile_binary(sources: Path, target: Path, platform: Target | None = None) -> None:
+    """Compile the controller's shared library `target` for `platform` (default: this machine)."""
+    platform = platform or host_target()
+    cc, cxx = compilers(platform)
     objects = []
     for name in COMPILED:
         obj = target.parent / (name + ".o")
         compiler, flags = (cxx, CXXFLAGS) if name.endswith(".cpp") else (cc, CFLAGS)
-        run_compiler(MODEL, [*compiler.split(), *flags, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources)
+        run_compiler(MODEL, [*compiler.split(), *platform.compile_flags(flags), "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources)
         objects.append(str(obj))
-    run_compiler(MODEL, [*cxx.split(), *LDFLAGS, "-o", str(target), *objects, "-lm"], sources)
+    run_compiler(MODEL, [*cxx.split(), *platform.link_flags(LDFLAGS), "-o", str(target), *objects, "-lm"], sources)
 
 
 def _extra_files() -> dict[str, bytes]:
@@ -257,10 +253,8 @@ def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str 
         tmp = Path(tmp)
         files = {"modelDescription.xml": xml.encode()}
         files.update(stage_sources(tmp / "sources", native_guid(version)))
-        binary = tmp / "bin" / f"{MODEL}.so"
-        binary.parent.mkdir()
-        compile_binary(tmp / "sources", binary)
-        files[f"binaries/{platform_folder()}/{MODEL}.so"] = binary.read_bytes()
+        files.update(fmi2_binaries(MODEL, lambda platform, binary: compile_binary(tmp / "sources", binary, platform),
+                                   tmp / "bin"))
         files.update(_extra_files())
         write_fmu(MODEL, files, final)
     return final

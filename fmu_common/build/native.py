@@ -7,7 +7,6 @@ packing, validating and placing the archive.
 
 from __future__ import annotations
 
-import platform
 import subprocess
 import tempfile
 import zipfile
@@ -84,12 +83,8 @@ def check_against(model: str, native_xml: str, pythonfmu_fmu: Path) -> None:
 
 def platform_folder() -> str:
     """The FMI 2.0 binaries/ folder of this machine (linux64, darwin64, win64, ...)."""
-    system, machine = platform.system(), platform.machine().lower()
-    bits = "64" if machine in ("x86_64", "amd64", "aarch64", "arm64") else "32"
-    name = {"Linux": "linux", "Darwin": "darwin", "Windows": "win"}.get(system)
-    if name is None:
-        raise NativeSkipped(f"no FMI 2.0 platform folder for {system}")
-    return name + bits
+    from fmu_common.build.platforms import host_target  # it imports this module
+    return host_target().fmi2_folder
 
 
 def run_compiler(model: str, command: list[str], cwd: Path, warnings_fail: bool = False) -> None:

@@ -18,15 +18,14 @@ against the pythonfmu SubmarinePlant.fmu's. No C compiler (or no fmpy headers): 
 from __future__ import annotations
 
 import hashlib
-import os
-import shutil
 import tempfile
 from pathlib import Path
 
 from fmu_common.build.fmu_build import BuildError, project_version
 from fmu_common.build.model_description import base_model_description, fixed_guid, patch_model_description
-from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, NativeSkipped, c_string, c_variable,
-                                     check_against, fmi_headers, platform_folder, run_compiler, write_fmu)
+from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, c_string, c_variable,
+                                     check_against, fmi_headers, run_compiler, write_fmu)
+from fmu_common.build.platforms import Target, fmi2_binaries, host_target
 from fmu_common.variables import Causality
 from plant_fmu.tools import native_plant
 from plant_fmu.variables import PLANT_VARIABLES
@@ -43,12 +42,9 @@ LDFLAGS = ("-shared",)
 
 
 
-def compiler() -> str:
-    """$CC, else gcc, cc or clang."""
-    cc = os.environ.get("CC") or next((c for c in ("gcc", "cc", "clang") if shutil.which(c)), None)
-    if not cc or not shutil.which(cc.split()[0]):
-        raise NativeSkipped("no C compiler found (set CC, or install gcc or clang)")
-    return cc
+def compiler(platform: Target | None = None) -> str:
+    """The C compiler for `platform` (default this machine: $CC, else gcc, cc or clang)."""
+    return (platform or host_target()).c_compiler()
 
 
 def native_guid(version: str, extra_vehicles: tuple[str | Path, ...] = ()) -> str:
@@ -127,14 +123,16 @@ def stage_sources(folder: Path, guid: str, extra_vehicles: tuple[str | Path, ...
     return {f"sources/{name}": data for name, data in files.items()}
 
 
-def compile_binary(sources: Path, target: Path) -> None:
-    cc = compiler()
+def compile_binary(sources: Path, target: Path, platform: Target | None = None) -> None:
+    """Compile the plant's shared library `target` for `platform` (default: this machine)."""
+    platform = platform or host_target()
+    cc = compiler(platform)
     objects = []
     for name in COMPILED:
         obj = target.parent / (name + ".o")
-        run_compiler(MODEL, [*cc.split(), *CFLAGS, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources, warnings_fail=True)
+        run_compiler(MODEL, [*cc.split(), *platform.compile_flags(CFLAGS), "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources, warnings_fail=True)
         objects.append(str(obj))
-    run_compiler(MODEL, [*cc.split(), *LDFLAGS, "-o", str(target), *objects, "-lm"], sources, warnings_fail=True)
+    run_compiler(MODEL, [*cc.split(), *platform.link_flags(LDFLAGS), "-o", str(target), *objects, "-lm"], sources, warnings_fail=True)
 
 
 def _extra_files(extra_vehicles: tuple[str | Path, ...]) -> dict[str, bytes]:
@@ -165,10 +163,8 @@ def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str 
         tmp = Path(tmp)
         files = {"modelDescription.xml": xml.encode()}
         files.update(stage_sources(tmp / "sources", native_guid(version, extra_vehicles), extra_vehicles))
-        binary = tmp / "bin" / f"{MODEL}.so"
-        binary.parent.mkdir()
-        compile_binary(tmp / "sources", binary)
-        files[f"binaries/{platform_folder()}/{MODEL}.so"] = binary.read_bytes()
+        files.update(fmi2_binaries(MODEL, lambda platform, binary: compile_binary(tmp / "sources", binary, platform),
+                                   tmp / "bin", languages=("C",)))
         files.update(_extra_files(extra_vehicles))
         write_fmu(MODEL, files, final)
     return final
