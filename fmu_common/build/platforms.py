@@ -105,6 +105,12 @@ class Target:
             return f"no aarch64 C library in {AARCH64_SYSROOT} (install libc6-arm64-cross)"
         return None
 
+    def path_argument(self, path: str | Path) -> str:
+        """An absolute path of this machine as a program built for this target reads it: under Wine the Z:
+        drive, which Wine maps to / (a Windows program then sees, and forms URIs from, a drive path)."""
+        path = Path(path).resolve()
+        return "Z:" + str(path).replace("/", "\\") if self.windows and self.runner else str(path)
+
     def run(self, program: str | Path, *args: str) -> list[str]:
         """The command that runs `program` (built for this target) with `args` on this machine."""
         return [*self.runner, str(program), *args]

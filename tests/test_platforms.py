@@ -1,0 +1,151 @@
+"""The native pair on the other platforms (fmu_common/build/platforms.py), each tested by running it.
+
+Windows x86-64: the DLLs build.py puts in binaries/win64 of both native FMUs, coupled by
+tests/native_pair_host.c cross-compiled with mingw-w64, under Wine. Linux aarch64: both units compiled from
+their FMUs' own sources/ for aarch64-linux, coupled by the same host compiled for aarch64, under qemu-user.
+Each run of the 60 ft depth change is compared with the same host's run on this machine (which
+test_native_plant_fmu.py compares with our master): bit for bit. So is the plant core in a sea
+(tests/native_sea_host.c), since the sea calls sin, cos, exp and pow, where mingw-w64's libm is not glibc's.
+Without a cross compiler, Wine or qemu-user the test of that platform is skipped and says which is missing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from controller_fmu.build import native as controller_native
+from fmu_common.build import platforms
+from fmu_common.build.native import fmi_headers
+from fmu_common.build.platforms import AARCH64_LINUX, X86_64_WINDOWS, Target, host_target
+from plant_fmu.tools import native_fmu as plant_native
+from plant_fmu.tools import native_plant
+
+ROOT = Path(__file__).resolve().parent.parent
+PAIR_HOST = ROOT / "tests" / "native_pair_host.c"
+SEA_HOST = ROOT / "tests" / "native_sea_host.c"
+UNITS = (plant_native, controller_native)   # in the host's argument order: plant, controller
+HOST_FLAGS = ("-O1", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
+
+
+def _require(target: Target, languages: tuple[str, ...] = ("C",)) -> None:
+    why = target.missing(languages) or target.runner_missing()
+    if why is not None:
+        pytest.skip(f"{target.name} not testable here: {why}")
+
+
+def _compile(target: Target, exe: Path, sources: list[Path], *flags: str) -> Path:
+    libraries = () if target.windows else ("-ldl", "-lm")
+    subprocess.run([*target.c_compiler().split(), *HOST_FLAGS, *target.compile_flags(flags), "-o", str(exe),
+                    *map(str, sources), *target.link_flags(()), *libraries],
+                   check=True, capture_output=True, text=True, timeout=300)
+    return exe
+
+
+def _run(target: Target, exe: Path, *folders: Path, timeout: float = 300) -> list[str]:
+    """The program's output lines; one process (under Wine: one Wine session for the whole run)."""
+    done = subprocess.run(target.run(exe, *map(target.path_argument, folders)),
+                          env=target.run_environment({}), capture_output=True, text=True, timeout=timeout)
+    assert done.returncode == 0, f"{target.name}: exit {done.returncode}\n{done.stderr[-3000:]}"
+    return done.stdout.splitlines()   # a Windows program ends its lines with \r\n
+
+
+def _pair_host(target: Target, folder: Path, platform_folder: str | None = None) -> Path:
+    flags = [f'-DFMU_PLATFORM="{platform_folder}"'] if platform_folder else []
+    return _compile(target, folder / f"native_pair_host{'.exe' if target.windows else ''}", [PAIR_HOST],
+                    "-I", str(fmi_headers()), *flags)
+
+
+@pytest.fixture(scope="module")
+def pair(native_plant_fmu, native_fmu, tmp_path_factory) -> tuple[Path, Path]:
+    """The unzipped native plant and controller FMUs (build.py's native builds)."""
+    folders = []
+    for fmu in (native_plant_fmu, native_fmu):
+        folder = tmp_path_factory.mktemp(fmu.stem)
+        with zipfile.ZipFile(fmu) as z:
+            z.extractall(folder)
+        folders.append(folder)
+    return folders[0], folders[1]
+
+
+@pytest.fixture(scope="module")
+def linux_pair_run(pair, tmp_path_factory) -> list[str]:
+    host = host_target()
+    _require(host)
+    lines = _run(host, _pair_host(host, tmp_path_factory.mktemp("pair_host")), *pair)
+    assert len(lines) == 801 and float(lines[-1].split()[1]) - float(lines[0].split()[1]) > 15.0  # it dives
+    return lines
+
+
+def _assert_same_run(lines: list[str], reference: list[str], target: Target) -> None:
+    """Bit for bit: %.17g prints every double so that it reads back as the same double."""
+    assert len(lines) == len(reference), f"{target.name}: {len(lines)} lines, {len(reference)} on this machine"
+    first = next((k for k, (a, b) in enumerate(zip(lines, reference)) if a != b), None)
+    assert first is None, (f"{target.name} departs from this machine's run at line {first}: {lines[first]!r} "
+                           f"against {reference[first]!r}")
+
+
+def test_the_win64_dlls_couple_under_wine_bit_for_bit_as_on_linux(pair, linux_pair_run, tmp_path):
+    _require(X86_64_WINDOWS)
+    for folder, unit in zip(pair, UNITS):   # build.py compiled them into the FMUs
+        assert (folder / "binaries" / "win64" / f"{unit.MODEL}.dll").is_file(), unit.MODEL
+    lines = _run(X86_64_WINDOWS, _pair_host(X86_64_WINDOWS, tmp_path), *pair)
+    _assert_same_run(lines, linux_pair_run, X86_64_WINDOWS)
+
+
+def test_the_aarch64_pair_from_the_fmus_sources_couples_under_qemu_bit_for_bit_as_on_linux(
+        pair, linux_pair_run, tmp_path):
+    _require(AARCH64_LINUX, ("C", "C++"))
+    for folder, unit in zip(pair, UNITS):
+        build = tmp_path / unit.MODEL
+        build.mkdir()
+        unit.compile_binary(folder / "sources", build / f"{unit.MODEL}{AARCH64_LINUX.suffix}", AARCH64_LINUX)
+        binaries = folder / "binaries" / AARCH64_LINUX.fmi3_folder
+        binaries.mkdir(exist_ok=True)
+        (binaries / f"{unit.MODEL}.so").write_bytes((build / f"{unit.MODEL}.so").read_bytes())
+    lines = _run(AARCH64_LINUX, _pair_host(AARCH64_LINUX, tmp_path, AARCH64_LINUX.fmi3_folder), *pair)
+    _assert_same_run(lines, linux_pair_run, AARCH64_LINUX)
+
+
+@pytest.fixture(scope="module")
+def core_sources(tmp_path_factory) -> tuple[Path, list[Path]]:
+    folder = tmp_path_factory.mktemp("core")
+    return folder, [p for p in native_plant.c_sources(folder) if p.suffix == ".c"]
+
+
+def _sea_run(target: Target, core_sources, folder: Path) -> list[str]:
+    core, sources = core_sources
+    exe = _compile(target, folder / f"native_sea_host{'.exe' if target.windows else ''}", [SEA_HOST, *sources],
+                   "-std=c99", "-O2", "-DPLANT_API=", f"-I{native_plant.NATIVE_DIR}", f"-I{core}")
+    return _run(target, exe)
+
+
+@pytest.mark.parametrize("target", [X86_64_WINDOWS, AARCH64_LINUX], ids=lambda t: t.name)
+def test_the_plant_core_in_a_sea_gives_the_same_bits_as_on_linux(target, core_sources, tmp_path):
+    _require(host_target())
+    _require(target)
+    reference = _sea_run(host_target(), core_sources, tmp_path)
+    depth, elevation = (float(x) for x in reference[0].split())
+    assert len(reference) == 1 and elevation != 0.0   # there is a sea
+    _assert_same_run(_sea_run(target, core_sources, tmp_path), reference, target)
+
+
+def test_a_platform_without_its_cross_compiler_is_skipped_with_the_reason(monkeypatch, capsys, tmp_path):
+    """build.py's native FMUs get binaries/win64 only where mingw-w64 is installed, and say why not."""
+    absent = dataclasses.replace(X86_64_WINDOWS, c_compilers=("no-such-mingw-gcc",))
+    monkeypatch.setitem(platforms.TARGETS, X86_64_WINDOWS.name, absent)
+    built = []
+
+    def compile_for(target: Target, path: Path) -> None:
+        built.append(target.name)
+        path.write_bytes(b"binary")
+
+    files = platforms.fmi2_binaries("Model", compile_for, tmp_path, languages=("C",))
+    host = host_target()
+    assert built == [host.name] and list(files) == [f"binaries/{host.fmi2_folder}/Model{host.suffix}"]
+    assert ("skipped win64 of Model: no C compiler for x86_64-windows (install no-such-mingw-gcc)"
+            in capsys.readouterr().out)
