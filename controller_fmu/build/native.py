@@ -11,7 +11,8 @@ What goes in, all taken at build time, none of it copied into this repository:
 - the bundled ROMs (controller_fmu/build/roms.py), the same bytes the pythonfmu FMU loads.
 
 The FMU carries all sources under sources/ (listed in <SourceFiles>) so a user elsewhere can compile them;
-the binary for this machine (binaries/linux64) is compiled with the system C and C++ compilers. The model
+the binary for this machine (binaries/linux64) is compiled with the system C and C++ compilers, and one
+for each other platform whose cross compilers are installed (binaries/win64: fmu_common/build/platforms.py). The model
 description is written from the variable table and checked against the pythonfmu FMU's.
 A machine without a compiler (or offline, without the cached sdist) skips this FMU: NativeSkipped says why.
 """

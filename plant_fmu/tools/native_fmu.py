@@ -11,7 +11,8 @@ What goes in, all taken at build time:
 - the FMI 2.0 headers fmpy ships (Modelica Association, 2-Clause BSD License).
 
 The FMU carries every source under sources/ (listed in <SourceFiles>); its binary for this machine is
-compiled with the system C compiler. The model description is written from the variable table and checked
+compiled with the system C compiler, and one for each other platform whose cross compiler is installed
+(binaries/win64: fmu_common/build/platforms.py). The model description is written from the variable table and checked
 against the pythonfmu SubmarinePlant.fmu's. No C compiler (or no fmpy headers): NativeSkipped says why.
 """
 
