@@ -111,27 +111,23 @@ def test_the_aarch64_pair_from_the_fmus_sources_couples_under_qemu_bit_for_bit_a
     _assert_same_run(lines, linux_pair_run, AARCH64_LINUX)
 
 
-@pytest.fixture(scope="module")
-def core_sources(tmp_path_factory) -> tuple[Path, list[Path]]:
-    folder = tmp_path_factory.mktemp("core")
-    return folder, [p for p in native_plant.c_sources(folder) if p.suffix == ".c"]
-
-
-def _sea_run(target: Target, core_sources, folder: Path) -> list[str]:
-    core, sources = core_sources
-    exe = _compile(target, folder / f"native_sea_host{'.exe' if target.windows else ''}", [SEA_HOST, *sources],
-                   "-std=c99", "-O2", "-DPLANT_API=", f"-I{native_plant.NATIVE_DIR}", f"-I{core}")
+def _sea_run(target: Target, folder: Path) -> list[str]:
+    """tests/native_sea_host.c linked to the plant core library native_plant.build compiles for `target`."""
+    library = native_plant.build(folder, platform=target)
+    exe = _compile(target, folder / f"native_sea_host{'.exe' if target.windows else ''}", [SEA_HOST, library],
+                   "-std=c99", "-DPLANT_API=", f"-I{native_plant.NATIVE_DIR}", f"-I{folder}",
+                   f"-Wl,-rpath,{folder}")   # the DLL: beside the program, where Windows looks first
     return _run(target, exe)
 
 
 @pytest.mark.parametrize("target", [X86_64_WINDOWS, AARCH64_LINUX], ids=lambda t: t.name)
-def test_the_plant_core_in_a_sea_gives_the_same_bits_as_on_linux(target, core_sources, tmp_path):
+def test_the_plant_core_library_in_a_sea_gives_the_same_bits_as_on_linux(target, tmp_path):
     _require(host_target())
     _require(target)
-    reference = _sea_run(host_target(), core_sources, tmp_path)
+    reference = _sea_run(host_target(), tmp_path / "here")
     depth, elevation = (float(x) for x in reference[0].split())
     assert len(reference) == 1 and elevation != 0.0   # there is a sea
-    _assert_same_run(_sea_run(target, core_sources, tmp_path), reference, target)
+    _assert_same_run(_sea_run(target, tmp_path / target.name), reference, target)
 
 
 def test_a_platform_without_its_cross_compiler_is_skipped_with_the_reason(monkeypatch, capsys, tmp_path):

@@ -1,7 +1,7 @@
 """The native plant core: C generated from the term table and the vehicle files, built into a shared library.
 
     python -m plant_fmu.tools.native_plant generate OUTDIR [--vehicle FILE.toml ...]
-    python -m plant_fmu.tools.native_plant build OUTDIR [--vehicle FILE.toml ...] [--cc gcc]
+    python -m plant_fmu.tools.native_plant build OUTDIR [--vehicle FILE.toml ...] [--cc gcc] [--platform P]
 
 `generate` writes two files into OUTDIR:
 - plant_model.c: per vehicle one derivative function, written from the same rows and numbers as the
@@ -14,7 +14,7 @@
   the parameters' start values, the sea's table (plant_fmu.seaway) and SplitMix64's constants
   (plant_fmu.splitmix).
 `build` also compiles them with the hand-written core (plant_fmu/native/*.c: integrator, actuators, C API
-plant.h) into OUTDIR/libsubmarine_plant.so.
+plant.h) into OUTDIR/libsubmarine_plant.so (.dll with --platform x86_64-windows).
 
 Constants are inlined per vehicle, as in the generated Python: the zero terms disappear, the compiler sees
 numbers, and each literal is Python's repr of the very double the Python back end multiplies by (repr
@@ -31,8 +31,10 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
+from fmu_common.build.platforms import TARGETS, Target, host_target
 from fmu_common.errors import ProjectError
 from fmu_common.files import atomic_write
 from fmu_common.variables import Causality, Kind
@@ -445,22 +447,32 @@ def c_sources(outdir: str | Path, extra_vehicles: tuple[str | Path, ...] = ()) -
     return [g for g in generated if g.suffix == ".h"] + hand + [g for g in generated if g.suffix == ".c"]
 
 
-def build(outdir: str | Path, extra_vehicles: tuple[str | Path, ...] = (), cc: str | None = None) -> Path:
-    """Generate the model into outdir and compile it with the hand-written core into outdir/LIBRARY."""
+def build(outdir: str | Path, extra_vehicles: tuple[str | Path, ...] = (), cc: str | None = None,
+          platform: Target | None = None) -> Path:
+    """Generate the model into outdir and compile it with the hand-written core into outdir/LIBRARY, or for
+    another `platform` (fmu_common/build/platforms.py) into outdir/LIBRARY with that platform's suffix."""
+    platform = platform or host_target()
     outdir = Path(outdir)
     sources = [str(p) for p in c_sources(outdir, extra_vehicles) if p.suffix == ".c"]
-    compiler = cc or os.environ.get("CC") or "gcc"
+    compiler = cc or (os.environ.get("CC") if not platform.cross else None) or platform.c_compilers[0]
     if shutil.which(compiler) is None:
         raise NativeBuildError(f"C compiler {compiler!r} not found (set CC or pass --cc)")
-    target = outdir / LIBRARY
+    target = outdir / (Path(LIBRARY).stem + platform.suffix)
+    # plant.h's default PLANT_API (ELF visibility) means nothing to a DLL: there it is dllexport
+    api = (f"-DPLANT_API={platform.export_attribute}",) if platform.windows else ()
 
     def compile_to(tmp: Path) -> None:
-        cmd = [compiler, *CFLAGS, "-shared", f"-I{NATIVE_DIR}", f"-I{outdir}", *sources, "-o", str(tmp), "-lm"]
-        done = subprocess.run(cmd, capture_output=True, text=True)
-        if done.returncode != 0:
-            raise NativeBuildError(f"{' '.join(cmd)} failed:\n{done.stderr.strip()}")
-        if done.stderr.strip():  # warnings: the generated code must compile cleanly
-            raise NativeBuildError(f"{' '.join(cmd)} warned:\n{done.stderr.strip()}")
+        # linked under its final name: a DLL records its file name, and a program linked to it loads that name
+        with tempfile.TemporaryDirectory(prefix=".link-", dir=outdir) as folder:
+            built = Path(folder) / target.name
+            cmd = [compiler, *platform.compile_flags(CFLAGS), *api, f"-I{NATIVE_DIR}", f"-I{outdir}", *sources,
+                   "-o", str(built), *platform.link_flags(("-shared",)), "-lm"]
+            done = subprocess.run(cmd, capture_output=True, text=True)
+            if done.returncode != 0:
+                raise NativeBuildError(f"{' '.join(cmd)} failed:\n{done.stderr.strip()}")
+            if done.stderr.strip():  # warnings: the generated code must compile cleanly
+                raise NativeBuildError(f"{' '.join(cmd)} warned:\n{done.stderr.strip()}")
+            os.replace(built, tmp)
 
     return atomic_write(target, compile_to)
 
@@ -477,13 +489,16 @@ def main(argv: list[str] | None = None) -> int:
                        help="also compile in this vehicle file (selected by its name without .toml)")
         if name == "build":
             p.add_argument("--cc", default=None, help="C compiler (default: $CC or gcc)")
+            p.add_argument("--platform", choices=sorted(TARGETS), default=None,
+                           help="cross-compile for this platform (default: this machine)")
     args = parser.parse_args(argv)
     try:
         if args.command == "generate":
             for path in generate(args.outdir, tuple(args.vehicle)):
                 print(path)
         else:
-            print(build(args.outdir, tuple(args.vehicle), args.cc))
+            platform = TARGETS[args.platform] if args.platform else None
+            print(build(args.outdir, tuple(args.vehicle), args.cc, platform))
     except ProjectError as exc:
         print(f"native_plant: error: {exc}", file=sys.stderr)
         return 1
