@@ -97,6 +97,16 @@ def test_the_win64_dlls_couple_under_wine_bit_for_bit_as_on_linux(pair, linux_pa
     _assert_same_run(lines, linux_pair_run, X86_64_WINDOWS)
 
 
+def test_the_win64_plant_dll_rebuilt_from_the_fmus_sources_elsewhere_is_the_same_bytes(pair, tmp_path):
+    """No time stamp, no path-derived load address: a DLL is reproducible from the FMU's own sources/."""
+    _require(X86_64_WINDOWS)
+    plant, _ = pair
+    dll = tmp_path / "elsewhere" / "SubmarinePlant.dll"
+    dll.parent.mkdir()
+    plant_native.compile_binary(plant / "sources", dll, X86_64_WINDOWS)
+    assert dll.read_bytes() == (plant / "binaries" / "win64" / "SubmarinePlant.dll").read_bytes()
+
+
 def test_the_aarch64_pair_from_the_fmus_sources_couples_under_qemu_bit_for_bit_as_on_linux(
         pair, linux_pair_run, tmp_path):
     _require(AARCH64_LINUX, ("C", "C++"))

@@ -61,12 +61,13 @@ class Target:
 
     def link_flags(self, flags: tuple[str, ...]) -> tuple[str, ...]:
         """A native build's link flags for this target. A DLL links libgcc (and libstdc++) statically, so it
-        needs only Windows' own DLLs beside it, and carries no link time stamp, so a rebuild gives the same
-        bytes."""
+        needs only Windows' own DLLs beside it. It carries no link time stamp and a fixed preferred address
+        (the automatic one hashes the file's path), so a rebuild gives the same bytes, and no debugging
+        sections (mingw-w64's runtime brings its own)."""
         if not self.windows:
             return flags
-        extra = tuple(f for f in ("-static-libgcc", "-Wl,--no-insert-timestamp") if f not in flags)
-        return (*flags, *extra)
+        extra = ("-static-libgcc", "-Wl,--no-insert-timestamp", "-Wl,--disable-auto-image-base", "-s")
+        return (*flags, *(f for f in extra if f not in flags))
 
     def c_compiler(self) -> str:
         return self._first(self.c_compilers, "CC", "C")
