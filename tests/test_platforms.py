@@ -12,6 +12,8 @@ Without a cross compiler, Wine or qemu-user the test of that platform is skipped
 from __future__ import annotations
 
 import dataclasses
+import re
+import shutil
 import subprocess
 import zipfile
 from pathlib import Path
@@ -95,6 +97,31 @@ def test_the_win64_dlls_couple_under_wine_bit_for_bit_as_on_linux(pair, linux_pa
         assert (folder / "binaries" / "win64" / f"{unit.MODEL}.dll").is_file(), unit.MODEL
     lines = _run(X86_64_WINDOWS, _pair_host(X86_64_WINDOWS, tmp_path), *pair)
     _assert_same_run(lines, linux_pair_run, X86_64_WINDOWS)
+
+
+def test_each_native_fmu_carries_a_binary_for_every_platform_compiled_here(native_plant_fmu, native_fmu):
+    expected = {f"binaries/{t.fmi2_folder}" for t in (host_target(), *platforms.fmi2_cross_targets())
+                if not t.cross or t.missing() is None}
+    for fmu, unit in ((native_plant_fmu, plant_native), (native_fmu, controller_native)):
+        with zipfile.ZipFile(fmu) as z:
+            binaries = sorted(n for n in z.namelist() if n.startswith("binaries/"))
+        assert binaries == sorted(f"{folder}/{unit.MODEL}{'.dll' if 'win' in folder else '.so'}"
+                                  for folder in expected), fmu.name
+
+
+def test_the_win64_dlls_export_only_fmi_functions_and_need_only_windows_own_dlls(pair):
+    _require(X86_64_WINDOWS)
+    objdump = shutil.which("x86_64-w64-mingw32-objdump")
+    if objdump is None:
+        pytest.skip("no x86_64-w64-mingw32-objdump (binutils-mingw-w64-x86-64)")
+    for folder, unit in zip(pair, UNITS):
+        dump = subprocess.run([objdump, "-p", str(folder / "binaries" / "win64" / f"{unit.MODEL}.dll")],
+                              capture_output=True, text=True, check=True).stdout
+        imports = set(re.findall(r"DLL Name: (\S+)", dump))
+        table = dump[dump.index("[Ordinal/Name Pointer] Table"):]
+        exported = set(re.findall(r"^\s+\[\s*\d+\] (\w+)$", table.split("\n\n")[0], re.MULTILINE))
+        assert imports == {"KERNEL32.dll", "msvcrt.dll"}, (unit.MODEL, imports)
+        assert len(exported) > 20 and all(name.startswith("fmi2") for name in exported), (unit.MODEL, exported)
 
 
 def test_the_win64_plant_dll_rebuilt_from_the_fmus_sources_elsewhere_is_the_same_bytes(pair, tmp_path):
