@@ -51,6 +51,7 @@ def build_native_controller(pythonfmu_fmu: Path, out: Path, version: str) -> Pat
     """fmus/native/Controller8080.fmu, or None (with the reason printed) where it cannot be compiled."""
     from controller_fmu.build.native import build_native
     from fmu_common.build.native import NativeSkipped
+    from fmu_common.build.platforms import binaries_folders
     start = time.perf_counter()
     try:
         path = build_native(out, pythonfmu_fmu, version)
@@ -58,14 +59,15 @@ def build_native_controller(pythonfmu_fmu: Path, out: Path, version: str) -> Pat
         print(f"skipped {out / 'native' / 'Controller8080.fmu'}: {exc}")
         return None
     print(f"built {path} ({path.stat().st_size / 1024:.0f} KiB, version {version}, "
-          f"{time.perf_counter() - start:.1f} s): fmpy validate: no problems; interface = "
-          f"{pythonfmu_fmu.name}'s")
+          f"{time.perf_counter() - start:.1f} s, {' + '.join(binaries_folders(path))}): fmpy validate: no problems; "
+          f"interface = {pythonfmu_fmu.name}'s")
     return path
 
 
 def build_native_plant(pythonfmu_fmu: Path, out: Path, version: str, vehicles: tuple[Path, ...]) -> Path | None:
     """fmus/native/SubmarinePlant.fmu, or None (with the reason printed) where it cannot be compiled."""
     from fmu_common.build.native import NativeSkipped
+    from fmu_common.build.platforms import binaries_folders
     from plant_fmu.tools.native_fmu import build_native
     start = time.perf_counter()
     try:
@@ -75,8 +77,8 @@ def build_native_plant(pythonfmu_fmu: Path, out: Path, version: str, vehicles: t
         return None
     extra = f", with {', '.join(p.stem for p in vehicles)}" if vehicles else ""
     print(f"built {path} ({path.stat().st_size / 1024:.0f} KiB, version {version}{extra}, "
-          f"{time.perf_counter() - start:.1f} s): fmpy validate: no problems; interface = "
-          f"{pythonfmu_fmu.name}'s")
+          f"{time.perf_counter() - start:.1f} s, {' + '.join(binaries_folders(path))}): fmpy validate: no problems; "
+          f"interface = {pythonfmu_fmu.name}'s")
     return path
 
 

@@ -80,11 +80,12 @@ class Target:
             chosen = os.environ[variable]
             if shutil.which(chosen.split()[0]):
                 return chosen
-            raise NativeSkipped(f"{variable}={chosen} is not installed")
+            raise NativeSkipped(f"no {language} compiler found ({variable}={chosen} is not installed)")
         found = next((c for c in candidates if shutil.which(c)), None)
         if found is None:
-            hint = f"set {variable}, or install " if not self.cross else "install "
-            raise NativeSkipped(f"no {language} compiler for {self.name} ({hint}{' or '.join(candidates)})")
+            if self.cross:
+                raise NativeSkipped(f"no {language} compiler for {self.name} (install {' or '.join(candidates)})")
+            raise NativeSkipped(f"no {language} compiler found (set {variable}, or install {' or '.join(candidates)})")
         return found
 
     def missing(self, languages: tuple[str, ...] = ("C", "C++")) -> str | None:
@@ -183,3 +184,10 @@ def fmi2_binaries(model: str, compile_for, folder: Path, languages: tuple[str, .
         compile_for(target, out)
         files[f"binaries/{target.fmi2_folder}/{out.name}"] = out.read_bytes()
     return files
+
+
+def binaries_folders(fmu: Path) -> list[str]:
+    """The binaries/ folders an FMU archive carries (linux64, win64, ...), for build.py's report."""
+    import zipfile
+    with zipfile.ZipFile(fmu) as z:
+        return sorted({n.split("/")[1] for n in z.namelist() if n.startswith("binaries/") and n.count("/") >= 2})
