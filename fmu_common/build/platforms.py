@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import platform
 import shutil
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -167,10 +168,9 @@ def fmi2_cross_targets() -> tuple[Target, ...]:
     return tuple(t for t in cross_targets() if t.fmi2_folder is not None and t.fmi2_folder != host)
 
 
-
 def fmi2_binaries(model: str, compile_for, folder: Path, languages: tuple[str, ...] = ("C", "C++")) -> dict[str, bytes]:
     """binaries/ of an FMI 2.0 FMU (archive name -> bytes): this machine's, then every FMI 2.0 cross target's
-    whose compilers are installed (the others print "skipped win64: <why>"). `compile_for(target, path)`
+    whose compilers are installed (for each other one it prints "skipped win64 of MODEL: <why>"). `compile_for(target, path)`
     compiles the model's binary for `target` into `path`; `folder` holds the binaries meanwhile."""
     files = {}
     for target in (host_target(), *fmi2_cross_targets()):
@@ -188,6 +188,5 @@ def fmi2_binaries(model: str, compile_for, folder: Path, languages: tuple[str, .
 
 def binaries_folders(fmu: Path) -> list[str]:
     """The binaries/ folders an FMU archive carries (linux64, win64, ...), for build.py's report."""
-    import zipfile
     with zipfile.ZipFile(fmu) as z:
         return sorted({n.split("/")[1] for n in z.namelist() if n.startswith("binaries/") and n.count("/") >= 2})
