@@ -182,3 +182,20 @@ def test_a_platform_without_its_cross_compiler_is_skipped_with_the_reason(monkey
     assert built == [host.name] and list(files) == [f"binaries/{host.fmi2_folder}/Model{host.suffix}"]
     assert ("skipped win64 of Model: no C compiler for x86_64-windows (install no-such-mingw-gcc)"
             in capsys.readouterr().out)
+
+
+def test_an_fmi3_fmu_gets_every_platform_fmi3_names(tmp_path, capsys):
+    """FMI 3.0 names aarch64 too (FMI 2.0 does not): the FMI 3.0 builds ask for all three where installed."""
+    built = []
+
+    def compile_for(target: Target, path: Path) -> None:
+        built.append(path.parent.name)
+        path.write_bytes(b"binary")
+
+    files = platforms.fmi3_binaries("Model", compile_for, tmp_path, languages=("C",))
+    expected = [host_target().name] + [t.name for t in platforms.cross_targets() if t.missing(("C",)) is None]
+    assert built == expected and set(platforms.TARGETS) >= set(built)
+    assert sorted(files) == sorted(f"binaries/{name}/Model{'.dll' if 'windows' in name else '.so'}"
+                                   for name in expected)
+    skipped = [line for line in capsys.readouterr().out.splitlines() if line.startswith("skipped ")]
+    assert len(skipped) == len(platforms.cross_targets()) - (len(expected) - 1)

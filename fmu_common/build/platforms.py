@@ -21,6 +21,7 @@ import shutil
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 from fmu_common.build.native import NativeSkipped
 
@@ -164,25 +165,47 @@ def cross_targets() -> tuple[Target, ...]:
 
 def fmi2_cross_targets() -> tuple[Target, ...]:
     """The cross targets an FMI 2.0 FMU gets a binaries/ folder for (those FMI 2.0 has a folder name for)."""
-    host = host_target().fmi2_folder
-    return tuple(t for t in cross_targets() if t.fmi2_folder is not None and t.fmi2_folder != host)
+    return _cross_targets_with(lambda t: t.fmi2_folder)
 
 
-def fmi2_binaries(model: str, compile_for, folder: Path, languages: tuple[str, ...] = ("C", "C++")) -> dict[str, bytes]:
+def fmi3_cross_targets() -> tuple[Target, ...]:
+    """The cross targets an FMI 3.0 FMU gets a binaries/ folder for (all: FMI 3.0 names every platform)."""
+    return _cross_targets_with(lambda t: t.fmi3_folder)
+
+
+def _cross_targets_with(folder_of: Callable[[Target], str | None]) -> tuple[Target, ...]:
+    host = folder_of(host_target())
+    return tuple(t for t in cross_targets() if folder_of(t) is not None and folder_of(t) != host)
+
+
+def fmi2_binaries(model: str, compile_for: Callable[[Target, Path], None], folder: Path,
+                  languages: tuple[str, ...] = ("C", "C++")) -> dict[str, bytes]:
     """binaries/ of an FMI 2.0 FMU (archive name -> bytes): this machine's, then every FMI 2.0 cross target's
-    whose compilers are installed (for each other one it prints "skipped win64 of MODEL: <why>"). `compile_for(target, path)`
-    compiles the model's binary for `target` into `path`; `folder` holds the binaries meanwhile."""
+    whose compilers are installed (for each other one it prints "skipped win64 of MODEL: <why>").
+    `compile_for(target, path)` compiles the model's binary for `target` into `path`; `folder` holds the
+    binaries meanwhile."""
+    return _binaries(model, compile_for, folder, languages, fmi2_cross_targets(), lambda t: t.fmi2_folder)
+
+
+def fmi3_binaries(model: str, compile_for: Callable[[Target, Path], None], folder: Path,
+                  languages: tuple[str, ...] = ("C", "C++")) -> dict[str, bytes]:
+    """fmi2_binaries for an FMI 3.0 FMU: binaries/x86_64-linux, x86_64-windows, aarch64-linux."""
+    return _binaries(model, compile_for, folder, languages, fmi3_cross_targets(), lambda t: t.fmi3_folder)
+
+
+def _binaries(model: str, compile_for: Callable[[Target, Path], None], folder: Path, languages: tuple[str, ...],
+              cross: tuple[Target, ...], folder_of: Callable[[Target], str]) -> dict[str, bytes]:
     files = {}
-    for target in (host_target(), *fmi2_cross_targets()):
+    for target in (host_target(), *cross):
         if target.cross:
             why = target.missing(languages)
             if why is not None:
-                print(f"skipped {target.fmi2_folder} of {model}: {why}")
+                print(f"skipped {folder_of(target)} of {model}: {why}")
                 continue
-        out = folder / target.fmi2_folder / f"{model}{target.suffix}"
+        out = folder / folder_of(target) / f"{model}{target.suffix}"
         out.parent.mkdir(parents=True, exist_ok=True)
         compile_for(target, out)
-        files[f"binaries/{target.fmi2_folder}/{out.name}"] = out.read_bytes()
+        files[f"binaries/{folder_of(target)}/{out.name}"] = out.read_bytes()
     return files
 
 
