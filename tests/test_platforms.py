@@ -87,9 +87,9 @@ def _assert_same_run(lines: list[str], reference: list[str], target: Target) -> 
     """Bit for bit: %.17g prints every double so that it reads back as the same double."""
     assert len(lines) == len(reference), f"{target.name}: {len(lines)} lines, {len(reference)} on this machine"
     first = next((k for k, (a, b) in enumerate(zip(lines, reference)) if a != b), None)
-    why = " (docs/fmi-behaviour.md#platforms: where the maths libraries differ)" if first is not None else ""
     assert first is None, (f"{target.name} departs from this machine's run at line {first}: {lines[first]!r} "
-                           f"against {reference[first]!r}{why}")
+                           f"against {reference[first]!r} (docs/fmi-behaviour.md#platforms: where the maths "
+                           f"libraries differ)")
 
 
 def test_the_win64_dlls_couple_under_wine_bit_for_bit_as_on_linux(pair, linux_pair_run, tmp_path):
