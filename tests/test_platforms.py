@@ -183,6 +183,9 @@ def test_a_platform_without_its_cross_compiler_is_skipped_with_the_reason(monkey
     assert built == [host.name] and list(files) == [f"binaries/{host.fmi2_folder}/Model{host.suffix}"]
     assert ("skipped win64 of Model: no C compiler for x86_64-windows (install no-such-mingw-gcc)"
             in capsys.readouterr().out)
+    # and a test of a platform whose programs cannot run here says what is missing
+    no_wine = dataclasses.replace(X86_64_WINDOWS, runner=("no-such-wine",))
+    assert no_wine.runner_missing() == "no-such-wine is not installed (needed to run x86_64-windows programs here)"
 
 
 def test_an_fmi3_fmu_gets_every_platform_fmi3_names(tmp_path, capsys):
