@@ -203,3 +203,6 @@ def test_an_fmi3_fmu_gets_every_platform_fmi3_names(tmp_path, capsys):
                                    for name in expected)
     skipped = [line for line in capsys.readouterr().out.splitlines() if line.startswith("skipped ")]
     assert len(skipped) == len(platforms.cross_targets()) - (len(expected) - 1)
+    built.clear()   # a build for the tests only (sanitized, say): this machine's binary alone
+    files = platforms.fmi3_binaries("Model", compile_for, tmp_path / "host", languages=("C",), cross_compile=False)
+    assert built == [host_target().name] and len(files) == 1

@@ -179,18 +179,20 @@ def _cross_targets_with(folder_of: Callable[[Target], str | None]) -> tuple[Targ
 
 
 def fmi2_binaries(model: str, compile_for: Callable[[Target, Path], None], folder: Path,
-                  languages: tuple[str, ...] = ("C", "C++")) -> dict[str, bytes]:
+                  languages: tuple[str, ...] = ("C", "C++"), cross_compile: bool = True) -> dict[str, bytes]:
     """binaries/ of an FMI 2.0 FMU (archive name -> bytes): this machine's, then every FMI 2.0 cross target's
     whose compilers are installed (for each other one it prints "skipped win64 of MODEL: <why>").
     `compile_for(target, path)` compiles the model's binary for `target` into `path`; `folder` holds the
-    binaries meanwhile."""
-    return _binaries(model, compile_for, folder, languages, fmi2_cross_targets(), lambda t: t.fmi2_folder)
+    binaries meanwhile. `cross_compile` False: this machine's only (a build for the tests, e.g. sanitized)."""
+    cross = fmi2_cross_targets() if cross_compile else ()
+    return _binaries(model, compile_for, folder, languages, cross, lambda t: t.fmi2_folder)
 
 
 def fmi3_binaries(model: str, compile_for: Callable[[Target, Path], None], folder: Path,
-                  languages: tuple[str, ...] = ("C", "C++")) -> dict[str, bytes]:
+                  languages: tuple[str, ...] = ("C", "C++"), cross_compile: bool = True) -> dict[str, bytes]:
     """fmi2_binaries for an FMI 3.0 FMU: binaries/x86_64-linux, x86_64-windows, aarch64-linux."""
-    return _binaries(model, compile_for, folder, languages, fmi3_cross_targets(), lambda t: t.fmi3_folder)
+    cross = fmi3_cross_targets() if cross_compile else ()
+    return _binaries(model, compile_for, folder, languages, cross, lambda t: t.fmi3_folder)
 
 
 def _binaries(model: str, compile_for: Callable[[Target, Path], None], folder: Path, languages: tuple[str, ...],
