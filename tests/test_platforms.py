@@ -131,7 +131,7 @@ def test_the_win64_plant_dll_rebuilt_from_the_fmus_sources_elsewhere_is_the_same
     plant, _ = pair
     dll = tmp_path / "elsewhere" / "SubmarinePlant.dll"
     dll.parent.mkdir()
-    plant_native.compile_binary(plant / "sources", dll, X86_64_WINDOWS)
+    plant_native.compile_binary(plant / "sources", dll, platform=X86_64_WINDOWS)
     assert dll.read_bytes() == (plant / "binaries" / "win64" / "SubmarinePlant.dll").read_bytes()
 
 
@@ -141,7 +141,8 @@ def test_the_aarch64_pair_from_the_fmus_sources_couples_under_qemu_bit_for_bit_a
     for folder, unit in zip(pair, UNITS):
         build = tmp_path / unit.MODEL
         build.mkdir()
-        unit.compile_binary(folder / "sources", build / f"{unit.MODEL}{AARCH64_LINUX.suffix}", AARCH64_LINUX)
+        unit.compile_binary(folder / "sources", build / f"{unit.MODEL}{AARCH64_LINUX.suffix}",
+                            platform=AARCH64_LINUX)
         binaries = folder / "binaries" / AARCH64_LINUX.fmi3_folder
         binaries.mkdir(exist_ok=True)
         (binaries / f"{unit.MODEL}.so").write_bytes((build / f"{unit.MODEL}.so").read_bytes())

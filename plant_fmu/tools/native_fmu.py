@@ -164,7 +164,7 @@ def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str 
         tmp = Path(tmp)
         files = {"modelDescription.xml": xml.encode()}
         files.update(stage_sources(tmp / "sources", native_guid(version, extra_vehicles), extra_vehicles))
-        files.update(fmi2_binaries(MODEL, lambda platform, binary: compile_binary(tmp / "sources", binary, platform),
+        files.update(fmi2_binaries(MODEL, lambda platform, binary: compile_binary(tmp / "sources", binary, platform=platform),
                                    tmp / "bin", languages=("C",)))
         files.update(_extra_files(extra_vehicles))
         write_fmu(MODEL, files, final)
