@@ -12,15 +12,14 @@ What goes in, all taken at build time:
 - the FMI 2.0 headers fmpy ships (Modelica Association, 2-Clause BSD License).
 
 The FMU carries every source under sources/ (listed in <SourceFiles>); its binary for this machine is
-compiled with the system C compiler. The model description is written from the variable table and checked
+compiled with the system C compiler, and one for each other platform whose cross compiler is installed
+(binaries/win64: fmu_common/build/platforms.py). The model description is written from the variable table and checked
 against the pythonfmu SubmarinePlant.fmu's. No C compiler (or no fmpy headers): NativeSkipped says why.
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
-import shutil
 import tempfile
 from pathlib import Path
 
@@ -28,8 +27,9 @@ from fmu_common.build import fmi3
 from fmu_common.build.fmu_build import BuildError, project_version
 from fmu_common.build.model_description import base_model_description, fixed_guid, patch_model_description
 from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, SANITIZER_FLAGS, NativeSkipped, c_string,
-                                     c_variable, check_against, fmi_headers, platform_folder, run_compiler,
-                                     sanitizers_missing, write_fmu)
+                                     c_variable, check_against, fmi_headers, run_compiler, sanitizers_missing,
+                                     write_fmu)
+from fmu_common.build.platforms import Target, fmi2_binaries, host_target
 from fmu_common.variables import Causality, Kind
 from plant_fmu.tools import native_plant
 from plant_fmu.variables import PLANT_VARIABLES
@@ -47,12 +47,9 @@ LDFLAGS = ("-shared",)
 
 
 
-def compiler() -> str:
-    """$CC, else gcc, cc or clang."""
-    cc = os.environ.get("CC") or next((c for c in ("gcc", "cc", "clang") if shutil.which(c)), None)
-    if not cc or not shutil.which(cc.split()[0]):
-        raise NativeSkipped("no C compiler found (set CC, or install gcc or clang)")
-    return cc
+def compiler(platform: Target | None = None) -> str:
+    """The C compiler for `platform` (default this machine: $CC, else gcc, cc or clang)."""
+    return (platform or host_target()).c_compiler()
 
 
 def native_guid(version: str, extra_vehicles: tuple[str | Path, ...] = ()) -> str:
@@ -156,15 +153,18 @@ def stage_sources(folder: Path, guid: str, extra_vehicles: tuple[str | Path, ...
     return {f"sources/{name}": data for name, data in files.items()}
 
 
-def compile_binary(sources: Path, target: Path, extra_flags: tuple[str, ...] = ()) -> None:
-    """Compile and link; `extra_flags` go to every step (SANITIZER_FLAGS for the tests' sanitizer build)."""
-    cc = compiler()
+def compile_binary(sources: Path, target: Path, extra_flags: tuple[str, ...] = (),
+                   platform: Target | None = None) -> None:
+    """Compile the plant's shared library `target` for `platform` (default: this machine); `extra_flags` go
+    to every step (SANITIZER_FLAGS for the tests' sanitizer build)."""
+    platform = platform or host_target()
+    cc = compiler(platform)
     objects = []
     for name in COMPILED:
         obj = target.parent / (Path(name).name + ".o")
-        run_compiler(MODEL, [*cc.split(), *CFLAGS, *extra_flags, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources, warnings_fail=True)
+        run_compiler(MODEL, [*cc.split(), *platform.compile_flags(CFLAGS), *extra_flags, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources, warnings_fail=True)
         objects.append(str(obj))
-    run_compiler(MODEL, [*cc.split(), *LDFLAGS, *extra_flags, "-o", str(target), *objects, "-lm"], sources, warnings_fail=True)
+    run_compiler(MODEL, [*cc.split(), *platform.link_flags(LDFLAGS), *extra_flags, "-o", str(target), *objects, "-lm"], sources, warnings_fail=True)
 
 
 def _extra_files(extra_vehicles: tuple[str | Path, ...]) -> dict[str, bytes]:
@@ -202,10 +202,9 @@ def build_native(out_dir: Path, pythonfmu_fmu: Path | None = None, version: str 
         tmp = Path(tmp)
         files = {"modelDescription.xml": xml.encode()}
         files.update(stage_sources(tmp / "sources", native_guid(version, extra_vehicles), extra_vehicles))
-        binary = tmp / "bin" / f"{MODEL}.so"
-        binary.parent.mkdir()
-        compile_binary(tmp / "sources", binary, extra_flags)
-        files[f"binaries/{platform_folder()}/{MODEL}.so"] = binary.read_bytes()
+        files.update(fmi2_binaries(
+            MODEL, lambda platform, binary: compile_binary(tmp / "sources", binary, extra_flags, platform),
+            tmp / "bin", languages=("C",), cross_compile=not sanitize))
         files.update(_extra_files(extra_vehicles))
         write_fmu(MODEL, files, final)
     return final
