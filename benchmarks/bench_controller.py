@@ -9,7 +9,7 @@ A/D word changes every step, errors inside and beyond the limiter):
 - the same passes in-process on controller_fmu.firmware_runner.ControllerMachine (the 8080 run alone, plus
   the machine snapshot the FMU takes before each pass);
 - the difference: the FMI interface (fmpy, pythonfmu, variable get/set, quantisation).
-Target (issue 5): <= 200 us per full control pass with exact_timing false (aim 100 us).
+Target: <= 200 us per full control pass with exact_timing false (aim 100 us).
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ from controller_fmu.cpu import Machine8080, Timing  # noqa: E402
 from fmu_common import thesis  # noqa: E402
 from tests._cpu_helpers import Fp24Rig, near_partners, random_floats  # noqa: E402
 
-CLOCK_HZ = int(thesis.CLOCK_FREQUENCY)  # the INTELLEC 8 / 8080 clock assumed by the project (issue 4)
+CLOCK_HZ = int(thesis.CLOCK_FREQUENCY)  # the INTELLEC 8 / 8080 clock assumed by the project (no clock figure survived the OCR)
 
 # A loop of the controller's flavour: port input, memory reads/writes, 16-bit arithmetic, port output.
 #   LXI SP,0FF00H ; LXI B,0 ; LXI H,9000H ; loop: IN 0 ; MOV M,A ; MOV E,M ; XCHG ; XCHG ; OUT 20H ;

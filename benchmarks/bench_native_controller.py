@@ -5,7 +5,7 @@
 Both FMUs get the same manoeuvring inputs (every A/D word changes every step); per doStep it times the call
 alone and the call with the set of the inputs and the get of the outputs a master reads, for exact_timing
 false and true, and prints the native/pythonfmu ratio. It also checks the orders agree step by step (a fast
-wrong FMU is no result). Target (issue 11): <= 50 us per native doStep. Not a test: numbers vary with load.
+wrong FMU is no result). Target: <= 50 us per native doStep. Not a test: numbers vary with load.
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ from orchestrator.master import run  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
 
 SCENARIO = "thesis-depth-60ft"
-TARGET = 500.0   # x real time with a sea (issue 12)
+TARGET = 500.0   # x real time with a sea: the speed a seaway study asked of the plant
 
 
 def main() -> int:

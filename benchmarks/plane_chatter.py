@@ -1,4 +1,4 @@
-"""Plane activity after a depth change: the 5-point derivative against the Kalman filter (issue 12).
+"""Plane activity after a depth change: the 5-point derivative against the Kalman filter (the chatter goal, docs/controller.md).
 
     python benchmarks/plane_chatter.py [--scenario thesis-depth-60ft] [--duration 4000] [--sea-duration 1000]
                                        [--settled 250] [--seeds 1 2] [--plant F] [--controller F]
@@ -9,7 +9,7 @@ Runs the scenario once per controller `rate_estimator` in calm water, held to --
 t >= --settled (the boat at its ordered depth: what moves the planes is the quantised depth and pitch, and
 the waves): per plane the RMS plane rate (deg/s, of the actual plane angle, sample to sample) and the reversals per
 minute (turning points beyond a 0.1 deg hysteresis, report.reversals), and the RMS depth and pitch errors; then the ratios lsq5 / kalman
-(issue 12's goal: both activity ratios >= 3 for both planes at a depth-error ratio kalman / lsq5 <= 1).
+(the chatter goal: both activity ratios >= 3 for both planes at a depth-error ratio kalman / lsq5 <= 1).
 --sigma-a runs "kalman" on a Kalman ROM designed for other noise levels (design/kalman.py's DARE, the thesis
 gain table, passed as the `firmware` parameter) instead of the shipped one: how the design was chosen.
 --float64 runs every estimator on a float64 stand-in for the controller FMU (Float64Controller: the same A/D
@@ -184,7 +184,7 @@ def ratios(lsq: dict[str, float], kal: dict[str, float]) -> dict[str, float]:
 
 
 def goal_met(r: dict[str, float], factor: float = 3.0) -> bool:
-    """Issue 12: every activity ratio >= factor at a depth error no worse than lsq5's."""
+    """The chatter goal: every activity ratio >= factor at a depth error no worse than lsq5's."""
     return r["depth_rms"] <= 1.0 and all(v >= factor for k, v in r.items() if k != "depth_rms")
 
 

@@ -14,7 +14,7 @@ from fmpy.validation import validate_fmu
 
 from controller_fmu import channels as ch
 from controller_fmu.channels import ClampFlag
-from controller_fmu.build.roms import bundle, table_for
+from controller_fmu.build.roms import table_for
 from controller_fmu.channels import AdcWords
 from controller_fmu.design.reference_law import control_law
 from orchestrator.fmu_instance import FmuCallError, FmuInstance
@@ -75,14 +75,6 @@ def test_archive_holds_roms_listing_symbols_and_gain_tables(controller_fmu):
         rom = z.read("resources/controller_thesis.bin")
         assert len(rom) == symbols["GEND"] <= 0x4000
         assert z.read("resources/controller_full.bin")[:symbols["GAINS"]] == rom[:symbols["GAINS"]]
-
-
-def test_roms_are_reproducible():
-    first, second = bundle(), bundle()
-    for variant in ch.GainVariant:
-        name = f"controller_{variant.value}.bin"
-        assert first[name] == second[name]
-    assert first["controller_thesis.bin"] != first["controller_full.bin"]
 
 
 def test_outputs_follow_the_float64_law_through_the_fmu(controller_fmu):

@@ -1,4 +1,4 @@
-"""The Kalman rate estimator (issue 12): its design against the closed form, its ROMs against the 5-point ones,
+"""The Kalman rate estimator: its design against the closed form, its ROMs against the 5-point ones,
 and the 8080 filter and law against the float64 reference of the same filter and law."""
 
 from __future__ import annotations
@@ -227,11 +227,11 @@ def test_kalman_pass_timing_fits_the_sample_period_with_todays_margin(roms):
 
 
 # ------------------------------------------------------------------------------------------------ closed loop
-CALM_FACTOR = 3.0   # issue 12's factor; measured 4.2x and more on this run (docs/controller.md)
+CALM_FACTOR = 3.0   # the chatter goal's factor (docs/controller.md); measured 4.2x and more on this run (docs/controller.md)
 
 
 def test_kalman_rates_calm_the_planes_after_the_60_ft_depth_change(fmu_dir):
-    """Issue 12's calm-water plane activity on the thesis's 60 ft depth change, 250-400 s (the boat at its
+    """The chatter goal's calm-water plane activity on the thesis's 60 ft depth change, 250-400 s (the boat at its
     ordered depth; benchmarks/plane_chatter.py measures longer runs and sea state 4): RMS plane rate and
     reversals per minute, per plane, at least CALM_FACTOR lower with the Kalman filter than with the
     5-point derivative. The depth error is not asserted equal: on this short window it is 1.2x lsq5's

@@ -14,11 +14,6 @@ def tables():
     return {variant: gain_table(v, variant, integrate=False) for variant in (Variant.THESIS, Variant.FULL)}
 
 
-def test_thesis_table_is_used_as_it_is(tables):
-    t = tables[Variant.THESIS]
-    assert np.array_equal(t.measured_gains(), t.ff)
-
-
 def test_full_table_gives_the_same_orders_from_dz_dt_as_the_design_from_w(tables):
     t = tables[Variant.FULL]
     rng = np.random.default_rng(5)

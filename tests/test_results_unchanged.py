@@ -14,7 +14,7 @@ import results  # noqa: E402
 def test_results_are_the_recorded_ones(fmu_dir):
     recorded = json.loads(results.RECORD.read_text())
     now = results.digest_all(fmu_dir, sorted(recorded["scenario_runs"]))
-    # the recorded ROMs and tables must be unchanged; new resources (issue 12's Kalman ROMs) may be added
+    # the recorded ROMs and tables must be unchanged; new resources (such as the Kalman ROMs were) may be added
     assert {k: now["fmu_resources"].get(k) for k in recorded["fmu_resources"]} == recorded["fmu_resources"]
     # the stored gain tables are exact data; the design recomputed through LAPACK only within the tolerance
     assert now["stored_gain_tables"] == recorded["stored_gain_tables"]

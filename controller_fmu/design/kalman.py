@@ -1,4 +1,4 @@
-"""The steady-state Kalman filter for the depth and pitch rates (issue 12): design, offline, in float64.
+"""The steady-state Kalman filter for the depth and pitch rates: design, offline, in float64.
 
 Per channel (depth, pitch) the state is x = [value, rate] in A/D counts and counts/s, with the discrete
 white-noise-acceleration model (Bar-Shalom, Li, Kirubarajan, "Estimation with Applications to Tracking and

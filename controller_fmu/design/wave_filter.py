@@ -1,4 +1,4 @@
-"""A wave-filtering Kalman filter for depth and pitch (issue 12 in sea state 4): design and float64 filter.
+"""A wave-filtering Kalman filter for depth and pitch (the chatter goal in sea state 4, docs/controller.md): design and float64 filter.
 
 A feasibility study only: no ROM runs it (docs/controller.md, "Wave filter"). The classic wave filter of ship
 autopilots (Fossen, "Handbook of Marine Craft Hydrodynamics and Motion Control", Wiley 2011, sec. 11.3;

@@ -1,4 +1,4 @@
-; kalman.asm - the second rate estimator: a steady-state Kalman (alpha-beta) filter per channel (issue 12)
+; kalman.asm - the second rate estimator: a steady-state Kalman (alpha-beta) filter per channel (against the plane chatter of the 5-point derivative)
 ;
 ; Assembled only into the Kalman ROMs, as [controller_equ.asm, controller.asm, fp24.asm, kalman.asm,
 ; controller_tables.asm]: the 5-point ROMs are built without it and stay byte for byte as before. The last

@@ -16,7 +16,7 @@ ROMs, gain tables and every controller column are the same on any x86-64 machine
 "Reproducibility" says why each is exact), and LAPACK's last bits, which move with the CPU's OpenBLAS kernel,
 reach none of the results. The plant columns are exact where libm rounds sin/cos/exp alike; elsewhere their
 fingerprints agree within TRAJECTORY_TOLERANCE.
-Re-recorded since: the two gain tables' digests (resources/gains_*.json) at issue 12, when the vehicle file
+Re-recorded since: the two gain tables' digests (resources/gains_*.json) when the vehicle file
 gained `sail_height`: a table carries its vehicle file's SHA-256; with the old file's SHA-256 put back, each
 table's bytes give the digest recorded before (the FF values, the ROMs and every run are unchanged).
 Re-recorded at the free surface (docs/plant.md "The free surface"): the thesis-depth-60ft-unconstrained run
@@ -24,7 +24,7 @@ alone (its other scenarios' digests are unchanged). Its bow breaks the calm surf
 90 deg in the old run), and the trajectory first differs from the old one at exactly that sample: compared
 by running it with the old native plant (commit a427f9b) and the new one, --no-plots, the first differing
 depth or pitch sample is the first whose highest section top is above the surface (1.87 ft above it).
-Re-recorded at issue 18 (the same results on every machine):
+Re-recorded when the results became the same on every machine:
 - resources/gains_thesis.json, gains_full.json: the FMU now carries the stored tables. The old digests were
   the recording machine's LAPACK bits, which no OpenBLAS kernel of another machine reproduced (16 kernels
   tried); the stored ones are this machine's (Haswell kernel) and within 3e-13 of every other kernel's, entry
