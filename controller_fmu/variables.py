@@ -1,4 +1,4 @@
-"""The Controller8080 FMU's variables, declared once (names as in shared/CONVENTIONS.md).
+"""The Controller8080 FMU's variables, declared once (names as in docs/CONVENTIONS.md).
 
 The ports, LSBs and clamps the descriptions quote are read from channels.py, the start values from
 fmu_common.thesis: this table repeats neither."""

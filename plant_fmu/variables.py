@@ -1,4 +1,4 @@
-"""The SubmarinePlant FMU's variables, declared once (names and units as in shared/CONVENTIONS.md)."""
+"""The SubmarinePlant FMU's variables, declared once (names and units as in docs/CONVENTIONS.md)."""
 
 from __future__ import annotations
 

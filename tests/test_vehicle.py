@@ -20,7 +20,7 @@ def test_bundled_vehicle_is_neutral_trimmed_and_stable_in_roll_and_pitch(name):
     assert v.weight == pytest.approx(v.buoyancy, rel=1e-12)
     assert v.r_b[2] < 0  # CB above CG: positive metacentric restoring moment
     assert v.a1 + v.a2 + v.a3 + v.prime("Xuu") == pytest.approx(0.0, abs=1e-15)
-    # the SDV's nondimensional mass and pitch inertia about the CG (shared/reference, section 3)
+    # the SDV's nondimensional mass and pitch inertia about the CG (HL93 as tabulated from MSS's npsauv.m)
     assert v.m_prime == pytest.approx(0.07134, rel=1e-3)
     assert v.iy_prime == pytest.approx(0.00633, rel=2e-3)
     assert np.all(np.linalg.eigvalsh(v.mass_matrix()) > 0)
