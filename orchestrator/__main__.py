@@ -12,7 +12,7 @@ SCENARIO is a bundled name (see `list`), a scenario .toml file or a thesis card 
 DIR/<scenario>.csv (SI columns and thesis-unit columns, a units row), the thesis's five plots and an
 overview as PNG, and prints a summary. `compare` runs several scenarios with the same FMUs, overlays their
 five plots in DIR/compare_<names>.png and prints their summaries side by side. `sweep` runs a spec's
-grid / random samples (orchestrator/sweep.py) into DIR/results.csv, resuming a sweep already there. `trainer`
+grid / random samples (orchestrator/sweep/) into DIR/results.csv, resuming a sweep already there. `trainer`
 serves the training simulator (docs/trainer.md) until Ctrl-C. Exit status 0 on success, 2
 on bad input (one line naming the file, field or option), 1 when an FMU fails, 130 / 143 when SIGINT /
 SIGTERM stopped the run. The inputs (scenarios, map, FMUs, --out) are checked before anything is simulated;
@@ -88,7 +88,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
     c.add_argument("--ordering", default=Ordering.GAUSS_SEIDEL.value, choices=[o.value for o in Ordering])
     w = sub.add_parser("sweep", help="many runs over a grid / random samples of scenario fields")
-    w.add_argument("spec", type=Path, help="sweep spec (TOML; see orchestrator/sweep.py)")
+    w.add_argument("spec", type=Path, help="sweep spec (TOML; see orchestrator/sweep/__init__.py)")
     w.add_argument("--plant", type=Path, default=DEFAULT_PLANT, help=f"plant FMU (default {DEFAULT_PLANT})")
     w.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
                    help=f"controller FMU (default {DEFAULT_CONTROLLER})")

@@ -1,4 +1,4 @@
-"""Sweeps (orchestrator/sweep.py): the spec's checks, the rows, resume, failed runs as rows, Ctrl-C, and the
+"""Sweeps (orchestrator/sweep/): the spec's checks, the rows, resume, failed runs as rows, Ctrl-C, and the
 same rows from 1 or 2 local worker processes and from a real Dask cluster (a scheduler and two worker
 processes on localhost)."""
 
