@@ -579,3 +579,41 @@ def test_the_command_prints_the_address_and_ctrl_c_frees_every_session(pair):
     assert proc.returncode == 0, err
     assert "stopped; 1 sessions closed, their FMUs freed" in out
     assert "Traceback" not in err
+
+
+def _with_start_values(fmu: Path, out: Path, starts: dict[str, str]) -> Path:
+    """A copy of `fmu` whose model description declares other start values for the named variables."""
+    import re
+    import zipfile
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for entry in src.infolist():
+            data = src.read(entry)
+            if entry.filename == "modelDescription.xml":
+                text = data.decode()
+                for name, start in starts.items():
+                    text, n = re.subn(rf'(<ScalarVariable name="{name}"[^>]*>\s*<\w+ start=")[^"]*"',
+                                      rf'\g<1>{start}"', text)
+                    assert n == 1, name
+                data = text.encode()
+            dst.writestr(entry, data)
+    return out
+
+
+def test_the_page_limits_are_those_of_the_plant_fmu_served(pair, tmp_path):
+    """The plant's start values where it gives them (plane_limit 0.25 rad), its vehicle file's otherwise
+    (the SDV's 40 deg/s rates and no dead zone, read from the FMU's resources), never the default boat's."""
+    from orchestrator.trainer.limits import served_limits
+    limits = served_limits(pair[0]).hello()
+    assert limits == {"plane_limit_deg": pytest.approx(36.0), "plane_rate_deg_s": pytest.approx(10.0),
+                      "rudder_rate_deg_s": pytest.approx(5.0), "dead_zone_deg": pytest.approx(0.5)}
+    other = _with_start_values(pair[0], tmp_path / "SubmarinePlant.fmu",
+                               {"vehicle": "healey-lienard-sdv", "plane_limit": "0.25"})
+    trainer = Trainer(other, pair[1])
+    assert trainer.limits["plane_limit_deg"] == pytest.approx(0.25 * 180 / math.pi)
+    assert trainer.limits["plane_rate_deg_s"] == pytest.approx(40.0)
+    assert trainer.limits["rudder_rate_deg_s"] == pytest.approx(40.0)
+    assert trainer.limits["dead_zone_deg"] == 0.0
+    assert trainer.schema["manual"]["stern_plane_deg"][0]("stern_plane_deg", 14.0) == 14.0
+    with pytest.raises(ValueError, match="stern_plane_deg"):
+        trainer.schema["manual"]["stern_plane_deg"][0]("stern_plane_deg", 15.0)
+    trainer.scores.close()

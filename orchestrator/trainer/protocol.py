@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 from orchestrator.trainer import session as s
+from orchestrator.trainer.limits import ActuatorLimits
 
 MAX_FRAME_BYTES = 4096   # the largest valid message is under 200 bytes
 
@@ -77,10 +78,9 @@ def _exercise_name(name, value):
     return value
 
 
-def limits(plane_limit_deg: float, plane_rate_deg_s: float, dead_zone_deg: float) -> dict:
+def limits(actuators: ActuatorLimits) -> dict:
     """The hello's `limits`: what the page may send, and the actuators' data it draws."""
-    return {"plane_limit_deg": plane_limit_deg, "plane_rate_deg_s": plane_rate_deg_s,
-            "dead_zone_deg": dead_zone_deg, "speed_factor_min": s.SPEED_FACTOR_MIN,
+    return {**actuators.hello(), "speed_factor_min": s.SPEED_FACTOR_MIN,
             "speed_factor_max": s.SPEED_FACTOR_MAX, "depth_max_ft": s.ORDERED_DEPTH_MAX_FT,
             "pitch_max_deg": s.ORDERED_PITCH_MAX_DEG, "speed_max_ftps": s.SPEED_MAX_FTPS,
             "iw_min": s.IW_MIN, "iw_max": s.IW_MAX, "c_min": s.C_MIN, "c_max": s.C_MAX}

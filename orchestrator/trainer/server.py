@@ -29,7 +29,9 @@ from starlette.websockets import WebSocket, WebSocketDisconnect, WebSocketState
 
 from fmu_common.units import DEG
 from orchestrator.report import csv_text
+from orchestrator.scenario import Scenario
 from orchestrator.trainer import exercises, protocol
+from orchestrator.trainer.limits import served_limits
 from orchestrator.trainer.session import Session, free_play
 
 log = logging.getLogger("orchestrator.trainer")
@@ -69,7 +71,6 @@ class Trainer:
     def __init__(self, plant_fmu: Path, controller_fmu: Path, max_sessions: int = MAX_SESSIONS,
                  lifetime_s: float = LIFETIME_S, idle_s: float = IDLE_S, clock=time.monotonic,
                  frame_period_s: float = FRAME_PERIOD_S):
-        from plant_fmu.vehicle import DEFAULT_VEHICLE, load_vehicle
         # absolute: fmpy changes the process's folder while it loads a binary (fmu_instance._LOADING)
         self.plant_fmu, self.controller_fmu = Path(plant_fmu).resolve(), Path(controller_fmu).resolve()
         self.max_sessions, self.lifetime_s, self.idle_s = max_sessions, lifetime_s, idle_s
@@ -78,11 +79,9 @@ class Trainer:
         self._reserved = 0     # sessions being created (counted against the limit before they exist)
         self.sea = exercises.plant_has_sea(self.plant_fmu)
         self.scores = exercises.AutopilotScores()
-        vehicle = load_vehicle(DEFAULT_VEHICLE, Path(__file__).resolve().parents[2] / "plant_fmu" / "vehicles")
-        self.limits = protocol.limits(vehicle.plane_limit / DEG, vehicle.stern_plane_rate / DEG,
-                                      vehicle.dead_zone / DEG)
-        self.limits["rudder_rate_deg_s"] = vehicle.rudder_rate / DEG
-        self.schema = protocol.schema(vehicle.plane_limit / DEG)
+        actuators = served_limits(self.plant_fmu)
+        self.limits = protocol.limits(actuators)
+        self.schema = protocol.schema(actuators.plane_limit / DEG)
         self.freed = 0         # sessions closed and freed so far
 
     def hello(self, session: Session) -> dict:
@@ -143,51 +142,19 @@ class Trainer:
                 await ws.send_text(json.dumps({"type": "error", "message": exc.message, "field": exc.field}))
                 continue
             try:
-                samples = await live.call(self._apply, live.session, parsed)
+                samples = await live.call(live.session.apply, parsed.type, parsed.fields, self._prepare_exercise)
             except Exception as exc:   # an FMU refused or failed: the session cannot go on
                 log.error("session %s stopped: %s", live.session.id, exc)
                 await ws.close(code=CLOSE_FAILED, reason=f"simulation stopped: {exc}"[:120])
                 return
             await self._frame(ws, live, samples, parsed.type)
 
-    def _apply(self, session: Session, message: protocol.Message) -> list[dict]:
-        """Act on a checked message, on the session's thread; the samples it computed (a single step)."""
-        f = dict(message.fields)
-        kind = message.type
-        if kind == "control":
-            action = f["action"]
-            if action == "play":
-                session.play()
-            elif action == "pause":
-                session.pause()
-            elif action == "step":
-                return session.single_step()
-            else:
-                session.start(session.scenario)
-                return [session.sample()]   # the boat back at t = 0, before any step
-        elif kind == "speed":
-            session.set_factor(f["factor"])
-        elif kind == "mode":
-            session.set_mode(f["mode"])
-        elif kind in ("manual", "orders"):
-            session.set_commands(**f)
-        elif kind == "weights":
-            limiter = f.pop("error_limiter", None)
-            if f:
-                session.set_commands(**f)
-            if limiter is not None:
-                session.set_error_limiter(limiter)
-        elif kind == "exercise":
-            name = f["name"]
-            if name is None:
-                session.leave_exercise()
-            else:
-                exercise = exercises.EXERCISES[name]
-                scenario = exercise.scenario(free_play(), self.sea)
-                future = self.scores.get(exercise, scenario, self.plant_fmu, self.controller_fmu)
-                session.start_exercise(exercises.Attempt(exercise, future), scenario)
-            return [session.sample()]   # the run (re)started at t = 0
-        return []
+    def _prepare_exercise(self, name: str) -> tuple[exercises.Attempt, Scenario]:
+        """An attempt at exercise `name` (the autopilot's score computed beside it) and its scenario."""
+        exercise = exercises.EXERCISES[name]
+        scenario = exercise.scenario(free_play(), self.sea)
+        future = self.scores.get(exercise, scenario, self.plant_fmu, self.controller_fmu)
+        return exercises.Attempt(exercise, future), scenario
 
     async def _pump(self, ws: WebSocket, live: Live) -> None:
         session = live.session

@@ -229,6 +229,41 @@ class Session:
             self.exercise.update(self)
         return self.sample()
 
+    # ----- the page's messages -----
+    def apply(self, kind: str, fields: dict, prepare_exercise: Callable[[str], tuple]) -> list[dict]:
+        """Act on a checked message (protocol.schema's `kind` and its fields); the samples it computed (a
+        single step, or the boat at t = 0 after a reset or an exercise's start). prepare_exercise(name) gives
+        (exercises.Attempt, its scenario)."""
+        handlers = {"control": self._control, "speed": self.set_factor, "mode": self.set_mode,
+                    "manual": self.set_commands, "orders": self.set_commands, "weights": self._weights,
+                    "exercise": lambda name: self._exercise(name, prepare_exercise)}
+        return handlers[kind](**fields) or []
+
+    def _control(self, action: str) -> list[dict] | None:
+        if action == "play":
+            self.play()
+        elif action == "pause":
+            self.pause()
+        elif action == "step":
+            return self.single_step()
+        else:   # reset
+            self.start(self.scenario)
+            return [self.sample()]   # the boat back at t = 0, before any step
+        return None
+
+    def _weights(self, error_limiter: bool | None = None, **weights) -> None:
+        if weights:
+            self.set_commands(**weights)
+        if error_limiter is not None:
+            self.set_error_limiter(error_limiter)
+
+    def _exercise(self, name: str | None, prepare_exercise: Callable[[str], tuple]) -> list[dict]:
+        if name is None:
+            self.leave_exercise()
+        else:
+            self.start_exercise(*prepare_exercise(name))
+        return [self.sample()]   # the run (re)started at t = 0
+
     # ----- commands -----
     def set_mode(self, mode: str) -> None:
         self.mode = mode
