@@ -1,0 +1,142 @@
+"""The thesis's five plots of a run, an overview of one or several runs, as PNG."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fmu_common.files import atomic_write
+from orchestrator.connections import SIGNAL_ROLES
+from orchestrator.master import Result
+from orchestrator.report.signals import _TO_DEG, _TO_FT, _TO_FTPS, NA, ordered_depth, plane_limit, plane_or_order
+
+@dataclass(frozen=True)
+class PlotSpec:
+    """One of the thesis's five plots per run (its Figs. k.1-k.5, in this order)."""
+
+    number: int             # n of Fig. k.n
+    title: str              # the thesis's caption style
+    role: str               # signal role plotted
+    order_role: str | None  # plotted instead when the plant gives no actual angle
+    label: str              # y axis
+    unit: str
+    factor: float           # SI -> unit
+
+
+THESIS_PLOTS = (
+    PlotSpec(1, "STERN PLANE ANGLE VS TIME", "stern_plane", "stern_plane_order", "stern plane angle", "deg",
+             _TO_DEG),
+    PlotSpec(2, "BOW PLANE ANGLE VS TIME", "bow_plane", "bow_plane_order", "bow plane angle", "deg", _TO_DEG),
+    PlotSpec(3, "DEPTH VS TIME", "depth", None, "depth", "ft", _TO_FT),
+    PlotSpec(4, "PITCH VS TIME", "pitch", None, "pitch angle", "deg", _TO_DEG),
+    PlotSpec(5, "SURGE SPEED u_a VS TIME", "speed", None, "actual surge speed u_a", "ft/s", _TO_FTPS),
+)
+
+
+def _plane(result: Result, spec: PlotSpec) -> tuple[np.ndarray | None, bool]:
+    return plane_or_order(result, spec.role, spec.order_role)
+
+
+_STYLES = ("-", "--", ":", "-.")
+
+
+def _caption(spec: PlotSpec, figure: int | None) -> str:
+    return f"Fig. {figure}.{spec.number}  {spec.title}" if figure else spec.title
+
+
+def _draw(ax, results: list[Result], spec: PlotSpec, several: bool) -> None:
+    """One plot's lines: each run's signal; the ordered depth on the depth plot; the plane limits on the
+    plane plots when they are on."""
+    drawn, kinds, limits = False, set(), set()
+    for i, r in enumerate(results):
+        values, is_order = _plane(r, spec)
+        if values is None:
+            continue
+        what = (spec.label.replace("angle", "order") + " (no actual angle from the plant)") if is_order \
+            else spec.label
+        kinds.add("order" if is_order else "angle")
+        label = f"{r.scenario.name}: {what}" if several else what
+        ax.plot(r.time, values * spec.factor, color="black", linewidth=1.1,
+                linestyle=_STYLES[i % len(_STYLES)], label=label)
+        drawn = True
+        if spec.role == "depth":
+            ordered = ordered_depth(r)
+            if ordered is not None:
+                ax.plot(r.time, ordered * spec.factor, color="tab:blue", linewidth=0.9, drawstyle="steps-post",
+                        linestyle=_STYLES[i % len(_STYLES)],
+                        label=f"{r.scenario.name}: ordered depth" if several else "ordered depth")
+        if spec.order_role is not None:
+            limit = plane_limit(r)
+            if limit is not None and round(limit, 12) not in limits:
+                limits.add(round(limit, 12))
+                for sign in (1, -1):
+                    ax.axhline(sign * limit * spec.factor, color="tab:red", linewidth=0.8, linestyle="--",
+                               gid="plane limit", label=None if sign < 0 else
+                               (f"{r.scenario.name}: " if several else "") + f"plane limit ±{limit * _TO_DEG:.1f} deg")
+    if not drawn:
+        ax.text(0.5, 0.5, f"{NA}: the FMUs provide no {SIGNAL_ROLES[spec.role].what}", ha="center",
+                va="center", transform=ax.transAxes)
+    ylabel = spec.label.replace("angle", " or ".join(sorted(kinds))) if kinds else spec.label
+    ax.set_ylabel(f"{ylabel} ({spec.unit})", fontsize=8)
+    if spec.role == "depth":
+        ax.invert_yaxis()   # depth positive down, as the thesis draws it
+    ax.grid(True, alpha=0.4)
+    if drawn:
+        ax.legend(fontsize=7)
+
+
+def thesis_figures(result: Result) -> list[tuple[str, object]]:
+    """The thesis's five plots of a run as matplotlib figures, with their file stems."""
+    from matplotlib.figure import Figure
+
+    out = []
+    sc = result.scenario
+    for spec in THESIS_PLOTS:
+        fig = Figure(figsize=(7, 4))
+        ax = fig.subplots()
+        _draw(ax, [result], spec, several=False)
+        ax.set_title(f"{_caption(spec, sc.thesis_figure)}\n{sc.name}", fontsize=9)
+        ax.set_xlabel("time (s)")
+        fig.tight_layout()
+        out.append((f"{sc.name}_{spec.number}_{spec.role}", fig))
+    return out
+
+
+def overview_figure(results: list[Result], title: str):
+    """The five plots of one or several runs (overlaid), one above the other."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 11))
+    axes = fig.subplots(len(THESIS_PLOTS), 1, sharex=True)
+    figures = {r.scenario.thesis_figure for r in results}
+    figure = figures.pop() if len(figures) == 1 else None   # one thesis figure group, or none
+    for ax, spec in zip(axes, THESIS_PLOTS):
+        _draw(ax, results, spec, several=len(results) > 1)
+        ax.set_title(_caption(spec, figure), fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def write_plots(result: Result, out_dir: Path) -> list[Path]:
+    """The thesis's five plots as PNG, one figure each, plus an overview with all five."""
+    paths = []
+    for stem, fig in thesis_figures(result):
+        path = out_dir / f"{stem}.png"
+        atomic_write(path, lambda tmp, fig=fig: fig.savefig(tmp, dpi=90, format="png"))
+        paths.append(path)
+    sc = result.scenario
+    fig = overview_figure([result], f"{sc.name}: {sc.description}")
+    path = out_dir / f"{sc.name}_overview.png"
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
+    return paths + [path]
+
+
+def write_comparison(results: list[Result], path: Path) -> Path:
+    """The five thesis plots of several runs overlaid in one figure (e.g. thesis gains against full)."""
+    fig = overview_figure(results, " vs ".join(r.scenario.name for r in results))
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
+    return path

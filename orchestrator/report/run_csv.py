@@ -1,0 +1,70 @@
+"""The run's CSV (the package docstring says its columns) and the one cell formatter of every CSV."""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+from fmu_common.files import atomic_write
+from fmu_common.units import THESIS_UNITS
+from orchestrator.master import Result
+from orchestrator.report.signals import ROLE_COLUMNS, signal
+
+def csv_cell(value) -> str:
+    """The one cell formatter of every CSV the project writes (run CSVs, the trainer's download, a sweep's
+    results.csv and best.csv): a number as Python writes it (repr of a float, so it reads back bit for
+    bit; nan and inf as Python reads them back), a bool as 1 / 0, text as is, an empty cell for None (no
+    value: a CSV reader sees a missing number, not a string). Anything else is
+    a TypeError: numpy 2's repr would write `np.float64(56.4)`, and a type that arrives in some process and
+    not in another would make the same file differ between local workers, Dask workers and a resume."""
+    if value is None:
+        return ""
+    if isinstance(value, bool):   # before int: a bool is an int
+        return "1" if value else "0"
+    if isinstance(value, int):
+        return str(int(value))
+    if isinstance(value, float):   # np.float64 is a float: written as the plain number
+        return repr(float(value))
+    if isinstance(value, str):
+        return value
+    raise TypeError(f"a CSV cell takes a number, a string or None, not {type(value).__name__} ({value!r})")
+
+
+def write_csv(result: Result, path: Path, thesis_units: bool = True) -> Path:
+    def write(tmp: Path):
+        with tmp.open("w", newline="") as fh:
+            write_csv_to(result, fh, thesis_units)
+    atomic_write(path, write)
+    return path
+
+
+def csv_text(result: Result, thesis_units: bool = True) -> str:
+    """The CSV of write_csv as a string (the trainer's download)."""
+    buffer = io.StringIO(newline="")
+    write_csv_to(result, buffer, thesis_units)
+    return buffer.getvalue()
+
+
+def write_csv_to(result: Result, fh, thesis_units: bool = True) -> None:
+    """The run's CSV (module docstring) to an open text file."""
+    columns = [("time", "s", result.time)]
+    for name, values in result.signals.items():
+        unit = result.units.get(name, "")
+        columns.append((name, unit, values))
+        if thesis_units and unit in THESIS_UNITS:
+            tu, k = THESIS_UNITS[unit]
+            columns.append((f"{name}[{tu}]", tu, values * k))
+    if thesis_units:
+        for role, unit, k in ROLE_COLUMNS:
+            values = signal(result, role)
+            columns.append((f"{role}[{unit}]", unit, None if values is None else values * k))
+
+    def cell(values, i) -> str:
+        return csv_cell(None if values is None else float(values[i]))   # float(): a numpy scalar
+
+    w = csv.writer(fh)
+    w.writerow([c[0] for c in columns])
+    w.writerow([c[1] for c in columns])
+    for i in range(len(result.time)):
+        w.writerow([cell(c[2], i) for c in columns])
