@@ -14,7 +14,8 @@ from orchestrator.connections import default_map, load_map
 from orchestrator.container import make_container
 from orchestrator.libcosim_runner import run_libcosim
 from orchestrator.master import Ordering, run
-from orchestrator.scenario import FT, load_scenario
+from fmu_common.units import FT
+from orchestrator.scenario import load_scenario
 from orchestrator.system_description import ssp_archive
 
 SIGNALS = ("depth", "pitch", "speed", "stern_plane", "bow_plane")

@@ -1,0 +1,136 @@
+"""A scenario in SI: its commands, its changes, the sea and sensors it asks for, the options it sets."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from controller_fmu.channels import RateEstimator
+from fmu_common import thesis
+from fmu_common.units import DEG, FT
+
+# command name -> (TOML key, factor to SI, kind)
+COMMANDS: dict[str, tuple[str, float, type]] = {
+    "command_speed": ("command_speed_ftps", FT, float),
+    "ordered_depth": ("ordered_depth_ft", FT, float),
+    "ordered_pitch": ("ordered_pitch_deg", DEG, float),
+    "rudder": ("rudder_deg", DEG, float),
+    "c1": ("c1", 1.0, float),
+    "c2": ("c2", 1.0, float),
+    "iw1": ("iw1", 1, int),
+    "iw2": ("iw2", 1, int),
+}
+
+
+# sea_heading names -> where the waves come FROM, off the bow, clockwise (deg): relative to the boat's
+# initial heading, so a head sea stays a head sea whatever the scenario's [plant] initial_heading
+SEA_HEADINGS = {"head": 0.0, "bow": 45.0, "beam": 90.0, "quartering": 135.0, "following": 180.0}
+DEFAULT_WAVE_SEED = 1    # the plant's own default (plant_fmu/variables.py wave_seed)
+DEFAULT_SETTLING_ALLOWANCE = 150.0   # s: the 60 ft depth change settles in 116 s (docs/orchestrator.md)
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """White noise (standard deviations) and constant biases on the plant's measured depth and pitch (SI)."""
+
+    depth: float = 0.0        # m
+    pitch: float = 0.0        # rad
+    depth_bias: float = 0.0   # m
+    pitch_bias: float = 0.0   # rad
+    seed: int = 1
+
+
+# sensor_noise = true: our choice, not a measured sensor. Depth 0.1 ft (1.2 in, about one LSB of the
+# thesis's 1-inch depth A/D): the accuracy class of a quartz pressure depth gauge, 0.01 % of a 1000 ft
+# range. Pitch 0.05 deg: the accuracy class of a ship's gyro / inertial attitude reference. No biases: a
+# bias is a calibration error a scenario states on purpose.
+DEFAULT_SENSOR_NOISE = SensorNoise(depth=0.1 * FT, pitch=0.05 * DEG)
+# the scenario options a run delivers only when the scenario uses them -> the [scenario] key that sets
+# them (orchestrator.connections.OPTIONAL_OPTIONS routes them; an error names the key)
+OPTION_KEYS = {"sea_state": "sea_state", "wave_seed": "wave_seed", "wave_direction": "sea_heading",
+               "depth_noise": "sensor_noise", "pitch_noise": "sensor_noise", "depth_bias": "sensor_noise",
+               "pitch_bias": "sensor_noise", "noise_seed": "sensor_noise", "rate_estimator": "rate_estimator"}
+
+
+@dataclass(frozen=True)
+class Change:
+    """New command values (SI) from `time` (s) on; absent commands keep their value."""
+
+    time: float
+    values: dict[str, float | int]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    duration: float            # s
+    sample_period: float       # s
+    initial_depth: float       # m
+    initial_speed: float       # m/s
+    initial: dict[str, float | int]  # command values at t = 0 (SI)
+    changes: tuple[Change, ...]
+    error_limiter: bool = True
+    plane_limits: bool = True
+    plant_parameters: dict = field(default_factory=dict)
+    controller_parameters: dict = field(default_factory=dict)
+    source: str = ""
+    thesis_figure: int | None = None   # the thesis's figures k.1-k.5 show this run (plots say k.n)
+    sea_state: int = 0                  # 0 calm, 2-8 (plant_fmu.seaway.SEA_STATES)
+    wave_seed: int = DEFAULT_WAVE_SEED
+    sea_heading: float = 0.0            # rad: waves come from this far off the bow, clockwise (0 head)
+    sensor_noise: SensorNoise | None = None
+    rate_estimator: str = RateEstimator.LSQ5.value
+    settling_allowance: float = DEFAULT_SETTLING_ALLOWANCE   # s after the last order: the summary's window
+
+    def options(self) -> dict[str, float | bool | int | str]:
+        """The values a master sets as FMU parameters before initialisation (SI), by option name
+        (orchestrator.connections.DEFAULT_OPTIONS says where each goes). The sea, the sensor noise and the
+        rate estimator only when the scenario uses them (OPTION_KEYS): a run in calm water with exact
+        sensors needs no FMU to have those parameters."""
+        options = {"error_limiter": self.error_limiter, "plane_limits": self.plane_limits,
+                   "initial_depth": self.initial_depth, "initial_speed": self.initial_speed,
+                   "sample_period": self.sample_period}
+        if self.sea_state:
+            heading = self.plant_parameters.get("initial_heading", 0.0)
+            heading = heading if isinstance(heading, (int, float)) else 0.0   # check_parameters refuses it
+            options.update(sea_state=self.sea_state, wave_seed=self.wave_seed,
+                           wave_direction=(heading + self.sea_heading) % (2 * math.pi))
+        if self.sensor_noise is not None:
+            n = self.sensor_noise
+            options.update(depth_noise=n.depth, pitch_noise=n.pitch, depth_bias=n.depth_bias,
+                           pitch_bias=n.pitch_bias, noise_seed=n.seed)
+        if self.rate_estimator != RateEstimator.LSQ5.value:
+            options["rate_estimator"] = self.rate_estimator
+        return options
+
+    def measuring_window_start(self) -> float:
+        """s: where the summary's RMS errors and plane activity start: the last depth or pitch order
+        change (0 without one) plus the settling allowance."""
+        last = max((c.time for c in self.changes if {"ordered_depth", "ordered_pitch"} & set(c.values)),
+                   default=0.0)
+        return last + self.settling_allowance
+
+    def commands_at(self, t: float) -> dict[str, float | int]:
+        """Every command's value at time t (s)."""
+        values = dict(self.initial)
+        for change in self.changes:
+            if change.time <= t + 1e-9:
+                values.update(change.values)
+        return values
+
+
+DEFAULT_INITIAL = {
+    "command_speed": thesis.TRIM_SPEED, "ordered_depth": thesis.TRIM_DEPTH, "ordered_pitch": 0.0, "rudder": 0.0,
+    "c1": thesis.NOMINAL_CONTROL_WEIGHT, "c2": thesis.NOMINAL_CONTROL_WEIGHT,
+    "iw1": thesis.NOMINAL_WEIGHT_SELECTOR, "iw2": thesis.NOMINAL_WEIGHT_SELECTOR,
+}
+
+
+def trim_scenario(sample_period: float = thesis.SAMPLE_PERIOD, duration: float = 300.0) -> Scenario:
+    """The default system as it stands: trimmed (fmu_common.thesis), the thesis's default orders
+    (DEFAULT_INITIAL), nothing changing. What system descriptions bind the unconnected inputs to."""
+    return Scenario(name="trim", description=f"trimmed at {thesis.TRIM_DEPTH_FT:g} ft, "
+                    f"{thesis.TRIM_SPEED_FTPS} ft/s, no order changes",
+                    duration=duration, sample_period=sample_period, initial_depth=thesis.TRIM_DEPTH,
+                    initial_speed=thesis.TRIM_SPEED, initial=dict(DEFAULT_INITIAL), changes=())
