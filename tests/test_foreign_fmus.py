@@ -1,4 +1,4 @@
-"""FMUs that are not ours in the loop (issue 9): a plant and a controller with no variable name in common
+"""FMUs that are not ours in the loop: a plant and a controller with no variable name in common
 with ours, run through map files in both directions, and what a user gets wrong in a map: a misspelled
 name, a unit mismatch, an input left unconnected. Plus what the report says: signals found through the
 map, "n/a" for what a partner cannot provide, "not settled within the run", and plots a user can read."""

@@ -1,4 +1,4 @@
-"""Issue 12's scenario keys (sea_state, wave_seed, sea_heading, sensor_noise, rate_estimator,
+"""The scenario keys of the sea, the sensors and the rate estimator (sea_state, wave_seed, sea_heading, sensor_noise, rate_estimator,
 settling_allowance_s), their routing through the map's [options], `extends`, and the bundled seaway runs
 through the real FMUs."""
 
@@ -178,7 +178,7 @@ def test_a_setting_given_twice_is_refused(variables):
     with pytest.raises(ScenarioError, match=r"\[scenario\] sea_state sets plant\.sea_state, and so does "
                                             r"\[plant\] sea_state; give it once"):
         option_parameters(sc, default_map(), variables)
-    # the [controller] table alone still selects the estimator, as before issue 12's key
+    # the [controller] table alone still selects the estimator, as before the [scenario] rate_estimator key existed
     alone = option_parameters(_parse('[controller]\nrate_estimator = "kalman"\n'), default_map(), variables)
     assert Endpoint("controller", "rate_estimator") not in alone
 

@@ -1,4 +1,4 @@
-"""Sweeps with real processes going wrong (orchestrator/sweep/, issue 18): the same results.csv bytes from
+"""Sweeps with real processes going wrong (orchestrator/sweep/): the same results.csv bytes from
 local workers, a resume and a Dask LocalCluster of worker processes (with measures numpy would have made
 np.float64); nothing left in the temporary folder; a killed worker's run retried once, then a failed row,
 while the sweep goes on; a kill -9 of the master ends its workers, and a resume removes its half-written

@@ -1,4 +1,4 @@
-"""The trainer's server (issue 14): a real uvicorn on a free localhost port in a thread, real FMUs (the
+"""The trainer's server: a real uvicorn on a free localhost port in a thread, real FMUs (the
 pythonfmu pair build.py makes), a real WebSocket client (websockets). Pacing is checked on a Session with an
 injected clock (deterministic) and once, loosely, against the real clock through the server."""
 
