@@ -48,7 +48,7 @@ HEAD_SEA_DIRECTION = 0.0   # rad
 
 def activity(times: np.ndarray, plane: np.ndarray) -> tuple[float, float]:
     """(RMS rate in deg/s, reversals per minute) of a plane angle (rad) sampled at `times`, as the run
-    summary defines them (orchestrator/report.py)."""
+    summary defines them (orchestrator/report/)."""
     span = times[-1] - times[0]
     return math.degrees(rms_rate(times, plane)), reversals(plane) / span * 60.0
 

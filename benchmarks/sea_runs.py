@@ -7,7 +7,7 @@ bit, faster), the calm 60 ft depth
 change (also with the default sensor noise) and calm periscope depth with `rate_estimator` lsq5 and
 kalman, then every bundled seaway scenario
 (periscope-depth-ss*, depth-60ft-ss4, each with its -kalman twin), and prints one Markdown row per run with
-the summary's measures (orchestrator/report.py: RMS errors and plane activity over the measuring window,
+the summary's measures (orchestrator/report/: RMS errors and plane activity over the measuring window,
 time at a plane limit and broaching over the whole run), then per pair the issue's goal: plane activity
 (RMS rate and reversals of both planes) at least 3x lower with the Kalman filter at an equal or better RMS
 depth error. Not run by the tests: about 2 min of wall time here (docs/seaway-runs.md).

@@ -1,4 +1,4 @@
-"""The summary's seaway measures (orchestrator/report.py) against closed forms and hand-made signals:
+"""The summary's seaway measures (orchestrator/report/) against closed forms and hand-made signals:
 RMS errors over the measuring window, RMS plane rate, reversals with hysteresis, time at a plane limit,
 broaching of the sail top through the wave surface."""
 
