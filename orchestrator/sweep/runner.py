@@ -78,23 +78,10 @@ def remove_stale_temporaries(out: Path) -> list[Path]:
     return removed
 
 
-def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, workers: int | None = None,
-          scheduler: str | None = None, should_stop=lambda: False,
-          save_runs: str | list[str] = ()) -> tuple[int, int]:
-    """Run the spec's unfinished runs into `out`; returns (runs finished now, runs in the sweep).
-
-    save_runs: run ids, or "all", whose signals go to out/runs/<run_id>.csv; a finished run is run again
-    if its CSV is missing. InputError for an id not in the sweep, or if another sweep is running into
-    `out`. Stopped if `should_stop()` became true: the finished rows are kept (journal and results.csv),
-    and so are those of the runs the local workers were in (they finish them)."""
+def _take_out(out: Path, spec: Spec, plant: Path, controller: Path) -> None:
+    """Make `out` this sweep's: locked, cleared of a killed sweep's temporaries, holding this spec (SpecError
+    if it holds another's) and the versions of the project and FMUs."""
     from fmu_common.build.fmu_build import project_version
-
-    runs = expand(spec)
-    ids = {rid for rid, _ in runs}
-    save = ids if save_runs == "all" else set(save_runs)
-    unknown = sorted(save - ids)
-    if unknown:
-        raise InputError(f"--save-run {unknown[0]}: no run of this id in the sweep (see results.csv's run_id)")
     out.mkdir(parents=True, exist_ok=True)
     lock_out(out)
     remove_stale_temporaries(out)
@@ -104,6 +91,24 @@ def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, 
                         f"use another folder")
     atomic_write(spec_copy, spec.text)
     atomic_write(out / "version.txt", f"project {project_version()}\nplant {plant}\ncontroller {controller}\n")
+
+
+def sweep(spec: Spec, out: Path, plant: Path, controller: Path, cmap, ordering, workers: int | None = None,
+          scheduler: str | None = None, should_stop=lambda: False,
+          save_runs: str | list[str] = ()) -> tuple[int, int]:
+    """Run the spec's unfinished runs into `out`; returns (runs finished now, runs in the sweep).
+
+    save_runs: run ids, or "all", whose signals go to out/runs/<run_id>.csv; a finished run is run again
+    if its CSV is missing. InputError for an id not in the sweep, or if another sweep is running into
+    `out`. Stopped if `should_stop()` became true: the finished rows are kept (journal and results.csv),
+    and so are those of the runs the local workers were in (they finish them)."""
+    runs = expand(spec)
+    ids = {rid for rid, _ in runs}
+    save = ids if save_runs == "all" else set(save_runs)
+    unknown = sorted(save - ids)
+    if unknown:
+        raise InputError(f"--save-run {unknown[0]}: no run of this id in the sweep (see results.csv's run_id)")
+    _take_out(out, spec, plant, controller)
     journal = out / "journal.jsonl"
     rows = read_journal(journal)
     drop_cut_line(journal)

@@ -111,6 +111,22 @@ def load_spec(path: str | Path) -> Spec:
     for key in head:
         if key not in _SWEEP_KEYS:
             raise SpecError(f"{path}: [sweep] {key}: unknown key (known: {', '.join(sorted(_SWEEP_KEYS))})")
+    base = _base_scenario(path, head)
+    grid = _grid(path, data.get("grid", {}))
+    ranges, count, seed = _random(path, dict(data.get("random", {})), grid)
+    if not grid and not ranges:
+        raise SpecError(f"{path}: nothing to vary: give [grid] lists or [random] ranges")
+    cost = _cost(path, data.get("cost", {}))
+    plots = _plots(path, head.get("plots", []), grid)
+    spec = Spec(path, text, base, grid, ranges, count, seed, cost, plots)
+    n = math.prod(len(v) for v in grid.values()) * (spec.count if ranges else 1)
+    if n > MAX_RUNS:
+        raise SpecError(f"{path}: {n} runs; at most {MAX_RUNS} per sweep")
+    return spec
+
+
+def _base_scenario(path: Path, head: dict) -> Scenario:
+    """[sweep] scenario (relative to the spec's folder unless bundled), with [sweep] duration_s."""
     name = head.get("scenario")
     if not isinstance(name, str):
         raise SpecError(f"{path}: [sweep] scenario: missing; give a bundled name or a scenario file")
@@ -120,8 +136,12 @@ def load_spec(path: str | Path) -> Spec:
     if "duration_s" in head:
         base = replace(base, duration=check_duration(head["duration_s"], base.sample_period,
                                                      f"{path}: [sweep] duration_s"))
+    return base
+
+
+def _grid(path: Path, table: dict) -> dict[str, list]:
     grid = {}
-    for key, values in data.get("grid", {}).items():
+    for key, values in table.items():
         where = f"{path}: [grid] {key}"
         _check_field(f"{path}: [grid]", key)
         if not isinstance(values, list) or not values:
@@ -129,10 +149,14 @@ def load_spec(path: str | Path) -> Spec:
         for v in values:
             _check_value(where, key, v)
         grid[key] = values
-    rnd = dict(data.get("random", {}))
-    count, seed = rnd.pop("count", None), rnd.pop("seed", 0)
+    return grid
+
+
+def _random(path: Path, table: dict, grid: dict) -> tuple[dict[str, tuple], int, int]:
+    """[random]: (field ranges, count (0 without ranges), seed)."""
+    count, seed = table.pop("count", None), table.pop("seed", 0)
     ranges = {}
-    for key, bounds in rnd.items():
+    for key, bounds in table.items():
         where = f"{path}: [random] {key}"
         _check_field(f"{path}: [random]", key)
         if key in grid:
@@ -152,24 +176,27 @@ def load_spec(path: str | Path) -> Spec:
             raise SpecError(f"{path}: [random] seed: {seed!r}: must be a non-negative integer")
         if not ranges:
             raise SpecError(f"{path}: [random]: count without any field range")
-    if not grid and not ranges:
-        raise SpecError(f"{path}: nothing to vary: give [grid] lists or [random] ranges")
-    known = {m for m, _ in METRICS}
+    return ranges, count or 0, seed
+
+
+_METRIC_NAMES = {m for m, _ in METRICS}
+
+
+def _cost(path: Path, table: dict) -> dict[str, float]:
     cost = {}
-    for key, weight in data.get("cost", {}).items():
-        if key not in known:
-            raise SpecError(f"{path}: [cost] {key}: unknown metric (known: {', '.join(sorted(known))})")
+    for key, weight in table.items():
+        if key not in _METRIC_NAMES:
+            raise SpecError(f"{path}: [cost] {key}: unknown metric (known: {', '.join(sorted(_METRIC_NAMES))})")
         if not _is_number(weight):
             raise SpecError(f"{path}: [cost] {key}: {weight!r}: the weight must be a finite number")
         cost[key] = float(weight)
-    plots = head.get("plots", [])
-    if not isinstance(plots, list) or not all(isinstance(m, str) and m in known for m in plots):
+    return cost
+
+
+def _plots(path: Path, plots, grid: dict) -> tuple[str, ...]:
+    if not isinstance(plots, list) or not all(isinstance(m, str) and m in _METRIC_NAMES for m in plots):
         raise SpecError(f"{path}: [sweep] plots: {plots!r}: must be a list of metric names "
-                        f"(known: {', '.join(sorted(known))})")
+                        f"(known: {', '.join(sorted(_METRIC_NAMES))})")
     if plots and not {"iw1", "iw2"} <= set(grid):
         raise SpecError(f"{path}: [sweep] plots: heatmaps are over (iw1, iw2): give both in [grid]")
-    spec = Spec(path, text, base, grid, ranges, count or 0, seed, cost, tuple(plots))
-    n = math.prod(len(v) for v in grid.values()) * (spec.count if ranges else 1)
-    if n > MAX_RUNS:
-        raise SpecError(f"{path}: {n} runs; at most {MAX_RUNS} per sweep")
-    return spec
+    return tuple(plots)
