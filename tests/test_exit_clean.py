@@ -1,4 +1,4 @@
-"""The orchestrator exits cleanly after a long run (issue 9: "corrupted double-linked list", exit 134).
+"""The orchestrator exits cleanly after a long run (not "corrupted double-linked list", exit 134).
 
 pythonfmu 0.7.0 wrote into a freed heap block at exit (see orchestrator.fmu_instance.release_pythonfmu_state).
 Whether that write aborts the process depends on the heap layout, which changes with ASLR and with the
