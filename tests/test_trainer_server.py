@@ -617,3 +617,13 @@ def test_the_page_limits_are_those_of_the_plant_fmu_served(pair, tmp_path):
     with pytest.raises(ValueError, match="stern_plane_deg"):
         trainer.schema["manual"]["stern_plane_deg"][0]("stern_plane_deg", 15.0)
     trainer.scores.close()
+
+
+def test_a_plant_declaring_no_limits_gets_the_default_vehicles(foreign_plant_fmu):
+    """VendorSubmarine names neither plane_limit nor vehicle: the page falls back to hypothetical-sub's."""
+    from orchestrator.trainer.limits import served_limits
+    from plant_fmu.vehicle import load_vehicle
+    boat = load_vehicle()
+    limits = served_limits(foreign_plant_fmu)
+    assert (limits.plane_limit, limits.plane_rate, limits.rudder_rate, limits.dead_zone) == \
+        (boat.plane_limit, boat.stern_plane_rate, boat.rudder_rate, boat.dead_zone)
