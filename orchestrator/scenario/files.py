@@ -148,6 +148,26 @@ def _scenario(data: dict, where: str) -> Scenario:
                       f"(the file name; give [scenario] name)")
     if not isinstance(head.get("description", ""), str):
         raise ScenarioError(f"{where}: [scenario] description: must be a string")
+    initial, depth, speed = _initial(where, data)
+    changes = _changes(where, data, duration)
+    figure = head.get("thesis_figure")
+    if figure is not None:
+        figure = _number(f"{where}: [scenario]", "thesis_figure", figure, int)
+    for section in ("plant", "controller"):
+        if section in data and not isinstance(data[section], dict):
+            raise ScenarioError(f"{where}: [{section}] must be a table of FMU parameters")
+    return Scenario(
+        name=name, description=head.get("description", ""),
+        duration=duration, sample_period=period, initial_depth=depth, initial_speed=speed,
+        initial=initial, changes=tuple(sorted(changes, key=lambda c: c.time)),
+        error_limiter=_boolean(f"{where}: [scenario]", "error_limiter", head.get("error_limiter", True)),
+        plane_limits=_boolean(f"{where}: [scenario]", "plane_limits", head.get("plane_limits", True)),
+        plant_parameters=dict(data.get("plant", {})), controller_parameters=dict(data.get("controller", {})),
+        source=where, thesis_figure=figure, **_sea_and_sensors(f"{where}: [scenario]", head))
+
+
+def _initial(where: str, data: dict) -> tuple[dict, float, float]:
+    """[initial]: (the commands at t = 0 in SI, the initial depth (m), the initial speed (m/s))."""
     initial_table = data.get("initial", {})
     if not isinstance(initial_table, dict):
         raise ScenarioError(f"{where}: [initial] must be a table")
@@ -162,7 +182,11 @@ def _scenario(data: dict, where: str) -> Scenario:
         initial["ordered_depth"] = depth
     if "command_speed_ftps" not in initial_table:
         initial["command_speed"] = speed
+    return initial, depth, speed
 
+
+def _changes(where: str, data: dict, duration: float) -> list[Change]:
+    """The command changes: [[change]] tables, cards or a cards_file (one of them)."""
     if sum(k in data for k in ("change", "cards", "cards_file")) > 1:
         raise ScenarioError(f"{where}: give command changes as [[change]], cards or cards_file, not several")
     for key in ("cards", "cards_file"):
@@ -170,7 +194,7 @@ def _scenario(data: dict, where: str) -> Scenario:
             raise ScenarioError(f"{where}: {key}: must be a string")
     if not isinstance(data.get("change", []), list):
         raise ScenarioError(f"{where}: change: write each change as a [[change]] table")
-    changes: list[Change] = []
+    changes = []
     for i, entry in enumerate(data.get("change", []), start=1):
         here = f"{where}: [[change]] #{i}"
         if not isinstance(entry, dict) or "time_s" not in entry:
@@ -188,17 +212,4 @@ def _scenario(data: dict, where: str) -> Scenario:
         except ScenarioError as exc:
             raise ScenarioError(f"{where}: cards_file = {data['cards_file']!r}: {exc}") from None
         changes = list(parse_cards(deck, str(deck_path), duration))
-    figure = head.get("thesis_figure")
-    if figure is not None:
-        figure = _number(f"{where}: [scenario]", "thesis_figure", figure, int)
-    for section in ("plant", "controller"):
-        if section in data and not isinstance(data[section], dict):
-            raise ScenarioError(f"{where}: [{section}] must be a table of FMU parameters")
-    return Scenario(
-        name=name, description=head.get("description", ""),
-        duration=duration, sample_period=period, initial_depth=depth, initial_speed=speed,
-        initial=initial, changes=tuple(sorted(changes, key=lambda c: c.time)),
-        error_limiter=_boolean(f"{where}: [scenario]", "error_limiter", head.get("error_limiter", True)),
-        plane_limits=_boolean(f"{where}: [scenario]", "plane_limits", head.get("plane_limits", True)),
-        plant_parameters=dict(data.get("plant", {})), controller_parameters=dict(data.get("controller", {})),
-        source=where, thesis_figure=figure, **_sea_and_sensors(f"{where}: [scenario]", head))
+    return changes
