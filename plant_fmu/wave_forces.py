@@ -15,10 +15,13 @@ turned into accelerations by the same A^-1 (docs/plant.md "The sea" derives each
    lift terms Yv, Nv, Zw, Mw with the hull mean of v_f, w_f; added as the difference to the calm terms.
 
 Sections: the vehicle file gives breadth b and height h per cross-flow station. The section is the ellipse
-in that box, areas scaled so that their trapezoidal sum is the displaced volume B / (rho g) (the bundled
+in that box, areas scaled so that their sum over the hull is the displaced volume B / (rho g) (the bundled
 files' boxes hold 22 % of it); its added mass per length rho pi b^2 / 4 (heave) and rho pi h^2 / 4 (sway)
 (an ellipse, Newman 1977 Table 4.1), scaled so the hull sums equal the file's -Zwdot and -Yvdot, so a
-neutrally buoyant boat at rest in a uniformly accelerating flow moves with it.
+neutrally buoyant boat at rest in a uniformly accelerating flow moves with it. The wave loads (1-3) are
+taken at each section's centre, on the hull's axis at the CB's body z (not on the CG's line), and summed
+with Simpson's weights (load_weights: 0.7 % of the continuous head-sea heave at 6 s where the trapezoidal
+sum is 9 % short); the force through the centre gives the roll moment -z_B Y and the pitch moment z_B X.
 
 The free surface (docs/plant.md "The free surface"): a section whose ellipse reaches above the local sea
 surface loses the buoyancy of its emerged segment, rho g A_emerged dx, downward (earth frame) at the
@@ -54,6 +57,28 @@ def emerged_fraction(eta: float) -> float:
     return (math.acos(eta) - eta * math.sqrt(1.0 - eta * eta)) / math.pi
 
 
+def load_weights(x) -> list[float]:
+    """Quadrature weights of the wave loads over stations at x (increasing, m): Simpson's rule on each
+    pair of intervals (the quadratic through three stations; for unequal spacings h1, h2 the weights
+    (h1 + h2)/6 (2 - h2/h1), (h1 + h2)^3 / (6 h1 h2), (h1 + h2)/6 (2 - h1/h2)), the trapezoidal rule on a
+    last unpaired interval. A wave's flow varies along the hull as e^(ikx): the trapezoidal error is
+    (kh)^2/12 of it, Simpson's (kh)^4/180 (docs/plant.md "Sections")."""
+    w = [0.0] * len(x)
+    i = 0
+    while i + 2 < len(x):
+        h1, h2 = x[i + 1] - x[i], x[i + 2] - x[i + 1]
+        span = h1 + h2
+        w[i] += span / 6.0 * (2.0 - h2 / h1)
+        w[i + 1] += span * span * span / (6.0 * h1 * h2)
+        w[i + 2] += span / 6.0 * (2.0 - h1 / h2)
+        i += 2
+    if i + 1 < len(x):
+        half = 0.5 * (x[i + 1] - x[i])
+        w[i] += half
+        w[i + 1] += half
+    return w
+
+
 def _integral(weights, values) -> float:
     """sum w_i v_i, exactly rounded (math.fsum): numpy.dot is BLAS, whose kernel (chosen by the CPU) sums
     in another order, which gave the hull other last bits on other machines."""
@@ -73,17 +98,21 @@ class HullStrips:
         wt = np.array(cf.trapezoid_weights())
         b, h = np.array(cf.breadth), np.array(cf.height)
         volume = vehicle.buoyancy / (vehicle.rho * vehicle.g)
-        area = math.pi * b * h / 4.0
-        area *= volume / _integral(wt, area)
-        mz = b * b * (-vehicle.dimensional("Zwdot") / _integral(wt, b * b))
-        my = h * h * (-vehicle.dimensional("Yvdot") / _integral(wt, h * h))
+        ellipse = math.pi * b * h / 4.0
+        # the free surface's strips keep the trapezoidal weights of the calm cross-flow drag (the calm
+        # runs' buoyancy); the wave loads have their own, Simpson's, each scaled to the same hull sums
+        area = ellipse * (volume / _integral(wt, ellipse))
+        wl = np.array(load_weights(cf.x))
+        load_area = ellipse * (volume / _integral(wl, ellipse))
+        mz = b * b * (-vehicle.dimensional("Zwdot") / _integral(wl, b * b))
+        my = h * h * (-vehicle.dimensional("Yvdot") / _integral(wl, h * h))
         # per-station weights of the body-axis fluid acceleration (kg): FK (+ added mass)
         self.x = np.array(cf.x)
-        self.cx = vehicle.rho * area * wt
-        self.cy = (vehicle.rho * area + my) * wt
-        self.cz = (vehicle.rho * area + mz) * wt
+        self.cx = vehicle.rho * load_area * wl
+        self.cy = (vehicle.rho * load_area + my) * wl
+        self.cz = (vehicle.rho * load_area + mz) * wl
         self.drag = [(x, cy, cz) for x, cy, cz in cross_flow_stations(vehicle)]
-        self.mean_weights = wt / wt.sum()
+        self.mean_weights = wl / math.fsum(wl.tolist())
         self.lift = {n: vehicle.dimensional(n) for n in LIFT_TERMS}
         self.inverse_mass = inverse_mass_rows(vehicle)
         # the free surface: section centres on the hull's axis, at the CB's body z (m); each strip's
@@ -166,23 +195,26 @@ class SeaForces:
         north, east, depth, phi, theta, psi = state[6:12]
         sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
         ss, cs = math.sin(psi), math.cos(psi)
-        # station x (x, 0, 0) lies at along-travel distance s0 + x along and depth depth - x st
-        along = (cs * ct) * sea.cos_chi + (ss * ct) * sea.sin_chi
-        s0 = sea.along(north, east)
-        uh, wd, ah, ad, grad_down = sea.line_kinematics(t, hull.line, s0, depth, along, st)
+        # body = R^T ned, R the z-y-x rotation body -> earth: row i of R^T is body axis i in NED
+        r00, r01, r02 = cs * ct, ss * ct, -st
+        r10, r11, r12 = cs * st * sp - ss * cp, ss * st * sp + cs * cp, ct * sp
+        r20, r21, r22 = cs * st * cp + ss * sp, ss * st * cp - cs * sp, ct * cp
+        # the centre of section x, body (x, 0, z_c), lies at along-travel distance s0 + x along and depth
+        # d0 - x st, s0 and d0 those of the axis point (0, 0, z_c)
+        zc = hull.centre_z
+        along = r00 * sea.cos_chi + r01 * sea.sin_chi
+        s0 = sea.along(north, east) + zc * (r20 * sea.cos_chi + r21 * sea.sin_chi)
+        d0 = depth + zc * r22
+        uh, wd, ah, ad, grad_down = sea.line_kinematics(t, hull.line, s0, d0, along, st)
         # the submerged fraction of each section (1: no water above it) and the buoyancy emerged ones lose
         wet, lost = hull.ones, None
         if hull.may_emerge(depth, theta, self.highest):
             wet, lost = hull.free_surface(depth, st, ct, sp, cp, self.highest,
                                           lambda i: sea.elevation_along(t, s0 + hull.x[i] * along))
             wet = np.array(wet)
-        # NED velocity and acceleration (+ grad(|u|^2/2) downward) into body axes: body = R^T ned, R the
-        # z-y-x rotation body -> earth
+        # NED velocity and acceleration (+ grad(|u|^2/2) downward) into body axes
         vn, ve = uh * sea.cos_chi, uh * sea.sin_chi
         an, ae, adown = ah * sea.cos_chi, ah * sea.sin_chi, ad + grad_down
-        r00, r01, r02 = cs * ct, ss * ct, -st
-        r10, r11, r12 = cs * st * sp - ss * cp, ss * st * sp + cs * cp, ct * sp
-        r20, r21, r22 = cs * st * cp + ss * sp, ss * st * cp - cs * sp, ct * cp
         ab0 = r00 * an + r01 * ae + r02 * adown
         ab1 = r10 * an + r11 * ae + r12 * adown
         ab2 = r20 * an + r21 * ae + r22 * adown
@@ -193,9 +225,12 @@ class SeaForces:
         X = sequential_sum((hull.cx * ab0 * wet).tolist())
         Y = sequential_sum(fy.tolist())
         Z = sequential_sum(fz.tolist())
-        M = -sequential_sum((hull.x * fz).tolist())
+        # each section's force acts at its centre (x, 0, z_c): moment (x, 0, z_c) x (f_x, f_y, f_z)
+        K = -zc * Y
+        M = zc * X - sequential_sum((hull.x * fz).tolist())
         N = sequential_sum((hull.x * fy).tolist())
-        # relative velocity in the cross-flow drag: the difference to the calm drag
+        # relative velocity in the cross-flow drag: the difference to the calm drag, on the CG's line as the
+        # calm drag it corrects (so no roll moment), with the flow at the section's centre
         for (xs, cy, cz), vf, wf, s in zip(hull.drag, vb1.tolist(), vb2.tolist(), wet.tolist()):
             vl, wl = v + xs * r, w - xs * q
             dy, dz = _drag(cy, cz, vl - vf, wl - wf)
@@ -212,7 +247,6 @@ class SeaForces:
         N -= hull.lift["Nv"] * u * vm
         Z -= hull.lift["Zw"] * u * wm
         M -= hull.lift["Mw"] * u * wm
-        K = 0.0   # every wave force passes through the hull's axis
         if lost is not None:
             X, Y, Z = X + lost[0], Y + lost[1], Z + lost[2]
             K, M, N = K + lost[3], M + lost[4], N + lost[5]

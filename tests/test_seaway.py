@@ -1,5 +1,5 @@
-"""The sea against closed forms: the elevation record's H_1/3 and peak, a regular wave's heave force and
-pitch moment on a uniform slender hull, the decay with depth, the suction, seed reproducibility, calm."""
+"""The sea against closed forms: the elevation record's H_1/3 and peak, the decay with depth, the suction,
+seed reproducibility, calm (a regular wave's loads on the hull: tests/test_sea_loads.py)."""
 
 import dataclasses
 import math
@@ -78,36 +78,6 @@ def amplitude(forces, period, depth, index, heading=0.0):
     return max(abs(forces.generalised_force(ti, level_state(depth, heading))[index]) for ti in t)
 
 
-def test_regular_head_wave_heave_and_pitch_match_uniform_slender_body():
-    # uniform sections over [-L/2, L/2] (the bundled stations): per length c = (rho V + m_a) / L, so
-    # Z = c A w^2 e^(-kd) int cos(wt + kx) dx -> amplitude c A w^2 e^(-kd) 2 sin(kL/2) / k,
-    # M = -int x f_z dx -> amplitude c A w^2 e^(-kd) 2 (sin(kL/2) / k^2 - L/2 cos(kL/2) / k).
-    # A = 1 cm: the quadratic parts (drag, suction) are 1e-4 of the first-order force; u = 0: no lift.
-    a, period, depth = 0.01, 16.0, 60 * FT
-    forces = SeaForces(VEHICLE, Seaway.regular(a, period, 0.0, G))
-    w = 2 * math.pi / period
-    k = w * w / G
-    half = VEHICLE.cross_flow.x[-1]
-    length = 2 * half
-    c = (VEHICLE.buoyancy / G - VEHICLE.dimensional("Zwdot")) / length
-    accel = a * w * w * math.exp(-k * depth)
-    heave = c * accel * 2 * math.sin(k * half) / k
-    pitch = c * accel * 2 * (math.sin(k * half) / k ** 2 - half * math.cos(k * half) / k)
-    # the hull sums are trapezoidal over stations h apart: relative error of order (k h)^2 / 12 (0.17 %
-    # here; allow 3 times that); the moment's integrand is about k x^2 for kL small, whose trapezoidal
-    # sum is 2 (h / L)^2 (2 %) high
-    spacing = VEHICLE.cross_flow.x[1] - VEHICLE.cross_flow.x[0]
-    tol = (k * spacing) ** 2 / 4
-    assert amplitude(forces, period, depth, 2) == pytest.approx(heave, rel=tol)
-    assert amplitude(forces, period, depth, 4) == pytest.approx(pitch, rel=tol + 2 * (spacing / length) ** 2)
-    # head sea: no sway or yaw
-    assert amplitude(forces, period, depth, 1) < 1e-9 * heave
-    # beam sea (heading east, waves from north): the sway force now has the heave's amplitude shape
-    cy = (VEHICLE.buoyancy / G - VEHICLE.dimensional("Yvdot")) / length
-    assert amplitude(forces, period, depth, 1, heading=math.pi / 2) == pytest.approx(
-        cy * accel * length, rel=tol)
-
-
 def test_force_decays_with_depth_as_exp_minus_kd():
     period = 8.8
     forces = SeaForces(VEHICLE, Seaway.regular(0.01, period, 0.0, G))
@@ -126,8 +96,9 @@ def test_irregular_sea_at_400_ft_is_a_small_fraction_of_periscope_depth():
 
 def test_mean_suction_matches_second_order_bernoulli():
     # regular wave: |u_f| = A w e^(-kd) is constant, so Z holds a steady -(rho V + m_a) k A^2 w^2 e^(-2kd)
-    # (upward) besides the first-order part, which averages to zero over a period. The cross-flow drag of
-    # the orbital flow has a mean too: left out here by a copy of the boat with C_d = 0 (u = 0: no lift).
+    # (upward) besides the first-order part, which averages to zero over a period; d the sections' centres'
+    # depth (the hull's axis, z_B above the CG). The cross-flow drag of the orbital flow has a mean too:
+    # left out here by a copy of the boat with C_d = 0 (u = 0: no lift).
     a, period, depth = 1.0, 8.8, 60 * FT
     no_drag = dataclasses.replace(VEHICLE, cross_flow=dataclasses.replace(VEHICLE.cross_flow, Cdy=0.0, Cdz=0.0))
     forces = SeaForces(no_drag, Seaway.regular(a, period, 0.0, G))
@@ -135,7 +106,7 @@ def test_mean_suction_matches_second_order_bernoulli():
     k = w * w / G
     t = np.linspace(0.0, period, 400, endpoint=False)
     z = np.array([forces.generalised_force(ti, level_state(depth))[2] for ti in t])
-    suction = (VEHICLE.buoyancy / G - VEHICLE.dimensional("Zwdot")) * k * a * a * w * w * math.exp(-2 * k * depth)
+    suction = (VEHICLE.buoyancy / G - VEHICLE.dimensional("Zwdot")) * k * a * a * w * w * math.exp(-2 * k * (depth + VEHICLE.r_b[2]))
     assert z.mean() == pytest.approx(-suction, rel=1e-9)
     # and it is second order: a tenth of the amplitude, a hundredth of the mean
     small = SeaForces(no_drag, Seaway.regular(0.1 * a, period, 0.0, G))

@@ -379,14 +379,21 @@ static void generalised_force(PlantSea *sea, double t, const double x[PLANT_N_BO
     const double north = x[6], east = x[7], depth = x[8], phi = x[9], theta = x[10], psi = x[11];
     const double sp = sin(phi), cp = cos(phi), st = sin(theta), ct = cos(theta);
     const double ss = sin(psi), cs = cos(psi);
-    const double along = (cs * ct) * sea->cos_chi + (ss * ct) * sea->sin_chi;
+    /* rows of R^T: the body axes in NED */
+    const double r00 = cs * ct, r01 = ss * ct, r02 = -st;
+    const double r10 = cs * st * sp - ss * cp, r11 = ss * st * sp + cs * cp, r12 = ct * sp;
+    const double r20 = cs * st * cp + ss * sp, r21 = ss * st * cp - cs * sp, r22 = ct * cp;
+    /* the section centres (x, 0, z_c): s0, d0 those of the axis point (0, 0, z_c) */
+    const double zc = hull->centre_z;
+    const double along = r00 * sea->cos_chi + r01 * sea->sin_chi;
     double *sums[6], *vb1 = sea->scratch + 6 * m, *vb2 = sea->scratch + 7 * m, *wet = sea->scratch + 8 * m;
     double lost[6];
     int i;
     for (i = 0; i < 6; ++i)
         sums[i] = sea->scratch + i * m;
-    const double s0 = north * sea->cos_chi + east * sea->sin_chi;
-    line_sums(sea, t, s0, depth, along, st, sums);
+    const double s0 = (north * sea->cos_chi + east * sea->sin_chi) + zc * (r20 * sea->cos_chi + r21 * sea->sin_chi);
+    const double d0 = depth + zc * r22;
+    line_sums(sea, t, s0, d0, along, st, sums);
     /* the submerged fraction of each section (1: no water above it) and the buoyancy emerged ones lose */
     const int emerging = may_emerge(hull, depth, theta, sea->highest);
     if (emerging)
@@ -394,9 +401,6 @@ static void generalised_force(PlantSea *sea, double t, const double x[PLANT_N_BO
     else
         for (i = 0; i < m; ++i)
             wet[i] = 1.0;
-    const double r00 = cs * ct, r01 = ss * ct, r02 = -st;
-    const double r10 = cs * st * sp - ss * cp, r11 = ss * st * sp + cs * cp, r12 = ct * sp;
-    const double r20 = cs * st * cp + ss * sp, r21 = ss * st * cp - cs * sp, r22 = ct * cp;
     double X = 0.0, Y = 0.0, Z = 0.0, M = 0.0, N = 0.0;
     for (i = 0; i < m; ++i) {
         const double uh = sums[0][i], wd = sums[3][i];
@@ -419,8 +423,10 @@ static void generalised_force(PlantSea *sea, double t, const double x[PLANT_N_BO
         M = i == 0 ? mz : M + mz;
         N = i == 0 ? ny : N + ny;
     }
-    M = -M;
-    /* relative velocity in the cross-flow drag: the difference to the calm drag */
+    /* each section's force at its centre (x, 0, z_c) */
+    double K = -zc * Y;
+    M = zc * X - M;
+    /* relative velocity in the cross-flow drag: the difference to the calm drag, on the CG's line */
     for (i = 0; i < m; ++i) {
         const double xs = hull->x[i];
         const double vl = v + xs * r, wl = w - xs * q;
@@ -444,7 +450,6 @@ static void generalised_force(PlantSea *sea, double t, const double x[PLANT_N_BO
     N -= hull->Nv * u * vm;
     Z -= hull->Zw * u * wm;
     M -= hull->Mw * u * wm;
-    double K = 0.0;   /* every wave force passes through the hull's axis */
     if (emerging) {
         X = X + lost[0];
         Y = Y + lost[1];
