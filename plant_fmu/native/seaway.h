@@ -18,16 +18,16 @@
 typedef struct {
     int n;
     const double *x;             /* m, body x of each station */
-    const double *cx, *cy, *cz;  /* kg: weights of the body-axis fluid acceleration (FK + added mass) */
+    const double *cx, *cy, *cz;  /* kg: weights of the body-axis fluid acceleration (FK + added mass; Simpson) */
     const double *drag_cy, *drag_cz;  /* hull.cross_flow_stations' cy, cz */
-    const double *mean_weight;   /* trapezoidal weights / their sum */
+    const double *mean_weight;   /* the loads' (Simpson's) weights / their sum */
     double Yv, Nv, Zw, Mw;       /* the linear lift terms (dimensional) */
     double inverse_mass[6][6];   /* A^-1: rows u..r, columns X..N; zero entries are skipped as the Python's */
     const int *ascending, *ascending_gap;    /* pitch <= 0: stations by increasing x */
     const int *descending, *descending_gap;  /* pitch > 0: by decreasing x */
     int n_gaps;
     const double *gaps;          /* the distinct signed spacings, m */
-    /* the free surface (HullStrips.free_surface) */
+    /* the section centres, where the wave loads act, and the free surface (HullStrips.free_surface) */
     double centre_z;             /* m, body z of the section centres (the CB's) */
     const double *buoyancy;      /* N, rho g A dx of each strip */
     const double *semi_height;   /* m */
