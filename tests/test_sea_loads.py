@@ -18,7 +18,7 @@ import pytest
 from fmu_common.units import FT
 from plant_fmu.seaway import Seaway
 from plant_fmu.vehicle import load_vehicle
-from plant_fmu.wave_forces import SeaForces
+from plant_fmu.wave_forces import SeaForces, load_weights
 
 BOAT = load_vehicle("hypothetical-sub")
 NO_DRAG = dataclasses.replace(BOAT, cross_flow=dataclasses.replace(BOAT.cross_flow, Cdy=0.0, Cdz=0.0))
@@ -154,3 +154,19 @@ def test_lift_term_pitch_moment_has_the_sign_of_the_stf_speed_term(heading):
     assert abs(cmath.phase(plant / stf)) < 0.05                     # the same sign (and phase)
     expected = NO_DRAG.dimensional("Mw") / -NO_DRAG.dimensional("Zwdot")
     assert abs(plant) / abs(stf) == pytest.approx(expected, rel=0.03)
+
+
+def test_load_weights_integrate_quadratics_over_unequal_stations():
+    # Simpson's rule on pairs of unequal intervals is exact for quadratics: int_0^7 (1 + x + x^2) dx over
+    # stations 0, 1, 3, 4, 7 (pairs (1, 2) and (1, 3)); an odd last interval takes the trapezoid, exact for
+    # lines: int_0^8 (2 - x) dx over 0, 1, 3, 8
+    x = [0.0, 1.0, 3.0, 4.0, 7.0]
+    w = load_weights(x)
+    assert sum(wi * (1 + xi + xi * xi) for wi, xi in zip(w, x)) == pytest.approx(7 + 49 / 2 + 343 / 3, rel=1e-14)
+    x = [0.0, 1.0, 3.0, 8.0]
+    w = load_weights(x)
+    assert sum(wi * (2 - xi) for wi, xi in zip(w, x)) == pytest.approx(16 - 32, rel=1e-14)
+    # the bundled stations: h/3 (1, 4, 2, ..., 4, 1)
+    h = BOAT.cross_flow.x[1] - BOAT.cross_flow.x[0]
+    assert load_weights(BOAT.cross_flow.x) == pytest.approx([h / 3 * c for c in (1, 4, 2, 4, 2, 4, 2, 4, 2, 4, 1)],
+                                                            rel=1e-12)
