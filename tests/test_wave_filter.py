@@ -94,8 +94,8 @@ def test_law_values_replace_the_sampled_errors():
 def test_wave_filter_calms_the_stern_in_sea_state_4(fmu_dir):
     """The study's closed loop, short: thesis-depth-60ft to 500 s in sea state 4 (head sea, seed 1), 250-500 s,
     on plane_chatter's float64 stand-in controller. The wave filter's stern RMS rate is at least 1.4x lower
-    than the float64 "kalman" filter's (measured 1.63x: 2.30 against 1.41 deg/s) at no larger depth error
-    (0.077 against 0.093 ft); the full runs and the chatter goal's ratios: docs/controller.md."""
+    than the float64 "kalman" filter's (measured 1.69x: 2.41 against 1.43 deg/s) at no larger depth error
+    (0.080 against 0.095 ft); the full runs and the chatter goal's ratios: docs/controller.md."""
     import dataclasses
     import sys
     from pathlib import Path
