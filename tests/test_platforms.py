@@ -6,6 +6,9 @@ their FMUs' own sources/ for aarch64-linux, coupled by the same host compiled fo
 Each run of the 60 ft depth change is compared with the same host's run on this machine (which
 test_native_plant_fmu.py compares with our master): bit for bit. So is the plant core in a sea
 (tests/native_sea_host.c), since the sea calls sin, cos, exp and pow, where mingw-w64's libm is not glibc's.
+The FMI 3.0 units (fmus/fmi3/) carry binaries/x86_64-linux, x86_64-windows and aarch64-linux: the FMI 3.0
+pair is coupled by tests/fmi3_host.c ("pair" mode) compiled for each, run directly, under Wine and under
+qemu-user, and each run is compared with the FMI 2.0 pair's on this machine: bit for bit too.
 Without a cross compiler, Wine or qemu-user the test of that platform is skipped and says which is missing.
 """
 
@@ -30,6 +33,7 @@ from plant_fmu.tools import native_plant
 ROOT = Path(__file__).resolve().parent.parent
 PAIR_HOST = ROOT / "tests" / "native_pair_host.c"
 SEA_HOST = ROOT / "tests" / "native_sea_host.c"
+FMI3_HOST = ROOT / "tests" / "fmi3_host.c"
 UNITS = (plant_native, controller_native)   # in the host's argument order: plant, controller
 HOST_FLAGS = ("-O1", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
 
@@ -148,6 +152,47 @@ def test_the_aarch64_pair_from_the_fmus_sources_couples_under_qemu_bit_for_bit_a
         (binaries / f"{unit.MODEL}.so").write_bytes((build / f"{unit.MODEL}.so").read_bytes())
     lines = _run(AARCH64_LINUX, _pair_host(AARCH64_LINUX, tmp_path, AARCH64_LINUX.fmi3_folder), *pair)
     _assert_same_run(lines, linux_pair_run, AARCH64_LINUX)
+
+
+@pytest.fixture(scope="module")
+def fmi3_pair(tmp_path_factory) -> tuple[Path, Path]:
+    """The unzipped FMI 3.0 plant and controller (their builds, with every platform compiled here)."""
+    from fmu_common.build.native import NativeSkipped
+    out = tmp_path_factory.mktemp("fmus3")
+    try:
+        fmus = [plant_native.build_native_fmi3(out), controller_native.build_native_fmi3(out)]
+    except NativeSkipped as exc:
+        pytest.skip(f"FMI 3.0 units not buildable here: {exc}")
+    folders = []
+    for fmu in fmus:
+        folder = tmp_path_factory.mktemp(f"{fmu.stem}3")
+        with zipfile.ZipFile(fmu) as z:
+            z.extractall(folder)
+        folders.append(folder)
+    return folders[0], folders[1]
+
+
+def test_each_fmi3_unit_carries_a_binary_for_every_platform_compiled_here(fmi3_pair):
+    expected = {t.fmi3_folder: t.suffix for t in (host_target(), *platforms.fmi3_cross_targets())
+                if not t.cross or t.missing() is None}
+    for folder, unit in zip(fmi3_pair, UNITS):
+        binaries = sorted(p.relative_to(folder).as_posix() for p in (folder / "binaries").rglob("*") if p.is_file())
+        assert binaries == sorted(f"binaries/{name}/{unit.MODEL}{suffix}" for name, suffix in expected.items())
+
+
+@pytest.mark.parametrize("target", [host_target(), X86_64_WINDOWS, AARCH64_LINUX], ids=lambda t: t.name)
+def test_the_fmi3_pair_on_each_platform_is_bit_for_bit_the_fmi2_pair_on_linux(target, fmi3_pair, linux_pair_run,
+                                                                              tmp_path):
+    """The FMI 3.0 binaries build.py ships, coupled by the same FMI 3.0 host compiled for each platform."""
+    _require(target)
+    for folder, unit in zip(fmi3_pair, UNITS):
+        assert (folder / "binaries" / target.fmi3_folder / f"{unit.MODEL}{target.suffix}").is_file(), unit.MODEL
+    exe = _compile(target, tmp_path / f"fmi3_host{'.exe' if target.windows else ''}", [FMI3_HOST],
+                   "-I", str(fmi_headers()))
+    done = subprocess.run(target.run(exe, "pair", *map(target.path_argument, fmi3_pair)),
+                          env=target.run_environment({}), capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, f"{target.name}: exit {done.returncode}\n{done.stderr[-3000:]}"
+    _assert_same_run(done.stdout.splitlines(), linux_pair_run, target)
 
 
 def _sea_run(target: Target, folder: Path) -> list[str]:

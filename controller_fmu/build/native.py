@@ -37,7 +37,7 @@ from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, SANITIZE
                                      c_string, c_variable, check_against, fmi_headers, run_compiler,
                                      sanitizers_missing, write_fmu)
 from fmu_common.build import fmi3
-from fmu_common.build.platforms import Target, fmi2_binaries, host_target
+from fmu_common.build.platforms import Target, fmi2_binaries, fmi3_binaries, host_target
 from fmu_common.files import atomic_write
 from fmu_common.variables import by_name
 
@@ -218,13 +218,14 @@ def stage_sources(folder: Path, guid: str) -> dict[str, bytes]:
 
 
 def compile_binary(sources: Path, target: Path, extra_flags: tuple[str, ...] = (),
-                   platform: Target | None = None) -> None:
-    """Compile the controller's shared library `target` for `platform` (default: this machine); `extra_flags`
-    go to every step (SANITIZER_FLAGS for the tests' sanitizer build)."""
+                   platform: Target | None = None, compiled: tuple[str, ...] = COMPILED) -> None:
+    """Compile the controller's shared library `target` for `platform` (default: this machine) from the files
+    `compiled` of `sources` (FMI3_COMPILED: the FMI 3.0 build); `extra_flags` go to every step
+    (SANITIZER_FLAGS for the tests' sanitizer build)."""
     platform = platform or host_target()
     cc, cxx = compilers(platform)
     objects = []
-    for name in COMPILED:
+    for name in compiled:
         obj = target.parent / (name + ".o")
         compiler, flags = (cxx, CXXFLAGS) if name.endswith(".cpp") else (cc, CFLAGS)
         run_compiler(MODEL, [*compiler.split(), *platform.compile_flags(flags), *extra_flags, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources)
@@ -335,28 +336,12 @@ def fmi3_model_description(version: str) -> str:
         fixed_internal_step=by_name(CONTROLLER_VARIABLES)["sample_period"].start, arrays=(gain_table_array(),))
 
 
-def compile_fmi3_binary(sources: Path, folder: Path, target: str) -> Path:
-    """The FMI 3.0 binary for `target` (fmi3.TARGETS) from `sources`, in `folder`."""
-    target, extension, link_flags = fmi3.target_of(target)
-    cc, cxx = compilers()
-    objects = []
-    for name in FMI3_COMPILED:
-        obj = folder / (name + ".o")
-        compiler, flags = (cxx, CXXFLAGS) if name.endswith(".cpp") else (cc, CFLAGS)
-        run_compiler(MODEL, [*compiler.split(), *flags, "-I", str(sources), "-c", str(sources / name), "-o",
-                             str(obj)], sources)
-        objects.append(str(obj))
-    binary = folder / f"{MODEL}{extension}"
-    run_compiler(MODEL, [*cxx.split(), *LDFLAGS, *link_flags, "-o", str(binary), *objects, "-lm"], sources)
-    return binary
-
-
-def build_native_fmi3(out_dir: Path, version: str | None = None, target: str | None = None) -> Path:
-    """Build out_dir/fmi3/Controller8080.fmu (FMI 3.0 Co-Simulation) for `target` (None: this machine);
-    NativeSkipped if this machine cannot, BuildError if it fails."""
+def build_native_fmi3(out_dir: Path, version: str | None = None) -> Path:
+    """Build out_dir/fmi3/Controller8080.fmu (FMI 3.0 Co-Simulation) for this machine and every platform
+    whose cross compilers are installed (platforms.fmi3_binaries); NativeSkipped if this machine cannot,
+    BuildError if it fails."""
     compilers()
     version = version or project_version()
-    target = fmi3.target_of(target)[0]
     final = Path(out_dir) / "fmi3" / f"{MODEL}.fmu"
     extra = _extra_files()
     with tempfile.TemporaryDirectory(prefix=f"build-fmi3-{MODEL}-") as tmp:
@@ -372,10 +357,11 @@ def build_native_fmi3(out_dir: Path, version: str | None = None, target: str | N
             MODEL, {"C99": fmi3.GLUE_COMPILED, "C++17": FMI3_MODEL_SOURCES}).encode()
         for name, data in files.items():
             (sources / name).write_bytes(data)
-        binary = compile_fmi3_binary(sources, Path(tmp), target)
         archive = {"modelDescription.xml": fmi3_model_description(version).encode()}
         archive.update({f"sources/{name}": data for name, data in files.items()})
-        archive[f"binaries/{target}/{binary.name}"] = binary.read_bytes()
+        archive.update(fmi3_binaries(
+            MODEL, lambda platform, binary: compile_binary(sources, binary, platform=platform,
+                                                           compiled=FMI3_COMPILED), Path(tmp) / "bin"))
         archive.update(extra)
         archive["documentation/licenses/README.md"] += fmi3.LICENSE_NOTE
         write_fmu(MODEL, archive, final)

@@ -1,6 +1,6 @@
 """What the FMI 3.0 builds of the native FMUs share (fmus/fmi3/): the model description written from the same
 variable table as the FMI 2.0 one, the generated type table of the FMI 3.0 glue (fmu_common/native/
-fmi3_glue.h), the FMI 3.0 platform folder and the sources the glue needs.
+fmi3_glue.h) and the sources the glue needs.
 
 FMI 3.0 where it says more than 2.0: Float64 for every Real, the integer widths a row declares (`Var.fmi3_type`:
 the 8080's A/D and D/A words UInt16, its cycle counts UInt64, ...), Int32 for the other Integers; the
@@ -9,7 +9,6 @@ controller's sample period as `fixedInternalStepSize`; ModelStructure by value r
 
 from __future__ import annotations
 
-import platform
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,28 +74,6 @@ def fmi3_type(var: Var) -> str:
 def instantiation_token(fmi2_token: str, version: str) -> str:
     """The FMI 3.0 build's token, from its FMI 2.0 twin's GUID: another binary, so another token."""
     return fixed_guid(f"fmi3:{fmi2_token}", version)
-
-
-def platform_tuple() -> str:
-    """This machine's FMI 3.0 binaries/ folder (architecture-system)."""
-    machine = {"amd64": "x86_64", "arm64": "aarch64"}.get(platform.machine().lower(), platform.machine().lower())
-    system = {"Linux": "linux", "Darwin": "darwin", "Windows": "windows"}.get(platform.system())
-    if system is None or machine not in ("x86_64", "aarch64", "x86"):
-        raise NativeSkipped(f"no FMI 3.0 platform tuple for {platform.system()} {platform.machine()}")
-    return f"{machine}-{system}"
-
-
-# What each FMI 3.0 target is built with: (extension of the binary, extra link flags). One target today; a
-# cross-compiled one adds its row and its compilers.
-TARGETS = {"x86_64-linux": (".so", ())}
-
-
-def target_of(target: str | None) -> tuple[str, str, tuple[str, ...]]:
-    """(platform tuple, binary extension, extra link flags) of `target` (None: this machine)."""
-    target = target or platform_tuple()
-    if target not in TARGETS:
-        raise NativeSkipped(f"no FMI 3.0 build for {target} on this machine (targets: {', '.join(TARGETS)})")
-    return (target, *TARGETS[target])
 
 
 def types_source(table: tuple[Var, ...], arrays: tuple[Fmi3Array, ...] = ()) -> str:

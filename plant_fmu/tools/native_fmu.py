@@ -29,7 +29,7 @@ from fmu_common.build.model_description import base_model_description, fixed_gui
 from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, SANITIZER_FLAGS, NativeSkipped, c_string,
                                      c_variable, check_against, fmi_headers, run_compiler, sanitizers_missing,
                                      write_fmu)
-from fmu_common.build.platforms import Target, fmi2_binaries, host_target
+from fmu_common.build.platforms import Target, fmi2_binaries, fmi3_binaries, host_target
 from fmu_common.variables import Causality, Kind
 from plant_fmu.tools import native_plant
 from plant_fmu.variables import PLANT_VARIABLES
@@ -154,13 +154,14 @@ def stage_sources(folder: Path, guid: str, extra_vehicles: tuple[str | Path, ...
 
 
 def compile_binary(sources: Path, target: Path, extra_flags: tuple[str, ...] = (),
-                   platform: Target | None = None) -> None:
-    """Compile the plant's shared library `target` for `platform` (default: this machine); `extra_flags` go
-    to every step (SANITIZER_FLAGS for the tests' sanitizer build)."""
+                   platform: Target | None = None, compiled: tuple[str, ...] = COMPILED) -> None:
+    """Compile the plant's shared library `target` for `platform` (default: this machine) from the files
+    `compiled` of `sources` (FMI3_COMPILED: the FMI 3.0 build); `extra_flags` go to every step
+    (SANITIZER_FLAGS for the tests' sanitizer build); a warning fails it."""
     platform = platform or host_target()
     cc = compiler(platform)
     objects = []
-    for name in COMPILED:
+    for name in compiled:
         obj = target.parent / (Path(name).name + ".o")
         run_compiler(MODEL, [*cc.split(), *platform.compile_flags(CFLAGS), *extra_flags, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)], sources, warnings_fail=True)
         objects.append(str(obj))
@@ -230,30 +231,14 @@ def fmi3_model_description(version: str, extra_vehicles: tuple[str | Path, ...] 
         default_experiment=(exp.start_time, exp.stop_time, exp.step_size))
 
 
-def compile_fmi3_binary(sources: Path, folder: Path, target: str) -> Path:
-    """The FMI 3.0 binary for `target` (fmi3.TARGETS) from `sources`, in `folder`; a warning fails it."""
-    target, extension, link_flags = fmi3.target_of(target)
-    cc = compiler()
-    objects = []
-    for name in FMI3_COMPILED:
-        obj = folder / (Path(name).name + ".o")
-        run_compiler(MODEL, [*cc.split(), *CFLAGS, "-I", str(sources), "-c", str(sources / name), "-o", str(obj)],
-                     sources, warnings_fail=True)
-        objects.append(str(obj))
-    binary = folder / f"{MODEL}{extension}"
-    run_compiler(MODEL, [*cc.split(), *LDFLAGS, *link_flags, "-o", str(binary), *objects, "-lm"], sources,
-                 warnings_fail=True)
-    return binary
-
-
-def build_native_fmi3(out_dir: Path, version: str | None = None, extra_vehicles: tuple[str | Path, ...] = (),
-                      target: str | None = None) -> Path:
-    """Build out_dir/fmi3/SubmarinePlant.fmu (FMI 3.0 Co-Simulation) for `target` (None: this machine);
-    NativeSkipped if this machine cannot, BuildError if it fails."""
+def build_native_fmi3(out_dir: Path, version: str | None = None,
+                      extra_vehicles: tuple[str | Path, ...] = ()) -> Path:
+    """Build out_dir/fmi3/SubmarinePlant.fmu (FMI 3.0 Co-Simulation) for this machine and every platform
+    whose cross compiler is installed (platforms.fmi3_binaries); NativeSkipped if this machine cannot,
+    BuildError if it fails."""
     compiler()
     version = version or project_version()
     extra_vehicles = tuple(extra_vehicles)
-    target = fmi3.target_of(target)[0]
     final = Path(out_dir) / "fmi3" / f"{MODEL}.fmu"
     with tempfile.TemporaryDirectory(prefix=f"build-fmi3-{MODEL}-") as tmp:
         sources = Path(tmp) / "sources"
@@ -274,10 +259,12 @@ def build_native_fmi3(out_dir: Path, version: str | None = None, extra_vehicles:
         for name, data in files.items():
             (sources / name).parent.mkdir(parents=True, exist_ok=True)
             (sources / name).write_bytes(data)
-        binary = compile_fmi3_binary(sources, Path(tmp), target)
         archive = {"modelDescription.xml": fmi3_model_description(version, extra_vehicles).encode()}
         archive.update({f"sources/{name}": data for name, data in files.items()})
-        archive[f"binaries/{target}/{binary.name}"] = binary.read_bytes()
+        archive.update(fmi3_binaries(
+            MODEL, lambda platform, binary: compile_binary(sources, binary, platform=platform,
+                                                           compiled=FMI3_COMPILED),
+            Path(tmp) / "bin", languages=("C",)))
         extra = _extra_files(extra_vehicles)
         extra["documentation/licenses/README.md"] += fmi3.LICENSE_NOTE
         archive.update(extra)
