@@ -90,13 +90,15 @@ def build_fmi3(out: Path, version: str, vehicles: tuple[Path, ...]) -> list[Path
     the ones built."""
     from controller_fmu.build.native import build_native_fmi3 as controller
     from fmu_common.build.native import NativeSkipped
+    from fmu_common.build.platforms import binaries_folders
     from plant_fmu.tools.native_fmu import build_native_fmi3 as plant
     built = []
     for name, build in (("Controller8080", lambda: controller(out, version)),
                         ("SubmarinePlant", lambda: plant(out, version, vehicles))):
         try:
             built.append(build())
-            print(f"built {built[-1]} (FMI 3.0, version {version}): fmpy validate: no problems")
+            print(f"built {built[-1]} (FMI 3.0, version {version}, {' + '.join(binaries_folders(built[-1]))}): "
+                  "fmpy validate: no problems")
         except NativeSkipped as exc:
             print(f"skipped {out / 'fmi3' / (name + '.fmu')}: {exc}")
     return built

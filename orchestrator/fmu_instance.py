@@ -351,6 +351,15 @@ _FMI3_CTYPES = {"Float64": fmi3Float64, "Float32": fmi3Float32, "Int8": fmi3Int8
 _FMI3_CONVERT = {"Float64": float, "Float32": float, "Boolean": bool, "String": str}
 
 
+_UNTYPED = ctypes.CFUNCTYPE(ctypes.c_int)   # returns an FMI status; its arguments are passed as given
+
+
+def _untyped(function) -> Callable:
+    """The C function `function` (fmpy's, with argtypes) called without ctypes' argument conversion: every
+    argument must then be a ctypes object of the parameter's exact type."""
+    return _UNTYPED(ctypes.cast(function, ctypes.c_void_p).value)
+
+
 def fmi_version(path: str | Path) -> str | None:
     """The fmiVersion a file's modelDescription.xml declares, or None when it cannot be read (read_fmu then
     says why)."""
@@ -447,7 +456,10 @@ class Fmi3Instance(FmuInstance):
 
     def _bulk(self, names: Sequence[str], direction: str):
         """The loop's reader (direction "Get") or writer ("Set"): per FMI 3.0 type one C call with its
-        arguments made once (fmpy's wrappers check and log in Python and make new arrays at every call)."""
+        arguments made once, all of them ctypes objects, through an untyped prototype of the C function
+        (ctypes' per-argument checks cost as much as a call; fmpy's wrappers also check and log in Python and
+        make new arrays at every call), each buffer copied out in one slice. So the controller's five output
+        types cost no more per step than FMI 2.0's three (benchmarks/bench_native_pair.py --fmi3)."""
         by_type: dict[str, list[int]] = {}
         for i, name in enumerate(names):
             var = self._variable(name)
@@ -455,13 +467,15 @@ class Fmi3Instance(FmuInstance):
                 raise FmuCallError(f"{self.name}: {name} is a {var.fmi3_type}; only numeric and Boolean "
                                    f"variables are read and written in bulk")
             by_type.setdefault(var.fmi3_type, []).append(i)
+        component = ctypes.c_void_p(self._fmu.component)
         groups = []
         for kind, positions in by_type.items():
             n = len(positions)
             vrs = (fmi3ValueReference * n)(*(self.variables[names[i]].valueReference for i in positions))
             buf = (_FMI3_CTYPES[kind] * n)()
-            groups.append((getattr(self._fmu.dll, f"fmi3{direction}{kind}"), (self._fmu.component, vrs, n, buf, n),
-                           buf, positions, f"fmi3{direction}{kind}"))
+            count = ctypes.c_size_t(n)
+            groups.append((_untyped(getattr(self._fmu.dll, f"fmi3{direction}{kind}")),
+                           (component, vrs, count, buf, count), buf, positions, f"fmi3{direction}{kind}"))
         failed = self._failed
         if direction == "Get":
             order = [i for *_, positions, _ in groups for i in positions]
@@ -473,7 +487,7 @@ class Fmi3Instance(FmuInstance):
                     status = function(*args)
                     if status > fmi3Warning:
                         raise failed(call, FMICallException(call, status))
-                    values += buf
+                    values += buf[:]
                 return values if inverse is None else [values[i] for i in inverse]
             return read
 
