@@ -16,7 +16,9 @@ Then it compiles the controller and the plant as native FMUs, fmus/native/Contro
 without a C/C++ compiler (or, for the controller, offline without the cached z80 sources) skips them and says
 why; the pythonfmu FMUs are built all the same. The native plant's equations are compiled in, so it knows the
 bundled vehicles and those given with --native-vehicle FILE.toml (repeatable; selected by the `vehicle`
-parameter as the file's name without .toml); a vehicle file path given at run time is refused.
+parameter as the file's name without .toml); a vehicle file path given at run time is refused. With both
+native FMUs built it writes the same system descriptions of the native pair beside them, in fmus/native/:
+FMUs any FMI 2.0 host loads, with no Python.
 """
 
 from __future__ import annotations
@@ -130,6 +132,11 @@ def main(argv: list[str] | None = None) -> int:
         if "SubmarinePlant" in built:
             outputs.append(build_native_plant(built["SubmarinePlant"], args.out, version,
                                               tuple(args.native_vehicle)))
+        native_plant, native_controller = (args.out / "native" / f"{m}.fmu" for m in ("SubmarinePlant", "Controller8080"))
+        if native_plant in outputs and native_controller in outputs:
+            for path in write_system_descriptions(native_plant, native_controller, args.out / "native"):
+                print(f"wrote {path}")
+                outputs.append(path)
         outputs += build_fmi3(args.out, version, tuple(args.native_vehicle))
     except ProjectError as exc:
         print(f"build.py: error: {exc}", file=sys.stderr)

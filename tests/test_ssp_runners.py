@@ -1,5 +1,6 @@
 """The system descriptions build.py writes run as they stand in other masters: fmpy's SSP runner and
-libcosim (SSP and OSP), trimmed at 100 ft and 25.34 ft/s, every unconnected input given a value."""
+libcosim (SSP and OSP), trimmed at 100 ft and 25.34 ft/s, every unconnected input given a value; those of the
+pythonfmu pair (fmus/) and those of the native pair (fmus/native/, FMUs any FMI 2.0 host loads)."""
 
 import io
 import zipfile
@@ -18,11 +19,18 @@ from orchestrator.system_description import SSD_NS, SSV_NS, ssp_archive
 STOP = 300.0  # s
 
 
-@pytest.fixture(scope="module")
-def descriptions(fmu_dir, tmp_path_factory):
-    out = tmp_path_factory.mktemp("systems")
-    osp, ssp = build.write_system_descriptions(fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu",
-                                               out)
+@pytest.fixture(scope="module", params=["pythonfmu", "native"])
+def descriptions(request, fmu_dir, tmp_path_factory):
+    """build.py's system descriptions: of the pythonfmu pair, and of the native pair beside its FMUs."""
+    if request.param == "native":
+        plant, controller = request.getfixturevalue("native_plant_fmu"), request.getfixturevalue("native_fmu")
+        out = plant.parent
+    else:
+        plant, controller = fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu"
+        out = tmp_path_factory.mktemp("systems")
+    osp, ssp = build.write_system_descriptions(plant, controller, out)
+    with zipfile.ZipFile(ssp) as z:   # the pair it describes is the one inside
+        assert z.read(f"resources/{plant.name}") == plant.read_bytes()
     return osp, ssp
 
 
