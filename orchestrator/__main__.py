@@ -41,8 +41,12 @@ from orchestrator.report import compare_lines, summarize, write_comparison, writ
 from orchestrator.scenario import (MAX_DURATION, bundled_scenarios, check_name, check_parameters, check_range,
                                    load_scenario)
 
-DEFAULT_PLANT = Path("fmus/SubmarinePlant.fmu")
-DEFAULT_CONTROLLER = Path("fmus/Controller8080.fmu")
+# The pairs build.py makes, fastest first (benchmarks/bench_native_pair.py --fmi3 measures them side by side;
+# all give the same numbers bit for bit): --plant / --controller not given come from the first one built.
+BUILT_PAIRS = (("native FMI 2.0 pair", Path("fmus/native")), ("FMI 3.0 pair", Path("fmus/fmi3")),
+               ("pythonfmu pair", Path("fmus")))
+PLANT_FILE, CONTROLLER_FILE = "SubmarinePlant.fmu", "Controller8080.fmu"
+_DEFAULT_HELP = f"default: the fastest pair built, from {', else '.join(f'{f}/' for _, f in BUILT_PAIRS)}"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -67,9 +71,8 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("list", help="list the bundled scenarios")
     r = sub.add_parser("run", help="run a scenario with two FMUs")
     r.add_argument("scenario", help="bundled scenario name, .toml scenario file or .cards deck")
-    r.add_argument("--plant", type=Path, default=DEFAULT_PLANT, help=f"plant FMU (default {DEFAULT_PLANT})")
-    r.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
-                   help=f"controller FMU (default {DEFAULT_CONTROLLER})")
+    r.add_argument("--plant", type=Path, help=f"plant FMU ({_DEFAULT_HELP})")
+    r.add_argument("--controller", type=Path, help=f"controller FMU ({_DEFAULT_HELP})")
     r.add_argument("--map", type=Path, help="connection map (TOML) for FMUs whose names differ")
     r.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
     r.add_argument("--ordering", default=Ordering.GAUSS_SEIDEL.value,
@@ -81,17 +84,15 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--si-only", action="store_true", help="CSV without the thesis-unit columns")
     c = sub.add_parser("compare", help="run several scenarios and compare them (plots overlaid, summaries)")
     c.add_argument("scenarios", nargs="+", help="two or more scenario names or files")
-    c.add_argument("--plant", type=Path, default=DEFAULT_PLANT, help=f"plant FMU (default {DEFAULT_PLANT})")
-    c.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
-                   help=f"controller FMU (default {DEFAULT_CONTROLLER})")
+    c.add_argument("--plant", type=Path, help=f"plant FMU ({_DEFAULT_HELP})")
+    c.add_argument("--controller", type=Path, help=f"controller FMU ({_DEFAULT_HELP})")
     c.add_argument("--map", type=Path, help="connection map (TOML) for FMUs whose names differ")
     c.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
     c.add_argument("--ordering", default=Ordering.GAUSS_SEIDEL.value, choices=[o.value for o in Ordering])
     w = sub.add_parser("sweep", help="many runs over a grid / random samples of scenario fields")
     w.add_argument("spec", type=Path, help="sweep spec (TOML; see orchestrator/sweep.py)")
-    w.add_argument("--plant", type=Path, default=DEFAULT_PLANT, help=f"plant FMU (default {DEFAULT_PLANT})")
-    w.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
-                   help=f"controller FMU (default {DEFAULT_CONTROLLER})")
+    w.add_argument("--plant", type=Path, help=f"plant FMU ({_DEFAULT_HELP})")
+    w.add_argument("--controller", type=Path, help=f"controller FMU ({_DEFAULT_HELP})")
     w.add_argument("--map", type=Path, help="connection map (TOML) for FMUs whose names differ")
     w.add_argument("--out", type=Path, default=Path("out/sweep"), help="output folder (default out/sweep/)")
     w.add_argument("--ordering", default=Ordering.GAUSS_SEIDEL.value, choices=[o.value for o in Ordering])
@@ -105,9 +106,8 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--port", type=_port, default=8000, help="TCP port (default 8000)")
     t.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1, this machine "
                                                         "only)")
-    t.add_argument("--plant", type=Path, default=DEFAULT_PLANT, help=f"plant FMU (default {DEFAULT_PLANT})")
-    t.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
-                   help=f"controller FMU (default {DEFAULT_CONTROLLER})")
+    t.add_argument("--plant", type=Path, help=f"plant FMU ({_DEFAULT_HELP})")
+    t.add_argument("--controller", type=Path, help=f"controller FMU ({_DEFAULT_HELP})")
     t.add_argument("--max-sessions", type=_positive, default=4,
                    help="concurrent sessions (browser tabs) at most (default 4)")
     return parser
@@ -140,8 +140,23 @@ def _trainer(args) -> int:
     except BaseException:
         sock.close()
         raise
-    serve(trainer, sock, lambda line: print(line, flush=True))
+    first = [f"; {args.pair}"]   # the address line, the first, names the pair too
+    serve(trainer, sock, lambda line: print(line + (first.pop() if first else ""), flush=True))
     return 0
+
+
+def _choose_pair(args) -> str:
+    """--plant / --controller not given: from the fastest pair built (BUILT_PAIRS; none built: the pythonfmu
+    pair's paths, which the input checks then report missing). The line that names the pair used."""
+    label, folder = next(((label, folder) for label, folder in BUILT_PAIRS
+                          if (folder / PLANT_FILE).is_file() and (folder / CONTROLLER_FILE).is_file()),
+                         BUILT_PAIRS[-1])
+    given = [f"--{role}" for role in ("plant", "controller") if getattr(args, role) is not None]
+    args.plant = args.plant if args.plant is not None else folder / PLANT_FILE
+    args.controller = args.controller if args.controller is not None else folder / CONTROLLER_FILE
+    how = {0: f"the {label}, the fastest one built", 2: "as given"}.get(
+        len(given), f"{given[0] if given else ''} as given, the other from the {label}")
+    return f"pair: {args.plant} + {args.controller} ({how})"
 
 
 def _positive(text: str) -> int:
@@ -287,7 +302,8 @@ def _compare(args, flag) -> int:
             stem = f"{stem[:190]}-{hashlib.sha256(stem.encode()).hexdigest()[:8]}"
         flag.phase(f"while writing the comparison of {', '.join(names)} (their runs had finished)")
         write_comparison(results, out.staging / f"{stem}.png")
-        lines = [*compare_lines(names, [summarize(r) for r in results]), f"wrote {args.out / f'{stem}.png'}"]
+        lines = [args.pair, *compare_lines(names, [summarize(r) for r in results]),
+                 f"wrote {args.out / f'{stem}.png'}"]
         _commit_and_print(out, lines, flag)
     return 0
 
@@ -301,7 +317,7 @@ def _run(args, flag) -> int:
         staged = [write_csv(result, out.staging / f"{scenario.name}.csv", thesis_units=not args.si_only)]
         if not args.no_plots:
             staged += write_plots(result, out.staging)
-        lines = [f"{scenario.name}: {scenario.description}",
+        lines = [args.pair, f"{scenario.name}: {scenario.description}",
                  f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
                  f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
                  f"sample period {scenario.sample_period} s",
@@ -327,6 +343,7 @@ def _sweep(args, flag) -> int:
     resolve(cmap, variables)
     _check_scenario_parameters(spec.base, cmap, variables)
     _check_out(args.out)
+    print(args.pair, flush=True)
     try:
         with flag.deferred():   # the sweep stops its workers and keeps its finished rows itself
             new, total = sweep.sweep(spec, args.out, args.plant, args.controller, cmap, args.ordering,
@@ -360,6 +377,8 @@ def _failed(exc: ProjectError) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.command != "list":
+        args.pair = _choose_pair(args)
     if args.command == "trainer":   # uvicorn handles SIGINT / SIGTERM itself (a graceful shutdown)
         try:
             return _trainer(args)

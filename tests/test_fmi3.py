@@ -341,6 +341,23 @@ def test_a_gain_table_set_as_start_value_runs_the_firmware_on_it(controller3, na
     _same_columns(thesis_rom, got)
 
 
+def test_the_gains_cli_writes_start_values_that_run_the_firmware_on_its_table(controller3, native_fmu, tmp_path,
+                                                                             capsys):
+    """`gains --variant full --fmi3-start-values F`: F as fmpy takes it (the text of --start-values) makes the
+    FMI 3.0 controller on its 'thesis' ROM give the 'full' ROM's outputs."""
+    from controller_fmu.design.gains import main
+    values = tmp_path / "full.txt"
+    assert main(["--variant", "full", "--out", str(tmp_path / "full.json"), "--fmi3-start-values", str(values)]) == 0
+    assert f"wrote {values}: gain_table start value (3600 numbers)" in capsys.readouterr().out
+    options = dict(stop_time=60.0, output_interval=0.5, input=_ramp_inputs())
+    full_rom = simulate_fmu(str(native_fmu), start_values={"gains": "full"}, **options)
+    _same_columns(full_rom, simulate_fmu(str(controller3), start_values={"gain_table": values.read_text()},
+                                         **options))
+    assert main(["--out", str(tmp_path / "t.json"), "--fmi3-start-values", str(tmp_path / "full.json" / "x")]) == 2
+    assert capsys.readouterr().err.startswith(f"gains: error: --fmi3-start-values {tmp_path / 'full.json' / 'x'}: "
+                                              "cannot write there")
+
+
 def test_a_gain_table_that_does_not_fit_fp24_is_refused_naming_the_entry(controller3, unit):
     from controller_fmu import channels as ch
     from controller_fmu.build.roms import table_for
@@ -425,3 +442,36 @@ def test_a_refusal_through_our_master_names_the_fmu_the_call_and_the_fmus_messag
     assert str(info.value) == ("plant: exitInitializationMode at t = 0 s failed (fmi3ExitInitializationMode failed "
                                "with status 3 (error).): fmi3ExitInitializationMode: parameter 'initial_speed' = 40 "
                                "m/s is above its maximum 30 m/s")
+
+
+def test_the_commands_default_to_the_fastest_pair_built_and_name_it_first(plant3, controller3, native_plant_fmu,
+                                                                          native_fmu, fmu_dir, tmp_path, capsys,
+                                                                          monkeypatch):
+    """run without --plant / --controller: the native FMI 2.0 pair if built, else the FMI 3.0 pair, else the
+    pythonfmu pair (orchestrator/__main__.py BUILT_PAIRS); the first line says which; the numbers are the same."""
+    import shutil as sh
+
+    from orchestrator.__main__ import main
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fmus" / "fmi3").mkdir(parents=True)
+    for fmu in (fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu"):
+        sh.copy(fmu, tmp_path / "fmus")
+    csvs = []
+    for label, pair in (("pythonfmu pair", None), ("FMI 3.0 pair", (plant3, controller3)),
+                        ("native FMI 2.0 pair", (native_plant_fmu, native_fmu))):
+        if pair is not None:
+            folder = tmp_path / "fmus" / pair[0].parent.name
+            folder.mkdir(exist_ok=True)
+            for fmu in pair:
+                sh.copy(fmu, folder)
+        out = tmp_path / label.replace(" ", "-")
+        assert main(["run", "thesis-depth-60ft", "--duration", "30", "--no-plots", "--out", str(out)]) == 0
+        first = capsys.readouterr().out.splitlines()[0]
+        assert first.startswith("pair: fmus/") and first.endswith(f"(the {label}, the fastest one built)"), first
+        csvs.append((out / "thesis-depth-60ft.csv").read_text())
+    assert csvs[0] == csvs[1] == csvs[2]
+    # given, they still choose (here a mixed pair)
+    assert main(["run", "thesis-depth-60ft", "--duration", "30", "--no-plots", "--out", str(tmp_path / "given"),
+                 "--plant", str(plant3)]) == 0
+    assert capsys.readouterr().out.splitlines()[0] == (f"pair: {plant3} + fmus/native/Controller8080.fmu "
+                                                       "(--plant as given, the other from the native FMI 2.0 pair)")

@@ -9,12 +9,14 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 
 from controller_fmu.design.plots import plot_histories
 from controller_fmu.design.riccati import C_NOMINAL
 from controller_fmu.design.tabulate import gain_table
 from controller_fmu.gain_table import THESIS_SCHEDULE, T_FINAL, Variant, weight_indices
 from fmu_common.errors import ProjectError
+from fmu_common.files import atomic_write
 from fmu_common.thesis import SPEED_STEP_FTPS
 from plant_fmu.vehicle import DEFAULT_VEHICLE, load_vehicle
 
@@ -47,6 +49,10 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"nominal bow-plane control weight for the table (default {C_NOMINAL:g})")
     p.add_argument("--t-final", type=float, default=T_FINAL,
                    help=f"length of the backward Riccati integration in s (default {T_FINAL:g})")
+    p.add_argument("--fmi3-start-values", metavar="FILE", type=Path,
+                   help="also write the table as the FMI 3.0 controller's gain_table start value: FF as the "
+                        "firmware uses it, row-major, space-separated, the form fmpy takes for an array "
+                        "(fmpy simulate fmus/fmi3/Controller8080.fmu --start-values gain_table \"$(cat FILE)\")")
     p.add_argument("--plot", metavar="DIR",
                    help="also write F(I,J) vs time PNGs at u_a = 5.07 and 25.35 ft/s (w1 = 1, w2 = 3000)")
     return p
@@ -62,6 +68,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wrote {path}: FF{list(table.ff.shape)} for {vehicle.name}, {variant.value} model, "
               f"c1 = {table.c1:g}, c2 = {table.c2:g} "
               f"(ARE {table.timings['are_s']:.2f} s, Riccati integration {table.timings['riccati_s']:.2f} s)")
+        if args.fmi3_start_values:
+            print(f"wrote {write_fmi3_start_values(table, args.fmi3_start_values)}: gain_table start value "
+                  f"({table.ff.size} numbers) for fmus/fmi3/Controller8080.fmu")
         i1, i2 = weight_indices(1.0, 3000.0, table.schedule)
         print("settle time (1 %, w1 = 1, w2 = 3000) per speed:")
         for u, ts in zip(table.schedule.speeds_ftps, table.settle_times[:, i1 - 1, i2 - 1]):
@@ -74,6 +83,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"gains: error: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+def write_fmi3_start_values(table, path: Path) -> Path:
+    """`path`: the FMI 3.0 controller's gain_table (the gains the firmware multiplies the measured signals by,
+    GainTable.measured_gains) as fmpy reads an array start value from text: numbers split at white space,
+    row-major; each printed so that it reads back as the same double."""
+    text = " ".join(repr(float(x)) for x in table.measured_gains().reshape(-1)) + "\n"
+    try:
+        return atomic_write(path, text)
+    except OSError as exc:
+        raise ProjectError(f"--fmi3-start-values {path}: cannot write there: {exc}") from None
 
 
 if __name__ == "__main__":
