@@ -21,6 +21,7 @@ from ctypes import byref
 from pathlib import Path, PurePosixPath
 from typing import Any, Callable, Sequence
 
+import fmpy
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
@@ -351,6 +352,13 @@ _FMI3_CTYPES = {"Float64": fmi3Float64, "Float32": fmi3Float32, "Int8": fmi3Int8
 _FMI3_CONVERT = {"Float64": float, "Float32": float, "Boolean": bool, "String": str}
 
 
+def _needed_here(name: str) -> bool:
+    """Whether an FMI 3.0 archive member is one a host on this machine loads."""
+    if name.startswith("binaries/"):
+        return name.startswith(f"binaries/{fmpy.platform_tuple}/")
+    return not name.startswith(("sources/", "documentation/"))
+
+
 _UNTYPED = ctypes.CFUNCTYPE(ctypes.c_int)   # returns an FMI status; its arguments are passed as given
 
 
@@ -411,7 +419,9 @@ class Fmi3Instance(FmuInstance):
         self._step = None   # do_step's C function and arguments, made at the first step
         self._unzip = tempfile.mkdtemp(prefix=f"{self.name}-")
         try:
-            extract(str(self.path), unzipdir=self._unzip)
+            # what a host needs: this platform's binary and the resources (not the other platforms' binaries,
+            # the sources, the documentation): less to unzip and to remove again
+            extract(str(self.path), unzipdir=self._unzip, include=_needed_here)
             try:
                 with _LOADING:
                     self._fmu = FMU3Slave(guid=self.description.guid, unzipDirectory=self._unzip,
