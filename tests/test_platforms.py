@@ -114,19 +114,22 @@ def test_each_native_fmu_carries_a_binary_for_every_platform_compiled_here(nativ
                                   for folder in expected), fmu.name
 
 
-def test_the_win64_dlls_export_only_fmi_functions_and_need_only_windows_own_dlls(pair):
+@pytest.mark.parametrize("fmi", ["2.0", "3.0"])
+def test_the_windows_dlls_export_only_fmi_functions_and_need_only_windows_own_dlls(fmi, request):
     _require(X86_64_WINDOWS)
     objdump = shutil.which("x86_64-w64-mingw32-objdump")
     if objdump is None:
         pytest.skip("no x86_64-w64-mingw32-objdump (binutils-mingw-w64-x86-64)")
-    for folder, unit in zip(pair, UNITS):
-        dump = subprocess.run([objdump, "-p", str(folder / "binaries" / "win64" / f"{unit.MODEL}.dll")],
+    folders, binaries, prefix = ((request.getfixturevalue("pair"), "win64", "fmi2") if fmi == "2.0" else
+                                 (request.getfixturevalue("fmi3_pair"), X86_64_WINDOWS.fmi3_folder, "fmi3"))
+    for folder, unit in zip(folders, UNITS):
+        dump = subprocess.run([objdump, "-p", str(folder / "binaries" / binaries / f"{unit.MODEL}.dll")],
                               capture_output=True, text=True, check=True).stdout
         imports = set(re.findall(r"DLL Name: (\S+)", dump))
         table = dump[dump.index("[Ordinal/Name Pointer] Table"):]
         exported = set(re.findall(r"^\s+\[\s*\d+\] (\w+)$", table.split("\n\n")[0], re.MULTILINE))
         assert imports == {"KERNEL32.dll", "msvcrt.dll"}, (unit.MODEL, imports)
-        assert len(exported) > 20 and all(name.startswith("fmi2") for name in exported), (unit.MODEL, exported)
+        assert len(exported) > 20 and all(name.startswith(prefix) for name in exported), (unit.MODEL, exported)
 
 
 def test_the_win64_plant_dll_rebuilt_from_the_fmus_sources_elsewhere_is_the_same_bytes(pair, tmp_path):
