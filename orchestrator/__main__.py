@@ -13,9 +13,10 @@ DIR/<scenario>.csv (SI columns and thesis-unit columns, a units row), the thesis
 overview as PNG, and prints a summary. `compare` runs several scenarios with the same FMUs, overlays their
 five plots in DIR/compare_<names>.png and prints their summaries side by side. `sweep` runs a spec's
 grid / random samples (orchestrator/sweep.py) into DIR/results.csv, resuming a sweep already there. `trainer`
-serves the training simulator (docs/trainer.md) until Ctrl-C. Exit status 0 on success, 2
-on bad input (one line naming the file, field or option), 1 when an FMU fails, 130 / 143 when SIGINT /
-SIGTERM stopped the run. The inputs (scenarios, map, FMUs, --out) are checked before anything is simulated;
+serves the training simulator (docs/trainer.md) until Ctrl-C. Without --plant / --controller, run, compare,
+sweep and trainer take the fastest pair built (BUILT_PAIRS) and name the pair in their first line. Exit status
+0 on success, 2 on bad input (one line naming the file, field or option), 1 when an FMU fails, 130 / 143 when
+SIGINT / SIGTERM stopped the run. The inputs (scenarios, map, FMUs, --out) are checked before anything is simulated;
 the outputs appear together at the end or not at all.
 """
 
@@ -154,8 +155,12 @@ def _choose_pair(args) -> str:
     given = [f"--{role}" for role in ("plant", "controller") if getattr(args, role) is not None]
     args.plant = args.plant if args.plant is not None else folder / PLANT_FILE
     args.controller = args.controller if args.controller is not None else folder / CONTROLLER_FILE
-    how = {0: f"the {label}, the fastest one built", 2: "as given"}.get(
-        len(given), f"{given[0] if given else ''} as given, the other from the {label}")
+    if not given:
+        how = f"the {label}, the fastest one built"
+    elif len(given) == 2:
+        how = "as given"
+    else:
+        how = f"{given[0]} as given, the other from the {label}"
     return f"pair: {args.plant} + {args.controller} ({how})"
 
 
