@@ -203,7 +203,7 @@ class FmuInstance:
         call into buffers made here, through the FMU's C functions (not fmpy's wrappers, which check and log
         in Python and make new ctypes arrays at every call); a failure is an FmuCallError as elsewhere."""
         groups = self._groups(names, "Get")
-        component, failed = self._fmu.component, self._failed
+        component, failed = ctypes.c_void_p(self._fmu.component), self._failed
         order = [i for *_, positions, _ in groups for i in positions]
         inverse = None if order == list(range(len(names))) else [order.index(i) for i in range(len(names))]
 
@@ -213,7 +213,7 @@ class FmuInstance:
                 status = function(component, vrs, n, buf)
                 if status > fmi2Warning:
                     raise failed(call, FMICallException(f"fmi2{call[0].upper()}{call[1:]}", status))
-                values += buf
+                values += buf[:]
             return values if inverse is None else [values[i] for i in inverse]
         return read
 
@@ -221,7 +221,7 @@ class FmuInstance:
         """A function that sets the named Real, Integer and Boolean variables to values given in the order of
         `names`: the counterpart of reader(), with the same costs and errors."""
         groups = self._groups(names, "Set")
-        component, failed = self._fmu.component, self._failed
+        component, failed = ctypes.c_void_p(self._fmu.component), self._failed
 
         def write(values: Sequence) -> None:
             for function, vrs, n, buf, positions, call in groups:
@@ -234,7 +234,8 @@ class FmuInstance:
 
     def _groups(self, names: Sequence[str], direction: str) -> list[tuple]:
         """Per FMI type of `names`: (C function fmi2<direction><type>, value references, count, value
-        buffer, positions in `names`, the call's name for messages: "getReal"...)."""
+        buffer, positions in `names`, the call's name for messages: "getReal"...); all ctypes objects made
+        here, the function untyped (_untyped: ctypes' per-argument checks cost as much as the call)."""
         by_type: dict[str, list[int]] = {}
         for i, name in enumerate(names):
             var = self._variable(name)
@@ -246,8 +247,8 @@ class FmuInstance:
         for suffix, positions in by_type.items():
             vrs = [self.variables[names[i]].valueReference for i in positions]
             n = len(positions)
-            groups.append((getattr(self._fmu.dll, f"fmi2{direction}{suffix}"),
-                           (fmi2ValueReference * n)(*vrs), n, (_CTYPES[suffix] * n)(), positions,
+            groups.append((_untyped(getattr(self._fmu.dll, f"fmi2{direction}{suffix}")),
+                           (fmi2ValueReference * n)(*vrs), ctypes.c_size_t(n), (_CTYPES[suffix] * n)(), positions,
                            f"{direction.lower()}{suffix}"))
         return groups
 
