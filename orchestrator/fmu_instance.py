@@ -21,6 +21,7 @@ from ctypes import byref
 from pathlib import Path, PurePosixPath
 from typing import Any, Callable, Sequence
 
+import fmpy
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
@@ -74,7 +75,7 @@ def read_fmu(path: str | Path, what: str | None = None):
     return fmi2_types(description)
 
 
-# What an FMU may unpack to: ours are 0.3-1.3 MB in 27-43 entries (python build.py), a large foreign FMU a few
+# What an FMU may unpack to: ours are 0.3-1.3 MB in 29-44 entries (python build.py), a large foreign FMU a few
 # hundred MB. The declared sizes bound the work, as zipfile stops each entry at its declared size (and its CRC
 # check then fails): a zip bomb is refused before anything is decompressed.
 MAX_FMU_ENTRIES = 10_000
@@ -202,7 +203,7 @@ class FmuInstance:
         call into buffers made here, through the FMU's C functions (not fmpy's wrappers, which check and log
         in Python and make new ctypes arrays at every call); a failure is an FmuCallError as elsewhere."""
         groups = self._groups(names, "Get")
-        component, failed = self._fmu.component, self._failed
+        component, failed = ctypes.c_void_p(self._fmu.component), self._failed
         order = [i for *_, positions, _ in groups for i in positions]
         inverse = None if order == list(range(len(names))) else [order.index(i) for i in range(len(names))]
 
@@ -212,7 +213,7 @@ class FmuInstance:
                 status = function(component, vrs, n, buf)
                 if status > fmi2Warning:
                     raise failed(call, FMICallException(f"fmi2{call[0].upper()}{call[1:]}", status))
-                values += buf
+                values += buf[:]
             return values if inverse is None else [values[i] for i in inverse]
         return read
 
@@ -220,7 +221,7 @@ class FmuInstance:
         """A function that sets the named Real, Integer and Boolean variables to values given in the order of
         `names`: the counterpart of reader(), with the same costs and errors."""
         groups = self._groups(names, "Set")
-        component, failed = self._fmu.component, self._failed
+        component, failed = ctypes.c_void_p(self._fmu.component), self._failed
 
         def write(values: Sequence) -> None:
             for function, vrs, n, buf, positions, call in groups:
@@ -233,7 +234,8 @@ class FmuInstance:
 
     def _groups(self, names: Sequence[str], direction: str) -> list[tuple]:
         """Per FMI type of `names`: (C function fmi2<direction><type>, value references, count, value
-        buffer, positions in `names`, the call's name for messages: "getReal"...)."""
+        buffer, positions in `names`, the call's name for messages: "getReal"...); all ctypes objects made
+        here, the function untyped (_untyped: ctypes' per-argument checks cost as much as the call)."""
         by_type: dict[str, list[int]] = {}
         for i, name in enumerate(names):
             var = self._variable(name)
@@ -245,8 +247,8 @@ class FmuInstance:
         for suffix, positions in by_type.items():
             vrs = [self.variables[names[i]].valueReference for i in positions]
             n = len(positions)
-            groups.append((getattr(self._fmu.dll, f"fmi2{direction}{suffix}"),
-                           (fmi2ValueReference * n)(*vrs), n, (_CTYPES[suffix] * n)(), positions,
+            groups.append((_untyped(getattr(self._fmu.dll, f"fmi2{direction}{suffix}")),
+                           (fmi2ValueReference * n)(*vrs), ctypes.c_size_t(n), (_CTYPES[suffix] * n)(), positions,
                            f"{direction.lower()}{suffix}"))
         return groups
 
@@ -351,6 +353,22 @@ _FMI3_CTYPES = {"Float64": fmi3Float64, "Float32": fmi3Float32, "Int8": fmi3Int8
 _FMI3_CONVERT = {"Float64": float, "Float32": float, "Boolean": bool, "String": str}
 
 
+def _needed_here(name: str) -> bool:
+    """Whether an FMI 3.0 archive member is one a host on this machine loads."""
+    if name.startswith("binaries/"):
+        return name.startswith(f"binaries/{fmpy.platform_tuple}/")
+    return not name.startswith(("sources/", "documentation/"))
+
+
+_UNTYPED = ctypes.CFUNCTYPE(ctypes.c_int)   # returns an FMI status; its arguments are passed as given
+
+
+def _untyped(function) -> Callable:
+    """The C function `function` (fmpy's, with argtypes) called without ctypes' argument conversion: every
+    argument must then be a ctypes object of the parameter's exact type."""
+    return _UNTYPED(ctypes.cast(function, ctypes.c_void_p).value)
+
+
 def fmi_version(path: str | Path) -> str | None:
     """The fmiVersion a file's modelDescription.xml declares, or None when it cannot be read (read_fmu then
     says why)."""
@@ -402,7 +420,9 @@ class Fmi3Instance(FmuInstance):
         self._step = None   # do_step's C function and arguments, made at the first step
         self._unzip = tempfile.mkdtemp(prefix=f"{self.name}-")
         try:
-            extract(str(self.path), unzipdir=self._unzip)
+            # what a host needs: this platform's binary and the resources (not the other platforms' binaries,
+            # the sources, the documentation): less to unzip and to remove again
+            extract(str(self.path), unzipdir=self._unzip, include=_needed_here)
             try:
                 with _LOADING:
                     self._fmu = FMU3Slave(guid=self.description.guid, unzipDirectory=self._unzip,
@@ -447,7 +467,10 @@ class Fmi3Instance(FmuInstance):
 
     def _bulk(self, names: Sequence[str], direction: str):
         """The loop's reader (direction "Get") or writer ("Set"): per FMI 3.0 type one C call with its
-        arguments made once (fmpy's wrappers check and log in Python and make new arrays at every call)."""
+        arguments made once, all of them ctypes objects, through an untyped prototype of the C function
+        (ctypes' per-argument checks cost as much as a call; fmpy's wrappers also check and log in Python and
+        make new arrays at every call), each buffer copied out in one slice. So the controller's five output
+        types cost no more per step than FMI 2.0's three (benchmarks/bench_native_pair.py --fmi3)."""
         by_type: dict[str, list[int]] = {}
         for i, name in enumerate(names):
             var = self._variable(name)
@@ -455,13 +478,15 @@ class Fmi3Instance(FmuInstance):
                 raise FmuCallError(f"{self.name}: {name} is a {var.fmi3_type}; only numeric and Boolean "
                                    f"variables are read and written in bulk")
             by_type.setdefault(var.fmi3_type, []).append(i)
+        component = ctypes.c_void_p(self._fmu.component)
         groups = []
         for kind, positions in by_type.items():
             n = len(positions)
             vrs = (fmi3ValueReference * n)(*(self.variables[names[i]].valueReference for i in positions))
             buf = (_FMI3_CTYPES[kind] * n)()
-            groups.append((getattr(self._fmu.dll, f"fmi3{direction}{kind}"), (self._fmu.component, vrs, n, buf, n),
-                           buf, positions, f"fmi3{direction}{kind}"))
+            count = ctypes.c_size_t(n)
+            groups.append((_untyped(getattr(self._fmu.dll, f"fmi3{direction}{kind}")),
+                           (component, vrs, count, buf, count), buf, positions, f"fmi3{direction}{kind}"))
         failed = self._failed
         if direction == "Get":
             order = [i for *_, positions, _ in groups for i in positions]
@@ -473,7 +498,7 @@ class Fmi3Instance(FmuInstance):
                     status = function(*args)
                     if status > fmi3Warning:
                         raise failed(call, FMICallException(call, status))
-                    values += buf
+                    values += buf[:]
                 return values if inverse is None else [values[i] for i in inverse]
             return read
 

@@ -32,7 +32,8 @@ def test_an_unknown_unit_fails_with_the_variable_named(tmp_path):
 
 
 OUTPUTS = ("SubmarinePlant.fmu", "Controller8080.fmu", "OspSystemStructure.xml", "SubmarineAutopilot.ssp",
-           "native/Controller8080.fmu", "native/SubmarinePlant.fmu", "fmi3/Controller8080.fmu", "fmi3/SubmarinePlant.fmu")
+           "native/Controller8080.fmu", "native/SubmarinePlant.fmu", "native/OspSystemStructure.xml",
+           "native/SubmarineAutopilot.ssp", "fmi3/Controller8080.fmu", "fmi3/SubmarinePlant.fmu")
 
 
 def _build(out: Path, **env: str) -> subprocess.CompletedProcess:
