@@ -12,7 +12,7 @@ every file it wrote: the build is reproducible (fixed zip dates, modes and order
 checked-in data, no LAPACK), so the same commit gives the same bytes on every build.
 
 Then it compiles the controller and the plant as native FMUs, fmus/native/Controller8080.fmu
-(controller_fmu/build/native.py) and fmus/native/SubmarinePlant.fmu (plant_fmu/tools/native_fmu.py): a machine
+(controller_fmu/build/native.py) and fmus/native/SubmarinePlant.fmu (plant_fmu/build/native_fmu.py): a machine
 without a C/C++ compiler (or, for the controller, offline without the cached z80 sources) skips them and says
 why; the pythonfmu FMUs are built all the same. The native plant's equations are compiled in, so it knows the
 bundled vehicles and those given with --native-vehicle FILE.toml (repeatable; selected by the `vehicle`
@@ -36,7 +36,7 @@ sys.path.insert(0, str(ROOT))
 from fmu_common import thesis  # noqa: E402
 from fmu_common.errors import ProjectError  # noqa: E402
 from fmu_common.build.fmu_build import build_fmu, project_version  # noqa: E402
-from plant_fmu.tools.fmu_spec import PLANT_SPEC  # noqa: E402
+from plant_fmu.build.fmu_spec import PLANT_SPEC  # noqa: E402
 from controller_fmu.build.fmu_spec import CONTROLLER_SPEC  # noqa: E402
 
 
@@ -73,7 +73,7 @@ def build_native_plant(pythonfmu_fmu: Path, out: Path, version: str, vehicles: t
     """fmus/native/SubmarinePlant.fmu, or None (with the reason printed) where it cannot be compiled."""
     from fmu_common.build.native import NativeSkipped
     from fmu_common.build.platforms import binaries_folders
-    from plant_fmu.tools.native_fmu import build_native
+    from plant_fmu.build.native_fmu import build_native
     start = time.perf_counter()
     try:
         path = build_native(out, pythonfmu_fmu, version, vehicles)
@@ -93,7 +93,7 @@ def build_fmi3(out: Path, version: str, vehicles: tuple[Path, ...]) -> list[Path
     from controller_fmu.build.native import build_native_fmi3 as controller
     from fmu_common.build.native import NativeSkipped
     from fmu_common.build.platforms import binaries_folders
-    from plant_fmu.tools.native_fmu import build_native_fmi3 as plant
+    from plant_fmu.build.native_fmu import build_native_fmi3 as plant
     built = []
     for name, build in (("Controller8080", lambda: controller(out, version)),
                         ("SubmarinePlant", lambda: plant(out, version, vehicles))):

@@ -3,7 +3,7 @@
     python benchmarks/bench_native_plant.py [--vehicle hypothetical-sub] [--seconds 600] [--step 0.5]
                                             [--integration-step 0.1] [--repeat 3]
 
-Builds the core into a temporary folder (plant_fmu/tools/native_plant.py build), then steps both plants
+Builds the core into a temporary folder (plant_fmu/build/native_plant.py build), then steps both plants
 through the same manoeuvre (stern planes +-3 deg switched every 40 s, as benchmarks/bench_plant.py) at
 the same integration step: the Python plant by plant_fmu.integrator.advance in-process, the native one
 through ctypes (its call overhead included, a few microseconds a step). Prints the time per doStep of each,
@@ -24,8 +24,8 @@ sys.path.insert(0, str(ROOT))
 
 from plant_fmu.dynamics import PlantModel  # noqa: E402
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance  # noqa: E402
-from plant_fmu.tools import native_plant  # noqa: E402
-from plant_fmu.tools.native_library import NativeLibrary  # noqa: E402
+from plant_fmu.build import native_plant  # noqa: E402
+from plant_fmu.build.native_library import NativeLibrary  # noqa: E402
 from fmu_common.thesis import TRIM_DEPTH as DEFAULT_DEPTH  # noqa: E402
 from plant_fmu.vehicle import load_vehicle  # noqa: E402
 

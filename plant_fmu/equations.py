@@ -1,5 +1,5 @@
 """The plant's right-hand side as one list of statements, printed as Python here and as C by
-plant_fmu/tools/native_plant.py: one description, so the two back ends cannot drift apart.
+plant_fmu/build/native_plant.py: one description, so the two back ends cannot drift apart.
 
 `statements(vehicle)` writes d(state)/dt of one vehicle section by section, with the vehicle's constants
 inlined and its zero terms left out: the inputs, the derived factors, the hydrodynamic terms of

@@ -4,7 +4,7 @@ Each term adds  rho/2 L^k * C' * (product of its factors)  to the right-hand sid
 A * DOT = Z (X, Y, Z forces, K, M, N moments; body axes, origin at the CG). C' is the prime coefficient named
 as in the vehicle file; plant_fmu.vehicle.COEFFICIENTS gives its power k and Vehicle.dimensional(name) the
 SI factor rho/2 L^k C'. The table names no language: plant_fmu.equations turns its rows into the
-statements both back ends print (Python there, C in plant_fmu/tools/native_plant.py).
+statements both back ends print (Python there, C in plant_fmu/build/native_plant.py).
 
 A back end computes the derived factors below once per call and sums the terms of an equation in table
 order (the order fixes the floating-point result; terms whose coefficient is zero may be left out).

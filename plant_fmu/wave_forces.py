@@ -87,7 +87,7 @@ def _integral(weights, values) -> float:
 
 class HullStrips:
     """The per-station constants of one vehicle's hull that the sea needs (docstring above): computed once,
-    here for the Python plant and at generation time for the native one (plant_fmu.tools.native_plant
+    here for the Python plant and at generation time for the native one (plant_fmu.build.native_plant
     writes these very numbers as C literals)."""
 
     def __init__(self, vehicle: Vehicle):

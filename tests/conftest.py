@@ -39,7 +39,7 @@ def native_fmu(fmu_dir) -> Path:
 def native_plant_fmu(fmu_dir) -> Path:
     """fmu_dir/native/SubmarinePlant.fmu, compiled by build.py's native plant build (skips without a compiler)."""
     from fmu_common.build.native import NativeSkipped
-    from plant_fmu.tools.native_fmu import build_native
+    from plant_fmu.build.native_fmu import build_native
     try:
         return build_native(fmu_dir, fmu_dir / "SubmarinePlant.fmu")
     except NativeSkipped as exc:
@@ -89,7 +89,7 @@ def linear_plant_fmu(tmp_path_factory) -> Path:
     import linear_plant
     from fmu_common.build.fmu_build import FmuSpec, build_fmu
 
-    from plant_fmu.tools.fmu_spec import PLANT_SPEC
+    from plant_fmu.build.fmu_spec import PLANT_SPEC
 
     runtime = sorted(set(PLANT_SPEC.runtime + GAIN_TABLE_RUNTIME) | {
         "controller_fmu/design/__init__.py", "controller_fmu/design/linear_model.py"})
@@ -113,7 +113,7 @@ def _build_test_fmu(tmp_path_factory, model_name: str, module: str, table_name: 
 @pytest.fixture(scope="session")
 def foreign_plant_fmu(tmp_path_factory) -> Path:
     """VendorSubmarine: our plant model with no variable name in common with our FMUs and no units."""
-    from plant_fmu.tools.fmu_spec import PLANT_SPEC
+    from plant_fmu.build.fmu_spec import PLANT_SPEC
 
     return _build_test_fmu(tmp_path_factory, "VendorSubmarine", "vendor_submarine",
                            "VENDOR_SUBMARINE_VARIABLES", ("numpy>=1.26,<3",), PLANT_SPEC.runtime)

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from fmu_common.build.fmu_build import BuildError, build_fmu
-from plant_fmu.tools.fmu_spec import PLANT_SPEC
+from plant_fmu.build.fmu_spec import PLANT_SPEC
 
 ROOT = Path(__file__).resolve().parent.parent
 

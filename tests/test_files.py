@@ -46,7 +46,7 @@ def test_every_kind_of_output_follows_the_umask(fmu_dir, tmp_path):
     from orchestrator.master import run
     from orchestrator.report import write_csv, write_plots
     from orchestrator.scenario import load_scenario
-    from plant_fmu.tools.fmu_spec import PLANT_SPEC
+    from plant_fmu.build.fmu_spec import PLANT_SPEC
 
     with umask(0o027):
         build_fmu(PLANT_SPEC, tmp_path / "fmus")

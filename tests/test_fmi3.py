@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def fmi3_dir(tmp_path_factory) -> Path:
     from controller_fmu.build.native import build_native_fmi3 as controller
     from fmu_common.build.native import NativeSkipped
-    from plant_fmu.tools.native_fmu import build_native_fmi3 as plant
+    from plant_fmu.build.native_fmu import build_native_fmi3 as plant
     out = tmp_path_factory.mktemp("fmus3")
     try:
         controller(out)

@@ -21,8 +21,8 @@ from orchestrator.scenario import load_scenario
 from plant_fmu.dynamics import PlantModel, derivatives
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance
 from plant_fmu.seaway import Seaway, sea_spec
-from plant_fmu.tools import native_plant
-from plant_fmu.tools.native_library import NativeLibrary
+from plant_fmu.build import native_plant
+from plant_fmu.build.native_library import NativeLibrary
 from plant_fmu.vehicle import load_vehicle
 from plant_fmu.wave_forces import HullStrips, SeaForces, emerged_fraction
 

@@ -293,7 +293,7 @@ def sanitized_fmus(tmp_path_factory) -> tuple[Path, Path, tuple[str, ...]]:
     """Both native FMUs built by the native build code with SANITIZER_FLAGS (once per module), and the flags."""
     from controller_fmu.build import native as controller_native
     from fmu_common.build.native import SANITIZER_FLAGS, NativeSkipped
-    from plant_fmu.tools import native_fmu as plant_native
+    from plant_fmu.build import native_fmu as plant_native
     out = tmp_path_factory.mktemp("sanitized")
     try:
         return (controller_native.build_native(out, sanitize=True), plant_native.build_native(out, sanitize=True),

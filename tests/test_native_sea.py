@@ -24,8 +24,8 @@ from orchestrator.master import run
 from orchestrator.scenario import load_scenario
 from plant_fmu.dynamics import PlantModel, derivatives
 from plant_fmu.seaway import Seaway, sea_spec
-from plant_fmu.tools import native_plant
-from plant_fmu.tools.native_library import NativeLibrary, NativePlantError
+from plant_fmu.build import native_plant
+from plant_fmu.build.native_library import NativeLibrary, NativePlantError
 from plant_fmu.variables import PLANT_VARIABLES
 from plant_fmu.vehicle import load_vehicle
 from plant_fmu.wave_forces import SeaForces

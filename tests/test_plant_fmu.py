@@ -64,7 +64,7 @@ def test_fmpy_validate_finds_no_problem_and_units_are_declared(plant_fmu):
 def test_guid_is_fixed_per_version(tmp_path):
     import build
     from fmu_common.build.fmu_build import build_fmu
-    from plant_fmu.tools.fmu_spec import PLANT_SPEC
+    from plant_fmu.build.fmu_spec import PLANT_SPEC
     guids = []
     for sub in ("a", "b"):
         path = build_fmu(PLANT_SPEC, tmp_path / sub, version="9.9.9")

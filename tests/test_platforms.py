@@ -27,8 +27,8 @@ from controller_fmu.build import native as controller_native
 from fmu_common.build import platforms
 from fmu_common.build.native import fmi_headers
 from fmu_common.build.platforms import AARCH64_LINUX, X86_64_WINDOWS, Target, host_target
-from plant_fmu.tools import native_fmu as plant_native
-from plant_fmu.tools import native_plant
+from plant_fmu.build import native_fmu as plant_native
+from plant_fmu.build import native_plant
 
 ROOT = Path(__file__).resolve().parent.parent
 PAIR_HOST = ROOT / "tests" / "native_pair_host.c"

@@ -16,8 +16,8 @@ from orchestrator.fmu_instance import FmuInstance
 from orchestrator.master import run
 from orchestrator.scenario import load_scenario
 from plant_fmu.sensors import CHANNELS, Sensor
-from plant_fmu.tools import native_plant
-from plant_fmu.tools.native_library import NativeLibrary
+from plant_fmu.build import native_plant
+from plant_fmu.build.native_library import NativeLibrary
 
 N = 40_000   # draws per statistic: the standard error of a mean is std / 200, of a std about std / 280
 

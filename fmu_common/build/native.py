@@ -1,4 +1,4 @@
-"""What both native FMU builds share (controller_fmu/build/native.py, plant_fmu/tools/native_fmu.py).
+"""What both native FMU builds share (controller_fmu/build/native.py, plant_fmu/build/native_fmu.py).
 
 The FMI 2.0 headers (taken from fmpy at build time), the C literals of the glue's variable table, the
 check that a native model description declares the pythonfmu FMU's interface, running the compiler, and

@@ -1,4 +1,4 @@
-/* The interface between the generated model (plant_model.c, written by plant_fmu/tools/native_plant.py
+/* The interface between the generated model (plant_model.c, written by plant_fmu/build/native_plant.py
  * from plant_fmu/terms.py and the vehicle files) and the hand-written core. */
 #ifndef PLANT_MODEL_H
 #define PLANT_MODEL_H

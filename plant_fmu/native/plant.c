@@ -82,7 +82,7 @@ static const PlantVehicle *find_vehicle(const char *spec, char *msg, size_t msg_
     }
     snprintf(msg, msg_size, "vehicle '%.*s': not compiled into this native plant (its vehicles: %s). The "
              "native plant's equations are generated and compiled at build time, so it cannot read a vehicle "
-             "file at run time: build one that includes the file with 'python -m plant_fmu.tools.native_plant "
+             "file at run time: build one that includes the file with 'python -m plant_fmu.build.native_plant "
              "build OUTDIR --vehicle FILE.toml' and select it by the file's name without '.toml'",
              (int)(len > 200 ? 200 : len), name, known);
     return NULL;

@@ -1,6 +1,6 @@
 """Simulate the plant FMU alone through one manoeuvre with fmpy, writing a CSV and a plot.
 
-    python -m plant_fmu.tools.manoeuvre [--fmu fmus/SubmarinePlant.fmu] [--out out/plant] [--stop 300]
+    python -m plant_fmu.build.manoeuvre [--fmu fmus/SubmarinePlant.fmu] [--out out/plant] [--stop 300]
 
 The manoeuvre (open loop, no controller): straight and level, trimmed (fmu_common.thesis); at 50 s the stern
 planes are ordered to +5 deg (bow-down moment) and at 100 s back to 0. The CSV has a units row; the plot

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from fmu_common.errors import ProjectError
 from fmu_common.variables import Kind
-from plant_fmu.tools.native_plant import PARAM_STRING_SIZE, core_parameters
+from plant_fmu.build.native_plant import PARAM_STRING_SIZE, core_parameters
 
 N_BODY, N_STATE, N_INPUTS = 12, 15, 4
 MESSAGE_SIZE = 1024
@@ -46,7 +46,7 @@ _Doubles = ctypes.POINTER(ctypes.c_double)
 
 
 class NativeLibrary:
-    """The shared library built by plant_fmu.tools.native_plant.build."""
+    """The shared library built by plant_fmu.build.native_plant.build."""
 
     def __init__(self, path: str | Path):
         lib = ctypes.CDLL(str(path))
