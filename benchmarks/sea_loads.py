@@ -1,4 +1,4 @@
-"""The sea's first-order loads on the hypothetical-sub against the continuous strip integral (issue 24).
+"""The sea's first-order loads on the hypothetical-sub against the continuous strip integral.
 
     python benchmarks/sea_loads.py [--depth-ft 60]
 

@@ -1,4 +1,4 @@
-"""The sea's loads where the hull is (issue 24), against closed forms written here, not the code's own
+"""The sea's loads where the hull is (at the sections' centres, with the roll moment), against closed forms written here, not the code's own
 functions: a regular wave on the hypothetical-sub (uniform sections over [-L/2, L/2], centres on the hull's
 axis z_B above the CG) in head and beam seas, at rest and at speed.
 

@@ -115,13 +115,15 @@ def test_mean_suction_matches_second_order_bernoulli():
 
 
 def test_calm_model_has_no_sea_and_sea_changes_the_motion():
+    """Calm water does not depend on time; a sea does, and moves the heave at a given instant."""
     model = PlantModel.from_vehicle(VEHICLE)
     state = [7.72] + [0.0] * 7 + [18.0, 0.0, 0.0, 0.0]
     inputs = (0.0, 0.0, 0.0, 7.72)
     assert model.sea is None
-    assert derivatives(5.0, state, inputs, model) == model.rhs(state, inputs)
+    assert derivatives(5.0, state, inputs, model) == derivatives(123.25, state, inputs, model)
     sea = PlantModel.from_vehicle(VEHICLE, Seaway.from_spec(sea_spec(4, 0, 0, 0, 1), G))
-    assert derivatives(5.0, state, inputs, sea)[2] != model.rhs(state, inputs)[2]
+    assert derivatives(5.0, state, inputs, sea)[2] != derivatives(5.0, state, inputs, model)[2]
+    assert derivatives(5.0, state, inputs, sea)[2] != derivatives(7.0, state, inputs, sea)[2]
 
 
 def test_pm_spectrum_itself_holds_the_requested_m0():
