@@ -6,7 +6,7 @@ Elevation (m, positive up) at the earth point (north, east) and time t (s):
 
 chi the direction the waves travel toward (the parameter `wave_direction` is where they come FROM,
 clockwise from north: chi = wave_direction + pi), A_j = sqrt(2 S(w_j) dw_j), eps_j uniform on [0, 2 pi)
-and deep water k_j = w_j^2 / g (linear theory; ../shared/reference/sea-states.md, Fossen 2011 ch. 8).
+and deep water k_j = w_j^2 / g (linear theory; Fossen 2011 ch. 8).
 Below the surface at depth d (m, positive down) the orbital flow of component j is, in linear theory,
 
     horizontal velocity (along chi)   A_j w_j e^(-k_j d) cos(theta_j)

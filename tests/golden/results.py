@@ -40,6 +40,9 @@ Re-recorded when the results became the same on every machine:
   (wave_forces.HullStrips) are scaled by sums that numpy.dot left to BLAS; math.fsum now. Its bow breaks
   the surface, so it alone uses them; its columns moved by at most 1.1e-14 of a column's largest value.
 - added: each plant column's fingerprint (TRAJECTORY_TOLERANCE above).
+Re-recorded when two comments of the vehicle files changed (a path outside the repository, a path of a module
+that became a package): resources/gains_thesis.json and gains_full.json alone, whose vehicle SHA-256 changed
+with the file's bytes; their F, G and B (the stored_gain_tables digests), the ROMs and every run are unchanged.
 """
 
 from __future__ import annotations
