@@ -123,6 +123,10 @@ class FmuInstance:
             cls = Fmi3Instance
         return super().__new__(cls)
 
+    # what the FMU's archive is unpacked with (fmpy.extract's include: None, everything) and its fmpy class
+    _UNPACK: Callable[[str], bool] | None = None
+    _SLAVE = FMU2Slave
+
     def __init__(self, fmu_path: str | Path, instance_name: str | None = None, logging_on: bool = True):
         self.path = Path(fmu_path)
         what = f"{instance_name} FMU {self.path}" if instance_name else f"FMU {self.path}"
@@ -135,20 +139,16 @@ class FmuInstance:
         self._fmu = None
         self._unzip = tempfile.mkdtemp(prefix=f"{self.name}-")
         try:
-            extract(str(self.path), unzipdir=self._unzip)
+            extract(str(self.path), unzipdir=self._unzip, include=self._UNPACK)
             try:
                 with _LOADING:
-                    self._fmu = FMU2Slave(guid=self.description.guid, unzipDirectory=self._unzip,
-                                          modelIdentifier=self.description.coSimulation.modelIdentifier,
-                                          instanceName=self.name)
+                    self._fmu = self._SLAVE(guid=self.description.guid, unzipDirectory=self._unzip,
+                                            modelIdentifier=self.description.coSimulation.modelIdentifier,
+                                            instanceName=self.name)
             except Exception as exc:  # fmpy: no binary for this platform, or it does not load
                 raise FmuFileError(f"{what}: cannot load its binary: {_one_line(exc)}") from None
-            self._callbacks = fmi2CallbackFunctions()
-            self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-            self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-            self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
             try:
-                self._fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+                self._instantiate(logging_on)
             except Exception:  # fmpy raises a plain Exception; the FMU's logger said why
                 said = "; ".join(_one_line(m) for s, m in self.messages if s >= 2) or "no log message"
                 raise FmuFileError(f"{what}: cannot instantiate: {said}") from None
@@ -156,6 +156,13 @@ class FmuInstance:
         except BaseException:
             self.close()
             raise
+
+    def _instantiate(self, logging_on: bool) -> None:
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
 
     # ----- logging -----
     def _log(self, component, instance_name, status, category, message):
@@ -407,38 +414,14 @@ class Fmi3Instance(FmuInstance):
     """An instantiated FMI 3.0 co-simulation FMU (fmpy's FMU3Slave): FmuInstance's methods and errors, with
     each value moved in its declared FMI 3.0 type."""
 
-    def __init__(self, fmu_path: str | Path, instance_name: str | None = None, logging_on: bool = True):
-        self.path = Path(fmu_path)
-        what = f"{instance_name} FMU {self.path}" if instance_name else f"FMU {self.path}"
-        self.description = read_fmu(self.path, what)
-        self.name = instance_name or self.description.modelName
-        self.variables = {v.name: v for v in self.description.modelVariables}
-        self.messages: list[tuple[int, str]] = []
-        self.time = 0.0
-        self._open = False
-        self._fmu = None
-        self._step = None   # do_step's C function and arguments, made at the first step
-        self._unzip = tempfile.mkdtemp(prefix=f"{self.name}-")
-        try:
-            # what a host needs: this platform's binary and the resources (not the other platforms' binaries,
-            # the sources, the documentation): less to unzip and to remove again
-            extract(str(self.path), unzipdir=self._unzip, include=_needed_here)
-            try:
-                with _LOADING:
-                    self._fmu = FMU3Slave(guid=self.description.guid, unzipDirectory=self._unzip,
-                                          modelIdentifier=self.description.coSimulation.modelIdentifier,
-                                          instanceName=self.name)
-            except Exception as exc:  # fmpy: no binary for this platform, or it does not load
-                raise FmuFileError(f"{what}: cannot load its binary: {_one_line(exc)}") from None
-            try:
-                self._fmu.instantiate(loggingOn=logging_on, logMessage=self._log3)
-            except Exception:  # fmpy raises a plain Exception; the FMU's logger said why
-                said = "; ".join(_one_line(m) for s, m in self.messages if s >= 2) or "no log message"
-                raise FmuFileError(f"{what}: cannot instantiate: {said}") from None
-            self._open = True
-        except BaseException:
-            self.close()
-            raise
+    # what a host needs: this platform's binary and the resources (not the other platforms' binaries, the
+    # sources, the documentation): less to unzip and to remove again
+    _UNPACK = staticmethod(_needed_here)
+    _SLAVE = FMU3Slave
+    _step = None   # do_step's C function and arguments, made at the first step
+
+    def _instantiate(self, logging_on: bool) -> None:
+        self._fmu.instantiate(loggingOn=logging_on, logMessage=self._log3)
 
     def _log3(self, environment, status, category, message):
         self.messages.append((int(status), message.decode("utf-8", "replace")))
