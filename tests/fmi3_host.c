@@ -54,6 +54,7 @@ static const char *library_error(void) { return dlerror(); }
 #include <string.h>
 
 #include "fmi3FunctionTypes.h"   /* fmpy's copy, -I at compile time */
+#include "host_model_description.h"
 
 static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message) {
     (void)env;
@@ -190,27 +191,7 @@ static void *pair_symbol(library lib, const char *name) {
 }
 
 /* folder/modelDescription.xml's instantiationToken (malloc'ed), or NULL */
-static char *read_token(const char *folder) {
-    static const char key[] = "instantiationToken=\"";
-    char path[4096], *text, *start, *end;
-    long size;
-    FILE *fp;
-    snprintf(path, sizeof path, "%s/modelDescription.xml", folder);
-    fp = fopen(path, "rb");
-    if (!fp) return NULL;
-    fseek(fp, 0, SEEK_END);
-    size = ftell(fp);
-    rewind(fp);
-    text = calloc(1, (size_t)size + 1);
-    if (!text || fread(text, 1, (size_t)size, fp) != (size_t)size) { fclose(fp); free(text); return NULL; }
-    fclose(fp);
-    start = strstr(text, key);
-    end = start ? strchr(start + sizeof key - 1, '"') : NULL;
-    if (!end) { free(text); return NULL; }
-    *end = '\0';
-    memmove(text, start + sizeof key - 1, strlen(start + sizeof key - 1) + 1);
-    return text;
-}
+static char *read_token(const char *folder) { return model_description_attribute(folder, "instantiationToken"); }
 
 /* load folder/binaries/FMU_PLATFORM/MODEL.so (.dll) and instantiate it, resources folder/resources/ */
 static void load3(unit3 *u, const char *folder, const char *model) {

@@ -23,6 +23,7 @@
 #include <string.h>
 
 #include "fmi2FunctionTypes.h"   /* fmpy's copy, -I at compile time */
+#include "host_model_description.h"
 
 static int checks = 0, failed = 0;
 static char last_message[2048];   /* the last message any instance logged */
@@ -82,26 +83,7 @@ typedef struct {
 
 static const fmi2CallbackFunctions CALLBACKS = {logger, calloc, free, NULL, NULL};
 
-static char *read_guid(const char *folder) {
-    char path[4096], *text, *start, *end;
-    long size;
-    FILE *fp;
-    snprintf(path, sizeof path, "%s/modelDescription.xml", folder);
-    fp = fopen(path, "rb");
-    if (!fp) return NULL;
-    fseek(fp, 0, SEEK_END);
-    size = ftell(fp);
-    rewind(fp);
-    text = calloc(1, (size_t)size + 1);
-    if (!text || fread(text, 1, (size_t)size, fp) != (size_t)size) { fclose(fp); free(text); return NULL; }
-    fclose(fp);
-    start = strstr(text, "guid=\"");
-    end = start ? strchr(start + 6, '"') : NULL;
-    if (!end) { free(text); return NULL; }
-    *end = '\0';
-    memmove(text, start + 6, strlen(start + 6) + 1);
-    return text;
-}
+static char *read_guid(const char *folder) { return model_description_attribute(folder, "guid"); }
 
 static void *symbol(void *lib, const char *name) {
     void *f = dlsym(lib, name);

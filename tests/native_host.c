@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "fmi2FunctionTypes.h"   /* fmpy's copy, -I at compile time */
+#include "host_model_description.h"
 
 /* value references of the controller (test_native_controller checks them against the table) */
 enum { DEPTH = 0, PITCH = 1, SPEED = 2, ORDERED_DEPTH = 3, STERN = 9, BOW = 10, CYCLES = 11, DAC_STERN = 17,
@@ -30,26 +31,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     fputc('\n', stderr);
 }
 
-static char *read_guid(const char *folder) {
-    char path[4096], *text, *start, *end;
-    long size;
-    FILE *fp;
-    snprintf(path, sizeof path, "%s/modelDescription.xml", folder);
-    fp = fopen(path, "rb");
-    if (!fp) return NULL;
-    fseek(fp, 0, SEEK_END);
-    size = ftell(fp);
-    rewind(fp);
-    text = calloc(1, (size_t)size + 1);
-    if (!text || fread(text, 1, (size_t)size, fp) != (size_t)size) { fclose(fp); free(text); return NULL; }
-    fclose(fp);
-    start = strstr(text, "guid=\"");
-    end = start ? strchr(start + 6, '"') : NULL;
-    if (!end) { free(text); return NULL; }
-    *end = '\0';
-    memmove(text, start + 6, strlen(start + 6) + 1);
-    return text;
-}
+static char *read_guid(const char *folder) { return model_description_attribute(folder, "guid"); }
 
 #define LOAD(name) name##TYPE *name = (name##TYPE *)dlsym(lib, #name); if (!name) { fprintf(stderr, "no %s\n", #name); return 1; }
 #define EXPECT(call, status) do { if ((call) != (status)) { fprintf(stderr, "%s: unexpected status\n", #call); failures++; } } while (0)

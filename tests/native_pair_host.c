@@ -46,6 +46,7 @@ static const char *library_error(void) { return dlerror(); }
 #include <string.h>
 
 #include "fmi2FunctionTypes.h"   /* fmpy's copy, -I at compile time */
+#include "host_model_description.h"
 
 /* value references (value reference = row of plant_fmu/variables.py, controller_fmu/variables.py) */
 enum { P_STERN_PLANE_ORDER = 0, P_BOW_PLANE_ORDER = 1, P_RUDDER_ORDER = 2, P_COMMAND_SPEED = 3, P_DEPTH = 4, P_PITCH = 5,
@@ -98,26 +99,7 @@ typedef struct {
     fmi2Component c;
 } fmu;
 
-static char *read_guid(const char *folder) {
-    char path[4096], *text, *start, *end;
-    long size;
-    FILE *fp;
-    snprintf(path, sizeof path, "%s/modelDescription.xml", folder);
-    fp = fopen(path, "rb");
-    if (!fp) return NULL;
-    fseek(fp, 0, SEEK_END);
-    size = ftell(fp);
-    rewind(fp);
-    text = calloc(1, (size_t)size + 1);
-    if (!text || fread(text, 1, (size_t)size, fp) != (size_t)size) { fclose(fp); free(text); return NULL; }
-    fclose(fp);
-    start = strstr(text, "guid=\"");
-    end = start ? strchr(start + 6, '"') : NULL;
-    if (!end) { free(text); return NULL; }
-    *end = '\0';
-    memmove(text, start + 6, strlen(start + 6) + 1);
-    return text;
-}
+static char *read_guid(const char *folder) { return model_description_attribute(folder, "guid"); }
 
 static void *symbol(library lib, const char *name) {
     void *f = library_symbol(lib, name);
