@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import os
 import shutil
+import struct
 import subprocess
 from pathlib import Path
 
@@ -265,6 +266,51 @@ def test_fmi2_and_foreign_states_are_refused(controller3, plant3, native_fmu, un
     said = plant.refused(plant.slave.deserializeFMUState, plant_blob + b"\0")
     assert "damaged or truncated" in said
     plant.slave.freeFMUState(plant_state)
+
+
+def _value_offsets(u: Unit, n_table: int) -> dict[str, tuple[int, int]]:
+    """Where each table variable's value sits in u's serialized state (fmi3_glue.c's format, documented
+    there): (offset, size) by name. Strings hold their start values (these tests set none)."""
+    md = u.md
+    at = 8 + 4 + len(md.coSimulation.modelIdentifier) + 4 + len(md.guid) + 8 + 4 + 8 + 4 + 4 + 8
+    offsets = {}
+    for v in sorted(md.modelVariables, key=lambda v: v.valueReference)[:n_table]:
+        size = 8 if v.type == "Float64" else 4 + len(v.start or "") if v.type == "String" else 4
+        offsets[v.name] = (at, size)
+        at += size
+    return offsets
+
+
+@pytest.mark.parametrize("name, forged, said", [
+    ("stern_plane_order", struct.pack("<d", math.nan), "input 'stern_plane_order' must be finite"),
+    ("stern_plane_order", struct.pack("<d", 1e6), "input 'stern_plane_order' = 1000000 rad is above its maximum"),
+    ("plane_limits", struct.pack("<i", 7), "parameter 'plane_limits' = 7 is neither 0 (false) nor 1 (true)"),
+    ("initial_depth", struct.pack("<d", -1e9), "parameter 'initial_depth' = -1000000000 m is below its minimum"),
+])
+def test_a_forged_state_is_refused_naming_the_variable(plant3, unit, name, forged, said):
+    """The values of a deserialized state pass the checks they passed on their way in (as in FMI 2.0)."""
+    plant = unit(plant3, "plant")
+    plant.start()
+    state = plant.slave.getFMUState()
+    blob = bytearray(plant.slave.serializeFMUState(state))
+    plant.slave.freeFMUState(state)
+    at, size = _value_offsets(plant, len(PLANT_VARIABLES))[name]
+    assert size == len(forged)
+    plant.slave.deserializeFMUState(bytes(blob))             # the genuine bytes load
+    blob[at:at + size] = forged
+    message = plant.refused(plant.slave.deserializeFMUState, bytes(blob))
+    assert said in message and "forged or damaged" in message, message
+
+
+def test_a_state_of_another_build_with_the_same_token_is_refused(plant3, unit):
+    plant = unit(plant3, "plant")
+    plant.start()
+    state = plant.slave.getFMUState()
+    blob = bytearray(plant.slave.serializeFMUState(state))
+    plant.slave.freeFMUState(state)
+    tag_at = 8 + 4 + len("SubmarinePlant") + 4 + len(plant.md.guid)
+    blob[tag_at] ^= 1                                        # another variable table would give another tag
+    assert "a state of another build of SubmarinePlant" in plant.refused(plant.slave.deserializeFMUState, bytes(blob))
 
 
 # ----- refused calls -----

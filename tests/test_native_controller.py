@@ -56,8 +56,9 @@ def test_native_fmu_validates_and_declares_the_pythonfmu_interface(native_fmu, f
     # the binary, the sources a user elsewhere compiles (all listed ones present), the same ROMs
     assert "binaries/linux64/Controller8080.so" in names
     listed = {f for b in md.buildConfigurations for fs in b.sourceFileSets for f in fs.sourceFiles}
-    assert listed == {"fmi2_glue.c", "fmi2_uri.c", "controller.cpp"}
-    assert {f"sources/{n}" for n in listed | {"z80.h", "fmi2Functions.h", "controller_model.h"}} <= names
+    assert listed == {"fmi2_glue.c", "glue_values.c", "fmi2_uri.c", "controller.cpp"}
+    headers = {"z80.h", "fmi2Functions.h", "glue_values.h", "controller_model.h"}
+    assert {f"sources/{n}" for n in listed | headers} <= names
     assert {"resources/controller_thesis.bin", "resources/controller_full.bin"} <= names
 
 

@@ -33,9 +33,9 @@ from controller_fmu.i8080 import EMULATOR_EXTRA_T_STATE
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from fmu_common.build.fmu_build import BuildError, project_version
 from fmu_common.build.model_description import base_model_description, fixed_guid, patch_model_description
-from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, SANITIZER_FLAGS, NativeSkipped, c_double,
-                                     c_string, c_variable, check_against, fmi_headers, run_compiler,
-                                     sanitizers_missing, write_fmu)
+from fmu_common.build.native import (FMI2_GLUE_COMPILED, FMI2_GLUE_SOURCES, FMI_HEADERS, NATIVE_CO_SIMULATION,
+                                     SANITIZER_FLAGS, NativeSkipped, c_double, c_string, c_variable,
+                                     check_against, fmi_headers, run_compiler, sanitizers_missing, write_fmu)
 from fmu_common.build import fmi3
 from fmu_common.build.platforms import Target, fmi2_binaries, fmi3_binaries, host_target
 from fmu_common.files import atomic_write
@@ -43,9 +43,9 @@ from fmu_common.variables import by_name
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = "Controller8080"
-GLUE_SOURCES = ("fmi2_glue.h", "fmi2_glue.c", "fmi2_uri.c")
+GLUE_SOURCES = FMI2_GLUE_SOURCES
 MODEL_SOURCES = ("controller.cpp",)
-COMPILED = ("fmi2_glue.c", "fmi2_uri.c", "controller.cpp")   # <SourceFiles>, in build order
+COMPILED = (*FMI2_GLUE_COMPILED, "controller.cpp")   # <SourceFiles>, in build order
 Z80_VERSION = "1.2.0"
 Z80_SDIST_SHA256 = "55631c306d731564a74bd4df00c51abec0d5d72a3afc3c039c7126d7c8cb924c"
 

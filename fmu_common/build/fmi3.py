@@ -21,10 +21,10 @@ from fmu_common.variables import Causality, Kind, Var
 LICENSE_NOTE = (b"sources/fmi3*.h: FMI 3.0 headers, Modelica Association Project FMI, 2-Clause BSD License (in "
                 b"each header), as shipped with fmpy.\n")
 FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
-# The glue's sources in an FMI 3.0 FMU: fmi2_glue.h is the model interface both glues serve, fmi2_uri.c
-# gives glue_strdup; fmi3_types.c is generated (types_source).
-GLUE_SOURCES = ("fmi2_glue.h", "fmi3_glue.h", "fmi3_glue.c", "fmi2_uri.c")
-GLUE_COMPILED = ("fmi3_glue.c", "fmi2_uri.c", "fmi3_types.c")
+# The glue's sources in an FMI 3.0 FMU: fmi2_glue.h is the model interface both glues serve, glue_values.[ch]
+# what they share, fmi2_uri.c gives glue_strdup; fmi3_types.c is generated (types_source).
+GLUE_SOURCES = ("fmi2_glue.h", "fmi3_glue.h", "glue_values.h", "fmi3_glue.c", "glue_values.c", "fmi2_uri.c")
+GLUE_COMPILED = ("fmi3_glue.c", "glue_values.c", "fmi2_uri.c", "fmi3_types.c")
 
 _DEFAULT_TYPE = {Kind.REAL: "Float64", Kind.INTEGER: "Int32", Kind.BOOLEAN: "Boolean", Kind.STRING: "String"}
 _INTEGER_TYPES = {"Int32": (-2**31, 2**31 - 1), "UInt8": (0, 255), "UInt16": (0, 65535), "UInt64": (0, 2**64 - 1)}

@@ -19,6 +19,10 @@ from fmu_common.files import atomic_write
 from fmu_common.variables import Causality, Kind, Var
 
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+# The FMI 2.0 glue's sources in every native FMU (fmu_common/native/): fmi2_glue.h the model interface,
+# glue_values.[ch] what the FMI 2.0 and 3.0 glues share, fmi2_uri.c glue_strdup and the resource URI.
+FMI2_GLUE_SOURCES = ("fmi2_glue.h", "glue_values.h", "fmi2_glue.c", "glue_values.c", "fmi2_uri.c")
+FMI2_GLUE_COMPILED = ("fmi2_glue.c", "glue_values.c", "fmi2_uri.c")    # in build order
 
 # The <CoSimulation> capabilities of every native FMU (the shared glue gives them all).
 NATIVE_CO_SIMULATION = {

@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "fmi2_glue.h"
+#include "glue_values.h"
 
 #define MODEL (glue_model_definition)
 
@@ -29,7 +30,7 @@ static const char *const PHASE_NAMES[] = {"instantiated", "initialization mode",
    before anything else of the handle is used. */
 typedef struct {
     uint32_t magic;         /* INSTANCE_MAGIC or SAVED_MAGIC: the layout that follows */
-    uint64_t build;         /* build_tag() of the model that made it */
+    uint64_t build;         /* glue_build_tag() of the model that made it */
 } glue_tag;
 
 struct glue_instance {
@@ -66,33 +67,6 @@ typedef struct {
 #define INSTANCE_MAGIC 0x49534732u         /* "2GSI" */
 #define SAVED_MAGIC 0x46534732u            /* "2GSF" */
 static const char SERIAL_MAGIC[8] = {'F', 'M', 'I', '2', 'G', 'L', 'U', '2'};
-
-/* A 64-bit FNV-1a digest of what a state's layout and meaning rest on: the model, its GUID, its variable
-   table (names, kinds, causalities) and the size of its plain state. A state of another model or of
-   another build of this one (other GUID, other table) has another tag. */
-static uint64_t fnv1a(uint64_t h, const void *data, size_t size) {
-    const unsigned char *p = (const unsigned char *)data;
-    size_t i;
-    for (i = 0; i < size; ++i) h = (h ^ p[i]) * 0x100000001B3ull;
-    return h;
-}
-
-static uint64_t build_tag(void) {
-    uint64_t h = 0xCBF29CE484222325ull, size = MODEL.state_size, n = MODEL.n_variables;
-    size_t vr;
-    h = fnv1a(h, MODEL.model_identifier, strlen(MODEL.model_identifier) + 1);
-    h = fnv1a(h, MODEL.guid, strlen(MODEL.guid) + 1);
-    h = fnv1a(h, &size, sizeof size);
-    h = fnv1a(h, &n, sizeof n);
-    for (vr = 0; vr < MODEL.n_variables; ++vr) {
-        const glue_variable *v = &MODEL.variables[vr];
-        uint32_t kind = (uint32_t)v->kind, causality = (uint32_t)v->causality;
-        h = fnv1a(h, v->name, strlen(v->name) + 1);
-        h = fnv1a(h, &kind, sizeof kind);
-        h = fnv1a(h, &causality, sizeof causality);
-    }
-    return h;
-}
 
 /* ----- logging ----- */
 
@@ -143,93 +117,12 @@ static const char *kind_name(glue_kind kind) {
     return names[kind];
 }
 
-static const char *causality_name(glue_causality c) {
-    static const char *const names[] = {"parameter", "input", "output"};
-    return names[c];
-}
-
-static const char *unit_suffix(const glue_variable *v, char *buf, size_t size) {
-    if (v->unit == NULL || strcmp(v->unit, "1") == 0) return "";
-    snprintf(buf, size, " %s", v->unit);
-    return buf;
-}
-
-/* Why a Real value is refused for variable v (message into why), or 0 when it is acceptable. */
-static int real_refused(const glue_variable *v, double x, char *why, size_t size) {
-    char unit[32];
-    const char *u = unit_suffix(v, unit, sizeof unit);
-    if (!isfinite(x)) {
-        snprintf(why, size, "%s '%s' must be finite, got %g", causality_name(v->causality), v->name, x);
-        return 1;
-    }
-    if (v->has_min && x < v->min) {
-        snprintf(why, size, "%s '%s' = %.17g%s is below its minimum %.17g%s", causality_name(v->causality),
-                 v->name, x, u, v->min, u);
-        return 1;
-    }
-    if (v->has_max && x > v->max) {
-        snprintf(why, size, "%s '%s' = %.17g%s is above its maximum %.17g%s", causality_name(v->causality),
-                 v->name, x, u, v->max, u);
-        return 1;
-    }
-    return 0;
-}
-
-static int integer_refused(const glue_variable *v, int x, char *why, size_t size) {
-    if ((v->has_min && x < v->min) || (v->has_max && x > v->max)) {
-        snprintf(why, size, "%s '%s' = %d is outside %.0f..%.0f", causality_name(v->causality), v->name, x,
-                 v->has_min ? v->min : -INFINITY, v->has_max ? v->max : INFINITY);
-        return 1;
-    }
-    return 0;
-}
-
-static void set_start_values(glue_instance *inst) {
-    size_t vr;
-    for (vr = 0; vr < MODEL.n_variables; ++vr) {
-        const glue_variable *v = &MODEL.variables[vr];
-        glue_value *value = &inst->values[vr];
-        switch (v->kind) {
-        case GLUE_REAL: value->r = v->start_real; break;
-        case GLUE_INTEGER:
-        case GLUE_BOOLEAN: value->i = v->start_int; break;
-        case GLUE_STRING:
-            free(value->s);
-            value->s = glue_strdup(v->start_string ? v->start_string : "");
-            break;
-        }
-    }
-}
-
-static void free_strings(glue_value *values) {
-    size_t vr;
-    for (vr = 0; vr < MODEL.n_variables; ++vr)
-        if (MODEL.variables[vr].kind == GLUE_STRING) { free(values[vr].s); values[vr].s = NULL; }
-}
-
-/* Copy values (strings duplicated); 0 when out of memory (dst then holds no new strings). */
-static int copy_values(glue_value *dst, const glue_value *src) {
-    size_t vr;
-    for (vr = 0; vr < MODEL.n_variables; ++vr) {
-        if (MODEL.variables[vr].kind == GLUE_STRING) {
-            dst[vr].s = glue_strdup(src[vr].s ? src[vr].s : "");
-            if (dst[vr].s == NULL) {
-                while (vr-- > 0) if (MODEL.variables[vr].kind == GLUE_STRING) free(dst[vr].s);
-                return 0;
-            }
-        } else {
-            dst[vr] = src[vr];
-        }
-    }
-    return 1;
-}
-
 /* ----- instance life ----- */
 
 static void free_instance(glue_instance *inst) {
     if (inst == NULL) return;
     if (inst->scratch && MODEL.release) MODEL.release(inst);
-    if (inst->values) free_strings(inst->values);
+    if (inst->values) glue_free_strings(inst->values);
     free(inst->values);
     free(inst->state);
     free(inst->scratch);
@@ -245,7 +138,7 @@ static void reset_instance(glue_instance *inst) {
     inst->init_failed = 0;
     inst->time = 0.0;
     memset(inst->state, 0, MODEL.state_size);
-    set_start_values(inst);
+    glue_set_start_values(inst->values);
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
@@ -273,7 +166,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst = (glue_instance *)calloc(1, sizeof *inst);
     if (inst == NULL) goto out_of_memory;
     inst->tag.magic = INSTANCE_MAGIC;
-    inst->tag.build = build_tag();
+    inst->tag.build = glue_build_tag();
     inst->model = &MODEL;
     inst->logger = functions->logger;
     inst->environment = functions->componentEnvironment;
@@ -355,9 +248,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     /* parameters are taken as set and checked here, all of them, so one run names every bad one */
     for (vr = 0; vr < MODEL.n_variables; ++vr) {
         const glue_variable *v = &MODEL.variables[vr];
-        if (v->causality != GLUE_PARAMETER) continue;
-        if ((v->kind == GLUE_REAL && real_refused(v, inst->values[vr].r, why, sizeof why)) ||
-            (v->kind == GLUE_INTEGER && integer_refused(v, inst->values[vr].i, why, sizeof why))) {
+        if (v->causality == GLUE_PARAMETER && glue_value_refused(v, &inst->values[vr], why, sizeof why)) {
             LOG_ERROR(inst, "fmi2ExitInitializationMode: %s", why);
             bad = 1;
         }
@@ -477,7 +368,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         const glue_variable *v = lookup(inst, "fmi2SetReal", vr[k], GLUE_REAL);
         if (v == NULL || set_refused(inst, "fmi2SetReal", v)) return fmi2Error;
         /* an input is checked now (the step must not see it); a parameter at exitInitializationMode */
-        if (v->causality == GLUE_INPUT && real_refused(v, value[k], why, sizeof why)) {
+        if (v->causality == GLUE_INPUT && glue_real_refused(v, value[k], why, sizeof why)) {
             LOG_ERROR(inst, "fmi2SetReal: %s; value refused, '%s' keeps %.17g", why, v->name,
                       inst->values[vr[k]].r);
             return fmi2Error;
@@ -495,7 +386,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (k = 0; k < nvr; ++k) {
         const glue_variable *v = lookup(inst, "fmi2SetInteger", vr[k], GLUE_INTEGER);
         if (v == NULL || set_refused(inst, "fmi2SetInteger", v)) return fmi2Error;
-        if (v->causality == GLUE_INPUT && integer_refused(v, value[k], why, sizeof why)) {
+        if (v->causality == GLUE_INPUT && glue_integer_refused(v, value[k], why, sizeof why)) {
             LOG_ERROR(inst, "fmi2SetInteger: %s; value refused, '%s' keeps %d", why, v->name,
                       inst->values[vr[k]].i);
             return fmi2Error;
@@ -646,7 +537,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 
 static void free_saved(glue_saved *saved) {
     if (saved == NULL) return;
-    if (saved->values) free_strings(saved->values);
+    if (saved->values) glue_free_strings(saved->values);
     free(saved->values);
     free(saved->state);
     *(volatile uint32_t *)&saved->tag.magic = 0;   /* a use after free: more likely refused than obeyed */
@@ -693,7 +584,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     if (*FMUstate != NULL) {            /* the standard lets a host hand back a state to overwrite */
         saved = saved_of(inst, "fmi2GetFMUstate", *FMUstate);
         if (saved == NULL) return fmi2Error;
-        free_strings(saved->values);
+        glue_free_strings(saved->values);
     } else {
         saved = new_saved(inst);
         if (saved == NULL) {
@@ -701,7 +592,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
             return fmi2Error;
         }
     }
-    if (!copy_values(saved->values, inst->values)) {
+    if (!glue_copy_values(saved->values, inst->values)) {
         if (*FMUstate == NULL) free_saved(saved);
         LOG_ERROR(inst, "fmi2GetFMUstate: out of memory");
         return fmi2Error;
@@ -722,12 +613,12 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     saved = saved_of(inst, "fmi2SetFMUstate", FMUstate);
     if (saved == NULL) return fmi2Error;
     values = (glue_value *)calloc(MODEL.n_variables ? MODEL.n_variables : 1, sizeof *values);
-    if (values == NULL || !copy_values(values, saved->values)) {   /* copy first: failure changes nothing */
+    if (values == NULL || !glue_copy_values(values, saved->values)) {   /* copy first: failure changes nothing */
         free(values);
         LOG_ERROR(inst, "fmi2SetFMUstate: out of memory");
         return fmi2Error;
     }
-    free_strings(inst->values);
+    glue_free_strings(inst->values);
     free(inst->values);
     inst->values = values;
     inst->phase = saved->phase;
@@ -749,39 +640,22 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
 
 /* Serialized form (native byte order: a state moves between instances of the same build):
    magic[8] | guid length u32 | guid | build tag u64 | n_variables u32 | state_size u64 | phase u32 | init_failed u32 |
-   time f64 | each value (Real f64, Integer/Boolean i32, String u32 length + bytes) | state bytes. */
-
-typedef struct { unsigned char *p; size_t n; } writer;
-
-static void put(writer *w, const void *data, size_t size) {
-    if (w->p) memcpy(w->p + w->n, data, size);
-    w->n += size;   /* with p == NULL only counts */
-}
+   time f64 | the values (glue_put_values: Real f64, Integer/Boolean i32, String u32 length + bytes) | state bytes. */
 
 static size_t serialize(const glue_saved *saved, unsigned char *out) {
-    writer w = {out, 0};
+    glue_writer w = {out, 0};
     uint32_t u;
     uint64_t size = MODEL.state_size;
-    size_t vr;
-    put(&w, SERIAL_MAGIC, sizeof SERIAL_MAGIC);
-    u = (uint32_t)strlen(MODEL.guid); put(&w, &u, 4); put(&w, MODEL.guid, u);
-    put(&w, &saved->tag.build, 8);
-    u = (uint32_t)MODEL.n_variables; put(&w, &u, 4);
-    put(&w, &size, 8);
-    u = (uint32_t)saved->phase; put(&w, &u, 4);
-    u = (uint32_t)saved->init_failed; put(&w, &u, 4);
-    put(&w, &saved->time, 8);
-    for (vr = 0; vr < MODEL.n_variables; ++vr) {
-        const glue_value *v = &saved->values[vr];
-        int32_t i;
-        switch (MODEL.variables[vr].kind) {
-        case GLUE_REAL: put(&w, &v->r, 8); break;
-        case GLUE_INTEGER:
-        case GLUE_BOOLEAN: i = v->i; put(&w, &i, 4); break;
-        case GLUE_STRING: u = (uint32_t)strlen(v->s); put(&w, &u, 4); put(&w, v->s, u); break;
-        }
-    }
-    put(&w, saved->state, MODEL.state_size);
+    glue_put(&w, SERIAL_MAGIC, sizeof SERIAL_MAGIC);
+    glue_put_text(&w, MODEL.guid);
+    glue_put(&w, &saved->tag.build, 8);
+    u = (uint32_t)MODEL.n_variables; glue_put(&w, &u, 4);
+    glue_put(&w, &size, 8);
+    u = (uint32_t)saved->phase; glue_put(&w, &u, 4);
+    u = (uint32_t)saved->init_failed; glue_put(&w, &u, 4);
+    glue_put(&w, &saved->time, 8);
+    glue_put_values(&w, saved->values);
+    glue_put(&w, saved->state, MODEL.state_size);
     return w.n;
 }
 
@@ -811,50 +685,29 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     return fmi2OK;
 }
 
-typedef struct { const unsigned char *p; size_t n, at; int bad; } reader;
-
-static void get(reader *r, void *out, size_t size) {
-    if (r->bad || size > r->n - r->at) { r->bad = 1; memset(out, 0, size); return; }
-    memcpy(out, r->p + r->at, size);
-    r->at += size;
-}
-
 /* Why a deserialized state is none this build could have made (message into why), or 0. Its values must
    pass the checks they passed on their way in: inputs those of fmi2SetReal / fmi2SetInteger (in any phase),
    parameters those of fmi2ExitInitializationMode once the state is in step mode (before, a host may still
    set anything, and exitInitializationMode checks it then); a Boolean is 0 or 1 as fmi2SetBoolean stores it;
    the time is finite; the model's own bytes pass its state_refused. */
 static int restored_refused(const glue_saved *saved, char *why, size_t size) {
-    size_t vr;
     if (!isfinite(saved->time)) {
         snprintf(why, size, "its time %g is not finite", saved->time);
         return 1;
     }
-    for (vr = 0; vr < MODEL.n_variables; ++vr) {
-        const glue_variable *v = &MODEL.variables[vr];
-        const glue_value *x = &saved->values[vr];
-        int checked = v->causality == GLUE_INPUT || (v->causality == GLUE_PARAMETER && saved->phase == PHASE_STEP);
-        if (v->kind == GLUE_BOOLEAN && x->i != 0 && x->i != 1) {
-            snprintf(why, size, "%s '%s' = %d is neither 0 (false) nor 1 (true)", causality_name(v->causality),
-                     v->name, x->i);
-            return 1;
-        }
-        if (checked && ((v->kind == GLUE_REAL && real_refused(v, x->r, why, size)) ||
-                        (v->kind == GLUE_INTEGER && integer_refused(v, x->i, why, size))))
-            return 1;
-    }
-    return MODEL.state_refused != NULL && MODEL.state_refused(saved->state, why, size);
+    return glue_values_refused(saved->values, saved->phase == PHASE_STEP, why, size) ||
+           (MODEL.state_refused != NULL && MODEL.state_refused(saved->state, why, size));
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
     glue_instance *inst = instance_of(c, "fmi2DeSerializeFMUstate");
-    reader r;
+    glue_reader r;
     glue_saved *saved, *reused = NULL;
     char magic[8], why[512];
     uint32_t u, phase, failed;
     uint64_t state_size, build;
-    size_t vr, guid_length = strlen(MODEL.guid);
+    size_t guid_length = strlen(MODEL.guid);
     if (inst == NULL) return fmi2Error;
     if (FMUstate == NULL || (serializedState == NULL && size > 0)) {
         LOG_ERROR(inst, "fmi2DeSerializeFMUstate: null argument");
@@ -864,8 +717,8 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     if (*FMUstate != NULL && (reused = saved_of(inst, "fmi2DeSerializeFMUstate", *FMUstate)) == NULL)
         return fmi2Error;
     r.p = (const unsigned char *)serializedState; r.n = size; r.at = 0; r.bad = 0;
-    get(&r, magic, 8);
-    get(&r, &u, 4);
+    glue_get(&r, magic, 8);
+    glue_get(&r, &u, 4);
     if (r.bad || memcmp(magic, SERIAL_MAGIC, 8) != 0 || u != guid_length || size - r.at < guid_length ||
         memcmp(r.p + r.at, MODEL.guid, guid_length) != 0) {
         LOG_ERROR(inst, "fmi2DeSerializeFMUstate: these %zu bytes are no serialized state of this %s build "
@@ -873,7 +726,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         return fmi2Error;
     }
     r.at += guid_length;
-    get(&r, &build, 8);
+    glue_get(&r, &build, 8);
     if (!r.bad && build != inst->tag.build) {
         LOG_ERROR(inst, "fmi2DeSerializeFMUstate: these %zu bytes are a state of another build of %s with this "
                   "GUID (build tag %016llx, this one's %016llx: other variables or state layout)", size,
@@ -885,32 +738,15 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         LOG_ERROR(inst, "fmi2DeSerializeFMUstate: out of memory");
         return fmi2Error;
     }
-    get(&r, &u, 4);
-    get(&r, &state_size, 8);
-    get(&r, &phase, 4);
-    get(&r, &failed, 4);
-    get(&r, &saved->time, 8);
+    glue_get(&r, &u, 4);
+    glue_get(&r, &state_size, 8);
+    glue_get(&r, &phase, 4);
+    glue_get(&r, &failed, 4);
+    glue_get(&r, &saved->time, 8);
     if (u != MODEL.n_variables || state_size != MODEL.state_size || phase > PHASE_TERMINATED || failed > 1)
         r.bad = 1;
-    for (vr = 0; vr < MODEL.n_variables && !r.bad; ++vr) {
-        glue_value *v = &saved->values[vr];
-        int32_t i;
-        switch (MODEL.variables[vr].kind) {
-        case GLUE_REAL: get(&r, &v->r, 8); break;
-        case GLUE_INTEGER:
-        case GLUE_BOOLEAN: get(&r, &i, 4); v->i = i; break;
-        case GLUE_STRING:
-            get(&r, &u, 4);
-            if (r.bad || u > r.n - r.at) { r.bad = 1; break; }
-            v->s = (char *)malloc((size_t)u + 1);
-            if (v->s == NULL) { r.bad = 1; break; }
-            memcpy(v->s, r.p + r.at, u);
-            v->s[u] = '\0';
-            r.at += u;
-            break;
-        }
-    }
-    get(&r, saved->state, MODEL.state_size);
+    if (!r.bad) glue_get_values(&r, saved->values);
+    glue_get(&r, saved->state, MODEL.state_size);
     if (r.bad || r.at != r.n) {
         free_saved(saved);
         LOG_ERROR(inst, "fmi2DeSerializeFMUstate: damaged or truncated state (%zu bytes)", size);

@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "fmi3_glue.h"
+#include "glue_values.h"
 
 #define MODEL (glue_model_definition)
 /* the independent variable "time" of the model description: the value reference after the table's */
@@ -59,7 +60,7 @@ typedef struct {
 
 #define SAVED_MAGIC 0x46534733u            /* "3GSF": a glue_saved of the FMI 3.0 glue (2.0's is "1GSF") */
 /* The serialized form names the FMI version: bytes of the FMI 2.0 glue ("FMI2GLU" and its format digit) are refused. */
-static const char SERIAL_MAGIC[8] = {'F', 'M', 'I', '3', 'G', 'L', 'U', '1'};
+static const char SERIAL_MAGIC[8] = {'F', 'M', 'I', '3', 'G', 'L', 'U', '2'};
 
 /* ----- logging ----- */
 
@@ -99,89 +100,6 @@ const char *glue_resources(const glue_instance *inst) { return inst->resources; 
 static const char *type_name(glue3_type type) {
     static const char *const names[] = {"Float64", "Int32", "UInt8", "UInt16", "UInt64", "Boolean", "String"};
     return names[type];
-}
-
-static const char *causality_name(glue_causality c) {
-    static const char *const names[] = {"parameter", "input", "output"};
-    return names[c];
-}
-
-static const char *unit_suffix(const glue_variable *v, char *buf, size_t size) {
-    if (v->unit == NULL || strcmp(v->unit, "1") == 0) return "";
-    snprintf(buf, size, " %s", v->unit);
-    return buf;
-}
-
-/* Why a Float64 value is refused for variable v (message into why), or 0 when it is acceptable. */
-static int real_refused(const glue_variable *v, double x, char *why, size_t size) {
-    char unit[32];
-    const char *u = unit_suffix(v, unit, sizeof unit);
-    if (!isfinite(x)) {
-        snprintf(why, size, "%s '%s' must be finite, got %g", causality_name(v->causality), v->name, x);
-        return 1;
-    }
-    if (v->has_min && x < v->min) {
-        snprintf(why, size, "%s '%s' = %.17g%s is below its minimum %.17g%s", causality_name(v->causality),
-                 v->name, x, u, v->min, u);
-        return 1;
-    }
-    if (v->has_max && x > v->max) {
-        snprintf(why, size, "%s '%s' = %.17g%s is above its maximum %.17g%s", causality_name(v->causality),
-                 v->name, x, u, v->max, u);
-        return 1;
-    }
-    return 0;
-}
-
-/* An integer of any FMI 3.0 width, as the int the glue keeps: refused outside the table's range or an int. */
-static int integer_refused(const glue_variable *v, long long x, char *why, size_t size) {
-    double low = v->has_min ? v->min : (double)INT32_MIN, high = v->has_max ? v->max : (double)INT32_MAX;
-    if (x < (long long)INT32_MIN || x > (long long)INT32_MAX || (double)x < low || (double)x > high) {
-        snprintf(why, size, "%s '%s' = %lld is outside %.0f..%.0f", causality_name(v->causality), v->name, x,
-                 low, high);
-        return 1;
-    }
-    return 0;
-}
-
-static void set_start_values(glue_instance *inst) {
-    size_t vr;
-    for (vr = 0; vr < MODEL.n_variables; ++vr) {
-        const glue_variable *v = &MODEL.variables[vr];
-        glue_value *value = &inst->values[vr];
-        switch (v->kind) {
-        case GLUE_REAL: value->r = v->start_real; break;
-        case GLUE_INTEGER:
-        case GLUE_BOOLEAN: value->i = v->start_int; break;
-        case GLUE_STRING:
-            free(value->s);
-            value->s = glue_strdup(v->start_string ? v->start_string : "");
-            break;
-        }
-    }
-}
-
-static void free_strings(glue_value *values) {
-    size_t vr;
-    for (vr = 0; vr < MODEL.n_variables; ++vr)
-        if (MODEL.variables[vr].kind == GLUE_STRING) { free(values[vr].s); values[vr].s = NULL; }
-}
-
-/* Copy values (strings duplicated); 0 when out of memory (dst then holds no new strings). */
-static int copy_values(glue_value *dst, const glue_value *src) {
-    size_t vr;
-    for (vr = 0; vr < MODEL.n_variables; ++vr) {
-        if (MODEL.variables[vr].kind == GLUE_STRING) {
-            dst[vr].s = glue_strdup(src[vr].s ? src[vr].s : "");
-            if (dst[vr].s == NULL) {
-                while (vr-- > 0) if (MODEL.variables[vr].kind == GLUE_STRING) free(dst[vr].s);
-                return 0;
-            }
-        } else {
-            dst[vr] = src[vr];
-        }
-    }
-    return 1;
 }
 
 /* ----- instance life ----- */
@@ -225,7 +143,7 @@ static void copy_arrays(double *dst, int *dst_set, const double *src, const int 
 static void free_instance(glue_instance *inst) {
     if (inst == NULL) return;
     if (inst->scratch && MODEL.release) MODEL.release(inst);
-    if (inst->values) free_strings(inst->values);
+    if (inst->values) glue_free_strings(inst->values);
     free(inst->values);
     free(inst->arrays);
     free(inst->array_set);
@@ -242,7 +160,7 @@ static void reset_instance(glue_instance *inst) {
     inst->init_failed = 0;
     inst->time = 0.0;
     memset(inst->state, 0, MODEL.state_size);
-    set_start_values(inst);
+    glue_set_start_values(inst->values);
     set_array_starts(inst->arrays, inst->array_set);
 }
 
@@ -408,9 +326,7 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     /* parameters were taken as given; now each is checked against its row (one message per bad one) */
     for (vr = 0; vr < MODEL.n_variables; ++vr) {
         const glue_variable *v = &MODEL.variables[vr];
-        if (v->causality != GLUE_PARAMETER) continue;
-        if ((v->kind == GLUE_REAL && real_refused(v, inst->values[vr].r, why, sizeof why)) ||
-            (v->kind == GLUE_INTEGER && integer_refused(v, inst->values[vr].i, why, sizeof why))) {
+        if (v->causality == GLUE_PARAMETER && glue_value_refused(v, &inst->values[vr], why, sizeof why)) {
             LOG_ERROR(inst, "fmi3ExitInitializationMode: %s", why);
             bad = 1;
         }
@@ -572,7 +488,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
         v = &MODEL.variables[vr[k]];
         if (set_refused(inst, "fmi3SetFloat64", v)) return fmi3Error;
         /* an input is checked now (the step must not see it); a parameter at exitInitializationMode */
-        if (v->causality == GLUE_INPUT && real_refused(v, values[at], why, sizeof why)) {
+        if (v->causality == GLUE_INPUT && glue_real_refused(v, values[at], why, sizeof why)) {
             LOG_ERROR(inst, "fmi3SetFloat64: %s; value refused, '%s' keeps %.17g", why, v->name,
                       inst->values[vr[k]].r);
             return fmi3Error;
@@ -620,7 +536,7 @@ static long long wide_unsigned(unsigned long long x) { return x > (unsigned long
             long long x = WIDE(values[k]);                                                                \
             /* every value must fit the int the glue keeps; an input also its min/max, now */            \
             if ((v->causality == GLUE_INPUT || x < INT32_MIN || x > INT32_MAX)                            \
-                && integer_refused(v, x, why, sizeof why)) {                                              \
+                && glue_integer_refused(v, x, why, sizeof why)) {                                              \
                 LOG_ERROR(inst, "fmi3Set" #NAME ": %s; value refused, '%s' keeps %d", why, v->name,       \
                           inst->values[vr[k]].i);                                                         \
                 return fmi3Error;                                                                         \
@@ -992,7 +908,7 @@ fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference 
 
 static void free_saved(glue_saved *saved) {
     if (saved == NULL) return;
-    if (saved->values) free_strings(saved->values);
+    if (saved->values) glue_free_strings(saved->values);
     free(saved->values);
     free(saved->arrays);
     free(saved->array_set);
@@ -1034,7 +950,7 @@ fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     if (*FMUState != NULL) {            /* the standard lets a host hand back a state to overwrite */
         saved = saved_of(inst, "fmi3GetFMUState", *FMUState);
         if (saved == NULL) return fmi3Error;
-        free_strings(saved->values);
+        glue_free_strings(saved->values);
     } else {
         saved = new_saved();
         if (saved == NULL) {
@@ -1042,7 +958,7 @@ fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
             return fmi3Error;
         }
     }
-    if (!copy_values(saved->values, inst->values)) {
+    if (!glue_copy_values(saved->values, inst->values)) {
         if (*FMUState == NULL) free_saved(saved);
         LOG_ERROR(inst, "fmi3GetFMUState: out of memory");
         return fmi3Error;
@@ -1064,12 +980,12 @@ fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
     saved = saved_of(inst, "fmi3SetFMUState", FMUState);
     if (saved == NULL) return fmi3Error;
     values = (glue_value *)calloc(MODEL.n_variables ? MODEL.n_variables : 1, sizeof *values);
-    if (values == NULL || !copy_values(values, saved->values)) {   /* copy first: failure changes nothing */
+    if (values == NULL || !glue_copy_values(values, saved->values)) {   /* copy first: failure changes nothing */
         free(values);
         LOG_ERROR(inst, "fmi3SetFMUState: out of memory");
         return fmi3Error;
     }
-    free_strings(inst->values);
+    glue_free_strings(inst->values);
     free(inst->values);
     inst->values = values;
     inst->phase = saved->phase;
@@ -1091,51 +1007,30 @@ fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
 }
 
 /* Serialized form (native byte order: a state moves between instances of the same binary):
-   magic[8] "FMI3GLU1" | model identifier length u32 | model identifier | instantiation token length u32 |
-   instantiation token | n_variables u32 | state_size u64 | phase u32 | init_failed u32 | time f64 |
-   each value (Float64 f64, integers and Boolean i32, String u32 length + bytes) | state bytes |
+   magic[8] "FMI3GLU2" | model identifier length u32 | model identifier | instantiation token length u32 |
+   instantiation token | build tag u64 (glue_build_tag) | n_variables u32 | state_size u64 | phase u32 |
+   init_failed u32 | time f64 | the values (glue_put_values: Float64 f64, integers and Boolean i32, String u32 length + bytes) | state bytes |
    per array: set flag u32, then its values f64. */
 
-typedef struct { unsigned char *p; size_t n; } writer;
-
-static void put(writer *w, const void *data, size_t size) {
-    if (w->p) memcpy(w->p + w->n, data, size);
-    w->n += size;   /* with p == NULL only counts */
-}
-
-static void put_text(writer *w, const char *text) {
-    uint32_t u = (uint32_t)strlen(text);
-    put(w, &u, 4);
-    put(w, text, u);
-}
-
 static size_t serialize(const glue_saved *saved, unsigned char *out) {
-    writer w = {out, 0};
+    glue_writer w = {out, 0};
     uint32_t u;
-    uint64_t size = MODEL.state_size;
-    size_t vr, at;
-    put(&w, SERIAL_MAGIC, sizeof SERIAL_MAGIC);
-    put_text(&w, MODEL.model_identifier);
-    put_text(&w, MODEL.guid);
-    u = (uint32_t)MODEL.n_variables; put(&w, &u, 4);
-    put(&w, &size, 8);
-    u = (uint32_t)saved->phase; put(&w, &u, 4);
-    u = (uint32_t)saved->init_failed; put(&w, &u, 4);
-    put(&w, &saved->time, 8);
-    for (vr = 0; vr < MODEL.n_variables; ++vr) {
-        const glue_value *v = &saved->values[vr];
-        int32_t i;
-        switch (MODEL.variables[vr].kind) {
-        case GLUE_REAL: put(&w, &v->r, 8); break;
-        case GLUE_INTEGER:
-        case GLUE_BOOLEAN: i = v->i; put(&w, &i, 4); break;
-        case GLUE_STRING: put_text(&w, v->s); break;
-        }
-    }
-    put(&w, saved->state, MODEL.state_size);
-    for (vr = 0, at = 0; vr < glue_fmi3_n_arrays; at += glue_fmi3_arrays[vr].size, ++vr) {
-        u = (uint32_t)saved->array_set[vr]; put(&w, &u, 4);
-        put(&w, saved->arrays + at, glue_fmi3_arrays[vr].size * sizeof(double));
+    uint64_t size = MODEL.state_size, build = glue_build_tag();
+    size_t k, at;
+    glue_put(&w, SERIAL_MAGIC, sizeof SERIAL_MAGIC);
+    glue_put_text(&w, MODEL.model_identifier);
+    glue_put_text(&w, MODEL.guid);
+    glue_put(&w, &build, 8);
+    u = (uint32_t)MODEL.n_variables; glue_put(&w, &u, 4);
+    glue_put(&w, &size, 8);
+    u = (uint32_t)saved->phase; glue_put(&w, &u, 4);
+    u = (uint32_t)saved->init_failed; glue_put(&w, &u, 4);
+    glue_put(&w, &saved->time, 8);
+    glue_put_values(&w, saved->values);
+    glue_put(&w, saved->state, MODEL.state_size);
+    for (k = 0, at = 0; k < glue_fmi3_n_arrays; at += glue_fmi3_arrays[k].size, ++k) {
+        u = (uint32_t)saved->array_set[k]; glue_put(&w, &u, 4);
+        glue_put(&w, saved->arrays + at, glue_fmi3_arrays[k].size * sizeof(double));
     }
     return w.n;
 }
@@ -1171,39 +1066,52 @@ fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, f
     return fmi3OK;
 }
 
-typedef struct { const unsigned char *p; size_t n, at; int bad; } reader;
-
-static void get(reader *r, void *out, size_t size) {
-    if (r->bad || size > r->n - r->at) { r->bad = 1; memset(out, 0, size); return; }
-    memcpy(out, r->p + r->at, size);
-    r->at += size;
-}
-
 /* Does a length-prefixed text equal `text`? (Consumes it; a mismatch marks the reader bad.) */
-static void expect_text(reader *r, const char *text) {
+static void expect_text(glue_reader *r, const char *text) {
     uint32_t u;
     size_t n = strlen(text);
-    get(r, &u, 4);
+    glue_get(r, &u, 4);
     if (r->bad || u != n || n > r->n - r->at || memcmp(r->p + r->at, text, n) != 0) { r->bad = 1; return; }
     r->at += n;
+}
+
+/* Why a deserialized state is none this binary could have made (message into why), or 0: as in the FMI 2.0
+   glue, its values must pass the checks they passed on their way in (inputs always, parameters once the state
+   is in step mode), the time be finite, the model's own bytes pass its state_refused; an array the host set
+   passed the model's `apply` at exitInitializationMode, so a set array's values must at least be finite. */
+static int restored_refused(const glue_saved *saved, char *why, size_t size) {
+    size_t k, i, at;
+    if (!isfinite(saved->time)) {
+        snprintf(why, size, "its time %g is not finite", saved->time);
+        return 1;
+    }
+    if (glue_values_refused(saved->values, saved->phase == PHASE_STEP, why, size)) return 1;
+    for (k = 0, at = 0; k < glue_fmi3_n_arrays; at += glue_fmi3_arrays[k].size, ++k)
+        for (i = 0; i < glue_fmi3_arrays[k].size; ++i)
+            if (!isfinite(saved->arrays[at + i])) {
+                snprintf(why, size, "array '%s'[%zu] = %g is not finite", glue_fmi3_arrays[k].name, i,
+                         saved->arrays[at + i]);
+                return 1;
+            }
+    return MODEL.state_refused != NULL && MODEL.state_refused(saved->state, why, size);
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
     glue_instance *inst = (glue_instance *)instance;
-    reader r;
+    glue_reader r;
     glue_saved *saved;
-    char magic[8];
+    char magic[8], why[512];
     uint32_t u, phase, failed;
-    uint64_t state_size;
-    size_t vr, at;
+    uint64_t state_size, build;
+    size_t k, at;
     if (inst == NULL) return fmi3Error;
     if (FMUState == NULL || (serializedState == NULL && size > 0)) {
         LOG_ERROR(inst, "fmi3DeserializeFMUState: null argument");
         return fmi3Error;
     }
     r.p = (const unsigned char *)serializedState; r.n = size; r.at = 0; r.bad = 0;
-    get(&r, magic, 8);
+    glue_get(&r, magic, 8);
     if (!r.bad && memcmp(magic, SERIAL_MAGIC, 8) != 0) r.bad = 1;
     expect_text(&r, MODEL.model_identifier);
     expect_text(&r, MODEL.guid);
@@ -1213,40 +1121,32 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
                   size >= 8 && memcmp(serializedState, "FMI2GLU", 7) == 0 ? "; they are an FMI 2.0 state" : "");
         return fmi3Error;
     }
+    glue_get(&r, &build, 8);
+    if (!r.bad && build != glue_build_tag()) {
+        LOG_ERROR(inst, "fmi3DeserializeFMUState: these %zu bytes are a state of another build of %s with this "
+                  "instantiation token (build tag %016llx, this one's %016llx: other variables or state layout)",
+                  size, MODEL.model_identifier, (unsigned long long)build, (unsigned long long)glue_build_tag());
+        return fmi3Error;
+    }
     saved = new_saved();
     if (saved == NULL) {
         LOG_ERROR(inst, "fmi3DeserializeFMUState: out of memory");
         return fmi3Error;
     }
-    get(&r, &u, 4);
-    get(&r, &state_size, 8);
-    get(&r, &phase, 4);
-    get(&r, &failed, 4);
-    get(&r, &saved->time, 8);
-    if (u != MODEL.n_variables || state_size != MODEL.state_size || phase > PHASE_TERMINATED) r.bad = 1;
-    for (vr = 0; vr < MODEL.n_variables && !r.bad; ++vr) {
-        glue_value *v = &saved->values[vr];
-        int32_t i;
-        switch (MODEL.variables[vr].kind) {
-        case GLUE_REAL: get(&r, &v->r, 8); break;
-        case GLUE_INTEGER:
-        case GLUE_BOOLEAN: get(&r, &i, 4); v->i = i; break;
-        case GLUE_STRING:
-            get(&r, &u, 4);
-            if (r.bad || u > r.n - r.at) { r.bad = 1; break; }
-            v->s = (char *)malloc((size_t)u + 1);
-            if (v->s == NULL) { r.bad = 1; break; }
-            memcpy(v->s, r.p + r.at, u);
-            v->s[u] = '\0';
-            r.at += u;
-            break;
-        }
-    }
-    get(&r, saved->state, MODEL.state_size);
-    for (vr = 0, at = 0; vr < glue_fmi3_n_arrays && !r.bad; at += glue_fmi3_arrays[vr].size, ++vr) {
-        get(&r, &u, 4);
-        saved->array_set[vr] = u != 0;
-        get(&r, saved->arrays + at, glue_fmi3_arrays[vr].size * sizeof(double));
+    glue_get(&r, &u, 4);
+    glue_get(&r, &state_size, 8);
+    glue_get(&r, &phase, 4);
+    glue_get(&r, &failed, 4);
+    glue_get(&r, &saved->time, 8);
+    if (u != MODEL.n_variables || state_size != MODEL.state_size || phase > PHASE_TERMINATED || failed > 1)
+        r.bad = 1;
+    if (!r.bad) glue_get_values(&r, saved->values);
+    glue_get(&r, saved->state, MODEL.state_size);
+    for (k = 0, at = 0; k < glue_fmi3_n_arrays && !r.bad; at += glue_fmi3_arrays[k].size, ++k) {
+        glue_get(&r, &u, 4);
+        if (u > 1) r.bad = 1;
+        saved->array_set[k] = u != 0;
+        glue_get(&r, saved->arrays + at, glue_fmi3_arrays[k].size * sizeof(double));
     }
     if (r.bad || r.at != r.n) {
         free_saved(saved);
@@ -1254,7 +1154,13 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
         return fmi3Error;
     }
     saved->phase = (glue_phase)phase;
-    saved->init_failed = failed != 0;
+    saved->init_failed = (int)failed;
+    if (restored_refused(saved, why, sizeof why)) {
+        free_saved(saved);
+        LOG_ERROR(inst, "fmi3DeserializeFMUState: %s; these %zu bytes are no state this %s could be in "
+                  "(forged or damaged), state refused", why, size, MODEL.model_identifier);
+        return fmi3Error;
+    }
     *FMUState = saved;
     return fmi3OK;
 }

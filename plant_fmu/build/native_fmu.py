@@ -2,7 +2,7 @@
 Co-Simulation binary on the shared glue (fmu_common/native/), no Python inside.
 
 What goes in, all taken at build time:
-- the shared C glue (fmu_common/native/fmi2_glue.[ch], fmi2_uri.c) and plant_fmu/native/plant_fmu.c (the
+- the shared C glue (fmu_common/native/fmi2_glue.[ch], glue_values.[ch], fmi2_uri.c) and plant_fmu/native/plant_fmu.c (the
   glue model: variables <-> plant.h);
 - the plant core: plant_fmu/native/*.[ch] and generated/ (plant_model.c, plant_generated.h, plant_params.h)
   written by plant_fmu.build.native_plant from the equations and the vehicle files (every bundled vehicle, plus the
@@ -26,9 +26,9 @@ from pathlib import Path
 from fmu_common.build import fmi3
 from fmu_common.build.fmu_build import BuildError, project_version
 from fmu_common.build.model_description import base_model_description, fixed_guid, patch_model_description
-from fmu_common.build.native import (FMI_HEADERS, NATIVE_CO_SIMULATION, SANITIZER_FLAGS, NativeSkipped, c_string,
-                                     c_variable, check_against, fmi_headers, run_compiler, sanitizers_missing,
-                                     write_fmu)
+from fmu_common.build.native import (FMI2_GLUE_COMPILED, FMI2_GLUE_SOURCES, FMI_HEADERS, NATIVE_CO_SIMULATION,
+                                     SANITIZER_FLAGS, NativeSkipped, c_string, c_variable, check_against,
+                                     fmi_headers, run_compiler, sanitizers_missing, write_fmu)
 from fmu_common.build.platforms import Target, fmi2_binaries, fmi3_binaries, host_target
 from fmu_common.variables import Causality, Kind
 from plant_fmu.build import native_plant
@@ -36,9 +36,9 @@ from plant_fmu.variables import PLANT_VARIABLES
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = "SubmarinePlant"
-GLUE_SOURCES = ("fmi2_glue.h", "fmi2_glue.c", "fmi2_uri.c")
+GLUE_SOURCES = FMI2_GLUE_SOURCES
 # <SourceFiles>, in build order: the glue, the core (hand-written, then generated), the glue model
-COMPILED = ("fmi2_glue.c", "fmi2_uri.c", *native_plant.HAND_WRITTEN, f"{native_plant.GENERATED_DIR}/plant_model.c",
+COMPILED = (*FMI2_GLUE_COMPILED, *native_plant.HAND_WRITTEN, f"{native_plant.GENERATED_DIR}/plant_model.c",
             "plant_fmu.c")
 # The core's flags; PLANT_API empty so that -fvisibility=hidden also hides plant.h's API: the FMU exports the
 # fmi2* functions only, and its calls to plant_* cannot bind to a libsubmarine_plant.so loaded beside it.
