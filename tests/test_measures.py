@@ -150,6 +150,30 @@ def test_a_run_csv_holds_plain_numbers_or_empty_cells():
         float(cell)
 
 
+def test_each_run_csv_cell_is_csv_cell_of_its_value():
+    """The run CSV formats whole columns at once (and a column of few distinct values once per value):
+    every cell must still be csv_cell(float(value)), with -0.0 apart from 0.0, nan, inf, a float32 and an
+    integer column, and CSV quoting of a header that needs it."""
+    import csv
+    import io
+    sc = _scenario()
+    t = np.arange(0.0, sc.duration + H / 2, H)
+    rng = np.random.default_rng(5)
+    specials = np.array([0.0, -0.0, math.nan, math.inf, -math.inf, 1e-300, 5e-324, 0.1 + 0.2])
+    few = specials[np.arange(len(t)) % len(specials)]             # 8 distinct bit patterns: formatted once each
+    signals = {"depth": rng.normal(50.0, 3.0, len(t)) * FT, "pitch": few,
+               "cycles": np.arange(len(t), dtype=np.int64) % 3 * 11_111, "stern_plane": rng.random(len(t),
+               dtype=np.float32), "wave,elevation": np.where(t > 100.0, -0.0, 0.0)}
+    r = _result(sc, signals)
+    rows = list(csv.reader(io.StringIO(csv_text(r, thesis_units=False))))
+    assert rows[0] == ["time", *(f"plant.{name}" for name in signals)]
+    assert len(rows) == len(t) + 2
+    for i, row in enumerate(rows[2:]):
+        assert row == [csv_cell(float(t[i])), *(csv_cell(float(v[i])) for v in signals.values())]
+    assert {row[2] for row in rows[2:]} == {"0.0", "-0.0", "nan", "inf", "-inf", "1e-300", "5e-324",
+                                             "0.30000000000000004"}
+
+
 def test_a_window_after_the_run_gives_n_a_not_nan():
     sc = dataclasses.replace(_scenario(), settling_allowance=500.0)   # window from 580 s, run 200 s
     s = summarize(_result(sc, {"depth": np.full(401, 50.0 * FT)}))
