@@ -40,6 +40,10 @@ def _plane(result: Result, spec: PlotSpec) -> tuple[np.ndarray | None, bool]:
 
 
 _STYLES = ("-", "--", ":", "-.")
+# Fixed margins (figure fractions) that fit the titles and labels: tight_layout measured every text and
+# took a third of the plotting time.
+_MARGINS = dict(left=0.11, right=0.97, bottom=0.12, top=0.86)
+_OVERVIEW_MARGINS = dict(left=0.1, right=0.97, bottom=0.045, top=0.94, hspace=0.32)
 
 
 def _caption(spec: PlotSpec, figure: int | None) -> str:
@@ -99,7 +103,7 @@ def thesis_figures(result: Result) -> list[tuple[str, object]]:
         _draw(ax, [result], spec, several=False)
         ax.set_title(f"{_caption(spec, sc.thesis_figure)}\n{sc.name}", fontsize=9)
         ax.set_xlabel("time (s)")
-        fig.tight_layout()
+        fig.subplots_adjust(**_MARGINS)
         out.append((f"{sc.name}_{spec.number}_{spec.role}", fig))
     return out
 
@@ -117,7 +121,7 @@ def overview_figure(results: list[Result], title: str):
         ax.set_title(_caption(spec, figure), fontsize=8)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    fig.subplots_adjust(**_OVERVIEW_MARGINS)
     return fig
 
 
