@@ -29,7 +29,7 @@ import os
 import signal
 import sys
 import threading
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 from fmu_common.errors import InputError, ProjectError
@@ -38,7 +38,7 @@ from orchestrator.connections import default_map, load_map, resolve
 from orchestrator.fmu_instance import read_fmu
 from orchestrator.master import Ordering, Stopped, option_parameters, run
 from orchestrator.progress import Progress, simulated
-from orchestrator.report import compare_lines, summarize, write_comparison, write_csv, write_plots
+from orchestrator.report import PlotProcess, compare_lines, summarize, write_comparison, write_csv
 from orchestrator.scenario import (MAX_DURATION, bundled_scenarios, check_name, check_parameters, check_range,
                                    load_scenario)
 
@@ -316,12 +316,14 @@ def _compare(args, flag) -> int:
 def _run(args, flag) -> int:
     scenario = load_scenario(args.scenario, args.duration, "--duration")
     cmap, out = _checked_inputs(args, [scenario])
-    with out:
+    with out, PlotProcess() if not args.no_plots else nullcontext() as plots:   # forked before the FMUs load
         result = _run_one(scenario, args, cmap, flag)
         flag.phase(f"while writing the outputs of {scenario.name} (its run had finished)")
+        if plots:
+            plots.start(result, out.staging)   # drawn in two other processes while this one writes the CSV
         staged = [write_csv(result, out.staging / f"{scenario.name}.csv", thesis_units=not args.si_only)]
-        if not args.no_plots:
-            staged += write_plots(result, out.staging)
+        if plots:
+            staged += plots.wait()
         lines = [args.pair, f"{scenario.name}: {scenario.description}",
                  f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
                  f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "

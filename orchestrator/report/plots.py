@@ -93,19 +93,25 @@ def _draw(ax, results: list[Result], spec: PlotSpec, several: bool) -> None:
 
 def thesis_figures(result: Result) -> list[tuple[str, object]]:
     """The thesis's five plots of a run as matplotlib figures, with their file stems."""
+    return [(_thesis_stem(result, spec), thesis_figure(result, spec)) for spec in THESIS_PLOTS]
+
+
+def _thesis_stem(result: Result, spec: PlotSpec) -> str:
+    return f"{result.scenario.name}_{spec.number}_{spec.role}"
+
+
+def thesis_figure(result: Result, spec: PlotSpec):
+    """One of the thesis's five plots of a run."""
     from matplotlib.figure import Figure
 
-    out = []
     sc = result.scenario
-    for spec in THESIS_PLOTS:
-        fig = Figure(figsize=(7, 4))
-        ax = fig.subplots()
-        _draw(ax, [result], spec, several=False)
-        ax.set_title(f"{_caption(spec, sc.thesis_figure)}\n{sc.name}", fontsize=9)
-        ax.set_xlabel("time (s)")
-        fig.subplots_adjust(**_MARGINS)
-        out.append((f"{sc.name}_{spec.number}_{spec.role}", fig))
-    return out
+    fig = Figure(figsize=(7, 4))
+    ax = fig.subplots()
+    _draw(ax, [result], spec, several=False)
+    ax.set_title(f"{_caption(spec, sc.thesis_figure)}\n{sc.name}", fontsize=9)
+    ax.set_xlabel("time (s)")
+    fig.subplots_adjust(**_MARGINS)
+    return fig
 
 
 def overview_figure(results: list[Result], title: str):
@@ -125,22 +131,41 @@ def overview_figure(results: list[Result], title: str):
     return fig
 
 
-def write_plots(result: Result, out_dir: Path) -> list[Path]:
-    """The thesis's five plots as PNG, one figure each, plus an overview with all five."""
-    paths = []
-    for stem, fig in thesis_figures(result):
-        path = out_dir / f"{stem}.png"
-        atomic_write(path, lambda tmp, fig=fig: fig.savefig(tmp, dpi=90, format="png"))
-        paths.append(path)
+def write_plots(result: Result, out_dir: Path, share: tuple[int, int] = (0, 1)) -> list[Path]:
+    """The thesis's five plots as PNG, one figure each, plus an overview with all five; their paths.
+
+    share = (k, n): make and save only the k-th of n shares of the PNGs, split by their number of axes
+    (the cost is about the same per axes), for n processes drawing at once (report.PlotProcess); the paths
+    returned are all of them."""
     sc = result.scenario
-    fig = overview_figure([result], f"{sc.name}: {sc.description}")
-    path = out_dir / f"{sc.name}_overview.png"
-    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
-    return paths + [path]
+    # each PNG: path, number of axes, the function that makes its figure, dpi
+    pngs = [(out_dir / f"{_thesis_stem(result, spec)}.png", 1, lambda spec=spec: thesis_figure(result, spec), 90)
+            for spec in THESIS_PLOTS]
+    pngs.append((out_dir / f"{sc.name}_overview.png", len(THESIS_PLOTS),
+                 lambda: overview_figure([result], f"{sc.name}: {sc.description}"), 80))
+    for path, _, figure, dpi in _share(pngs, *share):
+        _save_png(figure(), path, dpi)
+    return [path for path, *_ in pngs]
+
+
+def _save_png(fig, path: Path, dpi: int) -> Path:
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"))
+    return path
+
+
+def _share(pngs: list, k: int, n: int) -> list:
+    """The PNGs of share k of n: the ones with the most axes first, each to the share with the fewest axes so
+    far (the same split in every process)."""
+    load = [0] * n
+    mine = set()
+    for i in sorted(range(len(pngs)), key=lambda i: -pngs[i][1]):
+        j = load.index(min(load))
+        load[j] += pngs[i][1]
+        if j == k:
+            mine.add(i)
+    return [png for i, png in enumerate(pngs) if i in mine]
 
 
 def write_comparison(results: list[Result], path: Path) -> Path:
     """The five thesis plots of several runs overlaid in one figure (e.g. thesis gains against full)."""
-    fig = overview_figure(results, " vs ".join(r.scenario.name for r in results))
-    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
-    return path
+    return _save_png(overview_figure(results, " vs ".join(r.scenario.name for r in results)), path, 80)

@@ -1,0 +1,101 @@
+"""report.PlotProcess: a run's PNGs drawn in two forked processes write the same files as write_plots in
+this one; a drawing error reaches the caller; leaving the block early leaves no drawing process and no
+file written after it."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import pytest
+
+from fmu_common.units import DEG, FT
+from orchestrator.connections import default_map
+from orchestrator.master import Ordering, Result
+from orchestrator.report import PlotProcess, write_plots
+from orchestrator.scenario import parse_toml
+
+pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="PlotProcess draws here without os.fork")
+
+
+def _result(duration: float = 400.0) -> Result:
+    """A hand-made run with every plotted role: the plotting machinery is under test, not the FMUs."""
+    sc = parse_toml(f"""
+[scenario]
+name = "hand-made"
+duration_s = {duration}
+sample_period_s = 0.5
+[initial]
+depth_ft = 100.0
+[[change]]
+time_s = 100.0
+ordered_depth_ft = 160.0
+""", "hand-made.toml")
+    t = np.arange(0.0, duration + 0.25, 0.5)
+    rng = np.random.default_rng(3)
+    signals = {"plant.depth": (100.0 + 60.0 / (1.0 + np.exp(-(t - 150.0) / 15.0))) * FT,
+               "plant.pitch": 2.0 * DEG * np.exp(-((t - 140.0) / 30.0) ** 2),
+               "plant.speed": np.full(len(t), 25.34 * FT),
+               "plant.stern_plane": rng.normal(0.0, 5.0, len(t)) * DEG,
+               "plant.bow_plane": np.clip(rng.normal(0.0, 15.0, len(t)), -35.5, 35.5) * DEG}
+    roles = {name.split(".")[1]: name for name in signals}
+    return Result(t, signals, {"plant.depth": "m", "plant.pitch": "rad", "plant.speed": "m/s",
+                               "plant.stern_plane": "rad", "plant.bow_plane": "rad"},
+                  sc, Ordering.GAUSS_SEIDEL, roles, default_map())
+
+
+def test_two_drawing_processes_write_the_files_write_plots_writes(tmp_path):
+    r = _result()
+    here = write_plots(r, tmp_path / "here")
+    with PlotProcess() as plots:
+        plots.start(r, tmp_path / "beside")
+        beside = plots.wait()
+    assert [p.name for p in beside] == [p.name for p in here] and len(here) == 6
+    for a, b in zip(here, beside):
+        assert a.read_bytes() == b.read_bytes(), a.name   # Agg draws the same figure to the same bytes
+    assert sorted(p.name for p in (tmp_path / "beside").iterdir()) == sorted(p.name for p in here)
+
+
+def test_the_shares_draw_each_png_once(tmp_path):
+    n = 3
+    r = _result(100.0)
+    names = []
+    for k in range(n):
+        paths = write_plots(r, tmp_path / str(k), (k, n))
+        names += [p.name for p in (tmp_path / str(k)).iterdir()]
+    assert sorted(names) == sorted(p.name for p in paths)   # every PNG, none twice
+    # by axes: the overview (5) alone, then the five one-axes plots 3 and 2
+    assert [len(list((tmp_path / str(k)).iterdir())) for k in range(n)] == [1, 3, 2]
+
+
+def test_a_drawing_error_is_raised_in_the_caller_as_itself(tmp_path):
+    blocked = tmp_path / "a-file"
+    blocked.write_text("")
+    with PlotProcess() as plots:
+        plots.start(_result(100.0), blocked / "out")
+        with pytest.raises(OSError) as caught:
+            plots.wait()
+    assert any("in the plotting process" in note for note in caught.value.__notes__)
+
+
+def test_leaving_the_block_before_wait_kills_the_drawing_and_nothing_is_written_after(tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        with PlotProcess() as plots:
+            pid = plots._pid
+            plots.start(_result(), out)
+            time.sleep(0.3)   # the processes are importing matplotlib or drawing
+            raise KeyboardInterrupt
+    with pytest.raises(ProcessLookupError):
+        os.killpg(pid, 0)     # no process left in the drawing processes' group
+    written = sorted(out.iterdir()) if out.exists() else []
+    time.sleep(0.5)
+    assert (sorted(out.iterdir()) if out.exists() else []) == written
+
+
+def test_a_process_never_given_a_result_ends_with_the_block():
+    with PlotProcess() as plots:
+        pid = plots._pid
+    with pytest.raises(ProcessLookupError):
+        os.killpg(pid, 0)
