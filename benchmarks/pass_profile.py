@@ -129,10 +129,13 @@ def trace_pass(cm: ControllerMachine, words, limiter: bool, profile: Profile, ro
     count, datasheet, z80_t, self_t = profile.count, profile.datasheet, profile.z80, profile.self_t
     pc = vector = m.pc
     profile.vector = vector
-    frames = [(vector, 0)]       # the call stack: (routine entry, T-states when it was entered)
+    # the call stack: (routine entry, T-states when it was entered, SP holding its return address). A
+    # return ends the frames whose return address it pops: robust to code that adjusts the stack itself.
+    frames = [(vector, 0, m.sp)]
     while True:
         code = memory[pc]
         op = OPCODES[code]
+        sp_before = m.sp if code in _RETURNS else 0
         if code == HLT:
             m.ticks_to_stop = 1000
             m.step_over_breakpoint()
@@ -150,21 +153,22 @@ def trace_pass(cm: ControllerMachine, words, limiter: bool, profile: Profile, ro
         self_t[frames[-1][0]] += t_z80
         if taken and code in _CALLS:
             profile.calls[next_pc] += 1
-            frames.append((next_pc, total - t_z80))
-        elif taken and code in _JUMPS and next_pc in routines and next_pc != frames[-1][0]:
-            entry, start = frames.pop()      # a tail call: the routine jumped to returns for the caller
+            frames.append((next_pc, total - t_z80, m.sp))
+        elif taken and code in _JUMPS and next_pc in routines and next_pc != frames[-1][0] and len(frames) > 1:
+            entry, start, sp = frames.pop()      # a tail call: the routine jumped to returns for the caller
             profile.inclusive_t[entry] += total - t_z80 - start
             profile.calls[next_pc] += 1
-            frames.append((next_pc, total - t_z80))
-        elif taken and code in _RETURNS and len(frames) > 1:
-            entry, start = frames.pop()
-            profile.inclusive_t[entry] += total - start
+            frames.append((next_pc, total - t_z80, sp))
+        elif taken and code in _RETURNS:
+            while len(frames) > 1 and frames[-1][2] <= sp_before:
+                entry, start, _ = frames.pop()
+                profile.inclusive_t[entry] += total - start
         elif pc == vector and code == _JMP:
             profile.body = next_pc          # the pass body the vector jumps to: the name of the root frame
         if code == HLT:
             break
         pc = next_pc
-    for entry, start in frames:
+    for entry, start, _ in frames:
         profile.inclusive_t[entry] += total - start
     profile.passes += 1
     return m.output_word(ch.STERN.port), m.output_word(ch.BOW.port), total
