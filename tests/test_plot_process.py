@@ -99,3 +99,11 @@ def test_a_process_never_given_a_result_ends_with_the_block():
         pid = plots._pid
     with pytest.raises(ProcessLookupError):
         os.killpg(pid, 0)
+
+
+def test_a_result_that_cannot_travel_is_refused_at_start_not_waited_for(tmp_path):
+    r = _result(100.0)
+    r.units = {**r.units, "plant.depth": lambda: "m"}   # a lambda does not pickle
+    with PlotProcess() as plots:
+        with pytest.raises(Exception, match="pickle"):
+            plots.start(r, tmp_path)

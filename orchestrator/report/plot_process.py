@@ -9,9 +9,9 @@ the CSV. Without os.fork (Windows) the PNGs are drawn here, after the run, as be
         ...                             # the CSV, the summary
         paths = plots.wait()            # the PNGs' paths; a drawing error is raised here
 
-Leaving the block before wait() (an error, Ctrl-C) kills both drawing processes (their own process group)
-and reaps them before anything else happens, so nothing writes into out_dir after it. A process that is
-told nothing (the run failed) exits when this one closes its end of the pipe or ends, kill -9 too.
+Leaving the block before wait() (an error, Ctrl-C) ends both drawing processes and reaps them before anything
+else happens, so nothing writes into out_dir after it. A process that is told nothing (the run failed)
+exits when this one closes its end of the pipe or ends, kill -9 too.
 """
 
 from __future__ import annotations
@@ -67,14 +67,15 @@ class PlotProcess:
         if self._pid is None:
             self._serial = (result, out_dir)
             return
+        job = pickle.dumps((result, Path(out_dir)), protocol=pickle.HIGHEST_PROTOCOL)   # an error raises here
         # sent from a thread: until the process has imported matplotlib (a short run) it reads nothing, and
         # this one writes the CSV meanwhile
-        self._sender = threading.Thread(target=self._send, args=((result, Path(out_dir)),), daemon=True)
+        self._sender = threading.Thread(target=self._send, args=(job,), daemon=True)
         self._sender.start()
 
-    def _send(self, job) -> None:
+    def _send(self, job: bytes) -> None:
         try:
-            self._conn.send(job)
+            self._conn.send_bytes(job)
         except (OSError, ValueError):   # it died, or was killed (the block left): wait() says so, or no one asks
             pass
 
@@ -129,7 +130,7 @@ def _serve(conn) -> None:
     except Exception as exc:   # reported once there is something to draw
         failed = exc
     try:
-        result, out_dir = conn.recv()
+        result, out_dir = pickle.loads(conn.recv_bytes())
     except EOFError:   # the run failed or was interrupted: nothing to draw
         return
     try:
