@@ -107,3 +107,14 @@ def test_a_result_that_cannot_travel_is_refused_at_start_not_waited_for(tmp_path
     with PlotProcess() as plots:
         with pytest.raises(Exception, match="pickle"):
             plots.start(r, tmp_path)
+
+
+def test_without_fork_the_pngs_are_drawn_in_this_process(tmp_path, monkeypatch):
+    monkeypatch.delattr(os, "fork")
+    r = _result(100.0)
+    with PlotProcess() as plots:
+        assert plots._pid is None
+        plots.start(r, tmp_path)
+        assert not list(tmp_path.iterdir())   # drawn at wait(), here
+        paths = plots.wait()
+    assert len(paths) == 6 and all(p.is_file() for p in paths)
