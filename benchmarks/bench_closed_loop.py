@@ -48,7 +48,7 @@ def main() -> int:
                              read_every_step=False)[2] for _ in range(args.repeat))
     gs = best[Ordering.GAUSS_SEIDEL]
     stepping = sum(gs.fmu_time.values())
-    io = sum(gs.io_time.values())
+    io = gs.io_time
     inside = stepping + io
     overhead = gs.loop_time - inside
     print(f"{scenario.name}: {scenario.duration:.0f} s simulated, sample period {scenario.sample_period} s, "
@@ -59,7 +59,7 @@ def main() -> int:
     print(f"  libcosim (jacobi)    : {cosim:6.3f} s wall  ->  {scenario.duration / cosim:7.0f}x real time")
     print(f"  ours / libcosim wall time (jacobi): {best[Ordering.JACOBI].wall_time / cosim:.2f}")
     print(f"  inside doStep: plant {gs.fmu_time['plant']:.3f} s, controller {gs.fmu_time['controller']:.3f} s")
-    print(f"  inside get/set: plant {gs.io_time['plant']:.3f} s, controller {gs.io_time['controller']:.3f} s "
+    print(f"  inside get/set (both FMUs): {io:.3f} s "
           f"({100 * io / stepping:.1f} % of the doStep time)")
     print(f"  master's own overhead: {overhead:.3f} s = {100 * overhead / inside:.1f} % of the time inside the FMUs "
           f"(target <= 10 %)")

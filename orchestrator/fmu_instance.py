@@ -1,17 +1,21 @@
-"""One FMI 2.0 co-simulation FMU instance driven through fmpy's low-level API, addressed by variable name.
+"""One FMI 2.0 or 3.0 co-simulation FMU instance driven through fmpy's low-level API, addressed by variable name.
 
-`set`/`get` move one value (parameters, commands); a loop makes `reader(names)` and `writer(names)` once and
-calls them at every step. It keeps the FMU's log messages (so an error can be reported with what the FMU
-said), converts values by the variable's declared type, and turns a failed FMI call into an FmuCallError
-that names the FMU, the call and the simulation time. A file that is no usable FMU (not a zip archive, no model description,
-no binary for this platform, or an FMU that cannot instantiate, e.g. because its Python fails to import)
-is an FmuFileError, an input error, with the FMU's own logged reason.
+`set`/`get` move one value (parameters, commands); a loop makes `transfer(names, "Get")` (or "Set") once and
+calls it at every step (`reader`/`writer` wrap one in lists), and do_step goes straight to the C function.
+It keeps the FMU's log messages (so an error can be reported with what the FMU said), converts values by the
+variable's declared type, and turns a failed FMI call into an FmuCallError that names the FMU, the call and
+the simulation time. A file that is no usable FMU (not a zip archive, no model description, a member that
+fails its CRC check, no binary for this platform, or an FMU that cannot instantiate, e.g. because its Python
+fails to import) is an FmuFileError, an input error, with the FMU's own logged reason.
+
+Setup is one pass over the archive: its entries checked, modelDescription.xml read and parsed (once per
+process for the same bytes: `_parse`), the members a host here needs unpacked (each CRC-checked as it is
+read), the binary loaded with fmpy's function table made once per class (`_CachedFunctions`).
 """
 
 from __future__ import annotations
 
 import ctypes
-import re
 import shutil
 import tempfile
 import threading
@@ -22,14 +26,15 @@ from pathlib import Path, PurePosixPath
 from typing import Any, Callable, Sequence
 
 import fmpy
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
-from fmpy.fmi2 import calloc, fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference, fmi2Warning, free
+from fmpy.fmi2 import calloc, fmi2Boolean, fmi2Integer, fmi2Real, fmi2True, fmi2ValueReference, fmi2Warning, free
 from fmpy.fmi3 import (FMU3Slave, fmi3Boolean, fmi3Float32, fmi3Float64, fmi3Int8, fmi3Int16, fmi3Int32,
-                       fmi3Int64, fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference, fmi3Warning)
+                       fmi3Int64, fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference)
 from fmpy.model_description import ModelVariable
+import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
 
@@ -48,31 +53,105 @@ def _one_line(text: str) -> str:
 
 def read_fmu(path: str | Path, what: str | None = None):
     """The model description of the co-simulation FMU at `path`; FmuFileError naming `what` (default: the
-    path) if the file is missing, no zip archive, damaged, without modelDescription.xml or unreadable."""
-    path = Path(path)
+    path) if the file is missing, no zip archive, damaged (every member's CRC is checked), without
+    modelDescription.xml or unreadable."""
     what = what or str(path)
+    archive, description = _open_archive(path, what)
+    with archive:
+        try:
+            damaged = archive.testzip()  # reads every member
+        except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
+            raise _unreadable(what, exc) from None
+    if damaged is not None:
+        raise FmuFileError(f"{what}: damaged FMU: {damaged} fails its CRC check")
+    return description
+
+
+def _unreadable(what: str, exc: BaseException) -> FmuFileError:
+    return FmuFileError(f"{what}: not an FMU: not a readable zip archive ({_one_line(exc)}); truncated, or not "
+                        f"an FMU file")
+
+
+def _open_archive(path: str | Path, what: str) -> tuple[zipfile.ZipFile, Any]:
+    """The open archive at `path` (the caller closes it) and its co-simulation model description, with the
+    entries checked (_check_entries) and modelDescription.xml CRC-checked as it is read; FmuFileError
+    naming `what` otherwise."""
+    path = Path(path)
     if not path.exists():
         raise FmuFileError(f"{what}: no such file")
     if not path.is_file():
         raise FmuFileError(f"{what}: not a file")
     try:
-        with zipfile.ZipFile(path) as z:
-            _check_entries(z.infolist(), what)
-            if "modelDescription.xml" not in z.namelist():
-                raise FmuFileError(f"{what}: not an FMU: the archive has no modelDescription.xml")
-            damaged = z.testzip()  # reads every member: a damaged archive fails here, not half-unpacked
-            if damaged is not None:
-                raise FmuFileError(f"{what}: damaged FMU: {damaged} fails its CRC check")
+        archive = zipfile.ZipFile(path)
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
-        raise FmuFileError(f"{what}: not an FMU: not a readable zip archive ({_one_line(exc)}); "
-                           f"truncated, or not an FMU file") from None
+        raise _unreadable(what, exc) from None
+    try:
+        _check_entries(archive.infolist(), what)
+        if "modelDescription.xml" not in archive.namelist():
+            raise FmuFileError(f"{what}: not an FMU: the archive has no modelDescription.xml")
+        xml = _member(archive, "modelDescription.xml", what)
+        description = _parse(xml, path, what)
+    except BaseException:
+        archive.close()
+        raise
+    if description.coSimulation is None:
+        archive.close()
+        raise FmuFileError(f"{what}: not a co-simulation FMU")
+    return archive, description
+
+
+def _member(archive: zipfile.ZipFile, name: str, what: str) -> bytes:
+    """The bytes of one member, CRC-checked (zipfile checks at the member's end)."""
+    try:
+        return archive.read(name)
+    except zipfile.BadZipFile as exc:
+        if "CRC" in str(exc):
+            raise FmuFileError(f"{what}: damaged FMU: {name} fails its CRC check") from None
+        raise _unreadable(what, exc) from None
+    except (zlib.error, EOFError, OSError) as exc:
+        raise _unreadable(what, exc) from None
+
+
+# Parsed model descriptions by the bytes of modelDescription.xml: an FMU loaded again in one process (the
+# CLI's check and its run, `compare`, the trainer's sessions, a benchmark's repeats) is parsed and
+# schema-validated once (the FMI 3.0 controller's 3,600 gain-table start values make that 6 ms). Keyed by
+# content, so a file rebuilt in place is parsed anew. The descriptions are shared: never modified after.
+_PARSED: dict[bytes, Any] = {}
+_PARSED_KEPT = 16
+_PARSED_LOCK = threading.Lock()
+
+
+def _parse(xml: bytes, path: Path, what: str):
+    with _PARSED_LOCK:
+        description = _PARSED.get(xml)
+    if description is not None:
+        return description
     try:
         description = read_model_description(str(path))
     except Exception as exc:  # fmpy raises plain Exceptions (XML syntax, schema validation)
         raise FmuFileError(f"{what}: unusable modelDescription.xml: {_one_line(exc)}") from None
-    if description.coSimulation is None:
-        raise FmuFileError(f"{what}: not a co-simulation FMU")
-    return fmi2_types(description)
+    description = fmi2_types(description)
+    with _PARSED_LOCK:
+        if len(_PARSED) >= _PARSED_KEPT:
+            _PARSED.pop(next(iter(_PARSED)))
+        _PARSED[xml] = description
+    return description
+
+
+def _unpack(archive: zipfile.ZipFile, folder: str, needed: Callable[[str], bool], what: str) -> None:
+    """The members a host on this machine loads (`needed`), into `folder`, each CRC-checked as it is read;
+    FmuFileError naming the member that fails (the caller removes the folder)."""
+    for info in archive.infolist():
+        if not needed(info.filename):
+            continue
+        try:
+            archive.extract(info, folder)
+        except zipfile.BadZipFile as exc:
+            if "CRC" in str(exc):
+                raise FmuFileError(f"{what}: damaged FMU: {info.filename} fails its CRC check") from None
+            raise _unreadable(what, exc) from None
+        except (zlib.error, EOFError) as exc:
+            raise _unreadable(what, exc) from None
 
 
 # What an FMU may unpack to: ours are 0.3-1.3 MB in 29-44 entries (python build.py), a large foreign FMU a few
@@ -114,36 +193,92 @@ _CTYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Enumeration": fmi2Integer,
 _LOADING = threading.Lock()
 
 
+class _CachedFunctions:
+    """fmpy's slave with its table of C functions (argument and result types from each fmi* method's
+    signature, by inspect.signature) made once per class and process, not at every load: that table was
+    12 ms of an FMI 3.0 instance's setup, 5 ms of an FMI 2.0 one's. Each load still binds its own library's
+    functions, and one missing from the library fails the load as in fmpy."""
+
+    _TABLES: dict[type, list[tuple]] = {}
+
+    def _loadFunctions(self) -> None:
+        table = self._TABLES.get(type(self))
+        if table is None:
+            super()._loadFunctions()
+            self._TABLES[type(self)] = [(name, f.argnames, f.argtypes, f.restype)
+                                        for name, f in self._functions.items()]
+            return
+        for name, argnames, argtypes, restype in table:
+            function = getattr(self.dll, name)
+            function.argnames, function.argtypes, function.restype = argnames, argtypes, restype
+            self._functions[name] = function
+
+
+class FMU2CachedSlave(_CachedFunctions, FMU2Slave):   # fmpy picks the prefix by the name: "FMU2..."
+    pass
+
+
+class FMU3CachedSlave(_CachedFunctions, FMU3Slave):
+    pass
+
+
+class Transfer:
+    """The loop's get (direction "Get") or set ("Set") of a fixed list of variables: one C call per FMI type,
+    its arguments made here once, all ctypes objects, through an untyped prototype of the C function
+    (ctypes' per-argument checks cost as much as the call; fmpy's wrappers also check and log in Python and
+    make new arrays at every call). `slots[i]` is (buffer, index) of names[i]: after a get its value is
+    buffer[index], before a set the caller puts it there; `buffers` are the ctypes arrays, one per call."""
+
+    def __init__(self, calls: list[tuple], slots: list[tuple], buffers: list,
+                 failed: Callable[[str, FMICallException], FmuCallError]):
+        self._calls = tuple(calls)   # (C function, its arguments, the call as messages name it, its C name)
+        self.slots = slots
+        self.buffers = buffers
+        self._failed = failed
+
+    def __call__(self) -> None:
+        for function, args, what, c_name in self._calls:
+            status = function(*args)
+            if status > fmi2Warning:   # fmi3Warning too: 1
+                raise self._failed(what, FMICallException(c_name, status))
+
+
 class FmuInstance:
     """An instantiated co-simulation FMU. Use as a context manager, or call close(). An FMI 3.0 file makes
     an Fmi3Instance (below), with the same methods."""
 
-    def __new__(cls, fmu_path: str | Path, *args, **kwargs):
-        if cls is FmuInstance and fmi_version(fmu_path) == "3.0":
+    def __new__(cls, fmu_path: str | Path, instance_name: str | None = None, *args, **kwargs):
+        path = Path(fmu_path)
+        what = f"{instance_name} FMU {path}" if instance_name else f"FMU {path}"
+        archive, description = _open_archive(path, what)   # one pass: __init__ unpacks and closes it
+        if cls is FmuInstance and description.fmiVersion.startswith("3."):
             cls = Fmi3Instance
-        return super().__new__(cls)
+        self = super().__new__(cls)
+        self._archive, self.description, self._what = archive, description, what
+        return self
 
-    # what the FMU's archive is unpacked with (fmpy.extract's include: None, everything) and its fmpy class
-    _UNPACK: Callable[[str], bool] | None = None
-    _SLAVE = FMU2Slave
+    _SLAVE = FMU2CachedSlave
+    _PREFIX = "fmi2"
+    _PLATFORM = fmpy.platform   # the binaries/ folder of this machine: linux64, win64...
 
     def __init__(self, fmu_path: str | Path, instance_name: str | None = None, logging_on: bool = True):
         self.path = Path(fmu_path)
-        what = f"{instance_name} FMU {self.path}" if instance_name else f"FMU {self.path}"
-        self.description = read_fmu(self.path, what)
-        self.name = instance_name or self.description.modelName
-        self.variables = {v.name: v for v in self.description.modelVariables}
+        what, description = self._what, self.description
+        self.name = instance_name or description.modelName
+        self.variables = {v.name: v for v in description.modelVariables}
         self.messages: list[tuple[int, str]] = []
         self.time = 0.0
         self._open = False
         self._fmu = None
+        self._step = None   # do_step's C function and arguments, made at the first step
         self._unzip = tempfile.mkdtemp(prefix=f"{self.name}-")
         try:
-            extract(str(self.path), unzipdir=self._unzip, include=self._UNPACK)
+            with self._archive:
+                _unpack(self._archive, self._unzip, self._needed_here, what)
             try:
                 with _LOADING:
-                    self._fmu = self._SLAVE(guid=self.description.guid, unzipDirectory=self._unzip,
-                                            modelIdentifier=self.description.coSimulation.modelIdentifier,
+                    self._fmu = self._SLAVE(guid=description.guid, unzipDirectory=self._unzip,
+                                            modelIdentifier=description.coSimulation.modelIdentifier,
                                             instanceName=self.name)
             except Exception as exc:  # fmpy: no binary for this platform, or it does not load
                 raise FmuFileError(f"{what}: cannot load its binary: {_one_line(exc)}") from None
@@ -156,6 +291,13 @@ class FmuInstance:
         except BaseException:
             self.close()
             raise
+
+    def _needed_here(self, name: str) -> bool:
+        """Whether an archive member is one a host on this machine loads: not the other platforms'
+        binaries, the sources or the documentation (less to unpack and to remove again)."""
+        if name.startswith("binaries/"):
+            return name.startswith(f"binaries/{self._PLATFORM}/")
+        return not name.startswith(("sources/", "documentation/"))
 
     def _instantiate(self, logging_on: bool) -> None:
         self._callbacks = fmi2CallbackFunctions()
@@ -204,60 +346,70 @@ class FmuInstance:
         raw = self._call(f"get{_TYPES[var.type][0]}({name})", lambda: getter([var.valueReference]))[0]
         return raw.decode("utf-8") if isinstance(raw, bytes) else raw
 
+    def transfer(self, names: Sequence[str], direction: str) -> Transfer:
+        """The loop's get ("Get") or set ("Set") of the named numeric and Boolean variables (Transfer);
+        FmuCallError for a name the FMU lacks or a String."""
+        by_type: dict[str, list[int]] = {}
+        for i, name in enumerate(names):
+            by_type.setdefault(self._bulk_type(self._variable(name)), []).append(i)
+        component = ctypes.c_void_p(self._fmu.component)
+        calls, buffers, slots = [], [], [None] * len(names)
+        for kind, positions in by_type.items():
+            n = len(positions)
+            vrs = (self._VR * n)(*(self.variables[names[i]].valueReference for i in positions))
+            buf = (self._bulk_ctype(kind) * n)()
+            c_name = f"{self._PREFIX}{direction}{kind}"
+            calls.append((_untyped(getattr(self._fmu.dll, c_name)),
+                          self._bulk_arguments(component, vrs, ctypes.c_size_t(n), buf),
+                          self._call_name(direction, kind), c_name))
+            buffers.append(buf)
+            for j, i in enumerate(positions):
+                slots[i] = (buf, j)
+        return Transfer(calls, slots, buffers, self._failed)
+
     def reader(self, names: Sequence[str]) -> Callable[[], list]:
         """A function that reads the named Real, Integer and Boolean variables and returns their values in
-        the order of `names` (Booleans as 0 / 1). For loops: made once, it costs one fmi2Get per type and
-        call into buffers made here, through the FMU's C functions (not fmpy's wrappers, which check and log
-        in Python and make new ctypes arrays at every call); a failure is an FmuCallError as elsewhere."""
-        groups = self._groups(names, "Get")
-        component, failed = ctypes.c_void_p(self._fmu.component), self._failed
-        order = [i for *_, positions, _ in groups for i in positions]
-        inverse = None if order == list(range(len(names))) else [order.index(i) for i in range(len(names))]
+        the order of `names` (FMI 2.0 Booleans as 0 / 1): a Transfer and a list."""
+        get = self.transfer(names, "Get")
+        slots = get.slots
 
         def read() -> list:
-            values: list = []
-            for function, vrs, n, buf, _, call in groups:
-                status = function(component, vrs, n, buf)
-                if status > fmi2Warning:
-                    raise failed(call, FMICallException(f"fmi2{call[0].upper()}{call[1:]}", status))
-                values += buf[:]
-            return values if inverse is None else [values[i] for i in inverse]
+            get()
+            return [buf[i] for buf, i in slots]
         return read
 
     def writer(self, names: Sequence[str]) -> Callable[[Sequence], None]:
         """A function that sets the named Real, Integer and Boolean variables to values given in the order of
-        `names`: the counterpart of reader(), with the same costs and errors."""
-        groups = self._groups(names, "Set")
-        component, failed = ctypes.c_void_p(self._fmu.component), self._failed
+        `names`: the counterpart of reader()."""
+        put = self.transfer(names, "Set")
+        slots = put.slots
 
         def write(values: Sequence) -> None:
-            for function, vrs, n, buf, positions, call in groups:
-                for j, i in enumerate(positions):
-                    buf[j] = values[i]
-                status = function(component, vrs, n, buf)
-                if status > fmi2Warning:
-                    raise failed(call, FMICallException(f"fmi2{call[0].upper()}{call[1:]}", status))
+            for (buf, i), value in zip(slots, values):
+                buf[i] = value
+            put()
         return write
 
-    def _groups(self, names: Sequence[str], direction: str) -> list[tuple]:
-        """Per FMI type of `names`: (C function fmi2<direction><type>, value references, count, value
-        buffer, positions in `names`, the call's name for messages: "getReal"...); all ctypes objects made
-        here, the function untyped (_untyped: ctypes' per-argument checks cost as much as the call)."""
-        by_type: dict[str, list[int]] = {}
-        for i, name in enumerate(names):
-            var = self._variable(name)
-            if var.type not in _CTYPES:
-                raise FmuCallError(f"{self.name}: {name} is a {var.type}; only Real, Integer and Boolean "
-                                   f"variables are read and written in bulk")
-            by_type.setdefault(_TYPES[var.type][0], []).append(i)
-        groups = []
-        for suffix, positions in by_type.items():
-            vrs = [self.variables[names[i]].valueReference for i in positions]
-            n = len(positions)
-            groups.append((_untyped(getattr(self._fmu.dll, f"fmi2{direction}{suffix}")),
-                           (fmi2ValueReference * n)(*vrs), ctypes.c_size_t(n), (_CTYPES[suffix] * n)(), positions,
-                           f"{direction.lower()}{suffix}"))
-        return groups
+    # FMI 2.0's bulk types and calls (Fmi3Instance has its own)
+    _VR = fmi2ValueReference
+
+    def _bulk_type(self, var) -> str:
+        if var.type not in _CTYPES:
+            raise FmuCallError(f"{self.name}: {var.name} is a {var.type}; only Real, Integer and Boolean "
+                               f"variables are read and written in bulk")
+        return _TYPES[var.type][0]
+
+    @staticmethod
+    def _bulk_ctype(kind: str):
+        return _CTYPES[kind]
+
+    @staticmethod
+    def _bulk_arguments(component, vrs, n, buf) -> tuple:
+        return component, vrs, n, buf
+
+    @staticmethod
+    def _call_name(direction: str, kind: str) -> str:
+        return f"{direction.lower()}{kind}"
 
     # ----- life cycle -----
     def initialize(self, start_time: float = 0.0, stop_time: float | None = None,
@@ -272,10 +424,23 @@ class FmuInstance:
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
 
     def do_step(self, time: float, step: float) -> None:
+        """fmi2DoStep / fmi3DoStep, straight to the C function with its arguments made at the first step
+        (fmpy's wrapper converts and checks each argument in Python: 2 us a call)."""
+        if self._step is None:
+            self._step = self._step_call()
+        function, args, at, length = self._step
+        at.value, length.value = time, step
         self.time = time
-        self._call("doStep", lambda: self._fmu.doStep(currentCommunicationPoint=time,
-                                                      communicationStepSize=step))
+        status = function(*args)
+        if status > fmi2Warning:
+            raise self._failed("doStep", FMICallException(f"{self._PREFIX}DoStep", status))
         self.time = time + step
+
+    def _step_call(self) -> tuple:
+        """(untyped fmi2DoStep, its arguments, the c_double of the time, the one of the step)."""
+        at, length = fmi2Real(), fmi2Real()
+        return (_untyped(self._fmu.dll.fmi2DoStep),
+                (ctypes.c_void_p(self._fmu.component), at, length, fmi2Boolean(fmi2True)), at, length)
 
     def reset(self) -> None:
         """fmi2Reset: back to the state after instantiation, for the next run (a sweep worker's reuse)."""
@@ -360,13 +525,6 @@ _FMI3_CTYPES = {"Float64": fmi3Float64, "Float32": fmi3Float32, "Int8": fmi3Int8
 _FMI3_CONVERT = {"Float64": float, "Float32": float, "Boolean": bool, "String": str}
 
 
-def _needed_here(name: str) -> bool:
-    """Whether an FMI 3.0 archive member is one a host on this machine loads."""
-    if name.startswith("binaries/"):
-        return name.startswith(f"binaries/{fmpy.platform_tuple}/")
-    return not name.startswith(("sources/", "documentation/"))
-
-
 _UNTYPED = ctypes.CFUNCTYPE(ctypes.c_int)   # returns an FMI status; its arguments are passed as given
 
 
@@ -374,18 +532,6 @@ def _untyped(function) -> Callable:
     """The C function `function` (fmpy's, with argtypes) called without ctypes' argument conversion: every
     argument must then be a ctypes object of the parameter's exact type."""
     return _UNTYPED(ctypes.cast(function, ctypes.c_void_p).value)
-
-
-def fmi_version(path: str | Path) -> str | None:
-    """The fmiVersion a file's modelDescription.xml declares, or None when it cannot be read (read_fmu then
-    says why)."""
-    try:
-        with zipfile.ZipFile(path) as z:
-            head = z.read("modelDescription.xml")[:4096].decode("utf-8", "replace")
-    except (OSError, KeyError, zipfile.BadZipFile, zlib.error, EOFError):
-        return None
-    found = re.search(r"""fmiVersion\s*=\s*["']([^"']+)["']""", head)
-    return found.group(1) if found else None
 
 
 class Fmi3Variable(ModelVariable):
@@ -414,11 +560,10 @@ class Fmi3Instance(FmuInstance):
     """An instantiated FMI 3.0 co-simulation FMU (fmpy's FMU3Slave): FmuInstance's methods and errors, with
     each value moved in its declared FMI 3.0 type."""
 
-    # what a host needs: this platform's binary and the resources (not the other platforms' binaries, the
-    # sources, the documentation): less to unzip and to remove again
-    _UNPACK = staticmethod(_needed_here)
-    _SLAVE = FMU3Slave
-    _step = None   # do_step's C function and arguments, made at the first step
+    _SLAVE = FMU3CachedSlave
+    _PREFIX = "fmi3"
+    _PLATFORM = fmpy.platform_tuple   # x86_64-linux...
+    _VR = fmi3ValueReference
 
     def _instantiate(self, logging_on: bool) -> None:
         self._fmu.instantiate(loggingOn=logging_on, logMessage=self._log3)
@@ -427,72 +572,42 @@ class Fmi3Instance(FmuInstance):
         self.messages.append((int(status), message.decode("utf-8", "replace")))
 
     def set(self, name: str, value: Any) -> None:
+        """One variable in its FMI 3.0 type; an array variable (the controller's gain_table) takes a sequence
+        or numpy array of its size, in row-major order (the FMU checks the count)."""
         var = self._variable(name)
         kind = var.fmi3_type
-        if kind == "Boolean" and type(value).__name__ not in ("bool", "bool_"):  # bool("no") is True
-            raise FmuCallError(f"{self.name}: {name} is a Boolean; {value!r} is not true or false")
-        setter = getattr(self._fmu, f"set{kind}")
         convert = _FMI3_CONVERT.get(kind, int)
-        self._call(f"set{kind}({name})", lambda: setter([var.valueReference], [convert(value)]))
+        setter = getattr(self._fmu, f"set{kind}")
+        if var.dimensions:
+            values = [convert(x) for x in np.asarray(value).reshape(-1).tolist()]
+        else:
+            if kind == "Boolean" and type(value).__name__ not in ("bool", "bool_"):  # bool("no") is True
+                raise FmuCallError(f"{self.name}: {name} is a Boolean; {value!r} is not true or false")
+            values = [convert(value)]
+        self._call(f"set{kind}({name})", lambda: setter([var.valueReference], values))
 
     def get(self, name: str) -> Any:
         var = self._variable(name)
         getter = getattr(self._fmu, f"get{var.fmi3_type}")
         return self._call(f"get{var.fmi3_type}({name})", lambda: getter([var.valueReference]))[0]
 
-    def reader(self, names: Sequence[str]) -> Callable[[], list]:
-        """As FmuInstance.reader: one fmi3Get<type> per FMI 3.0 type of `names`, into buffers made here."""
-        return self._bulk(names, "Get")
+    def _bulk_type(self, var) -> str:
+        if var.fmi3_type not in _FMI3_CTYPES:
+            raise FmuCallError(f"{self.name}: {var.name} is a {var.fmi3_type}; only numeric and Boolean "
+                               f"variables are read and written in bulk")
+        return var.fmi3_type
 
-    def writer(self, names: Sequence[str]) -> Callable[[Sequence], None]:
-        """As FmuInstance.writer: one fmi3Set<type> per FMI 3.0 type of `names`."""
-        return self._bulk(names, "Set")
+    @staticmethod
+    def _bulk_ctype(kind: str):
+        return _FMI3_CTYPES[kind]
 
-    def _bulk(self, names: Sequence[str], direction: str):
-        """The loop's reader (direction "Get") or writer ("Set"): per FMI 3.0 type one C call with its
-        arguments made once, all of them ctypes objects, through an untyped prototype of the C function
-        (ctypes' per-argument checks cost as much as a call; fmpy's wrappers also check and log in Python and
-        make new arrays at every call), each buffer copied out in one slice. So the controller's five output
-        types cost no more per step than FMI 2.0's three (benchmarks/bench_native_pair.py --fmi3)."""
-        by_type: dict[str, list[int]] = {}
-        for i, name in enumerate(names):
-            var = self._variable(name)
-            if var.fmi3_type not in _FMI3_CTYPES:
-                raise FmuCallError(f"{self.name}: {name} is a {var.fmi3_type}; only numeric and Boolean "
-                                   f"variables are read and written in bulk")
-            by_type.setdefault(var.fmi3_type, []).append(i)
-        component = ctypes.c_void_p(self._fmu.component)
-        groups = []
-        for kind, positions in by_type.items():
-            n = len(positions)
-            vrs = (fmi3ValueReference * n)(*(self.variables[names[i]].valueReference for i in positions))
-            buf = (_FMI3_CTYPES[kind] * n)()
-            count = ctypes.c_size_t(n)
-            groups.append((_untyped(getattr(self._fmu.dll, f"fmi3{direction}{kind}")),
-                           (component, vrs, count, buf, count), buf, positions, f"fmi3{direction}{kind}"))
-        failed = self._failed
-        if direction == "Get":
-            order = [i for *_, positions, _ in groups for i in positions]
-            inverse = None if order == list(range(len(names))) else [order.index(i) for i in range(len(names))]
+    @staticmethod
+    def _bulk_arguments(component, vrs, n, buf) -> tuple:
+        return component, vrs, n, buf, n   # nValues = nValueReferences: scalars
 
-            def read() -> list:
-                values: list = []
-                for function, args, buf, _, call in groups:
-                    status = function(*args)
-                    if status > fmi3Warning:
-                        raise failed(call, FMICallException(call, status))
-                    values += buf[:]
-                return values if inverse is None else [values[i] for i in inverse]
-            return read
-
-        def write(values: Sequence) -> None:
-            for function, args, buf, positions, call in groups:
-                for j, i in enumerate(positions):
-                    buf[j] = values[i]
-                status = function(*args)
-                if status > fmi3Warning:
-                    raise failed(call, FMICallException(call, status))
-        return write
+    @staticmethod
+    def _call_name(direction: str, kind: str) -> str:
+        return f"fmi3{direction}{kind}"
 
     def initialize(self, start_time: float = 0.0, stop_time: float | None = None,
                    parameters: dict[str, Any] | None = None) -> None:
@@ -505,18 +620,13 @@ class Fmi3Instance(FmuInstance):
                                                                                         stopTime=stop_time))
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
 
-    def do_step(self, time: float, step: float) -> None:
-        """fmi3DoStep, straight to the C function with its four out-arguments made once (no event mode, no
-        early return: they stay false)."""
-        self.time = time
-        if self._step is None:
-            self._step = (self._fmu.dll.fmi3DoStep, self._fmu.component,
-                          *(byref(x) for x in (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())))
-        function, component, *out = self._step
-        status = function(component, time, step, True, *out)
-        if status > fmi3Warning:
-            raise self._failed("doStep", FMICallException("fmi3DoStep", status))
-        self.time = time + step
+    def _step_call(self) -> tuple:
+        """(untyped fmi3DoStep, its arguments, the time's and the step's c_double): its four out-arguments
+        made once (no event mode, no early return: they stay false)."""
+        at, length = fmi3Float64(), fmi3Float64()
+        out = (byref(x) for x in (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()))
+        return (_untyped(self._fmu.dll.fmi3DoStep),
+                (ctypes.c_void_p(self._fmu.component), at, length, fmi3Boolean(True), *out), at, length)
 
     def close(self) -> None:
         if self._open:

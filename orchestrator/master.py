@@ -66,7 +66,7 @@ class Result:
     wall_time: float = 0.0      # s, the whole run: loading, initialising, stepping
     loop_time: float = 0.0      # s, the stepping loop alone
     fmu_time: dict[str, float] = field(default_factory=dict)  # s inside each FMU's doStep
-    io_time: dict[str, float] = field(default_factory=dict)   # s inside each FMU's get/set in the loop
+    io_time: float = 0.0        # s inside both FMUs' get/set in the loop and the copies between them
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
@@ -76,11 +76,11 @@ _KINDS = ("Real", "Integer", "Boolean")
 
 
 class _Side:
-    """One FMU in the loop: its recorded outputs and connected inputs, through FmuInstance.reader/writer.
-
-    Each step costs one get per output type and one set per input type (fmpy's list-based getReal/setReal,
-    one call per link, took a quarter of the loop), and the values read for the record are the ones passed on.
-    """
+    """One FMU in the loop: its recorded outputs and connected inputs, each moved by one Transfer
+    (FmuInstance.transfer: one C call per FMI type into ctypes buffers made once), so a step makes no Python
+    list or dict. The connected inputs are copied element by element from the sources' output buffers:
+    the values passed on are the ones recorded. Driven by the connection list alone: a new variable or
+    connection needs nothing here."""
 
     def __init__(self, role: str, instance: FmuInstance):
         self.role = role
@@ -88,37 +88,25 @@ class _Side:
         self.recorded = [v for k in _KINDS for v in instance.description.modelVariables
                          if v.causality == "output" and v.type == k]
         self.names = [v.name for v in self.recorded]
-        self._read = instance.reader(self.names)
-        self._write = None
-        self._sources: list[tuple["_Side", int]] = []
-        self.values: list = []
+        self.outputs = instance.transfer(self.names, "Get")
+        self._inputs = None
+        self._copies: tuple = ()
         self.busy = 0.0   # s inside doStep
-        self.io = 0.0     # s inside the reads and writes the loop makes
 
     def connect_inputs(self, links: list[tuple["_Side", str, str]]) -> None:
         """links: (source side, source output name, this FMU's input name)."""
-        self._sources = [(source, source.names.index(out_name)) for source, out_name, _ in links]
-        self._write = self.fmu.writer([in_name for _, _, in_name in links]) if links else None
-
-    def read(self) -> list:
-        """Every recorded output; the connected inputs of the other side are copied from these."""
-        start = wallclock.perf_counter()
-        self.values = self._read()
-        self.io += wallclock.perf_counter() - start
-        return self.values
+        if not links:
+            return
+        self._inputs = self.fmu.transfer([in_name for _, _, in_name in links], "Set")
+        self._copies = tuple((*self._inputs.slots[j], *source.outputs.slots[source.names.index(out_name)])
+                             for j, (source, out_name, _) in enumerate(links))
 
     def write_inputs(self) -> None:
         """The connected inputs from the sources' last read."""
-        if self._write is None:
-            return
-        start = wallclock.perf_counter()
-        self._write([source.values[i] for source, i in self._sources])
-        self.io += wallclock.perf_counter() - start
-
-    def step(self, t: float, h: float) -> None:
-        start = wallclock.perf_counter()
-        self.fmu.do_step(t, h)
-        self.busy += wallclock.perf_counter() - start
+        if self._inputs is not None:
+            for to, j, frm, i in self._copies:
+                to[j] = frm[i]
+            self._inputs()
 
 
 class Stopped(ProjectError):
@@ -159,22 +147,33 @@ def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
     h = scenario.sample_period
     n_steps = int(round(scenario.duration / h))
     deliveries = stepper.schedule
-    data = np.empty((n_steps + 1, len(stepper.columns)))
-    data[0] = stepper.row()
+    # one array per output buffer (FMU and FMI type), filled from the buffer's numpy view at each point
+    buffers = [buf for side in stepper.sides.values() for buf in side.outputs.buffers]
+    records = [(np.empty((n_steps + 1, len(buf)), view.dtype), view)
+               for buf, view in ((buf, np.ctypeslib.as_array(buf)) for buf in buffers)]
+    for record, view in records:
+        record[0] = view
     times = np.arange(n_steps + 1) * h
+    step, deliver = stepper.step, stepper.deliver
     loop_start = wallclock.perf_counter()
     for n in range(n_steps):
         if should_stop is not None and should_stop():
             raise Stopped(scenario, n * h)
-        stepper.deliver(deliveries.get(n))
-        stepper.step()
-        data[n + 1] = stepper.row()
+        commands = deliveries.get(n)
+        if commands:
+            deliver(commands)
+        step()
+        for record, view in records:
+            record[n + 1] = view
         if progress is not None:
             progress((n + 1) * h)
     loop_time = wallclock.perf_counter() - loop_start
-    return Result(times, {c: data[:, i] for i, c in enumerate(stepper.columns)}, stepper.units(), scenario,
+    record_of = {id(buf): record for buf, (record, _) in zip(buffers, records)}
+    signals = {column: record_of[id(buf)][:, i].astype(np.float64)
+               for column, (buf, i) in zip(stepper.columns, stepper.slots)}
+    return Result(times, signals, stepper.units(), scenario,
                   stepper.ordering, {role: str(ep) for role, ep in stepper.roles.items()}, stepper.cmap,
-                  wallclock.perf_counter() - start_wall, loop_time, stepper.fmu_time(), stepper.io_time())
+                  wallclock.perf_counter() - start_wall, loop_time, stepper.fmu_time(), stepper.io_time)
 
 
 class Stepper:
@@ -228,9 +227,11 @@ class Stepper:
             side.connect_inputs([(sides[frm.role], frm.name, to.name)
                                  for frm, to in connections if to.role == side.role])
         self.columns = [f"{role}.{n}" for role in ("plant", "controller") for n in sides[role].names]
-        self._plant.read()
-        self._ctrl.read()
+        self.slots = [slot for role in ("plant", "controller") for slot in sides[role].outputs.slots]
+        self._plant.outputs()
+        self._ctrl.outputs()
         self._override = None
+        self.io_time = 0.0   # s inside both FMUs' get/set in the loop (and the copies between them)
 
     @property
     def time(self) -> float:
@@ -239,7 +240,7 @@ class Stepper:
 
     def row(self) -> list:
         """The latest recorded outputs, plant then controller, in `columns` order."""
-        return self._plant.values + self._ctrl.values
+        return [buf[i] for buf, i in self.slots]
 
     def deliver(self, commands: dict | None) -> None:
         """{(role, variable): SI value} as command_schedule gives them, set before the next step."""
@@ -259,25 +260,45 @@ class Stepper:
         self._override = dict(plant_inputs) if plant_inputs else None
 
     def step(self) -> None:
-        """One communication step [t_n, t_n + h] in the chosen ordering."""
+        """One communication step [t_n, t_n + h] in the chosen ordering; the time inside each doStep and
+        inside the gets and sets counted from the clock between them."""
         t, h = self.n * self.h, self.h
         ctrl_side, plant_side = self._ctrl, self._plant
+        ctrl, plant = ctrl_side.fmu, plant_side.fmu
+        clock = wallclock.perf_counter
         if self.ordering is Ordering.GAUSS_SEIDEL:
+            t0 = clock()
             ctrl_side.write_inputs()     # the plant's outputs at t
-            ctrl_side.step(t, h)
-            ctrl_side.read()
+            t1 = clock()
+            ctrl.do_step(t, h)
+            t2 = clock()
+            ctrl_side.outputs()
             plant_side.write_inputs()    # the orders computed from the sample at t
             self._apply_override()
-            plant_side.step(t, h)
-            plant_side.read()
+            t3 = clock()
+            plant.do_step(t, h)
+            t4 = clock()
+            plant_side.outputs()
+            t5 = clock()
+            ctrl_side.busy += t2 - t1
+            plant_side.busy += t4 - t3
+            self.io_time += (t1 - t0) + (t3 - t2) + (t5 - t4)
         else:
+            t0 = clock()
             ctrl_side.write_inputs()     # both from the values at t
             plant_side.write_inputs()
             self._apply_override()
-            ctrl_side.step(t, h)
-            plant_side.step(t, h)
-            ctrl_side.read()
-            plant_side.read()
+            t1 = clock()
+            ctrl.do_step(t, h)
+            t2 = clock()
+            plant.do_step(t, h)
+            t3 = clock()
+            ctrl_side.outputs()
+            plant_side.outputs()
+            t4 = clock()
+            ctrl_side.busy += t2 - t1
+            plant_side.busy += t3 - t2
+            self.io_time += (t1 - t0) + (t4 - t3)
         self.n += 1
 
     def _apply_override(self) -> None:
@@ -300,10 +321,6 @@ class Stepper:
     def fmu_time(self) -> dict[str, float]:
         """s inside each FMU's doStep so far."""
         return {role: side.busy for role, side in self.sides.items()}
-
-    def io_time(self) -> dict[str, float]:
-        """s inside each FMU's get/set in the loop so far."""
-        return {role: side.io for role, side in self.sides.items()}
 
 
 def option_parameters(scenario: Scenario, cmap: ConnectionMap, variables: dict[str, dict]) -> dict[Endpoint, object]:
