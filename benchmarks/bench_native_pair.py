@@ -2,19 +2,28 @@
 
     python benchmarks/bench_native_pair.py [--fmus fmus] [--repeat 5] [--ordering gauss-seidel|jacobi] [--fmi3]
 
-Per pairing (pythonfmu pair, the two mixed pairs, native pair) the best of --repeat runs of
-orchestrator.master.run on thesis-depth-60ft (800 steps of 0.5 s): the whole run (load, initialise, step),
-the stepping loop, the time inside each FMU's doStep and inside the get/set calls, and what is left of the loop
-for the master itself (its Python bookkeeping). The ratio is pythonfmu pair / pairing, on the whole run and
-on the loop. Each pairing's recorded signals are compared with the pythonfmu pair's (a fast wrong run is no
-result). --fmi3 adds the FMI 3.0 pair (fmus/fmi3/) and its ratio to the native FMI 2.0 pair. Not a test: numbers
+Per pairing (pythonfmu pair, the two mixed pairs, native pair; --fmi3 adds the FMI 3.0 pair of fmus/fmi3/)
+--repeat runs of orchestrator.master.run on thesis-depth-60ft (800 steps of 0.5 s), interleaved (one run of
+each pairing, then the next round), so that a change of the machine's load hits every pairing alike; each
+figure is the median over the rounds. Per run: the whole run (load, initialise, step), the stepping loop, the
+time inside each FMU's doStep and inside the get/set calls, what is left of the loop for the master itself,
+and the setup (run less loop). The ratio is pythonfmu pair / pairing, on the whole run and on the loop. Each
+pairing's recorded signals are compared with the pythonfmu pair's (a fast wrong run is no result).
+
+Then, on the native pair: a run on a reset pair (what a sweep worker does: fmi2Reset, the run's parameters
+set again), its setup against a fresh pair's, and bit-identity with it. With --fmi3: the FMI 3.0 pair / the
+FMI 2.0 native pair (the median of the rounds' ratios), and what setting a user gain table (the 'full' table
+on the controller's 'thesis' ROM, gain_table) adds to the controller's initialisation. Not a test: numbers
 vary with load.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import statistics
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -22,16 +31,58 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from orchestrator.master import run  # noqa: E402
+from orchestrator.fmu_instance import FmuInstance  # noqa: E402
+from orchestrator.master import run, run_instances  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
 
 SCENARIO = "thesis-depth-60ft"
 
 
-def best_of(repeat: int, scenario, plant: Path, controller: Path, ordering: str):
-    """The run with the shortest wall time of `repeat` runs."""
-    return min((run(scenario, plant, controller, ordering=ordering) for _ in range(repeat)),
-               key=lambda r: r.wall_time)
+def figures(r) -> dict[str, float]:
+    """One run's times, s."""
+    inside = sum(r.fmu_time.values())
+    return {"run": r.wall_time, "loop": r.loop_time, "plant": r.fmu_time["plant"],
+            "ctrl": r.fmu_time["controller"], "io": r.io_time, "master": r.loop_time - inside - r.io_time,
+            "setup": r.wall_time - r.loop_time, "overhead": r.loop_time - inside}
+
+
+def median(runs: list[dict], key: str) -> float:
+    return statistics.median(f[key] for f in runs)
+
+
+def same_signals(a, b) -> bool:
+    return a.signals.keys() == b.signals.keys() and all(np.array_equal(a[n], b[n]) for n in a.signals)
+
+
+def reused_runs(scenario, plant: Path, controller: Path, ordering: str, repeat: int):
+    """`repeat` runs on one reset pair (the first on the fresh pair is not counted): their figures, the last
+    result."""
+    out = []
+    with FmuInstance(plant, "plant") as p, FmuInstance(controller, "controller") as c:
+        result = run_instances(scenario, p, c, ordering=ordering)
+        for _ in range(repeat):
+            start = time.perf_counter()
+            p.reset()
+            c.reset()
+            result = run_instances(scenario, p, c, ordering=ordering, start_wall=start)
+            out.append(figures(result))
+    return out, result
+
+
+def gain_table_cost(controller: Path, repeat: int) -> tuple[float, float]:
+    """Median s of the FMI 3.0 controller's initialize() without and with the 'full' gain table set."""
+    from controller_fmu import channels as ch
+    from controller_fmu.build.roms import table_for
+    table = table_for(ch.GainVariant.FULL).measured_gains().reshape(-1)
+    plain, with_table = [], []
+    with FmuInstance(controller, "controller") as c:
+        for _ in range(repeat):
+            for parameters, into in ((None, plain), ({"gain_table": table}, with_table)):
+                c.reset()
+                start = time.perf_counter()
+                c.initialize(0.0, 400.0, parameters)
+                into.append(time.perf_counter() - start)
+    return statistics.median(plain), statistics.median(with_table)
 
 
 def main() -> int:
@@ -41,6 +92,9 @@ def main() -> int:
     parser.add_argument("--ordering", default="gauss-seidel", choices=("gauss-seidel", "jacobi"))
     parser.add_argument("--fmi3", action="store_true", help="also the FMI 3.0 pair (fmus/fmi3/)")
     args = parser.parse_args()
+    if args.repeat < 1:
+        print(f"--repeat {args.repeat}: give at least 1", file=sys.stderr)
+        return 2
     py_plant, py_ctrl = args.fmus / "SubmarinePlant.fmu", args.fmus / "Controller8080.fmu"
     nat_plant, nat_ctrl = args.fmus / "native" / "SubmarinePlant.fmu", args.fmus / "native" / "Controller8080.fmu"
     fmi3_plant, fmi3_ctrl = args.fmus / "fmi3" / "SubmarinePlant.fmu", args.fmus / "fmi3" / "Controller8080.fmu"
@@ -53,29 +107,44 @@ def main() -> int:
                 ("pythonfmu plant + native ctrl", py_plant, nat_ctrl), ("native pair", nat_plant, nat_ctrl)]
     if args.fmi3:
         pairings.append(("FMI 3.0 native pair", fmi3_plant, fmi3_ctrl))
-    results = [(label, best_of(args.repeat, scenario, p, c, args.ordering)) for label, p, c in pairings]
-    reference = results[0][1]
+    runs: dict[str, list[dict]] = {label: [] for label, *_ in pairings}
+    last = {}
+    for _ in range(args.repeat):
+        for label, plant, controller in pairings:
+            last[label] = run(scenario, plant, controller, ordering=args.ordering)
+            runs[label].append(figures(last[label]))
+    reference = last["pythonfmu pair"]
     steps = len(reference.time) - 1
-    print(f"{SCENARIO}, {steps} steps, {args.ordering}, best of {args.repeat}; ms per run")
+    load = os.getloadavg()[0]
+    print(f"{SCENARIO}, {steps} steps, {args.ordering}, median of {args.repeat} interleaved rounds; ms per run; "
+          f"load average {load:.1f} on {os.cpu_count()} CPUs")
     print(f"{'pairing':<31} {'run':>7} {'loop':>7} {'plant':>7} {'ctrl':>7} {'get/set':>8} {'master':>7} "
-          f"{'ratio run':>10} {'ratio loop':>11}")
-    for label, r in results:
-        inside = sum(r.fmu_time.values())
-        io = sum(r.io_time.values())
-        master = r.loop_time - inside - io
-        same = all(np.array_equal(reference[n], r[n]) for n in reference.signals)
-        print(f"{label:<31} {r.wall_time * 1e3:7.1f} {r.loop_time * 1e3:7.1f} {r.fmu_time['plant'] * 1e3:7.1f} "
-              f"{r.fmu_time['controller'] * 1e3:7.1f} {io * 1e3:8.1f} {master * 1e3:7.1f} "
-              f"{reference.wall_time / r.wall_time:9.1f}x {reference.loop_time / r.loop_time:10.1f}x"
-              f"{'' if same else '  SIGNALS DIFFER'}")
-    nat = results[3][1]
-    per_step = (nat.loop_time - sum(nat.fmu_time.values()) - sum(nat.io_time.values())) / steps * 1e6
-    print(f"master's own overhead with the native pair: {per_step:.1f} us per step "
-          f"({(nat.loop_time - sum(nat.fmu_time.values())) / nat.loop_time:.0%} of the loop incl. get/set)")
+          f"{'setup':>7} {'ratio run':>10} {'ratio loop':>11}")
+    ref_run, ref_loop = median(runs["pythonfmu pair"], "run"), median(runs["pythonfmu pair"], "loop")
+    for label, *_ in pairings:
+        f = {k: median(runs[label], k) for k in runs[label][0]}
+        print(f"{label:<31} {f['run'] * 1e3:7.1f} {f['loop'] * 1e3:7.1f} {f['plant'] * 1e3:7.1f} "
+              f"{f['ctrl'] * 1e3:7.1f} {f['io'] * 1e3:8.1f} {f['master'] * 1e3:7.1f} {f['setup'] * 1e3:7.1f} "
+              f"{ref_run / f['run']:9.1f}x {ref_loop / f['loop']:10.1f}x"
+              f"{'' if same_signals(reference, last[label]) else '  SIGNALS DIFFER'}")
+    for label in ("pythonfmu pair", "native pair"):
+        print(f"get/set + the master's own work, {label}: {median(runs[label], 'overhead') / steps * 1e6:.1f} us "
+              f"per step (get/set {median(runs[label], 'io') / steps * 1e6:.1f}, master "
+              f"{median(runs[label], 'master') / steps * 1e6:.1f}); "
+              f"{median(runs[label], 'overhead') / median(runs[label], 'loop'):.0%} of the loop")
+
+    reused, result = reused_runs(scenario, nat_plant, nat_ctrl, args.ordering, args.repeat)
+    print(f"native pair reset and reused (a sweep worker's run): setup {median(reused, 'setup') * 1e3:.1f} ms "
+          f"(fresh pair: {median(runs['native pair'], 'setup') * 1e3:.1f} ms), run {median(reused, 'run') * 1e3:.1f} "
+          f"ms; {'bit-identical to a fresh pair' if same_signals(result, last['native pair']) else 'SIGNALS DIFFER'}")
     if args.fmi3:
-        fmi3 = results[4][1]
-        print(f"FMI 3.0 pair / FMI 2.0 native pair: {fmi3.wall_time / nat.wall_time:.2f} (run), "
-              f"{fmi3.loop_time / nat.loop_time:.2f} (loop)")
+        ratio = {k: statistics.median(a[k] / b[k] for a, b in zip(runs["FMI 3.0 native pair"], runs["native pair"]))
+                 for k in ("run", "loop", "setup")}
+        print(f"FMI 3.0 pair / FMI 2.0 native pair: {ratio['run']:.2f} (run), {ratio['loop']:.2f} (loop), "
+              f"{ratio['setup']:.2f} (setup)")
+        plain, with_table = gain_table_cost(fmi3_ctrl, args.repeat)
+        print(f"FMI 3.0 controller initialisation: {plain * 1e3:.2f} ms, with a user gain table (3,600 values) "
+              f"{with_table * 1e3:.2f} ms: the table adds {(with_table - plain) * 1e3:.2f} ms")
     return 0
 
 

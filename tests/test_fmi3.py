@@ -381,6 +381,52 @@ def test_a_gain_table_that_does_not_fit_fp24_is_refused_naming_the_entry(control
     assert "'gain_table' is fixed" in c.refused(c.slave.setFloat64, [gains], list(table.reshape(-1)))
 
 
+def test_a_gain_table_set_through_our_master_runs_the_firmware_on_it(controller3, native_fmu):
+    """FmuInstance.initialize(parameters={"gain_table": array}) on the 'thesis' ROM gives the 'full' ROM's
+    orders; a table of the wrong size is an FmuCallError naming the variable and the FMU's reason."""
+    from controller_fmu import channels as ch
+    from controller_fmu.build.roms import table_for
+    from orchestrator.fmu_instance import FmuCallError, FmuInstance
+    full = table_for(ch.GainVariant.FULL).measured_gains()
+    orders = []
+    for fmu, parameters in ((native_fmu, {"gains": "full"}), (controller3, {"gain_table": full}),
+                            (controller3, None)):
+        with FmuInstance(fmu, "controller") as c:
+            c.initialize(0.0, 30.0, parameters)
+            write, read = c.writer(["depth", "pitch"]), c.reader(["stern_plane_order", "bow_plane_order"])
+            got = []
+            for n in range(60):
+                write([30.48 + 0.2 * n, 0.01 * math.sin(n / 7.0)])
+                c.do_step(n * 0.5, 0.5)
+                got.append(read())
+            orders.append(got)
+    assert orders[1] == orders[0]            # bit for bit: Python floats compared exactly
+    assert orders[2] != orders[0]            # the thesis table gives other orders
+    with FmuInstance(controller3, "controller") as c:
+        with pytest.raises(FmuCallError) as info:
+            c.initialize(0.0, 30.0, {"gain_table": full.reshape(-1)[:10]})
+    assert str(info.value).startswith("controller: setFloat64(gain_table) at t = 0 s failed")
+    assert "10 values for value references that take 3600" in str(info.value)
+
+
+@pytest.mark.parametrize("second", ["thesis-depth-60ft", "depth-60ft-ss4"])
+def test_a_reset_fmi3_pair_runs_the_next_scenario_bit_identical_to_fresh_instances(plant3, controller3, second):
+    from dataclasses import replace
+
+    from orchestrator.fmu_instance import FmuInstance
+    from orchestrator.master import run_instances
+    first, scenario = (replace(load_scenario(n), duration=d) for n, d in (("thesis-turn", 80.0), (second, 130.0)))
+    fresh = run(scenario, plant3, controller3)
+    with FmuInstance(plant3, "plant") as p, FmuInstance(controller3, "controller") as c:
+        run_instances(first, p, c)
+        p.reset()
+        c.reset()
+        reused = run_instances(scenario, p, c)
+    assert reused.signals.keys() == fresh.signals.keys()
+    for name, values in fresh.signals.items():
+        assert np.array_equal(reused[name], values), name
+
+
 # ----- valgrind -----
 
 @pytest.fixture(scope="module")
