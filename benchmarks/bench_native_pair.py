@@ -8,7 +8,9 @@ each pairing, then the next round), so that a change of the machine's load hits 
 figure is the median over the rounds. Per run: the whole run (load, initialise, step), the stepping loop, the
 time inside each FMU's doStep and inside the get/set calls, what is left of the loop for the master itself,
 and the setup (run less loop). The ratio is pythonfmu pair / pairing, on the whole run and on the loop. Each
-pairing's recorded signals are compared with the pythonfmu pair's (a fast wrong run is no result).
+pairing's recorded signals are compared with the pythonfmu pair's (a fast wrong run is no result). The sums
+include whatever the machine's load preempted; the median of the steps of one run (Stepper.step less its
+doSteps, and the recording) does not.
 
 Then, on the native pair: a run on a reset pair (what a sweep worker does: fmi2Reset, the run's parameters
 set again), its setup against a fresh pair's, and bit-identity with it. With --fmi3: the FMI 3.0 pair / the
@@ -32,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from orchestrator.fmu_instance import FmuInstance  # noqa: E402
-from orchestrator.master import run, run_instances  # noqa: E402
+from orchestrator.master import Stepper, run, run_instances  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
 
 SCENARIO = "thesis-depth-60ft"
@@ -67,6 +69,31 @@ def reused_runs(scenario, plant: Path, controller: Path, ordering: str, repeat: 
             result = run_instances(scenario, p, c, ordering=ordering, start_wall=start)
             out.append(figures(result))
     return out, result
+
+
+def per_step_overhead(scenario, plant: Path, controller: Path, ordering: str) -> tuple[float, float]:
+    """Median over the steps of one run of (one Stepper.step, less the time inside its two doSteps), and of
+    recording the step's outputs as run_instances does (one copy of the outputs' block), s:
+    a median is not moved by the few steps the machine's load preempts, which the sums above include."""
+    clock = time.perf_counter
+    with FmuInstance(plant, "plant") as p, FmuInstance(controller, "controller") as c:
+        stepper = Stepper(scenario, p, c, ordering=ordering)
+        sides = list(stepper.sides.values())
+        n_steps = int(round(scenario.duration / scenario.sample_period))
+        view = stepper.outputs.view()
+        records = np.empty((n_steps + 1, len(view)), np.uint8)
+        steps, recording = [], []
+        for n in range(n_steps):
+            stepper.deliver(stepper.schedule.get(n))
+            busy = sum(side.busy for side in sides)
+            start = clock()
+            stepper.step()
+            middle = clock()
+            records[n + 1] = view
+            end = clock()
+            steps.append(middle - start - (sum(side.busy for side in sides) - busy))
+            recording.append(end - middle)
+    return statistics.median(steps), statistics.median(recording)
 
 
 def gain_table_cost(controller: Path, repeat: int) -> tuple[float, float]:
@@ -132,6 +159,11 @@ def main() -> int:
               f"per step (get/set {median(runs[label], 'io') / steps * 1e6:.1f}, master "
               f"{median(runs[label], 'master') / steps * 1e6:.1f}); "
               f"{median(runs[label], 'overhead') / median(runs[label], 'loop'):.0%} of the loop")
+
+    for label, plant, controller in (pairings[0], pairings[3]):   # the pythonfmu and the native pair
+        stepping, recording = per_step_overhead(scenario, plant, controller, args.ordering)
+        print(f"  {label}, median of the steps: {stepping * 1e6:.1f} us get/set and stepping work + "
+              f"{recording * 1e6:.1f} us recording = {(stepping + recording) * 1e6:.1f} us per step")
 
     reused, result = reused_runs(scenario, nat_plant, nat_ctrl, args.ordering, args.repeat)
     print(f"native pair reset and reused (a sweep worker's run): setup {median(reused, 'setup') * 1e3:.1f} ms "

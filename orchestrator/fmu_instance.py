@@ -346,9 +346,11 @@ class FmuInstance:
         raw = self._call(f"get{_TYPES[var.type][0]}({name})", lambda: getter([var.valueReference]))[0]
         return raw.decode("utf-8") if isinstance(raw, bytes) else raw
 
-    def transfer(self, names: Sequence[str], direction: str) -> Transfer:
+    def transfer(self, names: Sequence[str], direction: str,
+                 allocate: Callable[[type, int], ctypes.Array] | None = None) -> Transfer:
         """The loop's get ("Get") or set ("Set") of the named numeric and Boolean variables (Transfer);
-        FmuCallError for a name the FMU lacks or a String."""
+        FmuCallError for a name the FMU lacks or a String. `allocate(ctype, n)` makes each value buffer
+        (default: a new ctypes array), e.g. in one block of memory that a loop records in one copy."""
         by_type: dict[str, list[int]] = {}
         for i, name in enumerate(names):
             by_type.setdefault(self._bulk_type(self._variable(name)), []).append(i)
@@ -357,7 +359,7 @@ class FmuInstance:
         for kind, positions in by_type.items():
             n = len(positions)
             vrs = (self._VR * n)(*(self.variables[names[i]].valueReference for i in positions))
-            buf = (self._bulk_ctype(kind) * n)()
+            buf = allocate(self._bulk_ctype(kind), n) if allocate else (self._bulk_ctype(kind) * n)()
             c_name = f"{self._PREFIX}{direction}{kind}"
             calls.append((_untyped(getattr(self._fmu.dll, c_name)),
                           self._bulk_arguments(component, vrs, ctypes.c_size_t(n), buf),

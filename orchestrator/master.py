@@ -21,6 +21,7 @@ Stepper is that loop one step at a time: run_instances drives one to the end, th
 
 from __future__ import annotations
 
+import ctypes
 import time as wallclock
 from dataclasses import dataclass, field
 from enum import Enum
@@ -75,6 +76,35 @@ class Result:
 _KINDS = ("Real", "Integer", "Boolean")
 
 
+class _Outputs:
+    """Both FMUs' output buffers in one block of memory, so that recording a step is one copy of the block
+    (`view`, bytes), whatever the number of FMI types; each buffer at an 8-byte boundary."""
+
+    _MOST_BUFFERS = 11   # per FMU: one per FMI type (FMI 3.0 has 11 numeric and Boolean ones)
+
+    def __init__(self, instances: list[FmuInstance]):
+        outputs = sum(1 for f in instances for v in f.description.modelVariables if v.causality == "output")
+        # 8 bytes per value at most, and less than 8 of padding per buffer
+        self.block = ctypes.create_string_buffer(8 * (outputs + self._MOST_BUFFERS * len(instances)))
+        self.used = 0
+
+    def allocate(self, ctype: type, n: int) -> ctypes.Array:
+        array = (ctype * n).from_buffer(self.block, self.used)
+        self.used += -(-ctypes.sizeof(array) // 8) * 8
+        return array
+
+    def view(self) -> np.ndarray:
+        """The used part of the block as bytes (numpy, no copy)."""
+        return np.frombuffer(self.block, np.uint8, self.used)
+
+    def column(self, records: np.ndarray, buf: ctypes.Array, index: int) -> np.ndarray:
+        """Element `index` of output buffer `buf` in every recorded row of `records` (rows of view()),
+        as float64."""
+        dtype = np.ctypeslib.as_array(buf).dtype
+        offset = ctypes.addressof(buf) - ctypes.addressof(self.block) + index * dtype.itemsize
+        return np.ndarray((len(records),), dtype, records, offset, (records.strides[0],)).astype(np.float64)
+
+
 class _Side:
     """One FMU in the loop: its recorded outputs and connected inputs, each moved by one Transfer
     (FmuInstance.transfer: one C call per FMI type into ctypes buffers made once), so a step makes no Python
@@ -82,13 +112,13 @@ class _Side:
     the values passed on are the ones recorded. Driven by the connection list alone: a new variable or
     connection needs nothing here."""
 
-    def __init__(self, role: str, instance: FmuInstance):
+    def __init__(self, role: str, instance: FmuInstance, outputs: "_Outputs"):
         self.role = role
         self.fmu = instance
         self.recorded = [v for k in _KINDS for v in instance.description.modelVariables
                          if v.causality == "output" and v.type == k]
         self.names = [v.name for v in self.recorded]
-        self.outputs = instance.transfer(self.names, "Get")
+        self.outputs = instance.transfer(self.names, "Get", outputs.allocate)
         self._inputs = None
         self._copies: tuple = ()
         self.busy = 0.0   # s inside doStep
@@ -147,12 +177,10 @@ def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
     h = scenario.sample_period
     n_steps = int(round(scenario.duration / h))
     deliveries = stepper.schedule
-    # one array per output buffer (FMU and FMI type), filled from the buffer's numpy view at each point
-    buffers = [buf for side in stepper.sides.values() for buf in side.outputs.buffers]
-    records = [(np.empty((n_steps + 1, len(buf)), view.dtype), view)
-               for buf, view in ((buf, np.ctypeslib.as_array(buf)) for buf in buffers)]
-    for record, view in records:
-        record[0] = view
+    # every output of both FMUs is in one block: a step's record is one copy of it
+    view = stepper.outputs.view()
+    records = np.empty((n_steps + 1, len(view)), np.uint8)
+    records[0] = view
     times = np.arange(n_steps + 1) * h
     step, deliver = stepper.step, stepper.deliver
     loop_start = wallclock.perf_counter()
@@ -163,13 +191,11 @@ def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
         if commands:
             deliver(commands)
         step()
-        for record, view in records:
-            record[n + 1] = view
+        records[n + 1] = view
         if progress is not None:
             progress((n + 1) * h)
     loop_time = wallclock.perf_counter() - loop_start
-    record_of = {id(buf): record for buf, (record, _) in zip(buffers, records)}
-    signals = {column: record_of[id(buf)][:, i].astype(np.float64)
+    signals = {column: stepper.outputs.column(records, buf, i)
                for column, (buf, i) in zip(stepper.columns, stepper.slots)}
     return Result(times, signals, stepper.units(), scenario,
                   stepper.ordering, {role: str(ep) for role, ep in stepper.roles.items()}, stepper.cmap,
@@ -207,7 +233,8 @@ class Stepper:
                                  f"the scenario's [{ep.role}] table is written for another {ep.role} FMU")
         check_inputs(cmap, variables, connections, preset)
         self.roles = resolve_signals(cmap, variables, connections)
-        self.sides = sides = {"plant": _Side("plant", plant), "controller": _Side("controller", ctrl)}
+        self.outputs = outputs = _Outputs([plant, ctrl])
+        self.sides = sides = {"plant": _Side("plant", plant, outputs), "controller": _Side("controller", ctrl, outputs)}
 
         # parameters: scenario options, then the scenario's own FMU parameter tables
         parameters = {"plant": {}, "controller": {}}
