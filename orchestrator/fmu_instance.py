@@ -347,10 +347,11 @@ class FmuInstance:
         return raw.decode("utf-8") if isinstance(raw, bytes) else raw
 
     def transfer(self, names: Sequence[str], direction: str,
-                 allocate: Callable[[type, int], ctypes.Array] | None = None) -> Transfer:
+                 allocate: Callable[[type, list[str]], ctypes.Array] | None = None) -> Transfer:
         """The loop's get ("Get") or set ("Set") of the named numeric and Boolean variables (Transfer);
-        FmuCallError for a name the FMU lacks or a String. `allocate(ctype, n)` makes each value buffer
-        (default: a new ctypes array), e.g. in one block of memory that a loop records in one copy."""
+        FmuCallError for a name the FMU lacks or a String. `allocate(ctype, names of one call)` makes each
+        value buffer (default: a new ctypes array): a loop puts them in one block of memory it records in
+        one copy, or sets inputs straight from another FMU's output buffer."""
         by_type: dict[str, list[int]] = {}
         for i, name in enumerate(names):
             by_type.setdefault(self._bulk_type(self._variable(name)), []).append(i)
@@ -359,7 +360,8 @@ class FmuInstance:
         for kind, positions in by_type.items():
             n = len(positions)
             vrs = (self._VR * n)(*(self.variables[names[i]].valueReference for i in positions))
-            buf = allocate(self._bulk_ctype(kind), n) if allocate else (self._bulk_ctype(kind) * n)()
+            buf = allocate(self._bulk_ctype(kind), [names[i] for i in positions]) if allocate else \
+                (self._bulk_ctype(kind) * n)()
             c_name = f"{self._PREFIX}{direction}{kind}"
             calls.append((_untyped(getattr(self._fmu.dll, c_name)),
                           self._bulk_arguments(component, vrs, ctypes.c_size_t(n), buf),
@@ -431,10 +433,11 @@ class FmuInstance:
         if self._step is None:
             self._step = self._step_call()
         function, args, at, length = self._step
-        at.value, length.value = time, step
-        self.time = time
+        at.value = time
+        length.value = step
         status = function(*args)
         if status > fmi2Warning:
+            self.time = time
             raise self._failed("doStep", FMICallException(f"{self._PREFIX}DoStep", status))
         self.time = time + step
 

@@ -88,8 +88,8 @@ class _Outputs:
         self.block = ctypes.create_string_buffer(8 * (outputs + self._MOST_BUFFERS * len(instances)))
         self.used = 0
 
-    def allocate(self, ctype: type, n: int) -> ctypes.Array:
-        array = (ctype * n).from_buffer(self.block, self.used)
+    def allocate(self, ctype: type, names: list[str]) -> ctypes.Array:
+        array = (ctype * len(names)).from_buffer(self.block, self.used)
         self.used += -(-ctypes.sizeof(array) // 8) * 8
         return array
 
@@ -108,28 +108,51 @@ class _Outputs:
 class _Side:
     """One FMU in the loop: its recorded outputs and connected inputs, each moved by one Transfer
     (FmuInstance.transfer: one C call per FMI type into ctypes buffers made once), so a step makes no Python
-    list or dict. The connected inputs are copied element by element from the sources' output buffers:
-    the values passed on are the ones recorded. Driven by the connection list alone: a new variable or
-    connection needs nothing here."""
+    list or dict. The outputs that feed the other FMU come first in their buffer, in the order of the
+    connections, so that the other FMU's set of those inputs reads them where they were read (no copy);
+    inputs that do not line up so (another type, an output feeding two inputs) are copied element by
+    element. Either way the values passed on are the ones recorded. Driven by the connection list alone:
+    a new variable or connection needs nothing here."""
 
-    def __init__(self, role: str, instance: FmuInstance, outputs: "_Outputs"):
+    def __init__(self, role: str, instance: FmuInstance, outputs: "_Outputs", feeding: list[str]):
+        """feeding: this FMU's outputs connected to the other's inputs, in the connections' order."""
         self.role = role
         self.fmu = instance
         self.recorded = [v for k in _KINDS for v in instance.description.modelVariables
                          if v.causality == "output" and v.type == k]
         self.names = [v.name for v in self.recorded]
-        self.outputs = instance.transfer(self.names, "Get", outputs.allocate)
+        first = list(dict.fromkeys(n for n in feeding if n in self.names))
+        order = first + [n for n in self.names if n not in first]
+        self.outputs = instance.transfer(order, "Get", outputs.allocate)
+        slot = dict(zip(order, self.outputs.slots))
+        self.slots = [slot[n] for n in self.names]   # (buffer, index) of each recorded output
         self._inputs = None
         self._copies: tuple = ()
         self.busy = 0.0   # s inside doStep
+
+    def slot(self, name: str) -> tuple:
+        return self.slots[self.names.index(name)]
 
     def connect_inputs(self, links: list[tuple["_Side", str, str]]) -> None:
         """links: (source side, source output name, this FMU's input name)."""
         if not links:
             return
-        self._inputs = self.fmu.transfer([in_name for _, _, in_name in links], "Set")
-        self._copies = tuple((*self._inputs.slots[j], *source.outputs.slots[source.names.index(out_name)])
-                             for j, (source, out_name, _) in enumerate(links))
+        source = {in_name: side.slot(out_name) for side, out_name, in_name in links}
+        shared = set()
+
+        def allocate(ctype: type, names: list[str]) -> ctypes.Array:
+            """The source's output buffer itself where these inputs' values lie at its start, in order."""
+            buf = source[names[0]][0]
+            if type(buf)._type_ is ctype and [source[n] for n in names] == [(buf, i) for i in range(len(names))]:
+                array = buf if len(buf) == len(names) else (ctype * len(names)).from_buffer(buf)
+                shared.add(id(array))
+                return array
+            return (ctype * len(names))()
+
+        names = [in_name for _, _, in_name in links]
+        self._inputs = self.fmu.transfer(names, "Set", allocate)
+        self._copies = tuple((to, j, *source[name]) for name, (to, j) in zip(names, self._inputs.slots)
+                             if id(to) not in shared)
 
     def write_inputs(self) -> None:
         """The connected inputs from the sources' last read."""
@@ -234,7 +257,9 @@ class Stepper:
         check_inputs(cmap, variables, connections, preset)
         self.roles = resolve_signals(cmap, variables, connections)
         self.outputs = outputs = _Outputs([plant, ctrl])
-        self.sides = sides = {"plant": _Side("plant", plant, outputs), "controller": _Side("controller", ctrl, outputs)}
+        self.sides = sides = {role: _Side(role, fmus[role], outputs, [frm.name for frm, _ in connections
+                                                                      if frm.role == role])
+                              for role in ("plant", "controller")}
 
         # parameters: scenario options, then the scenario's own FMU parameter tables
         parameters = {"plant": {}, "controller": {}}
@@ -254,7 +279,7 @@ class Stepper:
             side.connect_inputs([(sides[frm.role], frm.name, to.name)
                                  for frm, to in connections if to.role == side.role])
         self.columns = [f"{role}.{n}" for role in ("plant", "controller") for n in sides[role].names]
-        self.slots = [slot for role in ("plant", "controller") for slot in sides[role].outputs.slots]
+        self.slots = [slot for role in ("plant", "controller") for slot in sides[role].slots]
         self._plant.outputs()
         self._ctrl.outputs()
         self._override = None
@@ -301,7 +326,8 @@ class Stepper:
             t2 = clock()
             ctrl_side.outputs()
             plant_side.write_inputs()    # the orders computed from the sample at t
-            self._apply_override()
+            if self._override is not None:
+                self._apply_override()
             t3 = clock()
             plant.do_step(t, h)
             t4 = clock()
@@ -314,7 +340,8 @@ class Stepper:
             t0 = clock()
             ctrl_side.write_inputs()     # both from the values at t
             plant_side.write_inputs()
-            self._apply_override()
+            if self._override is not None:
+                self._apply_override()
             t1 = clock()
             ctrl.do_step(t, h)
             t2 = clock()
@@ -329,10 +356,9 @@ class Stepper:
         self.n += 1
 
     def _apply_override(self) -> None:
-        if self._override is not None:
-            plant = self.fmus["plant"]
-            for name, value in self._override.items():
-                plant.set(name, value)
+        plant = self.fmus["plant"]
+        for name, value in self._override.items():
+            plant.set(name, value)
 
     def units(self) -> dict[str, str]:
         """'role.variable' -> unit: as declared, as the map states, or as a signal role implies."""

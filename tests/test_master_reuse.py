@@ -56,3 +56,40 @@ def test_a_transfer_moves_each_value_as_get_and_set_do(native_plant_fmu, native_
             buf[i] = value
         put()
         assert [c.get(n) for n in ("iw2", "depth", "iw1")] == [2, 33.5, 4]
+
+
+FAN_OUT = """[connections]
+"controller.depth" = "plant.measured_depth"
+"controller.pitch" = "plant.measured_pitch"
+"controller.speed" = "plant.speed"
+"plant.stern_plane_order" = "controller.stern_plane_order"
+"plant.bow_plane_order" = "controller.stern_plane_order"
+"""
+
+
+@pytest.mark.parametrize("fan_out", [False, True])
+def test_every_connected_input_holds_its_sources_value_at_every_step(native_plant_fmu, native_fmu, tmp_path,
+                                                                     fan_out):
+    """Gauss-Seidel: the controller's inputs are the plant's outputs at t_n, the plant's the controller's new
+    outputs, read back by name. The default map sets the inputs straight from the output buffers; one output
+    feeding two inputs (fan_out) makes the master copy them instead: both paths checked."""
+    from orchestrator.connections import default_map, load_map, resolve
+    from orchestrator.master import Stepper
+    if fan_out:
+        (tmp_path / "map.toml").write_text(FAN_OUT)
+        cmap = load_map(tmp_path / "map.toml")
+    else:
+        cmap = default_map()
+    scenario = _short("thesis-depth-60ft", 130.0)
+    with FmuInstance(native_plant_fmu, "plant") as p, FmuInstance(native_fmu, "controller") as c:
+        stepper = Stepper(scenario, p, c, cmap)
+        connections = resolve(cmap, stepper.variables)
+        assert bool(stepper.sides["plant"]._copies) == fan_out   # which path the plant's inputs take
+        for n in range(int(round(scenario.duration / scenario.sample_period))):
+            stepper.deliver(stepper.schedule.get(n))
+            plant_at_t = {frm.name: p.get(frm.name) for frm, to in connections if frm.role == "plant"}
+            stepper.step()
+            for frm, to in connections:
+                expected = plant_at_t[frm.name] if frm.role == "plant" else c.get(frm.name)
+                assert stepper.fmus[to.role].get(to.name) == expected, (n, str(frm), str(to))
+        assert p.get("bow_plane_order") != 0.0
