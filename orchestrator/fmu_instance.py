@@ -8,9 +8,9 @@ the simulation time. A file that is no usable FMU (not a zip archive, no model d
 fails its CRC check, no binary for this platform, or an FMU that cannot instantiate, e.g. because its Python
 fails to import) is an FmuFileError, an input error, with the FMU's own logged reason.
 
-Setup is one pass over the archive: its entries checked, modelDescription.xml read and parsed (once per
-process for the same bytes: `_parse`), the members a host here needs unpacked (each CRC-checked as it is
-read), the binary loaded with fmpy's function table made once per class (`_CachedFunctions`).
+Setup is one pass over the archive: its entries checked, modelDescription.xml parsed (once per process for
+the same content: `_parse`), the members a host here needs unpacked (each CRC-checked as it is read), the
+binary loaded with fmpy's function table made once per class (`_CachedFunctions`).
 """
 
 from __future__ import annotations
@@ -89,8 +89,8 @@ def _open_archive(path: str | Path, what: str) -> tuple[zipfile.ZipFile, Any]:
         _check_entries(archive.infolist(), what)
         if "modelDescription.xml" not in archive.namelist():
             raise FmuFileError(f"{what}: not an FMU: the archive has no modelDescription.xml")
-        xml = _member(archive, "modelDescription.xml", what)
-        description = _parse(xml, path, what)
+        xml = archive.getinfo("modelDescription.xml")
+        description = _parse((xml.CRC, xml.file_size), path, what)
     except BaseException:
         archive.close()
         raise
@@ -100,41 +100,31 @@ def _open_archive(path: str | Path, what: str) -> tuple[zipfile.ZipFile, Any]:
     return archive, description
 
 
-def _member(archive: zipfile.ZipFile, name: str, what: str) -> bytes:
-    """The bytes of one member, CRC-checked (zipfile checks at the member's end)."""
-    try:
-        return archive.read(name)
-    except zipfile.BadZipFile as exc:
-        if "CRC" in str(exc):
-            raise FmuFileError(f"{what}: damaged FMU: {name} fails its CRC check") from None
-        raise _unreadable(what, exc) from None
-    except (zlib.error, EOFError, OSError) as exc:
-        raise _unreadable(what, exc) from None
-
-
-# Parsed model descriptions by the bytes of modelDescription.xml: an FMU loaded again in one process (the
-# CLI's check and its run, `compare`, the trainer's sessions, a benchmark's repeats) is parsed and
-# schema-validated once (the FMI 3.0 controller's 3,600 gain-table start values make that 6 ms). Keyed by
-# content, so a file rebuilt in place is parsed anew. The descriptions are shared: never modified after.
-_PARSED: dict[bytes, Any] = {}
+# Parsed model descriptions by the CRC-32 and size the archive declares for modelDescription.xml: an FMU
+# loaded again in one process (the CLI's check and its run, `compare`, the trainer's sessions, a benchmark's
+# repeats) is read, schema-validated and parsed once (fmpy.read_model_description: 9 ms for the FMI 3.0
+# controller with its 3,600 gain-table start values, 6 ms for the FMI 2.0 one, on the 2-core machine of
+# docs/orchestrator.md's Cost table). Keyed by content, not by path: a file rebuilt in place is parsed anew.
+# The descriptions are shared: never modified after.
+_PARSED: dict[tuple[int, int], Any] = {}
 _PARSED_KEPT = 16
 _PARSED_LOCK = threading.Lock()
 
 
-def _parse(xml: bytes, path: Path, what: str):
+def _parse(key: tuple[int, int], path: Path, what: str):
     with _PARSED_LOCK:
-        description = _PARSED.get(xml)
+        description = _PARSED.get(key)
     if description is not None:
         return description
     try:
-        description = read_model_description(str(path))
-    except Exception as exc:  # fmpy raises plain Exceptions (XML syntax, schema validation)
+        description = read_model_description(str(path))   # reads the member whole: its CRC is checked
+    except Exception as exc:  # fmpy raises plain Exceptions (XML syntax, schema validation, a bad CRC)
         raise FmuFileError(f"{what}: unusable modelDescription.xml: {_one_line(exc)}") from None
     description = fmi2_types(description)
     with _PARSED_LOCK:
         if len(_PARSED) >= _PARSED_KEPT:
             _PARSED.pop(next(iter(_PARSED)))
-        _PARSED[xml] = description
+        _PARSED[key] = description
     return description
 
 

@@ -89,8 +89,12 @@ class _Outputs:
         self.used = 0
 
     def allocate(self, ctype: type, names: list[str]) -> ctypes.Array:
-        array = (ctype * len(names)).from_buffer(self.block, self.used)
-        self.used += -(-ctypes.sizeof(array) // 8) * 8
+        size = ctypes.sizeof(ctype) * len(names)
+        if self.used + size > len(self.block):
+            raise ProjectError(f"the master's output block ({len(self.block)} bytes) is too small")
+        array = (ctype * len(names)).from_address(ctypes.addressof(self.block) + self.used)
+        array.block = self.block   # the memory lives as long as any buffer in it (from_buffer: 50x slower)
+        self.used += -(-size // 8) * 8
         return array
 
     def view(self) -> np.ndarray:
@@ -100,7 +104,7 @@ class _Outputs:
     def column(self, records: np.ndarray, buf: ctypes.Array, index: int) -> np.ndarray:
         """Element `index` of output buffer `buf` in every recorded row of `records` (rows of view()),
         as float64."""
-        dtype = np.ctypeslib.as_array(buf).dtype
+        dtype = np.dtype(type(buf)._type_)
         offset = ctypes.addressof(buf) - ctypes.addressof(self.block) + index * dtype.itemsize
         return np.ndarray((len(records),), dtype, records, offset, (records.strides[0],)).astype(np.float64)
 
