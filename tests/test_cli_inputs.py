@@ -215,6 +215,26 @@ def test_an_fmu_that_would_unpack_badly_is_refused_before_unpacking(name, data, 
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.fmu"]
 
 
+@pytest.mark.parametrize("member", ["resources/vehicles/hypothetical-sub.toml", "modelDescription.xml"])
+def test_a_member_that_fails_its_crc_check_is_refused_naming_it(native_plant_fmu, tmp_path, member):
+    """FmuInstance unpacks without a separate CRC pass: each member it reads is checked as it is read."""
+    stored = tmp_path / "stored.fmu"
+    with zipfile.ZipFile(native_plant_fmu) as zin, zipfile.ZipFile(stored, "w", zipfile.ZIP_STORED) as zout:
+        for info in zin.infolist():
+            zout.writestr(info.filename, zin.read(info))
+    raw = bytearray(stored.read_bytes())
+    with zipfile.ZipFile(native_plant_fmu) as z:
+        data = z.read(member)
+    at = raw.index(data[200:260])   # inside the member's stored bytes
+    raw[at] ^= 0x20
+    bad = tmp_path / "bad.fmu"
+    bad.write_bytes(bytes(raw))
+    with pytest.raises(FmuFileError) as info:
+        FmuInstance(bad, "plant")
+    assert str(info.value).startswith(f"plant FMU {bad}: ")
+    assert member in str(info.value) and "CRC" in str(info.value), str(info.value)
+
+
 def test_an_fmu_of_too_many_entries_is_refused(plant_fmu, tmp_path):
     many = tmp_path / "many.fmu"
     with zipfile.ZipFile(plant_fmu) as zin, zipfile.ZipFile(many, "w") as zout:
