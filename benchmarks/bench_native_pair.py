@@ -4,8 +4,8 @@
 
 Per pairing (pythonfmu pair, the two mixed pairs, native pair; --fmi3 adds the FMI 3.0 pair of fmus/fmi3/)
 --repeat runs of orchestrator.master.run on thesis-depth-60ft (800 steps of 0.5 s), interleaved (one run of
-each pairing, then the next round), so that a change of the machine's load hits every pairing alike; each
-figure is the median over the rounds. Per run: the whole run (load, initialise, step), the stepping loop, the
+each pairing, then the next round, each round starting at the next pairing), so that a change of the
+machine's load hits every pairing alike; each figure is the median over the rounds. Per run: the whole run (load, initialise, step), the stepping loop, the
 time inside each FMU's doStep and inside the get/set calls, what is left of the loop for the master itself,
 and the setup (run less loop). The ratio is pythonfmu pair / pairing, on the whole run and on the loop. Each
 pairing's recorded signals are compared with the pythonfmu pair's (a fast wrong run is no result). The sums
@@ -136,8 +136,9 @@ def main() -> int:
         pairings.append(("FMI 3.0 native pair", fmi3_plant, fmi3_ctrl))
     runs: dict[str, list[dict]] = {label: [] for label, *_ in pairings}
     last = {}
-    for _ in range(args.repeat):
-        for label, plant, controller in pairings:
+    for r in range(args.repeat):
+        k = r % len(pairings)   # each round starts at another pairing: none always follows the same one
+        for label, plant, controller in pairings[k:] + pairings[:k]:
             last[label] = run(scenario, plant, controller, ordering=args.ordering)
             runs[label].append(figures(last[label]))
     reference = last["pythonfmu pair"]

@@ -14,8 +14,8 @@ from orchestrator.sweep.runs import metrics, scenario_for
 class _Fmus:
     """A worker's FMUs, instantiated once and reset (fmi2Reset) between runs; reopened after a failure.
 
-    Measured (docs/orchestrator.md, Sweeps): reset is bit-identical to fresh instances and saves the
-    unpacking and loading, 30 % of a 400 s run with the Python FMUs, more with the native ones.
+    Reset is bit-identical to fresh instances (tests/test_master_reuse.py) and saves the unpacking and
+    loading: docs/orchestrator.md, Cost (`python benchmarks/bench_native_pair.py`).
     `busy` is held during a run, so close_worker_fmus (from another thread) never closes a pair in use."""
 
     def __init__(self):
