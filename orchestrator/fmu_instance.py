@@ -73,9 +73,8 @@ def _unreadable(what: str, exc: BaseException) -> FmuFileError:
 
 
 def _open_archive(path: str | Path, what: str) -> tuple[zipfile.ZipFile, Any]:
-    """The open archive at `path` (the caller closes it) and its co-simulation model description, with the
-    entries checked (_check_entries) and modelDescription.xml CRC-checked as it is read; FmuFileError
-    naming `what` otherwise."""
+    """The open archive at `path` (the caller closes it) and its co-simulation model description (_parse),
+    with the entries checked (_check_entries); FmuFileError naming `what` otherwise."""
     path = Path(path)
     if not path.exists():
         raise FmuFileError(f"{what}: no such file")
@@ -185,9 +184,10 @@ _LOADING = threading.Lock()
 
 class _CachedFunctions:
     """fmpy's slave with its table of C functions (argument and result types from each fmi* method's
-    signature, by inspect.signature) made once per class and process, not at every load: that table was
-    12 ms of an FMI 3.0 instance's setup, 5 ms of an FMI 2.0 one's. Each load still binds its own library's
-    functions, and one missing from the library fails the load as in fmpy."""
+    signature, by inspect.signature) made once per class and process, not at every load, where it was most
+    of the load's time; a load (dlopen included) now takes 0.5 ms (FMI 2.0) and 0.8 ms (FMI 3.0) on the
+    machine of docs/orchestrator.md's Cost table. Each load still binds its own library's functions, and
+    one missing from the library fails the load as in fmpy."""
 
     _TABLES: dict[type, list[tuple]] = {}
 
