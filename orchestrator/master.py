@@ -21,6 +21,7 @@ Stepper is that loop one step at a time: run_instances drives one to the end, th
 
 from __future__ import annotations
 
+import ctypes
 import time as wallclock
 from dataclasses import dataclass, field
 from enum import Enum
@@ -66,7 +67,7 @@ class Result:
     wall_time: float = 0.0      # s, the whole run: loading, initialising, stepping
     loop_time: float = 0.0      # s, the stepping loop alone
     fmu_time: dict[str, float] = field(default_factory=dict)  # s inside each FMU's doStep
-    io_time: dict[str, float] = field(default_factory=dict)   # s inside each FMU's get/set in the loop
+    io_time: float = 0.0        # s inside both FMUs' get/set in the loop and the copies between them
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
@@ -75,50 +76,94 @@ class Result:
 _KINDS = ("Real", "Integer", "Boolean")
 
 
+class _Outputs:
+    """Both FMUs' output buffers in one block of memory, so that recording a step is one copy of the block
+    (`view`, bytes), whatever the number of FMI types; each buffer at an 8-byte boundary."""
+
+    _MOST_BUFFERS = 11   # per FMU: one per FMI type (FMI 3.0 has 11 numeric and Boolean ones)
+
+    def __init__(self, instances: list[FmuInstance]):
+        outputs = sum(1 for f in instances for v in f.description.modelVariables if v.causality == "output")
+        # 8 bytes per value at most, and less than 8 of padding per buffer
+        self.block = ctypes.create_string_buffer(8 * (outputs + self._MOST_BUFFERS * len(instances)))
+        self.used = 0
+
+    def allocate(self, ctype: type, names: list[str]) -> ctypes.Array:
+        size = ctypes.sizeof(ctype) * len(names)
+        if self.used + size > len(self.block):
+            raise ProjectError(f"the master's output block ({len(self.block)} bytes) is too small")
+        array = (ctype * len(names)).from_address(ctypes.addressof(self.block) + self.used)
+        array.block = self.block   # the memory lives as long as any buffer in it (from_buffer: 50x slower)
+        self.used += -(-size // 8) * 8
+        return array
+
+    def view(self) -> np.ndarray:
+        """The used part of the block as bytes (numpy, no copy)."""
+        return np.frombuffer(self.block, np.uint8, self.used)
+
+    def column(self, records: np.ndarray, buf: ctypes.Array, index: int) -> np.ndarray:
+        """Element `index` of output buffer `buf` in every recorded row of `records` (rows of view()),
+        as float64."""
+        dtype = np.dtype(type(buf)._type_)
+        offset = ctypes.addressof(buf) - ctypes.addressof(self.block) + index * dtype.itemsize
+        return np.ndarray((len(records),), dtype, records, offset, (records.strides[0],)).astype(np.float64)
+
+
 class _Side:
-    """One FMU in the loop: its recorded outputs and connected inputs, through FmuInstance.reader/writer.
+    """One FMU in the loop: its recorded outputs and connected inputs, each moved by one Transfer
+    (FmuInstance.transfer: one C call per FMI type into ctypes buffers made once), so a step makes no Python
+    list or dict. The outputs that feed the other FMU come first in their buffer, in the order of the
+    connections, so that the other FMU's set of those inputs reads them where they were read (no copy);
+    inputs that do not line up so (another type, an output feeding two inputs) are copied element by
+    element. Either way the values passed on are the ones recorded. Driven by the connection list alone:
+    a new variable or connection needs nothing here."""
 
-    Each step costs one get per output type and one set per input type (fmpy's list-based getReal/setReal,
-    one call per link, took a quarter of the loop), and the values read for the record are the ones passed on.
-    """
-
-    def __init__(self, role: str, instance: FmuInstance):
+    def __init__(self, role: str, instance: FmuInstance, outputs: "_Outputs", feeding: list[str]):
+        """feeding: this FMU's outputs connected to the other's inputs, in the connections' order."""
         self.role = role
         self.fmu = instance
         self.recorded = [v for k in _KINDS for v in instance.description.modelVariables
                          if v.causality == "output" and v.type == k]
         self.names = [v.name for v in self.recorded]
-        self._read = instance.reader(self.names)
-        self._write = None
-        self._sources: list[tuple["_Side", int]] = []
-        self.values: list = []
+        first = list(dict.fromkeys(n for n in feeding if n in self.names))
+        order = first + [n for n in self.names if n not in first]
+        self.outputs = instance.transfer(order, "Get", outputs.allocate)
+        slot = dict(zip(order, self.outputs.slots))
+        self.slots = [slot[n] for n in self.names]   # (buffer, index) of each recorded output
+        self._inputs = None
+        self._copies: tuple = ()
         self.busy = 0.0   # s inside doStep
-        self.io = 0.0     # s inside the reads and writes the loop makes
+
+    def slot(self, name: str) -> tuple:
+        return self.slots[self.names.index(name)]
 
     def connect_inputs(self, links: list[tuple["_Side", str, str]]) -> None:
         """links: (source side, source output name, this FMU's input name)."""
-        self._sources = [(source, source.names.index(out_name)) for source, out_name, _ in links]
-        self._write = self.fmu.writer([in_name for _, _, in_name in links]) if links else None
+        if not links:
+            return
+        source = {in_name: side.slot(out_name) for side, out_name, in_name in links}
+        shared = set()
 
-    def read(self) -> list:
-        """Every recorded output; the connected inputs of the other side are copied from these."""
-        start = wallclock.perf_counter()
-        self.values = self._read()
-        self.io += wallclock.perf_counter() - start
-        return self.values
+        def allocate(ctype: type, names: list[str]) -> ctypes.Array:
+            """The source's output buffer itself where these inputs' values lie at its start, in order."""
+            buf = source[names[0]][0]
+            if type(buf)._type_ is ctype and [source[n] for n in names] == [(buf, i) for i in range(len(names))]:
+                array = buf if len(buf) == len(names) else (ctype * len(names)).from_buffer(buf)
+                shared.add(id(array))
+                return array
+            return (ctype * len(names))()
+
+        names = [in_name for _, _, in_name in links]
+        self._inputs = self.fmu.transfer(names, "Set", allocate)
+        self._copies = tuple((to, j, *source[name]) for name, (to, j) in zip(names, self._inputs.slots)
+                             if id(to) not in shared)
 
     def write_inputs(self) -> None:
         """The connected inputs from the sources' last read."""
-        if self._write is None:
-            return
-        start = wallclock.perf_counter()
-        self._write([source.values[i] for source, i in self._sources])
-        self.io += wallclock.perf_counter() - start
-
-    def step(self, t: float, h: float) -> None:
-        start = wallclock.perf_counter()
-        self.fmu.do_step(t, h)
-        self.busy += wallclock.perf_counter() - start
+        if self._inputs is not None:
+            for to, j, frm, i in self._copies:
+                to[j] = frm[i]
+            self._inputs()
 
 
 class Stopped(ProjectError):
@@ -159,22 +204,29 @@ def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
     h = scenario.sample_period
     n_steps = int(round(scenario.duration / h))
     deliveries = stepper.schedule
-    data = np.empty((n_steps + 1, len(stepper.columns)))
-    data[0] = stepper.row()
+    # every output of both FMUs is in one block: a step's record is one copy of it
+    view = stepper.outputs.view()
+    records = np.empty((n_steps + 1, len(view)), np.uint8)
+    records[0] = view
     times = np.arange(n_steps + 1) * h
+    step, deliver = stepper.step, stepper.deliver
     loop_start = wallclock.perf_counter()
     for n in range(n_steps):
         if should_stop is not None and should_stop():
             raise Stopped(scenario, n * h)
-        stepper.deliver(deliveries.get(n))
-        stepper.step()
-        data[n + 1] = stepper.row()
+        commands = deliveries.get(n)
+        if commands:
+            deliver(commands)
+        step()
+        records[n + 1] = view
         if progress is not None:
             progress((n + 1) * h)
     loop_time = wallclock.perf_counter() - loop_start
-    return Result(times, {c: data[:, i] for i, c in enumerate(stepper.columns)}, stepper.units(), scenario,
+    signals = {column: stepper.outputs.column(records, buf, i)
+               for column, (buf, i) in zip(stepper.columns, stepper.slots)}
+    return Result(times, signals, stepper.units(), scenario,
                   stepper.ordering, {role: str(ep) for role, ep in stepper.roles.items()}, stepper.cmap,
-                  wallclock.perf_counter() - start_wall, loop_time, stepper.fmu_time(), stepper.io_time())
+                  wallclock.perf_counter() - start_wall, loop_time, stepper.fmu_time(), stepper.io_time)
 
 
 class Stepper:
@@ -208,7 +260,10 @@ class Stepper:
                                  f"the scenario's [{ep.role}] table is written for another {ep.role} FMU")
         check_inputs(cmap, variables, connections, preset)
         self.roles = resolve_signals(cmap, variables, connections)
-        self.sides = sides = {"plant": _Side("plant", plant), "controller": _Side("controller", ctrl)}
+        self.outputs = outputs = _Outputs([plant, ctrl])
+        self.sides = sides = {role: _Side(role, fmus[role], outputs, [frm.name for frm, _ in connections
+                                                                      if frm.role == role])
+                              for role in ("plant", "controller")}
 
         # parameters: scenario options, then the scenario's own FMU parameter tables
         parameters = {"plant": {}, "controller": {}}
@@ -228,9 +283,11 @@ class Stepper:
             side.connect_inputs([(sides[frm.role], frm.name, to.name)
                                  for frm, to in connections if to.role == side.role])
         self.columns = [f"{role}.{n}" for role in ("plant", "controller") for n in sides[role].names]
-        self._plant.read()
-        self._ctrl.read()
+        self.slots = [slot for role in ("plant", "controller") for slot in sides[role].slots]
+        self._plant.outputs()
+        self._ctrl.outputs()
         self._override = None
+        self.io_time = 0.0   # s inside both FMUs' get/set in the loop (and the copies between them)
 
     @property
     def time(self) -> float:
@@ -239,7 +296,7 @@ class Stepper:
 
     def row(self) -> list:
         """The latest recorded outputs, plant then controller, in `columns` order."""
-        return self._plant.values + self._ctrl.values
+        return [buf[i] for buf, i in self.slots]
 
     def deliver(self, commands: dict | None) -> None:
         """{(role, variable): SI value} as command_schedule gives them, set before the next step."""
@@ -259,32 +316,53 @@ class Stepper:
         self._override = dict(plant_inputs) if plant_inputs else None
 
     def step(self) -> None:
-        """One communication step [t_n, t_n + h] in the chosen ordering."""
+        """One communication step [t_n, t_n + h] in the chosen ordering; the time inside each doStep and
+        inside the gets and sets counted from the clock between them."""
         t, h = self.n * self.h, self.h
         ctrl_side, plant_side = self._ctrl, self._plant
+        ctrl, plant = ctrl_side.fmu, plant_side.fmu
+        clock = wallclock.perf_counter
         if self.ordering is Ordering.GAUSS_SEIDEL:
+            t0 = clock()
             ctrl_side.write_inputs()     # the plant's outputs at t
-            ctrl_side.step(t, h)
-            ctrl_side.read()
+            t1 = clock()
+            ctrl.do_step(t, h)
+            t2 = clock()
+            ctrl_side.outputs()
             plant_side.write_inputs()    # the orders computed from the sample at t
-            self._apply_override()
-            plant_side.step(t, h)
-            plant_side.read()
+            if self._override is not None:
+                self._apply_override()
+            t3 = clock()
+            plant.do_step(t, h)
+            t4 = clock()
+            plant_side.outputs()
+            t5 = clock()
+            ctrl_side.busy += t2 - t1
+            plant_side.busy += t4 - t3
+            self.io_time += (t1 - t0) + (t3 - t2) + (t5 - t4)
         else:
+            t0 = clock()
             ctrl_side.write_inputs()     # both from the values at t
             plant_side.write_inputs()
-            self._apply_override()
-            ctrl_side.step(t, h)
-            plant_side.step(t, h)
-            ctrl_side.read()
-            plant_side.read()
+            if self._override is not None:
+                self._apply_override()
+            t1 = clock()
+            ctrl.do_step(t, h)
+            t2 = clock()
+            plant.do_step(t, h)
+            t3 = clock()
+            ctrl_side.outputs()
+            plant_side.outputs()
+            t4 = clock()
+            ctrl_side.busy += t2 - t1
+            plant_side.busy += t3 - t2
+            self.io_time += (t1 - t0) + (t4 - t3)
         self.n += 1
 
     def _apply_override(self) -> None:
-        if self._override is not None:
-            plant = self.fmus["plant"]
-            for name, value in self._override.items():
-                plant.set(name, value)
+        plant = self.fmus["plant"]
+        for name, value in self._override.items():
+            plant.set(name, value)
 
     def units(self) -> dict[str, str]:
         """'role.variable' -> unit: as declared, as the map states, or as a signal role implies."""
@@ -300,10 +378,6 @@ class Stepper:
     def fmu_time(self) -> dict[str, float]:
         """s inside each FMU's doStep so far."""
         return {role: side.busy for role, side in self.sides.items()}
-
-    def io_time(self) -> dict[str, float]:
-        """s inside each FMU's get/set in the loop so far."""
-        return {role: side.io for role, side in self.sides.items()}
 
 
 def option_parameters(scenario: Scenario, cmap: ConnectionMap, variables: dict[str, dict]) -> dict[Endpoint, object]:
