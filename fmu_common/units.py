@@ -12,6 +12,7 @@ import math
 FT = 0.3048                   # m: the international foot (exact)
 INCH = FT / 12.0              # m
 DEG = math.pi / 180.0         # rad (what math.radians multiplies by)
+PSI = 0.45359237 * 9.80665 / INCH ** 2   # Pa: one pound-force (the avoirdupois pound at standard gravity) per square inch
 KNOT = 0.514444               # m/s: the international knot (1852 m/h) to six figures, the display unit "kn"
 
 # Every SI unit an FMU variable may declare: the exponents of its base units (modelDescription.xml
@@ -25,6 +26,7 @@ SI_UNITS: dict[str, tuple[dict[str, int], dict[str, float]]] = {
     "N": ({"kg": 1, "m": 1, "s": -2}, {}),
     "N.m": ({"kg": 1, "m": 2, "s": -2}, {}),
     "kg": ({"kg": 1}, {}),
+    "kg/s": ({"kg": 1, "s": -1}, {}),
     "Hz": ({"s": -1}, {}),
     "1": ({}, {}),
 }
@@ -41,4 +43,6 @@ FILE_UNITS: dict[str, tuple[str, float]] = {
     "N": ("N", 1.0), "kg*m^2": ("kg*m^2", 1.0), "kg/m^3": ("kg/m^3", 1.0), "m/s^2": ("m/s^2", 1.0),
     "rad": ("rad", 1.0), "deg": ("rad", DEG),
     "rad/s": ("rad/s", 1.0), "deg/s": ("rad/s", DEG),
+    "kg/s": ("kg/s", 1.0), "t/min": ("kg/s", 1000.0 / 60.0),
+    "m^3": ("m^3", 1.0), "Pa": ("Pa", 1.0), "MPa": ("Pa", 1e6), "psi": ("Pa", PSI), "K": ("K", 1.0),
 }

@@ -98,6 +98,11 @@ SIGNAL_ROLES: dict[str, SignalRole] = {
     "wave_elevation": SignalRole("plant", "m", ("Real",), "sea surface elevation at the boat, positive up"),
 }
 REQUIRED_ROLES = ("depth",)   # the summary is about a depth change
+# Our plant's inputs whose start value means "nothing happens" (pumps stopped, no flooding, no blow, no jam,
+# plant_fmu/variables.py): left unconnected they keep it, as every run before they existed did, and
+# check_inputs does not ask for them.
+RESTING_PLANT_INPUTS = frozenset({"trim_pump_order", "ballast_pump_order", "flooding_rate", "main_ballast_blow",
+                                  "stern_plane_jammed", "bow_plane_jammed", "rudder_jammed"})
 
 
 class MapError(InputError):
@@ -356,6 +361,7 @@ def check_inputs(cmap: ConnectionMap, variables: dict[str, dict],
     scenario's [plant]/[controller] tables, nor held by the map: it would silently keep its start value."""
     covered = {to for _, to in connections} | set(cmap.hold) | set(set_by_scenario)
     covered |= {ep for ep in cmap.commands.values() if ep is not None}
+    covered |= {Endpoint("plant", name) for name in RESTING_PLANT_INPUTS}
     missing = [Endpoint(role, name) for role in ROLES for name, v in variables[role].items()
                if v.causality == "input" and Endpoint(role, name) not in covered]
     if missing:

@@ -17,6 +17,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 from fmu_common.errors import ProjectError
 from fmu_common.slave_base import GuardedSlave
 from fmu_common.thesis import SAMPLE_PERIOD
+from plant_fmu.ballast import STORE_NAMES, Ballast, Orders
 from plant_fmu.dynamics import PlantModel
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance, step_problem
 from plant_fmu.seaway import Seaway, sea_spec
@@ -38,6 +39,7 @@ class SubmarinePlant(GuardedSlave):
         super().__init__(**kwargs)
         self._model: PlantModel | None = None
         self._actuators: ActuatorSettings | None = None
+        self._ballast: Ballast | None = None
         self._state = PlantState()
         self._time = 0.0   # s: the time of self._state (for the wave elevation)
         self._steps = 0    # doSteps completed since initialisation: the sensor noise's draw number
@@ -51,7 +53,8 @@ class SubmarinePlant(GuardedSlave):
         # calm (spec None): no sea object at all, the calm equations alone
         self._model = PlantModel.from_vehicle(vehicle, None if spec is None else Seaway.from_spec(spec, vehicle.g))
         self._actuators = self._actuator_settings(vehicle)
-        state = PlantState()
+        self._ballast = Ballast(vehicle, self.initial_excess_weight, self.initial_excess_moment)
+        state = PlantState(stores=self._ballast.initial_stores())
         state.body[0] = self.initial_speed
         state.body[8] = self.initial_depth
         state.body[11] = self.initial_heading
@@ -64,8 +67,11 @@ class SubmarinePlant(GuardedSlave):
 
     def step(self, current_time: float, step_size: float) -> None:
         orders = (self.stern_plane_order, self.bow_plane_order, self.rudder_order)
+        ballast_orders = Orders(self.trim_pump_order, self.ballast_pump_order, self.flooding_rate,
+                                bool(self.main_ballast_blow))
+        jammed = (bool(self.stern_plane_jammed), bool(self.bow_plane_jammed), bool(self.rudder_jammed))
         new = advance(self._state, step_size, orders, self.command_speed, self._model, self._actuators,
-                      self.integration_step, current_time)
+                      self.integration_step, current_time, self._ballast, ballast_orders, jammed)
         if not all(math.isfinite(x) for x in new.body):
             raise ProjectError("the state became non-finite; the step is discarded and the state left "
                                "as it was")
@@ -79,6 +85,7 @@ class SubmarinePlant(GuardedSlave):
         state = super()._save_state()
         state["_plant_body"] = list(self._state.body)
         state["_plant_surfaces"] = list(self._state.surfaces)
+        state["_plant_stores"] = list(self._state.stores)
         state["_plant_time"] = self._time
         state["_plant_steps"] = self._steps
         return state
@@ -87,11 +94,13 @@ class SubmarinePlant(GuardedSlave):
         state = dict(state)
         body = state.pop("_plant_body", None)
         surfaces = state.pop("_plant_surfaces", None)
+        stores = state.pop("_plant_stores", None)
         time = state.pop("_plant_time", None)
         steps = state.pop("_plant_steps", None)
         super()._restore_state(state)
         if body is not None:
-            self._state = PlantState(list(body), list(surfaces))
+            self._state = PlantState(list(body), list(surfaces),
+                                     list(stores) if stores is not None else list(self._state.stores))
             self._time = self._time if time is None else time
             self._steps = self._steps if steps is None else steps
             self._publish()
@@ -113,6 +122,10 @@ class SubmarinePlant(GuardedSlave):
         self.roll, self.pitch, self.heading = b[9], b[10], b[11]
         self.speed, self.heave_velocity, self.pitch_rate = b[0], b[2], b[4]
         self.stern_plane, self.bow_plane, self.rudder = self._state.surfaces
+        for name, value in zip(STORE_NAMES, self._state.stores):
+            setattr(self, name, value)
+        if self._ballast is not None:
+            self.excess_weight, self.excess_moment = self._ballast.excess(self._state.stores)
         sea = self._model.sea if self._model is not None else None
         self.wave_elevation = 0.0 if sea is None else sea.elevation(self._time, b[6], b[7])
         self.measured_depth = Sensor.of("depth", self.depth_noise, self.depth_bias, self.noise_seed).measure(

@@ -34,6 +34,13 @@ MAX_RATE = 2 * math.pi
 MAX_DEPTH_ERROR = 100.0
 MAX_PITCH_ERROR = 1.0
 
+# kg/s: the fastest flooding accepted, a 1 m^2 hole at 1000 m (Torricelli: rho A sqrt(2 g d) = 1.4e5 kg/s)
+MAX_FLOODING_RATE = 2e5
+# N, N m: the largest initial out-of-trim weight and moment accepted (the hypothetical-sub weighs 2.7e8 N):
+# the weight of a 100,000 t boat, and that weight at 100 m
+MAX_EXCESS_WEIGHT = 1e9
+MAX_EXCESS_MOMENT = 1e11
+
 P, I, O = Causality.PARAMETER, Causality.INPUT, Causality.OUTPUT
 R, B, S, N = Kind.REAL, Kind.BOOLEAN, Kind.STRING, Kind.INTEGER
 
@@ -117,4 +124,34 @@ PLANT_VARIABLES: tuple[Var, ...] = (
         minimum=-MAX_PITCH_ERROR, maximum=MAX_PITCH_ERROR),
     Var("noise_seed", N, P, 1, "seed of the sensor noise (each channel its own stream)",
         minimum=0, maximum=2147483647),
+)
+
+# variable weight (plant_fmu.ballast, docs/plant.md "Variable weight") and plane jams: appended, so the value
+# references above stay
+PLANT_VARIABLES += (
+    Var("trim_pump_order", R, I, 0.0, "trim pump order, a fraction of its rated flow (positive: water from "
+        "the after to the forward trim tank, bow heavier)", "1", minimum=-1.0, maximum=1.0),
+    Var("ballast_pump_order", R, I, 0.0, "auxiliary tank pump order, a fraction of its rated flow (positive: "
+        "floods sea water in, heavier; negative: pumps out)", "1", minimum=-1.0, maximum=1.0),
+    Var("stern_plane_jammed", B, I, False, "true: the stern planes stop where they are and ignore their order"),
+    Var("bow_plane_jammed", B, I, False, "true: the bow planes stop where they are and ignore their order"),
+    Var("rudder_jammed", B, I, False, "true: the rudder stops where it is and ignores its order"),
+    Var("flooding_rate", R, I, 0.0, "sea water entering the flooding compartment (until it is full)", "kg/s",
+        minimum=0.0, maximum=MAX_FLOODING_RATE),
+    Var("main_ballast_blow", B, I, False, "true: the blow valves are open, air from the high-pressure banks "
+        "expels water from the main ballast tanks"),
+    Var("forward_trim_tank", R, O, 0.0, "water in the forward trim tank", "kg"),
+    Var("after_trim_tank", R, O, 0.0, "water in the after trim tank", "kg"),
+    Var("auxiliary_tank", R, O, 0.0, "water in the auxiliary tank", "kg"),
+    Var("flooded_water", R, O, 0.0, "water in the flooding compartment", "kg"),
+    Var("main_ballast_water", R, O, 0.0, "water in the main ballast tanks (full when submerged)", "kg"),
+    Var("blow_air_remaining", R, O, 0.0, "air left in the high-pressure air banks", "kg"),
+    Var("excess_weight", R, O, 0.0, "weight minus buoyancy, all variable weight included (positive heavy)",
+        "N"),
+    Var("excess_moment", R, O, 0.0, "moment of weight and buoyancy about the centre of buoyancy, boat level "
+        "(positive bow heavy)", "N.m"),
+    Var("initial_excess_weight", R, P, 0.0, "out-of-trim weight at the start, acting at the centre of "
+        "buoyancy (positive heavy)", "N", minimum=-MAX_EXCESS_WEIGHT, maximum=MAX_EXCESS_WEIGHT),
+    Var("initial_excess_moment", R, P, 0.0, "out-of-trim moment at the start, a longitudinal weight couple "
+        "(positive bow heavy)", "N.m", minimum=-MAX_EXCESS_MOMENT, maximum=MAX_EXCESS_MOMENT),
 )

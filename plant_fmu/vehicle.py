@@ -97,7 +97,15 @@ _SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
     "propulsion": {"a1": ("1", True), "a2": ("1", True), "a3": ("1", True),
                    "loading_factor": ("1", False)},
     "cross_flow": {"Cdy": ("1", True), "Cdz": ("1", True)},
+    # variable weight (plant_fmu/ballast.py): the pumps, the blow and the air banks; the tanks are sub-tables
+    "ballast": {"trim_pump_rate": ("kg/s", True), "auxiliary_pump_rate": ("kg/s", True),
+                "blow_rate": ("kg/s", True), "air_bank_volume": ("m^3", True),
+                "air_bank_pressure": ("Pa", True), "air_temperature": ("K", True)},
 }
+# [ballast.<tank>] sub-tables, in plant_fmu.ballast.WATER_NAMES's order, and the keys of each
+BALLAST_TANKS = ("forward_trim", "after_trim", "auxiliary", "flooding", "main_ballast")
+_TANK_SCHEMA: dict[str, tuple[str, bool]] = {
+    "x": ("m", True), "y": ("m", False), "z": ("m", True), "capacity": ("kg", True), "trimmed": ("kg", False)}
 # SI unit -> the units a file may write it in
 _SI_OF = {si: {u for u, (to, _) in FILE_UNITS.items() if to == si} for si, _ in FILE_UNITS.values()}
 
@@ -128,6 +136,32 @@ class CrossFlow:
 
 
 @dataclass(frozen=True)
+class TankData:
+    """One tank or compartment of variable weight: its water's centre (m, body axes from the CG), its
+    capacity (kg of sea water) and the content the vehicle's mass includes (kg: the trimmed level)."""
+
+    x: float
+    y: float
+    z: float
+    capacity: float
+    trimmed: float
+
+
+@dataclass(frozen=True)
+class BallastData:
+    """The [ballast] section: tanks in BALLAST_TANKS's order, pump and blow rates (kg/s of water), the
+    high-pressure air banks' volume (m^3), charging pressure (Pa) and temperature (K)."""
+
+    tanks: tuple[TankData, ...]
+    trim_pump_rate: float
+    auxiliary_pump_rate: float
+    blow_rate: float
+    air_bank_volume: float
+    air_bank_pressure: float
+    air_temperature: float
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """One submarine: SI rigid-body data, actuator data, and prime hydrodynamic coefficients."""
 
@@ -153,6 +187,7 @@ class Vehicle:
     cross_flow: CrossFlow | None
     coef: dict[str, float] = field(default_factory=dict)  # prime coefficients, absent = 0
     sail_height: float | None = None   # m: the top of the sail (or hull) above the CG; None: not given
+    ballast: BallastData | None = None  # the [ballast] section; None: no tanks (the boat's weight is fixed)
 
     @property
     def weight(self) -> float:
@@ -269,7 +304,8 @@ def _quantities(path: Path, data: dict, section: str) -> dict[str, float]:
     sec = _section(path, data, section)
     schema = _SCHEMA[section]
     for key in sec:
-        if key not in schema and not (section == "cross_flow" and key in ("x", "breadth", "height")):
+        if key not in schema and not (section == "cross_flow" and key in ("x", "breadth", "height")) and not (
+                section == "ballast" and key in BALLAST_TANKS):
             raise _fail(path, f"[{section}] {key}", f"unknown key{_suggest(key, schema)}")
     out = {}
     for key, (si_unit, required) in schema.items():
@@ -347,6 +383,8 @@ def _parse(path: Path, data: dict) -> Vehicle:
             raise _fail(path, "[cross_flow] x", "stations must increase strictly")
         cross = CrossFlow(cf["Cdy"], cf["Cdz"], x, b, h)
 
+    ballast = _ballast(path, data) if "ballast" in data else None
+
     inertia = np.array([
         [body["Ix"], -body.get("Ixy", 0.0), -body.get("Ixz", 0.0)],
         [-body.get("Ixy", 0.0), body["Iy"], -body.get("Iyz", 0.0)],
@@ -360,10 +398,44 @@ def _parse(path: Path, data: dict) -> Vehicle:
         stern_plane_rate=act["stern_plane_rate"], bow_plane_rate=act["bow_plane_rate"],
         rudder_rate=act["rudder_rate"], plane_limit=act["plane_limit"], dead_zone=act["dead_zone"],
         a1=prop["a1"], a2=prop["a2"], a3=prop["a3"], loading_factor=prop.get("loading_factor", 1.0),
-        cross_flow=cross, coef=coef, sail_height=body.get("sail_height"),
+        cross_flow=cross, coef=coef, sail_height=body.get("sail_height"), ballast=ballast,
     )
     _check_physics(vehicle)
     return vehicle
+
+
+def _ballast(path: Path, data: dict) -> BallastData:
+    """The [ballast] section and its tank sub-tables, each number checked (positive where it must be)."""
+    system = _quantities(path, data, "ballast")
+    for key, value in system.items():
+        if value <= 0:
+            raise _fail(path, f"[ballast] {key}", "must be positive")
+    sec = data["ballast"]
+    tanks = []
+    for tank in BALLAST_TANKS:
+        where = f"[ballast.{tank}]"
+        raw = sec.get(tank)
+        if raw is None:
+            raise _fail(path, where, "section missing")
+        if not isinstance(raw, dict):
+            raise _fail(path, where, "must be a table")
+        for key in raw:
+            if key not in _TANK_SCHEMA:
+                raise _fail(path, f"{where} {key}", f"unknown key{_suggest(key, _TANK_SCHEMA)}")
+        q = {}
+        for key, (si_unit, required) in _TANK_SCHEMA.items():
+            if key in raw:
+                q[key] = _quantity(path, f"ballast.{tank}", key, raw[key], si_unit)
+            elif required:
+                raise _fail(path, f"{where} {key}", "missing")
+        if q["capacity"] <= 0:
+            raise _fail(path, f"{where} capacity", "must be positive")
+        trimmed = q.get("trimmed", 0.0)
+        if not 0.0 <= trimmed <= q["capacity"]:
+            raise _fail(path, f"{where} trimmed", f"must lie in 0 .. capacity ({q['capacity']!r} kg), got {trimmed!r} kg")
+        tanks.append(TankData(q["x"], q.get("y", 0.0), q["z"], q["capacity"], trimmed))
+    return BallastData(tuple(tanks), system["trim_pump_rate"], system["auxiliary_pump_rate"], system["blow_rate"],
+                       system["air_bank_volume"], system["air_bank_pressure"], system["air_temperature"])
 
 
 def _check_physics(v: Vehicle) -> None:

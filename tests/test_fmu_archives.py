@@ -18,7 +18,7 @@ PLANT = sorted(PYTHONFMU_RUNTIME + FMU_COMMON + PYTHONFMU_FILES + [
     "binaries/linux64/SubmarinePlant.so", "binaries/win64/SubmarinePlant.dll",
     "documentation/README.md",
     "resources/submarine_plant_fmu.py",
-    *("resources/plant_fmu/" + n for n in ("__init__.py", "actuators.py", "dynamics.py", "equations.py",
+    *("resources/plant_fmu/" + n for n in ("__init__.py", "actuators.py", "ballast.py", "dynamics.py", "equations.py",
                                            "hull.py", "integrator.py", "linear_solve.py", "terms.py",
                                            "variables.py", "vehicle.py", "seaway.py", "wave_forces.py",
                                            "splitmix.py", "sensors.py")),

@@ -17,6 +17,7 @@ import pytest
 
 from fmu_common.errors import InputError
 from fmu_common.variables import Causality, by_name
+from plant_fmu.ballast import STORE_NAMES, Ballast
 from plant_fmu.dynamics import PlantModel
 from plant_fmu.integrator import ActuatorSettings, PlantState, advance, step_problem
 from plant_fmu.build import native_plant
@@ -171,13 +172,13 @@ def test_the_c_printer_refuses_what_c_would_read_otherwise(python):
 
 def python_run(boat, act, h, steps, dt, inputs_at, start):
     model = PlantModel.from_vehicle(boat)
-    state = PlantState(list(start[:12]), list(start[12:]))
+    state = PlantState(list(start[:12]), list(start[12:15]), list(start[15:]))
     rows = []
     for k in range(steps):
         t = k * dt
         *orders, speed = inputs_at(k)
         state = advance(state, dt, tuple(orders), speed, model, act, h, t)
-        rows.append(state.body + state.surfaces)
+        rows.append(state.body + state.surfaces + state.stores)
     return np.array(rows)
 
 
@@ -222,7 +223,7 @@ def test_the_thesis_depth_change_replayed_with_its_recorded_orders(lib, depth_ch
     def inputs_at(k):
         return float(stern[k]), float(bow[k]), 0.0, speed
 
-    start = [DEFAULT_SPEED] + [0.0] * 7 + [DEFAULT_DEPTH] + [0.0] * 6
+    start = [DEFAULT_SPEED] + [0.0] * 7 + [DEFAULT_DEPTH] + [0.0] * 6 + Ballast(boat).initial_stores()
     expected = python_run(boat, act, 0.1, steps, dt, inputs_at, start)
     plant = lib.create("hypothetical-sub")
     assert plant.get_state() == start
@@ -263,7 +264,7 @@ def test_a_plane_and_rudder_manoeuvre_is_the_python_plants(lib, vehicle_files, n
     act = ActuatorSettings((params.get("plane_rate", boat.stern_plane_rate), params.get("plane_rate", boat.bow_plane_rate),
                             params.get("rudder_rate", boat.rudder_rate)), params.get("dead_zone", boat.dead_zone), limit)
     start = [u0] + [0.0] * 7 + [params.get("initial_depth", DEFAULT_DEPTH), 0.0, 0.0,
-                                 params.get("initial_heading", 0.0)] + [0.0] * 3
+                                 params.get("initial_heading", 0.0)] + [0.0] * 3 + Ballast(boat).initial_stores()
     plant = lib.create(name, initial_speed=u0, **params)
     assert plant.get_state() == start
     expected = python_run(boat, act, params["integration_step"], 600, 0.5, inputs_at, start)
@@ -279,12 +280,15 @@ def test_the_outputs_are_the_fmus_in_the_variable_tables_order(lib):
                   and v.name not in native_plant.NOT_FROM_CORE)
     assert lib.output_names == names
     plant = lib.create()
-    plant.set_state([float(i + 1) for i in range(15)])
+    plant.set_state([float(i + 1) for i in range(21)])
     out = plant.outputs()
+    stores = [float(i + 1) for i in range(15, 21)]
+    excess = Ballast(load_vehicle()).excess(stores)   # the Python plant's, from the same stores
     body = {n: float(i + 1) for i, n in enumerate(("u", "v", "w", "p", "q", "r", "north", "east", "depth",
                                                     "roll", "pitch", "heading"))}
     expected = {**body, "speed": body["u"], "heave_velocity": body["w"], "pitch_rate": body["q"],
-                "stern_plane": 13.0, "bow_plane": 14.0, "rudder": 15.0, "wave_elevation": 0.0}   # calm
+                "stern_plane": 13.0, "bow_plane": 14.0, "rudder": 15.0, "wave_elevation": 0.0,   # calm
+                **dict(zip(STORE_NAMES, stores)), "excess_weight": excess[0], "excess_moment": excess[1]}
     assert out == {n: expected[n] for n in names}
 
 
@@ -314,11 +318,11 @@ def test_a_non_finite_state_is_refused_and_changes_nothing(lib):
 def test_a_step_that_would_make_the_state_non_finite_is_discarded(lib):
     """A body speed of 1e150 m/s overflows the drag terms; the Python plant overflows too."""
     boat = load_vehicle()
-    wild = [1e150] + [0.0] * 7 + [30.0] + [0.0] * 6
+    wild = [1e150] + [0.0] * 7 + [30.0] + [0.0] * 6 + Ballast(boat).initial_stores()
     model = PlantModel.from_vehicle(boat)
     act = ActuatorSettings((boat.stern_plane_rate, boat.bow_plane_rate, boat.rudder_rate), boat.dead_zone,
                            boat.plane_limit)
-    python = advance(PlantState(wild[:12], wild[12:]), 0.5, (0.0, 0.0, 0.0), 7.7, model, act, 0.1)
+    python = advance(PlantState(wild[:12], wild[12:15], wild[15:]), 0.5, (0.0, 0.0, 0.0), 7.7, model, act, 0.1)
     assert not all(math.isfinite(v) for v in python.body)
     plant = lib.create()
     plant.set_state(wild)
@@ -425,9 +429,10 @@ def test_the_sources_a_native_fmu_compiles_are_listed_and_machine_independent(tm
     user.write_text((VEHICLE_DIR / "hypothetical-sub.toml").read_text())
     files = native_plant.c_sources(tmp_path / "a", (user,))
     names = [p.relative_to(tmp_path / "a").as_posix() if p.is_relative_to(tmp_path) else p.name for p in files]
-    assert names == ["generated/plant_generated.h", "generated/plant_params.h", "actuators.h", "format.h",
-                     "integrator.h", "model.h", "plant.h", "seaway.h", "splitmix.h", "actuators.c", "format.c",
-                     "integrator.c", "plant.c", "seaway.c", "sensors.c", "generated/plant_model.c"]
+    assert names == ["generated/plant_generated.h", "generated/plant_params.h", "actuators.h", "ballast.h",
+                     "format.h", "integrator.h", "model.h", "plant.h", "seaway.h", "splitmix.h", "actuators.c",
+                     "ballast.c", "format.c", "integrator.c", "plant.c", "seaway.c", "sensors.c",
+                     "generated/plant_model.c"]
     again = native_plant.c_sources(tmp_path / "b", (user,))
     assert [p.read_bytes() for p in files] == [p.read_bytes() for p in again]   # no path of this build in it
     text = (tmp_path / "a" / "generated" / "plant_model.c").read_text()

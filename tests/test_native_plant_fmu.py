@@ -86,10 +86,10 @@ def test_native_plant_validates_and_declares_the_pythonfmu_interface(native_plan
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert "binaries/linux64/SubmarinePlant.so" in names
     listed = {f for b in md.buildConfigurations for fs in b.sourceFileSets for f in fs.sourceFiles}
-    assert listed == {"fmi2_glue.c", "fmi2_uri.c", "actuators.c", "format.c", "integrator.c", "plant.c", "seaway.c",
-                      "sensors.c", "generated/plant_model.c", "plant_fmu.c"}
-    headers = {"fmi2_glue.h", "fmi2Functions.h", "plant.h", "model.h", "seaway.h", "splitmix.h", "format.h",
-               "generated/plant_generated.h", "generated/plant_params.h", "generated/plant_fmu_model.h"}
+    assert listed == {"fmi2_glue.c", "fmi2_uri.c", "actuators.c", "ballast.c", "format.c", "integrator.c", "plant.c",
+                      "seaway.c", "sensors.c", "generated/plant_model.c", "plant_fmu.c"}
+    headers = {"fmi2_glue.h", "fmi2Functions.h", "ballast.h", "plant.h", "model.h", "seaway.h", "splitmix.h",
+               "format.h", "generated/plant_generated.h", "generated/plant_params.h", "generated/plant_fmu_model.h"}
     assert {f"sources/{n}" for n in listed | headers} <= names
     generated = sorted(n for n in names if n.startswith("sources/generated/"))   # each says it is generated
     with zipfile.ZipFile(native_plant) as z:
@@ -117,8 +117,8 @@ def test_the_sources_in_the_fmu_compile_elsewhere(native_plant, tmp_path):
     with zipfile.ZipFile(native_plant) as z:
         z.extractall(tmp_path / "fmu")
     src = tmp_path / "fmu" / "sources"
-    files = [str(src / f) for f in ("fmi2_glue.c", "fmi2_uri.c", "actuators.c", "format.c", "integrator.c",
-                                      "plant.c", "seaway.c", "sensors.c", "generated/plant_model.c", "plant_fmu.c")]
+    files = [str(src / f) for f in ("fmi2_glue.c", "fmi2_uri.c", "actuators.c", "ballast.c", "format.c",
+                                      "integrator.c", "plant.c", "seaway.c", "sensors.c", "generated/plant_model.c", "plant_fmu.c")]
     out = tmp_path / "fmu" / "binaries" / "linux64" / "SubmarinePlant.so"
     out.unlink()
     subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-ffp-contract=off", "-shared", "-I", str(src), *files,

@@ -11,7 +11,7 @@ PLANT_SPEC = FmuSpec(
     model_name="SubmarinePlant",
     script=PACKAGE / "submarine_plant_fmu.py",
     runtime=FMU_COMMON_RUNTIME + tuple(f"plant_fmu/{name}" for name in (
-        "__init__.py", "actuators.py", "dynamics.py", "equations.py", "hull.py", "integrator.py", "linear_solve.py",
+        "__init__.py", "actuators.py", "ballast.py", "dynamics.py", "equations.py", "hull.py", "integrator.py", "linear_solve.py",
         "terms.py", "variables.py", "vehicle.py", "seaway.py", "wave_forces.py", "splitmix.py", "sensors.py"))
     + tuple(sorted(str(p.relative_to(ROOT)) for p in (PACKAGE / "vehicles").glob("*.toml"))),
     variables=PLANT_VARIABLES,

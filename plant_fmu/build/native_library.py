@@ -18,7 +18,7 @@ from fmu_common.errors import ProjectError
 from fmu_common.variables import Kind
 from plant_fmu.build.native_plant import PARAM_STRING_SIZE, core_parameters
 
-N_BODY, N_STATE, N_INPUTS = 12, 15, 4
+N_BODY, N_STATE, N_INPUTS, N_COMMANDS = 12, 21, 4, 7
 MESSAGE_SIZE = 1024
 STATUS = {0: "PLANT_OK", 1: "PLANT_BAD_ARGUMENT", 2: "PLANT_BAD_STEP", 3: "PLANT_NONFINITE"}
 
@@ -57,6 +57,7 @@ class NativeLibrary:
             "plant_free": (None, [ctypes.c_void_p]),
             "plant_step": (ctypes.c_int, [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, _Doubles,
                                           ctypes.c_char_p, ctypes.c_size_t]),
+            "plant_set_commands": (ctypes.c_int, [ctypes.c_void_p, _Doubles, ctypes.c_char_p, ctypes.c_size_t]),
             "plant_outputs": (None, [ctypes.c_void_p, _Doubles]),
             "plant_output_count": (ctypes.c_int, []),
             "plant_output_name": (ctypes.c_char_p, [ctypes.c_int]),
@@ -137,6 +138,13 @@ class NativePlant:
         """One communication step with (stern, bow, rudder order, command speed) held."""
         self._orders[:] = [float(x) for x in inputs]
         self._check(self._lib.plant_step(self._handle, t, h, self._orders, self._msg, MESSAGE_SIZE))
+
+    def set_commands(self, trim_pump: float = 0.0, ballast_pump: float = 0.0, flooding_rate: float = 0.0,
+                     blow: bool = False, jammed: tuple[bool, bool, bool] = (False, False, False)) -> None:
+        """plant_set_commands: the ballast orders and the jams held from now on."""
+        buf = (ctypes.c_double * N_COMMANDS)(trim_pump, ballast_pump, flooding_rate, float(blow),
+                                             *(float(j) for j in jammed))
+        self._check(self._lib.plant_set_commands(self._handle, buf, self._msg, MESSAGE_SIZE))
 
     def output_values(self) -> list[float]:
         self._lib.plant_outputs(self._handle, self._out)

@@ -40,7 +40,7 @@ from fmu_common.build.platforms import TARGETS, Target, host_target
 from fmu_common.errors import ProjectError
 from fmu_common.files import atomic_write
 from fmu_common.variables import Causality, Kind, Var
-from plant_fmu import seaway, sensors, splitmix
+from plant_fmu import ballast, seaway, sensors, splitmix
 from plant_fmu.dynamics import STATE_NAMES
 from plant_fmu.equations import (
     CONSTANTS, EXPRESSION_FUNCTIONS, Add, Comment, Let, Result, Scope, Sum, When, statements,
@@ -52,7 +52,7 @@ from plant_fmu.vehicle import DEFAULT_VEHICLE, VEHICLE_DIR, Vehicle, bundled_veh
 from plant_fmu.wave_forces import HullStrips
 
 NATIVE_DIR = Path(__file__).resolve().parents[1] / "native"
-HAND_WRITTEN = ("actuators.c", "format.c", "integrator.c", "plant.c", "seaway.c", "sensors.c")
+HAND_WRITTEN = ("actuators.c", "ballast.c", "format.c", "integrator.c", "plant.c", "seaway.c", "sensors.c")
 LIBRARY = "libsubmarine_plant.so"
 # The generated files go into this folder of the output (and of a native FMU's sources/); every #include
 # names a file relative to the sources' root, so the hand-written files include "generated/...".
@@ -62,8 +62,8 @@ GENERATED_DIR = "generated"
 # internal name cannot be bound to a same-named function of another library in the process.
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra")
 
-# The flat state of the C core: the 12 body states, then the 3 surface positions.
-FLAT_STATE = STATE_NAMES + ("stern_plane", "bow_plane", "rudder")
+# The flat state of the C core: the 12 body states, the 3 surface positions, the ballast's 6 stores.
+FLAT_STATE = STATE_NAMES + ("stern_plane", "bow_plane", "rudder") + ballast.STORE_NAMES
 # Outputs the slave publishes under another name (SubmarinePlant._publish).
 OUTPUT_ALIASES = {"speed": "u", "heave_velocity": "w", "pitch_rate": "q"}
 
@@ -248,6 +248,34 @@ def vehicle_hull(vehicle: Vehicle, ident: str) -> list[str]:
     return lines
 
 
+def vehicle_ballast(vehicle: Vehicle, ident: str) -> list[str]:
+    """The ballast constants of one vehicle (ballast.Ballast's attributes, the very doubles the Python
+    plant uses) as `static const PlantBallast ballast_<ident>`."""
+    b = ballast.Ballast(vehicle)
+    n = len(b.tanks)
+    tanks = [f"{{{c_number(t.x)}, {c_number(t.y)}, {c_number(t.z)}, {c_number(t.capacity)}, {c_number(t.trimmed)}}}"
+             for t in b.tanks] or ["{0.0, 0.0, 0.0, 0.0, 0.0}"]
+    system = ([b.bank_pressure_per_kg, b.rated_drive, b.air_per_water_pascal, b.sea_pressure_per_m]
+              if n else [0.0, 0.0, 0.0, 0.0])
+    rows = b.inverse_mass
+    coef = ["{" + ", ".join(c_number(c) for c, _ in row) + "}" if row else "{0.0}" for row in rows]
+    eqs = ["{" + ", ".join(str(EQUATIONS.index(e)) for _, e in row) + "}" if row else "{0}" for row in rows]
+    return [
+        f"/* {c_comment(vehicle.name)}: the ballast constants (plant_fmu/ballast.py Ballast) */",
+        f"static const PlantBallast ballast_{ident} = {{",
+        f"    {n}, {{{', '.join(tanks)}}},",
+        "    " + ", ".join(c_number(r) for r in b.rates) + ",",
+        "    " + ", ".join(c_number(v) for v in system) + ",",
+        "    {" + ", ".join(c_number(s) for s in b.start) + "},",
+        "    " + ", ".join(c_number(v) for v in (b.g, b.xb, b.yb, b.zb, b.own_weight, b.own_moment)) + ",",
+        "    {" + ", ".join(str(len(row)) for row in rows) + "},",
+        "    {" + ", ".join(coef) + "},",
+        "    {" + ", ".join(eqs) + "},",
+        "};",
+        "",
+    ]
+
+
 def vehicle_files(extra: tuple[str | Path, ...] = ()) -> list[tuple[str, Path]]:
     """(name, file) of the vehicles to compile in: every bundled one, then each extra file by its stem."""
     chosen = [(name, VEHICLE_DIR / f"{name}.toml") for name in bundled_vehicles()]
@@ -281,16 +309,16 @@ def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
     for name, vehicle in vehicles:
         ident = c_identifier(name) + f"_{len(idents)}"
         idents.append(ident)
-        body += vehicle_rhs(vehicle, ident) + [""] + vehicle_hull(vehicle, ident)
+        body += vehicle_rhs(vehicle, ident) + [""] + vehicle_hull(vehicle, ident) + vehicle_ballast(vehicle, ident)
     body += ["/* name, vehicle file, derivatives; stern-plane, bow-plane and rudder rate (rad/s), dead zone and",
              "   plane limit (rad): the file's actuator data, which the parameters may override; the sea's hull",
-             "   constants (NULL: no cross-flow stations) and gravity (m/s^2) */",
+             "   constants (NULL: no cross-flow stations) and gravity (m/s^2); the ballast constants */",
              "const PlantVehicle plant_vehicles[] = {"]
     for (name, v), ident in zip(vehicles, idents):
         body += [f"    {{{c_string(name)}, {c_string(v.path.name)}, rhs_{ident},",
                  f"     {c_number(v.stern_plane_rate)}, {c_number(v.bow_plane_rate)}, {c_number(v.rudder_rate)}, "
                  f"{c_number(v.dead_zone)}, {c_number(v.plane_limit)},",
-                 f"     {'&hull_' + ident if v.cross_flow is not None else 'NULL'}, {c_number(v.g)}}},"]
+                 f"     {'&hull_' + ident if v.cross_flow is not None else 'NULL'}, {c_number(v.g)}, &ballast_{ident}}},"]
     outputs = output_table()
     body += [
         "};",
@@ -311,8 +339,8 @@ def model_source(vehicles: list[tuple[str, Vehicle]]) -> str:
 # the glue keeps (plant_sensor_measure computes them).
 SENSOR_OUTPUTS = {"measured_depth": "depth", "measured_pitch": "pitch"}   # output: the sensors.CHANNELS name
 NOT_FROM_CORE = tuple(SENSOR_OUTPUTS)
-# Outputs the core computes rather than copies from the state: index -1 in the output table.
-COMPUTED_OUTPUTS = ("wave_elevation",)
+# Outputs the core computes rather than copies from the state: index -1, -2, -3 in the output table.
+COMPUTED_OUTPUTS = ("wave_elevation", "excess_weight", "excess_moment")
 
 
 # Parameters the FMU glue keeps itself rather than passing to the core in PlantParams: the vehicle (a name,
@@ -368,7 +396,7 @@ def output_table() -> list[tuple[str, int]]:
     for var in PLANT_VARIABLES:
         if var.causality is Causality.OUTPUT and var.name not in NOT_FROM_CORE:
             if var.name in COMPUTED_OUTPUTS:
-                out.append((var.name, -1))
+                out.append((var.name, -1 - COMPUTED_OUTPUTS.index(var.name)))
                 continue
             source = OUTPUT_ALIASES.get(var.name, var.name)
             if source not in FLAT_STATE:
@@ -394,6 +422,9 @@ def generated_header() -> str:
         "",
         "/* the named constants of the equations (plant_fmu.equations.CONSTANTS) */",
         *(f"#define PLANT_{name} {c_macro_number(value)}" for name, value in CONSTANTS.items()),
+        "",
+        "/* plant_fmu/ballast.py */",
+        f"#define PLANT_P_ATMOSPHERE {c_number(ballast.P_ATMOSPHERE)}   /* Pa */",
         "",
         "/* plant_fmu/splitmix.py and plant_fmu/sensors.py */",
         f"#define PLANT_SPLITMIX_GAMMA {splitmix.GAMMA:#x}ULL",

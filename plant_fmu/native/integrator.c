@@ -55,9 +55,20 @@ void plant_body_derivatives(const PlantVehicle *vehicle, PlantSea *sea, double t
         plant_surface_add(vehicle->hull, x, dot);   /* the calm surface (dynamics.derivatives) */
 }
 
-/* One classical RK4 step of the body states from time t, the surfaces moving as `motions` say. */
+/* The ballast's load of the stores `flows` move to tau seconds into the piece. */
+static BallastLoad load_at(const BallastRun *ballast, const SurfaceMotion flows[PLANT_N_STORES], double tau, int start)
+{
+    double stores[PLANT_N_STORES];
+    for (int i = 0; i < PLANT_N_STORES; ++i)
+        stores[i] = start ? flows[i].start : plant_motion_at(&flows[i], tau);
+    return plant_ballast_load(ballast, stores);
+}
+
+/* One classical RK4 step of the body states from time t, the surfaces moving as `motions` say and the
+ * ballast's stores as `flows` (their weight added only where it is not nil). */
 static void rk4(double x[PLANT_N_BODY], double t, double dt, const SurfaceMotion motions[3], double command_speed,
-                const PlantVehicle *vehicle, PlantSea *sea)
+                const PlantVehicle *vehicle, PlantSea *sea, const BallastRun *ballast,
+                const SurfaceMotion flows[PLANT_N_STORES])
 {
     double half = 0.5 * dt;
     const double s_start[4] = {motions[0].start, motions[1].start, motions[2].start, command_speed};
@@ -66,17 +77,28 @@ static void rk4(double x[PLANT_N_BODY], double t, double dt, const SurfaceMotion
     const double s_end[4] = {plant_motion_at(&motions[0], dt), plant_motion_at(&motions[1], dt),
                              plant_motion_at(&motions[2], dt), command_speed};
     double k1[PLANT_N_BODY], k2[PLANT_N_BODY], k3[PLANT_N_BODY], k4[PLANT_N_BODY], xs[PLANT_N_BODY];
+    const BallastLoad w_start = load_at(ballast, flows, 0.0, 1);
+    const BallastLoad w_mid = load_at(ballast, flows, half, 0);
+    const BallastLoad w_end = load_at(ballast, flows, dt, 0);
     int i;
     plant_body_derivatives(vehicle, sea, t, x, s_start, k1);
+    if (!w_start.nil)
+        plant_ballast_add(ballast, &w_start, x, k1);
     for (i = 0; i < PLANT_N_BODY; ++i)
         xs[i] = x[i] + half * k1[i];
     plant_body_derivatives(vehicle, sea, t + half, xs, s_mid, k2);
+    if (!w_mid.nil)
+        plant_ballast_add(ballast, &w_mid, xs, k2);
     for (i = 0; i < PLANT_N_BODY; ++i)
         xs[i] = x[i] + half * k2[i];
     plant_body_derivatives(vehicle, sea, t + half, xs, s_mid, k3);
+    if (!w_mid.nil)
+        plant_ballast_add(ballast, &w_mid, xs, k3);
     for (i = 0; i < PLANT_N_BODY; ++i)
         xs[i] = x[i] + dt * k3[i];
     plant_body_derivatives(vehicle, sea, t + dt, xs, s_end, k4);
+    if (!w_end.nil)
+        plant_ballast_add(ballast, &w_end, xs, k4);
     double sixth = dt / 6.0;
     for (i = 0; i < PLANT_N_BODY; ++i)
         x[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
@@ -84,11 +106,12 @@ static void rk4(double x[PLANT_N_BODY], double t, double dt, const SurfaceMotion
 
 void plant_advance(const double state[PLANT_N_STATE], double t0, double step, const double orders[3],
                    double command_speed, const PlantVehicle *vehicle, PlantSea *sea,
-                   const ActuatorSettings *actuators, double h, double out[PLANT_N_STATE])
+                   const ActuatorSettings *actuators, double h, const BallastRun *ballast,
+                   const BallastOrders *ballast_orders, const int jammed[3], double out[PLANT_N_STATE])
 {
     double n = substeps(step, h);
     double dt = step / n;
-    double *x = out, *surf = out + PLANT_N_BODY;
+    double *x = out, *surf = out + PLANT_N_BODY, *stores = out + PLANT_N_BODY + PLANT_N_SURFACES;
     int i;
     for (i = 0; i < PLANT_N_STATE; ++i)
         out[i] = state[i];
@@ -96,18 +119,29 @@ void plant_advance(const double state[PLANT_N_STATE], double t0, double step, co
         double t = t0 + (double)k * dt;   /* integrator.advance: t = t0 + k * dt, then t += piece */
         double left = dt;
         while (left > 0.0) {
-            SurfaceMotion motions[3];
-            double stop = HUGE_VAL;  /* the earliest instant a surface comes to rest inside the piece */
+            SurfaceMotion motions[3], flows[PLANT_N_STORES];
+            double stop = HUGE_VAL;  /* the earliest instant a surface or store comes to rest inside the piece */
             for (i = 0; i < 3; ++i) {
-                motions[i] = plant_plan_motion(surf[i], orders[i], actuators->rates[i], actuators->dead_zone,
-                                         actuators->limited, actuators->limit, left);
+                if (jammed[i]) {
+                    SurfaceMotion held = {surf[i], 0.0, 0.0};
+                    motions[i] = held;
+                } else {
+                    motions[i] = plant_plan_motion(surf[i], orders[i], actuators->rates[i], actuators->dead_zone,
+                                                   actuators->limited, actuators->limit, left);
+                }
                 if (0.0 < motions[i].duration && motions[i].duration < left && motions[i].duration < stop)
                     stop = motions[i].duration;
             }
+            plant_ballast_plan(ballast, stores, ballast_orders, x[8], left, flows);
+            for (i = 0; i < PLANT_N_STORES; ++i)
+                if (0.0 < flows[i].duration && flows[i].duration < left && flows[i].duration < stop)
+                    stop = flows[i].duration;
             double piece = (stop != HUGE_VAL && stop > 1e-9 * dt) ? stop : left;
-            rk4(x, t, piece, motions, command_speed, vehicle, sea);
+            rk4(x, t, piece, motions, command_speed, vehicle, sea, ballast, flows);
             for (i = 0; i < 3; ++i)
                 surf[i] = plant_motion_at(&motions[i], piece);
+            for (i = 0; i < PLANT_N_STORES; ++i)
+                stores[i] = plant_motion_at(&flows[i], piece);
             t += piece;
             left = piece < left ? left - piece : 0.0;
         }

@@ -3,6 +3,7 @@
 #ifndef PLANT_MODEL_H
 #define PLANT_MODEL_H
 
+#include "ballast.h"
 #include "plant.h"
 #include "seaway.h"
 
@@ -21,14 +22,15 @@ typedef struct {
     double plane_limit;       /* rad */
     const PlantHull *hull;    /* the sea's hull constants; NULL without cross-flow stations */
     double g;                 /* m/s^2, the vehicle file's gravity (the waves' dispersion) */
+    const PlantBallast *ballast;  /* the variable weight's constants (every vehicle has them; no tanks: n_tanks 0) */
 } PlantVehicle;
 
 extern const PlantVehicle plant_vehicles[];
 extern const int plant_vehicles_count;
 extern const char *const plant_default_vehicle_name;
 
-/* The FMU's outputs in the variable table's order: name and index into the flat state (body, surfaces);
- * index -1: the wave elevation. */
+/* The FMU's outputs in the variable table's order: name and index into the flat state (body, surfaces,
+ * stores); index -1: the wave elevation, -2 the excess weight, -3 the excess moment. */
 extern const char *const plant_output_names[];
 extern const int plant_output_index[];
 extern const int plant_outputs_count;

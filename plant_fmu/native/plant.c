@@ -19,6 +19,9 @@ struct Plant {
     double h;                      /* integration_step, s */
     double state[PLANT_N_STATE];   /* body, then surfaces */
     PlantSea *sea;                 /* NULL: calm */
+    BallastRun ballast;            /* the vehicle's tanks and the initial out-of-trim condition */
+    BallastOrders ballast_orders;  /* plant_set_commands */
+    int jammed[3];
     double time;                   /* s, the time of the state (for the wave elevation) */
 };
 
@@ -132,6 +135,11 @@ Plant *plant_create(const char *vehicle, const PlantParams *params, char *msg, s
     plant->state[0] = params->initial_speed;
     plant->state[8] = params->initial_depth;
     plant->state[11] = params->initial_heading;
+    plant->ballast.data = v->ballast;
+    plant->ballast.excess_weight0 = params->initial_excess_weight;
+    plant->ballast.excess_moment0 = params->initial_excess_moment;
+    for (int i = 0; i < PLANT_N_STORES; ++i)
+        plant->state[PLANT_N_BODY + PLANT_N_SURFACES + i] = v->ballast->start[i];
     return plant;
 }
 
@@ -167,7 +175,7 @@ PlantStatus plant_step(Plant *plant, double t, double h, const double orders[PLA
         return PLANT_BAD_ARGUMENT;
     double next[PLANT_N_STATE];
     plant_advance(plant->state, t, h, orders, orders[3], plant->vehicle, plant->sea, &plant->actuators, plant->h,
-                  next);
+                  &plant->ballast, &plant->ballast_orders, plant->jammed, next);
     for (int i = 0; i < PLANT_N_BODY; ++i)
         if (!isfinite(next[i])) {
             say(msg, msg_size, "the state became non-finite; the step is discarded and the state left as it was");
@@ -178,14 +186,42 @@ PlantStatus plant_step(Plant *plant, double t, double h, const double orders[PLA
     return PLANT_OK;
 }
 
+PlantStatus plant_set_commands(Plant *plant, const double commands[PLANT_N_COMMANDS], char *msg, size_t msg_size)
+{
+    char scratch[8];
+    if (!msg || !msg_size) {
+        msg = scratch;
+        msg_size = sizeof scratch;
+    }
+    if (!plant || !commands) {
+        say(msg, msg_size, "plant_set_commands: no plant or no commands (NULL)");
+        return PLANT_BAD_ARGUMENT;
+    }
+    if (real_problem("input", PLANT_BOUNDS_trim_pump_order, commands[0], msg, msg_size)
+        || real_problem("input", PLANT_BOUNDS_ballast_pump_order, commands[1], msg, msg_size)
+        || real_problem("input", PLANT_BOUNDS_flooding_rate, commands[2], msg, msg_size))
+        return PLANT_BAD_ARGUMENT;
+    plant->ballast_orders.trim_pump = commands[0];
+    plant->ballast_orders.ballast_pump = commands[1];
+    plant->ballast_orders.flooding_rate = commands[2];
+    plant->ballast_orders.blow = commands[3] != 0.0;
+    for (int i = 0; i < 3; ++i)
+        plant->jammed[i] = commands[4 + i] != 0.0;
+    return PLANT_OK;
+}
+
 void plant_outputs(const Plant *plant, double *out)
 {
+    double weight, moment;
+    plant_ballast_excess(&plant->ballast, plant->state + PLANT_N_BODY + PLANT_N_SURFACES, &weight, &moment);
     for (int i = 0; i < plant_outputs_count; ++i) {
         const int k = plant_output_index[i];
         if (k >= 0)
             out[i] = plant->state[k];
-        else   /* the wave elevation at the boat's (north, east) */
+        else if (k == -1)   /* the wave elevation at the boat's (north, east) */
             out[i] = plant->sea ? plant_sea_elevation(plant->sea, plant->time, plant->state[6], plant->state[7]) : 0.0;
+        else
+            out[i] = k == -2 ? weight : moment;
     }
 }
 

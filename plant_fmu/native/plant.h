@@ -1,7 +1,7 @@
 /* The native SubmarinePlant core: the C API a FMI 2.0 glue wraps (docs/plant.md, "Native plant").
  *
- * One Plant is one instance: a vehicle chosen by name, its actuator settings, the integration step and
- * the 15 numbers that evolve (12 body states, 3 surface positions). No function aborts, prints or keeps
+ * One Plant is one instance: a vehicle chosen by name, its actuator settings, the integration step, the
+ * ballast commands and the 21 numbers that evolve (12 body states, 3 surface positions, 6 ballast stores). No function aborts, prints or keeps
  * global state: every refusal is a status with a sentence in the caller's buffer, and a refused call
  * leaves the plant as it was. Units SI (m, m/s, rad, rad/s, s) as the FMU's variables.
  */
@@ -12,7 +12,10 @@
 
 #define PLANT_N_BODY 12     /* u v w p q r north east depth roll pitch heading */
 #define PLANT_N_SURFACES 3  /* stern plane, bow plane, rudder (rad) */
-#define PLANT_N_STATE 15    /* body then surfaces: what plant_get_state / plant_set_state carry */
+#define PLANT_N_STORES 6    /* forward trim, after trim, auxiliary, flooded, main ballast water (kg), air (kg) */
+#define PLANT_N_STATE 21    /* body, surfaces, stores: what plant_get_state / plant_set_state carry */
+#define PLANT_N_COMMANDS 7  /* plant_set_commands: trim pump, ballast pump order (1), flooding rate (kg/s),
+                               main ballast blow, stern-plane, bow-plane, rudder jammed (0 or 1) */
 #define PLANT_N_INPUTS 4    /* stern-plane, bow-plane, rudder order (rad), command speed (m/s) */
 
 /* What a library built from these files exports: the build uses -fvisibility=hidden, so the helpers'
@@ -55,6 +58,13 @@ PLANT_API void plant_free(Plant *plant);
  * 0 .. 30). The sea's time is t (the time of the state afterwards t + h, for the wave elevation). */
 PLANT_API PlantStatus plant_step(Plant *plant, double t, double h, const double orders[PLANT_N_INPUTS], char *msg,
                        size_t msg_size);
+
+/* The commands held from now on (until set again; all 0 at creation): trim_pump_order and
+ * ballast_pump_order (-1 .. 1), flooding_rate (kg/s, >= 0), main_ballast_blow, stern_plane_jammed,
+ * bow_plane_jammed, rudder_jammed (0 false, otherwise true). A value out of its range is refused with the
+ * variable's name and changes nothing. */
+PLANT_API PlantStatus plant_set_commands(Plant *plant, const double commands[PLANT_N_COMMANDS], char *msg,
+                                         size_t msg_size);
 
 /* The FMU's outputs in the variable table's order (plant_output_name(i)); out holds plant_output_count()
  * numbers. wave_elevation is the sea's at the time of the state (0 at creation, t + h after a step; 0 in

@@ -2,7 +2,7 @@
  *
  * The glue keeps the variables and checks every call; this file only moves numbers between them and the
  * core. The FMU state must be plain bytes (the glue copies and serializes it), but the core's Plant is a
- * heap object holding a pointer to its vehicle's equations. So the plain state is the core's 15 numbers
+ * heap object holding a pointer to its vehicle's equations. So the plain state is the core's 21 numbers
  * plus one flag, and the Plant lives in the scratch buffer as a cache keyed by the parameters it was made
  * from: after fmi2SetFMUstate with a state of other parameters (or into an instance never initialised) the
  * next step makes the matching Plant. Inputs and parameters travel in the glue's variables, which are part
@@ -25,7 +25,7 @@
 
 /* What an FMU state holds besides the variables. */
 typedef struct {
-    double x[PLANT_N_STATE];   /* plant_get_state: body, then surfaces */
+    double x[PLANT_N_STATE];   /* plant_get_state: body, surfaces, ballast stores */
     int stepped;               /* a doStep has succeeded since initialisation */
     unsigned long long steps;  /* doSteps completed since initialisation: the sensor noise's draw number */
 } plant_fmu_state;
@@ -126,6 +126,17 @@ static fmi2Status plant_fmu_do_step(glue_instance *inst, double t, double h)
     orders[1] = v[PFMU_VR_BOW_PLANE_ORDER].r;
     orders[2] = v[PFMU_VR_RUDDER_ORDER].r;
     orders[3] = v[PFMU_VR_COMMAND_SPEED].r;
+    {
+        const double commands[PLANT_N_COMMANDS] = {
+            v[PFMU_VR_TRIM_PUMP_ORDER].r, v[PFMU_VR_BALLAST_PUMP_ORDER].r, v[PFMU_VR_FLOODING_RATE].r,
+            v[PFMU_VR_MAIN_BALLAST_BLOW].i ? 1.0 : 0.0, v[PFMU_VR_STERN_PLANE_JAMMED].i ? 1.0 : 0.0,
+            v[PFMU_VR_BOW_PLANE_JAMMED].i ? 1.0 : 0.0, v[PFMU_VR_RUDDER_JAMMED].i ? 1.0 : 0.0,
+        };
+        if (plant_set_commands(plant, commands, msg, sizeof msg) != PLANT_OK) {
+            glue_log(inst, fmi2Error, "logStatusError", "fmi2DoStep at t = %g s: %s", t, msg);
+            return fmi2Error;
+        }
+    }
     status = plant_step(plant, t, h, orders, msg, sizeof msg);
     if (status == PLANT_OK) {
         plant_get_state(plant, s->x);
@@ -143,7 +154,7 @@ static fmi2Status plant_fmu_do_step(glue_instance *inst, double t, double h)
     return fmi2Error;
 }
 
-/* A deserialized state's own bytes: the 15 numbers finite (as plant_set_state wants them) and the flag 0 or 1. */
+/* A deserialized state's own bytes: the 21 numbers finite (as plant_set_state wants them) and the flag 0 or 1. */
 static int plant_fmu_state_refused(const void *state, char *why, size_t size)
 {
     const plant_fmu_state *s = (const plant_fmu_state *)state;

@@ -43,6 +43,10 @@ Re-recorded when the results became the same on every machine:
 Re-recorded when two comments of the vehicle files changed (a path outside the repository, a path of a module
 that became a package): resources/gains_thesis.json and gains_full.json alone, whose vehicle SHA-256 changed
 with the file's bytes; their F, G and B (the stored_gain_tables digests), the ROMs and every run are unchanged.
+Re-recorded when the plant got its variable weight (plant_fmu/ballast.py; hypothetical-sub.toml gained its
+[ballast] section): resources/gains_thesis.json and gains_full.json, whose vehicle SHA-256 changed with the
+file (F, G, B, the ROMs and every run unchanged), and each scenario's eight new plant columns (the tanks, the
+air and the excess weight and moment, constant in these runs) added; every digest recorded before is the same.
 """
 
 from __future__ import annotations
