@@ -12,7 +12,9 @@ import math
 FT = 0.3048                   # m: the international foot (exact)
 INCH = FT / 12.0              # m
 DEG = math.pi / 180.0         # rad (what math.radians multiplies by)
-PSI = 0.45359237 * 9.80665 / INCH ** 2   # Pa: one pound-force (the avoirdupois pound at standard gravity) per square inch
+LBF = 0.45359237 * 9.80665   # N: one pound-force (the avoirdupois pound at standard gravity)
+FT_LBF = FT * LBF             # N m: one foot-pound (force)
+PSI = LBF / INCH ** 2         # Pa: one pound-force per square inch
 KNOT = 0.514444               # m/s: the international knot (1852 m/h) to six figures, the display unit "kn"
 
 # Every SI unit an FMU variable may declare: the exponents of its base units (modelDescription.xml

@@ -65,12 +65,15 @@ DEFAULT_OPTIONS = {
     "depth_noise": "plant.depth_noise", "pitch_noise": "plant.pitch_noise", "depth_bias": "plant.depth_bias",
     "pitch_bias": "plant.pitch_bias", "noise_seed": "plant.noise_seed",
     "rate_estimator": "controller.rate_estimator",
+    "initial_excess_weight": "plant.initial_excess_weight", "initial_excess_moment": "plant.initial_excess_moment",
 }
-# Options a scenario sets only when it uses them (the sea, sensor noise, the rate estimator): an FMU
+# Options a scenario sets only when it uses them (the sea, sensor noise, the rate estimator, the out-of-trim
+# condition): an FMU
 # without the default map's variable is no error until a scenario gives the option a value
 # (option_targets); a map file that names a variable for one is checked like any other.
 OPTIONAL_OPTIONS = frozenset({"sea_state", "wave_seed", "wave_direction", "depth_noise", "pitch_noise",
-                              "depth_bias", "pitch_bias", "noise_seed", "rate_estimator"})
+                              "depth_bias", "pitch_bias", "noise_seed", "rate_estimator", "initial_excess_weight",
+                              "initial_excess_moment"})
 
 
 @dataclass(frozen=True)

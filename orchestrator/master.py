@@ -316,7 +316,7 @@ def option_parameters(scenario: Scenario, cmap: ConnectionMap, variables: dict[s
     for key, value in scenario.options().items():
         ep = targets[key]
         if key in OPTIONAL_OPTIONS:
-            where = f"scenario {scenario.source or scenario.name}: [scenario] {OPTION_KEYS[key]}"
+            where = f"scenario {scenario.source or scenario.name}: {OPTION_KEYS[key]}"
             if not isinstance(ep, Endpoint):
                 raise ScenarioError(f"{where}: no FMU receives option {key!r}: {ep}")
             if ep.name in tables[ep.role]:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from fmu_common.thesis import TRIM_SPEED as U0
-from fmu_common.units import DEG, FT
+from fmu_common.units import DEG, FT, FT_LBF, LBF
 from orchestrator.fmu_instance import FmuCallError, FmuInstance
 from plant_fmu.ballast import STORE_NAMES
 from plant_fmu.variables import PLANT_VARIABLES
@@ -107,7 +107,7 @@ def test_defaults_leave_the_tanks_trimmed_and_weigh_nothing(fmu):
 def test_a_heavy_bow_heavy_boat_at_rest_sinks_bow_down_as_computed_by_hand(fmu):
     """At rest only the excess weight acts at first: depth = a t^2 / 2 with a from A^-1 (numpy's solve,
     not the plant's Gauss-Jordan) times the weight at the CB and the couple."""
-    w0, m0 = 1.0e5 * 4.4482216152605, 3.0e6 * 4.4482216152605 * FT   # 100,000 lb, 3,000,000 ft lb
+    w0, m0 = 1.0e5 * LBF, 3.0e6 * FT_LBF   # 100,000 lb, 3,000,000 ft lb
     r = run(fmu, 1.0, step=0.1, parameters={"initial_speed": 0.0, "initial_excess_weight": w0,
                                             "initial_excess_moment": m0},
             schedule=[(0.0, {"command_speed": 0.0})], record=("depth", "pitch", "excess_weight", "excess_moment"))
@@ -152,7 +152,7 @@ def test_an_out_of_trim_boat_is_held_level_by_the_plane_angles_computed_from_the
         rho/2 L^2 u^2 (Z'ds ds + Z'db db) = -W0,   rho/2 L^3 u^2 (M'ds ds + M'db db) = +M0
     (the CB is above the CG, x_B = 0, so W0 there has no moment when level). With those angles (dead zone
     0, so the planes reach them) the boat stays level; with the planes at zero it does not."""
-    w0, m0 = 1.0e5 * 4.4482216152605, 3.0e6 * 4.4482216152605 * FT
+    w0, m0 = 1.0e5 * LBF, 3.0e6 * FT_LBF
     assert BOAT.prime("Zstar") == 0.0 and BOAT.prime("Mstar") == 0.0   # no force at zero planes and incidence
     q2 = 0.5 * BOAT.rho * BOAT.length ** 2 * U0 ** 2
     a = np.array([[q2 * BOAT.prime("Zds"), q2 * BOAT.prime("Zdb")],
@@ -246,3 +246,49 @@ def test_a_bad_ballast_input_is_refused_with_its_name(fmu, name, value):
             plant.set(name, value)
             plant.do_step(0.0, 0.5)
         assert any(f"input '{name}'" in m for m in plant.errors()), plant.errors()
+
+
+# --- the scenario keys [initial] excess_weight_lb and excess_moment_ftlb (orchestrator/scenario/) ---------
+
+SCENARIO = """[scenario]
+name = "out-of-trim"
+duration_s = 5.0
+sample_period_s = 0.5
+[initial]
+{initial}
+"""
+
+
+def test_the_out_of_trim_keys_reach_the_plant_in_si(fmu_dir):
+    from orchestrator.master import run as run_pair
+    from orchestrator.scenario import parse_toml
+
+    scenario = parse_toml(SCENARIO.format(initial="excess_weight_lb = 100000\nexcess_moment_ftlb = -3e6"),
+                          "out-of-trim.toml")
+    assert scenario.initial_excess_weight == 1e5 * LBF and scenario.initial_excess_moment == -3e6 * FT_LBF
+    r = run_pair(scenario, fmu_dir / "SubmarinePlant.fmu", fmu_dir / "Controller8080.fmu")
+    assert r["plant.excess_weight"][0] == pytest.approx(1e5 * LBF, rel=1e-12)       # 444,822 N
+    assert r["plant.excess_moment"][0] == pytest.approx(-3e6 * FT_LBF, rel=1e-12)   # stern heavy
+    # absent keys: the trimmed boat (no option set, so a plant without these parameters still runs)
+    trimmed = parse_toml(SCENARIO.format(initial=""), "trimmed.toml")
+    assert "initial_excess_weight" not in trimmed.options() and "initial_excess_moment" not in trimmed.options()
+
+
+@pytest.mark.parametrize("line, words", [
+    ('excess_weight_lb = "heavy"', "[initial]: excess_weight_lb: must be a finite number, got 'heavy'"),
+    ("excess_moment_ftlb = true", "[initial]: excess_moment_ftlb: must be a finite number, got True"),
+    ("excess_weight_lb = 1e9", "[initial]: excess_weight_lb = 1000000000.0: outside +-2.24809e+08 (the "
+                               "plant's bound, +-1e+09 N)"),
+    ("excess_moment_ftlb = -1e12", "[initial]: excess_moment_ftlb = -1000000000000.0: outside +-7.37562e+10"),
+    ("excess_weight_lbs = 1.0", "[initial] excess_weight_lbs: unknown key"),
+])
+def test_a_bad_out_of_trim_key_is_refused_naming_it(tmp_path, line, words):
+    import subprocess
+    import sys
+
+    path = tmp_path / "bad.toml"
+    path.write_text(SCENARIO.format(initial=line))
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(path), "--no-plots", "--out",
+                           str(tmp_path / "out")], capture_output=True, text=True)
+    assert done.returncode == 2 and done.stdout == "" and "Traceback" not in done.stderr, done.stderr
+    assert words in done.stderr and str(path) in done.stderr, done.stderr

@@ -10,7 +10,8 @@ TOML (see orchestrator/scenarios/*.toml):
                 SEA_HEADINGS, DEFAULT_SENSOR_NOISE); settling_allowance_s (the summary's measuring window);
                 extends = "base" (a bundled name or a .toml file beside this one: its keys, this file's win)
     [initial]   depth_ft, speed_ftps, and the command values at t = 0: command_speed_ftps, ordered_depth_ft,
-                ordered_pitch_deg, rudder_deg, c1, c2, iw1, iw2
+                ordered_pitch_deg, rudder_deg, c1, c2, iw1, iw2; the out-of-trim condition: excess_weight_lb
+                (positive heavy), excess_moment_ftlb (positive bow heavy) (OUT_OF_TRIM_KEYS)
     [[change]]  time_s and any of the command keys: the new value from that time on
     cards = '''...'''  or  cards_file = "deck.cards"   (instead of [[change]]: Figure-6 cards)
     [plant] / [controller]  extra FMU parameters by name (SI values), e.g. vehicle = "healey-lienard-sdv"
@@ -32,14 +33,16 @@ from orchestrator.scenario.checks import MAX_DURATION, MAX_STEPS, ScenarioError,
 from orchestrator.scenario.files import (MAX_EXTENDS, SCENARIO_DIR, bundled_scenarios, load_scenario,
                                          parse_toml)
 from orchestrator.scenario.model import (COMMANDS, DEFAULT_INITIAL, DEFAULT_SENSOR_NOISE,
-                                         DEFAULT_SETTLING_ALLOWANCE, DEFAULT_WAVE_SEED, OPTION_KEYS, SEA_HEADINGS,
-                                         Change, Scenario, SensorNoise, trim_scenario)
+                                         DEFAULT_SETTLING_ALLOWANCE, DEFAULT_WAVE_SEED, OPTION_KEYS,
+                                         OUT_OF_TRIM_KEYS, SEA_HEADINGS, Change, Scenario, SensorNoise,
+                                         trim_scenario)
 from orchestrator.scenario.parameters import check_parameters, check_range
 from orchestrator.scenario.sea import SEA_AND_SENSOR_KEYS, with_sea_and_sensors
 
 __all__ = ["CARD_FACTORS", "CARD_FIELDS", "COMMANDS", "DEFAULT_INITIAL", "DEFAULT_SENSOR_NOISE",
            "DEFAULT_SETTLING_ALLOWANCE", "DEFAULT_WAVE_SEED", "MAX_DURATION", "MAX_EXTENDS", "MAX_STEPS",
-           "OPTION_KEYS", "SCENARIO_DIR", "SEA_AND_SENSOR_KEYS", "SEA_HEADINGS", "Change", "Scenario",
-           "ScenarioError", "SensorNoise", "bundled_scenarios", "check_duration", "check_name", "check_parameters",
+           "OPTION_KEYS", "OUT_OF_TRIM_KEYS", "SCENARIO_DIR", "SEA_AND_SENSOR_KEYS", "SEA_HEADINGS", "Change",
+           "Scenario", "ScenarioError", "SensorNoise", "bundled_scenarios", "check_duration", "check_name",
+           "check_parameters",
            "check_range", "format_card", "load_scenario", "parse_cards", "parse_toml", "trim_scenario",
            "with_sea_and_sensors"]

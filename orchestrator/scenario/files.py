@@ -10,7 +10,7 @@ from fmu_common.files import parse_toml as _parse_toml, read_text
 from fmu_common.units import FT
 from orchestrator.scenario.cards import parse_cards
 from orchestrator.scenario.checks import ScenarioError, _boolean, _number, check_duration, check_name
-from orchestrator.scenario.model import COMMANDS, DEFAULT_INITIAL, Change, Scenario
+from orchestrator.scenario.model import COMMANDS, DEFAULT_INITIAL, OUT_OF_TRIM_KEYS, Change, Scenario
 from orchestrator.scenario.sea import _sea_and_sensors
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
@@ -62,7 +62,7 @@ _SCENARIO_KEYS = {"name", "description", "duration_s", "sample_period_s", "error
 # [scenario] keys a scenario does not take from the one it extends: its own identity
 _NOT_INHERITED = {"name", "thesis_figure", "extends"}
 _CHANGE_KEYS = ("change", "cards", "cards_file")
-_INITIAL_KEYS = {"depth_ft", "speed_ftps", *(k for k, _, _ in COMMANDS.values())}
+_INITIAL_KEYS = {"depth_ft", "speed_ftps", *(k for k, _, _ in COMMANDS.values()), *OUT_OF_TRIM_KEYS}
 
 
 def _commands(where: str, table: dict, allowed_extra: set[str]) -> dict:
@@ -149,6 +149,7 @@ def _scenario(data: dict, where: str) -> Scenario:
     if not isinstance(head.get("description", ""), str):
         raise ScenarioError(f"{where}: [scenario] description: must be a string")
     initial, depth, speed = _initial(where, data)
+    out_of_trim = _out_of_trim(f"{where}: [initial]", data.get("initial", {}))
     changes = _changes(where, data, duration)
     figure = head.get("thesis_figure")
     if figure is not None:
@@ -163,7 +164,7 @@ def _scenario(data: dict, where: str) -> Scenario:
         error_limiter=_boolean(f"{where}: [scenario]", "error_limiter", head.get("error_limiter", True)),
         plane_limits=_boolean(f"{where}: [scenario]", "plane_limits", head.get("plane_limits", True)),
         plant_parameters=dict(data.get("plant", {})), controller_parameters=dict(data.get("controller", {})),
-        source=where, thesis_figure=figure, **_sea_and_sensors(f"{where}: [scenario]", head))
+        source=where, thesis_figure=figure, **_sea_and_sensors(f"{where}: [scenario]", head), **out_of_trim)
 
 
 def _initial(where: str, data: dict) -> tuple[dict, float, float]:
@@ -175,7 +176,7 @@ def _initial(where: str, data: dict) -> tuple[dict, float, float]:
         if key not in _INITIAL_KEYS:
             raise ScenarioError(f"{where}: [initial] {key}: unknown key")
     initial = dict(DEFAULT_INITIAL)
-    initial.update(_commands(f"{where}: [initial]", initial_table, {"depth_ft", "speed_ftps"}))
+    initial.update(_commands(f"{where}: [initial]", initial_table, {"depth_ft", "speed_ftps", *OUT_OF_TRIM_KEYS}))
     depth = _number(f"{where}: [initial]", "depth_ft", initial_table.get("depth_ft", thesis.TRIM_DEPTH_FT)) * FT
     speed = _number(f"{where}: [initial]", "speed_ftps", initial_table.get("speed_ftps", thesis.TRIM_SPEED_FTPS)) * FT
     if "ordered_depth_ft" not in initial_table:
@@ -183,6 +184,20 @@ def _initial(where: str, data: dict) -> tuple[dict, float, float]:
     if "command_speed_ftps" not in initial_table:
         initial["command_speed"] = speed
     return initial, depth, speed
+
+
+def _out_of_trim(where: str, table: dict) -> dict:
+    """The Scenario fields (SI) of [initial] excess_weight_lb (positive heavy) and excess_moment_ftlb
+    (positive bow heavy), each a finite number within the plant's bound."""
+    out = {}
+    for key, (name, factor, unit, largest) in OUT_OF_TRIM_KEYS.items():
+        if key in table:
+            value = _number(where, key, table[key])
+            if abs(value * factor) > largest:
+                raise ScenarioError(f"{where}: {key} = {value!r}: outside +-{largest / factor:.6g} (the plant's "
+                                    f"bound, +-{largest:g} {unit})")
+            out[name] = value * factor
+    return out
 
 
 def _changes(where: str, data: dict, duration: float) -> list[Change]:

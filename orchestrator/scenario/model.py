@@ -7,7 +7,8 @@ from dataclasses import dataclass, field
 
 from controller_fmu.channels import RateEstimator
 from fmu_common import thesis
-from fmu_common.units import DEG, FT
+from fmu_common.units import DEG, FT, FT_LBF, LBF
+from plant_fmu.variables import MAX_EXCESS_MOMENT, MAX_EXCESS_WEIGHT
 
 # command name -> (TOML key, factor to SI, kind)
 COMMANDS: dict[str, tuple[str, float, type]] = {
@@ -45,11 +46,19 @@ class SensorNoise:
 # range. Pitch 0.05 deg: the accuracy class of a ship's gyro / inertial attitude reference. No biases: a
 # bias is a calibration error a scenario states on purpose.
 DEFAULT_SENSOR_NOISE = SensorNoise(depth=0.1 * FT, pitch=0.05 * DEG)
-# the scenario options a run delivers only when the scenario uses them -> the [scenario] key that sets
+# the scenario options a run delivers only when the scenario uses them -> the scenario file's key that sets
 # them (orchestrator.connections.OPTIONAL_OPTIONS routes them; an error names the key)
-OPTION_KEYS = {"sea_state": "sea_state", "wave_seed": "wave_seed", "wave_direction": "sea_heading",
-               "depth_noise": "sensor_noise", "pitch_noise": "sensor_noise", "depth_bias": "sensor_noise",
-               "pitch_bias": "sensor_noise", "noise_seed": "sensor_noise", "rate_estimator": "rate_estimator"}
+OPTION_KEYS = {"sea_state": "[scenario] sea_state", "wave_seed": "[scenario] wave_seed",
+               "wave_direction": "[scenario] sea_heading", "depth_noise": "[scenario] sensor_noise",
+               "pitch_noise": "[scenario] sensor_noise", "depth_bias": "[scenario] sensor_noise",
+               "pitch_bias": "[scenario] sensor_noise", "noise_seed": "[scenario] sensor_noise",
+               "rate_estimator": "[scenario] rate_estimator",
+               "initial_excess_weight": "[initial] excess_weight_lb",
+               "initial_excess_moment": "[initial] excess_moment_ftlb"}
+# [initial] keys of the out-of-trim condition -> (Scenario field, factor to SI, SI unit, largest magnitude in
+# SI: the plant's bound, plant_fmu/variables.py)
+OUT_OF_TRIM_KEYS = {"excess_weight_lb": ("initial_excess_weight", LBF, "N", MAX_EXCESS_WEIGHT),
+                    "excess_moment_ftlb": ("initial_excess_moment", FT_LBF, "N m", MAX_EXCESS_MOMENT)}
 
 
 @dataclass(frozen=True)
@@ -82,12 +91,14 @@ class Scenario:
     sensor_noise: SensorNoise | None = None
     rate_estimator: str = RateEstimator.LSQ5.value
     settling_allowance: float = DEFAULT_SETTLING_ALLOWANCE   # s after the last order: the summary's window
+    initial_excess_weight: float = 0.0   # N, positive heavy ([initial] excess_weight_lb)
+    initial_excess_moment: float = 0.0   # N m, positive bow heavy ([initial] excess_moment_ftlb)
 
     def options(self) -> dict[str, float | bool | int | str]:
         """The values a master sets as FMU parameters before initialisation (SI), by option name
-        (orchestrator.connections.DEFAULT_OPTIONS says where each goes). The sea, the sensor noise and the
-        rate estimator only when the scenario uses them (OPTION_KEYS): a run in calm water with exact
-        sensors needs no FMU to have those parameters."""
+        (orchestrator.connections.DEFAULT_OPTIONS says where each goes). The sea, the sensor noise, the
+        rate estimator and the out-of-trim condition only when the scenario uses them (OPTION_KEYS): a run
+        in calm water with exact sensors and a trimmed boat needs no FMU to have those parameters."""
         options = {"error_limiter": self.error_limiter, "plane_limits": self.plane_limits,
                    "initial_depth": self.initial_depth, "initial_speed": self.initial_speed,
                    "sample_period": self.sample_period}
@@ -102,6 +113,10 @@ class Scenario:
                            pitch_bias=n.pitch_bias, noise_seed=n.seed)
         if self.rate_estimator != RateEstimator.LSQ5.value:
             options["rate_estimator"] = self.rate_estimator
+        if self.initial_excess_weight:
+            options["initial_excess_weight"] = self.initial_excess_weight
+        if self.initial_excess_moment:
+            options["initial_excess_moment"] = self.initial_excess_moment
         return options
 
     def measuring_window_start(self) -> float:
