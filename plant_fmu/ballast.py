@@ -106,38 +106,39 @@ class Ballast:
         """The stores at the start: tanks at their trimmed level (main ballast full), banks charged."""
         return list(self.start)
 
-    def plan(self, stores, orders: Orders, depth: float, dt: float) -> list[SurfaceMotion]:
-        """How each store moves during `dt` s from `stores` (kg) at `depth` (m): linearly until a limit."""
-        if not self.tanks:
-            return [SurfaceMotion(s, 0.0, 0.0) for s in stores]
+    def plan(self, stores, orders: Orders, depth: float, dt: float) -> list[SurfaceMotion] | None:
+        """How each store moves during `dt` s from `stores` (kg) at `depth` (m): linearly until a limit;
+        None when none moves (the common case, so the integrator weighs the stores once)."""
+        if not self.tanks or not (orders.trim_pump or orders.ballast_pump or orders.flooding_rate or orders.blow):
+            return None
         trim_rate, aux_rate, blow_rate = self.rates
         cap = [t.capacity for t in self.tanks]
-        still = [SurfaceMotion(s, 0.0, 0.0) for s in stores]
+        flows = [SurfaceMotion(s, 0.0, 0.0) for s in stores]
         # trim pump: after -> forward at a positive order, forward -> after at a negative one
         flow = orders.trim_pump * trim_rate
         if flow > 0.0:
             time = min((cap[FORWARD] - stores[FORWARD]) / flow, stores[AFTER] / flow)
             if time > 0.0:
                 d = min(time, dt)
-                still[FORWARD] = SurfaceMotion(stores[FORWARD], flow, d)
-                still[AFTER] = SurfaceMotion(stores[AFTER], -flow, d)
+                flows[FORWARD] = SurfaceMotion(stores[FORWARD], flow, d)
+                flows[AFTER] = SurfaceMotion(stores[AFTER], -flow, d)
         elif flow < 0.0:
             time = min(stores[FORWARD] / -flow, (cap[AFTER] - stores[AFTER]) / -flow)
             if time > 0.0:
                 d = min(time, dt)
-                still[FORWARD] = SurfaceMotion(stores[FORWARD], flow, d)
-                still[AFTER] = SurfaceMotion(stores[AFTER], -flow, d)
+                flows[FORWARD] = SurfaceMotion(stores[FORWARD], flow, d)
+                flows[AFTER] = SurfaceMotion(stores[AFTER], -flow, d)
         # auxiliary pump: floods in from the sea at a positive order, pumps out at a negative one
         flow = orders.ballast_pump * aux_rate
         if flow > 0.0 and stores[AUXILIARY] < cap[AUXILIARY]:
-            still[AUXILIARY] = SurfaceMotion(stores[AUXILIARY], flow,
+            flows[AUXILIARY] = SurfaceMotion(stores[AUXILIARY], flow,
                                              min((cap[AUXILIARY] - stores[AUXILIARY]) / flow, dt))
         elif flow < 0.0 and stores[AUXILIARY] > 0.0:
-            still[AUXILIARY] = SurfaceMotion(stores[AUXILIARY], flow, min(stores[AUXILIARY] / -flow, dt))
+            flows[AUXILIARY] = SurfaceMotion(stores[AUXILIARY], flow, min(stores[AUXILIARY] / -flow, dt))
         # flooding: up to the compartment's volume
         flow = orders.flooding_rate
         if flow > 0.0 and stores[FLOODED] < cap[FLOODED]:
-            still[FLOODED] = SurfaceMotion(stores[FLOODED], flow, min((cap[FLOODED] - stores[FLOODED]) / flow, dt))
+            flows[FLOODED] = SurfaceMotion(stores[FLOODED], flow, min((cap[FLOODED] - stores[FLOODED]) / flow, dt))
         # the blow: while there is water to expel and the banks are above the sea's pressure
         if orders.blow and stores[MAIN] > 0.0 and stores[AIR] > 0.0:
             sea = P_ATMOSPHERE + self.sea_pressure_per_m * (depth if depth > 0.0 else 0.0)
@@ -146,9 +147,9 @@ class Ballast:
                 water = blow_rate * math.sqrt(drive / self.rated_drive)
                 air = water * (sea * self.air_per_water_pascal)
                 d = min(stores[MAIN] / water, stores[AIR] / air, dt)
-                still[MAIN] = SurfaceMotion(stores[MAIN], -water, d)
-                still[AIR] = SurfaceMotion(stores[AIR], -air, d)
-        return still
+                flows[MAIN] = SurfaceMotion(stores[MAIN], -water, d)
+                flows[AIR] = SurfaceMotion(stores[AIR], -air, d)
+        return flows if any(m.duration > 0.0 for m in flows) else None
 
     def load(self, stores) -> Load | None:
         """The variable weight of these stores (kg) and the initial condition, or None when it is nil (so

@@ -74,15 +74,17 @@ def step_problem(step: float, h: float) -> str | None:
 
 
 def _rk4(x: list[float], t: float, dt: float, motions, command_speed: float, model: PlantModel,
-         ballast: Ballast | None = None, flows=()) -> list[float]:
+         ballast: Ballast | None = None, stores=(), flows=None) -> list[float]:
     """One classical RK4 step of the body states, the surfaces moving as `motions` say and the ballast's
-    stores as `flows` (their weight added only where it is not nil)."""
+    `stores` as `flows` (None: they stay); their weight added only where it is not nil."""
     half = 0.5 * dt
     s_start = (motions[0].start, motions[1].start, motions[2].start, command_speed)
     s_mid = (motions[0].at(half), motions[1].at(half), motions[2].at(half), command_speed)
     s_end = (motions[0].at(dt), motions[1].at(dt), motions[2].at(dt), command_speed)
     if ballast is None:
         w_start = w_mid = w_end = None
+    elif flows is None:
+        w_start = w_mid = w_end = ballast.load(stores)
     else:
         w_start = ballast.load([f.start for f in flows])
         w_mid = ballast.load([f.at(half) for f in flows])
@@ -133,12 +135,12 @@ def advance(state: PlantState, step: float, orders: tuple[float, float, float], 
             motions = [SurfaceMotion(surf[i], 0.0, 0.0) if jammed[i] else
                        plan_motion(surf[i], orders[i], actuators.rates[i], actuators.dead_zone,
                                    actuators.limit, left) for i in range(3)]
-            flows = () if ballast is None else ballast.plan(stores, ballast_orders, x[8], left)
-            stops = [m.duration for m in (*motions, *flows) if 0.0 < m.duration < left]
+            flows = None if ballast is None else ballast.plan(stores, ballast_orders, x[8], left)
+            stops = [m.duration for m in (*motions, *(flows or ())) if 0.0 < m.duration < left]
             piece = min(stops) if stops and min(stops) > 1e-9 * dt else left
-            x = _rk4(x, t, piece, motions, command_speed, model, ballast, flows)
+            x = _rk4(x, t, piece, motions, command_speed, model, ballast, stores, flows)
             surf = [m.at(piece) for m in motions]
-            if flows:
+            if flows is not None:
                 stores = [f.at(piece) for f in flows]
             t += piece
             left = left - piece if piece < left else 0.0

@@ -20,15 +20,15 @@ static double least(double a, double b)
     return b < a ? b : a;
 }
 
-void plant_ballast_plan(const BallastRun *run, const double stores[PLANT_N_STORES], const BallastOrders *orders,
-                        double depth, double dt, SurfaceMotion flows[PLANT_N_STORES])
+int plant_ballast_plan(const BallastRun *run, const double stores[PLANT_N_STORES], const BallastOrders *orders,
+                       double depth, double dt, SurfaceMotion flows[PLANT_N_STORES])
 {
     const PlantBallast *b = run->data;
-    int i;
+    int i, moving = 0;
+    if (b->n_tanks == 0 || !(orders->trim_pump || orders->ballast_pump || orders->flooding_rate || orders->blow))
+        return 0;
     for (i = 0; i < PLANT_N_STORES; ++i)
         flows[i] = motion(stores[i], 0.0, 0.0);
-    if (b->n_tanks == 0)
-        return;
     /* trim pump: after -> forward at a positive order, forward -> after at a negative one */
     double flow = orders->trim_pump * b->trim_rate;
     if (flow > 0.0) {
@@ -69,6 +69,9 @@ void plant_ballast_plan(const BallastRun *run, const double stores[PLANT_N_STORE
             flows[AIR] = motion(stores[AIR], -air, d);
         }
     }
+    for (i = 0; i < PLANT_N_STORES; ++i)
+        moving = moving || flows[i].duration > 0.0;
+    return moving;
 }
 
 BallastLoad plant_ballast_load(const BallastRun *run, const double stores[PLANT_N_STORES])

@@ -48,8 +48,9 @@ typedef struct {
     double weight, sx, sy, sz;
 } BallastLoad;
 
-void plant_ballast_plan(const BallastRun *run, const double stores[PLANT_N_STORES], const BallastOrders *orders,
-                        double depth, double dt, SurfaceMotion flows[PLANT_N_STORES]);
+/* How each store moves during dt s from `stores` at `depth` (m); 0 (flows left as they were) when none moves. */
+int plant_ballast_plan(const BallastRun *run, const double stores[PLANT_N_STORES], const BallastOrders *orders,
+                       double depth, double dt, SurfaceMotion flows[PLANT_N_STORES]);
 BallastLoad plant_ballast_load(const BallastRun *run, const double stores[PLANT_N_STORES]);
 void plant_ballast_add(const BallastRun *run, const BallastLoad *load, const double x[12], double dot[12]);
 void plant_ballast_excess(const BallastRun *run, const double stores[PLANT_N_STORES], double *weight, double *moment);

@@ -65,10 +65,10 @@ static BallastLoad load_at(const BallastRun *ballast, const SurfaceMotion flows[
 }
 
 /* One classical RK4 step of the body states from time t, the surfaces moving as `motions` say and the
- * ballast's stores as `flows` (their weight added only where it is not nil). */
+ * ballast's `stores` as `flows` (NULL: they stay); their weight added only where it is not nil. */
 static void rk4(double x[PLANT_N_BODY], double t, double dt, const SurfaceMotion motions[3], double command_speed,
                 const PlantVehicle *vehicle, PlantSea *sea, const BallastRun *ballast,
-                const SurfaceMotion flows[PLANT_N_STORES])
+                const double stores[PLANT_N_STORES], const SurfaceMotion *flows)
 {
     double half = 0.5 * dt;
     const double s_start[4] = {motions[0].start, motions[1].start, motions[2].start, command_speed};
@@ -77,9 +77,9 @@ static void rk4(double x[PLANT_N_BODY], double t, double dt, const SurfaceMotion
     const double s_end[4] = {plant_motion_at(&motions[0], dt), plant_motion_at(&motions[1], dt),
                              plant_motion_at(&motions[2], dt), command_speed};
     double k1[PLANT_N_BODY], k2[PLANT_N_BODY], k3[PLANT_N_BODY], k4[PLANT_N_BODY], xs[PLANT_N_BODY];
-    const BallastLoad w_start = load_at(ballast, flows, 0.0, 1);
-    const BallastLoad w_mid = load_at(ballast, flows, half, 0);
-    const BallastLoad w_end = load_at(ballast, flows, dt, 0);
+    const BallastLoad w_start = flows ? load_at(ballast, flows, 0.0, 1) : plant_ballast_load(ballast, stores);
+    const BallastLoad w_mid = flows ? load_at(ballast, flows, half, 0) : w_start;
+    const BallastLoad w_end = flows ? load_at(ballast, flows, dt, 0) : w_start;
     int i;
     plant_body_derivatives(vehicle, sea, t, x, s_start, k1);
     if (!w_start.nil)
@@ -132,15 +132,15 @@ void plant_advance(const double state[PLANT_N_STATE], double t0, double step, co
                 if (0.0 < motions[i].duration && motions[i].duration < left && motions[i].duration < stop)
                     stop = motions[i].duration;
             }
-            plant_ballast_plan(ballast, stores, ballast_orders, x[8], left, flows);
-            for (i = 0; i < PLANT_N_STORES; ++i)
+            const int moving = plant_ballast_plan(ballast, stores, ballast_orders, x[8], left, flows);
+            for (i = 0; moving && i < PLANT_N_STORES; ++i)
                 if (0.0 < flows[i].duration && flows[i].duration < left && flows[i].duration < stop)
                     stop = flows[i].duration;
             double piece = (stop != HUGE_VAL && stop > 1e-9 * dt) ? stop : left;
-            rk4(x, t, piece, motions, command_speed, vehicle, sea, ballast, flows);
+            rk4(x, t, piece, motions, command_speed, vehicle, sea, ballast, stores, moving ? flows : NULL);
             for (i = 0; i < 3; ++i)
                 surf[i] = plant_motion_at(&motions[i], piece);
-            for (i = 0; i < PLANT_N_STORES; ++i)
+            for (i = 0; moving && i < PLANT_N_STORES; ++i)
                 stores[i] = plant_motion_at(&flows[i], piece);
             t += piece;
             left = piece < left ? left - piece : 0.0;
