@@ -199,6 +199,24 @@ def test_plant_alone_is_bit_identical_to_the_fmi2_native_plant(plant3, native_pl
     assert np.ptp(a["depth"]) > 0.1
 
 
+def _ballast_orders():
+    """Every variable-weight input and a jam (docs/plant.md "Variable weight"), one after another."""
+    t = np.arange(0.0, 121.0, 1.0)
+    return np.array([(x, 0.087 if x >= 5 else 0.0, 1.0 if 5 <= x < 50 else -0.5, -1.0 if x < 30 else 0.4,
+                      300.0 if 20 <= x < 60 else 0.0, bool(40 <= x < 70), bool(10 <= x < 30)) for x in t],
+                    dtype=[("time", float), ("stern_plane_order", float), ("trim_pump_order", float),
+                           ("ballast_pump_order", float), ("flooding_rate", float), ("main_ballast_blow", bool),
+                           ("stern_plane_jammed", bool)])
+
+
+def test_the_plants_variable_weight_is_bit_identical_to_the_fmi2_native_plant(plant3, native_plant_fmu):
+    options = dict(stop_time=120.0, output_interval=0.5, input=_ballast_orders(),
+                   start_values={"initial_excess_weight": 1e5, "initial_excess_moment": -2e6})
+    a = simulate_fmu(str(native_plant_fmu), **options)
+    _same_columns(a, simulate_fmu(str(plant3), **options))
+    assert a["main_ballast_water"][-1] < a["main_ballast_water"][0] and a["flooded_water"][-1] > 0.0
+
+
 # ----- FMU state -----
 
 def _six_steps(u: Unit, start: int, h: float, watched) -> list:
