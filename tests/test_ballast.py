@@ -292,3 +292,28 @@ def test_a_bad_out_of_trim_key_is_refused_naming_it(tmp_path, line, words):
                            str(tmp_path / "out")], capture_output=True, text=True)
     assert done.returncode == 2 and done.stdout == "" and "Traceback" not in done.stderr, done.stderr
     assert words in done.stderr and str(path) in done.stderr, done.stderr
+
+
+# --- the vehicle file's [ballast] section (plant_fmu/vehicle.py) --------------------------------------------
+
+@pytest.mark.parametrize("old, new, words", [
+    ('blow_rate = { value = 50000.0, unit = "kg/s"', 'blow_rate = { value = 50000.0, unit = "m/s"',
+     "[ballast] blow_rate: unit 'm/s' is not a unit of kg/s"),
+    ("air_bank_volume = { value = 60.0,", "air_bank_volume = { value = -60.0,",
+     "[ballast] air_bank_volume: must be positive"),
+    ('trimmed = { value = 35.0, unit = "t" } }', 'trimmed = { value = 75.0, unit = "t" } }',
+     "[ballast.forward_trim] trimmed: must lie in 0 .. capacity (70000.0 kg), got 75000.0 kg"),
+    ('flooding = { x =', 'flodding = { x =', "[ballast] flodding: unknown key"),
+    ('capacity = { value = 2000.0, unit = "t" }', 'volume = { value = 2000.0, unit = "t" }',
+     "[ballast.flooding] volume: unknown key"),
+])
+def test_a_bad_ballast_section_is_refused_naming_the_file_and_key(tmp_path, old, new, words):
+    from plant_fmu.vehicle import VEHICLE_DIR, VehicleError
+
+    text = (VEHICLE_DIR / "hypothetical-sub.toml").read_text()
+    assert old in text
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace(old, new, 1))
+    with pytest.raises(VehicleError) as info:
+        load_vehicle(bad)
+    assert words in str(info.value) and str(bad) in str(info.value), info.value
