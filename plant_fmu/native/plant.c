@@ -17,7 +17,7 @@ struct Plant {
     const PlantVehicle *vehicle;
     ActuatorSettings actuators;
     double h;                      /* integration_step, s */
-    double state[PLANT_N_STATE];   /* body, then surfaces */
+    double state[PLANT_N_STATE];   /* body, surfaces, ballast stores */
     PlantSea *sea;                 /* NULL: calm */
     BallastRun ballast;            /* the vehicle's tanks and the initial out-of-trim condition */
     BallastOrders ballast_orders;  /* plant_set_commands */

@@ -47,8 +47,8 @@ typedef struct Plant Plant;
 PLANT_API void plant_default_params(PlantParams *params);
 
 /* A new plant at its start state (straight and level at initial_speed, initial_depth, initial_heading,
- * surfaces at zero), or NULL with the reason in msg (unknown vehicle, a vehicle file path, a parameter
- * out of range or not finite, a sea the parameters cannot make, no memory). `vehicle` is a vehicle name compiled into the library
+ * surfaces at zero, tanks at their trimmed levels, air banks charged), or NULL with the reason in msg
+ * (unknown vehicle, a vehicle file path, a parameter out of range or not finite, a sea the parameters cannot make, no memory). `vehicle` is a vehicle name compiled into the library
  * (plant_vehicle_name); NULL or blank means the default vehicle. */
 PLANT_API Plant *plant_create(const char *vehicle, const PlantParams *params, char *msg, size_t msg_size);
 PLANT_API void plant_free(Plant *plant);
@@ -78,7 +78,7 @@ PLANT_API const char *plant_output_name(int i);   /* NULL outside 0 .. count-1 *
 PLANT_API void plant_derivatives_at(const Plant *plant, double t, const double body[PLANT_N_BODY],
                                     const double inputs[PLANT_N_INPUTS], double dot[PLANT_N_BODY]);
 
-/* The whole state, PLANT_N_STATE numbers (body then surfaces), for FMU-state save and restore;
+/* The whole state, PLANT_N_STATE numbers (body, surfaces, ballast stores), for FMU-state save and restore;
  * plant_set_state refuses a non-finite number and then changes nothing. */
 PLANT_API void plant_get_state(const Plant *plant, double state[PLANT_N_STATE]);
 PLANT_API PlantStatus plant_set_state(Plant *plant, const double state[PLANT_N_STATE], char *msg, size_t msg_size);
