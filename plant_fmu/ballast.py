@@ -15,8 +15,8 @@ contents at their own times exactly, like the surfaces (plant_fmu.actuators). Th
 the sea pressure at the boat's depth and on the banks' pressure, both taken at the substep's start.
 
 Blow model (ideal gas, isothermal at the air temperature): bank pressure p_b = m_air R T / V_bank; sea
-pressure p_s = p_atm + rho g max(depth, 0) (the CG's depth: the tanks' own height is left out, under 1 %
-of p_s below 100 ft); water expelled at ṁ_w = blow_rate sqrt((p_b - p_s) / (p_full - p_atm)) while
+pressure p_s = p_atm + rho g max(depth, 0) (the CG's depth: the tanks' own height is left out; the
+hypothetical-sub's main ballast centroid 3.45 ft above the CG is 2.6 % of p_s at 100 ft, 1.0 % at 300 ft); water expelled at ṁ_w = blow_rate sqrt((p_b - p_s) / (p_full - p_atm)) while
 p_b > p_s (an orifice law on the pressure difference across the blow valves and flood ports, rated at the
 surface with full banks); the air that fills the expelled volume at sea pressure leaves the banks at
 ṁ_air = ṁ_w p_s / (rho R T). The tanks vent at sea pressure through their flood ports (no vent valve: a
