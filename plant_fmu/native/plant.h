@@ -1,7 +1,7 @@
 /* The native SubmarinePlant core: the C API a FMI 2.0 glue wraps (docs/plant.md, "Native plant").
  *
- * One Plant is one instance: a vehicle chosen by name, its actuator settings, the integration step and
- * the 15 numbers that evolve (12 body states, 3 surface positions). No function aborts, prints or keeps
+ * One Plant is one instance: a vehicle chosen by name, its actuator settings, the integration step, the
+ * ballast commands and the 21 numbers that evolve (12 body states, 3 surface positions, 6 ballast stores). No function aborts, prints or keeps
  * global state: every refusal is a status with a sentence in the caller's buffer, and a refused call
  * leaves the plant as it was. Units SI (m, m/s, rad, rad/s, s) as the FMU's variables.
  */
@@ -12,7 +12,10 @@
 
 #define PLANT_N_BODY 12     /* u v w p q r north east depth roll pitch heading */
 #define PLANT_N_SURFACES 3  /* stern plane, bow plane, rudder (rad) */
-#define PLANT_N_STATE 15    /* body then surfaces: what plant_get_state / plant_set_state carry */
+#define PLANT_N_STORES 6    /* forward trim, after trim, auxiliary, flooded, main ballast water (kg), air (kg) */
+#define PLANT_N_STATE 21    /* body, surfaces, stores: what plant_get_state / plant_set_state carry */
+#define PLANT_N_COMMANDS 7  /* plant_set_commands: trim pump, ballast pump order (1), flooding rate (kg/s),
+                               main ballast blow, stern-plane, bow-plane, rudder jammed (0 or 1) */
 #define PLANT_N_INPUTS 4    /* stern-plane, bow-plane, rudder order (rad), command speed (m/s) */
 
 /* What a library built from these files exports: the build uses -fvisibility=hidden, so the helpers'
@@ -44,8 +47,8 @@ typedef struct Plant Plant;
 PLANT_API void plant_default_params(PlantParams *params);
 
 /* A new plant at its start state (straight and level at initial_speed, initial_depth, initial_heading,
- * surfaces at zero), or NULL with the reason in msg (unknown vehicle, a vehicle file path, a parameter
- * out of range or not finite, a sea the parameters cannot make, no memory). `vehicle` is a vehicle name compiled into the library
+ * surfaces at zero, tanks at their trimmed levels, air banks charged), or NULL with the reason in msg
+ * (unknown vehicle, a vehicle file path, a parameter out of range or not finite, a sea the parameters cannot make, no memory). `vehicle` is a vehicle name compiled into the library
  * (plant_vehicle_name); NULL or blank means the default vehicle. */
 PLANT_API Plant *plant_create(const char *vehicle, const PlantParams *params, char *msg, size_t msg_size);
 PLANT_API void plant_free(Plant *plant);
@@ -55,6 +58,13 @@ PLANT_API void plant_free(Plant *plant);
  * 0 .. 30). The sea's time is t (the time of the state afterwards t + h, for the wave elevation). */
 PLANT_API PlantStatus plant_step(Plant *plant, double t, double h, const double orders[PLANT_N_INPUTS], char *msg,
                        size_t msg_size);
+
+/* The commands held from now on (until set again; all 0 at creation): trim_pump_order and
+ * ballast_pump_order (-1 .. 1), flooding_rate (kg/s, >= 0), main_ballast_blow, stern_plane_jammed,
+ * bow_plane_jammed, rudder_jammed (0 false, otherwise true). A value out of its range is refused with the
+ * variable's name and changes nothing. */
+PLANT_API PlantStatus plant_set_commands(Plant *plant, const double commands[PLANT_N_COMMANDS], char *msg,
+                                         size_t msg_size);
 
 /* The FMU's outputs in the variable table's order (plant_output_name(i)); out holds plant_output_count()
  * numbers. wave_elevation is the sea's at the time of the state (0 at creation, t + h after a step; 0 in
@@ -68,7 +78,7 @@ PLANT_API const char *plant_output_name(int i);   /* NULL outside 0 .. count-1 *
 PLANT_API void plant_derivatives_at(const Plant *plant, double t, const double body[PLANT_N_BODY],
                                     const double inputs[PLANT_N_INPUTS], double dot[PLANT_N_BODY]);
 
-/* The whole state, PLANT_N_STATE numbers (body then surfaces), for FMU-state save and restore;
+/* The whole state, PLANT_N_STATE numbers (body, surfaces, ballast stores), for FMU-state save and restore;
  * plant_set_state refuses a non-finite number and then changes nothing. */
 PLANT_API void plant_get_state(const Plant *plant, double state[PLANT_N_STATE]);
 PLANT_API PlantStatus plant_set_state(Plant *plant, const double state[PLANT_N_STATE], char *msg, size_t msg_size);
