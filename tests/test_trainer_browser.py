@@ -271,6 +271,16 @@ def test_a_bad_websocket_message_is_refused_and_the_session_goes_on(trainer):
     trainer.page.evaluate("window.trainer.send({type: 'orders', ordered_depth_ft: 'deep'})")
     trainer.wait_for("[...document.querySelectorAll('#notices .notice.error')]"
                      ".some(n => n.textContent.includes('ordered_depth_ft'))")
+    notice = trainer.page.evaluate("[...document.querySelectorAll('#notices .notice.error')]"
+                                   ".map(n => n.textContent).find(t => t.includes('ordered_depth_ft'))")
+    assert notice == "Refused by the server: ordered_depth_ft: must be a number, got a string"
+    # a huge integer as the speed factor and as the ordered depth: refused by range, the session kept
+    for raw, field in ((f'{{"type": "speed", "factor": 1{"0" * 400}}}', "factor"),
+                       (f'{{"type": "orders", "ordered_depth_ft": 1{"0" * 400}}}', "ordered_depth_ft")):
+        trainer.page.evaluate("raw => window.trainer.sendRaw(raw)", raw)
+        trainer.wait_for("f => [...document.querySelectorAll('#notices .notice.error')]"
+                         ".some(n => n.textContent.startsWith(`Refused by the server: ${f}: a 401-digit integer`))",
+                         arg=field)
     t = trainer.number("time-readout")
     trainer.wait_readout("time-readout", f"x > {t + 20}")
     assert trainer.page.evaluate("window.trainer.state.hello.session") == session

@@ -338,6 +338,12 @@ BAD = [
     (json.dumps({"type": "mode", "mode": "auto"}), "mode", "not one of"),
     (json.dumps({"type": "exercise", "name": "../../etc/passwd"}), "name", "not an exercise"),
     (json.dumps({"type": "control", "action": "play", "pad": "x" * 5000}), None, "too big"),
+    # huge integers: refused by range, never turned into a float first (which raised OverflowError)
+    ('{"type": "speed", "factor": 1%s}' % ("0" * 400), "factor", "a 401-digit integer is outside 1..50"),
+    ('{"type": "orders", "ordered_depth_ft": 1%s}' % ("0" * 400), "ordered_depth_ft",
+     "a 401-digit integer is outside 0..800"),
+    ('{"type": "weights", "iw1": 1%s}' % ("0" * 400), "iw1", "a 401-digit integer is outside 1..5"),
+    ('{"type": "orders", "ordered_depth_ft": -1%s}' % ("0" * 400), "ordered_depth_ft", "a 401-digit integer"),
 ]
 
 
@@ -350,6 +356,7 @@ def test_bad_messages_get_an_error_naming_the_field_and_the_session_goes_on(serv
                 answer = await reply(ws, text)
                 assert answer["type"] == "error", text
                 assert answer["field"] == field and words in answer["message"], (text, answer)
+                assert len(answer["message"]) < 200, answer   # a quote is bounded, whatever was sent
             await ws.send(b"\x00\x01binary")
             assert "binary" in (await recv(ws, "error"))["message"]
             stepped = await reply(ws, {"type": "control", "action": "step"})   # still alive
@@ -358,6 +365,22 @@ def test_bad_messages_get_an_error_naming_the_field_and_the_session_goes_on(serv
         talk(go())
     refused = [r for r in caplog.records if "refused a message" in r.getMessage()]
     assert len(refused) == len(BAD) + 1
+
+
+def test_the_size_limit_counts_bytes_and_says_so():
+    from orchestrator.trainer import protocol
+    types = protocol.schema(36.0)
+    # 2100 two-byte characters: 2,1xx characters but over 4 KiB of UTF-8
+    text = json.dumps({"type": "control", "action": "play", "pad": "\u00e9" * 2100}, ensure_ascii=False)
+    assert len(text) < protocol.MAX_FRAME_BYTES < len(text.encode())
+    with pytest.raises(protocol.Refused) as refused:
+        protocol.parse(text, types)
+    assert refused.value.message == (f"message too big ({len(text.encode())} bytes of UTF-8; "
+                                     f"at most {protocol.MAX_FRAME_BYTES} bytes)")
+    # and a frame of as many bytes as the limit allows is read
+    fits = json.dumps({"type": "control", "action": "play"})
+    fits = fits[:-1] + " " * (protocol.MAX_FRAME_BYTES - len(fits)) + "}"
+    assert protocol.parse(fits, types).fields == {"action": "play"}
 
 
 def test_a_frame_beyond_uvicorns_limit_closes_the_connection_and_frees_the_session(served):

@@ -16,6 +16,7 @@ from orchestrator.trainer import session as s
 from orchestrator.trainer.limits import ActuatorLimits
 
 MAX_FRAME_BYTES = 4096   # the largest valid message is under 200 bytes
+QUOTE_CHARS = 24         # a refused value is quoted this long at most (a 401-digit integer is not echoed)
 
 
 class Refused(ValueError):
@@ -32,24 +33,37 @@ class Message:
     fields: dict
 
 
+def _quote(value) -> str:
+    """A refused value as the reply quotes it: its repr, cut to QUOTE_CHARS (an integer says its digits)."""
+    text = repr(value)
+    if len(text) <= QUOTE_CHARS:
+        return text
+    if isinstance(value, int):
+        return f"a {len(text.lstrip('-'))}-digit integer"
+    return text[:QUOTE_CHARS - 1] + "…"
+
+
 def _number(low: float, high: float):
     def check(name, value):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise Refused(f"{name}: must be a number, got {_json_type(value)}", name)
-        if not math.isfinite(value):
+        # a JSON integer is a Python int of any size: compared as it is, never made a float before it
+        # is known to be in range (float(10**400) raises OverflowError)
+        if isinstance(value, float) and not math.isfinite(value):
             raise Refused(f"{name}: must be finite", name)
         if not low <= value <= high:
-            raise Refused(f"{name}: {value!r} is outside {low:g}..{high:g}", name)
+            raise Refused(f"{name}: {_quote(value)} is outside {low:g}..{high:g}", name)
         return float(value)
     return check
 
 
 def _integer(low: int, high: int):
     def check(name, value):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
-            raise Refused(f"{name}: must be a whole number, got {_json_type(value)} {value!r}", name)
+        whole = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+        if isinstance(value, bool) or not whole:
+            raise Refused(f"{name}: must be a whole number, got {_json_type(value)} {_quote(value)}", name)
         if not low <= value <= high:
-            raise Refused(f"{name}: {value!r} is outside {low}..{high}", name)
+            raise Refused(f"{name}: {_quote(value)} is outside {low}..{high}", name)
         return int(value)
     return check
 
@@ -62,8 +76,8 @@ def _boolean(name, value):
 
 def _one_of(*choices):
     def check(name, value):
-        if value not in choices or not isinstance(value, str):
-            raise Refused(f"{name}: {value!r} is not one of {', '.join(choices)}", name)
+        if not isinstance(value, str) or value not in choices:
+            raise Refused(f"{name}: {_quote(value)} is not one of {', '.join(choices)}", name)
         return value
     return check
 
@@ -73,7 +87,7 @@ def _exercise_name(name, value):
     if value is None:
         return None
     if not isinstance(value, str) or value not in EXERCISES:
-        raise Refused(f"{name}: {value!r} is not an exercise (known: {', '.join(EXERCISES)}; null leaves one)",
+        raise Refused(f"{name}: {_quote(value)} is not an exercise (known: {', '.join(EXERCISES)}; null leaves one)",
                       name)
     return value
 
@@ -109,8 +123,9 @@ def parse(text: str | bytes, types: dict[str, dict[str, tuple]]) -> Message:
     """A checked Message from one WebSocket frame; Refused otherwise."""
     if isinstance(text, bytes):
         raise Refused("binary frames are not accepted; send JSON text")
-    if len(text.encode("utf-8", "surrogatepass")) > MAX_FRAME_BYTES:
-        raise Refused(f"message too big ({len(text)} characters; at most {MAX_FRAME_BYTES} bytes)")
+    size = len(text.encode("utf-8", "surrogatepass"))
+    if size > MAX_FRAME_BYTES:
+        raise Refused(f"message too big ({size} bytes of UTF-8; at most {MAX_FRAME_BYTES} bytes)")
     try:
         data = json.loads(text, parse_constant=_no_constant)
     except (ValueError, RecursionError) as exc:
@@ -119,15 +134,16 @@ def parse(text: str | bytes, types: dict[str, dict[str, tuple]]) -> Message:
         raise Refused(f"a message must be a JSON object, got {_json_type(data)}")
     kind = data.get("type")
     if not isinstance(kind, str) or kind not in types:
-        raise Refused(f"type: {kind!r} is not a message type (known: {', '.join(types)})", "type")
+        raise Refused(f"type: {_quote(kind)} is not a message type (known: {', '.join(types)})", "type")
     spec = types[kind]
     fields = {}
     for name, value in data.items():
         if name == "type":
             continue
         if name not in spec:
-            raise Refused(f"{name}: not a field of a {kind!r} message (fields: {', '.join(spec) or 'none'})",
-                          name)
+            shown = name if len(name) <= QUOTE_CHARS else name[:QUOTE_CHARS - 1] + "…"
+            raise Refused(f"{shown}: not a field of a {kind!r} message (fields: {', '.join(spec) or 'none'})",
+                          shown)
         fields[name] = spec[name][0](name, value)
     for name, (_, required) in spec.items():
         if required and name not in data:

@@ -47,8 +47,8 @@ function connect() {
     if (message.type === "hello") onHello(message);
     else if (message.type === "frame") onFrame(message);
     else if (message.type === "error") {
-      readouts.notice(`Refused by the server${message.field ? ` (${message.field})` : ""}: ${message.message}`,
-                      "error");
+      // the message names the field itself ("ordered_depth_ft: must be ..."): not said twice
+      readouts.notice(`Refused by the server: ${message.message}`, "error");
     }
   });
   socket.addEventListener("close", (event) => {
