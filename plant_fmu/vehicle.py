@@ -97,6 +97,7 @@ _SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
     "propulsion": {"a1": ("1", True), "a2": ("1", True), "a3": ("1", True),
                    "loading_factor": ("1", False)},
     "cross_flow": {"Cdy": ("1", True), "Cdz": ("1", True)},
+    "limits": {"test_depth": ("m", True), "collapse_depth": ("m", True)},
 }
 # SI unit -> the units a file may write it in
 _SI_OF = {si: {u for u, (to, _) in FILE_UNITS.items() if to == si} for si, _ in FILE_UNITS.values()}
@@ -153,6 +154,8 @@ class Vehicle:
     cross_flow: CrossFlow | None
     coef: dict[str, float] = field(default_factory=dict)  # prime coefficients, absent = 0
     sail_height: float | None = None   # m: the top of the sail (or hull) above the CG; None: not given
+    test_depth: float | None = None      # m: deepest depth of normal operation ([limits]); None: not given
+    collapse_depth: float | None = None  # m: the hull is lost below this ([limits]); None: not given
 
     @property
     def weight(self) -> float:
@@ -329,6 +332,10 @@ def _parse(path: Path, data: dict) -> Vehicle:
     if act["dead_zone"] < 0:
         raise _fail(path, "[actuators] dead_zone", "must not be negative")
 
+    limits = _quantities(path, data, "limits") if "limits" in data else {}
+    if limits and not 0 < limits["test_depth"] < limits["collapse_depth"]:
+        raise _fail(path, "[limits]", "needs 0 < test_depth < collapse_depth")
+
     hydro = _section(path, data, "hydrodynamics")
     coef = {}
     for key, raw in hydro.items():
@@ -361,6 +368,7 @@ def _parse(path: Path, data: dict) -> Vehicle:
         rudder_rate=act["rudder_rate"], plane_limit=act["plane_limit"], dead_zone=act["dead_zone"],
         a1=prop["a1"], a2=prop["a2"], a3=prop["a3"], loading_factor=prop.get("loading_factor", 1.0),
         cross_flow=cross, coef=coef, sail_height=body.get("sail_height"),
+        test_depth=limits.get("test_depth"), collapse_depth=limits.get("collapse_depth"),
     )
     _check_physics(vehicle)
     return vehicle

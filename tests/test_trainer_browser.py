@@ -30,6 +30,7 @@ SERVER_START_S = 60
 WAIT_MS = 60_000                # the longest wait on a condition (the whole 60 ft depth-change test: 3.4-3.6 s here)
 MINUS = "\u2212"
 MAX_SESSIONS = 2                # the server's limit here, so one test can fill it
+CONSOLE = {"width": 1280, "height": 800}   # the screen the console is made for (docs/trainer.md)
 
 if not CHROMIUM.exists():
     if os.environ.get("CI"):
@@ -94,9 +95,9 @@ def browser():
 class Page:
     """One page on the trainer, with what it logged and requested."""
 
-    def __init__(self, browser, url, wait_for_session=True):
+    def __init__(self, browser, url, wait_for_session=True, viewport=CONSOLE):
         self.url = url
-        self.context = browser.new_context(viewport={"width": 1400, "height": 1100}, accept_downloads=True)
+        self.context = browser.new_context(viewport=viewport, accept_downloads=True)
         self.page = self.context.new_page()
         self.console_errors: list[str] = []
         self.requests: list[str] = []
@@ -151,6 +152,13 @@ class Page:
         if self.text("running-readout") != "paused":
             self.page.click("#play-button")
         self.wait_for("document.getElementById('running-readout').textContent === 'paused'")
+
+    def tab(self, name: str):
+        """Show one panel of the console's tabbed panel (trends, exercises, autopilot, weights, keys)."""
+        self.page.click(f"#tab-{name}")
+        self.wait_for(f"!document.getElementById('tab-{name}').getAttribute('aria-controls')"
+                      f" || !document.getElementById(document.getElementById('tab-{name}')"
+                      f".getAttribute('aria-controls')).hidden")
 
     def screenshot(self, name: str, docs: bool = True):
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
@@ -220,7 +228,10 @@ def test_autopilot_depth_order_makes_the_boat_dive_on_the_page(trainer):
     assert re.fullmatch(r"\d{1,2},\d{3} T-states", trainer.text("cycles-readout"))
     assert re.fullmatch(r"\d\.\d\d % of the 0\.50 s sample period", trainer.text("busy-readout"))
     assert re.fullmatch(r"[0-9A-F]{4}H \([+−]?\d+ LSB\)", trainer.text("dac-stern-readout"))
-    assert trainer.text("table-index-readout") == "15 (of 1..18)"   # 25.3 ft/s = 15 kn: IU 15
+    # IU = floor(u / 1.689 ft/s): trim speed 25.34 ft/s is 15.003 kn, and after the dive the speed hovers
+    # within a few hundredths of the 15 kn boundary, so the 8080 takes row 15 or 14
+    assert trainer.number("speed-readout") == pytest.approx(25.34, abs=0.1)
+    assert trainer.text("table-index-readout") in ("14 (of 1..18)", "15 (of 1..18)")
     trainer.screenshot("autopilot")
     assert trainer.console_errors == []
 
@@ -251,7 +262,7 @@ def test_manual_keys_move_the_plane_indicators_and_the_boat_responds(trainer):
     trainer.wait_readout("pitch-readout", "x < -0.5")
     trainer.wait_readout("depth-readout", f"x > {depth0 + 10}")
     trainer.pause()
-    trainer.page.click("#keys summary")       # the key table open in the screenshot
+    trainer.tab("keys")                       # the key table open in the screenshot
     drawn_depth = (trainer.data("side-view", "window-top-ft")
                    + trainer.data("side-view", "boat-y-px") / trainer.data("side-view", "px-per-ft"))
     assert drawn_depth == pytest.approx(trainer.number("depth-readout"), abs=0.1)
@@ -308,6 +319,7 @@ def test_an_exercise_shows_its_score_beside_the_autopilots(trainer):
     names = trainer.page.evaluate("window.trainer.state.hello.exercises.map(e => e.name)")
     assert len(names) >= 3
     trainer.set_speed_factor_max()
+    trainer.tab("exercises")
     trainer.page.select_option("#exercise-select", names[0])
     trainer.page.click("#exercise-start")     # starts it running from its initial state
     trainer.wait_for("(e => e && e.done && e.score && e.autopilot_score)(window.trainer.state.status.exercise)")
@@ -330,6 +342,7 @@ def test_the_session_downloads_as_the_csv_of_orchestrator_run(trainer):
     trainer.wait_readout("time-readout", "x >= 20")
     trainer.page.keyboard.press(" ")
     trainer.wait_for("document.getElementById('running-readout').textContent === 'paused'")
+    trainer.tab("exercises")
     with trainer.page.expect_download() as download:
         trainer.page.click("#csv-link")
     rows = Path(download.value.path()).read_text().splitlines()
@@ -347,6 +360,7 @@ def test_orders_weights_and_the_error_limiter_are_set_while_running(trainer):
     trainer.page.fill("#ordered-pitch", "2")
     trainer.page.click("#orders-button")
     trainer.wait_readout("ordered-pitch-readout", "x === 2")
+    trainer.tab("weights")
     for field, value in (("iw1", "2"), ("iw2", "4"), ("c1", "11.5"), ("c2", "8.5")):
         trainer.page.fill(f"#{field}", value)
     trainer.page.uncheck("#error-limiter")
@@ -380,7 +394,9 @@ def test_a_refused_connection_is_shown_and_the_page_reconnects(browser, server):
 
 
 def test_on_screen_controls_give_the_same_orders_as_the_keys(trainer):
-    trainer.set_speed_factor_max()
+    # 10x: at 50x on a loaded machine the dive below would reach collapse depth, which ends the run
+    trainer.page.evaluate("window.trainer.send({type: 'speed', factor: 10})")
+    trainer.wait_readout("speed-factor-readout", "x === 10")
     trainer.play()
     # in autopilot the planes refuse manual orders, with a notice, and the 8080 keeps them
     trainer.page.click('button[data-nudge="stern"][data-step="1"]')

@@ -22,7 +22,7 @@ import pytest
 import uvicorn
 import websockets
 
-from fmu_common.units import FT
+from fmu_common.units import FT, KNOT
 from orchestrator.master import run
 from orchestrator.report import csv_text
 from orchestrator.scenario import trim_scenario
@@ -517,20 +517,45 @@ def test_the_csv_is_orchestrator_runs_format_and_unknown_ids_are_404(served, pai
                 await reply(ws, {"type": "control", "action": "step"})
             async with httpx.AsyncClient(base_url=served.http) as client:
                 got = await client.get(f"/session/{hello['session']}.csv")
+                # then an exercise (paused after 2 steps) and free play again (1 step): three parts
+                await reply(ws, {"type": "exercise", "name": "turn"})
+                await reply(ws, {"type": "control", "action": "pause"})
+                t = (await reply(ws, {"type": "control", "action": "step"}))["status"]["t_s"]
+                await reply(ws, {"type": "control", "action": "step"})
+                await reply(ws, {"type": "exercise", "name": None})
+                await reply(ws, {"type": "control", "action": "step"})
+                whole = await client.get(f"/session/{hello['session']}.csv")
                 missing = [await client.get(f"/session/{'0' * 32}.csv"),
                            await client.get("/session/..%2F..%2Fetc%2Fpasswd.csv"),
                            await client.get("/session/%2Fetc%2Fpasswd.csv")]
                 page = await client.get("/")
-            return got, missing, page
-    got, missing, page = talk(go())
+            return hello, got, missing, page, whole, t
+    hello, got, missing, page, whole, t_exercise = talk(go())
     assert got.status_code == 200 and got.headers["content-type"].startswith("text/csv")
+    assert got.headers["content-disposition"] == f'attachment; filename="{hello["csv_name"]}"'
     rows = list(csv.reader(io.StringIO(got.text)))
     reference = list(csv.reader(io.StringIO(csv_text(run(trim_scenario(duration=2.0), *pair)))))
-    assert rows[:2] == reference[:2]            # the same columns and units as `orchestrator run`
+    # the columns and units of `orchestrator run`, then which part, the session's time and the alarms
+    assert rows[0] == reference[0] + ["part", "session_time", "alarms"]
+    assert rows[1] == reference[1] + ["", "s", ""]
     assert len(rows) == 2 + 5                   # t = 0 and four steps
     assert [float(r[0]) for r in rows[2:]] == [0.0, 0.5, 1.0, 1.5, 2.0]
     ordered = rows[0].index("ordered_depth[ft]")
     assert float(rows[-1][ordered]) == pytest.approx(120.0)   # the order as delivered
+    assert {r[-3] for r in rows[2:]} == {"1 free play"} and {r[-1] for r in rows[2:]} == {""}
+    # the whole session: every part in order, its own time from 0, the session's time running on
+    parts = list(csv.reader(io.StringIO(whole.text)))[2:]
+    labels = [r[-3] for r in parts]
+    assert sorted(set(labels), key=labels.index) == ["1 free play", "2 exercise turn", "3 free play"]
+    assert labels == sorted(labels)             # one block per part, in order
+    session_time = 0.0
+    for label in ("1 free play", "2 exercise turn", "3 free play"):
+        own = [r for r in parts if r[-3] == label]
+        assert [float(r[0]) for r in own] == [H * i for i in range(len(own))], label
+        assert [float(r[-2]) for r in own] == [session_time + H * i for i in range(len(own))], label
+        session_time += H * (len(own) - 1)
+    assert len([r for r in parts if r[-3] == "2 exercise turn"]) >= 3 and t_exercise >= H
+    assert len([r for r in parts if r[-3] == "3 free play"]) == 2
     assert all(r.status_code == 404 for r in missing)
     assert page.status_code == 200 and "text/html" in page.headers["content-type"]
 
@@ -650,3 +675,76 @@ def test_a_plant_declaring_no_limits_gets_the_default_vehicles(foreign_plant_fmu
     limits = served_limits(foreign_plant_fmu)
     assert (limits.plane_limit, limits.plane_rate, limits.rudder_rate, limits.dead_zone) == \
         (boat.plane_limit, boat.stern_plane_rate, boat.rudder_rate, boat.dead_zone)
+
+
+# ---------------------------------------------------------------- alarms and the loss of the boat
+TEST_DEPTH_FT, COLLAPSE_DEPTH_FT, SAIL_FT = 1300.0, 1950.0, 38.45   # hypothetical-sub.toml [limits], [body]
+
+
+def _judged_session(pair):
+    from fmu_common.units import DEG
+    from orchestrator.trainer.alarms import Judge
+    from orchestrator.trainer.limits import served_depth_limits, served_limits
+    depths, actuators = served_depth_limits(pair[0]), served_limits(pair[0])
+    assert (depths.test_depth_ft, depths.collapse_depth_ft, depths.sail_height_ft) == pytest.approx(
+        (TEST_DEPTH_FT, COLLAPSE_DEPTH_FT, SAIL_FT))
+    return Session(*pair, judge=Judge(depths, actuators.plane_limit / DEG, actuators.dead_zone / DEG))
+
+
+def test_a_dive_raises_its_alarms_and_collapse_depth_loses_the_boat_and_fails_the_exercise(pair):
+    session = _judged_session(pair)
+    try:
+        exercise = exercises.EXERCISES["depth-60ft"]
+        attempt = exercises.Attempt(exercise, None)
+        session.set_mode("manual")
+        session.set_commands(stern_plane_deg=36.0)          # full dive, and held there
+        session.start_exercise(attempt, exercise.scenario(session.scenario, False))
+        session.pause()
+        samples = []
+        while len(samples) < 1000 and (step := session.single_step()):
+            samples += step
+        last = samples[-1]
+        for s in samples:    # each alarm exactly where the vehicle's numbers put it
+            depth, pitch, on = s["depth_ft"], abs(s["pitch_deg"]), set(s["alarms"])
+            assert ("test-depth" in on) == (TEST_DEPTH_FT < depth <= COLLAPSE_DEPTH_FT), s
+            assert ("collapse" in on) == (depth > COLLAPSE_DEPTH_FT), s
+            assert ("pitch-20" in on) == (20 < pitch <= 30) and ("pitch-30" in on) == (pitch > 30), s
+            assert ("stern-plane-limit" in on) == (s["stern_plane_deg"] >= 35.5), s   # 36 less the dead zone
+        assert {"pitch-20", "pitch-30", "stern-plane-limit", "test-depth"} <= {a for s in samples for a in s["alarms"]}
+        # lost at the first sample below collapse depth: the run stops there and cannot go on
+        assert last["depth_ft"] > COLLAPSE_DEPTH_FT >= samples[-2]["depth_ft"]
+        assert session.lost == {"reason": "below collapse depth", "t_s": last["t_s"]}
+        assert last["t_s"] < exercise.duration_s
+        session.play()
+        assert not session.running and session.single_step() == [] and session.advance(10) == []
+        assert attempt.done and attempt.score is None
+        assert attempt.failed == f"the boat went below collapse depth at {last['t_s']:.1f} s"
+        assert session.status()["lost"] == session.lost
+        # the CSV says when each alarm was on
+        rows = [r for r in csv.reader(io.StringIO(session.csv())) if r[-3] == "2 exercise depth-60ft"]
+        assert [r[-1].split() for r in rows[1:]] == [s["alarms"] for s in samples]
+        assert float(rows[-1][0]) == last["t_s"] and "collapse" in rows[-1][-1].split()
+        # a reset starts the attempt again, the boat trimmed and no alarm on
+        session.start(session.scenario)
+        assert session.lost is None and session.sample()["alarms"] == [] and session.exercise.failed is None
+    finally:
+        session.close()
+
+
+def test_surfacing_slowly_raises_broaching_and_low_speed(pair):
+    session = _judged_session(pair)
+    try:
+        session.set_mode("manual")
+        session.set_commands(stern_plane_deg=-20.0, command_speed_ftps=0.0)   # rise, the engine stopped
+        samples = []
+        while len(samples) < 1200 and (step := session.single_step()):
+            samples += step
+        for s in samples:
+            on = set(s["alarms"])
+            sail_top_ft = s["depth_ft"] - SAIL_FT            # below the surface: positive
+            assert ("broach" in on) == (sail_top_ft < -(s["wave_elevation_ft"] or 0.0)), s
+            assert ("low-speed" in on) == (s["speed_ftps"] < 5 * KNOT / FT), s   # under 5 kn
+        seen = {a for s in samples for a in s["alarms"]}
+        assert {"broach", "low-speed"} <= seen
+    finally:
+        session.close()

@@ -95,3 +95,22 @@ def test_the_sail_height_is_optional_and_positive(tmp_path):
     negative = _write(tmp_path, lambda s: s.replace("sail_height = { value = 38.45", "sail_height = { value = -1.0"))
     with pytest.raises(VehicleError, match=r"boat\.toml: \[body\] sail_height: must be positive"):
         load_vehicle(negative)
+
+
+def test_the_depth_limits_are_read_in_metres_and_checked(tmp_path):
+    """[limits] test_depth, collapse_depth (ft in the file): the trainer's alarms; optional as a section."""
+    assert load_vehicle().test_depth == pytest.approx(1300 * FT)
+    assert load_vehicle().collapse_depth == pytest.approx(1950 * FT)
+    assert load_vehicle("healey-lienard-sdv").collapse_depth == pytest.approx(195 * FT)
+    without = _write(tmp_path, lambda s: s.replace("[limits]", "[limits_gone]").replace("\ntest_depth", "\n#")
+                     .replace("\ncollapse_depth", "\n#"))
+    assert load_vehicle(without).test_depth is None and load_vehicle(without).collapse_depth is None
+    missing = _write(tmp_path, lambda s: "\n".join(l for l in s.splitlines() if not l.startswith("collapse_depth")))
+    with pytest.raises(VehicleError, match=r"boat\.toml: \[limits\] collapse_depth: missing"):
+        load_vehicle(missing)
+    swapped = _write(tmp_path, lambda s: s.replace("collapse_depth = { value = 1950.0", "collapse_depth = { value = 900.0"))
+    with pytest.raises(VehicleError, match=r"boat\.toml: \[limits\]: needs 0 < test_depth < collapse_depth"):
+        load_vehicle(swapped)
+    metres = _write(tmp_path, lambda s: s.replace('test_depth = { value = 1300.0, unit = "ft"',
+                                                  'test_depth = { value = 300.0, unit = "m"'))
+    assert load_vehicle(metres).test_depth == 300.0

@@ -154,6 +154,7 @@ class Attempt:
         self.exercise, self._autopilot = exercise, autopilot
         self.done = False
         self.score = None
+        self.failed = None           # why the attempt failed (the boat lost), else None
         self.elapsed_s = 0.0
 
     def again(self) -> "Attempt":
@@ -161,6 +162,9 @@ class Attempt:
 
     def update(self, session) -> None:
         self.elapsed_s = session.stepper.time
+        if not self.done and session.lost is not None:   # no score: the attempt failed
+            self.done = True
+            self.failed = f"the boat went {session.lost['reason']} at {session.lost['t_s']:.1f} s"
         if not self.done and self.elapsed_s >= self.exercise.duration_s - 1e-9:
             self.done = True
             self.score = score(self.exercise, session.recorded_time(), session.recorded("plant.depth"),
@@ -174,4 +178,4 @@ class Attempt:
 
     def status(self) -> dict:
         return {"name": self.exercise.name, "elapsed_s": self.elapsed_s, "done": self.done,
-                "score": self.score, "autopilot_score": self.autopilot_score()}
+                "score": self.score, "failed": self.failed, "autopilot_score": self.autopilot_score()}

@@ -1,9 +1,11 @@
-"""The actuator limits the page draws and the protocol holds manual orders to, from the plant FMU served.
+"""The actuator limits the page draws and the protocol holds manual orders to, and the depth limits the
+alarms judge by, from the plant FMU served.
 
 The plant declares them as parameters (plane_limit, plane_rate, rudder_rate, dead_zone; docs/plant.md); a
 negative start value means "the vehicle file's value", and the vehicle file is the one the FMU carries in its
 resources (`vehicles/<vehicle>.toml`, vehicle = the FMU's `vehicle` start value) or, for a path, that file.
 A plant that declares no such parameter (a partner's) gets the project's default vehicle's value.
+The depth limits (test and collapse depth, [limits]) and the sail's height ([body]) are the vehicle file's.
 """
 
 from __future__ import annotations
@@ -14,8 +16,9 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
-from fmu_common.units import DEG
+from fmu_common.units import DEG, FT
 from orchestrator.fmu_instance import read_fmu
+from orchestrator.trainer.alarms import DepthLimits
 
 log = logging.getLogger("orchestrator.trainer")
 
@@ -48,6 +51,15 @@ def served_limits(plant_fmu: str | Path) -> ActuatorLimits:
             if values.get(name, -1.0) < 0:
                 values[name] = getattr(vehicle, field_name)
     return ActuatorLimits(**values)
+
+
+def served_depth_limits(plant_fmu: str | Path) -> DepthLimits:
+    """The test and collapse depths and the sail height (ft) of the vehicle `plant_fmu` runs by default."""
+    description = read_fmu(plant_fmu, f"--plant {plant_fmu}")
+    starts = {v.name: v.start for v in description.modelVariables}
+    vehicle = _served_vehicle(Path(plant_fmu), starts.get("vehicle"))
+    feet = [None if x is None else x / FT for x in (vehicle.test_depth, vehicle.collapse_depth, vehicle.sail_height)]
+    return DepthLimits(*feet)
 
 
 def _served_vehicle(plant_fmu: Path, vehicle: str | None):

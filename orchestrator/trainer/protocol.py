@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 from orchestrator.trainer import session as s
+from orchestrator.trainer.alarms import DepthLimits
 from orchestrator.trainer.limits import ActuatorLimits
 
 MAX_FRAME_BYTES = 4096   # the largest valid message is under 200 bytes
@@ -92,9 +93,12 @@ def _exercise_name(name, value):
     return value
 
 
-def limits(actuators: ActuatorLimits) -> dict:
-    """The hello's `limits`: what the page may send, and the actuators' data it draws."""
-    return {**actuators.hello(), "speed_factor_min": s.SPEED_FACTOR_MIN,
+def limits(actuators: ActuatorLimits, depths: DepthLimits) -> dict:
+    """The hello's `limits`: what the page may send, the actuators' data it draws, the vehicle's depth
+    limits (ft, null where the vehicle gives none)."""
+    return {**actuators.hello(), "test_depth_ft": depths.test_depth_ft,
+            "collapse_depth_ft": depths.collapse_depth_ft, "sail_height_ft": depths.sail_height_ft,
+            "speed_factor_min": s.SPEED_FACTOR_MIN,
             "speed_factor_max": s.SPEED_FACTOR_MAX, "depth_max_ft": s.ORDERED_DEPTH_MAX_FT,
             "pitch_max_deg": s.ORDERED_PITCH_MAX_DEG, "speed_max_ftps": s.SPEED_MAX_FTPS,
             "iw_min": s.IW_MIN, "iw_max": s.IW_MAX, "c_min": s.C_MIN, "c_max": s.C_MAX}

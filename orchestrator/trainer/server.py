@@ -28,10 +28,10 @@ from starlette.staticfiles import StaticFiles
 from starlette.websockets import WebSocket, WebSocketDisconnect, WebSocketState
 
 from fmu_common.units import DEG
-from orchestrator.report import csv_text
 from orchestrator.scenario import Scenario
 from orchestrator.trainer import exercises, protocol
-from orchestrator.trainer.limits import served_limits
+from orchestrator.trainer.alarms import Judge
+from orchestrator.trainer.limits import served_depth_limits, served_limits
 from orchestrator.trainer.session import Session, free_play
 
 log = logging.getLogger("orchestrator.trainer")
@@ -80,13 +80,16 @@ class Trainer:
         self.sea = exercises.plant_has_sea(self.plant_fmu)
         self.scores = exercises.AutopilotScores()
         actuators = served_limits(self.plant_fmu)
-        self.limits = protocol.limits(actuators)
+        depths = served_depth_limits(self.plant_fmu)
+        self.judge = Judge(depths, actuators.plane_limit / DEG, actuators.dead_zone / DEG)
+        self.limits = protocol.limits(actuators, depths)
         self.schema = protocol.schema(actuators.plane_limit / DEG)
         self.freed = 0         # sessions closed and freed so far
 
     def hello(self, session: Session) -> dict:
         return {"type": "hello", "session": session.id, "sample_period_s": session.h, "limits": self.limits,
-                "exercises": [e.info(self.sea) for e in exercises.EXERCISES.values()]}
+                "exercises": [e.info(self.sea) for e in exercises.EXERCISES.values()],
+                "alarms": self.judge.hello(), "csv_name": csv_name(session.id)}
 
     # ----- the WebSocket -----
     async def websocket(self, ws: WebSocket) -> None:
@@ -100,7 +103,8 @@ class Trainer:
         executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="trainer-session")
         loop = asyncio.get_running_loop()
         try:
-            session = await loop.run_in_executor(executor, Session, self.plant_fmu, self.controller_fmu)
+            session = await loop.run_in_executor(
+                executor, lambda: Session(self.plant_fmu, self.controller_fmu, judge=self.judge))
         except Exception as exc:
             self._reserved -= 1
             executor.shutdown(wait=False)
@@ -219,11 +223,16 @@ class Trainer:
         if live is None:
             return PlainTextResponse("no such session (a session's CSV lives as long as its page)", 404)
         try:
-            text = await live.call(lambda: csv_text(live.session.result()))
+            text = await live.call(live.session.csv)
         except RuntimeError:   # its thread was shut down meanwhile: the tab has just closed
             return PlainTextResponse("no such session (it has just closed)", 404)
         return Response(text, media_type="text/csv", headers={
-            "Content-Disposition": f'attachment; filename="trainer-{live.session.id}.csv"'})
+            "Content-Disposition": f'attachment; filename="{csv_name(live.session.id)}"'})
+
+
+def csv_name(session_id: str) -> str:
+    """The session CSV's file name: the page shows it, the download is sent under it."""
+    return f"trainer-{session_id[:12]}.csv"
 
 
 def make_app(trainer: Trainer) -> Starlette:

@@ -26,12 +26,15 @@ from fmu_common import thesis
 from fmu_common.units import DEG, FT
 from orchestrator.connections import default_map
 from orchestrator.fmu_instance import FmuInstance
-from orchestrator.master import Ordering, Result, Stepper
+from orchestrator.master import Ordering, Stepper
 from orchestrator.scenario import MAX_DURATION, Change, Scenario, trim_scenario
+from orchestrator.trainer.alarms import LOSS, Judge
+from orchestrator.trainer.record import SessionRecord
 
 SPEED_FACTOR_MIN, SPEED_FACTOR_MAX = 1.0, 50.0   # time acceleration (simulated s per wall-clock s)
 MAX_LAG_S = 2.0            # wall-clock s behind pace before the pace is re-anchored
-RECORD_LIMIT = 28_800      # samples kept for the CSV: 4 h of simulated time at h = 0.5 s (the oldest go)
+RECORD_LIMIT = 28_800      # samples kept for the CSV, all parts together: 4 h of simulated time at h = 0.5 s
+FREE_PLAY = "free play"    # the record's label of a part that is no exercise
 ORDERED_DEPTH_MAX_FT = 800.0   # inside the 8080's ordered-depth A/D range (+-832 ft at 1 inch per count)
 ORDERED_PITCH_MAX_DEG = 30.0
 SPEED_MAX_FTPS = 40.0      # command speed; trim is 25.34 ft/s
@@ -88,12 +91,13 @@ def free_play(sample_period: float = thesis.SAMPLE_PERIOD) -> Scenario:
 
 
 class Session:
-    """A live simulation: a plant and two Controller8080 instances (set_error_limiter says why two). close()
-    frees them; a closed session does nothing more."""
+    """A live simulation: a plant and a Controller8080 instance. close() frees them; a closed session does
+    nothing more. `judge` (alarms.Judge) raises the alarms of each sample; below collapse depth the run
+    stops (`lost`) until a reset or another exercise."""
 
     def __init__(self, plant_fmu: str | Path, controller_fmu: str | Path,
                  clock: Callable[[], float] = time.monotonic, record_limit: int = RECORD_LIMIT,
-                 stamp: Callable[[], float] = time.time):
+                 stamp: Callable[[], float] = time.time, judge: Judge | None = None):
         self.id = secrets.token_hex(16)   # 128 random bits: the CSV's address, never a path
         self.clock, self.stamp = clock, stamp
         self.mode = "autopilot"
@@ -104,7 +108,9 @@ class Session:
         self.slipped_s = 0.0
         self.closed = False
         self.exercise = None          # orchestrator.trainer.exercises.Attempt while one runs
-        self._record_limit = record_limit
+        self.judge = judge
+        self.lost = None              # {"reason", "t_s"} once the boat went below collapse depth
+        self.record = SessionRecord(record_limit)
         self.plant = self.controller = None
         try:
             self.plant = FmuInstance(plant_fmu, "plant")
@@ -120,9 +126,10 @@ class Session:
             raise
 
     # ----- life cycle -----
-    def start(self, scenario: Scenario) -> None:
+    def start(self, scenario: Scenario, label: str | None = None) -> None:
         """Back to t = 0 of `scenario` (its initial state and commands, then its schedule), paused; mode,
-        speed factor and the manual plane orders are kept."""
+        speed factor and the manual plane orders are kept. The record begins a new part, `label` (by
+        default that of the exercise under way, else free play)."""
         if not self._fresh:
             for fmu in (self.plant, self.controller):
                 fmu.reset()
@@ -133,12 +140,12 @@ class Session:
         self.h = scenario.sample_period
         self._last_step = int(round(scenario.duration / self.h))
         self.commands = Commands.from_si(scenario.initial, self.commands)
-        self._changes: list[Change] = []
         self._col = {name: i for i, name in enumerate(self.stepper.columns)}
-        self._rows = np.empty((min(self._record_limit, self._last_step + 1), len(self.stepper.columns)))
-        self._times = np.empty(len(self._rows))
-        self._count = 0            # rows recorded in all (the ring keeps the last len(_rows))
-        self._record()
+        if label is None:
+            label = FREE_PLAY if self.exercise is None else f"exercise {self.exercise.exercise.name}"
+        self.record.begin(label, scenario)
+        self.lost = None
+        self._record(self.sample())
         self._apply_manual()
         self.running = False
         self.lag_s = 0.0
@@ -148,7 +155,7 @@ class Session:
     def start_exercise(self, attempt, scenario: Scenario) -> None:
         """Start an exercise (orchestrator.trainer.exercises.Attempt) from t = 0 of its scenario, running."""
         self.exercise = None
-        self.start(scenario)
+        self.start(scenario, f"exercise {attempt.exercise.name}")
         self.exercise = attempt
         self.play()
 
@@ -170,7 +177,7 @@ class Session:
 
     # ----- pacing -----
     def play(self) -> None:
-        if not self.running and self.stepper.n < self._last_step:
+        if not self.running and self.stepper.n < self._last_step and self.lost is None:
             self.running = True
             self._anchor()
 
@@ -199,10 +206,10 @@ class Session:
         started = time.perf_counter()
         for _ in range(todo):
             samples.append(self._step())
-            if budget_s is not None and time.perf_counter() - started > budget_s:
+            if self.lost is not None or budget_s is not None and time.perf_counter() - started > budget_s:
                 break
         due = self._due()
-        if self.stepper.n >= self._last_step:
+        if self.stepper.n >= self._last_step or self.lost is not None:
             self.pause()
             return samples
         behind_s = max(0, due - self.stepper.n) * self.h / self.factor
@@ -215,7 +222,7 @@ class Session:
     def single_step(self) -> list[dict]:
         """Pause, then one sample period."""
         self.pause()
-        if self.closed or self.stepper.n >= self._last_step:
+        if self.closed or self.stepper.n >= self._last_step or self.lost is not None:
             return []
         return [self._step()]
 
@@ -224,10 +231,14 @@ class Session:
         stepper.deliver(stepper.schedule.get(stepper.n))
         self._note_scheduled(stepper.n)
         stepper.step()
-        self._record()
+        sample = self.sample()
+        self._record(sample)
+        if LOSS in sample["alarms"]:   # below collapse depth: the boat is lost, the run ends here
+            self.lost = {"reason": "below collapse depth", "t_s": stepper.time}
+            self.pause()
         if self.exercise is not None:
             self.exercise.update(self)
-        return self.sample()
+        return sample
 
     # ----- the page's messages -----
     def apply(self, kind: str, fields: dict, prepare_exercise: Callable[[str], tuple]) -> list[dict]:
@@ -282,7 +293,7 @@ class Session:
                 self.stepper.command(key, si[key])
                 delivered[key] = si[key]
         if delivered:
-            self._changes.append(Change(self.stepper.time, delivered))
+            self.record.note(Change(self.stepper.time, delivered))
         self._apply_manual()
 
     def set_error_limiter(self, on: bool) -> None:
@@ -309,7 +320,7 @@ class Session:
         if values:
             merged = {**self.commands.si(), **values}
             self.commands = Commands.from_si(merged, self.commands)
-            self._changes.append(Change(self.stepper.time, values))
+            self.record.note(Change(self.stepper.time, values))
 
     # ----- what the page sees -----
     def sample(self) -> dict:
@@ -326,7 +337,7 @@ class Session:
         ctrl_stern = get("controller.stern_plane_order", _TO_DEG)
         ctrl_bow = get("controller.bow_plane_order", _TO_DEG)
         compute = get("controller.compute_time")
-        return {
+        sample = {
             "t_s": self.stepper.time, "wall_s": self.stamp(),
             "depth_ft": get("plant.depth", _TO_FT), "pitch_deg": get("plant.pitch", _TO_DEG),
             "speed_ftps": get("plant.speed", _TO_FT), "heading_deg": get("plant.heading", _TO_DEG),
@@ -344,6 +355,8 @@ class Session:
             "dac_stern": _int(get("controller.dac_stern")), "dac_bow": _int(get("controller.dac_bow")),
             "clamp_flags": _int(get("controller.clamp_flags")), "table_index": _int(get("controller.table_index")),
         }
+        sample["alarms"] = [] if self.judge is None else self.judge.active(sample)
+        return sample
 
     def status(self) -> dict:
         c = self.commands
@@ -351,45 +364,24 @@ class Session:
                 "lag_s": self.lag_s, "slipped_s": self.slipped_s, "t_s": self.stepper.time,
                 "end_s": self.scenario.duration,
                 "weights": {"iw1": c.iw1, "iw2": c.iw2, "c1": c.c1, "c2": c.c2},
-                "error_limiter": self.error_limiter,
+                "error_limiter": self.error_limiter, "lost": self.lost, "part": self.record.current.name,
                 "exercise": None if self.exercise is None else self.exercise.status()}
 
     # ----- the record -----
-    def _record(self) -> None:
-        i = self._count % len(self._rows)
-        self._rows[i] = self.stepper.row()
-        self._times[i] = self.stepper.time
-        self._count += 1
+    def _record(self, sample: dict) -> None:
+        self.record.add(self.stepper.time, self.stepper.row(), sample["alarms"])
 
-    def recorded_time(self, since_step: int = 0) -> np.ndarray:
-        times, _ = self._ordered()
-        return times[times >= since_step * self.h - 1e-9]
+    def recorded_time(self) -> np.ndarray:
+        """s: the times of the current part (as far as the record still holds it)."""
+        return self.record.times()
 
-    def recorded(self, column: str, since_step: int = 0) -> np.ndarray:
-        """One recorded column (SI) from step `since_step` on (as far as the ring still holds it)."""
-        times, rows = self._ordered()
-        keep = times >= since_step * self.h - 1e-9
-        return rows[keep, self._col[column]]
+    def recorded(self, column: str) -> np.ndarray:
+        """One recorded column (SI) of the current part."""
+        return self.record.column(self._col[column])
 
-    def _ordered(self) -> tuple[np.ndarray, np.ndarray]:
-        size = len(self._rows)
-        if self._count <= size:
-            return self._times[:self._count], self._rows[:self._count]
-        start = self._count % size
-        order = np.r_[start:size, 0:start]
-        return self._times[order], self._rows[order]
-
-    def result(self) -> Result:
-        """The record as a master Result, for orchestrator.report.write_csv: the scenario carries every
-        command change made, so the CSV's ordered depth is the one delivered."""
-        times, rows = self._ordered()
-        end = float(times[-1]) if len(times) else 0.0
-        scenario = replace(self.scenario, duration=max(end, self.h),
-                           changes=tuple(sorted(self._changes, key=lambda ch: ch.time)))
-        stepper = self.stepper
-        return Result(times.copy(), {c: rows[:, i].copy() for i, c in enumerate(stepper.columns)},
-                      stepper.units(), scenario, stepper.ordering,
-                      {role: str(ep) for role, ep in stepper.roles.items()}, stepper.cmap)
+    def csv(self) -> str:
+        """The whole session as CSV: every part, in the format of `orchestrator run` (record.py)."""
+        return self.record.csv(self.stepper)
 
 
 def _int(value):

@@ -43,6 +43,8 @@ Re-recorded when the results became the same on every machine:
 Re-recorded when two comments of the vehicle files changed (a path outside the repository, a path of a module
 that became a package): resources/gains_thesis.json and gains_full.json alone, whose vehicle SHA-256 changed
 with the file's bytes; their F, G and B (the stored_gain_tables digests), the ROMs and every run are unchanged.
+Re-recorded when the vehicle files gained a [limits] section (test and collapse depth, for the trainer's
+alarms): again resources/gains_thesis.json and gains_full.json alone, for the same reason.
 """
 
 from __future__ import annotations

@@ -49,6 +49,8 @@ export function setupControls({ state, send, notice }) {
   }
 
   function setMode(mode) {
+    pending.mode = performance.now() + PENDING_MS;   // frames sent before the switch do not undo the radio
+    $(mode === "manual" ? "mode-manual" : "mode-autopilot").checked = true;
     send({ type: "mode", mode });
     if (mode === "manual" && state.last) {
       // take over at the orders the planes have now, so the switch does not jerk them
@@ -148,7 +150,9 @@ export function setupControls({ state, send, notice }) {
     const { status, last } = state;
     if (!status) return;
     $("play-button").textContent = status.running ? "Pause" : "Play";
-    $(status.mode === "manual" ? "mode-manual" : "mode-autopilot").checked = true;
+    if ((pending.mode || 0) < performance.now()) {
+      $(status.mode === "manual" ? "mode-manual" : "mode-autopilot").checked = true;
+    }
     document.body.dataset.mode = status.mode;
     const factor = $("speed-factor");
     if (document.activeElement !== factor) {

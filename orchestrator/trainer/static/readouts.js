@@ -40,15 +40,24 @@ export function clearSample() {
   for (const id of SAMPLE_READOUTS) text(id, "–");
 }
 
-export function showSample(s, samplePeriodS) {
+// An order beyond the plane limit (an 8080 D/A word can ask for +158 deg) is a saturated command: the
+// plane stops at the limit. Said in the readout, and marked.
+function order(id, orderDeg, limitDeg) {
+  const saturated = Number.isFinite(orderDeg) && Math.abs(orderDeg) > limitDeg;
+  text(id, saturated ? `${fmt.deg(orderDeg)} saturated command (plane at ±${fmt.fixed(limitDeg, 0)}°)`
+    : fmt.deg(orderDeg));
+  $(id).classList.toggle("saturated", saturated);
+}
+
+export function showSample(s, samplePeriodS, limits) {
   text("depth-readout", fmt.ft(s.depth_ft));
   text("ordered-depth-readout", fmt.ft(s.ordered_depth_ft));
   text("pitch-readout", fmt.deg(s.pitch_deg, 2));
   text("ordered-pitch-readout", fmt.deg(s.ordered_pitch_deg, 2));
   text("stern-plane-readout", fmt.deg(s.stern_plane_deg));
-  text("stern-order-readout", fmt.deg(s.stern_order_deg));
+  order("stern-order-readout", s.stern_order_deg, limits.plane_limit_deg);
   text("bow-plane-readout", fmt.deg(s.bow_plane_deg));
-  text("bow-order-readout", fmt.deg(s.bow_order_deg));
+  order("bow-order-readout", s.bow_order_deg, limits.plane_limit_deg);
   text("rudder-readout", fmt.deg(s.rudder_deg));
   text("rudder-order-readout", fmt.deg(s.rudder_order_deg));
   text("speed-readout", fmt.speed(s.speed_ftps));
@@ -60,8 +69,8 @@ export function showSample(s, samplePeriodS) {
     ? `${fmt.fixed(s.busy_fraction * 100, 2)} % of the ${fmt.seconds(samplePeriodS, 2)} sample period` : "–");
   text("dac-stern-readout", fmt.word(s.dac_stern));
   text("dac-bow-readout", fmt.word(s.dac_bow));
-  text("controller-stern-readout", fmt.deg(s.controller_stern_order_deg));
-  text("controller-bow-readout", fmt.deg(s.controller_bow_order_deg));
+  order("controller-stern-readout", s.controller_stern_order_deg, limits.plane_limit_deg);
+  order("controller-bow-readout", s.controller_bow_order_deg, limits.plane_limit_deg);
   text("clamp-readout", clampWords(s.clamp_flags));
   text("table-index-readout", Number.isFinite(s.table_index) ? `${s.table_index} (of 1..18)` : "–");
 }
@@ -71,6 +80,8 @@ export function showLimits(limits) {
   text("plane-rate-readout", `${fmt.fixed(limits.plane_rate_deg_s, 1)}°/s`);
   text("rudder-rate-readout", `${fmt.fixed(limits.rudder_rate_deg_s, 1)}°/s`);
   text("dead-zone-readout", `${fmt.fixed(limits.dead_zone_deg, 1)}°`);
+  text("depth-limits-readout", Number.isFinite(limits.test_depth_ft)
+    ? `${fmt.ft(limits.test_depth_ft, 0)} / ${fmt.ft(limits.collapse_depth_ft, 0)}` : "not given");
 }
 
 export function showStatus(status) {
@@ -108,6 +119,8 @@ function showExercise(exercise) {
       ? `${title}: done after ${fmt.seconds(exercise.elapsed_s)}`
       : `${title}: running, ${fmt.seconds(exercise.elapsed_s)}`);
   }
+  if (exercise && exercise.failed) text("exercise-status", `${exerciseTitles[exercise.name] || exercise.name}: `
+    + `failed: ${exercise.failed}`);
   scoreCells("score-", exercise && exercise.score);
   scoreCells("autopilot-score-", exercise && exercise.autopilot_score);
 }

@@ -1,10 +1,12 @@
 // The trainer page: one WebSocket to the server (docs/trainer.md), the state its messages build, and
 // the redraw. Drawing is in views.js and trends.js, text in readouts.js, input in controls.js.
 
+import { Alarms } from "./alarms.js";
 import { configureControls, setupControls } from "./controls.js";
 import * as readouts from "./readouts.js";
 import { TREND_WINDOW_S, TRENDS, drawTrend } from "./trends.js";
-import { drawDepthGauge, drawPitchIndicator, drawPlaneIndicator, drawSideView, drawWaiting } from "./views.js";
+import { drawDepthGauge, drawHeadingIndicator, drawPitchIndicator, drawPlaneIndicator, drawSideView,
+         drawSpeedIndicator, drawWaiting } from "./views.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -16,6 +18,7 @@ const state = {
   manual: {},       // the manual orders as the page knows them (protocol field names)
 };
 
+const alarms = new Alarms($("alarms"), $("mute-button"));
 let socket = null;
 let reconnectDelayS = 1;
 const RECONNECT_MAX_S = 30;
@@ -71,10 +74,12 @@ function onHello(hello) {
   readouts.showConnection(`connected: session ${hello.session.slice(0, 8)}…`);
   readouts.showLimits(hello.limits);
   readouts.setExercises(hello.exercises);
+  alarms.configure(hello.alarms);
   configureControls(state);
   const link = $("csv-link");
   link.href = `/session/${hello.session}.csv`;
-  link.download = `trainer-${hello.session.slice(0, 8)}.csv`;
+  link.download = hello.csv_name;          // the name the server sends it under, and the one shown
+  $("csv-name").textContent = hello.csv_name;
   link.removeAttribute("aria-disabled");
 }
 
@@ -102,7 +107,9 @@ function onFrame(frame) {
   }
   state.status = frame.status;
   readouts.showStatus(frame.status);
-  if (state.last) readouts.showSample(state.last, state.hello.sample_period_s);
+  if (state.last) readouts.showSample(state.last, state.hello.sample_period_s, state.hello.limits);
+  alarms.show(state.last ? state.last.alarms || [] : []);
+  showPrompts(frame.status);
   syncControls();
   draw();   // at once, not on an animation frame: text and drawing always show the same sample
 }
@@ -112,11 +119,15 @@ function draw() {
   if (!last) return;   // the pictures say what to do instead (waitForSample)
   const limits = hello.limits;
   drawSideView($("side-view"), last, history);
-  drawDepthGauge($("depth-gauge"), last, limits.depth_max_ft);
+  drawDepthGauge($("depth-gauge"), last, limits);
   drawPitchIndicator($("pitch-indicator"), last);
+  drawHeadingIndicator($("heading-indicator"), last);
+  drawSpeedIndicator($("speed-indicator"), last, limits.speed_max_ftps);
   drawPlaneIndicator($("stern-plane-indicator"), "stern", last.stern_plane_deg, last.stern_order_deg,
                      limits.plane_limit_deg, limits.dead_zone_deg);
   drawPlaneIndicator($("bow-plane-indicator"), "bow", last.bow_plane_deg, last.bow_order_deg,
+                     limits.plane_limit_deg, limits.dead_zone_deg);
+  drawPlaneIndicator($("rudder-indicator"), "rudder (+ port)", last.rudder_deg, last.rudder_order_deg,
                      limits.plane_limit_deg, limits.dead_zone_deg);
   drawTrend($("trend-depth"), TRENDS.depth, history, limits.plane_limit_deg);
   drawTrend($("trend-pitch"), TRENDS.pitch, history, limits.plane_limit_deg);
@@ -124,11 +135,31 @@ function draw() {
   drawTrend($("trend-bow"), TRENDS.bow, history, limits.plane_limit_deg);
 }
 
-const PICTURES = ["side-view", "depth-gauge", "pitch-indicator", "stern-plane-indicator", "bow-plane-indicator",
+const PICTURES = ["side-view", "depth-gauge", "pitch-indicator", "heading-indicator", "speed-indicator",
+                  "stern-plane-indicator", "bow-plane-indicator", "rudder-indicator",
                   "trend-depth", "trend-pitch", "trend-stern", "trend-bow"];
 
 function waitForSample() {
-  for (const id of PICTURES) drawWaiting($(id), id === "side-view" ? "Play or Step starts the run" : "");
+  for (const id of PICTURES) drawWaiting($(id), "");
+}
+
+// The first action, said until the run starts (and again after a reset); the loss of the boat.
+function showPrompts(status) {
+  $("start-prompt").hidden = Boolean(status.running || status.t_s > 0 || status.lost);
+  const banner = $("lost-banner");
+  banner.hidden = !status.lost;
+  if (status.lost) banner.textContent = `${status.lost.reason}: the boat is lost. Reset (or leave the exercise) to start again.`;
+}
+
+// the tabbed panel of the right column: one panel shown at a time
+for (const tab of document.querySelectorAll('#tabs [role="tab"]')) {
+  tab.addEventListener("click", () => {
+    for (const other of document.querySelectorAll('#tabs [role="tab"]')) {
+      const chosen = other === tab;
+      other.setAttribute("aria-selected", String(chosen));
+      $(other.getAttribute("aria-controls")).hidden = !chosen;
+    }
+  });
 }
 
 const syncControls = setupControls({ state, send, notice: readouts.notice });
@@ -137,4 +168,4 @@ waitForSample();
 connect();
 
 // For the browser console and the tests: the state, and a way to send a message the controls would not.
-window.trainer = { state, send, sendRaw };
+window.trainer = { state, send, sendRaw, alarms };

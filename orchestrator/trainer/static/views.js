@@ -2,7 +2,7 @@
 // Each draw function also writes what it drew (pixel positions, angles) into the canvas's data
 // attributes, so a test can check that the drawing moves and not only the text.
 
-import { deg, fixed, seconds, speed } from "./format.js";
+import { KNOT_FTPS, deg, fixed, heading, seconds, speed } from "./format.js";
 
 const RAD = Math.PI / 180;
 const COLORS = {
@@ -165,12 +165,22 @@ export function drawSideView(canvas, sample, history) {
 
 const GAUGE_SWEEP_DEG = 270;    // 0 ft at the lower left, full scale at the lower right
 
-export function drawDepthGauge(canvas, sample, fullScaleFt) {
+// The gauge's full scale: a round figure above the collapse depth (else the deepest order), so the
+// needle reaches collapse on the dial; beyond full scale it stops at the last mark and says so.
+export function gaugeFullScaleFt(limits) {
+  const deepest = Math.max(limits.collapse_depth_ft || 0, limits.depth_max_ft);
+  const step = deepest > 1000 ? 500 : 100;
+  return Math.ceil((deepest * 1.02) / step) * step;
+}
+
+export function drawDepthGauge(canvas, sample, limits) {
+  const fullScaleFt = gaugeFullScaleFt(limits);
   const ctx = context(canvas);
   const cx = canvas.width / 2;
   const cy = canvas.height / 2;
   const r = Math.min(cx, cy) - 6;
   const angle = (depthFt) => (135 + GAUGE_SWEEP_DEG * Math.min(Math.max(depthFt / fullScaleFt, 0), 1)) * RAD;
+  const rim = (a, k) => [cx + Math.cos(a) * r * k, cy + Math.sin(a) * r * k];
   ctx.fillStyle = COLORS.dial;
   ctx.strokeStyle = COLORS.ink;
   ctx.lineWidth = 2;
@@ -178,6 +188,18 @@ export function drawDepthGauge(canvas, sample, fullScaleFt) {
   ctx.arc(cx, cy, r, 0, 2 * Math.PI);
   ctx.fill();
   ctx.stroke();
+  // from the test depth on, the rim is red (collapse depth: a heavy mark)
+  for (const [fromFt, toFt, width] of [[limits.test_depth_ft, fullScaleFt, 4], [limits.collapse_depth_ft, null, 0]]) {
+    if (!Number.isFinite(fromFt)) continue;
+    ctx.strokeStyle = COLORS.limit;
+    ctx.lineWidth = width || 3;
+    ctx.beginPath();
+    if (toFt !== null) ctx.arc(cx, cy, r * 0.97, angle(fromFt), angle(toFt));
+    else { ctx.moveTo(...rim(angle(fromFt), 0.72)); ctx.lineTo(...rim(angle(fromFt), 1.0)); }
+    ctx.stroke();
+  }
+  ctx.strokeStyle = COLORS.ink;
+  ctx.lineWidth = 2;
   ctx.fillStyle = COLORS.ink;
   ctx.font = "10px sans-serif";
   ctx.textAlign = "center";
@@ -186,30 +208,121 @@ export function drawDepthGauge(canvas, sample, fullScaleFt) {
   for (let i = 0; i <= 10; i += 1) {
     const a = angle(i * step);
     ctx.beginPath();
-    ctx.moveTo(cx + Math.cos(a) * r * 0.82, cy + Math.sin(a) * r * 0.82);
-    ctx.lineTo(cx + Math.cos(a) * r * 0.95, cy + Math.sin(a) * r * 0.95);
+    ctx.moveTo(...rim(a, 0.82));
+    ctx.lineTo(...rim(a, 0.95));
     ctx.stroke();
-    if (i % 2 === 0) ctx.fillText(`${fixed(i * step, 0)}`, cx + Math.cos(a) * r * 0.66, cy + Math.sin(a) * r * 0.66);
+    if (i % 2 === 0) ctx.fillText(`${fixed(i * step, 0)}`, ...rim(a, 0.66));
   }
   // the ordered depth as a yellow bug on the rim
   const orderAngle = angle(sample.ordered_depth_ft);
   ctx.fillStyle = "#d4a000";
   ctx.beginPath();
-  ctx.arc(cx + Math.cos(orderAngle) * r * 0.9, cy + Math.sin(orderAngle) * r * 0.9, 5, 0, 2 * Math.PI);
+  ctx.arc(...rim(orderAngle, 0.9), 5, 0, 2 * Math.PI);
   ctx.fill();
   const needleAngle = angle(sample.depth_ft);
   ctx.strokeStyle = COLORS.needle;
   ctx.lineWidth = 3;
   ctx.beginPath();
   ctx.moveTo(cx, cy);
-  ctx.lineTo(cx + Math.cos(needleAngle) * r * 0.85, cy + Math.sin(needleAngle) * r * 0.85);
+  ctx.lineTo(...rim(needleAngle, 0.85));
   ctx.stroke();
-  ctx.fillStyle = COLORS.ink;
+  const offScale = sample.depth_ft > fullScaleFt;
+  ctx.fillStyle = offScale ? COLORS.limit : COLORS.ink;
   ctx.font = "bold 13px sans-serif";
   ctx.fillText(`${fixed(sample.depth_ft, 1)} ft`, cx, cy + r * 0.45);
   ctx.font = "10px sans-serif";
-  ctx.fillText("depth", cx, cy + r * 0.25);
-  setData(canvas, { needleDeg: needleAngle / RAD, orderDeg: orderAngle / RAD, fullScaleFt });
+  ctx.fillText(offScale ? `beyond ${fixed(fullScaleFt, 0)} ft` : "depth (ft)", cx, cy + r * 0.25);
+  setData(canvas, { needleDeg: needleAngle / RAD, orderDeg: orderAngle / RAD, fullScaleFt,
+                    offScale: String(offScale) });
+}
+
+// --- heading and speed --------------------------------------------------------------------------------
+
+export function drawHeadingIndicator(canvas, sample) {
+  const ctx = context(canvas);
+  const cx = canvas.width / 2;
+  const cy = canvas.height / 2;
+  const r = Math.min(cx, cy) - 6;
+  ctx.fillStyle = COLORS.dial;
+  ctx.strokeStyle = COLORS.ink;
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  ctx.arc(cx, cy, r, 0, 2 * Math.PI);
+  ctx.fill();
+  ctx.stroke();
+  // a card that turns: the heading is under the lubber line at the top
+  const headingDeg = sample.heading_deg || 0;
+  ctx.font = "10px sans-serif";
+  ctx.textAlign = "center";
+  ctx.textBaseline = "middle";
+  ctx.fillStyle = COLORS.ink;
+  ctx.lineWidth = 1;
+  for (let d = 0; d < 360; d += 10) {
+    const a = (d - headingDeg - 90) * RAD;
+    const inner = d % 30 === 0 ? 0.8 : 0.88;
+    ctx.beginPath();
+    ctx.moveTo(cx + Math.cos(a) * r * inner, cy + Math.sin(a) * r * inner);
+    ctx.lineTo(cx + Math.cos(a) * r * 0.97, cy + Math.sin(a) * r * 0.97);
+    ctx.stroke();
+    if (d % 90 === 0) ctx.fillText("NESW"[d / 90], cx + Math.cos(a) * r * 0.66, cy + Math.sin(a) * r * 0.66);
+  }
+  ctx.strokeStyle = COLORS.needle;
+  ctx.lineWidth = 3;
+  ctx.beginPath();
+  ctx.moveTo(cx, cy - r * 0.98);
+  ctx.lineTo(cx, cy - r * 0.72);
+  ctx.stroke();
+  ctx.font = "bold 13px sans-serif";
+  ctx.fillText(heading(sample.heading_deg), cx, cy + r * 0.1);
+  ctx.font = "10px sans-serif";
+  ctx.fillText("heading", cx, cy + r * 0.35);
+  setData(canvas, { headingDeg });
+}
+
+export function drawSpeedIndicator(canvas, sample, fullScaleFtps) {
+  const ctx = context(canvas);
+  const cx = canvas.width / 2;
+  const cy = canvas.height / 2;
+  const r = Math.min(cx, cy) - 6;
+  const angle = (v) => (135 + GAUGE_SWEEP_DEG * Math.min(Math.max(v / fullScaleFtps, 0), 1)) * RAD;
+  ctx.fillStyle = COLORS.dial;
+  ctx.strokeStyle = COLORS.ink;
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  ctx.arc(cx, cy, r, 0, 2 * Math.PI);
+  ctx.fill();
+  ctx.stroke();
+  ctx.font = "10px sans-serif";
+  ctx.textAlign = "center";
+  ctx.textBaseline = "middle";
+  ctx.fillStyle = COLORS.ink;
+  ctx.lineWidth = 1.5;
+  for (let v = 0; v <= fullScaleFtps; v += 5) {
+    const a = angle(v);
+    ctx.beginPath();
+    ctx.moveTo(cx + Math.cos(a) * r * 0.84, cy + Math.sin(a) * r * 0.84);
+    ctx.lineTo(cx + Math.cos(a) * r * 0.95, cy + Math.sin(a) * r * 0.95);
+    ctx.stroke();
+    if (v % 10 === 0) ctx.fillText(`${v}`, cx + Math.cos(a) * r * 0.68, cy + Math.sin(a) * r * 0.68);
+  }
+  const bug = angle(sample.command_speed_ftps);
+  ctx.fillStyle = "#d4a000";
+  ctx.beginPath();
+  ctx.arc(cx + Math.cos(bug) * r * 0.9, cy + Math.sin(bug) * r * 0.9, 4, 0, 2 * Math.PI);
+  ctx.fill();
+  const a = angle(sample.speed_ftps);
+  ctx.strokeStyle = COLORS.needle;
+  ctx.lineWidth = 3;
+  ctx.beginPath();
+  ctx.moveTo(cx, cy);
+  ctx.lineTo(cx + Math.cos(a) * r * 0.85, cy + Math.sin(a) * r * 0.85);
+  ctx.stroke();
+  ctx.fillStyle = COLORS.ink;
+  ctx.font = "bold 12px sans-serif";
+  ctx.fillText(`${fixed(sample.speed_ftps / KNOT_FTPS, 1)} kn`, cx, cy + r * 0.42);
+  ctx.font = "10px sans-serif";
+  ctx.fillText("speed (ft/s)", cx, cy + r * 0.22);
+  setData(canvas, { needleDeg: a / RAD });
 }
 
 // --- pitch indicator ----------------------------------------------------------------------------------
@@ -336,7 +449,10 @@ export function drawPlaneIndicator(canvas, title, actualDeg, orderDeg, limitDeg,
   ctx.font = "10px sans-serif";
   ctx.textAlign = "center";
   ctx.fillText(deg(actualDeg), x, height - 16);
-  ctx.fillStyle = "#8a6d00";
-  ctx.fillText(`order ${deg(orderDeg)}`, x, height - 5);
-  setData(canvas, { actualYPx: actualY, orderYPx: orderY });
+  // an order beyond the limit (the 8080's D/A word can ask for more) is a saturated command: the plane
+  // stops at the limit, the mark sits on it, and the label says so
+  const saturated = Math.abs(orderDeg) > limitDeg;
+  ctx.fillStyle = saturated ? COLORS.limit : "#8a6d00";
+  ctx.fillText(saturated ? `SAT ${deg(orderDeg)}` : `order ${deg(orderDeg)}`, x, height - 5);
+  setData(canvas, { actualYPx: actualY, orderYPx: orderY, saturated: String(saturated) });
 }
