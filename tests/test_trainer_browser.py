@@ -425,3 +425,109 @@ def test_on_screen_controls_give_the_same_orders_as_the_keys(trainer):
     trainer.page.click('button[data-nudge="speed"][data-step="-1"]')
     trainer.wait_readout("command-speed-readout", f"Math.abs(x - {speed0 - 1}) < 0.005")
     assert trainer.console_errors == []
+
+
+# ---------------------------------------------------------------- the one-screen console
+FLYING = ("side-view", "depth-gauge", "pitch-indicator", "heading-indicator", "speed-indicator",
+          "stern-plane-indicator", "bow-plane-indicator", "rudder-indicator", "depth-readout", "pitch-readout",
+          "heading-readout", "speed-readout", "stern-order-readout", "bow-order-readout", "rudder-order-readout",
+          "plane-limit-readout", "ordered-depth", "ordered-pitch", "orders-button", "mode-autopilot",
+          "mode-manual", "mode-readout", "play-button", "step-button", "reset-button", "speed-factor",
+          "stern-order", "bow-order", "rudder-order", "speed-order", "mute-button", "time-readout")
+
+
+def _outside_viewport(page, ids) -> list[str]:
+    return page.evaluate("""ids => ids.filter(id => {
+        const r = document.getElementById(id).getBoundingClientRect();
+        return !(r.width > 0 && r.height > 0 && r.left >= 0 && r.top >= 0
+                 && r.right <= innerWidth && r.bottom <= innerHeight);
+    })""", list(ids))
+
+
+@pytest.mark.parametrize("viewport", [CONSOLE, {"width": 1024, "height": 768}], ids=["1280x800", "1024x768"])
+def test_everything_needed_to_fly_is_on_one_screen(browser, server, viewport):
+    trainer = Page(browser, server, viewport=viewport)
+    try:
+        assert _outside_viewport(trainer.page, FLYING) == []
+        assert trainer.page.evaluate("document.documentElement.scrollHeight <= innerHeight"
+                                     " && document.documentElement.scrollWidth <= innerWidth")
+        # the first action is said until the run starts
+        assert trainer.page.is_visible("#start-prompt")
+        assert "Press Play (Space) to start" in trainer.text("start-prompt")
+        box = trainer.page.locator("#side-view").bounding_box()
+        trainer.page.keyboard.press(" ")
+        trainer.wait_for("document.getElementById('running-readout').textContent === 'running'")
+        trainer.wait_for("document.getElementById('start-prompt').hidden")
+        # clicking a plane button leaves the view where it is
+        trainer.page.check("#mode-manual")
+        trainer.wait_for("document.getElementById('mode-readout').textContent === 'manual'")
+        for _ in range(3):
+            trainer.page.click('button[data-nudge="bow"][data-step="1"]')
+        trainer.wait_readout("bow-order-readout", "Math.abs(x - 3) < 0.05")
+        assert trainer.page.evaluate("[scrollX, scrollY]") == [0, 0]
+        assert trainer.page.locator("#side-view").bounding_box() == box
+        assert _outside_viewport(trainer.page, FLYING) == []
+        if viewport == CONSOLE:
+            trainer.screenshot("console")
+        assert trainer.console_errors == []
+    finally:
+        trainer.close()
+
+
+def test_stacked_notices_leave_the_time_controls_free(trainer):
+    for i in range(6):
+        trainer.page.evaluate("i => window.trainer.send({type: 'speed', factor: 100 + i})", i)
+    trainer.wait_for("document.querySelectorAll('#notices .notice').length >= 4")
+    covered = trainer.page.evaluate("""() => {
+        const box = (e) => e.getBoundingClientRect();
+        const meets = (a, b) => a.left < b.right && b.left < a.right && a.top < b.bottom && b.top < a.bottom;
+        const guarded = ['time-controls', 'controls', 'side-view', 'instruments'].map(id => box(document.getElementById(id)));
+        return [...document.querySelectorAll('#notices .notice')].filter(n => guarded.some(g => meets(box(n), g))).length;
+    }""")
+    assert covered == 0
+    for control in ("play-button", "step-button", "reset-button", "speed-factor"):   # nothing on top of them
+        assert trainer.page.evaluate("""id => { const r = document.getElementById(id).getBoundingClientRect();
+            return document.elementFromPoint(r.left + r.width / 2, r.top + r.height / 2).id === id; }""", control)
+
+
+def test_a_dive_sounds_its_alarms_mutes_and_ends_at_collapse_depth(trainer):
+    limits = trainer.page.evaluate("window.trainer.state.hello.limits")
+    assert (limits["test_depth_ft"], limits["collapse_depth_ft"]) == (1300, 1950)   # hypothetical-sub.toml
+    assert trainer.text("depth-limits-readout") == "1300 ft / 1950 ft"
+    trainer.page.keyboard.press("m")
+    trainer.wait_for("document.getElementById('mode-readout').textContent === 'manual'")
+    trainer.set_speed_factor_max()
+    trainer.page.focus("#stern-order")
+    trainer.page.keyboard.press("End")       # full dive: +36 deg, a key press (which lets the page sound)
+    trainer.page.locator("#stern-order").blur()
+    trainer.play()
+    chip = "n => !!document.querySelector(`#alarms li[data-alarm='${n}']`)"
+    trainer.wait_for(chip, arg="stern-plane-limit")
+    trainer.wait_for(chip, arg="pitch-30")        # pitch-20 before it, maybe within one frame: sounded
+    sounded = trainer.page.evaluate("window.trainer.alarms.sounded")
+    assert {"stern-plane-limit", "pitch-20", "pitch-30"} <= set(sounded)
+    trainer.page.click("#mute-button")                     # muted: shown, not sounded
+    assert trainer.page.get_attribute("#mute-button", "aria-pressed") == "true"
+    before = len(trainer.page.evaluate("window.trainer.alarms.sounded"))
+    # the boat plunges (pitch near -80 deg): test depth to collapse may pass within a frame or two
+    seen = "n => window.trainer.alarms.seen.includes(n)"
+    trainer.wait_for(seen, arg="collapse")
+    assert trainer.page.evaluate(seen, "test-depth")
+    assert trainer.page.is_visible("#alarms li[data-alarm='collapse']")
+    # the 8080 still computes in manual mode; far below its order its D/A asks for more than the limit
+    assert "saturated command" in trainer.text("controller-bow-readout")
+    assert "saturated" in trainer.page.get_attribute("#controller-bow-readout", "class")
+    trainer.wait_for("document.getElementById('running-readout').textContent === 'paused'")
+    assert trainer.page.is_visible("#lost-banner")
+    assert "below collapse depth" in trainer.text("lost-banner")
+    assert trainer.number("depth-readout") > 1950
+    assert len(trainer.page.evaluate("window.trainer.alarms.sounded")) == before
+    trainer.screenshot("collapse")
+    trainer.page.click("#play-button")                     # the run stays stopped
+    t = trainer.number("time-readout")
+    trainer.page.wait_for_timeout(500)
+    assert trainer.number("time-readout") == t and trainer.text("running-readout") == "paused"
+    trainer.page.click("#reset-button")
+    trainer.wait_for("document.getElementById('lost-banner').hidden")
+    trainer.wait_for("document.querySelectorAll('#alarms li').length === 0")
+    assert trainer.console_errors == []

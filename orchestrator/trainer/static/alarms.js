@@ -14,6 +14,7 @@ export class Alarms {
     this.muted = false;
     this.audio = null;          // made on the first user gesture (a browser's autoplay rule)
     this.sounded = [];          // the alarms a tone was started for, in order (for the tests)
+    this.seen = [];             // every alarm that came on, sounded or not, in order
     muteButton.addEventListener("click", () => this.setMuted(!this.muted));
     const unlock = () => {
       if (!this.audio && window.AudioContext) this.audio = new AudioContext();
@@ -35,11 +36,20 @@ export class Alarms {
     this.muteButton.textContent = muted ? "Sound off" : "Sound on";
   }
 
-  show(names) {
-    const now = new Set(names);
+  // A frame's samples in order: each alarm that comes on in any of them sounds (a frame at 50x holds a
+  // few seconds of simulated time, and an alarm may come and go within it); the last one is shown.
+  show(samples) {
+    let before = this.active;
+    for (const sample of samples) {
+      const on = new Set(sample.alarms || []);
+      for (const name of on) {
+        if (!before.has(name)) { this.seen.push(name); this.sound(name); }
+      }
+      before = on;
+    }
+    const now = before;
     const same = now.size === this.active.size && [...now].every((n) => this.active.has(n));
     if (same) return;
-    for (const name of now) if (!this.active.has(name)) this.sound(name);
     this.active = now;
     this.list.replaceChildren(...[...now].map((name) => {
       const d = this.definitions[name] || { text: name, level: "danger" };

@@ -108,7 +108,7 @@ function onFrame(frame) {
   state.status = frame.status;
   readouts.showStatus(frame.status);
   if (state.last) readouts.showSample(state.last, state.hello.sample_period_s, state.hello.limits);
-  alarms.show(state.last ? state.last.alarms || [] : []);
+  alarms.show(frame.samples.length ? frame.samples : state.last ? [state.last] : [{ alarms: [] }]);
   showPrompts(frame.status);
   syncControls();
   draw();   // at once, not on an animation frame: text and drawing always show the same sample
