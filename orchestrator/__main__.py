@@ -111,6 +111,9 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--controller", type=Path, help=f"controller FMU ({_DEFAULT_HELP})")
     t.add_argument("--max-sessions", type=_positive, default=4,
                    help="concurrent sessions (browser tabs) at most (default 4)")
+    t.add_argument("--out", type=Path, default=Path("out/trainer"),
+                   help="folder of the trainer's output: results.sqlite, the exercise results per trainee "
+                        "(default out/trainer)")
     return parser
 
 
@@ -137,13 +140,25 @@ def _trainer(args) -> int:
         raise InputError(f"--host {args.host} --port {args.port}: cannot listen there "
                          f"({exc.strerror or exc})") from None
     try:
-        trainer = Trainer(args.plant, args.controller, args.max_sessions)
+        trainer = Trainer(args.plant, args.controller, args.max_sessions, results=_results_file(args.out))
     except BaseException:
         sock.close()
         raise
     first = [f"; {args.pair}"]   # the address line, the first, names the pair too
     serve(trainer, sock, lambda line: print(line + (first.pop() if first else ""), flush=True))
     return 0
+
+
+def _results_file(out: Path) -> Path:
+    """--out DIR's results.sqlite, refused (exit 2) where it cannot be written."""
+    import sqlite3
+    path = out / "results.sqlite"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        sqlite3.connect(path).close()
+    except (OSError, sqlite3.Error) as exc:
+        raise InputError(f"--out {out}: cannot keep results there ({exc})") from None
+    return path
 
 
 def _choose_pair(args) -> str:

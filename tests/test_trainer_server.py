@@ -748,3 +748,35 @@ def test_surfacing_slowly_raises_broaching_and_low_speed(pair):
         assert {"broach", "low-speed"} <= seen
     finally:
         session.close()
+
+
+def test_finished_attempts_are_kept_per_trainee_and_listed(pair, tmp_path):
+    served = Served(Trainer(*pair, max_sessions=2, results=tmp_path / "results.sqlite"))
+    try:
+        async def go():
+            async with websockets.connect(served.ws) as ws:
+                await recv(ws, "hello")
+                await recv(ws)
+                refused = await reply(ws, {"type": "trainee", "name": "x\u0007"})
+                signed = await reply(ws, {"type": "trainee", "name": "  Ada <b>  "})
+                await ws.send(json.dumps({"type": "speed", "factor": 50}))
+                await ws.send(json.dumps({"type": "exercise", "name": "turn"}))
+                while not ((await recv(ws))["status"]["exercise"] or {}).get("done"):
+                    pass
+            async with httpx.AsyncClient(base_url=served.http) as client:
+                return refused, signed, await client.get("/results"), await client.get("/results?trainee=Ada <b>"), \
+                    await client.get("/results?trainee=nobody")
+        refused, signed, listing, hers, nobody = talk(go())
+    finally:
+        served.stop()
+    assert refused["field"] == "name" and "control character" in refused["message"]
+    assert signed["status"]["trainee"] == "Ada <b>"
+    from orchestrator.trainer.results import Results
+    rows = Results(tmp_path / "results.sqlite").rows()
+    assert len(rows) == 1
+    row = rows[0]
+    assert (row["trainee"], row["exercise"], row["failed"]) == ("Ada <b>", "turn", None)
+    assert row["total_points"] > 0 and row["session"]
+    assert listing.status_code == 200 and "Ada &lt;b&gt;" in listing.text and "<b>" not in listing.text
+    assert "turn" in hers.text and "Ada &lt;b&gt;" in hers.text
+    assert "<tbody></tbody>" in nobody.text

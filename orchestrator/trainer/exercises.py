@@ -155,6 +155,7 @@ class Attempt:
         self.done = False
         self.score = None
         self.failed = None           # why the attempt failed (the boat lost), else None
+        self.reported = False        # its result handed to the session's on_result
         self.elapsed_s = 0.0
 
     def again(self) -> "Attempt":

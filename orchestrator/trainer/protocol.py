@@ -83,6 +83,19 @@ def _one_of(*choices):
     return check
 
 
+TRAINEE_MAX_CHARS = 40
+
+
+def _trainee(name, value):
+    if not isinstance(value, str):
+        raise Refused(f"{name}: must be a string, got {_json_type(value)}", name)
+    text = value.strip()
+    if not 1 <= len(text) <= TRAINEE_MAX_CHARS or not text.isprintable():
+        raise Refused(f"{name}: 1 to {TRAINEE_MAX_CHARS} printable characters, got {len(text)} "
+                      f"{'characters' if text.isprintable() else 'with a control character'}", name)
+    return text
+
+
 def _exercise_name(name, value):
     from orchestrator.trainer.exercises import EXERCISES
     if value is None:
@@ -120,6 +133,7 @@ def schema(plane_limit_deg: float) -> dict[str, dict[str, tuple]]:
                     "c1": (_number(s.C_MIN, s.C_MAX), False), "c2": (_number(s.C_MIN, s.C_MAX), False),
                     "error_limiter": (_boolean, False)},
         "exercise": {"name": (_exercise_name, True)},
+        "trainee": {"name": (_trainee, True)},
     }
 
 

@@ -32,6 +32,8 @@ from orchestrator.scenario import Scenario
 from orchestrator.trainer import exercises, protocol
 from orchestrator.trainer.alarms import Judge
 from orchestrator.trainer.limits import served_depth_limits, served_limits
+from orchestrator.trainer.results import Results
+from orchestrator.trainer.results import page as results_page
 from orchestrator.trainer.session import Session, free_play
 
 log = logging.getLogger("orchestrator.trainer")
@@ -70,7 +72,7 @@ class Trainer:
 
     def __init__(self, plant_fmu: Path, controller_fmu: Path, max_sessions: int = MAX_SESSIONS,
                  lifetime_s: float = LIFETIME_S, idle_s: float = IDLE_S, clock=time.monotonic,
-                 frame_period_s: float = FRAME_PERIOD_S):
+                 frame_period_s: float = FRAME_PERIOD_S, results: Path | None = None):
         # absolute: fmpy changes the process's folder while it loads a binary (fmu_instance._LOADING)
         self.plant_fmu, self.controller_fmu = Path(plant_fmu).resolve(), Path(controller_fmu).resolve()
         self.max_sessions, self.lifetime_s, self.idle_s = max_sessions, lifetime_s, idle_s
@@ -85,6 +87,7 @@ class Trainer:
         self.limits = protocol.limits(actuators, depths)
         self.schema = protocol.schema(actuators.plane_limit / DEG)
         self.freed = 0         # sessions closed and freed so far
+        self.results = None if results is None else Results(results)   # None: results not kept
 
     def hello(self, session: Session) -> dict:
         return {"type": "hello", "session": session.id, "sample_period_s": session.h, "limits": self.limits,
@@ -104,7 +107,8 @@ class Trainer:
         loop = asyncio.get_running_loop()
         try:
             session = await loop.run_in_executor(
-                executor, lambda: Session(self.plant_fmu, self.controller_fmu, judge=self.judge))
+                executor, lambda: Session(self.plant_fmu, self.controller_fmu, judge=self.judge,
+                                          on_result=self._keep_result))
         except Exception as exc:
             self._reserved -= 1
             executor.shutdown(wait=False)
@@ -152,6 +156,12 @@ class Trainer:
                 await ws.close(code=CLOSE_FAILED, reason=f"simulation stopped: {exc}"[:120])
                 return
             await self._frame(ws, live, samples, parsed.type)
+
+    def _keep_result(self, session: Session, attempt: exercises.Attempt) -> None:
+        """A finished attempt into the results file (on the session's thread)."""
+        if self.results is not None:
+            self.results.add(session.trainee, attempt.exercise.name, session.id, attempt.score, attempt.failed,
+                             attempt.autopilot_score())
 
     def _prepare_exercise(self, name: str) -> tuple[exercises.Attempt, Scenario]:
         """An attempt at exercise `name` (the autopilot's score computed beside it) and its scenario."""
@@ -218,6 +228,13 @@ class Trainer:
         return HTMLResponse("<!doctype html><title>trainer</title><p>The trainer's page "
                             "(orchestrator/trainer/static/index.html) is not installed; the WebSocket is at /ws.")
 
+    async def results_list(self, request):
+        if self.results is None:
+            return PlainTextResponse("this trainer keeps no results (started without a results file)", 404)
+        trainee = request.query_params.get("trainee")   # a query parameter only, never SQL text
+        rows = await asyncio.get_running_loop().run_in_executor(None, self.results.rows, trainee)
+        return HTMLResponse(results_page(rows, trainee))
+
     async def csv(self, request):
         live = self.sessions.get(request.path_params["session"])   # looked up, never used as a path
         if live is None:
@@ -242,6 +259,7 @@ def make_app(trainer: Trainer) -> Starlette:
         await trainer.close_all()
 
     routes = [Route("/", trainer.index), Route("/session/{session}.csv", trainer.csv),
+              Route("/results", trainer.results_list),
               WebSocketRoute("/ws", trainer.websocket),
               Mount("/static", StaticFiles(directory=STATIC_DIR, check_dir=False), name="static")]
     app = Starlette(routes=routes, lifespan=lifespan)

@@ -97,7 +97,8 @@ class Session:
 
     def __init__(self, plant_fmu: str | Path, controller_fmu: str | Path,
                  clock: Callable[[], float] = time.monotonic, record_limit: int = RECORD_LIMIT,
-                 stamp: Callable[[], float] = time.time, judge: Judge | None = None):
+                 stamp: Callable[[], float] = time.time, judge: Judge | None = None,
+                 on_result: Callable | None = None):
         self.id = secrets.token_hex(16)   # 128 random bits: the CSV's address, never a path
         self.clock, self.stamp = clock, stamp
         self.mode = "autopilot"
@@ -109,6 +110,8 @@ class Session:
         self.closed = False
         self.exercise = None          # orchestrator.trainer.exercises.Attempt while one runs
         self.judge = judge
+        self.on_result = on_result    # on_result(session, attempt) once an attempt is done (results.py)
+        self.trainee = ""             # the name the page signed in with
         self.lost = None              # {"reason", "t_s"} once the boat went below collapse depth
         self.record = SessionRecord(record_limit)
         self.plant = self.controller = None
@@ -236,8 +239,13 @@ class Session:
         if LOSS in sample["alarms"]:   # below collapse depth: the boat is lost, the run ends here
             self.lost = {"reason": "below collapse depth", "t_s": stepper.time}
             self.pause()
-        if self.exercise is not None:
-            self.exercise.update(self)
+        attempt = self.exercise
+        if attempt is not None:
+            attempt.update(self)
+            if attempt.done and not attempt.reported:
+                attempt.reported = True
+                if self.on_result is not None:
+                    self.on_result(self, attempt)
         return sample
 
     # ----- the page's messages -----
@@ -247,7 +255,8 @@ class Session:
         (exercises.Attempt, its scenario)."""
         handlers = {"control": self._control, "speed": self.set_factor, "mode": self.set_mode,
                     "manual": self.set_commands, "orders": self.set_commands, "weights": self._weights,
-                    "exercise": lambda name: self._exercise(name, prepare_exercise)}
+                    "exercise": lambda name: self._exercise(name, prepare_exercise),
+                    "trainee": self._sign_in}
         return handlers[kind](**fields) or []
 
     def _control(self, action: str) -> list[dict] | None:
@@ -261,6 +270,9 @@ class Session:
             self.start(self.scenario)
             return [self.sample()]   # the boat back at t = 0, before any step
         return None
+
+    def _sign_in(self, name: str) -> None:
+        self.trainee = name
 
     def _weights(self, error_limiter: bool | None = None, **weights) -> None:
         if weights:
@@ -365,6 +377,7 @@ class Session:
                 "end_s": self.scenario.duration,
                 "weights": {"iw1": c.iw1, "iw2": c.iw2, "c1": c.c1, "c2": c.c2},
                 "error_limiter": self.error_limiter, "lost": self.lost, "part": self.record.current.name,
+                "trainee": self.trainee,
                 "exercise": None if self.exercise is None else self.exercise.status()}
 
     # ----- the record -----

@@ -144,6 +144,12 @@ export function setupControls({ state, send, notice }) {
     send({ type: "exercise", name: $("exercise-select").value });
   });
   $("exercise-leave").addEventListener("click", () => send({ type: "exercise", name: null }));
+  $("trainee-form").addEventListener("submit", (event) => {
+    event.preventDefault();
+    dirty.delete("trainee-name");
+    send({ type: "trainee", name: $("trainee-name").value });
+  });
+  $("trainee-name").addEventListener("input", () => dirty.add("trainee-name"));
 
   // Called with every frame: the controls follow the server's state except where the user is at work.
   return function syncControls() {
@@ -176,6 +182,10 @@ export function setupControls({ state, send, notice }) {
       follow("c2", w.c2, 2);
     }
     if (!dirty.has("error-limiter")) $("error-limiter").checked = Boolean(status.error_limiter);
+    if (!dirty.has("trainee-name") && document.activeElement !== $("trainee-name")) {
+      $("trainee-name").value = status.trainee || "";
+    }
+    $("results-link").href = status.trainee ? `/results?trainee=${encodeURIComponent(status.trainee)}` : "/results";
     if (!last) return;
     const now = performance.now();
     for (const [name, spec] of Object.entries(MANUAL)) {
