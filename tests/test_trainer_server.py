@@ -780,3 +780,57 @@ def test_finished_attempts_are_kept_per_trainee_and_listed(pair, tmp_path):
     assert listing.status_code == 200 and "Ada &lt;b&gt;" in listing.text and "<b>" not in listing.text
     assert "turn" in hers.text and "Ada &lt;b&gt;" in hers.text
     assert "<tbody></tbody>" in nobody.text
+
+
+# ---------------------------------------------------------------- the instructor
+def test_the_instructor_needs_the_token_and_injects_a_casualty_and_ends_a_session(served):
+    trainer = served.trainer
+    # offered: the plant's inputs the controller does not feed (today's plant: rudder and propulsion)
+    assert [c["name"] for c in trainer.casualties] == ["rudder_order", "command_speed"]
+
+    async def go():
+        async with httpx.AsyncClient(base_url=served.http) as client:
+            pages = [await client.get("/instructor"), await client.get("/instructor?token=wrong"),
+                     await client.get(f"/instructor?token={trainer.token}")]
+        refused = []
+        for query in ("", "?token=wrong"):
+            with pytest.raises(websockets.exceptions.InvalidStatus) as no:
+                async with websockets.connect(served.ws.replace("/ws", "/instructor/ws") + query):
+                    pass
+            refused.append(no.value.response.status_code)
+        async with websockets.connect(served.ws) as trainee, \
+                websockets.connect(served.ws.replace("/ws", f"/instructor/ws?token={trainer.token}")) as desk:
+            hello = await recv(trainee, "hello")
+            await recv(trainee)
+            session = hello["session"]
+            assert [c["name"] for c in (await recv(desk, "hello"))["casualties"]] == ["rudder_order", "command_speed"]
+            while not (listed := (await recv(desk, "sessions"))["sessions"]):
+                pass   # sent before the trainee's session was made
+            assert [s["session"] for s in listed] == [session]
+            assert listed[0]["sample"]["depth_ft"] == pytest.approx(100.0)
+            await desk.send(json.dumps({"type": "inject", "session": session, "input": "flooding_rate", "value": 1}))
+            unknown = await recv(desk, "error")
+            await desk.send(json.dumps({"type": "inject", "session": session, "input": "command_speed",
+                                        "value": 0.0, "at_s": 5.0}))
+            await recv(desk, "done")
+            speeds = []
+            for _ in range(60):
+                speeds.append((await reply(trainee, {"type": "control", "action": "step"}))["samples"][0])
+                if len(speeds) == 20:   # the trainee orders full speed: the casualty holds
+                    await reply(trainee, {"type": "manual", "command_speed_ftps": 40.0})
+            status = (await reply(trainee, {"type": "control", "action": "pause"}))["status"]
+            await desk.send(json.dumps({"type": "end", "session": session}))
+            with pytest.raises(websockets.exceptions.ConnectionClosed) as ended:
+                while True:
+                    await trainee.recv()
+            return pages, refused, unknown, speeds, status, ended.value.rcvd
+    pages, refused, unknown, speeds, status, closed = talk(go())
+    assert [p.status_code for p in pages] == [403, 403, 200] and "Instructor" in pages[2].text
+    assert refused == [403, 403]
+    assert unknown["field"] == "input" and "offered: rudder_order, command_speed" in unknown["message"]
+    assert status["casualties"] == [{"input": "command_speed", "value": 0.0}]
+    # the speed holds until 5 s, then falls, and the trainee's order at 10 s does not bring it back
+    before = [s["speed_ftps"] for s in speeds if s["t_s"] <= 5.0]
+    after = [s["speed_ftps"] for s in speeds if s["t_s"] > 6.0]
+    assert max(before) - min(before) < 0.01 and after == sorted(after, reverse=True) and after[-1] < before[0] - 1
+    assert (closed.code, closed.reason) == (4003, "session ended by the instructor")

@@ -34,7 +34,7 @@ class Message:
     fields: dict
 
 
-def _quote(value) -> str:
+def quote(value) -> str:
     """A refused value as the reply quotes it: its repr, cut to QUOTE_CHARS (an integer says its digits)."""
     text = repr(value)
     if len(text) <= QUOTE_CHARS:
@@ -47,13 +47,13 @@ def _quote(value) -> str:
 def _number(low: float, high: float):
     def check(name, value):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise Refused(f"{name}: must be a number, got {_json_type(value)}", name)
+            raise Refused(f"{name}: must be a number, got {json_type(value)}", name)
         # a JSON integer is a Python int of any size: compared as it is, never made a float before it
         # is known to be in range (float(10**400) raises OverflowError)
         if isinstance(value, float) and not math.isfinite(value):
             raise Refused(f"{name}: must be finite", name)
         if not low <= value <= high:
-            raise Refused(f"{name}: {_quote(value)} is outside {low:g}..{high:g}", name)
+            raise Refused(f"{name}: {quote(value)} is outside {low:g}..{high:g}", name)
         return float(value)
     return check
 
@@ -62,23 +62,23 @@ def _integer(low: int, high: int):
     def check(name, value):
         whole = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
         if isinstance(value, bool) or not whole:
-            raise Refused(f"{name}: must be a whole number, got {_json_type(value)} {_quote(value)}", name)
+            raise Refused(f"{name}: must be a whole number, got {json_type(value)} {quote(value)}", name)
         if not low <= value <= high:
-            raise Refused(f"{name}: {_quote(value)} is outside {low}..{high}", name)
+            raise Refused(f"{name}: {quote(value)} is outside {low}..{high}", name)
         return int(value)
     return check
 
 
 def _boolean(name, value):
     if not isinstance(value, bool):
-        raise Refused(f"{name}: must be true or false, got {_json_type(value)}", name)
+        raise Refused(f"{name}: must be true or false, got {json_type(value)}", name)
     return value
 
 
 def _one_of(*choices):
     def check(name, value):
         if not isinstance(value, str) or value not in choices:
-            raise Refused(f"{name}: {_quote(value)} is not one of {', '.join(choices)}", name)
+            raise Refused(f"{name}: {quote(value)} is not one of {', '.join(choices)}", name)
         return value
     return check
 
@@ -88,7 +88,7 @@ TRAINEE_MAX_CHARS = 40
 
 def _trainee(name, value):
     if not isinstance(value, str):
-        raise Refused(f"{name}: must be a string, got {_json_type(value)}", name)
+        raise Refused(f"{name}: must be a string, got {json_type(value)}", name)
     text = value.strip()
     if not 1 <= len(text) <= TRAINEE_MAX_CHARS or not text.isprintable():
         raise Refused(f"{name}: 1 to {TRAINEE_MAX_CHARS} printable characters, got {len(text)} "
@@ -101,7 +101,7 @@ def _exercise_name(name, value):
     if value is None:
         return None
     if not isinstance(value, str) or value not in EXERCISES:
-        raise Refused(f"{name}: {_quote(value)} is not an exercise (known: {', '.join(EXERCISES)}; null leaves one)",
+        raise Refused(f"{name}: {quote(value)} is not an exercise (known: {', '.join(EXERCISES)}; null leaves one)",
                       name)
     return value
 
@@ -149,10 +149,10 @@ def parse(text: str | bytes, types: dict[str, dict[str, tuple]]) -> Message:
     except (ValueError, RecursionError) as exc:
         raise Refused(f"not JSON: {exc}") from None
     if not isinstance(data, dict):
-        raise Refused(f"a message must be a JSON object, got {_json_type(data)}")
+        raise Refused(f"a message must be a JSON object, got {json_type(data)}")
     kind = data.get("type")
     if not isinstance(kind, str) or kind not in types:
-        raise Refused(f"type: {_quote(kind)} is not a message type (known: {', '.join(types)})", "type")
+        raise Refused(f"type: {quote(kind)} is not a message type (known: {', '.join(types)})", "type")
     spec = types[kind]
     fields = {}
     for name, value in data.items():
@@ -175,7 +175,7 @@ def _no_constant(name):
     raise ValueError(f"{name} is not a JSON number")
 
 
-def _json_type(value) -> str:
+def json_type(value) -> str:
     if value is None:
         return "null"
     if isinstance(value, bool):

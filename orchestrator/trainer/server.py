@@ -29,7 +29,7 @@ from starlette.websockets import WebSocket, WebSocketDisconnect, WebSocketState
 
 from fmu_common.units import DEG
 from orchestrator.scenario import Scenario
-from orchestrator.trainer import exercises, protocol
+from orchestrator.trainer import exercises, instructor, protocol
 from orchestrator.trainer.alarms import Judge
 from orchestrator.trainer.limits import served_depth_limits, served_limits
 from orchestrator.trainer.results import Results
@@ -51,6 +51,8 @@ CLOSE_FULL = 1013              # WebSocket "try again later": all sessions taken
 CLOSE_IDLE = 4001
 CLOSE_LIFETIME = 4002
 CLOSE_FAILED = 1011            # the simulation failed (an FMU error); the reason says which
+CLOSE_ENDED = 4003             # the instructor ended the session
+INSTRUCTOR_PERIOD_S = 0.25     # the instructor's page gets every session's state this often (wall-clock s)
 
 
 @dataclass
@@ -61,6 +63,7 @@ class Live:
     executor: ThreadPoolExecutor
     created: float
     last_message: float
+    ws: WebSocket | None = None
     tasks: list = field(default_factory=list)
 
     async def call(self, fn, *args):
@@ -88,6 +91,8 @@ class Trainer:
         self.schema = protocol.schema(actuators.plane_limit / DEG)
         self.freed = 0         # sessions closed and freed so far
         self.results = None if results is None else Results(results)   # None: results not kept
+        self.token = instructor.new_token()
+        self.casualties = instructor.casualty_inputs(self.plant_fmu, self.controller_fmu)
 
     def hello(self, session: Session) -> dict:
         return {"type": "hello", "session": session.id, "sample_period_s": session.h, "limits": self.limits,
@@ -116,7 +121,7 @@ class Trainer:
             await ws.close(code=CLOSE_FAILED, reason=f"cannot start a session: {exc}"[:120])
             return
         now = self.clock()
-        live = Live(session, executor, now, now)
+        live = Live(session, executor, now, now, ws)
         self.sessions[session.id] = live
         self._reserved -= 1
         log.info("session %s opened (%d of %d)", session.id, len(self.sessions), self.max_sessions)
@@ -220,6 +225,61 @@ class Trainer:
             await self._free(live)
         self.scores.close()
 
+    # ----- the instructor -----
+    async def instructor_page(self, request):
+        if not instructor.authorised(self.token, request.query_params.get("token")):
+            return PlainTextResponse("403: the instructor's page needs the token the server printed at start", 403)
+        return FileResponse(STATIC_DIR / "instructor.html", media_type="text/html")
+
+    async def instructor_socket(self, ws: WebSocket) -> None:
+        if not instructor.authorised(self.token, ws.query_params.get("token")):
+            await ws.close(code=1008)   # before accept: the handshake is answered 403
+            return
+        await ws.accept()
+        await ws.send_text(json.dumps({"type": "hello", "casualties": self.casualties, "limits": self.limits,
+                                       "alarms": self.judge.hello()}))
+        sender = asyncio.create_task(self._instructor_updates(ws))
+        try:
+            while True:
+                message = await ws.receive()
+                if message["type"] == "websocket.disconnect":
+                    return
+                try:
+                    parsed = instructor.parse(message.get("text"), self.sessions, self.casualties)
+                except protocol.Refused as exc:
+                    await ws.send_text(json.dumps({"type": "error", "message": exc.message, "field": exc.field}))
+                    continue
+                live = self.sessions.get(parsed.fields["session"])
+                if live is None:
+                    continue
+                log.info("instructor: %s %s", parsed.type, parsed.fields)
+                if parsed.type == "end":
+                    if live.ws is not None:
+                        with contextlib.suppress(Exception):
+                            await live.ws.close(code=CLOSE_ENDED, reason="session ended by the instructor")
+                elif parsed.type == "inject":
+                    f = parsed.fields
+                    await live.call(live.session.inject, f["input"], f["value"], f["at_s"])
+                else:
+                    await live.call(live.session.clear_casualties)
+                await ws.send_text(json.dumps({"type": "done", "reply_to": parsed.type}))
+        except WebSocketDisconnect:
+            pass
+        finally:
+            sender.cancel()
+            with contextlib.suppress(BaseException):
+                await sender
+
+    async def _instructor_updates(self, ws: WebSocket) -> None:
+        while True:
+            listed = []
+            for live in list(self.sessions.values()):
+                with contextlib.suppress(RuntimeError):   # a session closing meanwhile
+                    status = await live.call(live.session.status)
+                    listed.append({"session": live.session.id, "status": status, "sample": live.session.last_sample})
+            await ws.send_text(json.dumps({"type": "sessions", "sessions": listed, "sent_s": time.time()}))
+            await asyncio.sleep(INSTRUCTOR_PERIOD_S)
+
     # ----- HTTP -----
     async def index(self, request):
         page = STATIC_DIR / "index.html"
@@ -259,7 +319,8 @@ def make_app(trainer: Trainer) -> Starlette:
         await trainer.close_all()
 
     routes = [Route("/", trainer.index), Route("/session/{session}.csv", trainer.csv),
-              Route("/results", trainer.results_list),
+              Route("/results", trainer.results_list), Route("/instructor", trainer.instructor_page),
+              WebSocketRoute("/instructor/ws", trainer.instructor_socket),
               WebSocketRoute("/ws", trainer.websocket),
               Mount("/static", StaticFiles(directory=STATIC_DIR, check_dir=False), name="static")]
     app = Starlette(routes=routes, lifespan=lifespan)
@@ -299,6 +360,9 @@ def serve(trainer: Trainer, sock, announce=print) -> None:
     shown = f"[{host}]" if ":" in host else host
     announce(f"trainer: open http://{shown}:{port}/ in a browser (Ctrl-C stops; {trainer.max_sessions} "
              f"sessions at most; plant {trainer.plant_fmu}, controller {trainer.controller_fmu})")
+    announce(f"instructor: http://{shown}:{port}/instructor?token={trainer.token}")
+    if trainer.results is not None:
+        announce(f"results: kept in {trainer.results.path}, listed at http://{shown}:{port}/results")
     server = uvicorn.Server(uvicorn_config(trainer))
     try:
         server.run(sockets=[sock])

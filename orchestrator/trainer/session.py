@@ -112,6 +112,9 @@ class Session:
         self.judge = judge
         self.on_result = on_result    # on_result(session, attempt) once an attempt is done (results.py)
         self.trainee = ""             # the name the page signed in with
+        self.casualties: dict[str, object] = {}   # plant input -> value (SI) the instructor holds it at
+        self._pending: list[tuple[int, str, object]] = []   # (step, input, value) still to come
+        self.last_sample: dict | None = None       # the latest sample (the instructor's page reads it)
         self.lost = None              # {"reason", "t_s"} once the boat went below collapse depth
         self.record = SessionRecord(record_limit)
         self.plant = self.controller = None
@@ -148,7 +151,9 @@ class Session:
             label = FREE_PLAY if self.exercise is None else f"exercise {self.exercise.exercise.name}"
         self.record.begin(label, scenario)
         self.lost = None
-        self._record(self.sample())
+        self.casualties, self._pending = {}, []   # a new start is a sound boat again
+        self.last_sample = self.sample()
+        self._record(self.last_sample)
         self._apply_manual()
         self.running = False
         self.lag_s = 0.0
@@ -233,8 +238,9 @@ class Session:
         stepper = self.stepper
         stepper.deliver(stepper.schedule.get(stepper.n))
         self._note_scheduled(stepper.n)
+        self._start_casualties(stepper.n)
         stepper.step()
-        sample = self.sample()
+        sample = self.last_sample = self.sample()
         self._record(sample)
         if LOSS in sample["alarms"]:   # below collapse depth: the boat is lost, the run ends here
             self.lost = {"reason": "below collapse depth", "t_s": stepper.time}
@@ -316,11 +322,34 @@ class Session:
             self.error_limiter = bool(on)
 
     def _apply_manual(self) -> None:
+        """The plant inputs held over the connected ones: the trainee's planes in manual mode, then the
+        instructor's casualties (which win: a casualty does not yield to an order)."""
+        held = {}
         if self.mode == "manual":
-            self.stepper.override({"stern_plane_order": self.commands.stern_plane_deg * DEG,
-                                   "bow_plane_order": self.commands.bow_plane_deg * DEG})
-        else:
-            self.stepper.override(None)
+            held = {"stern_plane_order": self.commands.stern_plane_deg * DEG,
+                    "bow_plane_order": self.commands.bow_plane_deg * DEG}
+        held.update(self.casualties)
+        self.stepper.override(held or None)
+
+    # ----- the instructor's casualties -----
+    def inject(self, name: str, value, at_s: float | None = None) -> None:
+        """Hold plant input `name` at `value` (SI, its type) from simulated time at_s (None: the next step)."""
+        n = self.stepper.n if at_s is None else max(self.stepper.n, int(math.ceil(at_s / self.h - 1e-9)))
+        self._pending.append((n, name, value))
+        self._start_casualties(self.stepper.n)
+
+    def clear_casualties(self) -> None:
+        """Every casualty released (the plant's inputs connected again) and none pending."""
+        self.casualties, self._pending = {}, []
+        self._apply_manual()
+
+    def _start_casualties(self, n: int) -> None:
+        due = [p for p in self._pending if p[0] <= n]
+        if due:
+            self._pending = [p for p in self._pending if p[0] > n]
+            for _, name, value in due:
+                self.casualties[name] = value
+            self._apply_manual()
 
     def _note_scheduled(self, n: int) -> None:
         """A scheduled change (an exercise's) shows in the commands and the CSV's ordered depth."""
@@ -378,6 +407,8 @@ class Session:
                 "weights": {"iw1": c.iw1, "iw2": c.iw2, "c1": c.c1, "c2": c.c2},
                 "error_limiter": self.error_limiter, "lost": self.lost, "part": self.record.current.name,
                 "trainee": self.trainee,
+                "casualties": [{"input": k, "value": v} for k, v in self.casualties.items()],
+                "pending_casualties": [{"input": k, "value": v, "at_s": n * self.h} for n, k, v in self._pending],
                 "exercise": None if self.exercise is None else self.exercise.status()}
 
     # ----- the record -----
