@@ -31,6 +31,7 @@ WAIT_MS = 60_000                # the longest wait on a condition (the whole 60 
 MINUS = "\u2212"
 MAX_SESSIONS = 2                # the server's limit here, so one test can fill it
 CONSOLE = {"width": 1280, "height": 800}   # the screen the console is made for (docs/trainer.md)
+PRINTED: dict[str, str] = {}    # what the server printed at start: the instructor's address
 
 if not CHROMIUM.exists():
     if os.environ.get("CI"):
@@ -56,7 +57,7 @@ def server(fmu_dir, tmp_path_factory):
     process = subprocess.Popen(
         [sys.executable, "-m", "orchestrator", "trainer", "--host", "127.0.0.1", "--port", str(port),
          "--plant", str(fmu_dir / "SubmarinePlant.fmu"), "--controller", str(fmu_dir / "Controller8080.fmu"),
-         "--max-sessions", str(MAX_SESSIONS)],
+         "--max-sessions", str(MAX_SESSIONS), "--out", str(log_path.parent / "out")],
         cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT, text=True)
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + SERVER_START_S
@@ -73,6 +74,12 @@ def server(fmu_dir, tmp_path_factory):
             log.close()
             pytest.fail(f"the trainer server did not come up on {url}:\n{log_path.read_text()}")
         time.sleep(0.1)     # the poll interval while it starts
+    # the instructor's address, as the server printed it
+    printed = log_path.read_text()
+    while "instructor: " not in printed and time.monotonic() < deadline:
+        time.sleep(0.1)
+        printed = log_path.read_text()
+    PRINTED["instructor"] = re.search(r"instructor: (\S+)", printed).group(1)
     yield url
     process.terminate()
     try:
@@ -531,3 +538,41 @@ def test_a_dive_sounds_its_alarms_mutes_and_ends_at_collapse_depth(trainer):
     trainer.wait_for("document.getElementById('lost-banner').hidden")
     trainer.wait_for("document.querySelectorAll('#alarms li').length === 0")
     assert trainer.console_errors == []
+
+
+# ---------------------------------------------------------------- the instructor
+def test_the_instructors_casualty_reaches_the_trainees_tab_and_the_instructor_ends_it(browser, server, trainer):
+    context = browser.new_context(viewport=CONSOLE)
+    desk = context.new_page()
+    try:
+        assert desk.goto(server + "/instructor").status == 403
+        assert desk.goto(server + "/instructor?token=wrong").status == 403
+        assert desk.goto(PRINTED["instructor"]).status == 200
+        session = trainer.page.evaluate("window.trainer.state.hello.session")
+        desk.wait_for_function("s => document.querySelector(`#session-table tr[data-session='${s}']`)", arg=session)
+        desk.click(f"#session-table tr[data-session='{session}'] .watch-button")
+        desk.wait_for_function("s => window.instructor.state.watched === s", arg=session)
+        desk.wait_for_function("!document.getElementById('watched').hidden")
+        offered = desk.evaluate("[...document.getElementById('casualty-input').options].map(o => o.value)")
+        assert offered == ["rudder_order", "command_speed"]     # what this plant FMU's inputs allow
+        trainer.set_speed_factor_max()
+        trainer.play()
+        # a jammed rudder: held at 0.35 rad (20 deg) from 20 s on, whatever the trainee orders
+        desk.select_option("#casualty-input", "rudder_order")
+        desk.fill("#casualty-value", "0.3490658503988659")
+        desk.fill("#casualty-at", "20")
+        desk.click("#inject-button")
+        trainer.wait_readout("rudder-readout", "Math.abs(x - 20) <= 0.55")
+        assert trainer.number("time-readout") > 20
+        assert trainer.number("rudder-order-readout") == 0          # the trainee ordered nothing
+        desk.wait_for_function("[...document.querySelectorAll('#session-table td')]"
+                               ".some(td => td.textContent.startsWith('rudder_order = 0.349'))")
+        desk.wait_for_function("Number(document.getElementById('rudder-indicator').dataset.actualYPx) < 60")
+        desk.screenshot(path=ARTIFACTS / "trainer-instructor.png")
+        if os.environ.get("TRAINER_DOCS_SCREENSHOTS"):
+            desk.screenshot(path=DOCS_SHOTS / "instructor.png")
+        desk.click("#end-button")
+        trainer.wait_for("document.getElementById('connection').textContent.includes('code 4003')")
+        assert "ended by the instructor" in trainer.text("connection")
+    finally:
+        context.close()
