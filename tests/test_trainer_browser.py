@@ -2,8 +2,8 @@
 (`python -m orchestrator trainer`) on freshly built FMUs.
 
 Skipped only when /usr/bin/chromium is missing and CI is not set (under CI a missing browser fails).
-Screenshots of each mode go to out/test-artifacts/; with TRAINER_DOCS_SCREENSHOTS=1 they also replace
-docs/trainer/autopilot.png and docs/trainer/manual.png.
+Screenshots of each mode go to out/test-artifacts/ (docs/trainer/'s come from
+`python -m orchestrator.trainer.screenshots`).
 """
 
 from __future__ import annotations
@@ -25,7 +25,6 @@ CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 ARTIFACTS = ROOT / "out" / "test-artifacts"
-DOCS_SHOTS = ROOT / "docs" / "trainer"
 SERVER_START_S = 60
 WAIT_MS = 60_000                # the longest wait on a condition (the whole 60 ft depth-change test: 3.4-3.6 s here)
 MINUS = "\u2212"
@@ -167,15 +166,11 @@ class Page:
                       f" || !document.getElementById(document.getElementById('tab-{name}')"
                       f".getAttribute('aria-controls')).hidden")
 
-    def screenshot(self, name: str, docs: bool = True):
+    def screenshot(self, name: str):
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
         path = ARTIFACTS / f"trainer-{name}.png"
         self.page.screenshot(path=path, full_page=True)
         print(f"screenshot: {path}")
-        if docs and os.environ.get("TRAINER_DOCS_SCREENSHOTS"):
-            DOCS_SHOTS.mkdir(parents=True, exist_ok=True)
-            self.page.screenshot(path=DOCS_SHOTS / f"{name}.png", full_page=True)
-            print(f"screenshot: {DOCS_SHOTS / f'{name}.png'}")
 
     def close(self):
         self.context.close()
@@ -340,7 +335,7 @@ def test_an_exercise_shows_its_score_beside_the_autopilots(trainer):
     assert trainer.text("mode-readout") == "autopilot"
     for row in ("settle", "overshoot", "activity", "total"):
         assert trainer.text(f"score-{row}") == trainer.text(f"autopilot-score-{row}"), row
-    trainer.screenshot("exercise", docs=False)
+    trainer.screenshot("exercise")
 
 
 def test_the_session_downloads_as_the_csv_of_orchestrator_run(trainer):
@@ -568,9 +563,8 @@ def test_the_instructors_casualty_reaches_the_trainees_tab_and_the_instructor_en
         desk.wait_for_function("[...document.querySelectorAll('#session-table td')]"
                                ".some(td => td.textContent.startsWith('rudder_order = 0.349'))")
         desk.wait_for_function("Number(document.getElementById('rudder-indicator').dataset.actualYPx) < 60")
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
         desk.screenshot(path=ARTIFACTS / "trainer-instructor.png")
-        if os.environ.get("TRAINER_DOCS_SCREENSHOTS"):
-            desk.screenshot(path=DOCS_SHOTS / "instructor.png")
         desk.click("#end-button")
         trainer.wait_for("document.getElementById('connection').textContent.includes('code 4003')")
         assert "ended by the instructor" in trainer.text("connection")

@@ -1,0 +1,95 @@
+"""The screenshots of docs/trainer/: the console at 1280x800 in autopilot and in a manual dive with its
+alarms, and the instructor's page watching that session. Starts the real server on the built FMUs and drives
+Debian's Chromium through Playwright, as tests/test_trainer_browser.py does.
+
+    python -m orchestrator.trainer.screenshots [--out docs/trainer] [--plant F] [--controller F]
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--no-first-run"]
+CONSOLE = {"width": 1280, "height": 800}
+WAIT_MS = 120_000
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "trainer")
+    parser.add_argument("--plant", type=Path, default=ROOT / "fmus" / "SubmarinePlant.fmu")
+    parser.add_argument("--controller", type=Path, default=ROOT / "fmus" / "Controller8080.fmu")
+    args = parser.parse_args(argv)
+    from playwright.sync_api import sync_playwright
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    with tempfile.TemporaryDirectory(prefix="trainer-shots-") as folder:
+        log = Path(folder) / "server.log"
+        server = subprocess.Popen(
+            [sys.executable, "-m", "orchestrator", "trainer", "--port", str(port), "--plant", str(args.plant),
+             "--controller", str(args.controller), "--out", folder], cwd=ROOT, stdout=log.open("w"),
+            stderr=subprocess.STDOUT)
+        try:
+            deadline = time.monotonic() + 60
+            while "instructor: " not in log.read_text():
+                if server.poll() is not None or time.monotonic() > deadline:
+                    raise SystemExit(f"the trainer did not start:\n{log.read_text()}")
+                time.sleep(0.1)
+            instructor = re.search(r"instructor: (\S+)", log.read_text()).group(1)
+            args.out.mkdir(parents=True, exist_ok=True)
+            with sync_playwright() as pw:
+                browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+                _shoot(browser, f"http://127.0.0.1:{port}/", instructor, args.out)
+                browser.close()
+        finally:
+            server.terminate()
+            server.wait(timeout=20)
+    return 0
+
+
+def _shoot(browser, url: str, instructor: str, out: Path) -> None:
+    page = browser.new_context(viewport=CONSOLE).new_page()
+    page.goto(url)
+    page.wait_for_function("document.getElementById('time-readout').textContent.endsWith(' s')", timeout=WAIT_MS)
+    page.screenshot(path=out / "console-start.png")
+    print(out / "console-start.png")
+    # autopilot: a 60 ft depth change, at 50x, shot once the boat is within 1 ft of the order
+    page.evaluate("window.trainer.send({type: 'speed', factor: 50})")
+    page.fill("#ordered-depth", "160")
+    page.click("#orders-button")
+    page.click("#play-button")
+    page.wait_for_function("Math.abs(window.trainer.state.last.depth_ft - 160) < 1", timeout=WAIT_MS)
+    page.click("#play-button")
+    page.screenshot(path=out / "console-autopilot.png")
+    print(out / "console-autopilot.png")
+    # manual: full dive on the stern planes, shot once the pitch passes 30 deg (the alarms on)
+    page.evaluate("window.trainer.send({type: 'speed', factor: 10})")   # slow enough to stop before collapse
+    page.keyboard.press("m")
+    page.focus("#stern-order")
+    page.keyboard.press("End")
+    page.locator("#stern-order").blur()
+    page.click("#play-button")
+    page.wait_for_function("window.trainer.state.last.alarms.includes('pitch-30')", timeout=WAIT_MS)
+    page.click("#play-button")
+    page.screenshot(path=out / "console-alarms.png")
+    print(out / "console-alarms.png")
+    desk = browser.new_context(viewport={"width": 1280, "height": 900}).new_page()
+    desk.goto(instructor)
+    desk.wait_for_function("!document.getElementById('watched').hidden", timeout=WAIT_MS)
+    desk.screenshot(path=out / "instructor.png", full_page=True)
+    print(out / "instructor.png")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
