@@ -585,12 +585,18 @@ def _env():
 
 def test_the_command_refuses_bad_arguments_with_exit_2(tmp_path, pair):
     taken = listen("127.0.0.1", 0)
+    with listen("127.0.0.1", 0) as probe:
+        free_port = probe.getsockname()[1]
+    not_a_folder = tmp_path / "a-file"
+    not_a_folder.write_text("results cannot go under a file")
     for args, words in ((["--port", "70000"], "--port"), (["--port", "http"], "--port"),
                         (["--port", str(taken.getsockname()[1]), "--plant", str(pair[0]), "--controller",
                           str(pair[1])], "Address already in use"),
                         (["--plant", str(tmp_path / "none.fmu")], "--plant"),
                         (["--plant", str(pair[0]), "--controller", str(pair[0])], "controller"),
-                        (["--max-sessions", "0"], "--max-sessions")):
+                        (["--max-sessions", "0"], "--max-sessions"),
+                        (["--port", str(free_port), "--plant", str(pair[0]), "--controller", str(pair[1]),
+                          "--out", str(not_a_folder)], "--out")):
         done = subprocess.run([sys.executable, "-m", "orchestrator", "trainer", *args], cwd=ROOT, env=_env(),
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 2, (args, done.stderr)
