@@ -6,7 +6,7 @@
                                [--ordering gauss-seidel|jacobi] [--duration S] [--no-plots] [--si-only]
     python -m orchestrator sweep SPEC.toml [--out DIR] [--save-run RUN_ID] [--workers N | --scheduler ADDR]
     python -m orchestrator trainer [--port 8000] [--host 127.0.0.1] [--plant FMU] [--controller FMU]
-                                   [--max-sessions N]
+                                   [--max-sessions N] [--out DIR]
 
 SCENARIO is a bundled name (see `list`), a scenario .toml file or a thesis card deck (.cards). A run writes
 DIR/<scenario>.csv (SI columns and thesis-unit columns, a units row), the thesis's five plots and an
