@@ -536,26 +536,26 @@ def test_the_csv_is_orchestrator_runs_format_and_unknown_ids_are_404(served, pai
     rows = list(csv.reader(io.StringIO(got.text)))
     reference = list(csv.reader(io.StringIO(csv_text(run(trim_scenario(duration=2.0), *pair)))))
     # the columns and units of `orchestrator run`, then which part, the session's time and the alarms
-    assert rows[0] == reference[0] + ["part", "session_time", "alarms"]
-    assert rows[1] == reference[1] + ["", "s", ""]
+    assert rows[0] == reference[0] + ["part", "session_time", "alarms", "casualties"]
+    assert rows[1] == reference[1] + ["", "s", "", ""]
     assert len(rows) == 2 + 5                   # t = 0 and four steps
     assert [float(r[0]) for r in rows[2:]] == [0.0, 0.5, 1.0, 1.5, 2.0]
     ordered = rows[0].index("ordered_depth[ft]")
     assert float(rows[-1][ordered]) == pytest.approx(120.0)   # the order as delivered
-    assert {r[-3] for r in rows[2:]} == {"1 free play"} and {r[-1] for r in rows[2:]} == {""}
+    assert {r[-4] for r in rows[2:]} == {"1 free play"} and {r[-2] for r in rows[2:]} == {""}
     # the whole session: every part in order, its own time from 0, the session's time running on
     parts = list(csv.reader(io.StringIO(whole.text)))[2:]
-    labels = [r[-3] for r in parts]
+    labels = [r[-4] for r in parts]
     assert sorted(set(labels), key=labels.index) == ["1 free play", "2 exercise turn", "3 free play"]
     assert labels == sorted(labels)             # one block per part, in order
     session_time = 0.0
     for label in ("1 free play", "2 exercise turn", "3 free play"):
-        own = [r for r in parts if r[-3] == label]
+        own = [r for r in parts if r[-4] == label]
         assert [float(r[0]) for r in own] == [H * i for i in range(len(own))], label
-        assert [float(r[-2]) for r in own] == [session_time + H * i for i in range(len(own))], label
+        assert [float(r[-3]) for r in own] == [session_time + H * i for i in range(len(own))], label
         session_time += H * (len(own) - 1)
-    assert len([r for r in parts if r[-3] == "2 exercise turn"]) >= 3 and t_exercise >= H
-    assert len([r for r in parts if r[-3] == "3 free play"]) == 2
+    assert len([r for r in parts if r[-4] == "2 exercise turn"]) >= 3 and t_exercise >= H
+    assert len([r for r in parts if r[-4] == "3 free play"]) == 2
     assert all(r.status_code == 404 for r in missing)
     assert page.status_code == 200 and "text/html" in page.headers["content-type"]
 
@@ -727,9 +727,9 @@ def test_a_dive_raises_its_alarms_and_collapse_depth_loses_the_boat_and_fails_th
         assert attempt.failed == f"the boat went below collapse depth at {last['t_s']:.1f} s"
         assert session.status()["lost"] == session.lost
         # the CSV says when each alarm was on
-        rows = [r for r in csv.reader(io.StringIO(session.csv())) if r[-3] == "2 exercise depth-60ft"]
-        assert [r[-1].split() for r in rows[1:]] == [s["alarms"] for s in samples]
-        assert float(rows[-1][0]) == last["t_s"] and "collapse" in rows[-1][-1].split()
+        rows = [r for r in csv.reader(io.StringIO(session.csv())) if r[-4] == "2 exercise depth-60ft"]
+        assert [r[-2].split() for r in rows[1:]] == [s["alarms"] for s in samples]
+        assert float(rows[-1][0]) == last["t_s"] and "collapse" in rows[-1][-2].split()
         # a reset starts the attempt again, the boat trimmed and no alarm on
         session.start(session.scenario)
         assert session.lost is None and session.sample()["alarms"] == [] and session.exercise.failed is None
@@ -825,12 +825,17 @@ def test_the_instructor_needs_the_token_and_injects_a_casualty_and_ends_a_sessio
                 if len(speeds) == 20:   # the trainee orders full speed: the casualty holds
                     await reply(trainee, {"type": "manual", "command_speed_ftps": 40.0})
             status = (await reply(trainee, {"type": "control", "action": "pause"}))["status"]
+            async with httpx.AsyncClient(base_url=served.http) as client:
+                record = list(csv.reader(io.StringIO((await client.get(f"/session/{session}.csv")).text)))
             await desk.send(json.dumps({"type": "end", "session": session}))
             with pytest.raises(websockets.exceptions.ConnectionClosed) as ended:
                 while True:
                     await trainee.recv()
-            return pages, refused, unknown, speeds, status, ended.value.rcvd
-    pages, refused, unknown, speeds, status, closed = talk(go())
+            return pages, refused, unknown, speeds, status, ended.value.rcvd, record
+    pages, refused, unknown, speeds, status, closed, record = talk(go())
+    # the CSV says over which steps the casualty was held: from the one that ends at 5.5 s on
+    assert [(float(r[0]), r[-1]) for r in record[2:] if r[-1]][0] == (5.5, "command_speed=0.0")
+    assert all(r[-1] == "command_speed=0.0" for r in record[2:] if float(r[0]) > 5.0)
     assert [p.status_code for p in pages] == [403, 403, 200] and "Instructor" in pages[2].text
     assert refused == [403, 403]
     assert unknown["field"] == "input" and "offered: rudder_order, command_speed" in unknown["message"]

@@ -3,9 +3,10 @@ order, for the CSV the page downloads (docs/trainer.md, "Records").
 
 A part is one run from t = 0 (its scenario, the command changes made in it, its samples and the alarms on at
 each). The CSV is each part's `orchestrator run` CSV (orchestrator.report.csv_text of the part as a master
-Result) one after the other under one header, with three more columns: `part` (say which part a row belongs
+Result) one after the other under one header, with four more columns: `part` (which part a row belongs
 to: "1 free play", "2 exercise depth-60ft", ...), `session_time` (simulated s since the session began,
-summed over the parts) and `alarms` (the names of the alarms on, space-separated). At most `limit` rows are
+summed over the parts), `alarms` (the names of the alarms on, space-separated) and `casualties` (the plant
+inputs the instructor held over the step that ends at the row, "name=value" in SI, space-separated). At most `limit` rows are
 kept in all; the oldest go first.
 """
 
@@ -22,7 +23,7 @@ from orchestrator.master import Result
 from orchestrator.report import csv_text
 from orchestrator.scenario import Change, Scenario
 
-EXTRA_COLUMNS = (("part", ""), ("session_time", "s"), ("alarms", ""))
+EXTRA_COLUMNS = (("part", ""), ("session_time", "s"), ("alarms", ""), ("casualties", ""))
 
 
 @dataclass
@@ -34,6 +35,7 @@ class Part:
     times: deque = field(default_factory=deque)
     rows: deque = field(default_factory=deque)
     alarms: deque = field(default_factory=deque)
+    casualties: deque = field(default_factory=deque)
     changes: list = field(default_factory=list)
     end_s: float = 0.0               # its last sample's time
 
@@ -61,11 +63,12 @@ class SessionRecord:
     def current(self) -> Part:
         return self.parts[-1]
 
-    def add(self, time_s: float, row: list, alarms: list[str]) -> None:
+    def add(self, time_s: float, row: list, alarms: list[str], casualties: dict) -> None:
         part = self.current
         part.times.append(time_s)
         part.rows.append(row)
         part.alarms.append(" ".join(alarms))
+        part.casualties.append(" ".join(f"{name}={value!r}" for name, value in casualties.items()))
         part.end_s = time_s
         self.count += 1
         while self.count > self.limit:   # the oldest rows go (a part emptied so goes with them)
@@ -73,6 +76,7 @@ class SessionRecord:
             oldest.times.popleft()
             oldest.rows.popleft()
             oldest.alarms.popleft()
+            oldest.casualties.popleft()
             self.count -= 1
             if not oldest.times and len(self.parts) > 1:
                 self.parts.pop(0)
@@ -111,6 +115,6 @@ class SessionRecord:
                 writer.writerow(header + [name for name, _ in EXTRA_COLUMNS])
                 writer.writerow(units + [unit for _, unit in EXTRA_COLUMNS])
                 first = False
-            for row, t, alarms in zip(lines, part.times, part.alarms):
-                writer.writerow(row + [part.name, repr(part.start_s + t), alarms])
+            for row, t, alarms, casualties in zip(lines, part.times, part.alarms, part.casualties):
+                writer.writerow(row + [part.name, repr(part.start_s + t), alarms, casualties])
         return out.getvalue()

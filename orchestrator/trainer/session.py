@@ -413,7 +413,7 @@ class Session:
 
     # ----- the record -----
     def _record(self, sample: dict) -> None:
-        self.record.add(self.stepper.time, self.stepper.row(), sample["alarms"])
+        self.record.add(self.stepper.time, self.stepper.row(), sample["alarms"], self.casualties)
 
     def recorded_time(self) -> np.ndarray:
         """s: the times of the current part (as far as the record still holds it)."""
