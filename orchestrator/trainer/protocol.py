@@ -91,8 +91,8 @@ def _trainee(name, value):
         raise Refused(f"{name}: must be a string, got {json_type(value)}", name)
     text = value.strip()
     if not 1 <= len(text) <= TRAINEE_MAX_CHARS or not text.isprintable():
-        raise Refused(f"{name}: 1 to {TRAINEE_MAX_CHARS} printable characters, got {len(text)} "
-                      f"{'characters' if text.isprintable() else 'with a control character'}", name)
+        got = f"{len(text)} characters" if text.isprintable() else "a control character"
+        raise Refused(f"{name}: 1 to {TRAINEE_MAX_CHARS} printable characters, got {got}", name)
     return text
 
 
