@@ -101,6 +101,7 @@ _SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
     "ballast": {"trim_pump_rate": ("kg/s", True), "auxiliary_pump_rate": ("kg/s", True),
                 "blow_rate": ("kg/s", True), "air_bank_volume": ("m^3", True),
                 "air_bank_pressure": ("Pa", True), "air_temperature": ("K", True)},
+    "limits": {"test_depth": ("m", True), "collapse_depth": ("m", True)},
 }
 # [ballast.<tank>] sub-tables, in plant_fmu.ballast.WATER_NAMES's order, and the keys of each
 BALLAST_TANKS = ("forward_trim", "after_trim", "auxiliary", "flooding", "main_ballast")
@@ -188,6 +189,8 @@ class Vehicle:
     coef: dict[str, float] = field(default_factory=dict)  # prime coefficients, absent = 0
     sail_height: float | None = None   # m: the top of the sail (or hull) above the CG; None: not given
     ballast: BallastData | None = None  # the [ballast] section; None: no tanks (the boat's weight is fixed)
+    test_depth: float | None = None      # m: deepest depth of normal operation ([limits]); None: not given
+    collapse_depth: float | None = None  # m: the hull is lost below this ([limits]); None: not given
 
     @property
     def weight(self) -> float:
@@ -365,6 +368,10 @@ def _parse(path: Path, data: dict) -> Vehicle:
     if act["dead_zone"] < 0:
         raise _fail(path, "[actuators] dead_zone", "must not be negative")
 
+    limits = _quantities(path, data, "limits") if "limits" in data else {}
+    if limits and not 0 < limits["test_depth"] < limits["collapse_depth"]:
+        raise _fail(path, "[limits]", "needs 0 < test_depth < collapse_depth")
+
     hydro = _section(path, data, "hydrodynamics")
     coef = {}
     for key, raw in hydro.items():
@@ -399,6 +406,7 @@ def _parse(path: Path, data: dict) -> Vehicle:
         rudder_rate=act["rudder_rate"], plane_limit=act["plane_limit"], dead_zone=act["dead_zone"],
         a1=prop["a1"], a2=prop["a2"], a3=prop["a3"], loading_factor=prop.get("loading_factor", 1.0),
         cross_flow=cross, coef=coef, sail_height=body.get("sail_height"), ballast=ballast,
+        test_depth=limits.get("test_depth"), collapse_depth=limits.get("collapse_depth"),
     )
     _check_physics(vehicle)
     return vehicle

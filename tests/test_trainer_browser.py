@@ -2,8 +2,8 @@
 (`python -m orchestrator trainer`) on freshly built FMUs.
 
 Skipped only when /usr/bin/chromium is missing and CI is not set (under CI a missing browser fails).
-Screenshots of each mode go to out/test-artifacts/; with TRAINER_DOCS_SCREENSHOTS=1 they also replace
-docs/trainer/autopilot.png and docs/trainer/manual.png.
+Screenshots of each mode go to out/test-artifacts/ (docs/trainer/'s come from
+`python -m orchestrator.trainer.screenshots`).
 """
 
 from __future__ import annotations
@@ -25,11 +25,12 @@ CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 ARTIFACTS = ROOT / "out" / "test-artifacts"
-DOCS_SHOTS = ROOT / "docs" / "trainer"
 SERVER_START_S = 60
 WAIT_MS = 60_000                # the longest wait on a condition (the whole 60 ft depth-change test: 3.4-3.6 s here)
 MINUS = "\u2212"
 MAX_SESSIONS = 2                # the server's limit here, so one test can fill it
+CONSOLE = {"width": 1280, "height": 800}   # the screen the console is made for (docs/trainer.md)
+PRINTED: dict[str, str] = {}    # what the server printed at start: the instructor's address
 
 if not CHROMIUM.exists():
     if os.environ.get("CI"):
@@ -55,7 +56,7 @@ def server(fmu_dir, tmp_path_factory):
     process = subprocess.Popen(
         [sys.executable, "-m", "orchestrator", "trainer", "--host", "127.0.0.1", "--port", str(port),
          "--plant", str(fmu_dir / "SubmarinePlant.fmu"), "--controller", str(fmu_dir / "Controller8080.fmu"),
-         "--max-sessions", str(MAX_SESSIONS)],
+         "--max-sessions", str(MAX_SESSIONS), "--out", str(log_path.parent / "out")],
         cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT, text=True)
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + SERVER_START_S
@@ -72,6 +73,12 @@ def server(fmu_dir, tmp_path_factory):
             log.close()
             pytest.fail(f"the trainer server did not come up on {url}:\n{log_path.read_text()}")
         time.sleep(0.1)     # the poll interval while it starts
+    # the instructor's address, as the server printed it
+    printed = log_path.read_text()
+    while "instructor: " not in printed and time.monotonic() < deadline:
+        time.sleep(0.1)
+        printed = log_path.read_text()
+    PRINTED["instructor"] = re.search(r"instructor: (\S+)", printed).group(1)
     yield url
     process.terminate()
     try:
@@ -94,9 +101,9 @@ def browser():
 class Page:
     """One page on the trainer, with what it logged and requested."""
 
-    def __init__(self, browser, url, wait_for_session=True):
+    def __init__(self, browser, url, wait_for_session=True, viewport=CONSOLE):
         self.url = url
-        self.context = browser.new_context(viewport={"width": 1400, "height": 1100}, accept_downloads=True)
+        self.context = browser.new_context(viewport=viewport, accept_downloads=True)
         self.page = self.context.new_page()
         self.console_errors: list[str] = []
         self.requests: list[str] = []
@@ -152,15 +159,18 @@ class Page:
             self.page.click("#play-button")
         self.wait_for("document.getElementById('running-readout').textContent === 'paused'")
 
-    def screenshot(self, name: str, docs: bool = True):
+    def tab(self, name: str):
+        """Show one panel of the console's tabbed panel (trends, exercises, autopilot, weights, keys)."""
+        self.page.click(f"#tab-{name}")
+        self.wait_for(f"!document.getElementById('tab-{name}').getAttribute('aria-controls')"
+                      f" || !document.getElementById(document.getElementById('tab-{name}')"
+                      f".getAttribute('aria-controls')).hidden")
+
+    def screenshot(self, name: str):
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
         path = ARTIFACTS / f"trainer-{name}.png"
         self.page.screenshot(path=path, full_page=True)
         print(f"screenshot: {path}")
-        if docs and os.environ.get("TRAINER_DOCS_SCREENSHOTS"):
-            DOCS_SHOTS.mkdir(parents=True, exist_ok=True)
-            self.page.screenshot(path=DOCS_SHOTS / f"{name}.png", full_page=True)
-            print(f"screenshot: {DOCS_SHOTS / f'{name}.png'}")
 
     def close(self):
         self.context.close()
@@ -220,7 +230,10 @@ def test_autopilot_depth_order_makes_the_boat_dive_on_the_page(trainer):
     assert re.fullmatch(r"\d{1,2},\d{3} T-states", trainer.text("cycles-readout"))
     assert re.fullmatch(r"\d\.\d\d % of the 0\.50 s sample period", trainer.text("busy-readout"))
     assert re.fullmatch(r"[0-9A-F]{4}H \([+−]?\d+ LSB\)", trainer.text("dac-stern-readout"))
-    assert trainer.text("table-index-readout") == "15 (of 1..18)"   # 25.3 ft/s = 15 kn: IU 15
+    # IU = floor(u / 1.689 ft/s): trim speed 25.34 ft/s is 15.003 kn, and after the dive the speed hovers
+    # within a few hundredths of the 15 kn boundary, so the 8080 takes row 15 or 14
+    assert trainer.number("speed-readout") == pytest.approx(25.34, abs=0.1)
+    assert trainer.text("table-index-readout") in ("14 (of 1..18)", "15 (of 1..18)")
     trainer.screenshot("autopilot")
     assert trainer.console_errors == []
 
@@ -251,7 +264,7 @@ def test_manual_keys_move_the_plane_indicators_and_the_boat_responds(trainer):
     trainer.wait_readout("pitch-readout", "x < -0.5")
     trainer.wait_readout("depth-readout", f"x > {depth0 + 10}")
     trainer.pause()
-    trainer.page.click("#keys summary")       # the key table open in the screenshot
+    trainer.tab("keys")                       # the key table open in the screenshot
     drawn_depth = (trainer.data("side-view", "window-top-ft")
                    + trainer.data("side-view", "boat-y-px") / trainer.data("side-view", "px-per-ft"))
     assert drawn_depth == pytest.approx(trainer.number("depth-readout"), abs=0.1)
@@ -271,6 +284,16 @@ def test_a_bad_websocket_message_is_refused_and_the_session_goes_on(trainer):
     trainer.page.evaluate("window.trainer.send({type: 'orders', ordered_depth_ft: 'deep'})")
     trainer.wait_for("[...document.querySelectorAll('#notices .notice.error')]"
                      ".some(n => n.textContent.includes('ordered_depth_ft'))")
+    notice = trainer.page.evaluate("[...document.querySelectorAll('#notices .notice.error')]"
+                                   ".map(n => n.textContent).find(t => t.includes('ordered_depth_ft'))")
+    assert notice == "Refused by the server: ordered_depth_ft: must be a number, got a string"
+    # a huge integer as the speed factor and as the ordered depth: refused by range, the session kept
+    for raw, field in ((f'{{"type": "speed", "factor": 1{"0" * 400}}}', "factor"),
+                       (f'{{"type": "orders", "ordered_depth_ft": 1{"0" * 400}}}', "ordered_depth_ft")):
+        trainer.page.evaluate("raw => window.trainer.sendRaw(raw)", raw)
+        trainer.wait_for("f => [...document.querySelectorAll('#notices .notice.error')]"
+                         ".some(n => n.textContent.startsWith(`Refused by the server: ${f}: a 401-digit integer`))",
+                         arg=field)
     t = trainer.number("time-readout")
     trainer.wait_readout("time-readout", f"x > {t + 20}")
     assert trainer.page.evaluate("window.trainer.state.hello.session") == session
@@ -298,6 +321,7 @@ def test_an_exercise_shows_its_score_beside_the_autopilots(trainer):
     names = trainer.page.evaluate("window.trainer.state.hello.exercises.map(e => e.name)")
     assert len(names) >= 3
     trainer.set_speed_factor_max()
+    trainer.tab("exercises")
     trainer.page.select_option("#exercise-select", names[0])
     trainer.page.click("#exercise-start")     # starts it running from its initial state
     trainer.wait_for("(e => e && e.done && e.score && e.autopilot_score)(window.trainer.state.status.exercise)")
@@ -311,7 +335,7 @@ def test_an_exercise_shows_its_score_beside_the_autopilots(trainer):
     assert trainer.text("mode-readout") == "autopilot"
     for row in ("settle", "overshoot", "activity", "total"):
         assert trainer.text(f"score-{row}") == trainer.text(f"autopilot-score-{row}"), row
-    trainer.screenshot("exercise", docs=False)
+    trainer.screenshot("exercise")
 
 
 def test_the_session_downloads_as_the_csv_of_orchestrator_run(trainer):
@@ -320,6 +344,7 @@ def test_the_session_downloads_as_the_csv_of_orchestrator_run(trainer):
     trainer.wait_readout("time-readout", "x >= 20")
     trainer.page.keyboard.press(" ")
     trainer.wait_for("document.getElementById('running-readout').textContent === 'paused'")
+    trainer.tab("exercises")
     with trainer.page.expect_download() as download:
         trainer.page.click("#csv-link")
     rows = Path(download.value.path()).read_text().splitlines()
@@ -337,6 +362,7 @@ def test_orders_weights_and_the_error_limiter_are_set_while_running(trainer):
     trainer.page.fill("#ordered-pitch", "2")
     trainer.page.click("#orders-button")
     trainer.wait_readout("ordered-pitch-readout", "x === 2")
+    trainer.tab("weights")
     for field, value in (("iw1", "2"), ("iw2", "4"), ("c1", "11.5"), ("c2", "8.5")):
         trainer.page.fill(f"#{field}", value)
     trainer.page.uncheck("#error-limiter")
@@ -370,7 +396,9 @@ def test_a_refused_connection_is_shown_and_the_page_reconnects(browser, server):
 
 
 def test_on_screen_controls_give_the_same_orders_as_the_keys(trainer):
-    trainer.set_speed_factor_max()
+    # 10x: at 50x on a loaded machine the dive below would reach collapse depth, which ends the run
+    trainer.page.evaluate("window.trainer.send({type: 'speed', factor: 10})")
+    trainer.wait_readout("speed-factor-readout", "x === 10")
     trainer.play()
     # in autopilot the planes refuse manual orders, with a notice, and the 8080 keeps them
     trainer.page.click('button[data-nudge="stern"][data-step="1"]')
@@ -399,3 +427,146 @@ def test_on_screen_controls_give_the_same_orders_as_the_keys(trainer):
     trainer.page.click('button[data-nudge="speed"][data-step="-1"]')
     trainer.wait_readout("command-speed-readout", f"Math.abs(x - {speed0 - 1}) < 0.005")
     assert trainer.console_errors == []
+
+
+# ---------------------------------------------------------------- the one-screen console
+FLYING = ("side-view", "depth-gauge", "pitch-indicator", "heading-indicator", "speed-indicator",
+          "stern-plane-indicator", "bow-plane-indicator", "rudder-indicator", "depth-readout", "pitch-readout",
+          "heading-readout", "speed-readout", "stern-order-readout", "bow-order-readout", "rudder-order-readout",
+          "plane-limit-readout", "ordered-depth", "ordered-pitch", "orders-button", "mode-autopilot",
+          "mode-manual", "mode-readout", "play-button", "step-button", "reset-button", "speed-factor",
+          "stern-order", "bow-order", "rudder-order", "speed-order", "mute-button", "time-readout")
+
+
+def _outside_viewport(page, ids) -> list[str]:
+    return page.evaluate("""ids => ids.filter(id => {
+        const r = document.getElementById(id).getBoundingClientRect();
+        return !(r.width > 0 && r.height > 0 && r.left >= 0 && r.top >= 0
+                 && r.right <= innerWidth && r.bottom <= innerHeight);
+    })""", list(ids))
+
+
+@pytest.mark.parametrize("viewport", [CONSOLE, {"width": 1024, "height": 768}], ids=["1280x800", "1024x768"])
+def test_everything_needed_to_fly_is_on_one_screen(browser, server, viewport):
+    trainer = Page(browser, server, viewport=viewport)
+    try:
+        assert _outside_viewport(trainer.page, FLYING) == []
+        assert trainer.page.evaluate("document.documentElement.scrollHeight <= innerHeight"
+                                     " && document.documentElement.scrollWidth <= innerWidth")
+        # the first action is said until the run starts
+        assert trainer.page.is_visible("#start-prompt")
+        assert "Press Play (Space) to start" in trainer.text("start-prompt")
+        box = trainer.page.locator("#side-view").bounding_box()
+        trainer.page.keyboard.press(" ")
+        trainer.wait_for("document.getElementById('running-readout').textContent === 'running'")
+        trainer.wait_for("document.getElementById('start-prompt').hidden")
+        # clicking a plane button leaves the view where it is
+        trainer.page.check("#mode-manual")
+        trainer.wait_for("document.getElementById('mode-readout').textContent === 'manual'")
+        for _ in range(3):
+            trainer.page.click('button[data-nudge="bow"][data-step="1"]')
+        trainer.wait_readout("bow-order-readout", "Math.abs(x - 3) < 0.05")
+        assert trainer.page.evaluate("[scrollX, scrollY]") == [0, 0]
+        assert trainer.page.locator("#side-view").bounding_box() == box
+        assert _outside_viewport(trainer.page, FLYING) == []
+        if viewport == CONSOLE:
+            trainer.screenshot("console")
+        assert trainer.console_errors == []
+    finally:
+        trainer.close()
+
+
+def test_stacked_notices_leave_the_time_controls_free(trainer):
+    for i in range(6):
+        trainer.page.evaluate("i => window.trainer.send({type: 'speed', factor: 100 + i})", i)
+    trainer.wait_for("document.querySelectorAll('#notices .notice').length >= 4")
+    covered = trainer.page.evaluate("""() => {
+        const box = (e) => e.getBoundingClientRect();
+        const meets = (a, b) => a.left < b.right && b.left < a.right && a.top < b.bottom && b.top < a.bottom;
+        const guarded = ['time-controls', 'controls', 'side-view', 'instruments'].map(id => box(document.getElementById(id)));
+        return [...document.querySelectorAll('#notices .notice')].filter(n => guarded.some(g => meets(box(n), g))).length;
+    }""")
+    assert covered == 0
+    for control in ("play-button", "step-button", "reset-button", "speed-factor"):   # nothing on top of them
+        assert trainer.page.evaluate("""id => { const r = document.getElementById(id).getBoundingClientRect();
+            return document.elementFromPoint(r.left + r.width / 2, r.top + r.height / 2).id === id; }""", control)
+
+
+def test_a_dive_sounds_its_alarms_mutes_and_ends_at_collapse_depth(trainer):
+    limits = trainer.page.evaluate("window.trainer.state.hello.limits")
+    assert (limits["test_depth_ft"], limits["collapse_depth_ft"]) == (1300, 1950)   # hypothetical-sub.toml
+    assert trainer.text("depth-limits-readout") == "1300 ft / 1950 ft"
+    trainer.page.keyboard.press("m")
+    trainer.wait_for("document.getElementById('mode-readout').textContent === 'manual'")
+    trainer.set_speed_factor_max()
+    trainer.page.focus("#stern-order")
+    trainer.page.keyboard.press("End")       # full dive: +36 deg, a key press (which lets the page sound)
+    trainer.page.locator("#stern-order").blur()
+    trainer.play()
+    chip = "n => !!document.querySelector(`#alarms li[data-alarm='${n}']`)"
+    trainer.wait_for(chip, arg="stern-plane-limit")
+    trainer.wait_for(chip, arg="pitch-30")        # pitch-20 before it, maybe within one frame: sounded
+    sounded = trainer.page.evaluate("window.trainer.alarms.sounded")
+    assert {"stern-plane-limit", "pitch-20", "pitch-30"} <= set(sounded)
+    trainer.page.click("#mute-button")                     # muted: shown, not sounded
+    assert trainer.page.get_attribute("#mute-button", "aria-pressed") == "true"
+    before = len(trainer.page.evaluate("window.trainer.alarms.sounded"))
+    # the boat plunges (pitch near -80 deg): test depth to collapse may pass within a frame or two
+    seen = "n => window.trainer.alarms.seen.includes(n)"
+    trainer.wait_for(seen, arg="collapse")
+    assert trainer.page.evaluate(seen, "test-depth")
+    assert trainer.page.is_visible("#alarms li[data-alarm='collapse']")
+    # the 8080 still computes in manual mode; far below its order its D/A asks for more than the limit
+    assert "saturated command" in trainer.text("controller-bow-readout")
+    assert "saturated" in trainer.page.get_attribute("#controller-bow-readout", "class")
+    trainer.wait_for("document.getElementById('running-readout').textContent === 'paused'")
+    assert trainer.page.is_visible("#lost-banner")
+    assert "below collapse depth" in trainer.text("lost-banner")
+    assert trainer.number("depth-readout") > 1950
+    assert len(trainer.page.evaluate("window.trainer.alarms.sounded")) == before
+    trainer.screenshot("collapse")
+    trainer.page.click("#play-button")                     # the run stays stopped
+    t = trainer.number("time-readout")
+    trainer.page.wait_for_timeout(500)
+    assert trainer.number("time-readout") == t and trainer.text("running-readout") == "paused"
+    trainer.page.click("#reset-button")
+    trainer.wait_for("document.getElementById('lost-banner').hidden")
+    trainer.wait_for("document.querySelectorAll('#alarms li').length === 0")
+    assert trainer.console_errors == []
+
+
+# ---------------------------------------------------------------- the instructor
+def test_the_instructors_casualty_reaches_the_trainees_tab_and_the_instructor_ends_it(browser, server, trainer):
+    context = browser.new_context(viewport=CONSOLE)
+    desk = context.new_page()
+    try:
+        assert desk.goto(server + "/instructor").status == 403
+        assert desk.goto(server + "/instructor?token=wrong").status == 403
+        assert desk.goto(PRINTED["instructor"]).status == 200
+        session = trainer.page.evaluate("window.trainer.state.hello.session")
+        desk.wait_for_function("s => document.querySelector(`#session-table tr[data-session='${s}']`)", arg=session)
+        desk.click(f"#session-table tr[data-session='{session}'] .watch-button")
+        desk.wait_for_function("s => window.instructor.state.watched === s", arg=session)
+        desk.wait_for_function("!document.getElementById('watched').hidden")
+        offered = desk.evaluate("[...document.getElementById('casualty-input').options].map(o => o.value)")
+        assert offered == ["rudder_order", "command_speed"]     # what this plant FMU's inputs allow
+        trainer.set_speed_factor_max()
+        trainer.play()
+        # a jammed rudder: held at 0.35 rad (20 deg) from 20 s on, whatever the trainee orders
+        desk.select_option("#casualty-input", "rudder_order")
+        desk.fill("#casualty-value", "0.3490658503988659")
+        desk.fill("#casualty-at", "20")
+        desk.click("#inject-button")
+        trainer.wait_readout("rudder-readout", "Math.abs(x - 20) <= 0.55")
+        assert trainer.number("time-readout") > 20
+        assert trainer.number("rudder-order-readout") == 0          # the trainee ordered nothing
+        desk.wait_for_function("[...document.querySelectorAll('#session-table td')]"
+                               ".some(td => td.textContent.startsWith('rudder_order = 0.349'))")
+        desk.wait_for_function("Number(document.getElementById('rudder-indicator').dataset.actualYPx) < 60")
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        desk.screenshot(path=ARTIFACTS / "trainer-instructor.png")
+        desk.click("#end-button")
+        trainer.wait_for("document.getElementById('connection').textContent.includes('code 4003')")
+        assert "ended by the instructor" in trainer.text("connection")
+    finally:
+        context.close()

@@ -22,7 +22,7 @@ import pytest
 import uvicorn
 import websockets
 
-from fmu_common.units import FT
+from fmu_common.units import FT, KNOT
 from orchestrator.master import run
 from orchestrator.report import csv_text
 from orchestrator.scenario import trim_scenario
@@ -338,6 +338,12 @@ BAD = [
     (json.dumps({"type": "mode", "mode": "auto"}), "mode", "not one of"),
     (json.dumps({"type": "exercise", "name": "../../etc/passwd"}), "name", "not an exercise"),
     (json.dumps({"type": "control", "action": "play", "pad": "x" * 5000}), None, "too big"),
+    # huge integers: refused by range, never turned into a float first (which raised OverflowError)
+    ('{"type": "speed", "factor": 1%s}' % ("0" * 400), "factor", "a 401-digit integer is outside 1..50"),
+    ('{"type": "orders", "ordered_depth_ft": 1%s}' % ("0" * 400), "ordered_depth_ft",
+     "a 401-digit integer is outside 0..800"),
+    ('{"type": "weights", "iw1": 1%s}' % ("0" * 400), "iw1", "a 401-digit integer is outside 1..5"),
+    ('{"type": "orders", "ordered_depth_ft": -1%s}' % ("0" * 400), "ordered_depth_ft", "a 401-digit integer"),
 ]
 
 
@@ -350,6 +356,7 @@ def test_bad_messages_get_an_error_naming_the_field_and_the_session_goes_on(serv
                 answer = await reply(ws, text)
                 assert answer["type"] == "error", text
                 assert answer["field"] == field and words in answer["message"], (text, answer)
+                assert len(answer["message"]) < 200, answer   # a quote is bounded, whatever was sent
             await ws.send(b"\x00\x01binary")
             assert "binary" in (await recv(ws, "error"))["message"]
             stepped = await reply(ws, {"type": "control", "action": "step"})   # still alive
@@ -358,6 +365,22 @@ def test_bad_messages_get_an_error_naming_the_field_and_the_session_goes_on(serv
         talk(go())
     refused = [r for r in caplog.records if "refused a message" in r.getMessage()]
     assert len(refused) == len(BAD) + 1
+
+
+def test_the_size_limit_counts_bytes_and_says_so():
+    from orchestrator.trainer import protocol
+    types = protocol.schema(36.0)
+    # 2100 two-byte characters: 2,1xx characters but over 4 KiB of UTF-8
+    text = json.dumps({"type": "control", "action": "play", "pad": "\u00e9" * 2100}, ensure_ascii=False)
+    assert len(text) < protocol.MAX_FRAME_BYTES < len(text.encode())
+    with pytest.raises(protocol.Refused) as refused:
+        protocol.parse(text, types)
+    assert refused.value.message == (f"message too big ({len(text.encode())} bytes of UTF-8; "
+                                     f"at most {protocol.MAX_FRAME_BYTES} bytes)")
+    # and a frame of as many bytes as the limit allows is read
+    fits = json.dumps({"type": "control", "action": "play"})
+    fits = fits[:-1] + " " * (protocol.MAX_FRAME_BYTES - len(fits)) + "}"
+    assert protocol.parse(fits, types).fields == {"action": "play"}
 
 
 def test_a_frame_beyond_uvicorns_limit_closes_the_connection_and_frees_the_session(served):
@@ -494,20 +517,45 @@ def test_the_csv_is_orchestrator_runs_format_and_unknown_ids_are_404(served, pai
                 await reply(ws, {"type": "control", "action": "step"})
             async with httpx.AsyncClient(base_url=served.http) as client:
                 got = await client.get(f"/session/{hello['session']}.csv")
+                # then an exercise (paused after 2 steps) and free play again (1 step): three parts
+                await reply(ws, {"type": "exercise", "name": "turn"})
+                await reply(ws, {"type": "control", "action": "pause"})
+                t = (await reply(ws, {"type": "control", "action": "step"}))["status"]["t_s"]
+                await reply(ws, {"type": "control", "action": "step"})
+                await reply(ws, {"type": "exercise", "name": None})
+                await reply(ws, {"type": "control", "action": "step"})
+                whole = await client.get(f"/session/{hello['session']}.csv")
                 missing = [await client.get(f"/session/{'0' * 32}.csv"),
                            await client.get("/session/..%2F..%2Fetc%2Fpasswd.csv"),
                            await client.get("/session/%2Fetc%2Fpasswd.csv")]
                 page = await client.get("/")
-            return got, missing, page
-    got, missing, page = talk(go())
+            return hello, got, missing, page, whole, t
+    hello, got, missing, page, whole, t_exercise = talk(go())
     assert got.status_code == 200 and got.headers["content-type"].startswith("text/csv")
+    assert got.headers["content-disposition"] == f'attachment; filename="{hello["csv_name"]}"'
     rows = list(csv.reader(io.StringIO(got.text)))
     reference = list(csv.reader(io.StringIO(csv_text(run(trim_scenario(duration=2.0), *pair)))))
-    assert rows[:2] == reference[:2]            # the same columns and units as `orchestrator run`
+    # the columns and units of `orchestrator run`, then which part, the session's time and the alarms
+    assert rows[0] == reference[0] + ["part", "session_time", "alarms", "casualties"]
+    assert rows[1] == reference[1] + ["", "s", "", ""]
     assert len(rows) == 2 + 5                   # t = 0 and four steps
     assert [float(r[0]) for r in rows[2:]] == [0.0, 0.5, 1.0, 1.5, 2.0]
     ordered = rows[0].index("ordered_depth[ft]")
     assert float(rows[-1][ordered]) == pytest.approx(120.0)   # the order as delivered
+    assert {r[-4] for r in rows[2:]} == {"1 free play"} and {r[-2] for r in rows[2:]} == {""}
+    # the whole session: every part in order, its own time from 0, the session's time running on
+    parts = list(csv.reader(io.StringIO(whole.text)))[2:]
+    labels = [r[-4] for r in parts]
+    assert sorted(set(labels), key=labels.index) == ["1 free play", "2 exercise turn", "3 free play"]
+    assert labels == sorted(labels)             # one block per part, in order
+    session_time = 0.0
+    for label in ("1 free play", "2 exercise turn", "3 free play"):
+        own = [r for r in parts if r[-4] == label]
+        assert [float(r[0]) for r in own] == [H * i for i in range(len(own))], label
+        assert [float(r[-3]) for r in own] == [session_time + H * i for i in range(len(own))], label
+        session_time += H * (len(own) - 1)
+    assert len([r for r in parts if r[-4] == "2 exercise turn"]) >= 3 and t_exercise >= H
+    assert len([r for r in parts if r[-4] == "3 free play"]) == 2
     assert all(r.status_code == 404 for r in missing)
     assert page.status_code == 200 and "text/html" in page.headers["content-type"]
 
@@ -537,12 +585,18 @@ def _env():
 
 def test_the_command_refuses_bad_arguments_with_exit_2(tmp_path, pair):
     taken = listen("127.0.0.1", 0)
+    with listen("127.0.0.1", 0) as probe:
+        free_port = probe.getsockname()[1]
+    not_a_folder = tmp_path / "a-file"
+    not_a_folder.write_text("results cannot go under a file")
     for args, words in ((["--port", "70000"], "--port"), (["--port", "http"], "--port"),
                         (["--port", str(taken.getsockname()[1]), "--plant", str(pair[0]), "--controller",
                           str(pair[1])], "Address already in use"),
                         (["--plant", str(tmp_path / "none.fmu")], "--plant"),
                         (["--plant", str(pair[0]), "--controller", str(pair[0])], "controller"),
-                        (["--max-sessions", "0"], "--max-sessions")):
+                        (["--max-sessions", "0"], "--max-sessions"),
+                        (["--port", str(free_port), "--plant", str(pair[0]), "--controller", str(pair[1]),
+                          "--out", str(not_a_folder)], "--out")):
         done = subprocess.run([sys.executable, "-m", "orchestrator", "trainer", *args], cwd=ROOT, env=_env(),
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 2, (args, done.stderr)
@@ -627,3 +681,167 @@ def test_a_plant_declaring_no_limits_gets_the_default_vehicles(foreign_plant_fmu
     limits = served_limits(foreign_plant_fmu)
     assert (limits.plane_limit, limits.plane_rate, limits.rudder_rate, limits.dead_zone) == \
         (boat.plane_limit, boat.stern_plane_rate, boat.rudder_rate, boat.dead_zone)
+
+
+# ---------------------------------------------------------------- alarms and the loss of the boat
+TEST_DEPTH_FT, COLLAPSE_DEPTH_FT, SAIL_FT = 1300.0, 1950.0, 38.45   # hypothetical-sub.toml [limits], [body]
+
+
+def _judged_session(pair):
+    from fmu_common.units import DEG
+    from orchestrator.trainer.alarms import Judge
+    from orchestrator.trainer.limits import served_depth_limits, served_limits
+    depths, actuators = served_depth_limits(pair[0]), served_limits(pair[0])
+    assert (depths.test_depth_ft, depths.collapse_depth_ft, depths.sail_height_ft) == pytest.approx(
+        (TEST_DEPTH_FT, COLLAPSE_DEPTH_FT, SAIL_FT))
+    return Session(*pair, judge=Judge(depths, actuators.plane_limit / DEG, actuators.dead_zone / DEG))
+
+
+def test_a_dive_raises_its_alarms_and_collapse_depth_loses_the_boat_and_fails_the_exercise(pair):
+    session = _judged_session(pair)
+    try:
+        exercise = exercises.EXERCISES["depth-60ft"]
+        attempt = exercises.Attempt(exercise, None)
+        session.set_mode("manual")
+        session.set_commands(stern_plane_deg=36.0)          # full dive, and held there
+        session.start_exercise(attempt, exercise.scenario(session.scenario, False))
+        session.pause()
+        samples = []
+        while len(samples) < 1000 and (step := session.single_step()):
+            samples += step
+        last = samples[-1]
+        for s in samples:    # each alarm exactly where the vehicle's numbers put it
+            depth, pitch, on = s["depth_ft"], abs(s["pitch_deg"]), set(s["alarms"])
+            assert ("test-depth" in on) == (TEST_DEPTH_FT < depth <= COLLAPSE_DEPTH_FT), s
+            assert ("collapse" in on) == (depth > COLLAPSE_DEPTH_FT), s
+            assert ("pitch-20" in on) == (20 < pitch <= 30) and ("pitch-30" in on) == (pitch > 30), s
+            assert ("stern-plane-limit" in on) == (s["stern_plane_deg"] >= 35.5), s   # 36 less the dead zone
+        assert {"pitch-20", "pitch-30", "stern-plane-limit", "test-depth"} <= {a for s in samples for a in s["alarms"]}
+        # lost at the first sample below collapse depth: the run stops there and cannot go on
+        assert last["depth_ft"] > COLLAPSE_DEPTH_FT >= samples[-2]["depth_ft"]
+        assert session.lost == {"reason": "below collapse depth", "t_s": last["t_s"]}
+        assert last["t_s"] < exercise.duration_s
+        session.play()
+        assert not session.running and session.single_step() == [] and session.advance(10) == []
+        assert attempt.done and attempt.score is None
+        assert attempt.failed == f"the boat went below collapse depth at {last['t_s']:.1f} s"
+        assert session.status()["lost"] == session.lost
+        # the CSV says when each alarm was on
+        rows = [r for r in csv.reader(io.StringIO(session.csv())) if r[-4] == "2 exercise depth-60ft"]
+        assert [r[-2].split() for r in rows[1:]] == [s["alarms"] for s in samples]
+        assert float(rows[-1][0]) == last["t_s"] and "collapse" in rows[-1][-2].split()
+        # a reset starts the attempt again, the boat trimmed and no alarm on
+        session.start(session.scenario)
+        assert session.lost is None and session.sample()["alarms"] == [] and session.exercise.failed is None
+    finally:
+        session.close()
+
+
+def test_surfacing_slowly_raises_broaching_and_low_speed(pair):
+    session = _judged_session(pair)
+    try:
+        session.set_mode("manual")
+        session.set_commands(stern_plane_deg=-20.0, command_speed_ftps=0.0)   # rise, the engine stopped
+        samples = []
+        while len(samples) < 1200 and (step := session.single_step()):
+            samples += step
+        for s in samples:
+            on = set(s["alarms"])
+            sail_top_ft = s["depth_ft"] - SAIL_FT            # below the surface: positive
+            assert ("broach" in on) == (sail_top_ft < -(s["wave_elevation_ft"] or 0.0)), s
+            assert ("low-speed" in on) == (s["speed_ftps"] < 5 * KNOT / FT), s   # under 5 kn
+        seen = {a for s in samples for a in s["alarms"]}
+        assert {"broach", "low-speed"} <= seen
+    finally:
+        session.close()
+
+
+def test_finished_attempts_are_kept_per_trainee_and_listed(pair, tmp_path):
+    served = Served(Trainer(*pair, max_sessions=2, results=tmp_path / "results.sqlite"))
+    try:
+        async def go():
+            async with websockets.connect(served.ws) as ws:
+                await recv(ws, "hello")
+                await recv(ws)
+                refused = await reply(ws, {"type": "trainee", "name": "x\u0007"})
+                signed = await reply(ws, {"type": "trainee", "name": "  Ada <b>  "})
+                await ws.send(json.dumps({"type": "speed", "factor": 50}))
+                await ws.send(json.dumps({"type": "exercise", "name": "turn"}))
+                while not ((await recv(ws))["status"]["exercise"] or {}).get("done"):
+                    pass
+            async with httpx.AsyncClient(base_url=served.http) as client:
+                return refused, signed, await client.get("/results"), await client.get("/results?trainee=Ada <b>"), \
+                    await client.get("/results?trainee=nobody")
+        refused, signed, listing, hers, nobody = talk(go())
+    finally:
+        served.stop()
+    assert refused["field"] == "name" and "control character" in refused["message"]
+    assert signed["status"]["trainee"] == "Ada <b>"
+    from orchestrator.trainer.results import Results
+    rows = Results(tmp_path / "results.sqlite").rows()
+    assert len(rows) == 1
+    row = rows[0]
+    assert (row["trainee"], row["exercise"], row["failed"]) == ("Ada <b>", "turn", None)
+    assert row["total_points"] > 0 and row["session"]
+    assert listing.status_code == 200 and "Ada &lt;b&gt;" in listing.text and "<b>" not in listing.text
+    assert "turn" in hers.text and "Ada &lt;b&gt;" in hers.text
+    assert "<tbody></tbody>" in nobody.text
+
+
+# ---------------------------------------------------------------- the instructor
+def test_the_instructor_needs_the_token_and_injects_a_casualty_and_ends_a_session(served):
+    trainer = served.trainer
+    # offered: the plant's inputs the controller does not feed (today's plant: rudder and propulsion)
+    assert [c["name"] for c in trainer.casualties] == ["rudder_order", "command_speed"]
+
+    async def go():
+        async with httpx.AsyncClient(base_url=served.http) as client:
+            pages = [await client.get("/instructor"), await client.get("/instructor?token=wrong"),
+                     await client.get(f"/instructor?token={trainer.token}")]
+        refused = []
+        for query in ("", "?token=wrong"):
+            with pytest.raises(websockets.exceptions.InvalidStatus) as no:
+                async with websockets.connect(served.ws.replace("/ws", "/instructor/ws") + query):
+                    pass
+            refused.append(no.value.response.status_code)
+        async with websockets.connect(served.ws) as trainee, \
+                websockets.connect(served.ws.replace("/ws", f"/instructor/ws?token={trainer.token}")) as desk:
+            hello = await recv(trainee, "hello")
+            await recv(trainee)
+            session = hello["session"]
+            assert [c["name"] for c in (await recv(desk, "hello"))["casualties"]] == ["rudder_order", "command_speed"]
+            while not (listed := (await recv(desk, "sessions"))["sessions"]):
+                pass   # sent before the trainee's session was made
+            assert [s["session"] for s in listed] == [session]
+            assert listed[0]["sample"]["depth_ft"] == pytest.approx(100.0)
+            await desk.send(json.dumps({"type": "inject", "session": session, "input": "flooding_rate", "value": 1}))
+            unknown = await recv(desk, "error")
+            await desk.send(json.dumps({"type": "inject", "session": session, "input": "command_speed",
+                                        "value": 0.0, "at_s": 5.0}))
+            await recv(desk, "done")
+            speeds = []
+            for _ in range(60):
+                speeds.append((await reply(trainee, {"type": "control", "action": "step"}))["samples"][0])
+                if len(speeds) == 20:   # the trainee orders full speed: the casualty holds
+                    await reply(trainee, {"type": "manual", "command_speed_ftps": 40.0})
+            status = (await reply(trainee, {"type": "control", "action": "pause"}))["status"]
+            async with httpx.AsyncClient(base_url=served.http) as client:
+                record = list(csv.reader(io.StringIO((await client.get(f"/session/{session}.csv")).text)))
+            await desk.send(json.dumps({"type": "end", "session": session}))
+            with pytest.raises(websockets.exceptions.ConnectionClosed) as ended:
+                while True:
+                    await trainee.recv()
+            return pages, refused, unknown, speeds, status, ended.value.rcvd, record
+    pages, refused, unknown, speeds, status, closed, record = talk(go())
+    # the CSV says over which steps the casualty was held: from the one that ends at 5.5 s on
+    assert [(float(r[0]), r[-1]) for r in record[2:] if r[-1]][0] == (5.5, "command_speed=0.0")
+    assert all(r[-1] == "command_speed=0.0" for r in record[2:] if float(r[0]) > 5.0)
+    assert [p.status_code for p in pages] == [403, 403, 200] and "Instructor" in pages[2].text
+    assert refused == [403, 403]
+    assert unknown["field"] == "input" and "offered: rudder_order, command_speed" in unknown["message"]
+    assert status["casualties"] == [{"input": "command_speed", "value": 0.0}]
+    # the speed holds until 5 s, then falls, and the trainee's order at 10 s does not bring it back
+    before = [s["speed_ftps"] for s in speeds if s["t_s"] <= 5.0]
+    after = [s["speed_ftps"] for s in speeds if s["t_s"] > 6.0]
+    assert max(before) - min(before) < 0.01 and after == sorted(after, reverse=True) and after[-1] < before[0] - 1
+    assert (closed.code, closed.reason) == (4003, "session ended by the instructor")

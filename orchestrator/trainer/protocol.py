@@ -13,9 +13,11 @@ import math
 from dataclasses import dataclass
 
 from orchestrator.trainer import session as s
+from orchestrator.trainer.alarms import DepthLimits
 from orchestrator.trainer.limits import ActuatorLimits
 
 MAX_FRAME_BYTES = 4096   # the largest valid message is under 200 bytes
+QUOTE_CHARS = 24         # a refused value is quoted this long at most (a 401-digit integer is not echoed)
 
 
 class Refused(ValueError):
@@ -32,40 +34,66 @@ class Message:
     fields: dict
 
 
+def quote(value) -> str:
+    """A refused value as the reply quotes it: its repr, cut to QUOTE_CHARS (an integer says its digits)."""
+    text = repr(value)
+    if len(text) <= QUOTE_CHARS:
+        return text
+    if isinstance(value, int):
+        return f"a {len(text.lstrip('-'))}-digit integer"
+    return text[:QUOTE_CHARS - 1] + "…"
+
+
 def _number(low: float, high: float):
     def check(name, value):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise Refused(f"{name}: must be a number, got {_json_type(value)}", name)
-        if not math.isfinite(value):
+            raise Refused(f"{name}: must be a number, got {json_type(value)}", name)
+        # a JSON integer is a Python int of any size: compared as it is, never made a float before it
+        # is known to be in range (float(10**400) raises OverflowError)
+        if isinstance(value, float) and not math.isfinite(value):
             raise Refused(f"{name}: must be finite", name)
         if not low <= value <= high:
-            raise Refused(f"{name}: {value!r} is outside {low:g}..{high:g}", name)
+            raise Refused(f"{name}: {quote(value)} is outside {low:g}..{high:g}", name)
         return float(value)
     return check
 
 
 def _integer(low: int, high: int):
     def check(name, value):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
-            raise Refused(f"{name}: must be a whole number, got {_json_type(value)} {value!r}", name)
+        whole = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+        if isinstance(value, bool) or not whole:
+            raise Refused(f"{name}: must be a whole number, got {json_type(value)} {quote(value)}", name)
         if not low <= value <= high:
-            raise Refused(f"{name}: {value!r} is outside {low}..{high}", name)
+            raise Refused(f"{name}: {quote(value)} is outside {low}..{high}", name)
         return int(value)
     return check
 
 
 def _boolean(name, value):
     if not isinstance(value, bool):
-        raise Refused(f"{name}: must be true or false, got {_json_type(value)}", name)
+        raise Refused(f"{name}: must be true or false, got {json_type(value)}", name)
     return value
 
 
 def _one_of(*choices):
     def check(name, value):
-        if value not in choices or not isinstance(value, str):
-            raise Refused(f"{name}: {value!r} is not one of {', '.join(choices)}", name)
+        if not isinstance(value, str) or value not in choices:
+            raise Refused(f"{name}: {quote(value)} is not one of {', '.join(choices)}", name)
         return value
     return check
+
+
+TRAINEE_MAX_CHARS = 40
+
+
+def _trainee(name, value):
+    if not isinstance(value, str):
+        raise Refused(f"{name}: must be a string, got {json_type(value)}", name)
+    text = value.strip()
+    if not 1 <= len(text) <= TRAINEE_MAX_CHARS or not text.isprintable():
+        got = f"{len(text)} characters" if text.isprintable() else "a control character"
+        raise Refused(f"{name}: 1 to {TRAINEE_MAX_CHARS} printable characters, got {got}", name)
+    return text
 
 
 def _exercise_name(name, value):
@@ -73,14 +101,17 @@ def _exercise_name(name, value):
     if value is None:
         return None
     if not isinstance(value, str) or value not in EXERCISES:
-        raise Refused(f"{name}: {value!r} is not an exercise (known: {', '.join(EXERCISES)}; null leaves one)",
+        raise Refused(f"{name}: {quote(value)} is not an exercise (known: {', '.join(EXERCISES)}; null leaves one)",
                       name)
     return value
 
 
-def limits(actuators: ActuatorLimits) -> dict:
-    """The hello's `limits`: what the page may send, and the actuators' data it draws."""
-    return {**actuators.hello(), "speed_factor_min": s.SPEED_FACTOR_MIN,
+def limits(actuators: ActuatorLimits, depths: DepthLimits) -> dict:
+    """The hello's `limits`: what the page may send, the actuators' data it draws, the vehicle's depth
+    limits (ft, null where the vehicle gives none)."""
+    return {**actuators.hello(), "test_depth_ft": depths.test_depth_ft,
+            "collapse_depth_ft": depths.collapse_depth_ft, "sail_height_ft": depths.sail_height_ft,
+            "speed_factor_min": s.SPEED_FACTOR_MIN,
             "speed_factor_max": s.SPEED_FACTOR_MAX, "depth_max_ft": s.ORDERED_DEPTH_MAX_FT,
             "pitch_max_deg": s.ORDERED_PITCH_MAX_DEG, "speed_max_ftps": s.SPEED_MAX_FTPS,
             "iw_min": s.IW_MIN, "iw_max": s.IW_MAX, "c_min": s.C_MIN, "c_max": s.C_MAX}
@@ -102,6 +133,7 @@ def schema(plane_limit_deg: float) -> dict[str, dict[str, tuple]]:
                     "c1": (_number(s.C_MIN, s.C_MAX), False), "c2": (_number(s.C_MIN, s.C_MAX), False),
                     "error_limiter": (_boolean, False)},
         "exercise": {"name": (_exercise_name, True)},
+        "trainee": {"name": (_trainee, True)},
     }
 
 
@@ -109,25 +141,27 @@ def parse(text: str | bytes, types: dict[str, dict[str, tuple]]) -> Message:
     """A checked Message from one WebSocket frame; Refused otherwise."""
     if isinstance(text, bytes):
         raise Refused("binary frames are not accepted; send JSON text")
-    if len(text.encode("utf-8", "surrogatepass")) > MAX_FRAME_BYTES:
-        raise Refused(f"message too big ({len(text)} characters; at most {MAX_FRAME_BYTES} bytes)")
+    size = len(text.encode("utf-8", "surrogatepass"))
+    if size > MAX_FRAME_BYTES:
+        raise Refused(f"message too big ({size} bytes of UTF-8; at most {MAX_FRAME_BYTES} bytes)")
     try:
         data = json.loads(text, parse_constant=_no_constant)
     except (ValueError, RecursionError) as exc:
         raise Refused(f"not JSON: {exc}") from None
     if not isinstance(data, dict):
-        raise Refused(f"a message must be a JSON object, got {_json_type(data)}")
+        raise Refused(f"a message must be a JSON object, got {json_type(data)}")
     kind = data.get("type")
     if not isinstance(kind, str) or kind not in types:
-        raise Refused(f"type: {kind!r} is not a message type (known: {', '.join(types)})", "type")
+        raise Refused(f"type: {quote(kind)} is not a message type (known: {', '.join(types)})", "type")
     spec = types[kind]
     fields = {}
     for name, value in data.items():
         if name == "type":
             continue
         if name not in spec:
-            raise Refused(f"{name}: not a field of a {kind!r} message (fields: {', '.join(spec) or 'none'})",
-                          name)
+            shown = name if len(name) <= QUOTE_CHARS else name[:QUOTE_CHARS - 1] + "…"
+            raise Refused(f"{shown}: not a field of a {kind!r} message (fields: {', '.join(spec) or 'none'})",
+                          shown)
         fields[name] = spec[name][0](name, value)
     for name, (_, required) in spec.items():
         if required and name not in data:
@@ -141,7 +175,7 @@ def _no_constant(name):
     raise ValueError(f"{name} is not a JSON number")
 
 
-def _json_type(value) -> str:
+def json_type(value) -> str:
     if value is None:
         return "null"
     if isinstance(value, bool):

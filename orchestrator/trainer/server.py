@@ -28,10 +28,12 @@ from starlette.staticfiles import StaticFiles
 from starlette.websockets import WebSocket, WebSocketDisconnect, WebSocketState
 
 from fmu_common.units import DEG
-from orchestrator.report import csv_text
 from orchestrator.scenario import Scenario
-from orchestrator.trainer import exercises, protocol
-from orchestrator.trainer.limits import served_limits
+from orchestrator.trainer import exercises, instructor, protocol
+from orchestrator.trainer.alarms import Judge
+from orchestrator.trainer.limits import served_depth_limits, served_limits
+from orchestrator.trainer.results import Results
+from orchestrator.trainer.results import page as results_page
 from orchestrator.trainer.session import Session, free_play
 
 log = logging.getLogger("orchestrator.trainer")
@@ -49,6 +51,8 @@ CLOSE_FULL = 1013              # WebSocket "try again later": all sessions taken
 CLOSE_IDLE = 4001
 CLOSE_LIFETIME = 4002
 CLOSE_FAILED = 1011            # the simulation failed (an FMU error); the reason says which
+CLOSE_ENDED = 4003             # the instructor ended the session
+INSTRUCTOR_PERIOD_S = 0.25     # the instructor's page gets every session's state this often (wall-clock s)
 
 
 @dataclass
@@ -59,6 +63,7 @@ class Live:
     executor: ThreadPoolExecutor
     created: float
     last_message: float
+    ws: WebSocket | None = None
     tasks: list = field(default_factory=list)
 
     async def call(self, fn, *args):
@@ -70,7 +75,7 @@ class Trainer:
 
     def __init__(self, plant_fmu: Path, controller_fmu: Path, max_sessions: int = MAX_SESSIONS,
                  lifetime_s: float = LIFETIME_S, idle_s: float = IDLE_S, clock=time.monotonic,
-                 frame_period_s: float = FRAME_PERIOD_S):
+                 frame_period_s: float = FRAME_PERIOD_S, results: Path | None = None):
         # absolute: fmpy changes the process's folder while it loads a binary (fmu_instance._LOADING)
         self.plant_fmu, self.controller_fmu = Path(plant_fmu).resolve(), Path(controller_fmu).resolve()
         self.max_sessions, self.lifetime_s, self.idle_s = max_sessions, lifetime_s, idle_s
@@ -80,13 +85,19 @@ class Trainer:
         self.sea = exercises.plant_has_sea(self.plant_fmu)
         self.scores = exercises.AutopilotScores()
         actuators = served_limits(self.plant_fmu)
-        self.limits = protocol.limits(actuators)
+        depths = served_depth_limits(self.plant_fmu)
+        self.judge = Judge(depths, actuators.plane_limit / DEG, actuators.dead_zone / DEG)
+        self.limits = protocol.limits(actuators, depths)
         self.schema = protocol.schema(actuators.plane_limit / DEG)
         self.freed = 0         # sessions closed and freed so far
+        self.results = None if results is None else Results(results)   # None: results not kept
+        self.token = instructor.new_token()
+        self.casualties = instructor.casualty_inputs(self.plant_fmu, self.controller_fmu)
 
     def hello(self, session: Session) -> dict:
         return {"type": "hello", "session": session.id, "sample_period_s": session.h, "limits": self.limits,
-                "exercises": [e.info(self.sea) for e in exercises.EXERCISES.values()]}
+                "exercises": [e.info(self.sea) for e in exercises.EXERCISES.values()],
+                "alarms": self.judge.hello(), "csv_name": csv_name(session.id)}
 
     # ----- the WebSocket -----
     async def websocket(self, ws: WebSocket) -> None:
@@ -100,7 +111,9 @@ class Trainer:
         executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="trainer-session")
         loop = asyncio.get_running_loop()
         try:
-            session = await loop.run_in_executor(executor, Session, self.plant_fmu, self.controller_fmu)
+            session = await loop.run_in_executor(
+                executor, lambda: Session(self.plant_fmu, self.controller_fmu, judge=self.judge,
+                                          on_result=self._keep_result))
         except Exception as exc:
             self._reserved -= 1
             executor.shutdown(wait=False)
@@ -108,7 +121,7 @@ class Trainer:
             await ws.close(code=CLOSE_FAILED, reason=f"cannot start a session: {exc}"[:120])
             return
         now = self.clock()
-        live = Live(session, executor, now, now)
+        live = Live(session, executor, now, now, ws)
         self.sessions[session.id] = live
         self._reserved -= 1
         log.info("session %s opened (%d of %d)", session.id, len(self.sessions), self.max_sessions)
@@ -148,6 +161,12 @@ class Trainer:
                 await ws.close(code=CLOSE_FAILED, reason=f"simulation stopped: {exc}"[:120])
                 return
             await self._frame(ws, live, samples, parsed.type)
+
+    def _keep_result(self, session: Session, attempt: exercises.Attempt) -> None:
+        """A finished attempt into the results file (on the session's thread)."""
+        if self.results is not None:
+            self.results.add(session.trainee, attempt.exercise.name, session.id, attempt.score, attempt.failed,
+                             attempt.autopilot_score())
 
     def _prepare_exercise(self, name: str) -> tuple[exercises.Attempt, Scenario]:
         """An attempt at exercise `name` (the autopilot's score computed beside it) and its scenario."""
@@ -206,6 +225,61 @@ class Trainer:
             await self._free(live)
         self.scores.close()
 
+    # ----- the instructor -----
+    async def instructor_page(self, request):
+        if not instructor.authorised(self.token, request.query_params.get("token")):
+            return PlainTextResponse("403: the instructor's page needs the token the server printed at start", 403)
+        return FileResponse(STATIC_DIR / "instructor.html", media_type="text/html")
+
+    async def instructor_socket(self, ws: WebSocket) -> None:
+        if not instructor.authorised(self.token, ws.query_params.get("token")):
+            await ws.close(code=1008)   # before accept: the handshake is answered 403
+            return
+        await ws.accept()
+        await ws.send_text(json.dumps({"type": "hello", "casualties": self.casualties, "limits": self.limits,
+                                       "alarms": self.judge.hello()}))
+        sender = asyncio.create_task(self._instructor_updates(ws))
+        try:
+            while True:
+                message = await ws.receive()
+                if message["type"] == "websocket.disconnect":
+                    return
+                try:
+                    parsed = instructor.parse(message.get("text"), self.sessions, self.casualties)
+                except protocol.Refused as exc:
+                    await ws.send_text(json.dumps({"type": "error", "message": exc.message, "field": exc.field}))
+                    continue
+                live = self.sessions.get(parsed.fields["session"])
+                if live is None:
+                    continue
+                log.info("instructor: %s %s", parsed.type, parsed.fields)
+                if parsed.type == "end":
+                    if live.ws is not None:
+                        with contextlib.suppress(Exception):
+                            await live.ws.close(code=CLOSE_ENDED, reason="session ended by the instructor")
+                elif parsed.type == "inject":
+                    f = parsed.fields
+                    await live.call(live.session.inject, f["input"], f["value"], f["at_s"])
+                else:
+                    await live.call(live.session.clear_casualties)
+                await ws.send_text(json.dumps({"type": "done", "reply_to": parsed.type}))
+        except WebSocketDisconnect:
+            pass
+        finally:
+            sender.cancel()
+            with contextlib.suppress(BaseException):
+                await sender
+
+    async def _instructor_updates(self, ws: WebSocket) -> None:
+        while True:
+            listed = []
+            for live in list(self.sessions.values()):
+                with contextlib.suppress(RuntimeError):   # a session closing meanwhile
+                    status = await live.call(live.session.status)
+                    listed.append({"session": live.session.id, "status": status, "sample": live.session.last_sample})
+            await ws.send_text(json.dumps({"type": "sessions", "sessions": listed, "sent_s": time.time()}))
+            await asyncio.sleep(INSTRUCTOR_PERIOD_S)
+
     # ----- HTTP -----
     async def index(self, request):
         page = STATIC_DIR / "index.html"
@@ -214,16 +288,28 @@ class Trainer:
         return HTMLResponse("<!doctype html><title>trainer</title><p>The trainer's page "
                             "(orchestrator/trainer/static/index.html) is not installed; the WebSocket is at /ws.")
 
+    async def results_list(self, request):
+        if self.results is None:
+            return PlainTextResponse("this trainer keeps no results (started without a results file)", 404)
+        trainee = request.query_params.get("trainee")   # a query parameter only, never SQL text
+        rows = await asyncio.get_running_loop().run_in_executor(None, self.results.rows, trainee)
+        return HTMLResponse(results_page(rows, trainee))
+
     async def csv(self, request):
         live = self.sessions.get(request.path_params["session"])   # looked up, never used as a path
         if live is None:
             return PlainTextResponse("no such session (a session's CSV lives as long as its page)", 404)
         try:
-            text = await live.call(lambda: csv_text(live.session.result()))
+            text = await live.call(live.session.csv)
         except RuntimeError:   # its thread was shut down meanwhile: the tab has just closed
             return PlainTextResponse("no such session (it has just closed)", 404)
         return Response(text, media_type="text/csv", headers={
-            "Content-Disposition": f'attachment; filename="trainer-{live.session.id}.csv"'})
+            "Content-Disposition": f'attachment; filename="{csv_name(live.session.id)}"'})
+
+
+def csv_name(session_id: str) -> str:
+    """The session CSV's file name: the page shows it, the download is sent under it."""
+    return f"trainer-{session_id[:12]}.csv"
 
 
 def make_app(trainer: Trainer) -> Starlette:
@@ -233,6 +319,8 @@ def make_app(trainer: Trainer) -> Starlette:
         await trainer.close_all()
 
     routes = [Route("/", trainer.index), Route("/session/{session}.csv", trainer.csv),
+              Route("/results", trainer.results_list), Route("/instructor", trainer.instructor_page),
+              WebSocketRoute("/instructor/ws", trainer.instructor_socket),
               WebSocketRoute("/ws", trainer.websocket),
               Mount("/static", StaticFiles(directory=STATIC_DIR, check_dir=False), name="static")]
     app = Starlette(routes=routes, lifespan=lifespan)
@@ -272,6 +360,9 @@ def serve(trainer: Trainer, sock, announce=print) -> None:
     shown = f"[{host}]" if ":" in host else host
     announce(f"trainer: open http://{shown}:{port}/ in a browser (Ctrl-C stops; {trainer.max_sessions} "
              f"sessions at most; plant {trainer.plant_fmu}, controller {trainer.controller_fmu})")
+    announce(f"instructor: http://{shown}:{port}/instructor?token={trainer.token}")
+    if trainer.results is not None:
+        announce(f"results: kept in {trainer.results.path}, listed at http://{shown}:{port}/results")
     server = uvicorn.Server(uvicorn_config(trainer))
     try:
         server.run(sockets=[sock])

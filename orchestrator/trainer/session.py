@@ -26,12 +26,15 @@ from fmu_common import thesis
 from fmu_common.units import DEG, FT
 from orchestrator.connections import default_map
 from orchestrator.fmu_instance import FmuInstance
-from orchestrator.master import Ordering, Result, Stepper
+from orchestrator.master import Ordering, Stepper
 from orchestrator.scenario import MAX_DURATION, Change, Scenario, trim_scenario
+from orchestrator.trainer.alarms import LOSS, Judge
+from orchestrator.trainer.record import SessionRecord
 
 SPEED_FACTOR_MIN, SPEED_FACTOR_MAX = 1.0, 50.0   # time acceleration (simulated s per wall-clock s)
 MAX_LAG_S = 2.0            # wall-clock s behind pace before the pace is re-anchored
-RECORD_LIMIT = 28_800      # samples kept for the CSV: 4 h of simulated time at h = 0.5 s (the oldest go)
+RECORD_LIMIT = 28_800      # samples kept for the CSV, all parts together: 4 h of simulated time at h = 0.5 s
+FREE_PLAY = "free play"    # the record's label of a part that is no exercise
 ORDERED_DEPTH_MAX_FT = 800.0   # inside the 8080's ordered-depth A/D range (+-832 ft at 1 inch per count)
 ORDERED_PITCH_MAX_DEG = 30.0
 SPEED_MAX_FTPS = 40.0      # command speed; trim is 25.34 ft/s
@@ -88,12 +91,14 @@ def free_play(sample_period: float = thesis.SAMPLE_PERIOD) -> Scenario:
 
 
 class Session:
-    """A live simulation: a plant and two Controller8080 instances (set_error_limiter says why two). close()
-    frees them; a closed session does nothing more."""
+    """A live simulation: a plant and a Controller8080 instance. close() frees them; a closed session does
+    nothing more. `judge` (alarms.Judge) raises the alarms of each sample; below collapse depth the run
+    stops (`lost`) until a reset or another exercise."""
 
     def __init__(self, plant_fmu: str | Path, controller_fmu: str | Path,
                  clock: Callable[[], float] = time.monotonic, record_limit: int = RECORD_LIMIT,
-                 stamp: Callable[[], float] = time.time):
+                 stamp: Callable[[], float] = time.time, judge: Judge | None = None,
+                 on_result: Callable | None = None):
         self.id = secrets.token_hex(16)   # 128 random bits: the CSV's address, never a path
         self.clock, self.stamp = clock, stamp
         self.mode = "autopilot"
@@ -104,7 +109,14 @@ class Session:
         self.slipped_s = 0.0
         self.closed = False
         self.exercise = None          # orchestrator.trainer.exercises.Attempt while one runs
-        self._record_limit = record_limit
+        self.judge = judge
+        self.on_result = on_result    # on_result(session, attempt) once an attempt is done (results.py)
+        self.trainee = ""             # the name the page signed in with
+        self.casualties: dict[str, object] = {}   # plant input -> value (SI) the instructor holds it at
+        self._pending: list[tuple[int, str, object]] = []   # (step, input, value) still to come
+        self.last_sample: dict | None = None       # the latest sample (the instructor's page reads it)
+        self.lost = None              # {"reason", "t_s"} once the boat went below collapse depth
+        self.record = SessionRecord(record_limit)
         self.plant = self.controller = None
         try:
             self.plant = FmuInstance(plant_fmu, "plant")
@@ -120,9 +132,10 @@ class Session:
             raise
 
     # ----- life cycle -----
-    def start(self, scenario: Scenario) -> None:
+    def start(self, scenario: Scenario, label: str | None = None) -> None:
         """Back to t = 0 of `scenario` (its initial state and commands, then its schedule), paused; mode,
-        speed factor and the manual plane orders are kept."""
+        speed factor and the manual plane orders are kept. The record begins a new part, `label` (by
+        default that of the exercise under way, else free play)."""
         if not self._fresh:
             for fmu in (self.plant, self.controller):
                 fmu.reset()
@@ -133,12 +146,14 @@ class Session:
         self.h = scenario.sample_period
         self._last_step = int(round(scenario.duration / self.h))
         self.commands = Commands.from_si(scenario.initial, self.commands)
-        self._changes: list[Change] = []
         self._col = {name: i for i, name in enumerate(self.stepper.columns)}
-        self._rows = np.empty((min(self._record_limit, self._last_step + 1), len(self.stepper.columns)))
-        self._times = np.empty(len(self._rows))
-        self._count = 0            # rows recorded in all (the ring keeps the last len(_rows))
-        self._record()
+        if label is None:
+            label = FREE_PLAY if self.exercise is None else f"exercise {self.exercise.exercise.name}"
+        self.record.begin(label, scenario)
+        self.lost = None
+        self.casualties, self._pending = {}, []   # a new start is a sound boat again
+        self.last_sample = self.sample()
+        self._record(self.last_sample)
         self._apply_manual()
         self.running = False
         self.lag_s = 0.0
@@ -148,7 +163,7 @@ class Session:
     def start_exercise(self, attempt, scenario: Scenario) -> None:
         """Start an exercise (orchestrator.trainer.exercises.Attempt) from t = 0 of its scenario, running."""
         self.exercise = None
-        self.start(scenario)
+        self.start(scenario, f"exercise {attempt.exercise.name}")
         self.exercise = attempt
         self.play()
 
@@ -170,7 +185,7 @@ class Session:
 
     # ----- pacing -----
     def play(self) -> None:
-        if not self.running and self.stepper.n < self._last_step:
+        if not self.running and self.stepper.n < self._last_step and self.lost is None:
             self.running = True
             self._anchor()
 
@@ -199,10 +214,10 @@ class Session:
         started = time.perf_counter()
         for _ in range(todo):
             samples.append(self._step())
-            if budget_s is not None and time.perf_counter() - started > budget_s:
+            if self.lost is not None or budget_s is not None and time.perf_counter() - started > budget_s:
                 break
         due = self._due()
-        if self.stepper.n >= self._last_step:
+        if self.stepper.n >= self._last_step or self.lost is not None:
             self.pause()
             return samples
         behind_s = max(0, due - self.stepper.n) * self.h / self.factor
@@ -215,7 +230,7 @@ class Session:
     def single_step(self) -> list[dict]:
         """Pause, then one sample period."""
         self.pause()
-        if self.closed or self.stepper.n >= self._last_step:
+        if self.closed or self.stepper.n >= self._last_step or self.lost is not None:
             return []
         return [self._step()]
 
@@ -223,11 +238,21 @@ class Session:
         stepper = self.stepper
         stepper.deliver(stepper.schedule.get(stepper.n))
         self._note_scheduled(stepper.n)
+        self._start_casualties(stepper.n)
         stepper.step()
-        self._record()
-        if self.exercise is not None:
-            self.exercise.update(self)
-        return self.sample()
+        sample = self.last_sample = self.sample()
+        self._record(sample)
+        if LOSS in sample["alarms"]:   # below collapse depth: the boat is lost, the run ends here
+            self.lost = {"reason": "below collapse depth", "t_s": stepper.time}
+            self.pause()
+        attempt = self.exercise
+        if attempt is not None:
+            attempt.update(self)
+            if attempt.done and not attempt.reported:
+                attempt.reported = True
+                if self.on_result is not None:
+                    self.on_result(self, attempt)
+        return sample
 
     # ----- the page's messages -----
     def apply(self, kind: str, fields: dict, prepare_exercise: Callable[[str], tuple]) -> list[dict]:
@@ -236,7 +261,8 @@ class Session:
         (exercises.Attempt, its scenario)."""
         handlers = {"control": self._control, "speed": self.set_factor, "mode": self.set_mode,
                     "manual": self.set_commands, "orders": self.set_commands, "weights": self._weights,
-                    "exercise": lambda name: self._exercise(name, prepare_exercise)}
+                    "exercise": lambda name: self._exercise(name, prepare_exercise),
+                    "trainee": self._sign_in}
         return handlers[kind](**fields) or []
 
     def _control(self, action: str) -> list[dict] | None:
@@ -250,6 +276,9 @@ class Session:
             self.start(self.scenario)
             return [self.sample()]   # the boat back at t = 0, before any step
         return None
+
+    def _sign_in(self, name: str) -> None:
+        self.trainee = name
 
     def _weights(self, error_limiter: bool | None = None, **weights) -> None:
         if weights:
@@ -282,7 +311,7 @@ class Session:
                 self.stepper.command(key, si[key])
                 delivered[key] = si[key]
         if delivered:
-            self._changes.append(Change(self.stepper.time, delivered))
+            self.record.note(Change(self.stepper.time, delivered))
         self._apply_manual()
 
     def set_error_limiter(self, on: bool) -> None:
@@ -293,11 +322,34 @@ class Session:
             self.error_limiter = bool(on)
 
     def _apply_manual(self) -> None:
+        """The plant inputs held over the connected ones: the trainee's planes in manual mode, then the
+        instructor's casualties (which win: a casualty does not yield to an order)."""
+        held = {}
         if self.mode == "manual":
-            self.stepper.override({"stern_plane_order": self.commands.stern_plane_deg * DEG,
-                                   "bow_plane_order": self.commands.bow_plane_deg * DEG})
-        else:
-            self.stepper.override(None)
+            held = {"stern_plane_order": self.commands.stern_plane_deg * DEG,
+                    "bow_plane_order": self.commands.bow_plane_deg * DEG}
+        held.update(self.casualties)
+        self.stepper.override(held or None)
+
+    # ----- the instructor's casualties -----
+    def inject(self, name: str, value, at_s: float | None = None) -> None:
+        """Hold plant input `name` at `value` (SI, its type) from simulated time at_s (None: the next step)."""
+        n = self.stepper.n if at_s is None else max(self.stepper.n, int(math.ceil(at_s / self.h - 1e-9)))
+        self._pending.append((n, name, value))
+        self._start_casualties(self.stepper.n)
+
+    def clear_casualties(self) -> None:
+        """Every casualty released (the plant's inputs connected again) and none pending."""
+        self.casualties, self._pending = {}, []
+        self._apply_manual()
+
+    def _start_casualties(self, n: int) -> None:
+        due = [p for p in self._pending if p[0] <= n]
+        if due:
+            self._pending = [p for p in self._pending if p[0] > n]
+            for _, name, value in due:
+                self.casualties[name] = value
+            self._apply_manual()
 
     def _note_scheduled(self, n: int) -> None:
         """A scheduled change (an exercise's) shows in the commands and the CSV's ordered depth."""
@@ -309,7 +361,7 @@ class Session:
         if values:
             merged = {**self.commands.si(), **values}
             self.commands = Commands.from_si(merged, self.commands)
-            self._changes.append(Change(self.stepper.time, values))
+            self.record.note(Change(self.stepper.time, values))
 
     # ----- what the page sees -----
     def sample(self) -> dict:
@@ -326,7 +378,7 @@ class Session:
         ctrl_stern = get("controller.stern_plane_order", _TO_DEG)
         ctrl_bow = get("controller.bow_plane_order", _TO_DEG)
         compute = get("controller.compute_time")
-        return {
+        sample = {
             "t_s": self.stepper.time, "wall_s": self.stamp(),
             "depth_ft": get("plant.depth", _TO_FT), "pitch_deg": get("plant.pitch", _TO_DEG),
             "speed_ftps": get("plant.speed", _TO_FT), "heading_deg": get("plant.heading", _TO_DEG),
@@ -344,6 +396,8 @@ class Session:
             "dac_stern": _int(get("controller.dac_stern")), "dac_bow": _int(get("controller.dac_bow")),
             "clamp_flags": _int(get("controller.clamp_flags")), "table_index": _int(get("controller.table_index")),
         }
+        sample["alarms"] = [] if self.judge is None else self.judge.active(sample)
+        return sample
 
     def status(self) -> dict:
         c = self.commands
@@ -351,45 +405,27 @@ class Session:
                 "lag_s": self.lag_s, "slipped_s": self.slipped_s, "t_s": self.stepper.time,
                 "end_s": self.scenario.duration,
                 "weights": {"iw1": c.iw1, "iw2": c.iw2, "c1": c.c1, "c2": c.c2},
-                "error_limiter": self.error_limiter,
+                "error_limiter": self.error_limiter, "lost": self.lost, "part": self.record.current.name,
+                "trainee": self.trainee,
+                "casualties": [{"input": k, "value": v} for k, v in self.casualties.items()],
+                "pending_casualties": [{"input": k, "value": v, "at_s": n * self.h} for n, k, v in self._pending],
                 "exercise": None if self.exercise is None else self.exercise.status()}
 
     # ----- the record -----
-    def _record(self) -> None:
-        i = self._count % len(self._rows)
-        self._rows[i] = self.stepper.row()
-        self._times[i] = self.stepper.time
-        self._count += 1
+    def _record(self, sample: dict) -> None:
+        self.record.add(self.stepper.time, self.stepper.row(), sample["alarms"], self.casualties)
 
-    def recorded_time(self, since_step: int = 0) -> np.ndarray:
-        times, _ = self._ordered()
-        return times[times >= since_step * self.h - 1e-9]
+    def recorded_time(self) -> np.ndarray:
+        """s: the times of the current part (as far as the record still holds it)."""
+        return self.record.times()
 
-    def recorded(self, column: str, since_step: int = 0) -> np.ndarray:
-        """One recorded column (SI) from step `since_step` on (as far as the ring still holds it)."""
-        times, rows = self._ordered()
-        keep = times >= since_step * self.h - 1e-9
-        return rows[keep, self._col[column]]
+    def recorded(self, column: str) -> np.ndarray:
+        """One recorded column (SI) of the current part."""
+        return self.record.column(self._col[column])
 
-    def _ordered(self) -> tuple[np.ndarray, np.ndarray]:
-        size = len(self._rows)
-        if self._count <= size:
-            return self._times[:self._count], self._rows[:self._count]
-        start = self._count % size
-        order = np.r_[start:size, 0:start]
-        return self._times[order], self._rows[order]
-
-    def result(self) -> Result:
-        """The record as a master Result, for orchestrator.report.write_csv: the scenario carries every
-        command change made, so the CSV's ordered depth is the one delivered."""
-        times, rows = self._ordered()
-        end = float(times[-1]) if len(times) else 0.0
-        scenario = replace(self.scenario, duration=max(end, self.h),
-                           changes=tuple(sorted(self._changes, key=lambda ch: ch.time)))
-        stepper = self.stepper
-        return Result(times.copy(), {c: rows[:, i].copy() for i, c in enumerate(stepper.columns)},
-                      stepper.units(), scenario, stepper.ordering,
-                      {role: str(ep) for role, ep in stepper.roles.items()}, stepper.cmap)
+    def csv(self) -> str:
+        """The whole session as CSV: every part, in the format of `orchestrator run` (record.py)."""
+        return self.record.csv(self.stepper)
 
 
 def _int(value):

@@ -47,6 +47,8 @@ Re-recorded when the plant got its variable weight (plant_fmu/ballast.py; hypoth
 [ballast] section): resources/gains_thesis.json and gains_full.json, whose vehicle SHA-256 changed with the
 file (F, G, B, the ROMs and every run unchanged), and each scenario's eight new plant columns (the tanks, the
 air and the excess weight and moment, constant in these runs) added; every digest recorded before is the same.
+Re-recorded when the vehicle files gained a [limits] section (test and collapse depth, for the trainer's
+alarms): again resources/gains_thesis.json and gains_full.json alone, for the same reason.
 """
 
 from __future__ import annotations

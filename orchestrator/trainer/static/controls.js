@@ -49,6 +49,8 @@ export function setupControls({ state, send, notice }) {
   }
 
   function setMode(mode) {
+    pending.mode = performance.now() + PENDING_MS;   // frames sent before the switch do not undo the radio
+    $(mode === "manual" ? "mode-manual" : "mode-autopilot").checked = true;
     send({ type: "mode", mode });
     if (mode === "manual" && state.last) {
       // take over at the orders the planes have now, so the switch does not jerk them
@@ -142,13 +144,21 @@ export function setupControls({ state, send, notice }) {
     send({ type: "exercise", name: $("exercise-select").value });
   });
   $("exercise-leave").addEventListener("click", () => send({ type: "exercise", name: null }));
+  $("trainee-form").addEventListener("submit", (event) => {
+    event.preventDefault();
+    dirty.delete("trainee-name");
+    send({ type: "trainee", name: $("trainee-name").value });
+  });
+  $("trainee-name").addEventListener("input", () => dirty.add("trainee-name"));
 
   // Called with every frame: the controls follow the server's state except where the user is at work.
   return function syncControls() {
     const { status, last } = state;
     if (!status) return;
     $("play-button").textContent = status.running ? "Pause" : "Play";
-    $(status.mode === "manual" ? "mode-manual" : "mode-autopilot").checked = true;
+    if ((pending.mode || 0) < performance.now()) {
+      $(status.mode === "manual" ? "mode-manual" : "mode-autopilot").checked = true;
+    }
     document.body.dataset.mode = status.mode;
     const factor = $("speed-factor");
     if (document.activeElement !== factor) {
@@ -172,6 +182,10 @@ export function setupControls({ state, send, notice }) {
       follow("c2", w.c2, 2);
     }
     if (!dirty.has("error-limiter")) $("error-limiter").checked = Boolean(status.error_limiter);
+    if (!dirty.has("trainee-name") && document.activeElement !== $("trainee-name")) {
+      $("trainee-name").value = status.trainee || "";
+    }
+    $("results-link").href = status.trainee ? `/results?trainee=${encodeURIComponent(status.trainee)}` : "/results";
     if (!last) return;
     const now = performance.now();
     for (const [name, spec] of Object.entries(MANUAL)) {
