@@ -132,14 +132,118 @@ def sequential_sum(values) -> float:
     return total
 
 
+# The sums over the components run in LANES interleaved partial sums, lane l holding the terms l, l + LANES,
+# l + 2 LANES, ... left to right, then lane 0 + lane 1 + ... left to right: one fixed order, which the C
+# loops over the components keep while summing LANES terms side by side (vector registers).
+LANES = 4
+
+
+def lane_sums(terms):
+    """The sums over the last axis of `terms` (..., n) in the lanes' order (zeros pad n to LANES)."""
+    terms = np.asarray(terms, dtype=float)
+    n = terms.shape[-1]
+    blocks = -(-n // LANES)
+    # (blocks, ..., LANES), C-contiguous: numpy reduces a leading axis block by block, elementwise over the
+    # rest, i.e. sequentially (tests/test_sea_speed.py checks it against a plain loop)
+    padded = np.zeros((blocks,) + terms.shape[:-1] + (LANES,))
+    flat = padded.reshape(blocks, -1, LANES)
+    rows = terms.reshape(-1, n)
+    for b in range(blocks):
+        part = rows[:, b * LANES:(b + 1) * LANES]
+        flat[b, :, :part.shape[1]] = part
+    return _across_lanes(np.add.reduce(padded, axis=0))
+
+
+def lane_products_sums(a, b):
+    """lane_sums(a * b) for a (..., n) and b broadcast against it, n a multiple of LANES: the products
+    written straight into the lanes' layout."""
+    shape = np.broadcast_shapes(a.shape, b.shape)
+    n = shape[-1]
+    blocks = n // LANES
+
+    def lanes_first(v):   # (..., n) -> (blocks, ..., LANES), a view
+        v = v.reshape((1,) * (len(shape) - v.ndim) + v.shape[:-1] + (blocks, LANES))
+        return np.moveaxis(v, -2, 0)
+
+    out = np.empty((blocks,) + shape[:-1] + (LANES,))
+    np.multiply(lanes_first(a), lanes_first(b), out=out)
+    return _across_lanes(np.add.reduce(out, axis=0))
+
+
+def _across_lanes(lanes):
+    """lane 0 + lane 1 + ... left to right (the last axis)."""
+    total = lanes[..., 0]
+    for lane in range(1, LANES):
+        total = total + lanes[..., lane]
+    return total
+
+
+# exp and cos/sin by IEEE arithmetic alone, elementwise, so that numpy and plant_fmu/native/seaway.c give the
+# same bits without a libm (whose vectorised numpy versions round otherwise) and the C loops vectorise:
+# fdlibm's kernels (Sun Microsystems 1993: e_exp.c; k_sin.c and k_cos.c without their tail term; the
+# medium case of e_rem_pio2.c, three 33-bit parts of pi/2, whose products with n are exact for |n| < 2^20).
+# Measured against math.exp/sin/cos: tests/test_sea_speed.py.
+ROUND = 6755399441055744.0     # 1.5 * 2^52: (v + ROUND) - ROUND is v rounded to an integer (|v| < 2^51)
+INV_LN2 = 1.44269504088896338700e+00
+LN2_HI, LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10
+EXP_P = (1.66666666666666019037e-01, -2.77777777770155933842e-03, 6.61375632143793436117e-05,
+         -1.65339022054652515390e-06, 4.13813679705723846039e-08)
+EXP_LOWEST = -708.0            # exp(x) of x below is taken as exp(-708) = 3e-308 (2^k stays normal)
+TWO_OVER_PI = 6.36619772367581382433e-01
+PIO2 = (1.57079632673412561417e+00, 6.07710050630396597660e-11, 2.02226624879595063154e-21)
+SIN_S = (-1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
+         2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10)
+COS_C = (4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05,
+         -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11)
+ANGLE_LIMIT = 1.0e6            # rad: |y| above (|n| near 2^20) is left to math.sin and math.cos
+
+
+def exp_of(x):
+    """exp(x) elementwise for an array x <= 0 (fdlibm e_exp.c; constants above)."""
+    x = np.maximum(x, EXP_LOWEST)
+    kr = x * INV_LN2 + ROUND
+    k = kr - ROUND
+    hi = x - k * LN2_HI
+    lo = k * LN2_LO
+    r = hi - lo
+    t = r * r
+    c = r - t * (EXP_P[0] + t * (EXP_P[1] + t * (EXP_P[2] + t * (EXP_P[3] + t * EXP_P[4]))))
+    e = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
+    # times 2^k, k from the low bits of kr (ROUND's exponent leaves k there in two's complement)
+    two_k = ((kr.view(np.int64) - np.float64(ROUND).view(np.int64) + 1023) << 52).view(np.float64)
+    return e * two_k
+
+
+def cos_sin(y):
+    """(cos(y), sin(y)) elementwise for an array y (rad) (fdlibm k_cos.c, k_sin.c, e_rem_pio2.c)."""
+    n = (y * TWO_OVER_PI + ROUND) - ROUND
+    r = ((y - n * PIO2[0]) - n * PIO2[1]) - n * PIO2[2]
+    z = r * r
+    s = r + (z * r) * (SIN_S[0] + z * (SIN_S[1] + z * (SIN_S[2] + z * (SIN_S[3] + z * (SIN_S[4]
+                                                                                      + z * SIN_S[5])))))
+    c = 1.0 - (0.5 * z - z * (z * (COS_C[0] + z * (COS_C[1] + z * (COS_C[2] + z * (COS_C[3] + z * (
+        COS_C[4] + z * COS_C[5])))))))
+    # the quadrant q = n mod 4 (0..3, exact), and y's cos, sin from r's: (a, b) = (cos, sin)(q pi / 2)
+    q = n - 4.0 * (((n - 1.5) * 0.25 + ROUND) - ROUND)
+    a = np.abs(q - 2.0) - 1.0
+    b = 1.0 - np.abs(q - 1.0)
+    cos_y = a * c - b * s
+    sin_y = a * s + b * c
+    big = np.abs(y) > ANGLE_LIMIT
+    if big.any():
+        for i in zip(*np.nonzero(big)):
+            cos_y[i], sin_y[i] = math.cos(float(y[i])), math.sin(float(y[i]))
+    return cos_y, sin_y
+
+
 class Seaway:
     """One realisation: per component amplitude A (m), frequency w (rad/s), wave number k (rad/m), phase
     eps (rad); chi (rad) the direction of travel, clockwise from north.
 
     The evaluation is written so that plant_fmu/native/seaway.c can repeat it operation for operation:
-    elementwise numpy arithmetic (IEEE, one rounding each), complex exponentials by numpy's exp of a complex
-    array (the C library's cexp; tests/test_native_sea.py), and every sum left to right (np.cumsum), never
-    a BLAS product or numpy's pairwise sum.
+    elementwise numpy arithmetic (IEEE, one rounding each), the exponentials and cos/sin by exp_of and
+    cos_sin (IEEE arithmetic alone, no libm), and every sum over the components in the lanes' order
+    (lane_sums), never a BLAS product or numpy's pairwise sum.
     """
 
     def __init__(self, amplitude, omega, wavenumber, phase, chi: float):
@@ -152,6 +256,8 @@ class Seaway:
         aw = self.amplitude * self.omega
         # per component A w, A w^2, A w k: the weights of the velocity, acceleration and depth-gradient sums
         self.weights = np.stack([aw, aw * self.omega, aw * self.wavenumber])
+        if len(self.omega) % LANES == 0:   # (blocks, LANES, 3, 1): the weights of _weighted_sums
+            self.weights_by_lane = np.ascontiguousarray(self.weights.T).reshape(-1, LANES, 3, 1)
 
     @classmethod
     def from_spec(cls, spec: SeaSpec, g: float, n: int = N_COMPONENTS) -> "Seaway":
@@ -189,61 +295,97 @@ class Seaway:
 
     def elevation_along(self, t: float, s: float) -> float:
         """zeta (m, positive up) at along-travel distance s (m)."""
-        z = np.empty(len(self.omega), dtype=complex)
-        z.real = 0.0
-        z.imag = self.omega * t - self.wavenumber * s + self.phase
-        return float(np.cumsum(self.amplitude * np.exp(z).real)[-1])
+        cos_theta, _ = cos_sin(self.omega * t - self.wavenumber * s + self.phase)
+        return float(self._lane_sums(self.amplitude, cos_theta))
+
+    def _weighted_sums(self, c):
+        """lane_sums of the weights (3, n) times c (stations, 2, n), as (3, stations, 2)."""
+        n = len(self.omega)
+        if n % LANES:
+            return np.moveaxis(lane_sums(c[:, :, None, :] * self.weights), 2, 0)
+        # components first, so that the reduction runs over whole blocks of contiguous rows
+        rows = np.ascontiguousarray(c.reshape(-1, n).T).reshape(n // LANES, LANES, 1, -1)
+        out = np.empty((n // LANES, LANES, 3, rows.shape[-1]))
+        np.multiply(self.weights_by_lane, rows, out=out)
+        return _across_lanes(np.moveaxis(np.add.reduce(out, axis=0), 0, -1)).reshape(3, c.shape[0], 2)
+
+    def _lane_sums(self, a, b):
+        """lane_sums(a * b), n components."""
+        return lane_products_sums(a, b) if len(self.omega) % LANES == 0 else lane_sums(a * b)
 
     def elevation_bound(self) -> float:
         """sum_j A_j (m): no elevation the sum can give exceeds it (the free surface's guard)."""
         return sequential_sum(self.amplitude.tolist())
 
     def line_kinematics(self, t: float, line: "StationLine", s0: float, depth: float, along: float,
-                        st: float):
+                        st: float, phasors: bool = False):
         """The orbital flow at the stations of a straight hull: station i at along-travel distance
         s0 + x_i along (m) and depth max(depth - x_i st, 0) (above the surface the flow is taken as at
         it). Per station (arrays over the stations): horizontal velocity along chi and downward velocity
-        (m/s), their time derivatives (m/s^2), and the downward component of grad(|u|^2 / 2) (m/s^2).
+        (m/s), their time derivatives (m/s^2), the downward component of grad(|u|^2 / 2) (m/s^2), and
+        with `phasors` the elevation (m, up) of the surface above each station (else None).
 
         Component j at station i is Re/Im of c_ij = e^(-k_j d_i) e^(i theta_ij), theta_ij = w_j t -
         k_j s_i + eps_j (the sums weight it by A_j w_j, ...). Stations are visited from the shallowest to
         the deepest; a submerged station after a submerged one is c_i-1,j times the ratio
-        cexp(k_j g st - i k_j g along), g = x_i - x_i-1 as StationLine gives it (|ratio| <= 1: nothing
-        overflows): one cexp per component and distinct spacing instead of one per component and station
-        (4x fewer for 11 stations); the others are evaluated directly.
+        e^(k_j g st - i k_j g along), g = x_i - x_i-1 as StationLine gives it (|ratio| <= 1: nothing
+        overflows): one exponential per component and distinct spacing instead of one per component and
+        station; the others are evaluated directly. The phase factors e^(i theta_ij) of the elevation
+        follow the same steps with the ratios' phases (shared with the flow: no more exponentials).
         """
         k, n = self.wavenumber, len(self.omega)
         x = line.x
-        c = np.empty((len(x), n), dtype=complex)
-        ratios = {}
-        arg = np.empty(n, dtype=complex)
         order, gaps = line.descending if st > 0.0 else line.ascending
-        previous, previous_wet = -1, False
-        for i, gap in zip(order, gaps):
+        # which stations are evaluated directly and which step from the previous, with which row of
+        # exponentials: then all the rows' exponentials at once
+        plan, real, imag, gap_row = [], [], [], {}
+        previous_wet = False
+        for step, (i, gap) in enumerate(zip(order, gaps)):
             d = depth - x[i] * st
             wet = d >= 0.0
-            if previous >= 0 and wet and previous_wet:
-                r = ratios.get(gap)
-                if r is None:
-                    arg.real = k * (gap * st)
-                    arg.imag = -(k * (gap * along))
-                    r = ratios[gap] = np.exp(arg)
-                p = c[previous]
-                pr, pi, rr, ri = p.real, p.imag, r.real, r.imag
-                c[i].real = pr * rr - pi * ri
-                c[i].imag = pr * ri + pi * rr
+            if step > 0 and wet and previous_wet:
+                if gap not in gap_row:
+                    gap_row[gap] = len(real)
+                    real.append(k * (gap * st))
+                    imag.append(-(k * (gap * along)))
+                plan.append((i, False, gap_row[gap]))
             else:
-                arg.real = -k * (d if wet else 0.0)
-                arg.imag = self.omega * t - k * (s0 + x[i] * along) + self.phase
-                c[i] = np.exp(arg)
-            previous, previous_wet = i, wet
-        # the 6 sums per station over the components, left to right: (re, im) x (A w, A w^2, A w k)
-        sums = np.cumsum(np.stack([c.real, c.imag], axis=1)[:, :, None, :] * self.weights, axis=3)[..., -1]
-        uh, wd = sums[:, 0, 0], sums[:, 1, 0]
-        ah, ad = -sums[:, 1, 1], sums[:, 0, 1]
+                plan.append((i, True, len(real)))
+                real.append(-k * (d if wet else 0.0))
+                imag.append(self.omega * t - k * (s0 + x[i] * along) + self.phase)
+            previous_wet = wet
+        magnitude = exp_of(np.array(real))
+        cos_row, sin_row = cos_sin(np.array(imag))
+        row_re, row_im = magnitude * cos_row, magnitude * sin_row
+        c = np.empty((len(x), 2, n))
+        u = np.empty((len(x), 2, n)) if phasors else None
+        previous = -1
+        for i, direct, row in plan:
+            if direct:
+                c[i, 0], c[i, 1] = row_re[row], row_im[row]
+                if phasors:
+                    u[i, 0], u[i, 1] = cos_row[row], sin_row[row]
+            else:
+                _step(c, i, previous, row_re[row], row_im[row])
+                if phasors:
+                    _step(u, i, previous, cos_row[row], sin_row[row])
+            previous = i
+        # the 6 sums per station over the components: (A w, A w^2, A w k) x (re, im)
+        sums = self._weighted_sums(c)
+        uh, wd = sums[0, :, 0], sums[0, :, 1]
+        ah, ad = -sums[1, :, 1], sums[1, :, 0]
         # d/d(depth) of each component is -k times it: d(|u|^2/2)/d(depth) = uh duh/dd + wd dwd/dd
-        grad_down = -(uh * sums[:, 0, 2] + wd * sums[:, 1, 2])
-        return uh, wd, ah, ad, grad_down
+        grad_down = -(uh * sums[2, :, 0] + wd * sums[2, :, 1])
+        elevation = self._lane_sums(u[:, 0], self.amplitude) if phasors else None
+        return uh, wd, ah, ad, grad_down, elevation
+
+
+def _step(c, i, previous, rr, ri):
+    """c[i] = c[previous] times the ratio rr + i ri (c: stations x (re, im) x components)."""
+    p = c[previous]
+    a, b = p * rr, p * ri     # (pr rr, pi rr), (pr ri, pi ri)
+    np.subtract(a[0], b[1], out=c[i, 0])
+    np.add(b[0], a[1], out=c[i, 1])
 
 
 # Spacings of the stations that differ by less than this (relative) are taken as one: stations given as

@@ -205,12 +205,12 @@ class SeaForces:
         along = r00 * sea.cos_chi + r01 * sea.sin_chi
         s0 = sea.along(north, east) + zc * (r20 * sea.cos_chi + r21 * sea.sin_chi)
         d0 = depth + zc * r22
-        uh, wd, ah, ad, grad_down = sea.line_kinematics(t, hull.line, s0, d0, along, st)
+        emerging = hull.may_emerge(depth, theta, self.highest)
+        uh, wd, ah, ad, grad_down, elevation = sea.line_kinematics(t, hull.line, s0, d0, along, st, emerging)
         # the submerged fraction of each section (1: no water above it) and the buoyancy emerged ones lose
         wet, lost = hull.ones, None
-        if hull.may_emerge(depth, theta, self.highest):
-            wet, lost = hull.free_surface(depth, st, ct, sp, cp, self.highest,
-                                          lambda i: sea.elevation_along(t, s0 + hull.x[i] * along))
+        if emerging:
+            wet, lost = hull.free_surface(depth, st, ct, sp, cp, self.highest, lambda i: float(elevation[i]))
             wet = np.array(wet)
         # NED velocity and acceleration (+ grad(|u|^2/2) downward) into body axes
         vn, ve = uh * sea.cos_chi, uh * sea.sin_chi

@@ -1,10 +1,10 @@
 /* The sea, statement for statement as plant_fmu/seaway.py and plant_fmu/wave_forces.py (seaway.h).
  *
- * Same operations in the same order: every sum left to right from its first term (the Python's
- * np.cumsum / sequential_sum), products and sums one rounding each (-ffp-contract=off), the complex
- * exponentials by the C library's cexp (numpy's exp of a complex array calls it), the spectrum by exp and
- * pow (Python's math.exp and **). */
-#include <complex.h>
+ * Same operations in the same order: the sums over the stations left to right from their first term
+ * (sequential_sum), those over the components in seaway.LANES interleaved lanes (seaway.lane_sums),
+ * products and sums one rounding each (-ffp-contract=off), the flow's exponentials and cos/sin by the
+ * same IEEE arithmetic as seaway.exp_of / cos_sin (no libm: the loops over the components vectorise), the
+ * spectrum by exp and pow (Python's math.exp and **). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,19 +25,123 @@ struct PlantSea {
     double highest;                           /* m: sum of A, no surface the sum makes is higher */
     const PlantHull *hull;
     double *flow_re, *flow_im;    /* hull->n x components: the complex flow factor of each station */
-    double *ratio_re, *ratio_im;  /* hull->n_gaps x components */
-    int *have_ratio;          /* hull->n_gaps flags for one evaluation */
+    double *phase_re, *phase_im;  /* hull->n x components: e^(i theta) of each station (the elevation) */
+    /* rows of one evaluation (stations evaluated directly, spacings): the arguments' real parts, then
+       e^(x) (cos y, sin y) in row_arg (re) and row_exp (im); cos y, sin y (the phases) */
+    double *row_arg, *row_exp, *row_cos, *row_sin;   /* (hull->n + hull->n_gaps) x components */
+    int *gap_row;             /* hull->n_gaps: the row of each spacing in this evaluation, -1: none yet */
+    int *direct, *row_of;     /* hull->n, by visiting step: evaluated directly?, its row */
     /* per station: the sums over the components, the body-axis flow and the submerged fraction */
     double *scratch;          /* 9 x hull->n */
 };
 
-/* c = a + ib without complex arithmetic (C99: a complex is an array of two doubles) */
-static double complex complex_of(double a, double b)
+#define LANES 4   /* seaway.LANES */
+#if PLANT_SEA_COMPONENTS % LANES != 0
+#error "the lanes' sums take the components LANES at a time"
+#endif
+
+/* seaway.py's constants of exp_of and cos_sin (fdlibm's kernels) */
+static const double ROUND = 6755399441055744.0, INV_LN2 = 1.44269504088896338700e+00;
+static const double LN2_HI = 6.93147180369123816490e-01, LN2_LO = 1.90821492927058770002e-10;
+static const double EXP_P[5] = {1.66666666666666019037e-01, -2.77777777770155933842e-03,
+                                6.61375632143793436117e-05, -1.65339022054652515390e-06,
+                                4.13813679705723846039e-08};
+static const double EXP_LOWEST = -708.0, TWO_OVER_PI = 6.36619772367581382433e-01;
+static const double PIO2[3] = {1.57079632673412561417e+00, 6.07710050630396597660e-11,
+                               2.02226624879595063154e-21};
+static const double SIN_S[6] = {-1.66666666666666324348e-01, 8.33333333332248946124e-03,
+                                -1.98412698298579493134e-04, 2.75573137070700676789e-06,
+                                -2.50507602534068634195e-08, 1.58969099521155010221e-10};
+static const double COS_C[6] = {4.16666666666666019037e-02, -1.38888888888741095749e-03,
+                                2.48015872894767294178e-05, -2.75573143513906633035e-07,
+                                2.08757232129817482790e-09, -1.13596475577881948265e-11};
+static const double ANGLE_LIMIT = 1.0e6;
+
+/* The loops over the components, compiled twice where GCC can choose at load time (an ifunc): for AVX2
+ * and for the baseline. Elementwise IEEE operations and the same order of every sum: the same bits either
+ * way (AVX2 without FMA; -ffp-contract=off), only twice as many lanes per instruction. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define COMPONENT_LOOPS __attribute__((target_clones("avx2", "default")))
+#else
+#define COMPONENT_LOOPS
+#endif
+
+/* seaway.exp_of on one row of components: e[j] = exp(x[j]) for x[j] <= 0 */
+COMPONENT_LOOPS static void exp_row(const double *restrict x_in, double *restrict e_out)
 {
-    double complex z;
-    ((double *)&z)[0] = a;
-    ((double *)&z)[1] = b;
-    return z;
+    union { double d; uint64_t u; } round_bits = {ROUND}, kr, two_k;
+    int j;
+    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)   /* a loop of its own: both loops vectorise */
+        e_out[j] = x_in[j] < EXP_LOWEST ? EXP_LOWEST : x_in[j];
+    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+        const double x = e_out[j];
+        kr.d = x * INV_LN2 + ROUND;
+        const double k = kr.d - ROUND;
+        const double hi = x - k * LN2_HI, lo = k * LN2_LO;
+        const double r = hi - lo, t = r * r;
+        const double c = r - t * (EXP_P[0] + t * (EXP_P[1] + t * (EXP_P[2] + t * (EXP_P[3] + t * EXP_P[4]))));
+        const double e = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
+        /* times 2^k, k from the low bits of kr (ROUND's exponent leaves k there in two's complement) */
+        two_k.u = (kr.u - round_bits.u + 1023u) << 52;
+        e_out[j] = e * two_k.d;
+    }
+}
+
+/* seaway.cos_sin on one row of components: y[j], si[j] = cos(y[j]), sin(y[j]) */
+COMPONENT_LOOPS static void cos_sin_row(double *restrict y, double *restrict si)
+{
+    double angle[PLANT_SEA_COMPONENTS];
+    int j, big = 0;
+    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
+        big |= fabs(y[j]) > ANGLE_LIMIT;
+    if (big)
+        memcpy(angle, y, sizeof angle);
+    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+        const double n = (y[j] * TWO_OVER_PI + ROUND) - ROUND;
+        const double r = ((y[j] - n * PIO2[0]) - n * PIO2[1]) - n * PIO2[2];
+        const double z = r * r;
+        const double s = r + (z * r) * (SIN_S[0] + z * (SIN_S[1] + z * (SIN_S[2] + z * (SIN_S[3] + z * (SIN_S[4]
+                                                                                                  + z * SIN_S[5])))));
+        const double c = 1.0 - (0.5 * z - z * (z * (COS_C[0] + z * (COS_C[1] + z * (COS_C[2] + z * (COS_C[3] + z * (
+            COS_C[4] + z * COS_C[5])))))));
+        /* the quadrant q = n mod 4 (0..3, exact), and y's cos, sin from r's: (a, b) = (cos, sin)(q pi / 2) */
+        const double q = n - 4.0 * (((n - 1.5) * 0.25 + ROUND) - ROUND);
+        const double a = fabs(q - 2.0) - 1.0, b = 1.0 - fabs(q - 1.0);
+        y[j] = a * c - b * s;
+        si[j] = a * s + b * c;
+    }
+    if (big)   /* math.cos / math.sin, as the Python */
+        for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
+            if (fabs(angle[j]) > ANGLE_LIMIT) {
+                y[j] = cos(angle[j]);
+                si[j] = sin(angle[j]);
+            }
+}
+
+/* re, im = e times (co, si) */
+COMPONENT_LOOPS static void times_row(const double *restrict e, const double *restrict co, const double *restrict si,
+                      double *restrict re, double *restrict im)
+{
+    for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+        re[j] = e[j] * co[j];
+        im[j] = e[j] * si[j];
+    }
+}
+
+/* seaway.lane_sums of one row: the lanes left to right, then lane 0 + lane 1 + ... */
+static double lane_sum(const double *restrict v)
+{
+    double lane[LANES];
+    int j, l;
+    for (l = 0; l < LANES; ++l)
+        lane[l] = v[l];
+    for (j = LANES; j < PLANT_SEA_COMPONENTS; j += LANES)
+        for (l = 0; l < LANES; ++l)
+            lane[l] += v[j + l];
+    double total = lane[0];
+    for (l = 1; l < LANES; ++l)
+        total += lane[l];
+    return total;
 }
 
 /* seaway.spectral_density */
@@ -118,13 +222,20 @@ int plant_sea_create(const PlantParams *params, const char *vehicle_name, const 
     if (sea) {
         sea->flow_re = malloc(sizeof(double) * (size_t)hull->n * (size_t)n);
         sea->flow_im = malloc(sizeof(double) * (size_t)hull->n * (size_t)n);
-        sea->ratio_re = malloc(sizeof(double) * (size_t)(hull->n_gaps ? hull->n_gaps : 1) * (size_t)n);
-        sea->ratio_im = malloc(sizeof(double) * (size_t)(hull->n_gaps ? hull->n_gaps : 1) * (size_t)n);
-        sea->have_ratio = malloc(sizeof(int) * (size_t)(hull->n_gaps ? hull->n_gaps : 1));
-        sea->scratch = malloc(sizeof(double) * 9 * (size_t)hull->n);
+        sea->phase_re = malloc(sizeof(double) * (size_t)hull->n * (size_t)n);
+        sea->phase_im = malloc(sizeof(double) * (size_t)hull->n * (size_t)n);
+        const size_t rows = (size_t)(hull->n + hull->n_gaps) * (size_t)n;
+        sea->row_arg = malloc(sizeof(double) * rows);
+        sea->row_exp = malloc(sizeof(double) * rows);
+        sea->row_cos = malloc(sizeof(double) * rows);
+        sea->row_sin = malloc(sizeof(double) * rows);
+        sea->gap_row = malloc(sizeof(int) * (size_t)(hull->n_gaps ? hull->n_gaps : 1));
+        sea->direct = malloc(sizeof(int) * (size_t)hull->n);
+        sea->row_of = malloc(sizeof(int) * (size_t)hull->n);
+        sea->scratch = malloc(sizeof(double) * 10 * (size_t)hull->n);
     }
-    if (!sea || !sea->flow_re || !sea->flow_im || !sea->ratio_re || !sea->ratio_im || !sea->have_ratio
-        || !sea->scratch) {
+    if (!sea || !sea->flow_re || !sea->flow_im || !sea->phase_re || !sea->phase_im || !sea->row_arg || !sea->row_exp
+        || !sea->row_cos || !sea->row_sin || !sea->gap_row || !sea->direct || !sea->row_of || !sea->scratch) {
         plant_sea_free(sea);
         snprintf(msg, msg_size, "plant_create: out of memory for the sea");
         return 1;
@@ -170,9 +281,15 @@ void plant_sea_free(PlantSea *sea)
         return;
     free(sea->flow_re);
     free(sea->flow_im);
-    free(sea->ratio_re);
-    free(sea->ratio_im);
-    free(sea->have_ratio);
+    free(sea->phase_re);
+    free(sea->phase_im);
+    free(sea->row_arg);
+    free(sea->row_exp);
+    free(sea->row_cos);
+    free(sea->row_sin);
+    free(sea->gap_row);
+    free(sea->direct);
+    free(sea->row_of);
     free(sea->scratch);
     free(sea);
 }
@@ -180,13 +297,14 @@ void plant_sea_free(PlantSea *sea)
 /* Seaway.elevation_along: zeta (m) at along-travel distance s (m) */
 static double elevation_along(const PlantSea *sea, double t, double s)
 {
-    double total = 0.0;
-    for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
-        const double theta = sea->omega[j] * t - sea->wavenumber[j] * s + sea->phase[j];
-        const double term = sea->amplitude[j] * creal(cexp(complex_of(0.0, theta)));
-        total = j == 0 ? term : total + term;
-    }
-    return total;
+    double theta[PLANT_SEA_COMPONENTS], si[PLANT_SEA_COMPONENTS];
+    int j;
+    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
+        theta[j] = sea->omega[j] * t - sea->wavenumber[j] * s + sea->phase[j];
+    cos_sin_row(theta, si);
+    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
+        theta[j] = sea->amplitude[j] * theta[j];
+    return lane_sum(theta);
 }
 
 double plant_sea_elevation(const PlantSea *sea, double t, double north, double east)
@@ -211,11 +329,10 @@ static int may_emerge(const PlantHull *hull, double depth, double theta, double 
 }
 
 /* HullStrips.free_surface: wet[i] the submerged fraction of each section, f the lost buoyancy's (X..N);
- * (wet NULL: not wanted); sea NULL: the calm surface (elevation 0), else the elevation at station i from
- * the sea at (t, s0, along) */
+ * (wet NULL: not wanted); elevation NULL: the calm surface (elevation 0), else the sea's elevation (m, up)
+ * above each station */
 static void free_surface(const PlantHull *hull, double depth, double st, double ct, double sp, double cp,
-                         double highest, const PlantSea *sea, double t, double s0, double along, double *wet,
-                         double f[6])
+                         double highest, const double *elevation, double *wet, double f[6])
 {
     const double zc = hull->centre_z;
     double lost = 0.0, moment = 0.0;
@@ -223,7 +340,7 @@ static void free_surface(const PlantHull *hull, double depth, double st, double 
         const double dc = depth - hull->x[i] * st + zc * (ct * cp);
         double e = 0.0;
         if (!(dc - hull->semi_height[i] > highest)) {
-            const double zeta = sea ? elevation_along(sea, t, s0 + hull->x[i] * along) : 0.0;
+            const double zeta = elevation ? elevation[i] : 0.0;
             e = emerged_fraction((zeta + dc) / hull->semi_height[i]);
         }
         const double load = hull->buoyancy[i] * e;
@@ -258,100 +375,154 @@ void plant_surface_add(const PlantHull *hull, const double x[PLANT_N_BODY], doub
     const double depth = x[8], phi = x[9], theta = x[10];
     if (!may_emerge(hull, depth, theta, 0.0))
         return;
-    free_surface(hull, depth, sin(theta), cos(theta), sin(phi), cos(phi), 0.0, NULL, 0.0, 0.0, 0.0, NULL, f);
+    free_surface(hull, depth, sin(theta), cos(theta), sin(phi), cos(phi), 0.0, NULL, NULL, f);
     add_force(hull, f, dot);
 }
 
-/* acc[h][0..5] += the products of components 1 .. n-1 of station h's flow (re, im) with the weights */
-static void accumulate_pair(const PlantSea *sea, const double *restrict cr, const double *restrict ci,
-                            const double *restrict dr, const double *restrict di, double acc[2][6])
+/* c[i] = c[previous] times the ratio rr + i ri (seaway._step) */
+COMPONENT_LOOPS static void step_row(double *restrict cr, double *restrict ci, const double *restrict pr,
+                                     const double *restrict pi, const double *restrict rr, const double *restrict ri)
 {
-    const double *restrict w0 = sea->weight[0], *restrict w1 = sea->weight[1], *restrict w2 = sea->weight[2];
-    double a0 = acc[0][0], a1 = acc[0][1], a2 = acc[0][2], b0 = acc[0][3], b1 = acc[0][4], b2 = acc[0][5];
-    double c0 = acc[1][0], c1 = acc[1][1], c2 = acc[1][2], e0 = acc[1][3], e1 = acc[1][4], e2 = acc[1][5];
-    for (int j = 1; j < PLANT_SEA_COMPONENTS; ++j) {
-        a0 += cr[j] * w0[j];
-        a1 += cr[j] * w1[j];
-        a2 += cr[j] * w2[j];
-        b0 += ci[j] * w0[j];
-        b1 += ci[j] * w1[j];
-        b2 += ci[j] * w2[j];
-        c0 += dr[j] * w0[j];
-        c1 += dr[j] * w1[j];
-        c2 += dr[j] * w2[j];
-        e0 += di[j] * w0[j];
-        e1 += di[j] * w1[j];
-        e2 += di[j] * w2[j];
+    for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+        cr[j] = pr[j] * rr[j] - pi[j] * ri[j];
+        ci[j] = pr[j] * ri[j] + pi[j] * rr[j];
     }
-    acc[0][0] = a0; acc[0][1] = a1; acc[0][2] = a2; acc[0][3] = b0; acc[0][4] = b1; acc[0][5] = b2;
-    acc[1][0] = c0; acc[1][1] = c1; acc[1][2] = c2; acc[1][3] = e0; acc[1][4] = e1; acc[1][5] = e2;
+}
+
+/* the 6 sums over the components of one station's flow (re, im) x (A w, A w^2, A w k) in the lanes'
+ * order (seaway.lane_sums): LANES partial sums side by side per weight, then across the lanes */
+COMPONENT_LOOPS static void station_sums(const PlantSea *sea, const double *restrict cr, const double *restrict ci,
+                                         double out[6])
+{
+    const double *restrict w[3] = {sea->weight[0], sea->weight[1], sea->weight[2]};
+    int b, j, l;
+#if defined(__GNUC__)
+    /* the LANES partial sums of a sum side by side in one vector (GCC's vector extension: elementwise IEEE
+       operations; plain C loops here kept the partial sums in memory) */
+    typedef double Lanes __attribute__((vector_size(LANES * sizeof(double))));
+    Lanes re, im, wb, sum[6];
+    memcpy(&re, cr, sizeof re);
+    memcpy(&im, ci, sizeof im);
+    for (b = 0; b < 3; ++b) {
+        memcpy(&wb, w[b], sizeof wb);
+        sum[b] = re * wb;
+        sum[3 + b] = im * wb;
+    }
+    for (j = LANES; j < PLANT_SEA_COMPONENTS; j += LANES) {
+        memcpy(&re, cr + j, sizeof re);
+        memcpy(&im, ci + j, sizeof im);
+        for (b = 0; b < 3; ++b) {
+            memcpy(&wb, w[b] + j, sizeof wb);
+            sum[b] += re * wb;
+            sum[3 + b] += im * wb;
+        }
+    }
+#else
+    double sum[6][LANES];
+    for (b = 0; b < 3; ++b)
+        for (l = 0; l < LANES; ++l) {
+            sum[b][l] = cr[l] * w[b][l];
+            sum[3 + b][l] = ci[l] * w[b][l];
+        }
+    for (j = LANES; j < PLANT_SEA_COMPONENTS; j += LANES)
+        for (b = 0; b < 3; ++b)
+            for (l = 0; l < LANES; ++l) {
+                sum[b][l] += cr[j + l] * w[b][j + l];
+                sum[3 + b][l] += ci[j + l] * w[b][j + l];
+            }
+#endif
+    for (b = 0; b < 6; ++b) {
+        out[b] = sum[b][0];
+        for (l = 1; l < LANES; ++l)
+            out[b] += sum[b][l];
+    }
 }
 
 /* Seaway.line_kinematics: per station the 6 sums over the components into sums[0..5][station]
- * (re: A w, A w^2, A w k; im: A w, A w^2, A w k). */
+ * (re: A w, A w^2, A w k; im: A w, A w^2, A w k), and with elevation non-NULL the surface's elevation (m)
+ * above each station. */
 static void line_sums(PlantSea *sea, double t, double s0, double depth, double along, double st,
-                      double *sums[6])
+                      double *sums[6], double *elevation)
 {
     const PlantHull *hull = sea->hull;
     const int n = PLANT_SEA_COMPONENTS;
     const double *k = sea->wavenumber;
     const int *order = st > 0.0 ? hull->descending : hull->ascending;
     const int *gap_id = st > 0.0 ? hull->descending_gap : hull->ascending_gap;
-    int previous = -1, previous_wet = 0, j;
+    int previous_wet = 0, rows = 0, step, j;
+    int *direct = sea->direct, *row_of = sea->row_of;
     for (int g = 0; g < hull->n_gaps; ++g)
-        sea->have_ratio[g] = 0;
-    for (int step = 0; step < hull->n; ++step) {
+        sea->gap_row[g] = -1;
+    /* which stations are evaluated directly and which step from the previous, with which row of
+       exponentials (the arguments first: real parts in row_arg, imaginary in row_cos) */
+    for (step = 0; step < hull->n; ++step) {
         const int i = order[step];
         const double d = depth - hull->x[i] * st;
         const int wet = d >= 0.0;
-        double *restrict cr = sea->flow_re + (size_t)i * n, *restrict ci = sea->flow_im + (size_t)i * n;
-        if (previous >= 0 && wet && previous_wet) {
+        direct[step] = !(step > 0 && wet && previous_wet);
+        if (!direct[step]) {
             const int id = gap_id[step];
-            const double gap = hull->gaps[id];
-            double *restrict rr = sea->ratio_re + (size_t)id * n, *restrict ri = sea->ratio_im + (size_t)id * n;
-            if (!sea->have_ratio[id]) {
+            if (sea->gap_row[id] < 0) {
+                const double gap = hull->gaps[id];
+                double *re = sea->row_arg + (size_t)rows * n, *im = sea->row_cos + (size_t)rows * n;
                 for (j = 0; j < n; ++j) {
-                    const double complex z = cexp(complex_of(k[j] * (gap * st), -(k[j] * (gap * along))));
-                    rr[j] = creal(z);
-                    ri[j] = cimag(z);
+                    re[j] = k[j] * (gap * st);
+                    im[j] = -(k[j] * (gap * along));
                 }
-                sea->have_ratio[id] = 1;
+                sea->gap_row[id] = rows++;
             }
-            const double *restrict pr = sea->flow_re + (size_t)previous * n;
-            const double *restrict pi = sea->flow_im + (size_t)previous * n;
-            for (j = 0; j < n; ++j) {
-                cr[j] = pr[j] * rr[j] - pi[j] * ri[j];
-                ci[j] = pr[j] * ri[j] + pi[j] * rr[j];
-            }
+            row_of[step] = sea->gap_row[id];
         } else {
             const double s = s0 + hull->x[i] * along;
+            double *re = sea->row_arg + (size_t)rows * n, *im = sea->row_cos + (size_t)rows * n;
             for (j = 0; j < n; ++j) {
-                const double complex z = cexp(complex_of(-k[j] * (wet ? d : 0.0),
-                                                         sea->omega[j] * t - k[j] * s + sea->phase[j]));
-                cr[j] = creal(z);
-                ci[j] = cimag(z);
+                re[j] = -k[j] * (wet ? d : 0.0);
+                im[j] = sea->omega[j] * t - k[j] * s + sea->phase[j];
             }
+            row_of[step] = rows++;
         }
-        previous = i;
         previous_wet = wet;
     }
-    /* each sum left to right from the first component (np.cumsum); two stations at a time, so that 12
-       independent additions, not 6, wait for the adder (the order within each sum is unchanged) */
-    for (int i = 0; i < hull->n; i += 2) {
-        const int i2 = i + 1 < hull->n ? i + 1 : i;
-        double acc[2][6];
-        for (int h = 0; h < 2; ++h) {
-            const double *cr = sea->flow_re + (size_t)(h ? i2 : i) * n, *ci = sea->flow_im + (size_t)(h ? i2 : i) * n;
-            for (int b = 0; b < 3; ++b) {
-                acc[h][b] = cr[0] * sea->weight[b][0];
-                acc[h][3 + b] = ci[0] * sea->weight[b][0];
+    /* each row's e^(x) (cos y, sin y), into row_arg (re) and row_exp (im) */
+    for (int row = 0; row < rows; ++row) {
+        double *re = sea->row_arg + (size_t)row * n, *im = sea->row_exp + (size_t)row * n;
+        double magnitude[PLANT_SEA_COMPONENTS];
+        exp_row(re, magnitude);
+        cos_sin_row(sea->row_cos + (size_t)row * n, sea->row_sin + (size_t)row * n);
+        times_row(magnitude, sea->row_cos + (size_t)row * n, sea->row_sin + (size_t)row * n, re, im);
+    }
+    int previous = -1;
+    for (step = 0; step < hull->n; ++step) {
+        const int i = order[step];
+        const double *re = sea->row_arg + (size_t)row_of[step] * n, *im = sea->row_exp + (size_t)row_of[step] * n;
+        const double *co = sea->row_cos + (size_t)row_of[step] * n, *si = sea->row_sin + (size_t)row_of[step] * n;
+        double *restrict cr = sea->flow_re + (size_t)i * n, *restrict ci = sea->flow_im + (size_t)i * n;
+        double *restrict ur = sea->phase_re + (size_t)i * n, *restrict ui = sea->phase_im + (size_t)i * n;
+        if (direct[step]) {
+            memcpy(cr, re, sizeof(double) * (size_t)n);
+            memcpy(ci, im, sizeof(double) * (size_t)n);
+            if (elevation) {
+                memcpy(ur, co, sizeof(double) * (size_t)n);
+                memcpy(ui, si, sizeof(double) * (size_t)n);
             }
+        } else {
+            step_row(cr, ci, sea->flow_re + (size_t)previous * n, sea->flow_im + (size_t)previous * n, re, im);
+            if (elevation)
+                step_row(ur, ui, sea->phase_re + (size_t)previous * n, sea->phase_im + (size_t)previous * n, co, si);
         }
-        accumulate_pair(sea, sea->flow_re + (size_t)i * n, sea->flow_im + (size_t)i * n,
-                        sea->flow_re + (size_t)i2 * n, sea->flow_im + (size_t)i2 * n, acc);
-        for (int b = 0; b < 6; ++b) {
-            sums[b][i] = acc[0][b];
-            sums[b][i2] = acc[1][b];
+        previous = i;
+    }
+    for (int i = 0; i < hull->n; ++i) {
+        double out[6];
+        station_sums(sea, sea->flow_re + (size_t)i * n, sea->flow_im + (size_t)i * n, out);
+        for (int b = 0; b < 6; ++b)
+            sums[b][i] = out[b];
+        if (elevation) {
+            double term[PLANT_SEA_COMPONENTS];
+            const double *ur = sea->phase_re + (size_t)i * n;
+            for (j = 0; j < n; ++j)
+                term[j] = ur[j] * sea->amplitude[j];
+            elevation[i] = lane_sum(term);
         }
     }
 }
@@ -387,17 +558,18 @@ static void generalised_force(PlantSea *sea, double t, const double x[PLANT_N_BO
     const double zc = hull->centre_z;
     const double along = r00 * sea->cos_chi + r01 * sea->sin_chi;
     double *sums[6], *vb1 = sea->scratch + 6 * m, *vb2 = sea->scratch + 7 * m, *wet = sea->scratch + 8 * m;
+    double *elevation = sea->scratch + 9 * m;
     double lost[6];
     int i;
     for (i = 0; i < 6; ++i)
         sums[i] = sea->scratch + i * m;
     const double s0 = (north * sea->cos_chi + east * sea->sin_chi) + zc * (r20 * sea->cos_chi + r21 * sea->sin_chi);
     const double d0 = depth + zc * r22;
-    line_sums(sea, t, s0, d0, along, st, sums);
-    /* the submerged fraction of each section (1: no water above it) and the buoyancy emerged ones lose */
     const int emerging = may_emerge(hull, depth, theta, sea->highest);
+    line_sums(sea, t, s0, d0, along, st, sums, emerging ? elevation : NULL);
+    /* the submerged fraction of each section (1: no water above it) and the buoyancy emerged ones lose */
     if (emerging)
-        free_surface(hull, depth, st, ct, sp, cp, sea->highest, sea, t, s0, along, wet, lost);
+        free_surface(hull, depth, st, ct, sp, cp, sea->highest, elevation, wet, lost);
     else
         for (i = 0; i < m; ++i)
             wet[i] = 1.0;
