@@ -199,36 +199,78 @@ ANGLE_LIMIT = 1.0e6            # rad: |y| above (|n| near 2^20) is left to math.
 
 
 def exp_of(x):
-    """exp(x) elementwise for an array x <= 0 (fdlibm e_exp.c; constants above)."""
+    """exp(x) elementwise for an array x <= 0 (fdlibm e_exp.c; constants above). In place where it can be
+    (numpy's cost here is per call), each operation the one the C does."""
     x = np.maximum(x, EXP_LOWEST)
-    kr = x * INV_LN2 + ROUND
+    kr = x * INV_LN2
+    kr += ROUND
     k = kr - ROUND
-    hi = x - k * LN2_HI
+    hi = k * LN2_HI
+    np.subtract(x, hi, out=hi)
     lo = k * LN2_LO
     r = hi - lo
     t = r * r
-    c = r - t * (EXP_P[0] + t * (EXP_P[1] + t * (EXP_P[2] + t * (EXP_P[3] + t * EXP_P[4]))))
-    e = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
+    c = _horner(t, EXP_P)
+    c *= t
+    np.subtract(r, c, out=c)                  # c = r - t (P1 + t (P2 + ...))
+    q = r * c
+    q /= 2.0 - c
+    np.subtract(lo, q, out=q)
+    q -= hi
+    e = np.subtract(1.0, q, out=q)            # 1 - ((lo - r c / (2 - c)) - hi)
     # times 2^k, k from the low bits of kr (ROUND's exponent leaves k there in two's complement)
-    two_k = ((kr.view(np.int64) - np.float64(ROUND).view(np.int64) + 1023) << 52).view(np.float64)
-    return e * two_k
+    bits = kr.view(np.int64)
+    bits -= _ROUND_BITS
+    bits <<= 52
+    e *= bits.view(np.float64)
+    return e
+
+
+_ROUND_BITS = int(np.float64(ROUND).view(np.int64)) - 1023   # minus the exponent bias: + 1023 after
+
+
+def _horner(z, coefficients):
+    """c0 + z (c1 + z (c2 + ...)), innermost first."""
+    p = z * coefficients[-1]
+    for c in coefficients[-2:0:-1]:
+        p += c
+        p *= z
+    p += coefficients[0]
+    return p
 
 
 def cos_sin(y):
     """(cos(y), sin(y)) elementwise for an array y (rad) (fdlibm k_cos.c, k_sin.c, e_rem_pio2.c)."""
-    n = (y * TWO_OVER_PI + ROUND) - ROUND
-    r = ((y - n * PIO2[0]) - n * PIO2[1]) - n * PIO2[2]
+    n = y * TWO_OVER_PI
+    n += ROUND
+    n -= ROUND
+    r = y - n * PIO2[0]
+    r -= n * PIO2[1]
+    r -= n * PIO2[2]
     z = r * r
-    s = r + (z * r) * (SIN_S[0] + z * (SIN_S[1] + z * (SIN_S[2] + z * (SIN_S[3] + z * (SIN_S[4]
-                                                                                      + z * SIN_S[5])))))
-    c = 1.0 - (0.5 * z - z * (z * (COS_C[0] + z * (COS_C[1] + z * (COS_C[2] + z * (COS_C[3] + z * (
-        COS_C[4] + z * COS_C[5])))))))
+    s = _horner(z, SIN_S)
+    s *= z * r
+    s += r                                    # r + z r (S1 + z (S2 + ...))
+    c = _horner(z, COS_C)
+    c *= z
+    c *= z
+    np.subtract(0.5 * z, c, out=c)
+    np.subtract(1.0, c, out=c)                # 1 - (z / 2 - z (z (C1 + z (C2 + ...))))
     # the quadrant q = n mod 4 (0..3, exact), and y's cos, sin from r's: (a, b) = (cos, sin)(q pi / 2)
-    q = n - 4.0 * (((n - 1.5) * 0.25 + ROUND) - ROUND)
-    a = np.abs(q - 2.0) - 1.0
-    b = 1.0 - np.abs(q - 1.0)
-    cos_y = a * c - b * s
-    sin_y = a * s + b * c
+    m = n - 1.5
+    m *= 0.25
+    m += ROUND
+    m -= ROUND
+    m *= 4.0
+    q = np.subtract(n, m, out=m)
+    a = np.abs(q - 2.0)
+    a -= 1.0
+    b = np.abs(q - 1.0)
+    np.subtract(1.0, b, out=b)
+    cos_y = a * c
+    cos_y -= b * s
+    sin_y = a * s
+    sin_y += b * c
     big = np.abs(y) > ANGLE_LIMIT
     if big.any():
         for i in zip(*np.nonzero(big)):

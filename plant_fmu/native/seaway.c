@@ -389,10 +389,12 @@ COMPONENT_LOOPS static void step_row(double *restrict cr, double *restrict ci, c
     }
 }
 
-/* the 6 sums over the components of one station's flow (re, im) x (A w, A w^2, A w k) in the lanes'
- * order (seaway.lane_sums): LANES partial sums side by side per weight, then across the lanes */
-COMPONENT_LOOPS static void station_sums(const PlantSea *sea, const double *restrict cr, const double *restrict ci,
-                                         double out[6])
+/* One station's flow c (re, im) and its 6 sums over the components (re, im) x (A w, A w^2, A w k) in the
+ * lanes' order (seaway.lane_sums): with pr NULL c is given; else c = p times the ratio r (step_row), made
+ * and summed in one pass. */
+COMPONENT_LOOPS static void station_sums(const PlantSea *sea, double *restrict cr, double *restrict ci,
+                                         const double *restrict pr, const double *restrict pi,
+                                         const double *restrict rr, const double *restrict ri, double out[6])
 {
     const double *restrict w[3] = {sea->weight[0], sea->weight[1], sea->weight[2]};
     int b, j, l;
@@ -401,24 +403,32 @@ COMPONENT_LOOPS static void station_sums(const PlantSea *sea, const double *rest
        operations; plain C loops here kept the partial sums in memory) */
     typedef double Lanes __attribute__((vector_size(LANES * sizeof(double))));
     Lanes re, im, wb, sum[6];
-    memcpy(&re, cr, sizeof re);
-    memcpy(&im, ci, sizeof im);
-    for (b = 0; b < 3; ++b) {
-        memcpy(&wb, w[b], sizeof wb);
-        sum[b] = re * wb;
-        sum[3 + b] = im * wb;
-    }
-    for (j = LANES; j < PLANT_SEA_COMPONENTS; j += LANES) {
-        memcpy(&re, cr + j, sizeof re);
-        memcpy(&im, ci + j, sizeof im);
-        for (b = 0; b < 3; ++b) {
+    memset(sum, 0, sizeof sum);   /* never read before the first block sets it; for the compiler */
+    for (j = 0; j < PLANT_SEA_COMPONENTS; j += LANES) {
+        if (pr) {
+            Lanes a, c, e, f;
+            memcpy(&a, pr + j, sizeof a);
+            memcpy(&c, pi + j, sizeof c);
+            memcpy(&e, rr + j, sizeof e);
+            memcpy(&f, ri + j, sizeof f);
+            re = a * e - c * f;
+            im = a * f + c * e;
+            memcpy(cr + j, &re, sizeof re);
+            memcpy(ci + j, &im, sizeof im);
+        } else {
+            memcpy(&re, cr + j, sizeof re);
+            memcpy(&im, ci + j, sizeof im);
+        }
+        for (b = 0; b < 3; ++b) {   /* the first block starts each sum (0 + x would turn -0.0 into +0.0) */
             memcpy(&wb, w[b] + j, sizeof wb);
-            sum[b] += re * wb;
-            sum[3 + b] += im * wb;
+            sum[b] = j == 0 ? re * wb : sum[b] + re * wb;
+            sum[3 + b] = j == 0 ? im * wb : sum[3 + b] + im * wb;
         }
     }
 #else
     double sum[6][LANES];
+    if (pr)
+        step_row(cr, ci, pr, pi, rr, ri);
     for (b = 0; b < 3; ++b)
         for (l = 0; l < LANES; ++l) {
             sum[b][l] = cr[l] * w[b][l];
@@ -498,32 +508,30 @@ static void line_sums(PlantSea *sea, double t, double s0, double depth, double a
         const double *co = sea->row_cos + (size_t)row_of[step] * n, *si = sea->row_sin + (size_t)row_of[step] * n;
         double *restrict cr = sea->flow_re + (size_t)i * n, *restrict ci = sea->flow_im + (size_t)i * n;
         double *restrict ur = sea->phase_re + (size_t)i * n, *restrict ui = sea->phase_im + (size_t)i * n;
+        double out[6];
         if (direct[step]) {
             memcpy(cr, re, sizeof(double) * (size_t)n);
             memcpy(ci, im, sizeof(double) * (size_t)n);
+            station_sums(sea, cr, ci, NULL, NULL, NULL, NULL, out);
             if (elevation) {
                 memcpy(ur, co, sizeof(double) * (size_t)n);
                 memcpy(ui, si, sizeof(double) * (size_t)n);
             }
         } else {
-            step_row(cr, ci, sea->flow_re + (size_t)previous * n, sea->flow_im + (size_t)previous * n, re, im);
+            station_sums(sea, cr, ci, sea->flow_re + (size_t)previous * n, sea->flow_im + (size_t)previous * n, re, im,
+                         out);
             if (elevation)
                 step_row(ur, ui, sea->phase_re + (size_t)previous * n, sea->phase_im + (size_t)previous * n, co, si);
         }
-        previous = i;
-    }
-    for (int i = 0; i < hull->n; ++i) {
-        double out[6];
-        station_sums(sea, sea->flow_re + (size_t)i * n, sea->flow_im + (size_t)i * n, out);
         for (int b = 0; b < 6; ++b)
             sums[b][i] = out[b];
         if (elevation) {
             double term[PLANT_SEA_COMPONENTS];
-            const double *ur = sea->phase_re + (size_t)i * n;
             for (j = 0; j < n; ++j)
                 term[j] = ur[j] * sea->amplitude[j];
             elevation[i] = lane_sum(term);
         }
+        previous = i;
     }
 }
 
