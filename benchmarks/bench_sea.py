@@ -4,12 +4,14 @@ plant, side by side in one run.
     python benchmarks/bench_sea.py [--fmus fmus] [--repeat 3] [--sea-state 4] [--direction-deg 0]
 
 The loop is thesis-depth-60ft (400 s simulated, 800 steps of 0.5 s) with the native controller
-(fmus/native/Controller8080.fmu), so that the plant's cost is what differs; per plant (pythonfmu, native)
-and sea (calm, `[plant] sea_state`) the best of --repeat runs of orchestrator.master.run. Printed: the
-real-time factor (simulated s per wall s) of the whole run and of the stepping loop, the time inside the
-plant's doStep, and the ratio calm / sea (how many times slower the sea makes the loop). The issue's
-target: >= 500x real time with a sea. Each sea run's recorded signals are compared between the two plant
-builds (a fast wrong run is no result). Not a test: numbers vary with load.
+(fmus/native/Controller8080.fmu), so that the plant's cost is what differs. The four configurations (plant
+pythonfmu / native, calm / `[plant] sea_state`) run interleaved, --repeat times, so that a change of load
+hits each alike; per configuration the medians of: the real-time factor (simulated s per wall s) of the
+whole run and of the stepping loop, the wall time inside the plant's doStep, and the process's CPU time of
+the run (time.process_time: what the run itself cost, whatever else the machine does). Then per plant the
+ratio sea / calm of the run's wall and CPU time and of the loop: the issue's target is at most 2 for the
+native plant. Each sea run's recorded signals are compared between the two plant builds (a fast wrong run
+is no result). Not a test: numbers vary with load.
 """
 
 from __future__ import annotations
@@ -17,7 +19,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import statistics
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,7 +33,7 @@ from orchestrator.master import run  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
 
 SCENARIO = "thesis-depth-60ft"
-TARGET = 500.0   # x real time with a sea: the speed a seaway study asked of the plant
+TARGET_RATIO = 2.0   # the native sea run at most twice the calm run (issue 25)
 
 
 def main() -> int:
@@ -48,31 +52,35 @@ def main() -> int:
     calm = load_scenario(SCENARIO)
     sea = dataclasses.replace(calm, plant_parameters={**calm.plant_parameters, "sea_state": args.sea_state,
                                                       "wave_direction": math.radians(args.direction_deg)})
-    # interleaved, so that a change of load hits every configuration alike; the best of the repeats kept
-    results: dict[tuple[str, str], object] = {}
+    # interleaved, so that a change of load hits every configuration alike; medians of the repeats
+    samples: dict[tuple[str, str], list[tuple[float, float, float, float]]] = {}
+    sea_results = {}
     for _ in range(args.repeat):
         for label, plant in plants.items():
             for name, scenario in (("calm", calm), ("sea", sea)):
+                cpu = time.process_time()
                 r = run(scenario, plant, controller)
-                key = (label, name)
-                if key not in results or r.wall_time < results[key].wall_time:
-                    results[key] = r
-    a, b = results[("pythonfmu", "sea")], results[("native", "sea")]
+                cpu = time.process_time() - cpu
+                samples.setdefault((label, name), []).append((r.wall_time, r.loop_time, r.fmu_time["plant"], cpu))
+                if name == "sea":
+                    sea_results[label] = r
+    median = {key: [statistics.median(v[i] for v in rows) for i in range(4)] for key, rows in samples.items()}
+    a, b = sea_results["pythonfmu"], sea_results["native"]
     same = all(np.array_equal(a[k], b[k]) for k in a.signals)
     simulated = float(calm.duration)
     print(f"{SCENARIO}, {len(a.time) - 1} steps of 0.5 s ({simulated:g} s), native controller, "
-          f"sea state {args.sea_state}, wave_direction {args.direction_deg:g} deg; best of {args.repeat}")
-    print(f"{'plant':<10} {'sea':<5} {'x real time (run)':>18} {'x real time (loop)':>19} {'plant doStep ms':>16}")
-    for (label, name), r in results.items():
-        print(f"{label:<10} {name:<5} {simulated / r.wall_time:>18.0f} {simulated / r.loop_time:>19.0f} "
-              f"{1e3 * r.fmu_time['plant']:>16.1f}")
+          f"sea state {args.sea_state}, wave_direction {args.direction_deg:g} deg; median of {args.repeat}")
+    print(f"{'plant':<10} {'sea':<5} {'x real time (run)':>18} {'x real time (loop)':>19} {'plant doStep ms':>16} "
+          f"{'CPU s (run)':>12}")
+    for (label, name), (wall, loop, plant_time, cpu) in median.items():
+        print(f"{label:<10} {name:<5} {simulated / wall:>18.0f} {simulated / loop:>19.0f} {1e3 * plant_time:>16.1f} "
+              f"{cpu:>12.3f}")
     for label in plants:
-        c, s = results[(label, "calm")], results[(label, "sea")]
-        print(f"{label}: the sea makes the run {s.wall_time / c.wall_time:.1f} times slower "
-              f"(loop {s.loop_time / c.loop_time:.1f}x)")
-    native_sea = simulated / b.wall_time
-    print(f"native plant in a sea: {native_sea:.0f}x real time, target {TARGET:g}x: "
-          f"{'met' if native_sea >= TARGET else 'NOT met'}")
+        c, s = median[(label, "calm")], median[(label, "sea")]
+        print(f"{label}: sea / calm: run {s[0] / c[0]:.2f}x wall, {s[3] / c[3]:.2f}x CPU; loop {s[1] / c[1]:.2f}x")
+    c, s = median[("native", "calm")], median[("native", "sea")]
+    print(f"native plant: the sea run costs {s[3] / c[3]:.2f}x the calm run's CPU ({s[0] / c[0]:.2f}x wall), "
+          f"target <= {TARGET_RATIO:g}x: {'met' if s[3] / c[3] <= TARGET_RATIO else 'NOT met'}")
     print(f"sea runs of both plant builds bit-identical: {same}")
     return 0 if same else 1
 

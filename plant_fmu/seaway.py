@@ -230,13 +230,18 @@ _ROUND_BITS = int(np.float64(ROUND).view(np.int64)) - 1023   # minus the exponen
 
 
 def _horner(z, coefficients):
-    """c0 + z (c1 + z (c2 + ...)), innermost first."""
+    """c0 + z (c1 + z (c2 + ...)), innermost first (coefficients of shape (2, 1, ...): two at once)."""
     p = z * coefficients[-1]
     for c in coefficients[-2:0:-1]:
         p += c
         p *= z
     p += coefficients[0]
     return p
+
+
+# SIN_S and COS_C side by side, shaped to multiply z of 1 or 2 dimensions into (2, ...)
+_SIN_COS = {ndim: tuple(np.array([a, b]).reshape((2,) + (1,) * ndim) for a, b in zip(SIN_S, COS_C))
+            for ndim in (1, 2)}
 
 
 def cos_sin(y):
@@ -248,10 +253,9 @@ def cos_sin(y):
     r -= n * PIO2[1]
     r -= n * PIO2[2]
     z = r * r
-    s = _horner(z, SIN_S)
+    s, c = _horner(z, _SIN_COS[z.ndim])       # both polynomials in one pass (numpy's cost is per call)
     s *= z * r
     s += r                                    # r + z r (S1 + z (S2 + ...))
-    c = _horner(z, COS_C)
     c *= z
     c *= z
     np.subtract(0.5 * z, c, out=c)
