@@ -144,7 +144,7 @@ def lane_sums(terms):
     n = terms.shape[-1]
     blocks = -(-n // LANES)
     # (blocks, ..., LANES), C-contiguous: numpy reduces a leading axis block by block, elementwise over the
-    # rest, i.e. sequentially (tests/test_sea_speed.py checks it against a plain loop)
+    # rest, i.e. sequentially (tests/test_sea_arithmetic.py checks it against a plain loop)
     padded = np.zeros((blocks,) + terms.shape[:-1] + (LANES,))
     flat = padded.reshape(blocks, -1, LANES)
     rows = terms.reshape(-1, n)
@@ -182,7 +182,7 @@ def _across_lanes(lanes):
 # same bits without a libm (whose vectorised numpy versions round otherwise) and the C loops vectorise:
 # fdlibm's kernels (Sun Microsystems 1993: e_exp.c; k_sin.c and k_cos.c without their tail term; the
 # medium case of e_rem_pio2.c, three 33-bit parts of pi/2, whose products with n are exact for |n| < 2^20).
-# Measured against math.exp/sin/cos: tests/test_sea_speed.py.
+# Measured against math.exp/sin/cos: tests/test_sea_arithmetic.py.
 ROUND = 6755399441055744.0     # 1.5 * 2^52: (v + ROUND) - ROUND is v rounded to an integer (|v| < 2^51)
 INV_LN2 = 1.44269504088896338700e+00
 LN2_HI, LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10

@@ -266,6 +266,6 @@ def _drag(cy, cz, vl, wl):
     """The cross-flow drag of each station (plant_fmu.equations._cross_flow) at local flow (vl, wl) (arrays
     over the stations; none below the cut-off)."""
     ucf = np.sqrt(vl * vl + wl * wl)
-    live = ucf > CROSS_FLOW_CUTOFF
+    live = ~(ucf <= CROSS_FLOW_CUTOFF)   # as the C's test (a NaN flow stays NaN)
     drag = (cy * vl * vl + cz * wl * wl) / np.where(live, ucf, 1.0)
     return np.where(live, -drag * vl, 0.0), np.where(live, -drag * wl, 0.0)

@@ -119,8 +119,8 @@ COMPONENT_LOOPS static void cos_sin_row(double *restrict y, double *restrict si)
 }
 
 /* re, im = e times (co, si) */
-COMPONENT_LOOPS static void times_row(const double *restrict e, const double *restrict co, const double *restrict si,
-                      double *restrict re, double *restrict im)
+COMPONENT_LOOPS static void times_row(const double *restrict e, const double *restrict co,
+                                      const double *restrict si, double *restrict re, double *restrict im)
 {
     for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
         re[j] = e[j] * co[j];
