@@ -239,6 +239,7 @@ def _horner(z, coefficients):
     return p
 
 
+_QUADRANT_COS, _QUADRANT_SIN = np.array([1.0, 0.0, -1.0, 0.0]), np.array([0.0, 1.0, 0.0, -1.0])
 # SIN_S and COS_C side by side, shaped to multiply z of 1 or 2 dimensions into (2, ...)
 _SIN_COS = {ndim: tuple(np.array([a, b]).reshape((2,) + (1,) * ndim) for a, b in zip(SIN_S, COS_C))
             for ndim in (1, 2)}
@@ -260,17 +261,10 @@ def cos_sin(y):
     c *= z
     np.subtract(0.5 * z, c, out=c)
     np.subtract(1.0, c, out=c)                # 1 - (z / 2 - z (z (C1 + z (C2 + ...))))
-    # the quadrant q = n mod 4 (0..3, exact), and y's cos, sin from r's: (a, b) = (cos, sin)(q pi / 2)
-    m = n - 1.5
-    m *= 0.25
-    m += ROUND
-    m -= ROUND
-    m *= 4.0
-    q = np.subtract(n, m, out=m)
-    a = np.abs(q - 2.0)
-    a -= 1.0
-    b = np.abs(q - 1.0)
-    np.subtract(1.0, b, out=b)
+    # the quadrant q = n mod 4, and y's cos, sin from r's: (a, b) = (cos, sin)(q pi / 2), the very values the
+    # C's arithmetic q = n - 4 rint((n - 1.5) / 4), a = |q - 2| - 1, b = 1 - |q - 1| gives (fewer numpy calls)
+    q = n.astype(np.int64) & 3
+    a, b = _QUADRANT_COS[q], _QUADRANT_SIN[q]
     cos_y = a * c
     cos_y -= b * s
     sin_y = a * s

@@ -112,7 +112,6 @@ class HullStrips:
         self.cy = (vehicle.rho * load_area + my) * wl
         self.cz = (vehicle.rho * load_area + mz) * wl
         self.drag = [(x, cy, cz) for x, cy, cz in cross_flow_stations(vehicle)]
-        self.drag_x, self.drag_cy, self.drag_cz = (np.array(v) for v in zip(*self.drag))
         self.mean_weights = wl / math.fsum(wl.tolist())
         self.lift = {n: vehicle.dimensional(n) for n in LIFT_TERMS}
         self.inverse_mass = inverse_mass_rows(vehicle)
@@ -232,16 +231,15 @@ class SeaForces:
         N = sequential_sum((hull.x * fy).tolist())
         # relative velocity in the cross-flow drag: the difference to the calm drag, on the CG's line as the
         # calm drag it corrects (so no roll moment), with the flow at the section's centre
-        xs = hull.drag_x
-        vl, wl = v + xs * r, w - xs * q
-        dy, dz = _drag(hull.drag_cy, hull.drag_cz, vl - vb1, wl - vb2)
-        cy0, cz0 = _drag(hull.drag_cy, hull.drag_cz, vl, wl)
-        ey, ez = (dy - cy0) * wet, (dz - cz0) * wet
-        for x_i, ey_i, ez_i in zip(xs.tolist(), ey.tolist(), ez.tolist()):   # left to right, as the C
-            Y += ey_i
-            Z += ez_i
-            M -= x_i * ez_i
-            N += x_i * ey_i
+        for (xs, cy, cz), vf, wf, s in zip(hull.drag, vb1.tolist(), vb2.tolist(), wet.tolist()):
+            vl, wl = v + xs * r, w - xs * q
+            dy, dz = _drag(cy, cz, vl - vf, wl - wf)
+            cy0, cz0 = _drag(cy, cz, vl, wl)
+            ey, ez = (dy - cy0) * s, (dz - cz0) * s
+            Y += ey
+            Z += ez
+            M -= xs * ez
+            N += xs * ey
         # and in the linear lift terms, with the hull mean of the orbital velocity (dry sections: none)
         vm = sequential_sum((hull.mean_weights * vb1 * wet).tolist())
         wm = sequential_sum((hull.mean_weights * vb2 * wet).tolist())
@@ -262,10 +260,10 @@ class SeaForces:
         return self.seaway.elevation(t, north, east)
 
 
-def _drag(cy, cz, vl, wl):
-    """The cross-flow drag of each station (plant_fmu.equations._cross_flow) at local flow (vl, wl) (arrays
-    over the stations; none below the cut-off)."""
-    ucf = np.sqrt(vl * vl + wl * wl)
-    live = ~(ucf <= CROSS_FLOW_CUTOFF)   # as the C's test (a NaN flow stays NaN)
-    drag = (cy * vl * vl + cz * wl * wl) / np.where(live, ucf, 1.0)
-    return np.where(live, -drag * vl, 0.0), np.where(live, -drag * wl, 0.0)
+def _drag(cy: float, cz: float, vl: float, wl: float) -> tuple[float, float]:
+    """The cross-flow drag of one station (plant_fmu.equations._cross_flow) at local flow (vl, wl)."""
+    ucf = math.sqrt(vl * vl + wl * wl)
+    if ucf <= CROSS_FLOW_CUTOFF:
+        return 0.0, 0.0
+    drag = (cy * vl * vl + cz * wl * wl) / ucf
+    return -drag * vl, -drag * wl
