@@ -78,7 +78,9 @@ def controller_memory_map() -> str:
         (_span(s["START"], s["GAINS"] - 1),
          f"code: START {_hex(s['START'])}, PASS {_hex(s['PASS'])}, subroutines, the fp24 library (FADD "
          f"{_hex(s['FADD'])}, FMUL {_hex(s['FMUL'])}), DWTS {_hex(s['DWTS'])} (derivative weights), "
-         f"DEFK {_hex(s['DEFK'])} (K for h = 0.5 s)"),
+         f"DEFK {_hex(s['DEFK'])} (K for h = 0.5 s), HGAINS {_hex(s['HGAINS'])} (heading gains by IU), TCL "
+         f"{_hex(s['TCL'])} (trim loop constants); the library starts at its old page offset (FSUB "
+         f"{_hex(s['FSUB'])}), the bytes before it are 00H"),
         (_span(s["GAINS"], s["GEND"] - 1),
          f"GAINS: {GAIN_ROWS} rows (18 × 5 × 5) of 8 fp24 gains = {s['GEND'] - s['GAINS']:,} bytes, the end "
          f"of the ROM image (GEND = {_hex(s['GEND'])})"),
@@ -124,10 +126,13 @@ def controller_port_map() -> str:
                               f"({channel.symbol}) | {lsb(channel)} | {amount(low, channel)} .. "
                               f"{amount(high, channel)} |")
 
-    limiter_bit = ch.SWITCH_LIMITER.bit_length() - 1
-    rows = [word_row(c, "in") for c in ch.INPUTS] + [word_row(c, "out") for c in ch.OUTPUTS] + [
-        (ch.SWITCH_PORT, f"| {ch.SWITCH_PORT:02X} | in | switches: bit {limiter_bit} = error limiter on "
-                         f"(`error_limiter`) | | |"),
+    bits = ", ".join(f"bit {mask.bit_length() - 1} = {what} (`{name}`)" for mask, what, name in (
+        (ch.SWITCH_LIMITER, "error limiter on", "error_limiter"),
+        (ch.SWITCH_HEADING, "heading autopilot on", "heading_autopilot"),
+        (ch.SWITCH_TRIM, "trim loop on", "trim_control")))
+    rows = [word_row(c, "in") for c in ch.INPUTS + ch.HEADING_INPUTS] + \
+        [word_row(c, "out") for c in ch.OUTPUTS + ch.AUX_OUTPUTS] + [
+        (ch.SWITCH_PORT, f"| {ch.SWITCH_PORT:02X} | in | switches: {bits} | | |"),
         (ch.FLAGS_PORT, f"| {ch.FLAGS_PORT:02X}/{ch.FLAGS_PORT + 1:02X} | out | clamp flags word "
                         f"(`clamp_flags`): " + ", ".join(f"{f.value} {f.name}" for f in ch.ClampFlag) + " | | |"),
         (ch.IU_PORT, f"| {ch.IU_PORT:02X} | out | the speed index IU used (`table_index`) | 1 | "

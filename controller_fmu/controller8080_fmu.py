@@ -83,15 +83,23 @@ class Controller8080(GuardedSlave):
     def step(self, current_time: float, step_size: float) -> None:
         words = adc_words(self.depth, self.pitch, self.speed, self.ordered_depth, self.ordered_pitch,
                           self.c1, self.c2, self.iw1, self.iw2)
+        heading = (ch.HEADING.word(self.heading), ch.ORDERED_HEADING.word(self.ordered_heading))
+        switches = (ch.SWITCH_HEADING if self.heading_autopilot else 0) | (ch.SWITCH_TRIM if self.trim_control else 0)
         before = self._cpu.snapshot()
         try:
-            result = self._cpu.sample(words, bool(self.error_limiter))
+            result = self._cpu.sample(words, bool(self.error_limiter), heading=heading, switches=switches)
         except FirmwareError as exc:
             self._cpu.rollback(before)
             raise ProjectError(f"{exc}; the step is refused and the machine restored") from None
         self.adc_depth, self.adc_pitch, self.adc_speed = words[0], words[1], words[2]
         self.dac_stern, self.dac_bow = result.stern_word, result.bow_word
         self.stern_plane_order, self.bow_plane_order = result.stern, result.bow
+        self.adc_heading = heading[0]
+        self.dac_rudder, self.dac_trim_pump = result.rudder_word, result.trim_pump_word
+        self.dac_ballast_pump = result.ballast_pump_word
+        self.rudder_order = ch.RUDDER.value(result.rudder_word)
+        self.trim_pump_order = ch.TRIM_PUMP.value(result.trim_pump_word)
+        self.ballast_pump_order = ch.BALLAST_PUMP.value(result.ballast_pump_word)
         self.clamp_flags = int(result.flags)
         self.table_index = result.iu
         self.cycles = result.t_states

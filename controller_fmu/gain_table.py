@@ -251,3 +251,84 @@ def weight_indices(w1: float, w2: float, schedule: Schedule = THESIS_SCHEDULE) -
             raise GainsError(f"{name} = {value!r} is not in the schedule ({', '.join(f'{x:g}' for x in grid)})")
         out.append(hits[0] + 1)
     return out[0], out[1]
+
+
+# --------------------------------------------------------------------------------- the heading autopilot's table
+
+HEADING_FORMAT = "dockhorn-heading-gains/1"
+HEADING_STATE_NAMES = ("v", "r", "psi")
+HEADING_STATE_UNITS = ("ft/s", "rad/s", "rad")
+HEADING_F_ROW_UNITS = ("rad/(ft/s)", "rad/(rad/s)", "rad/rad")
+
+
+@dataclass
+class HeadingTable:
+    """F[IU-1, I] of the rudder law dr = (1/c_r) sum_I F(I) y_I, y = [v, r, psi - psi_ordered] per speed,
+    with the design's weights (Q = diag(0, w_r, w_psi), S = c_r) and the closed-loop poles of the law the
+    firmware applies (v not measured: F(1) left out, docs/gains.md section 8)."""
+
+    ff: np.ndarray                 # (n_speeds, 3): F(v), F(r), F(psi) in HEADING_F_ROW_UNITS
+    speeds_ftps: tuple[float, ...]
+    w_r: float                     # (s/rad)^2
+    w_psi: float                   # 1/rad^2
+    c_r: float
+    vehicle_name: str
+    vehicle_file: str
+    vehicle_sha256: str | None
+    g: np.ndarray                  # (n_speeds, 3, 3) thesis units
+    b: np.ndarray                  # (n_speeds, 3, 1)
+    poles: np.ndarray              # (n_speeds, 3) complex: eig(G + B F_out^T / c_r), F_out = (0, F(r), F(psi))
+
+    def to_dict(self) -> dict:
+        return {
+            "format": HEADING_FORMAT,
+            "description": "heading autopilot: steady-state LQR gains F = -K B of the sway/yaw/heading model "
+                           "per speed, FF[IU][I] (0-based)",
+            "vehicle": {"name": self.vehicle_name, "file": self.vehicle_file, "sha256": self.vehicle_sha256},
+            "control_law": "dr = (1/c_r) * (F[1] r + F[2] (psi - psi_ordered)); F[0] (sway v) is not applied: "
+                           "v is not measured",
+            "state": [{"name": n, "unit": u} for n, u in zip(HEADING_STATE_NAMES, HEADING_STATE_UNITS)],
+            "f_row_units": list(HEADING_F_ROW_UNITS),
+            "speeds_ftps": list(self.speeds_ftps),
+            "w_r": self.w_r, "w_psi": self.w_psi, "c_r": self.c_r,
+            "G": self.g.tolist(), "B": self.b.tolist(),
+            "poles_applied_law": [[[float(p.real), float(p.imag)] for p in row] for row in self.poles],
+            "ff": self.ff.tolist(),
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=1) + "\n"
+
+    def write_json(self, path: str | Path) -> Path:
+        path = Path(path)
+        try:
+            atomic_write(path, self.to_json())
+        except OSError as exc:
+            raise ProjectError(f"{path}: cannot write the heading gain table: {exc}") from None
+        return path
+
+    @classmethod
+    def from_json(cls, path: str | Path) -> "HeadingTable":
+        path = Path(path)
+        try:
+            data = json.loads(read_text(path, f"{path}: cannot read", GainsError, limit=MAX_GAIN_TABLE_FILE))
+        except json.JSONDecodeError as exc:
+            raise GainsError(f"{path}: not valid JSON: {exc}") from None
+        if not isinstance(data, dict) or data.get("format") != HEADING_FORMAT:
+            got = data.get("format") if isinstance(data, dict) else type(data).__name__
+            raise GainsError(f"{path}: format {got!r} is not {HEADING_FORMAT!r}")
+        try:
+            ff = np.array(data["ff"], dtype=float)
+            table = cls(ff=ff, speeds_ftps=tuple(data["speeds_ftps"]), w_r=float(data["w_r"]),
+                        w_psi=float(data["w_psi"]), c_r=float(data["c_r"]),
+                        vehicle_name=data["vehicle"]["name"], vehicle_file=data["vehicle"]["file"],
+                        vehicle_sha256=data["vehicle"].get("sha256"), g=np.array(data["G"], dtype=float),
+                        b=np.array(data["B"], dtype=float),
+                        poles=np.array([[complex(re, im) for re, im in row]
+                                        for row in data["poles_applied_law"]]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise GainsError(f"{path}: malformed heading gain table ({type(exc).__name__}: {exc})") from None
+        if ff.shape != (len(table.speeds_ftps), 3) or not np.all(np.isfinite(ff)):
+            raise GainsError(f"{path}: ff has shape {ff.shape}, expected ({len(table.speeds_ftps)}, 3) of "
+                             "finite numbers")
+        return table

@@ -34,6 +34,8 @@ _WEIGHTS = (ch.C_MIN_COUNTS * ch.WEIGHT_LSB, ch.C_MAX_COUNTS * ch.WEIGHT_LSB)
 _SELECTORS = (ch.IW_MIN, ch.IW_MAX)
 _DAC_LOW, _DAC_HIGH = ch.STERN.range
 _LIMITER_BIT = ch.SWITCH_LIMITER.bit_length() - 1
+_HEADING_BIT = ch.SWITCH_HEADING.bit_length() - 1
+_TRIM_BIT = ch.SWITCH_TRIM.bit_length() - 1
 
 CONTROLLER_VARIABLES: tuple[Var, ...] = (
     # inputs (A/D channels, quantised at every doStep: channels.py)
@@ -70,7 +72,8 @@ CONTROLLER_VARIABLES: tuple[Var, ...] = (
     Var("dac_bow", N, O, ch.ZERO_WORD, "bow-plane D/A word of the last pass", fmi3_type="UInt16"),
     Var("clamp_flags", N, O, 0, "what the last pass clamped (bits: 1 speed below table, 2 above, 4 iw1, "
         "8 iw2, 16 c1, 32 c2, 64 depth error limited, 128 pitch error limited, 256 stern D/A saturated, "
-        "512 bow D/A saturated)", fmi3_type="UInt16"),
+        "512 bow D/A saturated, 1024 heading error limited, 2048 rudder D/A saturated, 4096 trim pump at full "
+        "flow, 8192 auxiliary tank pump at full flow)", fmi3_type="UInt16"),
     Var("table_index", N, O, 0, "the speed index IU (1..18) the last pass used", fmi3_type="UInt8"),
     # parameters
     Var("clock_frequency", R, P, thesis.CLOCK_FREQUENCY, "8080 clock frequency", "Hz", minimum=1.0),
@@ -90,4 +93,25 @@ CONTROLLER_VARIABLES: tuple[Var, ...] = (
     Var("rate_estimator", S, P, ch.RateEstimator.LSQ5.value, "bundled ROM: the depth and pitch rates from "
         "'lsq5' (the thesis's 5-point least-squares derivative) or 'kalman' (a steady-state Kalman filter "
         "designed for h = 0.5 s, docs/controller.md)"),
+    # appended (issue 20): the heading autopilot and the trim loop; the rows above keep their value references
+    Var("heading", R, I, 0.0, _adc(ch.HEADING, "measured heading, positive bow to starboard, any number of "
+        "turns (the A/D word wraps: 65536 counts per turn)"), "rad", "deg", **_plausible(ch.HEADING)),
+    Var("ordered_heading", R, I, 0.0, _adc(ch.ORDERED_HEADING, "ordered heading (wraps as heading)"), "rad",
+        "deg", **_plausible(ch.ORDERED_HEADING)),
+    Var("heading_autopilot", B, I, False, f"true: the firmware steers the ordered heading with the rudder "
+        f"(switch port {ch.SWITCH_PORT:02X}H bit {_HEADING_BIT}); false: rudder_order stays 0"),
+    Var("trim_control", B, I, False, f"true: the firmware's trim loop orders the trim and auxiliary-tank pumps "
+        f"(switch port {ch.SWITCH_PORT:02X}H bit {_TRIM_BIT}); false: both pump orders stay 0"),
+    Var("rudder_order", R, O, 0.0, f"rudder order from the D/A word (1 LSB = {ch.RUDDER.lsb_text}), positive "
+        "bow to port", "rad", "deg"),
+    Var("dac_rudder", N, O, ch.ZERO_WORD, "rudder D/A word of the last pass", fmi3_type="UInt16"),
+    Var("trim_pump_order", R, O, 0.0, f"trim pump order from the D/A word (1 LSB = {ch.TRIM_PUMP.lsb_text}), "
+        "fraction of rated flow, positive moves water from the after to the forward trim tank", "1"),
+    Var("ballast_pump_order", R, O, 0.0, f"auxiliary tank pump order from the D/A word (1 LSB = "
+        f"{ch.BALLAST_PUMP.lsb_text}), fraction of rated flow, positive floods sea water in", "1"),
+    Var("dac_trim_pump", N, O, ch.ZERO_WORD, "trim pump D/A word of the last pass", fmi3_type="UInt16"),
+    Var("dac_ballast_pump", N, O, ch.ZERO_WORD, "auxiliary tank pump D/A word of the last pass",
+        fmi3_type="UInt16"),
+    Var("adc_heading", N, O, ch.ZERO_WORD, "heading A/D word of the last sample (binary angle)",
+        fmi3_type="UInt16"),
 )

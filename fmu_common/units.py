@@ -12,6 +12,7 @@ import math
 FT = 0.3048                   # m: the international foot (exact)
 INCH = FT / 12.0              # m
 DEG = math.pi / 180.0         # rad (what math.radians multiplies by)
+LBF = 0.45359237 * 9.80665    # N: the pound-force (the avoirdupois pound under standard gravity, exact)
 KNOT = 0.514444               # m/s: the international knot (1852 m/h) to six figures, the display unit "kn"
 
 # Every SI unit an FMU variable may declare: the exponents of its base units (modelDescription.xml

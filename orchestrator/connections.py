@@ -55,7 +55,18 @@ DEFAULT_COMMANDS = {
     "command_speed": "plant.command_speed", "rudder": "plant.rudder_order",
     "ordered_depth": "controller.ordered_depth", "ordered_pitch": "controller.ordered_pitch",
     "c1": "controller.c1", "c2": "controller.c2", "iw1": "controller.iw1", "iw2": "controller.iw2",
+    # delivered only to an FMU that has them, unless the scenario uses them (OPTIONAL_COMMANDS)
+    "ordered_heading": "controller.ordered_heading", "heading_autopilot": "controller.heading_autopilot",
+    "trim_control": "controller.trim_control",
 }
+# Commands of the heading autopilot and the trim loop (issue 20): an FMU without the default map's variable
+# is no error until a scenario switches the law on or orders a heading (master.Stepper says so).
+OPTIONAL_COMMANDS = frozenset({"ordered_heading", "heading_autopilot", "trim_control"})
+# Controller outputs the default map connects to the plant's input of the same name only while the scenario
+# switch (a command key above) is on; off, that plant input keeps its scenario command (the open-loop rudder)
+# or its start value (pumps stopped).
+SWITCHED_OUTPUTS = {"rudder_order": "heading_autopilot", "trim_pump_order": "trim_control",
+                    "ballast_pump_order": "trim_control"}
 DEFAULT_OPTIONS = {
     "error_limiter": "controller.error_limiter", "plane_limits": "plant.plane_limits",
     "initial_depth": "plant.initial_depth", "initial_speed": "plant.initial_speed",
@@ -64,13 +75,15 @@ DEFAULT_OPTIONS = {
     "sea_state": "plant.sea_state", "wave_seed": "plant.wave_seed", "wave_direction": "plant.wave_direction",
     "depth_noise": "plant.depth_noise", "pitch_noise": "plant.pitch_noise", "depth_bias": "plant.depth_bias",
     "pitch_bias": "plant.pitch_bias", "noise_seed": "plant.noise_seed",
-    "rate_estimator": "controller.rate_estimator",
+    "rate_estimator": "controller.rate_estimator", "initial_heading": "plant.initial_heading",
+    "initial_excess_weight": "plant.initial_excess_weight", "initial_excess_moment": "plant.initial_excess_moment",
 }
 # Options a scenario sets only when it uses them (the sea, sensor noise, the rate estimator): an FMU
 # without the default map's variable is no error until a scenario gives the option a value
 # (option_targets); a map file that names a variable for one is checked like any other.
 OPTIONAL_OPTIONS = frozenset({"sea_state", "wave_seed", "wave_direction", "depth_noise", "pitch_noise",
-                              "depth_bias", "pitch_bias", "noise_seed", "rate_estimator"})
+                              "depth_bias", "pitch_bias", "noise_seed", "rate_estimator", "initial_heading",
+                              "initial_excess_weight", "initial_excess_moment"})
 
 
 @dataclass(frozen=True)
@@ -96,6 +109,8 @@ SIGNAL_ROLES: dict[str, SignalRole] = {
     "overrun": SignalRole("controller", None, ("Boolean", "Integer"), "the last pass overran the period"),
     "cycles": SignalRole("controller", None, ("Integer", "Real"), "T-states of the last control pass"),
     "wave_elevation": SignalRole("plant", "m", ("Real",), "sea surface elevation at the boat, positive up"),
+    "heading": SignalRole("plant", "rad", ("Real",), "heading, positive bow to starboard"),
+    "rudder": SignalRole("plant", "rad", ("Real",), "actual rudder angle"),
 }
 REQUIRED_ROLES = ("depth",)   # the summary is about a depth change
 
@@ -222,6 +237,10 @@ def _is_output(v) -> bool:
     return v is not None and v.causality == "output"
 
 
+def _is_input(v) -> bool:
+    return v is not None and v.causality == "input"
+
+
 def _a(word: str) -> str:
     """'an input', 'an output', 'a parameter', 'an Integer'."""
     return f"{'an' if word[:1].lower() in 'aeiou' else 'a'} {word}"
@@ -259,11 +278,18 @@ def _variable(cmap: ConnectionMap, variables: dict[str, dict], ep: Endpoint, wha
 
 
 def resolve(cmap: ConnectionMap, variables: dict[str, dict],
-            warn: Callable[[str], None] = _stderr_warning) -> tuple[tuple[Endpoint, Endpoint], ...]:
+            warn: Callable[[str], None] = _stderr_warning,
+            switches: frozenset[str] = frozenset()) -> tuple[tuple[Endpoint, Endpoint], ...]:
     """Check the map against the FMUs' variables ({role: {name: fmpy ScalarVariable}}) and return the
-    connections (from, to). Raises MapError naming the variable and the problem; `warn`s (one line each)
+    connections (from, to). `switches`: the SWITCHED_OUTPUTS laws the scenario switches on (their outputs
+    then feed the plant). Raises MapError naming the variable and the problem; `warn`s (one line each)
     about a connection with a unit on one side only."""
     if cmap.connections is None:
+        for name, switch in SWITCHED_OUTPUTS.items():
+            if switch in switches and not (_is_output(variables["controller"].get(name))
+                                           and _is_input(variables["plant"].get(name))):
+                raise MapError(f"{cmap.source}: the scenario switches {switch} on, but the controller has no "
+                               f"output {name!r} or the plant no input {name!r} to connect it to")
         pairs = []
         measured = {m: n for n, m in SENSED.items() if _is_output(variables["plant"].get(m))}
         for src, dst in (("plant", "controller"), ("controller", "plant")):
@@ -271,6 +297,8 @@ def resolve(cmap: ConnectionMap, variables: dict[str, dict],
                 if src == "plant" and name in SENSED.keys() and SENSED[name] in measured:
                     continue   # its sensor's output feeds the controller instead
                 target = measured.get(name, name) if src == "plant" else name
+                if src == "controller" and SWITCHED_OUTPUTS.get(name, "") not in switches | {""}:
+                    continue   # its law is switched off: the plant input keeps its command
                 w = variables[dst].get(target)
                 if v.causality == "output" and w is not None and w.causality == "input":
                     pairs.append((Endpoint(src, name), Endpoint(dst, target)))
@@ -304,7 +332,8 @@ def resolve(cmap: ConnectionMap, variables: dict[str, dict],
                  f"[units] of the map: \"{unknown}\" = \"{unit}\")")
     for what, table, causality in (("command", cmap.commands, "input"), ("option", cmap.options, "parameter")):
         for key, ep in table.items():
-            if ep is None or (what == "option" and _optional_absent(cmap, variables, key)):
+            if ep is None or (what == "option" and _optional_absent(cmap, variables, key)) or \
+                    (what == "command" and key in OPTIONAL_COMMANDS and ep.name not in variables[ep.role]):
                 continue
             v = variables[ep.role].get(ep.name)
             if v is None:
@@ -351,10 +380,14 @@ def option_targets(cmap: ConnectionMap, variables: dict[str, dict]) -> dict[str,
 
 
 def check_inputs(cmap: ConnectionMap, variables: dict[str, dict],
-                 connections: tuple[tuple[Endpoint, Endpoint], ...], set_by_scenario: set[Endpoint]) -> None:
+                 connections: tuple[tuple[Endpoint, Endpoint], ...], set_by_scenario: set[Endpoint],
+                 switches: frozenset[str] = frozenset()) -> None:
     """Refuse a loop in which an input is neither connected, nor set by a scenario command or by the
-    scenario's [plant]/[controller] tables, nor held by the map: it would silently keep its start value."""
+    scenario's [plant]/[controller] tables, nor held by the map: it would silently keep its start value.
+    A plant input of a SWITCHED_OUTPUTS law that is off keeps its start value on purpose (the law's off)."""
     covered = {to for _, to in connections} | set(cmap.hold) | set(set_by_scenario)
+    if cmap.connections is None:
+        covered |= {Endpoint("plant", name) for name, switch in SWITCHED_OUTPUTS.items() if switch not in switches}
     covered |= {ep for ep in cmap.commands.values() if ep is not None}
     missing = [Endpoint(role, name) for role in ROLES for name, v in variables[role].items()
                if v.causality == "input" and Endpoint(role, name) not in covered]

@@ -30,7 +30,7 @@ import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
 
-from orchestrator.connections import (OPTIONAL_OPTIONS, SIGNAL_ROLES, ConnectionMap, Endpoint, check_inputs,
+from orchestrator.connections import (OPTIONAL_COMMANDS, OPTIONAL_OPTIONS, SIGNAL_ROLES, ConnectionMap, Endpoint, check_inputs,
                                       default_map, option_targets, resolve, resolve_signals, units_of)
 from orchestrator.fmu_instance import FmuInstance
 from orchestrator.scenario import OPTION_KEYS, Scenario, ScenarioError
@@ -196,7 +196,8 @@ class Stepper:
         self.n = 0   # communication points stepped: t = n * h
         self.fmus = fmus = {"plant": plant, "controller": ctrl}
         self.variables = variables = {role: f.variables for role, f in fmus.items()}
-        connections = resolve(cmap, variables)
+        switches = scenario.switches()
+        connections = resolve(cmap, variables, switches=switches)
         # the scenario's [plant]/[controller] tables may set an input by name before initialisation
         preset = {Endpoint(role, name) for role, table in (("plant", scenario.plant_parameters),
                                                            ("controller", scenario.controller_parameters))
@@ -206,7 +207,7 @@ class Stepper:
                 raise InputError(f"scenario {scenario.source or scenario.name}: [{ep.role}] {ep.name}: the "
                                  f"{ep.role} FMU ({fmus[ep.role].path.name}) has no variable {ep.name!r}; "
                                  f"the scenario's [{ep.role}] table is written for another {ep.role} FMU")
-        check_inputs(cmap, variables, connections, preset)
+        check_inputs(cmap, variables, connections, preset, switches)
         self.roles = resolve_signals(cmap, variables, connections)
         self.sides = sides = {"plant": _Side("plant", plant), "controller": _Side("controller", ctrl)}
 
@@ -218,6 +219,7 @@ class Stepper:
         parameters["controller"].update(scenario.controller_parameters)
 
         self.schedule = command_schedule(scenario, cmap, h, int(round(scenario.duration / h)))
+        _drop_absent_optional_commands(self.schedule, scenario, cmap, variables, fmus)
         at_zero = self.schedule.pop(0, {})
         for (role, name), value in at_zero.items():
             fmus[role].set(name, value)
@@ -304,6 +306,21 @@ class Stepper:
     def io_time(self) -> dict[str, float]:
         """s inside each FMU's get/set in the loop so far."""
         return {role: side.io for role, side in self.sides.items()}
+
+
+def _drop_absent_optional_commands(schedule: dict, scenario: Scenario, cmap: ConnectionMap,
+                                   variables: dict[str, dict], fmus: dict) -> None:
+    """Take the OPTIONAL_COMMANDS an FMU lacks out of `schedule`; InputError if the scenario uses one (switches
+    a law on, orders a heading other than the initial one)."""
+    for key in OPTIONAL_COMMANDS:
+        ep = cmap.commands.get(key)
+        if ep is None or ep.name in variables[ep.role]:
+            continue
+        if scenario.uses(key):
+            raise InputError(f"scenario {scenario.source or scenario.name} uses {key!r}, but the {ep.role} FMU "
+                             f"({fmus[ep.role].path.name}) has no variable {ep.name!r} to receive it")
+        for step in schedule.values():
+            step.pop((ep.role, ep.name), None)
 
 
 def option_parameters(scenario: Scenario, cmap: ConnectionMap, variables: dict[str, dict]) -> dict[Endpoint, object]:

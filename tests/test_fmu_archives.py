@@ -28,7 +28,8 @@ PLANT = sorted(PYTHONFMU_RUNTIME + FMU_COMMON + PYTHONFMU_FILES + [
 CONTROLLER = sorted(PYTHONFMU_RUNTIME + FMU_COMMON + PYTHONFMU_FILES + [
     "binaries/linux64/Controller8080.so", "binaries/win64/Controller8080.dll",
     "documentation/README.md", "documentation/firmware/controller.asm", "documentation/firmware/fp24.asm",
-    "documentation/firmware/fp24_harness.asm", "documentation/firmware/kalman.asm",
+    "documentation/firmware/fp24_harness.asm", "documentation/firmware/heading.asm",
+    "documentation/firmware/kalman.asm", "documentation/firmware/trim.asm",
     "resources/controller8080_fmu.py",
     *("resources/controller_fmu/" + n for n in ("__init__.py", "channels.py", "cpu.py", "firmware_runner.py",
                                                 "fp24.py", "i8080.py", "variables.py")),

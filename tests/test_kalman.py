@@ -86,9 +86,10 @@ def test_kalman_rom_is_the_5_point_code_with_rate_jumping_to_the_filter(roms):
     rate = lsq.symbols["RATE"]
     assert kal.symbols["RATE"] == rate and kal.symbols["PASS"] == lsq.symbols["PASS"]
     assert kal.image[rate:rate + 3] == bytes([0xC3]) + kal.symbols["KRATE"].to_bytes(2, "little")
-    # up to the end of fp24.asm only RATE's entry and the operands that address the tables (DEFK, GAINS:
-    # they sit after kalman.asm in the Kalman ROM) may differ
-    moved = {lsq.symbols[t].to_bytes(2, "little"): kal.symbols[t].to_bytes(2, "little") for t in ("DEFK", "GAINS")}
+    # up to the end of trim.asm only RATE's entry and the operands that address the tables (DEFK, GAINS and
+    # the heading and trim constants: they sit after kalman.asm in the Kalman ROM) may differ
+    moved = {lsq.symbols[t].to_bytes(2, "little"): kal.symbols[t].to_bytes(2, "little")
+             for t in ("DEFK", "GAINS", "HGAINS", "TCL", "TCM", "TALPHA", "TDEAD")}
     end = lsq.symbols["DWTS"]
     i, operands = 0, 0
     while i < end:

@@ -92,7 +92,12 @@ def _random_inputs(n: int, seed: int) -> list[dict]:
             "ordered_depth": (k // 5) * 0.0254 * 0.5 if k % 11 == 0 else rng.uniform(0.0, 120.0),  # ties
             "ordered_pitch": rng.uniform(-0.2, 0.2),
             "c1": rng.uniform(6.0, 14.0), "c2": rng.uniform(6.0, 14.0),
-            "iw1": rng.randint(-2, 8), "iw2": rng.randint(-2, 8)})
+            "iw1": rng.randint(-2, 8), "iw2": rng.randint(-2, 8),
+            # many turns either way (the heading words wrap), ties at half a count, the laws switched on and off
+            "heading": rng.uniform(-60.0, 60.0) if wide else (k // 3) * math.pi / 65536 if k % 13 == 0
+            else rng.uniform(-3.5, 3.5),
+            "ordered_heading": rng.uniform(-7.0, 7.0),
+            "heading_autopilot": k % 5 != 0, "trim_control": k % 7 not in (1, 2)})
     return rows
 
 

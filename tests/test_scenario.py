@@ -96,3 +96,35 @@ def test_missing_duration_and_unknown_scenario():
         parse_toml("[scenario]\nsample_period_s = 0.5\n", "s.toml")
     with pytest.raises(ScenarioError, match="no bundled scenario.*bundled: "):
         load_scenario("no-such-run")
+
+
+def test_heading_and_trim_keys_in_si_and_switches_as_commands():
+    from fmu_common.units import LBF
+    sc = parse_toml(BASE + "heading_autopilot = true\ntrim_control = true\n\n[initial]\nheading_deg = 30.0\n"
+                    "excess_weight_lb = 100000.0\nexcess_moment_ftlb = 3000000.0\n"
+                    "\n[[change]]\ntime_s = 5.0\nordered_heading_deg = 120.0\n", "s.toml")
+    assert sc.initial["heading_autopilot"] is True and sc.initial["trim_control"] is True
+    assert sc.switches() == {"heading_autopilot", "trim_control"}
+    assert sc.initial_heading == pytest.approx(30 * DEG)
+    assert sc.commands_at(0.0)["ordered_heading"] == pytest.approx(30 * DEG)   # defaults to the start heading
+    assert sc.commands_at(5.0)["ordered_heading"] == pytest.approx(120 * DEG)
+    assert sc.excess_weight == pytest.approx(100000 * LBF) and sc.excess_moment == pytest.approx(3e6 * LBF * FT)
+    assert sc.options()["initial_heading"] == pytest.approx(30 * DEG)
+    assert sc.uses("ordered_heading") and sc.uses("heading_autopilot")
+    plain = parse_toml(BASE, "s.toml")      # absent: today's run, nothing switched on, nothing new delivered
+    assert plain.switches() == frozenset() and not plain.uses("ordered_heading")
+    assert not {"initial_heading", "initial_excess_weight", "initial_excess_moment"} & set(plain.options())
+
+
+@pytest.mark.parametrize("extra, match", [
+    ("heading_autopilot = 1\n", r"\[scenario\].*heading_autopilot"),
+    ("trim_control = 'yes'\n", r"\[scenario\].*trim_control"),
+    ("\n[initial]\nheading_deg = 400.0\n", r"\[initial\] heading_deg = 400: outside -360..360 deg"),
+    ("\n[initial]\nexcess_weight_lb = 'x'\n", r"\[initial\].*excess_weight_lb"),
+    ("\n[[change]]\ntime_s = 5.0\nordered_heading_deg = 'north'\n", r"ordered_heading_deg: must be a finite"),
+    ("heading_autopilot = true\n\n[[change]]\ntime_s = 5.0\nrudder_deg = 5.0\n",
+     r"heading_autopilot = true the autopilot steers the rudder"),
+])
+def test_bad_heading_and_trim_keys_are_refused_naming_them(extra, match):
+    with pytest.raises(ScenarioError, match=match):
+        parse_toml(BASE + extra, "s.toml")

@@ -30,13 +30,14 @@ import numpy as np
 
 from controller_fmu import channels as ch
 from controller_fmu import fp24
-from controller_fmu.design import kalman
-from controller_fmu.design.stored_tables import stored_table, table_path
-from controller_fmu.gain_table import GainsError, GainTable, Variant
+from controller_fmu.design import kalman, trim
+from controller_fmu.design.stored_tables import stored_heading_table, stored_table, table_path
+from controller_fmu.gain_table import GainsError, GainTable, HeadingTable, Variant
 from controller_fmu.build.toolchain import AssemblyResult, ToolchainError, assemble
 from fmu_common import thesis
 from fmu_common.files import atomic_write
 from fmu_common.units import FT
+from plant_fmu.vehicle import load_vehicle
 
 FIRMWARE = Path(__file__).resolve().parents[1] / "firmware"
 VEHICLE = "hypothetical-sub"
@@ -69,6 +70,13 @@ def rom_gains(table: GainTable) -> np.ndarray:
     return np.ascontiguousarray(np.swapaxes(scaled, 3, 4))                               # [.., J, I]
 
 
+def heading_rom_gains(table: HeadingTable) -> np.ndarray:
+    """float64 [iu, (G_psi, G_r)] of the heading law (heading.asm): G = F / c_r * HEADING_LSB / DAC_LSB, so
+    rudder D/A counts = G_psi E + G_r R with E in heading counts and R in counts/s; F(v) is not applied."""
+    scale = ch.HEADING_LSB / (table.c_r * ch.DAC_LSB)
+    return np.stack([table.ff[:, 2] * scale, table.ff[:, 1] * scale], axis=1)
+
+
 def _db(label: str, values: list[float], comment: str) -> list[str]:
     lines = [f"; {comment}", f"{label}:"]
     for start in range(0, len(values), 4):
@@ -92,6 +100,12 @@ def tables_source(estimator: ch.RateEstimator = ch.RateEstimator.LSQ5) -> str:
              "; 5-point least-squares quadratic derivative at the newest sample, times 70 h",
              f"DWTS:   DB      {weights}"]
     lines += _db("DEFK", [ch.rate_scale(thesis.SAMPLE_PERIOD)], f"K = 1/(70 h) for h = {thesis.SAMPLE_PERIOD} s (1/s)")
+    heading = heading_rom_gains(stored_heading_table(VEHICLE))
+    lines += _db("HGAINS", [float(v) for v in heading.reshape(-1)],
+                 f"heading law (heading.asm): per IU 1..{len(heading)} G_psi, G_r (rudder counts per count, "
+                 "per count/s)")
+    for label, values in trim.rom_constants(load_vehicle(VEHICLE)).items():
+        lines += _db(label, values, f"trim loop (design/trim.py): {label}")
     if estimator is ch.RateEstimator.KALMAN:
         for label, values in kalman.rom_constants().items():
             lines += _db(label, values, f"Kalman filter (design/kalman.py): {label}")
@@ -122,7 +136,8 @@ def assemble_code(out_dir: Path, estimator: ch.RateEstimator = ch.RateEstimator.
     atomic_write(equ, ch.firmware_equates())
     atomic_write(tables, tables_source(estimator))
     extra = [FIRMWARE / "kalman.asm"] if kal else []
-    result = assemble([equ, FIRMWARE / "controller.asm", FIRMWARE / "fp24.asm", *extra, tables], out_dir,
+    result = assemble([equ, FIRMWARE / "controller.asm", FIRMWARE / "fp24.asm", FIRMWARE / "heading.asm",
+                       FIRMWARE / "trim.asm", *extra, tables], out_dir,
                       name=stem)
     if result.symbols["GAINS"] != result.origin + len(result.image):
         raise RuntimeError(f"GAINS at {result.symbols['GAINS']:#06x} is not the end of the assembled image")

@@ -83,3 +83,46 @@ def check_controllable(g: np.ndarray, b: np.ndarray, what: str = "model") -> Non
     if s[-1] < _CTRB_TOL * s[0]:
         raise GainsError(f"{what}: not controllable (controllability matrix singular value ratio "
                          f"{s[-1] / s[0]:.2e} < {_CTRB_TOL:.0e})")
+
+
+# ------------------------------------------------------------------------------- the lateral (heading) model
+
+def _sway_yaw(vehicle: Vehicle, u_a: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mass matrix M2, rate matrix R and control column D of M2 [vdot, rdot] = R [v, r] + D dr.
+
+    Sway and yaw (Gertler-Hagen, origin at the CG, linearised about u = u_c = u_a, v = r = 0, level, roll
+    left out), divided by rho/2 l^3 and rho/2 l^5 as the heave/pitch model: sway m (vdot + u r) = Y gives
+    (m' - Y'vdot) vdot - l Y'rdot rdot = (u Y'v / l) v + (Y'r - m') u r + (u^2 Y'dr / l) dr; yaw
+    I'z rdot = N gives -(N'vdot / l) vdot + (I'z - N'rdot) rdot = (u N'v / l^2) v + (u N'r / l) r
+    + (u^2 N'dr / l^2) dr. l in ft, u_a in ft/s."""
+    p = vehicle.prime
+    l = vehicle.length / FT
+    m = vehicle.m_prime
+    iz = float(vehicle.inertia[2, 2]) / (0.5 * vehicle.rho * vehicle.length ** 5)
+    m2 = np.array([[m - p("Yvdot"), -l * p("Yrdot")],
+                   [-p("Nvdot") / l, iz - p("Nrdot")]])
+    r = np.array([[u_a * p("Yv") / l, (p("Yr") - m) * u_a],
+                  [u_a * p("Nv") / l ** 2, u_a * p("Nr") / l]])
+    d = np.array([u_a ** 2 * p("Ydr") / l, u_a ** 2 * p("Ndr") / l ** 2])
+    return m2, r, d
+
+
+def lateral_model(vehicle: Vehicle, u_a_ftps: float) -> tuple[np.ndarray, np.ndarray]:
+    """(G, B) of xdot = G x + B dr, x = [v ft/s, r rad/s, psi rad], dr (rudder) rad, u_a in ft/s; psidot = r
+    (level flight). The heading autopilot's design model (docs/gains.md section 8)."""
+    u_a = positive("u_a", u_a_ftps, "ft/s")
+    m2, r, d = _sway_yaw(vehicle, u_a)
+    det = float(np.linalg.det(m2))
+    scale = abs(m2[0, 0] * m2[1, 1]) + abs(m2[0, 1] * m2[1, 0])
+    if not math.isfinite(det) or det <= 1e-12 * scale:
+        raise GainsError(f"vehicle {vehicle.name!r}: sway/yaw mass matrix is singular or not positive "
+                         f"(DET = {det:.3e}); check m', I'z, Yvdot, Yrdot, Nvdot, Nrdot")
+    inv = np.linalg.inv(m2)
+    g = np.zeros((3, 3))
+    g[:2, :2] = inv @ r
+    g[2, 1] = 1.0                      # psidot = r
+    b = np.zeros((3, 1))
+    b[:2, 0] = inv @ d
+    if not (np.all(np.isfinite(g)) and np.all(np.isfinite(b))):
+        raise GainsError(f"vehicle {vehicle.name!r} at u_a = {u_a} ft/s: the lateral model is not finite")
+    return g, b

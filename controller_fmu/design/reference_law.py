@@ -15,12 +15,13 @@ rates `kalman_update` gives (the filter of design/kalman.py in float64, passed i
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Sequence
 
 from controller_fmu import channels as ch
 from controller_fmu.channels import AdcWords, ClampFlag
-from controller_fmu.gain_table import GainTable
+from controller_fmu.gain_table import GainTable, HeadingTable
 from fmu_common.units import FT
 
 
@@ -143,3 +144,76 @@ def control_law(words: AdcWords, depth_history: Sequence[int], pitch_history: Se
     if bow_word in (0, 0xFFFF):
         flags |= ClampFlag.BOW_SATURATED
     return LawResult(deltas[0], deltas[1], iu, iw1, iw2, flags, y)
+
+
+# ----------------------------------------------------------------------------------------- the heading law
+
+def wrapped_counts(word: int) -> int:
+    """A 16-bit difference of binary-angle words as signed counts, -32768..32767 (-180..+180 deg)."""
+    return ((word + 0x8000) & 0xFFFF) - 0x8000
+
+
+@dataclass(frozen=True)
+class HeadingResult:
+    rudder: float           # rad, float64, saturated to the D/A range
+    error_counts: int       # psi - psi_ordered wrapped and limited (heading counts)
+    rate: float             # counts/s
+    flags: ClampFlag        # HEADING_LIMITED, RUDDER_SATURATED
+
+    @property
+    def dac_word(self) -> int:
+        return ch.RUDDER.word(self.rudder)
+
+
+def heading_law(heading_history: Sequence[int], ordered_word: int, speed_word: int, sample_period: float,
+                table: HeadingTable) -> HeadingResult:
+    """The rudder order (rad) of heading.asm in float64: E = psi - psi_ordered wrapped to +-180 deg and cut to
+    +-HEADING_LIMIT_COUNTS, R = the 5-point derivative of the heading history (oldest first, the last this
+    sample's word; differences taken modulo a turn), dr = (F(psi) E + F(r) R) LSB / c_r with F of the row IU
+    of `speed_word`; F(v) is not applied (v is not measured)."""
+    if len(heading_history) != ch.HISTORY:
+        raise ValueError(f"the derivative needs {ch.HISTORY} samples, got {len(heading_history)}")
+    newest = heading_history[-1]
+    error, flags = limit(wrapped_counts(newest - ordered_word), ch.HEADING_LIMIT_COUNTS, True,
+                         ClampFlag.HEADING_LIMITED)
+    total = sum(w * wrapped_counts(y - newest) for w, y in zip(ch.DERIVATIVE_WEIGHTS, heading_history))
+    rate_counts = total / (ch.DERIVATIVE_DIVISOR * sample_period)
+    iu, _ = table_index(speed_word)
+    f = table.ff[iu - 1]
+    raw = (float(f[2]) * error + float(f[1]) * rate_counts) * ch.HEADING_LSB / table.c_r
+    low, high = ch.RUDDER.range
+    rudder = min(max(raw, low), high)
+    if ch.RUDDER.word(rudder) in (0, 0xFFFF):
+        flags |= ClampFlag.RUDDER_SATURATED
+    return HeadingResult(rudder, error, rate_counts, flags)
+
+
+# -------------------------------------------------------------------------------------------- the trim loop
+
+@dataclass(frozen=True)
+class TrimResult:
+    m_force: float          # filtered force mL after the pass (stern/bow D/A counts)
+    m_moment: float         # filtered moment mM after the pass
+    ballast_pump: float     # auxiliary tank pump order (fraction of rated flow), saturated to -1..1
+    trim_pump: float        # trim pump order
+
+    @property
+    def dac_words(self) -> tuple[int, int]:
+        """(ballast pump, trim pump) D/A words."""
+        return ch.BALLAST_PUMP.word(self.ballast_pump), ch.TRIM_PUMP.word(self.trim_pump)
+
+
+def trim_update(m_force: float, m_moment: float, stern_word: int, bow_word: int,
+                constants: dict[str, list[float]]) -> TrimResult:
+    """One pass of trim.asm in float64 from the filter state (mL, mM) and this pass's plane D/A words;
+    `constants` as design.trim.rom_constants gives them."""
+    ds, db = signed(stern_word), signed(bow_word)
+    (a,), (dead,) = constants["TALPHA"], constants["TDEAD"]
+    out = []
+    for m, (cs, cb, k) in ((m_force, constants["TCL"]), (m_moment, constants["TCM"])):
+        m = m + a * ((cs * ds + cb * db) - m)
+        beyond = abs(m) - dead
+        counts = k * math.copysign(beyond, m) if beyond > 0.0 else 0.0
+        low, high = ch.BALLAST_PUMP.range
+        out.append((m, min(max(counts * ch.PUMP_LSB, low), high)))
+    return TrimResult(out[0][0], out[1][0], out[0][1], out[1][1])

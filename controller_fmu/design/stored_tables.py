@@ -10,7 +10,8 @@ tolerance derived from it and why the fp24 ROM words cannot move.
     python -m controller_fmu.design.stored_tables --write   # rewrite the tables that moved beyond TOLERANCE
 
 A stored table is the JSON `python -m controller_fmu.design.gains` writes, without the settle times (the ROM
-needs the steady gains only); the FMU carries it as resources/gains_<variant>.json.
+needs the steady gains only); the FMU carries it as resources/gains_<variant>.json. The heading autopilot's
+table (gain_table.HeadingTable, one gain set per speed) is stored beside them as <vehicle>_heading.json.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from controller_fmu.gain_table import GainsError, GainTable, Variant
+from controller_fmu.gain_table import GainsError, GainTable, HeadingTable, Variant
 from fmu_common.errors import ProjectError
 
 TABLES_DIR = Path(__file__).resolve().with_name("tables")
@@ -41,6 +42,10 @@ def table_path(vehicle: str, variant: Variant, folder: Path = TABLES_DIR) -> Pat
     return Path(folder) / f"{vehicle}_{variant.value}.json"
 
 
+def heading_table_path(vehicle: str, folder: Path = TABLES_DIR) -> Path:
+    return Path(folder) / f"{vehicle}_heading.json"
+
+
 def _vehicle_sha256(vehicle: str) -> str:
     from plant_fmu.vehicle import VEHICLE_DIR
     return hashlib.sha256((VEHICLE_DIR / f"{vehicle}.toml").read_bytes()).hexdigest()
@@ -56,6 +61,43 @@ def stored_table(vehicle: str, variant: Variant, folder: Path = TABLES_DIR) -> G
         raise GainsError(f"{path}: made from another {vehicle}.toml (sha256 {table.vehicle_sha256}); "
                          f"regenerate it with {REGENERATE}")
     return table
+
+
+def stored_heading_table(vehicle: str, folder: Path = TABLES_DIR) -> HeadingTable:
+    """The stored heading table; GainsError if it was made from another version of the vehicle file."""
+    path = heading_table_path(vehicle, folder)
+    if not path.is_file():
+        raise GainsError(f"{path}: no stored heading gain table; make it with {REGENERATE}")
+    table = HeadingTable.from_json(path)
+    if table.vehicle_sha256 != _vehicle_sha256(vehicle):
+        raise GainsError(f"{path}: made from another {vehicle}.toml (sha256 {table.vehicle_sha256}); "
+                         f"regenerate it with {REGENERATE}")
+    return table
+
+
+def computed_heading_table(vehicle: str) -> HeadingTable:
+    from controller_fmu.design.tabulate import heading_table
+    from plant_fmu.vehicle import load_vehicle
+    return heading_table(load_vehicle(vehicle))
+
+
+def heading_movement(table: HeadingTable, reference: HeadingTable) -> float:
+    """The largest difference of F, G, B between two heading tables, in units of the largest entry of each
+    speed's F, G or B; inf if their shapes differ."""
+    worst = 0.0
+    for a, b in ((table.ff, reference.ff), (table.g, reference.g), (table.b, reference.b)):
+        if a.shape != b.shape:
+            return float("inf")
+        axes = tuple(range(1, b.ndim))
+        scale = np.max(np.abs(b), axis=axes, keepdims=True)
+        worst = max(worst, float(np.max(np.abs(a - b) / scale)))
+    return worst
+
+
+def heading_alike(table: HeadingTable, reference: HeadingTable) -> bool:
+    def rest(t):
+        return {k: v for k, v in t.to_dict().items() if k not in ("ff", "G", "B", "poles_applied_law")}
+    return rest(table) == rest(reference)
 
 
 def computed_table(vehicle: str, variant: Variant) -> GainTable:
@@ -138,6 +180,21 @@ def main(argv: list[str] | None = None) -> int:
                 if vehicle == rom_vehicle:
                     print(f"  ROM gains: smallest distance from an fp24 rounding boundary "
                           f"{fp24_margin(roms.rom_gains(table).reshape(-1)):.2e} of the gain")
+            path = heading_table_path(vehicle)
+            heading = computed_heading_table(vehicle)
+            old = HeadingTable.from_json(path) if path.is_file() else None
+            far = old is None or not heading_alike(heading, old) or heading_movement(heading, old) > TOLERANCE
+            what = ("no stored table" if old is None else "another design" if not heading_alike(heading, old)
+                    else f"largest movement {heading_movement(heading, old):.2e} of the scale")
+            if far and args.write:
+                heading.write_json(path)
+                what += f": wrote {path}"
+            elif far:
+                moved.append(path)
+            print(f"{vehicle} heading: {what}")
+            if vehicle == rom_vehicle:
+                print(f"  ROM heading gains: smallest distance from an fp24 rounding boundary "
+                      f"{fp24_margin(roms.heading_rom_gains(heading).reshape(-1)):.2e} of the gain")
     except ProjectError as exc:
         print(f"stored_tables: error: {exc}", file=sys.stderr)
         return 2

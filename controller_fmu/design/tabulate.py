@@ -9,11 +9,11 @@ from pathlib import Path
 
 import numpy as np
 
-from controller_fmu.design.linear_model import check_controllable, linear_model
-from controller_fmu.design.riccati import (C_NOMINAL, batched_are, batched_settle_times, closed_loop,
-                                           gains_from_k, integration_step, weights)
+from controller_fmu.design.linear_model import check_controllable, lateral_model, linear_model
+from controller_fmu.design.riccati import (C_NOMINAL, _solve_are, batched_are, batched_settle_times,
+                                           closed_loop, gains_from_k, integration_step, weights)
 from controller_fmu.gain_table import (SETTLE_TOLERANCE, T_FINAL, THESIS_SCHEDULE, GainsError, GainTable,
-                                       Schedule, Variant, positive)
+                                       HeadingTable, Schedule, Variant, positive)
 from plant_fmu.vehicle import VEHICLE_DIR, Vehicle
 
 
@@ -87,3 +87,44 @@ def gain_table(vehicle: Vehicle, variant: Variant | str = Variant.THESIS, *, c1:
                      vehicle_name=vehicle.name, vehicle_file=name, vehicle_sha256=digest, c1=float(c1),
                      c2=float(c2), g=gs, b=bs, settle_times=settle, end_rel_diff=end_diff, t_final=t_final,
                      step=step, timings={"are_s": t_are, "riccati_s": t_ric})
+
+
+# The heading autopilot's design weights (docs/gains.md section 8): Q = diag(0, W_R, W_PSI), S = C_R. W_PSI sets
+# F(psi) / c_r = sqrt(W_PSI / C_R) = 2 rad of rudder per rad of heading error at every speed, so the error
+# limit (channels.HEADING_LIMIT_COUNTS, 15 deg) orders 30 deg of rudder, inside the 36 deg stop; chosen from
+# linear runs of the 90 deg turn with the rudder's 5 deg/s rate (W_PSI = 10: 131 s to +-1 deg at 15 kn,
+# 40: 92 s, 100: 74 s but 36 deg on the stop).
+HEADING_W_R = 0.0          # (s/rad)^2: no weight on the yaw rate itself
+HEADING_W_PSI = 40.0       # 1/rad^2
+HEADING_C_R = C_NOMINAL    # the rudder's control weight, fixed (no operator input)
+
+
+def heading_table(vehicle: Vehicle, *, w_r: float = HEADING_W_R, w_psi: float = HEADING_W_PSI,
+                  c_r: float = HEADING_C_R, speeds_ftps=THESIS_SCHEDULE.speeds_ftps) -> HeadingTable:
+    """The heading autopilot's gains per speed: the LQR F = -K B of the lateral model (v, r, psi; rudder),
+    and the closed-loop poles of the law as applied (F(v) left out: the firmware does not measure v).
+    GainsError if a speed's model is not controllable or the applied law is not stable there."""
+    w_psi = positive("w_psi", w_psi, "1/rad^2")
+    c_r = positive("c_r", c_r)
+    if not (w_r >= 0.0 and np.isfinite(w_r)):
+        raise GainsError(f"w_r = {w_r!r} must be >= 0 and finite")
+    q, s = np.diag([0.0, float(w_r), w_psi]), np.array([[c_r]])
+    ff, gs, bs, poles = [], [], [], []
+    for u in speeds_ftps:
+        what = f"vehicle {vehicle.name!r}, lateral model, u_a = {u} ft/s"
+        g, b = lateral_model(vehicle, u)
+        check_controllable(g, b, what)
+        f = gains_from_k(_solve_are(g, b, q, s, what), b)[:, 0]
+        applied = np.array([0.0, f[1], f[2]])
+        lam = np.linalg.eigvals(g + np.outer(b[:, 0], applied) / c_r)
+        if not np.max(lam.real) < 0.0:
+            raise GainsError(f"{what}: the heading law without the sway term is not stable (largest real part "
+                             f"{np.max(lam.real):.3e} 1/s)")
+        ff.append(f)
+        gs.append(g)
+        bs.append(b)
+        poles.append(np.sort_complex(lam))
+    name, digest = _vehicle_file(vehicle)
+    return HeadingTable(ff=np.array(ff), speeds_ftps=tuple(speeds_ftps), w_r=float(w_r), w_psi=w_psi, c_r=c_r,
+                        vehicle_name=vehicle.name, vehicle_file=name, vehicle_sha256=digest, g=np.array(gs),
+                        b=np.array(bs), poles=np.array(poles))

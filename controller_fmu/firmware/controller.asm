@@ -62,6 +62,9 @@ CPY:    MOV     A,M
         INX     D
         DCR     B
         JNZ     CPY
+        LXI     H,ZEROW         ; the rudder and pump orders start at 0 (8000H)
+        CALL    OUTRUD
+        CALL    TRIMOFF
 IDLE:   EI
         HLT                     ; wait for the sampling interrupt
         JMP     IDLE
@@ -273,6 +276,12 @@ IU4:    MOV     A,C
         OUT     PBOW+1
         LXI     D,FBOWSATURATED
         CALL    SATCHK
+        LDA     SWB             ; heading autopilot, trim loop (heading.asm): when on, or on in the last pass
+        ANI     SWHDG+SWTRIM
+        MOV     B,A
+        LDA     AUXPREV
+        ORA     B
+        CNZ     AUXLAW
         LHLD    FLAGS
         MOV     A,L
         OUT     PFLAGS
@@ -288,7 +297,7 @@ IU4:    MOV     A,C
 PUSHH:  LDA     NSAMP
         ORA     A
         JZ      PFILL
-        PUSH    H
+PUSHN:  PUSH    H               ; PUSHN: push without the first-sample test (heading.asm)
         MOV     H,D
         MOV     L,E
         INX     H
@@ -368,7 +377,7 @@ SUB24:  MOV     A,E
 LIMIT:  LDA     SWB
         ANI     SWLIM
         RZ
-        PUSH    D
+LIMITA: PUSH    D               ; LIMITA: the same clamp whatever the switch (heading.asm)
         LDA     ACC             ; A:B:C = ACC - HL
         SUB     L
         MOV     C,A
@@ -557,7 +566,7 @@ IM3:    XCHG
 ; 24-bit register accumulator C:HL (P, N < 80 * 2^16 < 2^23, so S fits 24-bit two's complement exactly).
 RATE:   PUSH    B
         LXI     D,UV            ; u_k = y_k xor 8000H into UV
-        MVI     B,NHIST
+RATEU:  MVI     B,NHIST         ; RATEU: entry past the Kalman ROM's JMP KRATE (heading.asm's HRATE)
 RTC:    MOV     A,M
         STAX    D
         INX     H
@@ -862,3 +871,9 @@ SATCHK: MOV     A,H
         RNZ
 SAT1:   XCHG
         JMP     SETF
+
+; ---- the fp24 library (fp24.asm) follows at the page offset it had before heading.asm and trim.asm ----------
+; FADD enters its unrolled shifts at ANU + 2 d and spends 5 T-states more when that address crosses a page, so
+; a library moved within its page would change the depth pass's T-states (not its results) by multiples of 5.
+FPPAGE  EQU     5AH             ; low byte of FSUB in every ROM since the Kalman ROMs (docs/controller.md)
+        ORG     ((($ - FPPAGE + 0FFH) / 100H) * 100H) + FPPAGE

@@ -188,6 +188,16 @@ int adc_word(double value, double lsb) {
     return w < 0 ? 0 : (w > 0xFFFF ? 0xFFFF : static_cast<int>(w));
 }
 
+// channels.Channel.word of a wrapping channel (the heading, a binary angle): nearest count, modulo 2^16.
+int heading_word(double value) {
+    double scaled = value / CTL_HEADING_LSB;
+    // |value| is at most channels.PLAUSIBLE_FACTOR turns (refused beyond): far inside long long's range
+    if (std::isnan(scaled)) scaled = 0.0;
+    long long counts = scaled >= 0.0 ? static_cast<long long>(scaled + 0.5)
+                                     : -static_cast<long long>(0.5 - scaled);
+    return static_cast<int>((counts + CTL_ZERO_WORD) & 0xFFFF);
+}
+
 // controller8080_fmu._index_word: an Integer selector as 8000H + value, saturated.
 int index_word(int value) {
     long long w = static_cast<long long>(value) + CTL_ZERO_WORD;
@@ -362,7 +372,14 @@ fmi2Status controller_do_step(glue_instance *inst, double t, double h) {
         s.in_ports[CTL_FIRST_ADC_PORT + 2 * k] = static_cast<uint8_t>(words[k] & 0xFF);
         s.in_ports[CTL_FIRST_ADC_PORT + 2 * k + 1] = static_cast<uint8_t>(words[k] >> 8);
     }
-    s.in_ports[CTL_SWITCH_PORT] = v[CTL_VR_ERROR_LIMITER].i ? CTL_SWITCH_LIMITER : 0;
+    int heading = heading_word(v[CTL_VR_HEADING].r), ordered = heading_word(v[CTL_VR_ORDERED_HEADING].r);
+    s.in_ports[CTL_HEADING_PORT] = static_cast<uint8_t>(heading & 0xFF);
+    s.in_ports[CTL_HEADING_PORT + 1] = static_cast<uint8_t>(heading >> 8);
+    s.in_ports[CTL_ORDERED_HEADING_PORT] = static_cast<uint8_t>(ordered & 0xFF);
+    s.in_ports[CTL_ORDERED_HEADING_PORT + 1] = static_cast<uint8_t>(ordered >> 8);
+    s.in_ports[CTL_SWITCH_PORT] = static_cast<uint8_t>((v[CTL_VR_ERROR_LIMITER].i ? CTL_SWITCH_LIMITER : 0) |
+                                                       (v[CTL_VR_HEADING_AUTOPILOT].i ? CTL_SWITCH_HEADING : 0) |
+                                                       (v[CTL_VR_TRIM_CONTROL].i ? CTL_SWITCH_TRIM : 0));
     char why[256];
     uint32_t t_states = 0;
     bool ok;
@@ -387,6 +404,15 @@ fmi2Status controller_do_step(glue_instance *inst, double t, double h) {
     v[CTL_VR_DAC_BOW].i = static_cast<int>(bow);
     v[CTL_VR_STERN_PLANE_ORDER].r = (static_cast<double>(stern) - CTL_ZERO_WORD) * CTL_DAC_LSB;
     v[CTL_VR_BOW_PLANE_ORDER].r = (static_cast<double>(bow) - CTL_ZERO_WORD) * CTL_DAC_LSB;
+    unsigned rudder = word_at(s.out_ports, CTL_RUDDER_PORT), trim = word_at(s.out_ports, CTL_TRIM_PUMP_PORT);
+    unsigned ballast = word_at(s.out_ports, CTL_BALLAST_PUMP_PORT);
+    v[CTL_VR_ADC_HEADING].i = heading;
+    v[CTL_VR_DAC_RUDDER].i = static_cast<int>(rudder);
+    v[CTL_VR_DAC_TRIM_PUMP].i = static_cast<int>(trim);
+    v[CTL_VR_DAC_BALLAST_PUMP].i = static_cast<int>(ballast);
+    v[CTL_VR_RUDDER_ORDER].r = (static_cast<double>(rudder) - CTL_ZERO_WORD) * CTL_RUDDER_LSB;
+    v[CTL_VR_TRIM_PUMP_ORDER].r = (static_cast<double>(trim) - CTL_ZERO_WORD) * CTL_PUMP_LSB;
+    v[CTL_VR_BALLAST_PUMP_ORDER].r = (static_cast<double>(ballast) - CTL_ZERO_WORD) * CTL_PUMP_LSB;
     v[CTL_VR_CLAMP_FLAGS].i = static_cast<int>(word_at(s.out_ports, CTL_FLAGS_PORT) & CTL_ALL_FLAGS);
     v[CTL_VR_TABLE_INDEX].i = s.out_ports[CTL_IU_PORT];
     v[CTL_VR_CYCLES].i = static_cast<int>(t_states);

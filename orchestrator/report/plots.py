@@ -10,7 +10,8 @@ import numpy as np
 from fmu_common.files import atomic_write
 from orchestrator.connections import SIGNAL_ROLES
 from orchestrator.master import Result
-from orchestrator.report.signals import _TO_DEG, _TO_FT, _TO_FTPS, NA, ordered_depth, plane_limit, plane_or_order
+from orchestrator.report.signals import (_TO_DEG, _TO_FT, _TO_FTPS, NA, ordered_depth, plane_limit,
+                                         plane_or_order, signal)
 
 @dataclass(frozen=True)
 class PlotSpec:
@@ -132,7 +133,46 @@ def write_plots(result: Result, out_dir: Path) -> list[Path]:
     fig = overview_figure([result], f"{sc.name}: {sc.description}")
     path = out_dir / f"{sc.name}_overview.png"
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=80, format="png"))
-    return paths + [path]
+    paths.append(path)
+    fig = heading_figure(result)
+    if fig is not None:
+        path = out_dir / f"{sc.name}_heading.png"
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
+        paths.append(path)
+    return paths
+
+
+def heading_figure(result: Result):
+    """Heading and ordered heading (deg) above the rudder angle and order (deg), for a run that orders a
+    heading or steers with the heading autopilot; None for any other run or without a heading signal."""
+    from matplotlib.figure import Figure
+
+    sc = result.scenario
+    heading = signal(result, "heading")
+    steered = sc.initial.get("heading_autopilot") or any("ordered_heading" in c.values for c in sc.changes)
+    if heading is None or not steered:
+        return None
+    fig = Figure(figsize=(7, 5.5))
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    top.plot(result.time, heading * _TO_DEG, color="black", linewidth=1.1, label="heading")
+    ordered = np.array([sc.commands_at(x).get("ordered_heading", 0.0) for x in result.time])
+    top.plot(result.time, ordered * _TO_DEG, color="tab:blue", linewidth=0.9, drawstyle="steps-post",
+             label="ordered heading")
+    top.set_ylabel("heading (deg)", fontsize=8)
+    rudder = signal(result, "rudder")
+    if rudder is not None:
+        bottom.plot(result.time, rudder * _TO_DEG, color="black", linewidth=1.1, label="rudder angle")
+    order = result.signals.get("controller.rudder_order")
+    if order is not None and sc.initial.get("heading_autopilot"):
+        bottom.plot(result.time, order * _TO_DEG, color="tab:orange", linewidth=0.8, label="rudder order (8080)")
+    bottom.set_ylabel("rudder (deg)", fontsize=8)
+    bottom.set_xlabel("time (s)")
+    for ax in (top, bottom):
+        ax.grid(True, alpha=0.4)
+        ax.legend(fontsize=7)
+    top.set_title(f"HEADING AND RUDDER VS TIME\n{sc.name}", fontsize=9)
+    fig.tight_layout()
+    return fig
 
 
 def write_comparison(results: list[Result], path: Path) -> Path:

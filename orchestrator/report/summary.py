@@ -14,6 +14,7 @@ from orchestrator.report.signals import (_TO_DEG, NA, ordered_depth, plane_limit
                                          sail_height, signal)
 
 NOT_SETTLED = "not settled within the run"
+HEADING_BAND_DEG = 1.0   # deg: the heading's settling band (issue 20: within +-1 deg of the order)
 
 
 def _fmt(value, spec: str, unit: str = "") -> str:
@@ -57,6 +58,12 @@ class Summary:
     broach_s: float | None = None              # sail top above the surface; None: no sail height known
     least_submergence_ft: float | None = None  # least depth of the sail top below the surface
     first_broach_s: float | None = None        # first sample with the sail top above it; None: none
+    # the last heading order change (issue 20); None: no heading order change, or no heading signal
+    heading_step_deg: float | None = None          # the change, wrapped to -180..180 deg
+    heading_overshoot_deg: float | None = None     # beyond the order in the direction of the step
+    heading_settling_time_s: float | None = None   # after the change, into +-HEADING_BAND_DEG for good
+    turn_depth_excursion_ft: float | None = None   # largest |depth - ordered depth| from the change on
+    turn_pitch_excursion_deg: float | None = None  # largest |pitch - ordered pitch| from the change on
 
     def settling_text(self) -> str:
         return NOT_SETTLED if self.settling_time_s is None else f"{self.settling_time_s:.1f} s"
@@ -101,7 +108,13 @@ class Summary:
             f"broaching               {_fmt(self.broach_s, '.1f', 's')} with the sail top above the surface"
             f"{'' if self.first_broach_s is None else f' (first at {self.first_broach_s:.1f} s)'}, "
             f"least submergence {_fmt(self.least_submergence_ft, '.2f', 'ft')}",
-        ]
+        ] + ([] if self.heading_step_deg is None else [
+            f"heading step            {self.heading_step_deg:.2f} deg, overshoot "
+            f"{_fmt(self.heading_overshoot_deg, '.2f', 'deg')}, settling time "
+            f"{NOT_SETTLED if self.heading_settling_time_s is None else f'{self.heading_settling_time_s:.1f} s'}"
+            f" (band +-{HEADING_BAND_DEG:g} deg)",
+            f"during the turn         largest |depth error| {_fmt(self.turn_depth_excursion_ft, '.2f', 'ft')}, "
+            f"largest |pitch error| {_fmt(self.turn_pitch_excursion_deg, '.2f', 'deg')}"])
 
 
 # compare table rows: label, Summary -> cell text
@@ -129,6 +142,10 @@ COMPARE_ROWS = (
     ("broaching (s)", lambda s: _fmt(s.broach_s, ".1f")),
     ("least submergence (ft)", lambda s: _fmt(s.least_submergence_ft, ".2f")),
     ("first broach (s)", lambda s: _fmt(s.first_broach_s, ".1f")),
+    ("heading overshoot (deg)", lambda s: _fmt(s.heading_overshoot_deg, ".2f")),
+    ("heading settling time (s)", lambda s: _fmt(s.heading_settling_time_s, ".1f")),
+    ("turn depth excursion (ft)", lambda s: _fmt(s.turn_depth_excursion_ft, ".2f")),
+    ("turn pitch excursion (deg)", lambda s: _fmt(s.turn_pitch_excursion_deg, ".2f")),
 )
 
 
@@ -177,6 +194,7 @@ def summarize(result: Result) -> Summary:
     cycles = signal(result, "cycles")
     h = sc.sample_period
     return Summary(**_steady_measures(result, stern, bow), **_event_measures(result, stern, bow),
+        **_turn_measures(result),
         depth_step_ft=step, overshoot_ft=overshoot, settling_time_s=settling, band_ft=band,
         max_abs_pitch_deg=largest("pitch", _TO_DEG),
         max_abs_stern_deg=None if stern is None else float(np.max(np.abs(stern))) * _TO_DEG,
@@ -235,4 +253,34 @@ def _event_measures(result: Result, stern, bow) -> dict:
         out["least_submergence_ft"] = float(np.min(submergence)) / FT
         broached = np.nonzero(submergence < 0)[0]
         out["first_broach_s"] = float(t[broached[0]]) if broached.size else None
+    return out
+
+
+def _turn_measures(result: Result) -> dict:
+    """The heading autopilot's measures after the last heading order change (the Summary's fields of that
+    name); none without a heading order change or a heading signal. Errors are wrapped to -180..180 deg."""
+    sc, t = result.scenario, result.time
+    changes = [c for c in sc.changes if "ordered_heading" in c.values]
+    heading = signal(result, "heading")
+    if not changes or heading is None or result.cmap.commands.get("ordered_heading") is None:
+        return {}
+    t_change = changes[-1].time
+    after = t >= t_change - 1e-9
+    final = sc.commands_at(sc.duration)["ordered_heading"]
+    before = sc.commands_at(t_change - 1e-6)["ordered_heading"]   # the order before the change
+    step = math.remainder(final - before, 2 * math.pi)
+    error = np.remainder(heading - final + math.pi, 2 * math.pi) - math.pi
+    out = {"heading_step_deg": step * _TO_DEG,
+           "heading_overshoot_deg": max(0.0, float(np.max(math.copysign(1.0, step) * error[after]))) * _TO_DEG}
+    outside = np.nonzero(after & ~(np.abs(error) <= math.radians(HEADING_BAND_DEG)))[0]
+    out["heading_settling_time_s"] = (0.0 if outside.size == 0 else None if outside[-1] == len(t) - 1
+                                      else float(t[outside[-1] + 1] - t_change))
+    ordered = ordered_depth(result)
+    if ordered is not None:
+        out["turn_depth_excursion_ft"] = float(np.max(np.abs(signal(result, "depth")[after] - ordered[after]))) / FT
+    pitch = signal(result, "pitch")
+    if pitch is not None:
+        delivered = result.cmap.commands.get("ordered_pitch") is not None
+        ordered_pitch = np.array([sc.commands_at(x)["ordered_pitch"] if delivered else 0.0 for x in t[after]])
+        out["turn_pitch_excursion_deg"] = float(np.max(np.abs(pitch[after] - ordered_pitch))) * _TO_DEG
     return out

@@ -7,10 +7,10 @@ from pathlib import Path
 
 from fmu_common import thesis
 from fmu_common.files import parse_toml as _parse_toml, read_text
-from fmu_common.units import FT
+from fmu_common.units import DEG, FT, LBF
 from orchestrator.scenario.cards import parse_cards
 from orchestrator.scenario.checks import ScenarioError, _boolean, _number, check_duration, check_name
-from orchestrator.scenario.model import COMMANDS, DEFAULT_INITIAL, Change, Scenario
+from orchestrator.scenario.model import COMMANDS, DEFAULT_INITIAL, SWITCHES, Change, Scenario
 from orchestrator.scenario.sea import _sea_and_sensors
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
@@ -58,11 +58,13 @@ def _read(path: Path) -> str:
 
 _SCENARIO_KEYS = {"name", "description", "duration_s", "sample_period_s", "error_limiter", "plane_limits",
                   "thesis_figure", "extends", "sea_state", "wave_seed", "sea_heading", "sensor_noise",
-                  "rate_estimator", "settling_allowance_s"}
+                  "rate_estimator", "settling_allowance_s", *SWITCHES}
 # [scenario] keys a scenario does not take from the one it extends: its own identity
 _NOT_INHERITED = {"name", "thesis_figure", "extends"}
 _CHANGE_KEYS = ("change", "cards", "cards_file")
-_INITIAL_KEYS = {"depth_ft", "speed_ftps", *(k for k, _, _ in COMMANDS.values())}
+_INITIAL_KEYS = {"depth_ft", "speed_ftps", "heading_deg", "excess_weight_lb", "excess_moment_ftlb",
+                 *(k for k, _, _ in COMMANDS.values())}
+_OUT_OF_TRIM = {"excess_weight_lb": ("excess_weight", LBF), "excess_moment_ftlb": ("excess_moment", LBF * FT)}
 
 
 def _commands(where: str, table: dict, allowed_extra: set[str]) -> dict:
@@ -148,8 +150,15 @@ def _scenario(data: dict, where: str) -> Scenario:
                       f"(the file name; give [scenario] name)")
     if not isinstance(head.get("description", ""), str):
         raise ScenarioError(f"{where}: [scenario] description: must be a string")
-    initial, depth, speed = _initial(where, data)
+    initial, depth, speed, heading = _initial(where, data)
+    out_of_trim = {field: _number(f"{where}: [initial]", key, data["initial"][key]) * factor
+                   for key, (field, factor) in _OUT_OF_TRIM.items() if key in data.get("initial", {})}
     changes = _changes(where, data, duration)
+    for key in SWITCHES:
+        initial[key] = _boolean(f"{where}: [scenario]", key, head.get(key, False))
+    if initial["heading_autopilot"] and any("rudder" in c.values for c in changes):
+        raise ScenarioError(f"{where}: [[change]] rudder_deg: with [scenario] heading_autopilot = true the "
+                            "autopilot steers the rudder; order a heading (ordered_heading_deg) instead")
     figure = head.get("thesis_figure")
     if figure is not None:
         figure = _number(f"{where}: [scenario]", "thesis_figure", figure, int)
@@ -163,11 +172,13 @@ def _scenario(data: dict, where: str) -> Scenario:
         error_limiter=_boolean(f"{where}: [scenario]", "error_limiter", head.get("error_limiter", True)),
         plane_limits=_boolean(f"{where}: [scenario]", "plane_limits", head.get("plane_limits", True)),
         plant_parameters=dict(data.get("plant", {})), controller_parameters=dict(data.get("controller", {})),
-        source=where, thesis_figure=figure, **_sea_and_sensors(f"{where}: [scenario]", head))
+        source=where, thesis_figure=figure, initial_heading=heading, **out_of_trim,
+        **_sea_and_sensors(f"{where}: [scenario]", head))
 
 
-def _initial(where: str, data: dict) -> tuple[dict, float, float]:
-    """[initial]: (the commands at t = 0 in SI, the initial depth (m), the initial speed (m/s))."""
+def _initial(where: str, data: dict) -> tuple[dict, float, float, float | None]:
+    """[initial]: (the commands at t = 0 in SI, the initial depth (m), the initial speed (m/s), the initial
+    heading (rad) or None)."""
     initial_table = data.get("initial", {})
     if not isinstance(initial_table, dict):
         raise ScenarioError(f"{where}: [initial] must be a table")
@@ -175,14 +186,23 @@ def _initial(where: str, data: dict) -> tuple[dict, float, float]:
         if key not in _INITIAL_KEYS:
             raise ScenarioError(f"{where}: [initial] {key}: unknown key")
     initial = dict(DEFAULT_INITIAL)
-    initial.update(_commands(f"{where}: [initial]", initial_table, {"depth_ft", "speed_ftps"}))
+    initial.update(_commands(f"{where}: [initial]", initial_table, {"depth_ft", "speed_ftps", "heading_deg",
+                                                                     *_OUT_OF_TRIM}))
+    heading = None
+    if "heading_deg" in initial_table:
+        heading = _number(f"{where}: [initial]", "heading_deg", initial_table["heading_deg"])
+        if not -360.0 <= heading <= 360.0:
+            raise ScenarioError(f"{where}: [initial] heading_deg = {heading:g}: outside -360..360 deg")
+        heading *= DEG
+        if "ordered_heading_deg" not in initial_table:
+            initial["ordered_heading"] = heading
     depth = _number(f"{where}: [initial]", "depth_ft", initial_table.get("depth_ft", thesis.TRIM_DEPTH_FT)) * FT
     speed = _number(f"{where}: [initial]", "speed_ftps", initial_table.get("speed_ftps", thesis.TRIM_SPEED_FTPS)) * FT
     if "ordered_depth_ft" not in initial_table:
         initial["ordered_depth"] = depth
     if "command_speed_ftps" not in initial_table:
         initial["command_speed"] = speed
-    return initial, depth, speed
+    return initial, depth, speed, heading
 
 
 def _changes(where: str, data: dict, duration: float) -> list[Change]:

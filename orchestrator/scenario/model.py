@@ -19,7 +19,11 @@ COMMANDS: dict[str, tuple[str, float, type]] = {
     "c2": ("c2", 1.0, float),
     "iw1": ("iw1", 1, int),
     "iw2": ("iw2", 1, int),
+    "ordered_heading": ("ordered_heading_deg", DEG, float),
 }
+# the [scenario] switches of the heading autopilot and the trim loop: commands at t = 0 (Scenario.initial),
+# whose default map connections depend on them (orchestrator.connections.SWITCHED_OUTPUTS)
+SWITCHES = ("heading_autopilot", "trim_control")
 
 
 # sea_heading names -> where the waves come FROM, off the bow, clockwise (deg): relative to the boat's
@@ -49,7 +53,10 @@ DEFAULT_SENSOR_NOISE = SensorNoise(depth=0.1 * FT, pitch=0.05 * DEG)
 # them (orchestrator.connections.OPTIONAL_OPTIONS routes them; an error names the key)
 OPTION_KEYS = {"sea_state": "sea_state", "wave_seed": "wave_seed", "wave_direction": "sea_heading",
                "depth_noise": "sensor_noise", "pitch_noise": "sensor_noise", "depth_bias": "sensor_noise",
-               "pitch_bias": "sensor_noise", "noise_seed": "sensor_noise", "rate_estimator": "rate_estimator"}
+               "pitch_bias": "sensor_noise", "noise_seed": "sensor_noise", "rate_estimator": "rate_estimator",
+               "initial_heading": "heading_deg ([initial])",
+               "initial_excess_weight": "excess_weight_lb ([initial])",
+               "initial_excess_moment": "excess_moment_ftlb ([initial])"}
 
 
 @dataclass(frozen=True)
@@ -82,6 +89,9 @@ class Scenario:
     sensor_noise: SensorNoise | None = None
     rate_estimator: str = RateEstimator.LSQ5.value
     settling_allowance: float = DEFAULT_SETTLING_ALLOWANCE   # s after the last order: the summary's window
+    initial_heading: float | None = None   # rad ([initial] heading_deg); None: the plant's own start value
+    excess_weight: float | None = None     # N, positive heavy ([initial] excess_weight_lb); None: trimmed
+    excess_moment: float | None = None     # N m, positive bow heavy ([initial] excess_moment_ftlb)
 
     def options(self) -> dict[str, float | bool | int | str]:
         """The values a master sets as FMU parameters before initialisation (SI), by option name
@@ -91,8 +101,14 @@ class Scenario:
         options = {"error_limiter": self.error_limiter, "plane_limits": self.plane_limits,
                    "initial_depth": self.initial_depth, "initial_speed": self.initial_speed,
                    "sample_period": self.sample_period}
+        if self.initial_heading is not None:
+            options["initial_heading"] = self.initial_heading
+        if self.excess_weight is not None:
+            options["initial_excess_weight"] = self.excess_weight
+        if self.excess_moment is not None:
+            options["initial_excess_moment"] = self.excess_moment
         if self.sea_state:
-            heading = self.plant_parameters.get("initial_heading", 0.0)
+            heading = self.plant_parameters.get("initial_heading", self.initial_heading or 0.0)
             heading = heading if isinstance(heading, (int, float)) else 0.0   # check_parameters refuses it
             options.update(sea_state=self.sea_state, wave_seed=self.wave_seed,
                            wave_direction=(heading + self.sea_heading) % (2 * math.pi))
@@ -103,6 +119,17 @@ class Scenario:
         if self.rate_estimator != RateEstimator.LSQ5.value:
             options["rate_estimator"] = self.rate_estimator
         return options
+
+    def switches(self) -> frozenset[str]:
+        """The SWITCHES the scenario turns on."""
+        return frozenset(k for k in SWITCHES if self.initial.get(k))
+
+    def uses(self, key: str) -> bool:
+        """Whether the command `key` ever has a value other than DEFAULT_INITIAL's (ordered_heading: other
+        than the initial heading)."""
+        default = (self.initial_heading or 0.0) if key == "ordered_heading" else DEFAULT_INITIAL.get(key)
+        values = [self.initial.get(key, default)] + [c.values[key] for c in self.changes if key in c.values]
+        return any(v != default for v in values)
 
     def measuring_window_start(self) -> float:
         """s: where the summary's RMS errors and plane activity start: the last depth or pitch order
@@ -124,6 +151,7 @@ DEFAULT_INITIAL = {
     "command_speed": thesis.TRIM_SPEED, "ordered_depth": thesis.TRIM_DEPTH, "ordered_pitch": 0.0, "rudder": 0.0,
     "c1": thesis.NOMINAL_CONTROL_WEIGHT, "c2": thesis.NOMINAL_CONTROL_WEIGHT,
     "iw1": thesis.NOMINAL_WEIGHT_SELECTOR, "iw2": thesis.NOMINAL_WEIGHT_SELECTOR,
+    "ordered_heading": 0.0, "heading_autopilot": False, "trim_control": False,
 }
 
 

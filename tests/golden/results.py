@@ -43,6 +43,11 @@ Re-recorded when the results became the same on every machine:
 Re-recorded when two comments of the vehicle files changed (a path outside the repository, a path of a module
 that became a package): resources/gains_thesis.json and gains_full.json alone, whose vehicle SHA-256 changed
 with the file's bytes; their F, G and B (the stored_gain_tables digests), the ROMs and every run are unchanged.
+Re-recorded when the firmware gained the heading autopilot and the trim loop (issue 20, heading.asm, trim.asm):
+the four ROMs (new code, tables and RAM), and in every scenario the controller's `cycles` and `compute_time`
+alone: each pass runs the switch test (LDA, ANI, MOV, LDA, ORA, CNZ not taken) for exactly 53 T-states more,
+in both timing modes (the fp24 library kept its page offset, see controller.asm); every other column, the
+plane orders, D/A words and flags included, kept its digest (compared before re-recording).
 """
 
 from __future__ import annotations
