@@ -7,7 +7,9 @@ In-process on controller_fmu.firmware_runner.ControllerMachine, in both timings:
 default). Two samples per ROM:
 - random operating points across the envelope (tests/test_controller_firmware.py random_operating_points:
   each with a smooth 5-sample history put into the firmware's RAM before the pass);
-- the boat at rest on its order (the FMU's default inputs, histories full): every error and rate is 0.
+- the boat at rest on its order (the FMU's default inputs, histories full): every error and rate is 0;
+and both again with the heading autopilot and the trim loop switched on (random headings and orders for
+the random points: the heading history is the previous points', its rate as large as it gets).
 The Kalman ROMs' filter state is what the previous point left (the points are independent: their innovations
 are large, the fp24 operands as varied as they get).
 Deterministic for a given seed; docs/controller.md's timing table is this output (`python gendocs.py`).
@@ -53,23 +55,30 @@ class Sample:
     z80: np.ndarray         # the same passes in the z80 package's counts
 
 
-def random_points(image: bytes, symbols: dict[str, int], points: int, seed: int) -> tuple[np.ndarray, ...]:
+ALL_ON = ch.SWITCH_HEADING | ch.SWITCH_TRIM   # the heading autopilot and the trim loop
+
+
+def random_points(image: bytes, symbols: dict[str, int], points: int, seed: int,
+                  switches: int = 0) -> tuple[np.ndarray, ...]:
     machines = [ControllerMachine(image, H, timing) for timing in (Timing.DATASHEET, Timing.EMULATOR)]
     costs: tuple[list[int], list[int]] = ([], [])
-    for words, depth_words, pitch_words in random_operating_points(np.random.default_rng(seed), points):
+    headings = np.random.default_rng(seed + 1).integers(0, 0x10000, (points, 2))
+    for (words, depth_words, pitch_words), heading in zip(
+            random_operating_points(np.random.default_rng(seed), points), headings):
         for machine, sink in zip(machines, costs):
             set_history(machine, symbols, depth_words[:4], pitch_words[:4])
-            sink.append(machine.sample(*words.sample()).t_states)
+            sink.append(machine.sample(*words.sample(), heading=tuple(int(w) for w in heading),
+                                       switches=switches).t_states)
     return tuple(np.array(c) for c in costs)
 
 
-def at_rest(image: bytes) -> tuple[np.ndarray, ...]:
+def at_rest(image: bytes, switches: int = 0) -> tuple[np.ndarray, ...]:
     costs = []
     for timing in (Timing.DATASHEET, Timing.EMULATOR):
         machine = ControllerMachine(image, H, timing)
         for _ in range(ch.HISTORY):     # the first pass fills the histories; then they hold 5 equal samples
-            machine.sample(*REST.sample())
-        costs.append(np.array([machine.sample(*REST.sample()).t_states]))
+            machine.sample(*REST.sample(), switches=switches)
+        costs.append(np.array([machine.sample(*REST.sample(), switches=switches).t_states]))
     return tuple(costs)
 
 
@@ -80,6 +89,9 @@ def measure(images: dict[ch.GainVariant, bytes], symbols: dict[str, int], points
         samples.append(Sample(variant, f"{points:,} random operating points, seed {seed}", estimator,
                               *random_points(image, symbols, points, seed)))
         samples.append(Sample(variant, "at rest on the order", estimator, *at_rest(image)))
+        samples.append(Sample(variant, f"the same {points:,} points, heading and trim on", estimator,
+                              *random_points(image, symbols, points, seed, ALL_ON)))
+        samples.append(Sample(variant, "at rest, heading and trim on", estimator, *at_rest(image, ALL_ON)))
     return samples
 
 

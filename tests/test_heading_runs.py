@@ -56,3 +56,17 @@ def test_switched_off_the_scenario_rudder_steers_and_the_autopilot_sends_nothing
     assert r["plant.rudder"][-1] == pytest.approx(20 * DEG, abs=0.51 * DEG)   # within the 0.5 deg dead zone
     assert np.all(r["controller.dac_rudder"] == 0x8000) and np.all(r["controller.rudder_order"] == 0.0)
     assert np.all(r["controller.dac_trim_pump"] == 0x8000) and np.all(r["controller.dac_ballast_pump"] == 0x8000)
+
+
+def test_a_controller_without_the_autopilot_is_refused(plant_fmu, float_lqr_fmu, float_lqr_map):
+    """The float64 LQR FMU has no heading inputs: today's runs still go (the optional commands are not
+    delivered), a scenario that switches the autopilot on is refused naming the variable."""
+    from fmu_common.errors import InputError
+    from orchestrator.connections import load_map
+    cmap = load_map(float_lqr_map)
+    short = dataclasses.replace(load_scenario("thesis-depth-60ft"), duration=5.0)
+    assert len(run(short, plant_fmu, float_lqr_fmu, cmap).time) == 11
+    turn = dataclasses.replace(load_scenario("turn-90-15kn"), duration=5.0)
+    with pytest.raises(InputError, match=r"uses '(heading_autopilot|ordered_heading)', but the controller FMU "
+                                         r"\(.*\) has no variable"):
+        run(turn, plant_fmu, float_lqr_fmu, cmap)

@@ -15,7 +15,7 @@ from controller_fmu.build.roms import build_roms
 from controller_fmu.channels import ClampFlag
 from controller_fmu.design import trim
 from controller_fmu.design.linear_model import lateral_model
-from controller_fmu.design.reference_law import heading_law, trim_update, wrapped_counts
+from controller_fmu.design.reference_law import heading_law, table_index, trim_update, wrapped_counts
 from controller_fmu.design.stored_tables import (TOLERANCE, computed_heading_table, heading_movement,
                                                  stored_heading_table)
 from controller_fmu.firmware_runner import ControllerMachine
@@ -65,7 +65,7 @@ def test_lateral_model_matches_the_plant_linearisation(name, u):
     g, b = lateral_model(load_vehicle(name), u)
     gn, bn = plant_lateral(load_vehicle(name), u)
     # 1e-2: the 3-state model leaves out roll (Yp, Np, Kv couple it through the 6x6 mass matrix) and the
-    # products of inertia; measured up to 7e-3 (hypothetical-sub, dvdot/dr... entries)
+    # products of inertia; measured up to 7e-3
     np.testing.assert_allclose(g, gn, rtol=1e-2, atol=1e-9)
     np.testing.assert_allclose(b, bn, rtol=1e-2, atol=1e-12)
     assert np.all(g[2] == [0.0, 1.0, 0.0])     # psidot = r
@@ -95,16 +95,11 @@ def heading_bound(table, history, ordered_word, speed_word) -> float:
     b those of FLT24(S), K, the product S K, G_r, the product and the sum (6); FINTEG rounds to the count (0.5).
     So |d| <= 0.5 + ((1+u)^3 - 1)|a| + ((1+u)^6 - 1)|b| counts."""
     ref = heading_law(history, ordered_word, speed_word, H, table)
-    iu = ref_iu(speed_word)
+    iu = table_index(speed_word)[0]
     scale = ch.HEADING_LSB / (table.c_r * ch.DAC_LSB)
     a = abs(table.ff[iu - 1, 2] * scale * ref.error_counts)
     b = abs(table.ff[iu - 1, 1] * scale * ref.rate)
     return (0.5 + ((1 + U) ** 3 - 1) * a + ((1 + U) ** 6 - 1) * b) * ch.DAC_LSB
-
-
-def ref_iu(speed_word):
-    from controller_fmu.design.reference_law import table_index
-    return table_index(speed_word)[0]
 
 
 @pytest.mark.parametrize("variant", list(ch.GainVariant))
@@ -135,6 +130,8 @@ def test_the_rudder_order_stays_within_its_bound_of_the_float64_law_over_a_run(r
             seen.add(ref.flags)
     assert ClampFlag.HEADING_LIMITED in seen and ClampFlag(0) in seen   # both branches of the limit ran
     assert worst > 0.25 * ch.DAC_LSB                                     # the comparison is not trivial
+    print(f"\n{variant.value}: heading law, 900 passes: max |d| = {worst:.3g} rad = {worst / ch.DAC_LSB:.2f} "
+          f"D/A counts")
 
 
 def test_the_heading_error_is_wrapped_to_plus_minus_180_degrees(roms):
@@ -186,12 +183,12 @@ def test_switches_leave_the_plane_orders_alone_and_off_means_zero(roms):
     assert again.rudder_word == first.rudder_word
 
 
-def trim_bound(m, m_new, ds, db, constants, dead, order_counts) -> float:
+def trim_bound(m, m_new, ds, db, constants, k, dead, order_counts) -> float:
     """Pump D/A counts: the firmware against trim_update from the same filter state. The new state m' has the
     roundings of C_s ds, C_b db, their sum, L - m, a (L - m) and m + a (L - m), each at most u of a number
     below |m| + |C_s ds| + |C_b db| (+ |m'|); |m'| - DB adds one more, K (|m'| - DB) and K two: so
     |d| <= 0.5 + |K| * 6u (|m| + |m'| + |C_s ds| + |C_b db| + DB) + 3u |order| counts (generous)."""
-    (cs, cb, k) = constants
+    (cs, cb) = constants
     size = abs(m) + abs(m_new) + abs(cs * ds) + abs(cb * db) + dead
     return 0.5 + abs(k) * 6 * U * size + 3 * U * abs(order_counts)
 
@@ -204,6 +201,7 @@ def test_the_pump_orders_stay_within_their_bound_of_the_float64_loop(roms):
     symbols = roms[0].symbols
     rng = random.Random(11)
     saw_pumping = saw_dead = False
+    worst = 0
     for k in range(400):
         words = _depth_words(15 * 1.689)
         words[0] = ch.DEPTH.word(48.77 + 0.6 + 0.3 * math.sin(k / 9.0) + rng.uniform(-0.05, 0.05))
@@ -211,24 +209,39 @@ def test_the_pump_orders_stay_within_their_bound_of_the_float64_loop(roms):
         state = cm.machine.read(symbols["TML"], 6)
         m_force, m_moment = fp24.to_float(state[:3]), fp24.to_float(state[3:])
         r = cm.sample(words, True, switches=ch.SWITCH_TRIM)
-        ref = trim_update(m_force, m_moment, r.stern_word, r.bow_word, constants)
+        ref = trim_update(m_force, m_moment, r.stern_word, r.bow_word, words[2], constants)
         ds, db = r.stern_word - 0x8000, r.bow_word - 0x8000
         for word, ref_word, m, m_new, key in ((r.ballast_pump_word, ref.dac_words[0], m_force, ref.m_force, "TCL"),
                                               (r.trim_pump_word, ref.dac_words[1], m_moment, ref.m_moment, "TCM")):
-            bound = trim_bound(m, m_new, ds, db, constants[key], constants["TDEAD"][0], ref_word - 0x8000)
+            bound = trim_bound(m, m_new, ds, db, constants[key], constants["TKIU"][14], constants["TDEAD"][0],
+                               ref_word - 0x8000)
             assert abs(word - ref_word) <= bound, (k, key, word, ref_word, bound)
+            worst = max(worst, abs(word - ref_word))
             saw_pumping |= word != 0x8000
             saw_dead |= word == 0x8000
     assert saw_pumping and saw_dead
+    print(f"\ntrim loop, 400 passes: max |d| = {worst} pump D/A counts")
 
 
 def test_trim_signs_heavy_pumps_out_and_bow_heavy_moves_water_aft():
     constants = trim.rom_constants(load_vehicle("hypothetical-sub"))
+    speed = ch.SPEED.word(15 * 1.689 * FT)
     lift = ch.STERN.counts(math.radians(3.0))                       # both planes 3 deg: lifting
-    r = trim_update(2 * lift, 0.0, 0x8000 + lift, 0x8000 + lift, constants)
+    r = trim_update(2 * lift, 0.0, 0x8000 + lift, 0x8000 + lift, speed, constants)
     assert r.ballast_pump < 0
     bow_up = ch.STERN.counts(math.radians(3.0))                     # stern -3, bow +3: bow-up moment
-    r = trim_update(0.0, 2 * bow_up, 0x8000 - bow_up, 0x8000 + bow_up, constants)
+    r = trim_update(0.0, 2 * bow_up, 0x8000 - bow_up, 0x8000 + bow_up, speed, constants)
     assert r.trim_pump < 0
-    r = trim_update(0.0, 0.0, 0x8000 + 10, 0x8000 + 10, constants)  # inside the dead band: no pumping
+    r = trim_update(0.0, 0.0, 0x8000 + 10, 0x8000 + 10, speed, constants)  # inside the dead band: no pumping
     assert r.ballast_pump == r.trim_pump == 0.0
+    # the same load at 5 kn makes 9 times the plane angle and the same pump order (0.2 deg: below full flow)
+    slow = ch.SPEED.word(5 * 1.689 * FT)
+    lift = ch.STERN.counts(math.radians(0.2))
+    fast = trim_update(2 * lift, 0.0, 0x8000 + lift, 0x8000 + lift, speed, constants)
+    nine = 9 * lift
+    low = trim_update(2 * nine, 0.0, 0x8000 + nine, 0x8000 + nine, slow, constants)
+    k15, k5 = constants["TKIU"][14], constants["TKIU"][4]
+    assert k5 == pytest.approx(k15 / 9.0, rel=1e-15)
+    # orders K (|m| - DB): they differ by K_15 DB (1 - 1/9) only, the dead band being in plane degrees
+    expected = k15 * constants["TDEAD"][0] * (1.0 - 1.0 / 9.0) * ch.PUMP_LSB
+    assert low.ballast_pump - fast.ballast_pump == pytest.approx(expected, rel=1e-9)

@@ -203,14 +203,15 @@ class TrimResult:
         return ch.BALLAST_PUMP.word(self.ballast_pump), ch.TRIM_PUMP.word(self.trim_pump)
 
 
-def trim_update(m_force: float, m_moment: float, stern_word: int, bow_word: int,
+def trim_update(m_force: float, m_moment: float, stern_word: int, bow_word: int, speed_word: int,
                 constants: dict[str, list[float]]) -> TrimResult:
-    """One pass of trim.asm in float64 from the filter state (mL, mM) and this pass's plane D/A words;
-    `constants` as design.trim.rom_constants gives them."""
+    """One pass of trim.asm in float64 from the filter state (mL, mM), this pass's plane D/A words and the
+    speed word (its IU picks K_IU); `constants` as design.trim.rom_constants gives them."""
     ds, db = signed(stern_word), signed(bow_word)
     (a,), (dead,) = constants["TALPHA"], constants["TDEAD"]
+    k = constants["TKIU"][table_index(speed_word)[0] - 1]
     out = []
-    for m, (cs, cb, k) in ((m_force, constants["TCL"]), (m_moment, constants["TCM"])):
+    for m, (cs, cb) in ((m_force, constants["TCL"]), (m_moment, constants["TCM"])):
         m = m + a * ((cs * ds + cb * db) - m)
         beyond = abs(m) - dead
         counts = k * math.copysign(beyond, m) if beyond > 0.0 else 0.0

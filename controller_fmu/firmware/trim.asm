@@ -5,11 +5,13 @@
 ;   L = CL_s ds + CL_b db     the planes' heave force as an equivalent plane angle (counts), + = lifting
 ;   M = CM_s ds + CM_b db     their pitch moment as an equivalent angle (counts), + = bow up
 ;   mL <- mL + a (L - mL), mM likewise      first-order low-pass, a = h / T_f (T_f = 100 s)
-;   order = K sign(m) max(|m| - DB, 0)      dead band DB, K < 0: lifting planes pump water out,
-;                                           bow-up planes move water aft
+;   order = K_IU sign(m) max(|m| - DB, 0)   dead band DB, K_IU < 0 (lifting planes pump water out,
+;                                           bow-up planes move water aft), scaled with the speed
+;                                           squared as the planes' lift: the loop's time constant is
+;                                           the same at every speed
 ;   ballast pump D/A = FINTEG(order of mL), trim pump D/A = FINTEG(order of mM) (saturating: full flow)
-; Constants (design/trim.py, from the vehicle file's plane coefficients): TCL (CL_s, CL_b, K), TCM (CM_s,
-; CM_b, K), TALPHA (a), TDEAD (DB).
+; Constants (design/trim.py, from the vehicle file's plane coefficients): TCL (CL_s, CL_b), TCM (CM_s,
+; CM_b), TALPHA (a), TDEAD (DB), TKIU (K_IU for IU = 1..18).
 TDS     EQU     80E4H           ; stern D/A counts (fp24)
 TDB     EQU     80E7H           ; bow D/A counts (fp24)
 TX      EQU     80EAH           ; scratch (fp24)
@@ -66,7 +68,7 @@ WFLT:   MOV     A,L
         STA     ACC+2
         JMP     FLT24
 
-; ---- TCHAN: HL <- the pump D/A word of one channel; HL -> its constants (C_s, C_b, K), DE -> its filter state --
+; ---- TCHAN: HL <- the pump D/A word of one channel; HL -> its constants (C_s, C_b), DE -> its filter state -----
 TCHAN:  SHLD    TCP
         XCHG
         SHLD    TMP2
@@ -130,13 +132,20 @@ TCHAN:  SHLD    TCP
         LDA     TX+2
         ORA     B
         STA     TX+2
-        LHLD    TCP
-        LXI     D,6
+        LDA     IUV             ; DE -> K_IU at TKIU + 3 (IU - 1)
+        DCR     A
+        MOV     L,A
+        MVI     H,0
+        MOV     D,H
+        MOV     E,L
+        DAD     H
+        DAD     D
+        LXI     D,TKIU
         DAD     D
         XCHG
         LXI     H,TX
         LXI     B,TX
-        CALL    FMUL            ; TX = K sign(m) (|m| - DB)
+        CALL    FMUL            ; TX = K_IU sign(m) (|m| - DB)
         LXI     H,TX
         JMP     FINTEG
 TCZ:    LXI     H,ZEROW
