@@ -298,3 +298,17 @@ def test_save_run_writes_the_marked_runs_csv_and_resume_reruns_only_a_missing_on
     assert _sweep(fmu_dir, spec, out, "--save-run", "0123456789ab") == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--save-run 0123456789ab: no run of this id in the sweep" in err
+
+
+def test_a_sweep_varies_the_heading_switches_and_the_heading_step():
+    from fmu_common.errors import InputError
+    from fmu_common.units import DEG
+    from orchestrator.scenario import load_scenario
+    from orchestrator.sweep import scenario_for
+    turn = load_scenario("turn-90-15kn")
+    sc = scenario_for(turn, {"heading_step_deg": 30.0, "heading_autopilot": False, "trim_control": True}, "x")
+    assert sc.commands_at(60.0)["ordered_heading"] == pytest.approx(30.0 * DEG)
+    assert sc.switches() == {"trim_control"}
+    with pytest.raises(InputError, match="heading_step_deg: the scenario thesis-depth-60ft has no ordered "
+                                         "heading change"):
+        scenario_for(load_scenario("thesis-depth-60ft"), {"heading_step_deg": 30.0}, "y")

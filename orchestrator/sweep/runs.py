@@ -55,7 +55,7 @@ def scenario_for(base: Scenario, values: dict, rid: str) -> Scenario:
     initial = dict(base.initial)
     changes = list(base.changes)
     plant, controller = dict(base.plant_parameters), dict(base.controller_parameters)
-    speed = depth = None
+    speed = depth = heading = None
     sea = {key: value for key, value in values.items() if key in SEA_AND_SENSOR_KEYS}
     if sea:
         base = with_sea_and_sensors(base, sea, "sweep field")
@@ -76,6 +76,10 @@ def scenario_for(base: Scenario, values: dict, rid: str) -> Scenario:
                 raise InputError(f"{key} = {value}: the speed must be positive")
         elif key == "depth_step_ft":
             depth = base.initial_depth + value * FT
+        elif key in ("heading_autopilot", "trim_control"):
+            initial[key] = bool(value)
+        elif key == "heading_step_deg":
+            heading = (base.initial_heading or 0.0) + value * DEG
         else:
             role, _, name = key.partition(".")
             (plant if role == "plant" else controller)[name] = value
@@ -85,6 +89,11 @@ def scenario_for(base: Scenario, values: dict, rid: str) -> Scenario:
         if not any("ordered_depth" in c.values for c in changes):
             raise InputError(f"depth_step_ft: the scenario {base.name} has no ordered depth change")
         changes = [replace(c, values={**c.values, "ordered_depth": depth}) if "ordered_depth" in c.values
+                   else c for c in changes]
+    if heading is not None:
+        if not any("ordered_heading" in c.values for c in changes):
+            raise InputError(f"heading_step_deg: the scenario {base.name} has no ordered heading change")
+        changes = [replace(c, values={**c.values, "ordered_heading": heading}) if "ordered_heading" in c.values
                    else c for c in changes]
     return replace(base, name=f"{base.name}-{rid}", initial=initial, changes=tuple(changes),
                    initial_speed=base.initial_speed if speed is None else speed,

@@ -24,6 +24,8 @@ SWEEP_FIELDS: dict[str, tuple[type, str]] = {
     # the scenario file's [scenario] keys, checked per run as a scenario file's are (scenario.py)
     "sea_state": (int, "1"), "wave_seed": (int, "1"), "sea_heading": (object, "deg"),
     "sensor_noise": (bool, "1"), "rate_estimator": (str, "1"),
+    # the heading autopilot and the trim loop (issue 20): the [scenario] switches, the heading order change
+    "heading_autopilot": (bool, "1"), "trim_control": (bool, "1"), "heading_step_deg": (float, "deg"),
 }
 _SECTIONS = {"sweep", "grid", "random", "cost"}
 _SWEEP_KEYS = {"scenario", "duration_s", "description", "plots"}
