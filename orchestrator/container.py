@@ -46,7 +46,7 @@ def make_container(plant_fmu: Path, controller_fmu: Path, out: Path, sample_peri
         for frm, to in connections:
             node.add_link(names[frm.role], frm.name, names[to.role], to.name)
         for ep in cmap.commands.values():
-            if ep is not None:
+            if ep is not None and ep.name in variables[ep.role]:   # an FMU without an OPTIONAL_COMMANDS input
                 node.add_input(ep.name, names[ep.role], ep.name)
         for name, v in variables["plant"].items():
             if v.causality == "output":

@@ -14,10 +14,11 @@ import time as wallclock
 from pathlib import Path
 
 import numpy as np
+from fmpy import read_model_description
 
 from fmu_common.errors import ProjectError
 from orchestrator.connections import ConnectionMap, Endpoint, default_map
-from orchestrator.master import command_schedule
+from orchestrator.master import command_schedule, drop_absent_optional_commands
 from orchestrator.scenario import Scenario
 from orchestrator.system_description import write_osp
 
@@ -47,6 +48,10 @@ def run_libcosim(scenario: Scenario, plant_fmu: Path, controller_fmu: Path, reco
     h = scenario.sample_period
     n_steps = int(round(scenario.duration / h))
     schedule = command_schedule(scenario, cmap, h, n_steps)
+    variables = {role: {v.name: v for v in read_model_description(str(path)).modelVariables}
+                 for role, path in (("plant", plant_fmu), ("controller", controller_fmu))}
+    drop_absent_optional_commands(schedule, scenario, cmap, variables,
+                                  {"plant": Path(plant_fmu).name, "controller": Path(controller_fmu).name})
     options = scenario.options()
     initial: dict[Endpoint, object] = {cmap.options[k]: v for k, v in options.items() if cmap.options[k]}
     initial.update({Endpoint(role, name): v for (role, name), v in schedule.pop(0).items()})

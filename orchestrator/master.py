@@ -219,7 +219,8 @@ class Stepper:
         parameters["controller"].update(scenario.controller_parameters)
 
         self.schedule = command_schedule(scenario, cmap, h, int(round(scenario.duration / h)))
-        _drop_absent_optional_commands(self.schedule, scenario, cmap, variables, fmus)
+        drop_absent_optional_commands(self.schedule, scenario, cmap, variables,
+                                      {role: f.path.name for role, f in fmus.items()})
         at_zero = self.schedule.pop(0, {})
         for (role, name), value in at_zero.items():
             fmus[role].set(name, value)
@@ -308,17 +309,18 @@ class Stepper:
         return {role: side.io for role, side in self.sides.items()}
 
 
-def _drop_absent_optional_commands(schedule: dict, scenario: Scenario, cmap: ConnectionMap,
-                                   variables: dict[str, dict], fmus: dict) -> None:
-    """Take the OPTIONAL_COMMANDS an FMU lacks out of `schedule`; InputError if the scenario uses one (switches
-    a law on, orders a heading other than the initial one)."""
+def drop_absent_optional_commands(schedule: dict, scenario: Scenario, cmap: ConnectionMap,
+                                  variables: dict[str, dict], files: dict[str, str]) -> None:
+    """Take the OPTIONAL_COMMANDS an FMU lacks out of `schedule` (command_schedule's); InputError if the
+    scenario uses one (switches a law on, orders a heading other than the initial one). `files`: each role's
+    FMU file name, for the message."""
     for key in OPTIONAL_COMMANDS:
         ep = cmap.commands.get(key)
         if ep is None or ep.name in variables[ep.role]:
             continue
         if scenario.uses(key):
             raise InputError(f"scenario {scenario.source or scenario.name} uses {key!r}, but the {ep.role} FMU "
-                             f"({fmus[ep.role].path.name}) has no variable {ep.name!r} to receive it")
+                             f"({files[ep.role]}) has no variable {ep.name!r} to receive it")
         for step in schedule.values():
             step.pop((ep.role, ep.name), None)
 

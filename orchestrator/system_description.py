@@ -65,7 +65,7 @@ def start_values(variables: dict, connections, cmap: ConnectionMap,
     values.update(option_parameters(scenario, cmap, variables))
     for key, value in scenario.initial.items():
         ep = cmap.commands.get(key)
-        if ep is not None and ep not in connected:
+        if ep is not None and ep not in connected and ep.name in variables[ep.role]:   # OPTIONAL_COMMANDS
             values[ep] = value
     return values
 
