@@ -4,7 +4,10 @@ Sources, in assembly order:
   controller_equ.asm     generated from controller_fmu.channels (ports, scales' integer limits, flags)
   controller.asm         the firmware (hand-written)
   fp24.asm               the floating-point library
-  controller_tables.asm  generated: derivative weights and constants; then, appended to the image as a
+  heading.asm, trim.asm  the heading autopilot and the trim loop (switch bits 1 and 2)
+  (kalman.asm)           the Kalman ROMs only
+  controller_tables.asm  generated: derivative weights and constants (the heading gains by IU from the
+                         stored heading table, the trim loop's from design/trim.py); then, appended as a
                          blob at GAINS, the gain table (18 x 5 x 5 rows of 8 fp24 gains, 10,800 bytes)
                          from the stored table (design/stored_tables.py)
 

@@ -1,7 +1,8 @@
 ; controller.asm - Dockhorn (1976) depth-and-pitch autopilot as sampled 8080 firmware (docs/controller.md)
 ;
-; Assembled as [controller_equ.asm (generated from channels.py), controller.asm, fp24.asm,
-; controller_tables.asm (generated: weights, constants, then the gain table as a blob)] by firmware_build.py.
+; Assembled as [controller_equ.asm (generated from channels.py), controller.asm, fp24.asm, heading.asm,
+; trim.asm, (kalman.asm), controller_tables.asm (generated: weights, constants, then the gain table as a
+; blob)] by build/roms.py.
 ;
 ; Reset: clear RAM, K = 1/(70 h) for h = 0.5 s, then EI / HLT. Each RST 7 (the sampling interrupt) runs one
 ; control pass and returns to EI / HLT. One pass:
@@ -10,7 +11,8 @@
 ;   3. rates: S = sum w_k y_k (24-bit integer, w = 26 -27 -40 -13 54), rate = float(S) * K;
 ;   4. IU = clamp(floor(speed counts / 1000), 1, 18), iw1, iw2 clamped to 1..5, gain row GAINS + 24 n;
 ;   5. c clamped to 8..12, r = 1/c by integer long division, correctly rounded;
-;   6. per plane: sum G(I,J) Y_I, times r_J, FINTEG (saturating) -> D/A word; flags; status.
+;   6. per plane: sum G(I,J) Y_I, times r_J, FINTEG (saturating) -> D/A word;
+;   7. the heading autopilot and the trim loop (heading.asm, trim.asm) when switched on; flags; status.
 ; The ROM gains G(I,J) = F(I,J) * LSB_I * 2^10 / DAC_LSB fold every channel scale into the table, so the
 ; pass works in counts: D/A counts = (1/c counts) * sum G * Y (Y in A/D counts and counts/s).
 
