@@ -67,6 +67,9 @@ OPTIONAL_COMMANDS = frozenset({"ordered_heading", "heading_autopilot", "trim_con
 # or its start value (pumps stopped).
 SWITCHED_OUTPUTS = {"rudder_order": "heading_autopilot", "trim_pump_order": "trim_control",
                     "ballast_pump_order": "trim_control"}
+# Controller inputs only its switched law reads: with the law off they may stay unconnected (a plant without
+# a heading output, such as a heave-pitch model, runs as before); on, they must be fed.
+SWITCHED_INPUTS = {"heading": "heading_autopilot"}
 DEFAULT_OPTIONS = {
     "error_limiter": "controller.error_limiter", "plane_limits": "plant.plane_limits",
     "initial_depth": "plant.initial_depth", "initial_speed": "plant.initial_speed",
@@ -384,10 +387,13 @@ def check_inputs(cmap: ConnectionMap, variables: dict[str, dict],
                  switches: frozenset[str] = frozenset()) -> None:
     """Refuse a loop in which an input is neither connected, nor set by a scenario command or by the
     scenario's [plant]/[controller] tables, nor held by the map: it would silently keep its start value.
-    A plant input of a SWITCHED_OUTPUTS law that is off keeps its start value on purpose (the law's off)."""
+    A plant input of a SWITCHED_OUTPUTS law, or a controller input of SWITCHED_INPUTS, whose law is off keeps
+    its start value on purpose."""
     covered = {to for _, to in connections} | set(cmap.hold) | set(set_by_scenario)
     if cmap.connections is None:
         covered |= {Endpoint("plant", name) for name, switch in SWITCHED_OUTPUTS.items() if switch not in switches}
+        covered |= {Endpoint("controller", name) for name, switch in SWITCHED_INPUTS.items()
+                    if switch not in switches}
     covered |= {ep for ep in cmap.commands.values() if ep is not None}
     missing = [Endpoint(role, name) for role in ROLES for name, v in variables[role].items()
                if v.causality == "input" and Endpoint(role, name) not in covered]
