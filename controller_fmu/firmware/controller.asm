@@ -1,7 +1,8 @@
 ; controller.asm - Dockhorn (1976) depth-and-pitch autopilot as sampled 8080 firmware (docs/controller.md)
 ;
-; Assembled as [controller_equ.asm (generated from channels.py), controller.asm, fp24.asm,
-; controller_tables.asm (generated: weights, constants, then the gain table as a blob)] by firmware_build.py.
+; Assembled as [controller_equ.asm (generated from channels.py), controller.asm, fp24.asm, heading.asm,
+; trim.asm, (kalman.asm), controller_tables.asm (generated: weights, constants, then the gain table as a
+; blob)] by build/roms.py.
 ;
 ; Reset: clear RAM, K = 1/(70 h) for h = 0.5 s, then EI / HLT. Each RST 7 (the sampling interrupt) runs one
 ; control pass and returns to EI / HLT. One pass:
@@ -10,7 +11,8 @@
 ;   3. rates: S = sum w_k y_k (24-bit integer, w = 26 -27 -40 -13 54), rate = float(S) * K;
 ;   4. IU = clamp(floor(speed counts / 1000), 1, 18), iw1, iw2 clamped to 1..5, gain row GAINS + 24 n;
 ;   5. c clamped to 8..12, r = 1/c by integer long division, correctly rounded;
-;   6. per plane: sum G(I,J) Y_I, times r_J, FINTEG (saturating) -> D/A word; flags; status.
+;   6. per plane: sum G(I,J) Y_I, times r_J, FINTEG (saturating) -> D/A word;
+;   7. the heading autopilot and the trim loop (heading.asm, trim.asm) when switched on; flags; status.
 ; The ROM gains G(I,J) = F(I,J) * LSB_I * 2^10 / DAC_LSB fold every channel scale into the table, so the
 ; pass works in counts: D/A counts = (1/c counts) * sum G * Y (Y in A/D counts and counts/s).
 
@@ -62,6 +64,9 @@ CPY:    MOV     A,M
         INX     D
         DCR     B
         JNZ     CPY
+        LXI     H,ZEROW         ; the rudder and pump orders start at 0 (8000H)
+        CALL    OUTRUD
+        CALL    TRIMOFF
 IDLE:   EI
         HLT                     ; wait for the sampling interrupt
         JMP     IDLE
@@ -273,6 +278,12 @@ IU4:    MOV     A,C
         OUT     PBOW+1
         LXI     D,FBOWSATURATED
         CALL    SATCHK
+        LDA     SWB             ; heading autopilot, trim loop (heading.asm): when on, or on in the last pass
+        ANI     SWHDG+SWTRIM
+        MOV     B,A
+        LDA     AUXPREV
+        ORA     B
+        CNZ     AUXLAW
         LHLD    FLAGS
         MOV     A,L
         OUT     PFLAGS
@@ -288,7 +299,7 @@ IU4:    MOV     A,C
 PUSHH:  LDA     NSAMP
         ORA     A
         JZ      PFILL
-        PUSH    H
+PUSHN:  PUSH    H               ; PUSHN: push without the first-sample test (heading.asm)
         MOV     H,D
         MOV     L,E
         INX     H
@@ -368,7 +379,7 @@ SUB24:  MOV     A,E
 LIMIT:  LDA     SWB
         ANI     SWLIM
         RZ
-        PUSH    D
+LIMITA: PUSH    D               ; LIMITA: the same clamp whatever the switch (heading.asm)
         LDA     ACC             ; A:B:C = ACC - HL
         SUB     L
         MOV     C,A
@@ -557,7 +568,7 @@ IM3:    XCHG
 ; 24-bit register accumulator C:HL (P, N < 80 * 2^16 < 2^23, so S fits 24-bit two's complement exactly).
 RATE:   PUSH    B
         LXI     D,UV            ; u_k = y_k xor 8000H into UV
-        MVI     B,NHIST
+RATEU:  MVI     B,NHIST         ; RATEU: entry past the Kalman ROM's JMP KRATE (heading.asm's HRATE)
 RTC:    MOV     A,M
         STAX    D
         INX     H
@@ -862,3 +873,9 @@ SATCHK: MOV     A,H
         RNZ
 SAT1:   XCHG
         JMP     SETF
+
+; ---- the fp24 library (fp24.asm) follows at the page offset it had before heading.asm and trim.asm ----------
+; FADD enters its unrolled shifts at ANU + 2 d and spends 5 T-states more when that address crosses a page, so
+; a library moved within its page would change the depth pass's T-states (not its results) by multiples of 5.
+FPPAGE  EQU     5AH             ; low byte of FSUB in every ROM since the Kalman ROMs (docs/controller.md)
+        ORG     ((($ - FPPAGE + 0FFH) / 100H) * 100H) + FPPAGE

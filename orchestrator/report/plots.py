@@ -10,7 +10,8 @@ import numpy as np
 from fmu_common.files import atomic_write
 from orchestrator.connections import SIGNAL_ROLES
 from orchestrator.master import Result
-from orchestrator.report.signals import _TO_DEG, _TO_FT, _TO_FTPS, NA, ordered_depth, plane_limit, plane_or_order
+from orchestrator.report.signals import (_TO_DEG, _TO_FT, _TO_FTPS, NA, ordered_depth, plane_limit,
+                                         plane_or_order, signal)
 
 @dataclass(frozen=True)
 class PlotSpec:
@@ -44,6 +45,7 @@ _STYLES = ("-", "--", ":", "-.")
 # took a third of the plotting time.
 _MARGINS = dict(left=0.11, right=0.97, bottom=0.12, top=0.86)
 _OVERVIEW_MARGINS = dict(left=0.1, right=0.97, bottom=0.045, top=0.94, hspace=0.32)
+_HEADING_MARGINS = dict(left=0.1, right=0.97, bottom=0.09, top=0.9, hspace=0.12)
 
 
 def _caption(spec: PlotSpec, figure: int | None) -> str:
@@ -132,7 +134,8 @@ def overview_figure(results: list[Result], title: str):
 
 
 def write_plots(result: Result, out_dir: Path, share: tuple[int, int] = (0, 1)) -> list[Path]:
-    """The thesis's five plots as PNG, one figure each, plus an overview with all five; their paths.
+    """The thesis's five plots as PNG, one figure each, plus an overview with all five (and the heading figure
+    of a steered run); their paths.
 
     share = (k, n): make and save only the k-th of n shares of the PNGs, split by their number of axes
     (the cost is about the same per axes), for n processes drawing at once (report.PlotProcess); the paths
@@ -143,6 +146,8 @@ def write_plots(result: Result, out_dir: Path, share: tuple[int, int] = (0, 1)) 
             for spec in THESIS_PLOTS]
     pngs.append((out_dir / f"{sc.name}_overview.png", len(THESIS_PLOTS),
                  lambda: overview_figure([result], f"{sc.name}: {sc.description}"), 80))
+    if _steered(result):
+        pngs.append((out_dir / f"{sc.name}_heading.png", 2, lambda: heading_figure(result), 90))
     for path, _, figure, dpi in _share(pngs, *share):
         _save_png(figure(), path, dpi)
     return [path for path, *_ in pngs]
@@ -164,6 +169,45 @@ def _share(pngs: list, k: int, n: int) -> list:
         if j == k:
             mine.add(i)
     return [png for i, png in enumerate(pngs) if i in mine]
+
+
+def heading_figure(result: Result):
+    """Heading and ordered heading (deg) above the rudder angle and order (deg), for a run that orders a
+    heading or steers with the heading autopilot; None for any other run or without a heading signal."""
+    from matplotlib.figure import Figure
+
+    sc = result.scenario
+    if not _steered(result):
+        return None
+    heading = signal(result, "heading")
+    fig = Figure(figsize=(7, 5.5))
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    top.plot(result.time, heading * _TO_DEG, color="black", linewidth=1.1, label="heading")
+    ordered = np.array([sc.commands_at(x).get("ordered_heading", 0.0) for x in result.time])
+    top.plot(result.time, ordered * _TO_DEG, color="tab:blue", linewidth=0.9, drawstyle="steps-post",
+             label="ordered heading")
+    top.set_ylabel("heading (deg)", fontsize=8)
+    rudder = signal(result, "rudder")
+    if rudder is not None:
+        bottom.plot(result.time, rudder * _TO_DEG, color="black", linewidth=1.1, label="rudder angle")
+    order = result.signals.get("controller.rudder_order")
+    if order is not None and sc.initial.get("heading_autopilot"):
+        bottom.plot(result.time, order * _TO_DEG, color="tab:orange", linewidth=0.8, label="rudder order (8080)")
+    bottom.set_ylabel("rudder (deg)", fontsize=8)
+    bottom.set_xlabel("time (s)")
+    for ax in (top, bottom):
+        ax.grid(True, alpha=0.4)
+        ax.legend(fontsize=7)
+    top.set_title(f"HEADING AND RUDDER VS TIME\n{sc.name}", fontsize=9)
+    fig.subplots_adjust(**_HEADING_MARGINS)
+    return fig
+
+
+def _steered(result: Result) -> bool:
+    """Does the run order a heading or steer with the heading autopilot, and has it a heading signal?"""
+    sc = result.scenario
+    steered = sc.initial.get("heading_autopilot") or any("ordered_heading" in c.values for c in sc.changes)
+    return bool(steered) and signal(result, "heading") is not None
 
 
 def write_comparison(results: list[Result], path: Path) -> Path:

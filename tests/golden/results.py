@@ -49,6 +49,11 @@ file (F, G, B, the ROMs and every run unchanged), and each scenario's eight new 
 air and the excess weight and moment, constant in these runs) added; every digest recorded before is the same.
 Re-recorded when the vehicle files gained a [limits] section (test and collapse depth, for the trainer's
 alarms): again resources/gains_thesis.json and gains_full.json alone, for the same reason.
+Re-recorded when the firmware gained the heading autopilot and the trim loop (issue 20, heading.asm, trim.asm):
+the four ROMs (new code, tables and RAM), and in every scenario the controller's `cycles` and `compute_time`
+alone: each pass runs the switch test (LDA, ANI, MOV, LDA, ORA, CNZ not taken) for exactly 53 T-states more,
+in both timing modes (the fp24 library kept its page offset, see controller.asm); every other column, the
+plane orders, D/A words and flags included, kept its digest (compared before re-recording).
 """
 
 from __future__ import annotations
