@@ -117,6 +117,36 @@ class Float64Controller:
             self.values.update(zip(names, values))
         return write
 
+    def transfer(self, names, direction, allocate=None):
+        """The master's bulk get ("Get") or set ("Set") as orchestrator.fmu_instance.Transfer: one ctypes
+        buffer per FMI 2.0 type, as an FMU's transfer makes, filled from or read into the stand-in's values by
+        a Python function in place of the C call."""
+        from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real
+        from orchestrator.fmu_instance import Transfer
+        kinds = {"Real": (fmi2Real, float), "Integer": (fmi2Integer, int), "Boolean": (fmi2Boolean, bool)}
+        by_type: dict[str, list[int]] = {}
+        for i, name in enumerate(names):
+            by_type.setdefault(self.variables[name].type, []).append(i)
+        calls, buffers, slots = [], [], [None] * len(names)
+        for kind, positions in by_type.items():
+            ctype, convert = kinds[kind]
+            group = [names[i] for i in positions]
+            buf = allocate(ctype, group) if allocate else (ctype * len(group))()
+
+            def call(buf=buf, group=group, convert=convert):
+                if direction == "Get":
+                    for j, name in enumerate(group):
+                        buf[j] = self.values[name]
+                else:
+                    for j, name in enumerate(group):
+                        self.values[name] = convert(buf[j])
+                return 0
+            calls.append((call, (), f"{direction}{kind}", f"{direction}{kind}"))
+            buffers.append(buf)
+            for j, i in enumerate(positions):
+                slots[i] = (buf, j)
+        return Transfer(calls, slots, buffers, lambda what, exc: RuntimeError(f"{what}: {exc}"))
+
     def initialize(self, start_time=0.0, stop_time=None, parameters=None):
         self.values.update(parameters or {})
         self.table = self._roms.table_for(self.ch.GainVariant(self.values["gains"]))

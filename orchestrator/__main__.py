@@ -242,7 +242,11 @@ class _StopFlag:
             signal.signal(s, old if old is not None else signal.SIG_DFL)
 
 
-class _Interrupted(Exception):
+class _Interrupted(BaseException):
+    """A signal ended the command. A BaseException, as KeyboardInterrupt is: the code it interrupts may catch
+    Exception to turn a library's failure into a message (fmpy's model-description errors), and must not
+    turn an interrupt into one."""
+
     def __init__(self, where: str):
         super().__init__(where)
         self.where = where
