@@ -221,9 +221,10 @@ class _StopFlag:
             raise _Interrupted(self._where)
 
     def phase(self, where: str) -> None:
-        """From here on an interrupt says it came `where`; one already flagged raises now."""
+        """From here on an interrupt says it came `where`; one already flagged (whose raise some library code
+        swallowed) raises now, naming the phase it came in."""
         if self.signum is not None:
-            raise _Interrupted(where)
+            raise _Interrupted(self._where)
         self._where = where
 
     @contextmanager

@@ -34,6 +34,12 @@ from fmpy.fmi2 import calloc, fmi2Boolean, fmi2Integer, fmi2Real, fmi2True, fmi2
 from fmpy.fmi3 import (FMU3Slave, fmi3Boolean, fmi3Float32, fmi3Float64, fmi3Int8, fmi3Int16, fmi3Int32,
                        fmi3Int64, fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference)
 from fmpy.model_description import ModelVariable
+# What opening an archive and reading its model description import on first use, imported here: an exception a
+# signal handler raises while an extension module or a codec is being imported can be lost in their C code (a
+# SIGINT at that moment went unheard for the seconds of a large model description's parse after it).
+import encodings.cp437  # noqa: E402,F401  zipfile's member names
+import fmpy.validation  # noqa: E402,F401  read_model_description's schema check
+from lxml import etree  # noqa: E402,F401  read_model_description's parser
 import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
