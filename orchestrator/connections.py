@@ -393,13 +393,13 @@ def check_inputs(cmap: ConnectionMap, variables: dict[str, dict],
                  switches: frozenset[str] = frozenset()) -> None:
     """Refuse a loop in which an input is neither connected, nor set by a scenario command or by the
     scenario's [plant]/[controller] tables, nor held by the map: it would silently keep its start value.
-    A plant input of a SWITCHED_OUTPUTS law, or a controller input of SWITCHED_INPUTS, whose law is off keeps
-    its start value on purpose."""
+    A controller input of SWITCHED_INPUTS whose law is off, and a RESTING_PLANT_INPUTS input, keeps its start
+    value on purpose."""
     covered = {to for _, to in connections} | set(cmap.hold) | set(set_by_scenario)
-    if cmap.connections is None:
-        covered |= {Endpoint("plant", name) for name, switch in SWITCHED_OUTPUTS.items() if switch not in switches}
-        covered |= {Endpoint("controller", name) for name, switch in SWITCHED_INPUTS.items()
-                    if switch not in switches}
+    # a SWITCHED_OUTPUTS plant input whose law is off is covered otherwise: the rudder by the scenario's rudder
+    # command, the pumps as RESTING_PLANT_INPUTS
+    # in any map: a map written before the heading autopilot existed need not connect its heading input
+    covered |= {Endpoint("controller", name) for name, switch in SWITCHED_INPUTS.items() if switch not in switches}
     covered |= {ep for ep in cmap.commands.values() if ep is not None}
     covered |= {Endpoint("plant", name) for name in RESTING_PLANT_INPUTS}
     missing = [Endpoint(role, name) for role in ROLES for name, v in variables[role].items()

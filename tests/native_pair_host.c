@@ -53,7 +53,8 @@ enum { P_STERN_PLANE_ORDER = 0, P_BOW_PLANE_ORDER = 1, P_RUDDER_ORDER = 2, P_COM
        P_SPEED = 6, P_INITIAL_DEPTH = 23, P_INITIAL_SPEED = 24, P_PLANE_LIMITS = 26, P_MEASURED_DEPTH = 40,
        P_MEASURED_PITCH = 41 };
 enum { C_DEPTH = 0, C_PITCH = 1, C_SPEED = 2, C_ORDERED_DEPTH = 3, C_ORDERED_PITCH = 4, C_C1 = 5, C_C2 = 6,
-       C_IW1 = 7, C_IW2 = 8, C_STERN_PLANE_ORDER = 9, C_BOW_PLANE_ORDER = 10, C_ERROR_LIMITER = 22, C_SAMPLE_PERIOD = 24 };
+       C_IW1 = 7, C_IW2 = 8, C_STERN_PLANE_ORDER = 9, C_BOW_PLANE_ORDER = 10, C_ERROR_LIMITER = 22, C_SAMPLE_PERIOD = 24,
+       C_ORDERED_HEADING = 29, C_HEADING_AUTOPILOT = 30, C_TRIM_CONTROL = 31 };
 
 /* the scenario (SI, as orchestrator.scenario converts it) */
 #define H 0.5                   /* s, sample_period_s */
@@ -192,6 +193,9 @@ int main(int argc, char **argv) {
     set_real(&ctrl, C_C2, 10.0);
     set_integer(&ctrl, C_IW1, 3);
     set_integer(&ctrl, C_IW2, 3);
+    set_real(&ctrl, C_ORDERED_HEADING, 0.0);       /* the start heading: the heading autopilot is off */
+    set_boolean(&ctrl, C_HEADING_AUTOPILOT, 0);
+    set_boolean(&ctrl, C_TRIM_CONTROL, 0);
     /* initialisation with the scenario's options as parameters */
     EXPECT_OK(plant.setup(plant.c, fmi2False, 0.0, 0.0, fmi2True, N_STEPS * H));
     EXPECT_OK(plant.enter_init(plant.c));

@@ -86,10 +86,11 @@ def test_kalman_rom_is_the_5_point_code_with_rate_jumping_to_the_filter(roms):
     rate = lsq.symbols["RATE"]
     assert kal.symbols["RATE"] == rate and kal.symbols["PASS"] == lsq.symbols["PASS"]
     assert kal.image[rate:rate + 3] == bytes([0xC3]) + kal.symbols["KRATE"].to_bytes(2, "little")
-    # up to the end of trim.asm only RATE's entry and the operands that address the tables (DEFK, GAINS and
-    # the heading and trim constants: they sit after kalman.asm in the Kalman ROM) may differ
+    # up to the end of trim.asm only RATE's entry and the operands that address the labels kalman.asm's code
+    # pushed up (DEFK, GAINS, the heading and trim constants: after kalman.asm in the Kalman ROM) may differ
     moved = {lsq.symbols[t].to_bytes(2, "little"): kal.symbols[t].to_bytes(2, "little")
-             for t in ("DEFK", "GAINS", "HGAINS", "TCL", "TCM", "TALPHA", "TDEAD")}
+             for t in lsq.symbols if t in kal.symbols and lsq.symbols[t] != kal.symbols[t]}
+    assert {"DEFK", "GAINS", "HGAINS", "TCL"} <= {t for t in lsq.symbols if lsq.symbols[t] != kal.symbols.get(t)}
     end = lsq.symbols["DWTS"]
     i, operands = 0, 0
     while i < end:

@@ -382,7 +382,7 @@ def test_the_pair_host_runs_the_scenario_the_master_runs():
         assert re.search(rf"set_\w+\(&{'plant' if role == 'plant' else 'ctrl'}, {key},", source), key
     ctrl = {v.name: i for i, v in enumerate(CONTROLLER_VARIABLES)}
     entries = re.findall(r"\b([PC])_([A-Z0-9_]+) = (\d+)", source)
-    assert len(entries) == 25
+    assert len(entries) == 28
     for prefix, name, vr in entries:
         assert (VR if prefix == "P" else ctrl)[name.lower()] == int(vr), (prefix, name)
     # the controller reads what the default map connects: the plant's sensors for depth and pitch
