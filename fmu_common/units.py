@@ -12,7 +12,8 @@ import math
 FT = 0.3048                   # m: the international foot (exact)
 INCH = FT / 12.0              # m
 DEG = math.pi / 180.0         # rad (what math.radians multiplies by)
-LBF = 0.45359237 * 9.80665   # N: one pound-force (the avoirdupois pound at standard gravity)
+LB = 0.45359237              # kg: one avoirdupois pound (mass, exact)
+LBF = LB * 9.80665           # N: one pound-force (the avoirdupois pound at standard gravity)
 FT_LBF = FT * LBF             # N m: one foot-pound (force)
 PSI = LBF / INCH ** 2         # Pa: one pound-force per square inch
 KNOT = 0.514444               # m/s: the international knot (1852 m/h) to six figures, the display unit "kn"

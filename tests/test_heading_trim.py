@@ -234,9 +234,11 @@ def test_trim_signs_heavy_pumps_out_and_bow_heavy_moves_water_aft():
     assert r.trim_pump < 0
     r = trim_update(0.0, 0.0, 0x8000 + 10, 0x8000 + 10, speed, constants)  # inside the dead band: no pumping
     assert r.ballast_pump == r.trim_pump == 0.0
-    # the same load at 5 kn makes 9 times the plane angle and the same pump order (0.2 deg: below full flow)
+    # the same load at 5 kn makes 9 times the plane angle and the same pump order (planes 0.1 deg, filter
+    # 0.2 deg: below full flow, which is at the dead band + FULL_FLOW_DEG)
     slow = ch.SPEED.word(5 * 1.689 * FT)
-    lift = ch.STERN.counts(math.radians(0.2))
+    lift = ch.STERN.counts(math.radians(0.1))
+    assert 2 * 0.1 < trim.DEAD_BAND_DEG + trim.FULL_FLOW_DEG
     fast = trim_update(2 * lift, 0.0, 0x8000 + lift, 0x8000 + lift, speed, constants)
     nine = 9 * lift
     low = trim_update(2 * nine, 0.0, 0x8000 + nine, 0x8000 + nine, slow, constants)

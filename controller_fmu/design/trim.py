@@ -23,11 +23,13 @@ from controller_fmu import channels as ch
 from fmu_common import thesis
 from plant_fmu.vehicle import Vehicle
 
-FILTER_TIME_S = 100.0        # s: T_f, the low-pass of the plane load (20x the depth loop's slowest time
-                             # constant at 15 kn, 6.8x at 5 kn: docs/controller.md "Trim loop")
+FILTER_TIME_S = 50.0         # s: T_f, the low-pass of the plane load (10x the depth loop's slowest time
+                             # constant at 15 kn, 3.4x at 5 kn: docs/controller.md "Trim loop")
 # hypothetical-sub's planes lift 99,000 lb per degree at 15 kn: a load is a small plane angle
 DEAD_BAND_DEG = 0.1          # deg: 10,000 lb at 15 kn left to the planes, so the pumps do not hunt
-FULL_FLOW_DEG = 1.0          # deg beyond the dead band for the full pump flow (at 15 kn)
+# full flow at 0.25 deg: with the vehicle file's 50 kg/s auxiliary and 20 kg/s trim pumps the tank loops'
+# time constants are 225 s and 341 s (1.0 deg made them 900 s and 1362 s: the load was not off in 20 min)
+FULL_FLOW_DEG = 0.25         # deg beyond the dead band for the full pump flow (at 15 kn)
 REFERENCE_IU = 15           # kn (the table's IU): the speed FULL_FLOW_DEG is meant at
 DESIGN_PERIOD = thesis.SAMPLE_PERIOD
 

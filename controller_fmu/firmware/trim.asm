@@ -4,7 +4,7 @@
 ; set, TRIMOFF when it is not. Per pass, from this pass's plane D/A words ds, db (counts):
 ;   L = CL_s ds + CL_b db     the planes' heave force as an equivalent plane angle (counts), + = lifting
 ;   M = CM_s ds + CM_b db     their pitch moment as an equivalent angle (counts), + = bow up
-;   mL <- mL + a (L - mL), mM likewise      first-order low-pass, a = h / T_f (T_f = 100 s)
+;   mL <- mL + a (L - mL), mM likewise      first-order low-pass, a = h / T_f (T_f: design/trim.py)
 ;   order = K_IU sign(m) max(|m| - DB, 0)   dead band DB, K_IU < 0 (lifting planes pump water out,
 ;                                           bow-up planes move water aft), scaled with the speed
 ;                                           squared as the planes' lift: the loop's time constant is

@@ -54,6 +54,9 @@ the four ROMs (new code, tables and RAM), and in every scenario the controller's
 alone: each pass runs the switch test (LDA, ANI, MOV, LDA, ORA, CNZ not taken) for exactly 53 T-states more,
 in both timing modes (the fp24 library kept its page offset, see controller.asm); every other column, the
 plane orders, D/A words and flags included, kept its digest (compared before re-recording).
+Re-recorded when the trim loop got its gain for the vehicle file's pumps (design/trim.py: full flow at 0.25 deg
+beyond the dead band, was 1.0; T_f = 50 s, was 100 s): the four ROMs alone (TALPHA and TKIU); no bundled
+recorded run switches the trim loop on, and every run's digest is unchanged (compared before re-recording).
 """
 
 from __future__ import annotations
