@@ -135,7 +135,7 @@ def overview_figure(results: list[Result], title: str):
 
 def write_plots(result: Result, out_dir: Path, share: tuple[int, int] = (0, 1)) -> list[Path]:
     """The thesis's five plots as PNG, one figure each, plus an overview with all five (and the heading figure
-    of a steered run); their paths.
+    of a steered run, the tank figure of a run out of trim or trimming); their paths.
 
     share = (k, n): make and save only the k-th of n shares of the PNGs, split by their number of axes
     (the cost is about the same per axes), for n processes drawing at once (report.PlotProcess); the paths
@@ -148,6 +148,8 @@ def write_plots(result: Result, out_dir: Path, share: tuple[int, int] = (0, 1)) 
                  lambda: overview_figure([result], f"{sc.name}: {sc.description}"), 80))
     if _steered(result):
         pngs.append((out_dir / f"{sc.name}_heading.png", 2, lambda: heading_figure(result), 90))
+    if _trimming(result):
+        pngs.append((out_dir / f"{sc.name}_tanks.png", 2, lambda: tank_figure(result), 90))
     for path, _, figure, dpi in _share(pngs, *share):
         _save_png(figure(), path, dpi)
     return [path for path, *_ in pngs]
@@ -208,6 +210,47 @@ def _steered(result: Result) -> bool:
     sc = result.scenario
     steered = sc.initial.get("heading_autopilot") or any("ordered_heading" in c.values for c in sc.changes)
     return bool(steered) and signal(result, "heading") is not None
+
+
+TANKS = (("forward_trim_tank", "forward trim tank", "tab:blue"), ("after_trim_tank", "after trim tank", "tab:green"),
+         ("auxiliary_tank", "auxiliary tank", "black"))
+PUMPS = (("trim_pump_order", "trim pump (+: aft to forward)", "tab:blue"),
+         ("ballast_pump_order", "auxiliary pump (+: flood in)", "black"))
+
+
+def tank_figure(result: Result):
+    """The variable-ballast tanks' contents (t) above the pump orders (fractions of rated flow), for a run out
+    of trim or with the trim loop on; None for any other run or without the tank signals."""
+    from matplotlib.figure import Figure
+
+    sc = result.scenario
+    if not _trimming(result):
+        return None
+    fig = Figure(figsize=(7, 5.5))
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    for name, label, color in TANKS:
+        top.plot(result.time, result.signals[f"plant.{name}"] / 1000.0, color=color, linewidth=1.1, label=label)
+    top.set_ylabel("water (t)", fontsize=8)
+    for name, label, color in PUMPS:
+        order = result.signals.get(f"controller.{name}")
+        if order is not None:
+            bottom.plot(result.time, order, color=color, linewidth=0.9, label=f"{label} (8080)")
+    bottom.set_ylabel("pump order (of rated flow)", fontsize=8)
+    bottom.set_xlabel("time (s)")
+    for ax in (top, bottom):
+        ax.grid(True, alpha=0.4)
+        if ax.get_legend_handles_labels()[0]:   # a controller without pump orders leaves the lower one empty
+            ax.legend(fontsize=7)
+    top.set_title(f"TRIM TANKS AND PUMP ORDERS VS TIME\n{sc.name}", fontsize=9)
+    fig.subplots_adjust(**_HEADING_MARGINS)
+    return fig
+
+
+def _trimming(result: Result) -> bool:
+    """Is the run out of trim or with the trim loop on, and has it the tank signals?"""
+    sc = result.scenario
+    out_of_trim = sc.initial.get("trim_control") or sc.initial_excess_weight or sc.initial_excess_moment
+    return bool(out_of_trim) and all(f"plant.{name}" in result.signals for name, *_ in TANKS)
 
 
 def write_comparison(results: list[Result], path: Path) -> Path:

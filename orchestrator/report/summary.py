@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fmu_common.units import FT
+from fmu_common.units import FT, LB
 from orchestrator.master import Result
-from orchestrator.report.measures import LIMIT_MARGIN, reversals, rms, rms_rate, time_above
+from orchestrator.report.measures import (LIMIT_MARGIN, PLANE_MEAN_WINDOW_S, PLANE_TRIM_BAND, reversals, rms,
+                                          rms_rate, time_above, time_within_for_good, trailing_mean)
 from orchestrator.report.signals import (_TO_DEG, NA, ordered_depth, plane_limit, plane_or_order,
                                          sail_height, signal)
 
@@ -64,6 +65,14 @@ class Summary:
     heading_settling_time_s: float | None = None   # after the change, into +-HEADING_BAND_DEG for good
     turn_depth_excursion_ft: float | None = None   # largest |depth - ordered depth| from the change on
     turn_pitch_excursion_deg: float | None = None  # largest |pitch - ordered pitch| from the change on
+    # the trim system (issue 20), for a run out of trim or with the trim loop on; None: not such a run, or no
+    # tank signals. A plane's steady angle is its mean over the trailing PLANE_MEAN_WINDOW_S.
+    planes_trimmed_time_s: float | None = None     # until both steady angles stay within +-PLANE_TRIM_BAND
+    steady_stern_deg: float | None = None          # the steady angles at the end
+    steady_bow_deg: float | None = None
+    trim_pumped_kg: float | None = None            # water the trim pump moved (forward tank, in and out)
+    auxiliary_pumped_kg: float | None = None       # water pumped into and out of the auxiliary tank
+    final_depth_error_ft: float | None = None      # depth - ordered depth at the last sample
 
     def settling_text(self) -> str:
         return NOT_SETTLED if self.settling_time_s is None else f"{self.settling_time_s:.1f} s"
@@ -114,7 +123,22 @@ class Summary:
             f"{NOT_SETTLED if self.heading_settling_time_s is None else f'{self.heading_settling_time_s:.1f} s'}"
             f" (band +-{HEADING_BAND_DEG:g} deg)",
             f"during the turn         largest |depth error| {_fmt(self.turn_depth_excursion_ft, '.2f', 'ft')}, "
-            f"largest |pitch error| {_fmt(self.turn_pitch_excursion_deg, '.2f', 'deg')}"])
+            f"largest |pitch error| {_fmt(self.turn_pitch_excursion_deg, '.2f', 'deg')}"]) + (
+            [] if self.steady_bow_deg is None else self.trim_lines())
+
+    def trim_lines(self) -> list[str]:
+        trimmed = self.planes_trimmed_time_s
+        return [
+            f"planes trimmed          {'not within the run' if trimmed is None else f'{trimmed:.1f} s'} (both "
+            f"planes' {PLANE_MEAN_WINDOW_S:g} s means within +-{PLANE_TRIM_BAND * _TO_DEG:g} deg for good)",
+            f"steady planes at end    stern {self.steady_stern_deg:.2f} deg, bow {self.steady_bow_deg:.2f} deg",
+            f"water pumped            trim {_mass_text(self.trim_pumped_kg)}, auxiliary "
+            f"{_mass_text(self.auxiliary_pumped_kg)}",
+            f"final depth error       {_fmt(self.final_depth_error_ft, '.2f', 'ft')}"]
+
+
+def _mass_text(kg: float | None) -> str:
+    return NA if kg is None else f"{kg:,.0f} kg ({kg / LB:,.0f} lb)"
 
 
 # compare table rows: label, Summary -> cell text
@@ -146,6 +170,12 @@ COMPARE_ROWS = (
     ("heading settling time (s)", lambda s: _fmt(s.heading_settling_time_s, ".1f")),
     ("turn depth excursion (ft)", lambda s: _fmt(s.turn_depth_excursion_ft, ".2f")),
     ("turn pitch excursion (deg)", lambda s: _fmt(s.turn_pitch_excursion_deg, ".2f")),
+    ("planes trimmed (s)", lambda s: _fmt(s.planes_trimmed_time_s, ".1f")),
+    ("steady stern plane (deg)", lambda s: _fmt(s.steady_stern_deg, ".2f")),
+    ("steady bow plane (deg)", lambda s: _fmt(s.steady_bow_deg, ".2f")),
+    ("trim pump moved (kg)", lambda s: _fmt(s.trim_pumped_kg, ",.0f")),
+    ("auxiliary pumped (kg)", lambda s: _fmt(s.auxiliary_pumped_kg, ",.0f")),
+    ("final depth error (ft)", lambda s: _fmt(s.final_depth_error_ft, ".2f")),
 )
 
 
@@ -194,7 +224,7 @@ def summarize(result: Result) -> Summary:
     cycles = signal(result, "cycles")
     h = sc.sample_period
     return Summary(**_steady_measures(result, stern, bow), **_event_measures(result, stern, bow),
-        **_turn_measures(result),
+        **_turn_measures(result), **_trim_measures(result, stern, bow),
         depth_step_ft=step, overshoot_ft=overshoot, settling_time_s=settling, band_ft=band,
         max_abs_pitch_deg=largest("pitch", _TO_DEG),
         max_abs_stern_deg=None if stern is None else float(np.max(np.abs(stern))) * _TO_DEG,
@@ -284,3 +314,23 @@ def _turn_measures(result: Result) -> dict:
         ordered_pitch = np.array([sc.commands_at(x)["ordered_pitch"] if delivered else 0.0 for x in t[after]])
         out["turn_pitch_excursion_deg"] = float(np.max(np.abs(pitch[after] - ordered_pitch))) * _TO_DEG
     return out
+
+
+def _trim_measures(result: Result, stern, bow) -> dict:
+    """The trim system's measures (the Summary's fields of that name); none for a run neither out of trim nor
+    with the trim loop on, or without the planes' or the tanks' signals."""
+    sc, t = result.scenario, result.time
+    tanks = [result.signals.get(f"plant.{name}") for name in ("forward_trim_tank", "auxiliary_tank")]
+    out_of_trim = sc.initial.get("trim_control") or sc.initial_excess_weight or sc.initial_excess_moment
+    if not out_of_trim or stern is None or bow is None or any(tank is None for tank in tanks):
+        return {}
+    steady = [trailing_mean(t, plane, PLANE_MEAN_WINDOW_S) for plane in (stern, bow)]
+    inside = (np.abs(steady[0]) <= PLANE_TRIM_BAND) & (np.abs(steady[1]) <= PLANE_TRIM_BAND)
+    ordered = ordered_depth(result)
+    return {"planes_trimmed_time_s": time_within_for_good(t, inside),
+            "steady_stern_deg": float(steady[0][-1]) * _TO_DEG, "steady_bow_deg": float(steady[1][-1]) * _TO_DEG,
+            # the trim pump moves water between the trim tanks: what leaves or enters the forward one
+            "trim_pumped_kg": float(np.sum(np.abs(np.diff(tanks[0])))),
+            "auxiliary_pumped_kg": float(np.sum(np.abs(np.diff(tanks[1])))),
+            "final_depth_error_ft": None if ordered is None else
+            float(signal(result, "depth")[-1] - ordered[-1]) / FT}

@@ -37,7 +37,7 @@ EXTRA_METRICS = (("stern_travel_deg", "deg"), ("bow_travel_deg", "deg"))
 
 def _metric_unit(name: str) -> str:
     for suffix, unit in (("_ftps", "ft/s"), ("_degps", "deg/s"), ("_per_min", "1/min"), ("_ft", "ft"),
-                         ("_deg", "deg"), ("_s", "s")):
+                         ("_deg", "deg"), ("_kg", "kg"), ("_s", "s")):
         if name.endswith(suffix):
             return unit
     return "T-states" if name == "max_cycles" else "1"
