@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from orchestrator.__main__ import main
@@ -312,3 +313,25 @@ def test_a_sweep_varies_the_heading_switches_and_the_heading_step():
     with pytest.raises(InputError, match="heading_step_deg: the scenario thesis-depth-60ft has no ordered "
                                          "heading change"):
         scenario_for(load_scenario("thesis-depth-60ft"), {"heading_step_deg": 30.0}, "y")
+
+
+def test_a_sweep_varies_the_out_of_trim_condition_in_the_scenario_files_units(native_plant_fmu, native_fmu):
+    from dataclasses import replace
+
+    from fmu_common.errors import InputError
+    from fmu_common.units import FT_LBF, LBF
+    from orchestrator.sweep import scenario_for
+    base = load_scenario("out-of-trim-15kn")
+    sc = scenario_for(base, {"excess_weight_lb": -20000.0, "excess_moment_ftlb": 5.0e5, "trim_control": True}, "x")
+    assert sc.initial_excess_weight == -20000.0 * LBF and sc.initial_excess_moment == 5.0e5 * FT_LBF
+    assert sc.switches() == {"trim_control"}
+    # a field left out keeps the scenario's value
+    assert scenario_for(base, {"excess_weight_lb": 0.0}, "y").initial_excess_moment == base.initial_excess_moment
+    with pytest.raises(InputError, match=r"sweep field: excess_weight_lb = 1e\+30: outside"):
+        scenario_for(base, {"excess_weight_lb": 1e30}, "z")
+    # and the plant gets it: the planes push down on a light boat, lift a heavy one (60 s, no moment)
+    bow = {}
+    for lb in (-100000.0, 100000.0):
+        short = replace(scenario_for(base, {"excess_weight_lb": lb, "excess_moment_ftlb": 0.0}, "a"), duration=60.0)
+        bow[lb] = float(np.mean(run(short, native_plant_fmu, native_fmu)["plant.bow_plane"]))
+    assert bow[-100000.0] < 0.0 < bow[100000.0]

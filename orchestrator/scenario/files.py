@@ -149,7 +149,7 @@ def _scenario(data: dict, where: str) -> Scenario:
     if not isinstance(head.get("description", ""), str):
         raise ScenarioError(f"{where}: [scenario] description: must be a string")
     initial, depth, speed, heading = _initial(where, data)
-    out_of_trim = _out_of_trim(f"{where}: [initial]", data.get("initial", {}))
+    out_of_trim = out_of_trim_fields(f"{where}: [initial]", data.get("initial", {}))
     changes = _changes(where, data, duration)
     for key in SWITCHES:
         initial[key] = _boolean(f"{where}: [scenario]", key, head.get(key, False))
@@ -202,7 +202,7 @@ def _initial(where: str, data: dict) -> tuple[dict, float, float, float | None]:
     return initial, depth, speed, heading
 
 
-def _out_of_trim(where: str, table: dict) -> dict:
+def out_of_trim_fields(where: str, table: dict) -> dict:
     """The Scenario fields (SI) of [initial] excess_weight_lb (positive heavy) and excess_moment_ftlb
     (positive bow heavy), each a finite number within the plant's bound."""
     out = {}

@@ -21,7 +21,8 @@ them), speed_ftps / speed_kn (initial and commanded speed), depth_step_ft (every
 becomes initial depth + step), the scenario file's sea_state, wave_seed, sea_heading, sensor_noise and
 rate_estimator (checked per run as in a scenario file: a bad value is a failed row), heading_autopilot and
 trim_control (the [scenario] switches), heading_step_deg (every ordered heading change becomes initial
-heading + step), and `plant.NAME` /
+heading + step), excess_weight_lb and excess_moment_ftlb (the [initial] out-of-trim keys, checked as there),
+and `plant.NAME` /
 `controller.NAME` for any FMU parameter (controller.gains, plant.significant_wave_height ...). A run's id is a hash of its field values: the same parameter set has the same
 id in every sweep of the same spec. Outputs in DIR: results.csv (run_id, the varied fields, every summary
 metric, error; a units row), journal.jsonl (one line per finished run, appended as it finishes: what

@@ -13,7 +13,8 @@ import numpy as np
 from fmu_common.errors import InputError
 from fmu_common.units import DEG, FT, KNOT
 from orchestrator.report import summarize, signal
-from orchestrator.scenario import SEA_AND_SENSOR_KEYS, Scenario, with_sea_and_sensors
+from orchestrator.scenario import OUT_OF_TRIM_KEYS, SEA_AND_SENSOR_KEYS, Scenario, with_sea_and_sensors
+from orchestrator.scenario.files import out_of_trim_fields
 from orchestrator.sweep.spec import Spec
 
 
@@ -76,6 +77,8 @@ def scenario_for(base: Scenario, values: dict, rid: str) -> Scenario:
                 raise InputError(f"{key} = {value}: the speed must be positive")
         elif key == "depth_step_ft":
             depth = base.initial_depth + value * FT
+        elif key in OUT_OF_TRIM_KEYS:
+            continue
         elif key in ("heading_autopilot", "trim_control"):
             initial[key] = bool(value)
         elif key == "heading_step_deg":
@@ -83,6 +86,8 @@ def scenario_for(base: Scenario, values: dict, rid: str) -> Scenario:
         else:
             role, _, name = key.partition(".")
             (plant if role == "plant" else controller)[name] = value
+    # out_of_trim_fields raises ScenarioError (an InputError) naming the sweep field
+    trim = out_of_trim_fields("sweep field", {k: v for k, v in values.items() if k in OUT_OF_TRIM_KEYS})
     if speed is not None:
         initial["command_speed"] = speed
     if depth is not None:
@@ -97,7 +102,7 @@ def scenario_for(base: Scenario, values: dict, rid: str) -> Scenario:
                    else c for c in changes]
     return replace(base, name=f"{base.name}-{rid}", initial=initial, changes=tuple(changes),
                    initial_speed=base.initial_speed if speed is None else speed,
-                   plant_parameters=plant, controller_parameters=controller)
+                   plant_parameters=plant, controller_parameters=controller, **trim)
 
 
 def metrics(result) -> dict:

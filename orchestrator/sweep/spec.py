@@ -26,6 +26,8 @@ SWEEP_FIELDS: dict[str, tuple[type, str]] = {
     "sensor_noise": (bool, "1"), "rate_estimator": (str, "1"),
     # the heading autopilot and the trim loop (issue 20): the [scenario] switches, the heading order change
     "heading_autopilot": (bool, "1"), "trim_control": (bool, "1"), "heading_step_deg": (float, "deg"),
+    # the out-of-trim condition, the [initial] keys in their units (checked as in a scenario file)
+    "excess_weight_lb": (float, "lb"), "excess_moment_ftlb": (float, "ft lb"),
 }
 _SECTIONS = {"sweep", "grid", "random", "cost"}
 _SWEEP_KEYS = {"scenario", "duration_s", "description", "plots"}
