@@ -845,3 +845,29 @@ def test_the_instructor_needs_the_token_and_injects_a_casualty_and_ends_a_sessio
     after = [s["speed_ftps"] for s in speeds if s["t_s"] > 6.0]
     assert max(before) - min(before) < 0.01 and after == sorted(after, reverse=True) and after[-1] < before[0] - 1
     assert (closed.code, closed.reason) == (4003, "session ended by the instructor")
+
+
+def test_the_trainee_switches_the_heading_autopilot_and_the_trim_loop_mid_run(pair):
+    """Off (free play), the trainee's rudder steers although the 8080's rudder output is wired; switched on
+    with an ordered heading, the 8080 turns the boat there; the sample carries the tanks and pump orders."""
+    session = Session(*pair)
+    try:
+        session.set_commands(rudder_deg=10.0)
+        first = [session.single_step()[0] for _ in range(10)][-1]
+        assert first["heading_autopilot"] is False and first["trim_control"] is False
+        assert first["rudder_deg"] == pytest.approx(10.0, abs=0.6)     # 5 deg/s, 5 s: at the order (dead zone)
+        assert (first["forward_trim_tank_t"], first["after_trim_tank_t"], first["auxiliary_tank_t"]) == (35.0, 35.0, 70.0)
+        assert first["trim_pump_order"] == first["ballast_pump_order"] == 0.0
+        heading_then = first["heading_deg"]
+        session.set_laws(heading_autopilot=True, trim_control=True, ordered_heading_deg=-20.0)
+        later = [session.single_step()[0] for _ in range(120)]
+        assert later[-1]["heading_autopilot"] is True and later[-1]["ordered_heading_deg"] == -20.0
+        # the 8080 steers (its order in the sample, not the trainee's 10 deg) and holds the order within 1 deg
+        assert any(abs(s["rudder_order_deg"] - 10.0) > 1.0 for s in later)
+        assert heading_then > -1.0 and abs(later[-1]["heading_deg"] - (-20.0)) < 1.0
+        session.set_laws(heading_autopilot=False)
+        back = [session.single_step()[0] for _ in range(20)][-1]
+        assert back["rudder_deg"] == pytest.approx(10.0, abs=0.6)      # the trainee's rudder again
+        assert session.status()["mode"] == "autopilot"
+    finally:
+        session.close()

@@ -134,6 +134,8 @@ def schema(plane_limit_deg: float) -> dict[str, dict[str, tuple]]:
                     "error_limiter": (_boolean, False)},
         "exercise": {"name": (_exercise_name, True)},
         "trainee": {"name": (_trainee, True)},
+        "laws": {"heading_autopilot": (_boolean, False), "trim_control": (_boolean, False),
+                 "ordered_heading_deg": (_number(-360.0, 360.0), False)},
     }
 
 

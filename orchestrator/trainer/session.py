@@ -84,6 +84,16 @@ class Commands:
                    float(values["c1"]), float(values["c2"]))
 
 
+LAWS = ("heading_autopilot", "trim_control")   # the laws the trainee switches (scenario.SWITCHES)
+
+
+def _both_laws_wired(scenario: Scenario) -> Scenario:
+    """The scenario with both laws' outputs connected, so the trainee can switch them mid-run: the switch
+    values themselves are delivered by Session._start_laws; a law switched off makes no pump order, and the
+    rudder is then held at the trainee's order (Session._apply_manual)."""
+    return replace(scenario, initial={**scenario.initial, **dict.fromkeys(LAWS, True)})
+
+
 def free_play(sample_period: float = thesis.SAMPLE_PERIOD) -> Scenario:
     """The session's default: trimmed at 100 ft and 25.34 ft/s, nothing scheduled, a day long."""
     return replace(trim_scenario(sample_period, MAX_DURATION), name="trainer",
@@ -106,6 +116,8 @@ class Session:
         self.running = False
         self.error_limiter = True
         self.commands = Commands()
+        self.laws = dict.fromkeys(LAWS, False)   # the heading autopilot and the trim loop, as switched now
+        self.ordered_heading_deg = 0.0
         self.slipped_s = 0.0
         self.closed = False
         self.exercise = None          # orchestrator.trainer.exercises.Attempt while one runs
@@ -142,7 +154,9 @@ class Session:
         self._fresh = False
         scenario = replace(scenario, error_limiter=self.error_limiter)
         self.scenario = scenario
-        self.stepper = Stepper(scenario, self.plant, self.controller, default_map(), Ordering.GAUSS_SEIDEL)
+        self.stepper = Stepper(_both_laws_wired(scenario), self.plant, self.controller, default_map(),
+                               Ordering.GAUSS_SEIDEL)
+        self._start_laws(scenario)
         self.h = scenario.sample_period
         self._last_step = int(round(scenario.duration / self.h))
         self.commands = Commands.from_si(scenario.initial, self.commands)
@@ -262,7 +276,7 @@ class Session:
         handlers = {"control": self._control, "speed": self.set_factor, "mode": self.set_mode,
                     "manual": self.set_commands, "orders": self.set_commands, "weights": self._weights,
                     "exercise": lambda name: self._exercise(name, prepare_exercise),
-                    "trainee": self._sign_in}
+                    "trainee": self._sign_in, "laws": self.set_laws}
         return handlers[kind](**fields) or []
 
     def _control(self, action: str) -> list[dict] | None:
@@ -314,6 +328,44 @@ class Session:
             self.record.note(Change(self.stepper.time, delivered))
         self._apply_manual()
 
+    # ----- the heading autopilot and the trim loop (issue 20) -----
+    def _start_laws(self, scenario: Scenario) -> None:
+        """The laws as the scenario switches them at t = 0, delivered at step 0 over _both_laws_wired's."""
+        self.laws = {law: bool(scenario.initial.get(law, False)) for law in LAWS}
+        self.ordered_heading_deg = scenario.initial.get("ordered_heading", 0.0) * _TO_DEG
+        for law, on in self.laws.items():
+            ep = self.stepper.cmap.commands.get(law)
+            if ep is not None:
+                self.stepper.schedule.setdefault(0, {})[(ep.role, ep.name)] = on
+
+    def set_laws(self, heading_autopilot: bool | None = None, trim_control: bool | None = None,
+                 ordered_heading_deg: float | None = None) -> None:
+        """Switch the heading autopilot or the trim loop, or order a heading (deg), before the next pass."""
+        delivered = {}
+        for law, on in (("heading_autopilot", heading_autopilot), ("trim_control", trim_control)):
+            if on is not None:
+                self.laws[law] = bool(on)
+                self.stepper.command(law, bool(on))
+                delivered[law] = bool(on)
+        if ordered_heading_deg is not None:
+            self.ordered_heading_deg = float(ordered_heading_deg)
+            self.stepper.command("ordered_heading", self.ordered_heading_deg * DEG)
+            delivered["ordered_heading"] = self.ordered_heading_deg * DEG
+        if delivered:
+            self.record.note(Change(self.stepper.time, delivered))
+        self._apply_manual()
+
+    def _laws_sample(self, get) -> dict:
+        """The sample's heading and trim fields (docs/trainer.md, SAMPLE)."""
+        tons = 1.0 / 1000.0
+        steering = {"rudder_order_deg": get("controller.rudder_order", _TO_DEG)} if self.laws["heading_autopilot"] else {}
+        return {"ordered_heading_deg": self.ordered_heading_deg, **self.laws, **steering,
+                "forward_trim_tank_t": get("plant.forward_trim_tank", tons),
+                "after_trim_tank_t": get("plant.after_trim_tank", tons),
+                "auxiliary_tank_t": get("plant.auxiliary_tank", tons),
+                "trim_pump_order": get("controller.trim_pump_order"),
+                "ballast_pump_order": get("controller.ballast_pump_order")}
+
     def set_error_limiter(self, on: bool) -> None:
         """Controller8080's `error_limiter` is a tunable parameter (the firmware reads the switch at every
         pass, controller.asm), set before the next pass: the thesis's switch thrown between two passes."""
@@ -328,6 +380,8 @@ class Session:
         if self.mode == "manual":
             held = {"stern_plane_order": self.commands.stern_plane_deg * DEG,
                     "bow_plane_order": self.commands.bow_plane_deg * DEG}
+        if not self.laws["heading_autopilot"]:   # the rudder is wired to the 8080: the trainee's order wins
+            held["rudder_order"] = self.commands.rudder_deg * DEG
         held.update(self.casualties)
         self.stepper.override(held or None)
 
@@ -362,6 +416,7 @@ class Session:
             merged = {**self.commands.si(), **values}
             self.commands = Commands.from_si(merged, self.commands)
             self.record.note(Change(self.stepper.time, values))
+            self._apply_manual()   # a scheduled rudder order is held over the 8080's wired rudder output
 
     # ----- what the page sees -----
     def sample(self) -> dict:
@@ -396,6 +451,7 @@ class Session:
             "dac_stern": _int(get("controller.dac_stern")), "dac_bow": _int(get("controller.dac_bow")),
             "clamp_flags": _int(get("controller.clamp_flags")), "table_index": _int(get("controller.table_index")),
         }
+        sample.update(self._laws_sample(get))
         sample["alarms"] = [] if self.judge is None else self.judge.active(sample)
         return sample
 
