@@ -570,3 +570,29 @@ def test_the_instructors_casualty_reaches_the_trainees_tab_and_the_instructor_en
         assert "ended by the instructor" in trainer.text("connection")
     finally:
         context.close()
+
+
+def test_the_heading_autopilot_and_the_trim_loop_are_switched_and_shown(trainer):
+    """Key H switches the heading autopilot, a heading order turns the boat there on the page; key T
+    switches the trim loop; the tab shows the ordered heading, the tanks and the pump orders."""
+    trainer.page.click("#tab-heading-trim")
+    trainer.set_speed_factor_max()
+    trainer.play()
+    trainer.wait_for("window.trainer.state.history.length >= 2")
+    assert trainer.text("trim-forward-readout") == "35.0 t" and trainer.text("trim-auxiliary-readout") == "70.0 t"
+    assert trainer.text("trim-pump-readout") == "0 %"
+    trainer.page.fill("#heading-order", "-30")
+    trainer.page.click("#heading-order-button")
+    trainer.wait_for("window.trainer.state.last.ordered_heading_deg === -30")
+    assert trainer.text("heading-ordered-readout") == "330.0°"      # a compass heading
+    trainer.page.locator("body").press("h")
+    trainer.wait_for("window.trainer.state.last.heading_autopilot === true")
+    assert trainer.page.is_checked("#heading-autopilot")
+    trainer.wait_for("Math.abs(window.trainer.state.last.heading_deg + 30) < 1")
+    trainer.page.locator("body").press("t")
+    trainer.wait_for("window.trainer.state.last.trim_control === true")
+    assert trainer.page.is_checked("#trim-control")
+    trainer.page.locator("body").press("h")
+    trainer.wait_for("window.trainer.state.last.heading_autopilot === false")
+    trainer.screenshot("heading-trim")
+    assert trainer.console_errors == []
