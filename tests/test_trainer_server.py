@@ -869,5 +869,6 @@ def test_the_trainee_switches_the_heading_autopilot_and_the_trim_loop_mid_run(pa
         back = [session.single_step()[0] for _ in range(20)][-1]
         assert back["rudder_deg"] == pytest.approx(10.0, abs=0.6)      # the trainee's rudder again
         assert session.status()["mode"] == "autopilot"
+        assert len(session.csv().splitlines()) == 2 + 1 + 10 + 120 + 20   # header, units, t = 0, the steps
     finally:
         session.close()
