@@ -26,6 +26,8 @@ SWEEP_FIELDS: dict[str, tuple[type, str]] = {
     "sensor_noise": (bool, "1"), "rate_estimator": (str, "1"),
     # the heading autopilot and the trim loop (issue 20): the [scenario] switches, the heading order change
     "heading_autopilot": (bool, "1"), "trim_control": (bool, "1"), "heading_step_deg": (float, "deg"),
+    # the out-of-trim condition, the [initial] keys in their units (checked as in a scenario file)
+    "excess_weight_lb": (float, "lb"), "excess_moment_ftlb": (float, "ft lb"),
 }
 _SECTIONS = {"sweep", "grid", "random", "cost"}
 _SWEEP_KEYS = {"scenario", "duration_s", "description", "plots"}
@@ -37,7 +39,7 @@ EXTRA_METRICS = (("stern_travel_deg", "deg"), ("bow_travel_deg", "deg"))
 
 def _metric_unit(name: str) -> str:
     for suffix, unit in (("_ftps", "ft/s"), ("_degps", "deg/s"), ("_per_min", "1/min"), ("_ft", "ft"),
-                         ("_deg", "deg"), ("_s", "s")):
+                         ("_deg", "deg"), ("_kg", "kg"), ("_s", "s")):
         if name.endswith(suffix):
             return unit
     return "T-states" if name == "max_cycles" else "1"
