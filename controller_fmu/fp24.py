@@ -171,3 +171,30 @@ def finteg(x: Float24) -> int:
     if sign:
         return max(INT_ZERO - magnitude, 0)
     return min(INT_ZERO + magnitude, 0xFFFF)
+
+
+def fdiv(x: Float24, y: Float24) -> Float24:
+    """x / y, the gain computer's FDIV (controller_fmu/firmware/gain_computer.asm): the quotient of the
+    mantissas floored to 18 bits (restoring division), kept to 17, then rounded half away from zero (the
+    17th bit of a floored quotient is the exact next bit, so this is the correctly rounded quotient).
+    x / 0 saturates to +-0xFFFF * 2^47 with the sign of x (0 / 0 is 0)."""
+    sx, mx, ex = unpack(x)
+    sy, my, ey = unpack(y)
+    if mx == 0:
+        return ZERO
+    if my == 0:
+        return pack(sx, 0xFFFF, MAX_EXP + 1)
+    q = (mx << 17) // my                       # 2^16 < q < 2^18
+    exponent = ex - ey + BIAS
+    if q >> 17:
+        q >>= 1
+        exponent += 1
+    mantissa = (q + 1) >> 1
+    if mantissa == 0x10000:
+        mantissa, exponent = 0x8000, exponent + 1
+    return pack(sx ^ sy, mantissa, exponent)
+
+
+def magnitude_key(x: Float24) -> tuple[int, int, int]:
+    """A key that orders float24 values by |x| (zero first): what the gain computer's PIVOT compares."""
+    return x[2] & 0x7F, x[0], x[1]
