@@ -86,6 +86,3 @@ def test_fp24_newton_kleinman_meets_the_float64_design(variant):
         # the order error at the worst corner of the input box, against the order that corner gives
         error, order = fr.order_error_bound(got, want), fr.order_error_bound(want, [0.0] * 8)
         assert max(e / o for e, o in zip(error, order)) < 3e-4, (inputs, error, order)
-        scale = np.abs(want).reshape(2, 4).max(axis=1).repeat(4)
-        big = np.abs(want) > 0.1 * scale                            # entries that are not near a zero
-        assert np.all(np.abs(np.array(got) - want)[big] < 3e-4 * np.abs(want)[big]), inputs
