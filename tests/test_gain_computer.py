@@ -1,0 +1,119 @@
+"""The gain computer, the second 8080 (controller_fmu/gain_computer.py, firmware gain_computer.asm): its
+FDIV and whole solutions bit for bit against the fp24 model, its schedule in emulated time, its state."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+
+from controller_fmu import channels as ch
+from controller_fmu import fp24
+from controller_fmu.build.gain_computer_rom import clamped_inputs, gain_computer, program_for, rom
+from controller_fmu.cpu import Machine8080
+from controller_fmu.design import fp24_riccati as fr
+from controller_fmu.gain_computer import CLOCK_HZ
+from controller_fmu.gain_table import Variant
+
+Z = ch.ZERO_WORD
+SAMPLE = CLOCK_HZ // 2          # T-states per 0.5 s sample
+
+
+def words(speed, c1, c2, iw1, iw2):
+    return {"speed": Z + speed, "c1": Z + c1, "c2": Z + c2, "iw1": Z + iw1, "iw2": Z + iw2}
+
+
+def random_words(rng: random.Random) -> dict[str, int]:
+    """Input words across and beyond the clamps (speed 0-20 kn and negative, c 6-14, iw 0-6)."""
+    return words(rng.choice([rng.randint(-500, 20000), rng.randint(1000, 18000)]),
+                 rng.randint(6 * 1024, 14 * 1024), rng.randint(6 * 1024, 14 * 1024),
+                 rng.randint(0, 6), rng.randint(0, 6))
+
+
+def model_solution(program, memory, w):
+    for k, v in enumerate(clamped_inputs(w)):
+        memory[program.inputs + 3 * k:program.inputs + 3 * k + 3] = fp24.from_float(v)
+    fr.run_program(program, memory)
+    return bytes(memory[program.post:program.post + 24])
+
+
+def test_fdiv_on_the_8080_is_the_model():
+    image, sym = rom(Variant.THESIS)
+    m = Machine8080(image)
+    rng = random.Random(5)
+    cases = [(fp24.pack(rng.randint(0, 1), rng.randint(0x8000, 0xFFFF), rng.randint(0, 127)),
+              fp24.pack(rng.randint(0, 1), rng.randint(0x8000, 0xFFFF), rng.randint(0, 127)))
+             for _ in range(400)]
+    big, tiny, one = fp24.pack(0, 0xFFFF, 127), fp24.pack(1, 0x8000, 0), fp24.from_float(1.0)
+    cases += [(big, tiny), (tiny, big), (one, fp24.ZERO), (tiny, fp24.ZERO), (fp24.ZERO, one),
+              (fp24.ZERO, fp24.ZERO), (fp24.pack(0, 0xFFFF, 64), fp24.pack(0, 0x8000, 64)),
+              (fp24.pack(0, 0x8000, 0), fp24.pack(0, 0x8001, 64)), (fp24.pack(0, 0x8001, 0), fp24.pack(0, 0x8000, 65))]
+    for x, y in cases:
+        m.write(0x9000, x + y)
+        m.hl, m.de, m.bc = 0x9000, 0x9003, 0x9006
+        m.call(sym["FDIV"], 10_000)
+        assert m.read(0x9006, 3) == fp24.fdiv(x, y), (x.hex(), y.hex())
+
+
+@pytest.mark.parametrize("variant", list(Variant))
+def test_solutions_are_the_fp24_model_bit_for_bit(variant):
+    """Reset (cold start) and two more input changes; each posted set and K^ equal the model's bytes."""
+    program, gc = program_for(variant), gain_computer(variant)
+    memory = fr.fresh_memory(program)
+    rng = random.Random(len(variant.value))
+    now = 0
+    for _ in range(3):
+        w = random_words(rng)
+        gc.sample(now, w)
+        assert gc.busy(now)
+        now = gc.post_due
+        gc.advance(now)
+        assert gc.gains() == model_solution(program, memory, w)
+        k = program.k_hat()
+        assert gc.machine.read(k[0], 3 * len(k)) == bytes(memory[k[0]:k[0] + 3 * len(k)])
+
+
+def test_schedule_previous_gains_until_the_solution_is_posted():
+    gc = gain_computer(Variant.THESIS)
+    first = words(15000, 10240, 10240, 3, 3)
+    gc.sample(0, first)
+    assert gc.gains() is None and gc.busy(0) and gc.post_due > SAMPLE     # seconds, not one sample
+    t = 0
+    while gc.busy(t):
+        t += SAMPLE
+        gc.sample(t, first)
+    assert gc.solutions == 1 and gc.last_solution_t_states > SAMPLE
+    old = gc.gains()
+    t += SAMPLE
+    gc.sample(t, first)                       # the same inputs: no new solution, a short look
+    assert not gc.busy(t) and gc.solutions == 1 and gc.clock - t < 2_000
+    t += SAMPLE
+    gc.sample(t, words(4000, 10240, 10240, 3, 3))            # a speed change
+    due = gc.post_due
+    assert due > t + SAMPLE
+    gc.sample(t + SAMPLE, words(4000, 9000, 10240, 3, 3))    # and a c1 change while it solves
+    assert gc.gains() == old                                 # still the previous set
+    gc.advance(due)
+    assert gc.solutions == 2 and gc.gains() != old and gc.last_solution_t_states == due - t
+    second = gc.gains()
+    t2 = (due // SAMPLE + 1) * SAMPLE                        # the next sample after the post sees c1
+    gc.sample(t2, words(4000, 9000, 10240, 3, 3))
+    assert gc.busy(t2)
+    gc.advance(gc.post_due)
+    assert gc.solutions == 3 and gc.gains() != second
+
+
+def test_state_restores_mid_solution_and_replays_bit_for_bit():
+    a, b = gain_computer(Variant.FULL), gain_computer(Variant.FULL)
+    a.sample(0, words(9000, 10240, 10240, 3, 3))
+    a.sample(SAMPLE, words(9000, 10240, 10240, 3, 3))
+    saved = a.save_state()
+    b.restore_state(saved)
+    for gc in (a, b):
+        gc.advance(gc.post_due)
+        t = (gc.clock // SAMPLE + 1) * SAMPLE
+        gc.sample(t, words(2500, 11000, 9000, 5, 1))
+        gc.advance(gc.post_due)
+    assert a.save_state() == b.save_state() and a.solutions == 2
+    with pytest.raises(Exception, match="gain computer state"):
+        b.restore_state(b"nonsense")
