@@ -88,19 +88,23 @@ def test_schedule_previous_gains_until_the_solution_is_posted():
     gc.sample(t, first)                       # the same inputs: no new solution, a short look
     assert not gc.busy(t) and gc.solutions == 1 and gc.clock - t < 2_000
     t += SAMPLE
-    gc.sample(t, words(4000, 10240, 10240, 3, 3))            # a speed change
+    gc.sample(t, words(4000, 10240, 10240, 3, 3))    # a speed change: K^ of the thesis model does not
+    assert gc.post_due - t < SAMPLE                  # depend on speed, one Newton step (< 0.5 s) suffices
+    t += SAMPLE
+    gc.sample(t, words(4000, 10240, 10240, 1, 3))            # a weight change takes seconds
     due = gc.post_due
     assert due > t + SAMPLE
-    gc.sample(t + SAMPLE, words(4000, 9000, 10240, 3, 3))    # and a c1 change while it solves
+    old = gc.gains()
+    gc.sample(t + SAMPLE, words(4000, 9000, 10240, 1, 3))    # and a c1 change while it solves
     assert gc.gains() == old                                 # still the previous set
     gc.advance(due)
-    assert gc.solutions == 2 and gc.gains() != old and gc.last_solution_t_states == due - t
+    assert gc.solutions == 3 and gc.gains() != old and gc.last_solution_t_states == due - t
     second = gc.gains()
     t2 = (due // SAMPLE + 1) * SAMPLE                        # the next sample after the post sees c1
-    gc.sample(t2, words(4000, 9000, 10240, 3, 3))
+    gc.sample(t2, words(4000, 9000, 10240, 1, 3))
     assert gc.busy(t2)
     gc.advance(gc.post_due)
-    assert gc.solutions == 3 and gc.gains() != second
+    assert gc.solutions == 4 and gc.gains() != second
 
 
 def test_state_restores_mid_solution_and_replays_bit_for_bit():

@@ -76,6 +76,9 @@ def equates(program: fr.GainProgram) -> str:
     for label, name in (("CSPEED", "speed_counts"), ("CC1", "c1_counts"), ("CC2", "c2_counts"),
                         ("CW1", "w1"), ("CW2", "w2"), ("POST", "post0")):
         equ(label, program.cells[name], f"cell {name}")
+    equ("NUNK", fr.NU, "unknowns of the Newton step (symmetric 4x4)")
+    equ("NSTRIDE", fr.STRIDE, "bytes per row of the Newton step's system")
+    equ("NKTOL", fr.TOL_BITS, "converged: corrections below 2^-NKTOL of K")
     equ("INITST", program.init_start, "first cell of the reset image")
     equ("INITLEN", len(program.init), "bytes of the reset image")
     equ("WBANK0", WINDOW_BANKS[0], "shared window: bank 0, 8 fp24 gains")

@@ -9,9 +9,10 @@ its RAM; `run_program` here executes the same bytes on the fp24 model (controlle
   xdot = G x + B d has speed-free G^ = T^-1 G T / u and B^ = T^-1 B / u (T = diag(1, u, 1, u)); the cost
   becomes J / u, so K^ = u T K T solves an ARE in which speed appears only through the full model's
   hydrostatic column h / u^2. F = -K B = T^-1 F^ with F^ = -K^ B^.
-* **Newton-Kleinman** from the previous solution K^: A = G^ - R^ K^, solve the Lyapunov equation
-  A^T X + X A = -(Q + K^ R^ K^) for the 10 unknowns of the symmetric X (Gaussian elimination with partial
-  pivoting on a 10 x 11 system), K^ <- X; a fixed number of iterations.
+* **Newton-Kleinman in correction form** from the previous solution K^: A = G^ - R^ K^, solve the
+  Lyapunov equation A^T D + D A = -Res(K^), Res = K^ G^ + G^T K^ - K^ R^ K^ + Q, for the 10 unknowns of
+  the symmetric D (Gaussian elimination with partial pivoting on a 10 x 11 system), K^ <- K^ + D; until
+  D is below 2^-TOL_BITS of K^ entry by entry, at most MAX_STEPS.
 
 Op format (7 bytes): opcode, then three little-endian words d, a, b (RAM addresses unless said otherwise).
 """
@@ -41,6 +42,8 @@ class Op(enum.IntEnum):
     PIVOT = 9    # d = the pivot cell, a = rows (low byte) | bytes to swap (high byte), b = row stride
     SETB = 10    # byte (d) <- a
     DJNZ = 11    # byte (d) -= 1; if not 0 continue at program start + a
+    JCONV = 12   # converged: every |correction| (NU cells from d, STRIDE apart) below 2^-TOL_BITS of its
+                 # K cell (NU cells from a, 3 apart), judged on exponents; then continue at start + b
 
 
 OP_SIZE = 7
@@ -49,9 +52,10 @@ PAIRS = [(i, j) for i in range(N) for j in range(i, N)]   # the unknowns of a sy
 NU = len(PAIRS)              # 10
 STRIDE = 3 * (NU + 1)        # bytes per row of the 10 x 11 system
 CELLS = 0x8100               # first cell in the gain computer's RAM
-# Newton-Kleinman steps per solution, enough from the reset K^ anywhere in 1..18 kn and the weights' range
-# (docs/gains.md section 8): the thesis model's K^ does not depend on speed, the full model's does.
-ITERATIONS = {Variant.THESIS: 4, Variant.FULL: 8}
+# Newton-Kleinman steps: until every correction is below 2^-TOL_BITS of its entry (exponent test:
+# e(dK) + TOL_BITS < e(K) guarantees |dK| < 2^-TOL_BITS |K|), at most MAX_STEPS (docs/gains.md section 8).
+TOL_BITS = 10
+MAX_STEPS = 16
 # Reset K^ is designed for this operating point: 10 kn, w1 = 1, w2 = 3000, c1 = c2 = 10.
 RESET_POINT = (10 * 1.689, 1.0, 3000.0, 10.0, 10.0)
 # The box of the law's inputs for the order error bound: the limiter's 4 ft and 10 deg, 5 ft/s, 3 deg/s.
@@ -207,7 +211,7 @@ class GainProgram:
     init: bytes                  # the cells' reset image, copied from ROM to RAM at reset
     cells: dict[str, int]        # name -> RAM address
     variant: Variant
-    iterations: int
+    iterations: int              # at most this many Newton-Kleinman steps
 
     @property
     def inputs(self) -> int:
@@ -224,12 +228,11 @@ class GainProgram:
 
 
 def build_program(hat: HatModel, variant: Variant, rom_scales: tuple[float, float, float, float],
-                  speed_lsb_ftps: float, k_start: list[list[float]], iterations: int | None = None
+                  speed_lsb_ftps: float, k_start: list[list[float]], iterations: int = MAX_STEPS
                   ) -> GainProgram:
     """The op list and cell image for one vehicle and variant. `rom_scales[I]`: the control ROM's scale of
     row I (G = F * scale, build/roms.py); `speed_lsb_ftps`: ft/s per speed count; `k_start`: K^ at reset."""
     variant = Variant.parse(variant)
-    iterations = ITERATIONS[variant] if iterations is None else iterations
     bld = _Builder()
     for name in INPUTS:
         bld.cell(name)
@@ -313,7 +316,10 @@ def build_program(hat: HatModel, variant: Variant, rom_scales: tuple[float, floa
         bld.op(Op.DIV, lcell[i][NU], lcell[i][NU], lcell[i][i])
     for p in range(NU):
         bld.op(Op.ADD, kcell[p], kcell[p], lcell[p][NU])
+    jconv = len(bld.code)
+    bld.op(Op.JCONV, lcell[0][NU], kcell[0], 0)
     bld.op(Op.DJNZ, counter, loop)
+    bld.code[jconv + 5:jconv + 7] = len(bld.code).to_bytes(2, "little")     # the exit: past the loop
 
     # posted G(I,J) = F(I,J) * scale_I, F^ = -K^ B^ (F = F^ / u in rows w, q), in the measured-rate form
     # (full: the pitch row plus the w row, u F(2,.) = F^(2,.))
@@ -372,6 +378,10 @@ def run_program(program: GainProgram, memory: bytearray) -> None:
             memory[d] = (memory[d] - 1) & 0xFF
             if memory[d]:
                 pc = a
+        elif op is Op.JCONV:
+            if all((memory[d + STRIDE * p + 2] & 0x7F) + TOL_BITS < (memory[a + 3 * p + 2] & 0x7F)
+                   for p in range(NU)):
+                pc = b
 
 
 def fresh_memory(program: GainProgram) -> bytearray:

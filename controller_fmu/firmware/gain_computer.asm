@@ -223,7 +223,7 @@ IFETCH: MOV     A,M             ; opcode, then d, a, b
 INEXT:  LHLD    OPPC
         JMP     IFETCH
 
-OPTAB:  DW      HADD, HSUB, HMUL, HDIV, HMADD, HMSUB, HMOV, HNEG, HPIVOT, HSETB, HDJNZ
+OPTAB:  DW      HADD, HSUB, HMUL, HDIV, HMADD, HMSUB, HMOV, HNEG, HPIVOT, HSETB, HDJNZ, HJCONV
 
 ; LOAD3: BC = d, DE = b, HL = a.
 LOAD3:  LHLD    OPD
@@ -292,6 +292,45 @@ HDJNZ:  LHLD    OPD
         DCR     M
         JZ      INEXT
         LHLD    OPA
+        LXI     D,PROG
+        DAD     D
+        JMP     IFETCH
+
+; JCONV: continue at program start + b if every correction (NUNK cells from d, NSTRIDE bytes apart) has
+; an exponent more than NKTOL below its K cell's (NUNK cells from a, 3 apart): |dK| < 2^-NKTOL |K|.
+HJCONV: LHLD    OPD
+        XCHG                    ; DE -> correction
+        LHLD    OPA             ; HL -> K
+        MVI     B,NUNK
+JCV1:   PUSH    H
+        PUSH    D
+        INX     H
+        INX     H
+        MOV     A,M
+        ANI     7FH
+        MOV     C,A             ; e(K)
+        XCHG
+        INX     H
+        INX     H
+        MOV     A,M
+        ANI     7FH
+        ADI     NKTOL           ; e(dK) + NKTOL, at most 127 + NKTOL
+        CMP     C
+        POP     D
+        POP     H
+        JNC     INEXT           ; not below: not converged, the next op
+        INX     H
+        INX     H
+        INX     H
+        XCHG
+        PUSH    B
+        LXI     B,NSTRIDE
+        DAD     B
+        POP     B
+        XCHG
+        DCR     B
+        JNZ     JCV1
+        LHLD    OPB             ; converged: leave the loop
         LXI     D,PROG
         DAD     D
         JMP     IFETCH
