@@ -24,13 +24,16 @@ from controller_fmu.cpu import CpuError, Machine8080, StopReason, Timing
 CLOCK_HZ = 2_000_000
 SOLUTION_BUDGET = 200_000_000     # T-states (100 s at 2 MHz): a solution not posted by then is a runaway
 # The shared window, at the same addresses in both CPUs: two banks of 8 fp24 gains, SEQ (solutions posted
-# modulo 256; its low bit names the bank of the newest set) and BUSY (1 while solving).
+# modulo 256; its low bit names the bank of the newest set), BUSY (1 while solving) and VALID.
 WINDOW = 0xC000
 WINDOW_BANKS = (WINDOW, WINDOW + 24)
 WINDOW_SEQ = WINDOW + 48
 WINDOW_BUSY = WINDOW + 49
-WINDOW_SIZE = 50
+WINDOW_VALID = WINDOW + 50        # 1 once a set has been posted
+WINDOW_SIZE = 51
 _INPUTS = (ch.SPEED, ch.C1, ch.C2, ch.IW1, ch.IW2)
+# where those words sit in the control CPU's nine A/D words (channels.AdcWords order)
+_INPUT_INDEX = tuple(ch.INPUTS.index(c) for c in _INPUTS)
 _STATE = struct.Struct("<qqqqqq")
 _MAGIC = b"GC80\x01"
 
@@ -119,3 +122,21 @@ class GainComputer:
         self.window = state[head:head + WINDOW_SIZE]
         self._pending = state[head + WINDOW_SIZE:head + 2 * WINDOW_SIZE]
         self.machine.restore_state(state[head + 2 * WINDOW_SIZE:])
+
+
+class ComputedGainsController:
+    """The control CPU (a ControllerMachine on a computed-gains ROM, gain_window.asm) with the gain
+    computer beside it: at each sample the gain computer sees the same words, the window it has posted
+    by then is put into the control CPU's memory (the dual-port RAM), then the control pass runs."""
+
+    def __init__(self, control, computer: GainComputer, sample_t_states: int) -> None:
+        self.control, self.computer = control, computer
+        self.sample_t_states = sample_t_states
+        self.samples = 0
+
+    def sample(self, words, limiter: bool):
+        now = self.samples * self.sample_t_states
+        self.computer.sample(now, {c.name: words[i] for c, i in zip(_INPUTS, _INPUT_INDEX)})
+        self.control.machine.write(WINDOW, self.computer.window)
+        self.samples += 1
+        return self.control.sample(words, limiter)

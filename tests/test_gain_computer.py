@@ -121,3 +121,33 @@ def test_state_restores_mid_solution_and_replays_bit_for_bit():
     assert a.save_state() == b.save_state() and a.solutions == 2
     with pytest.raises(Exception, match="gain computer state"):
         b.restore_state(b"nonsense")
+
+
+@pytest.fixture(scope="module")
+def control_roms(tmp_path_factory):
+    from controller_fmu.build.gain_computer_rom import computed_control_rom
+    from controller_fmu.build.roms import build_roms
+    out = tmp_path_factory.mktemp("roms")
+    _, table_images = build_roms(out)
+    return table_images[ch.GainVariant.THESIS], computed_control_rom(Variant.THESIS, out / "computed")
+
+
+def test_the_control_cpu_flies_on_the_table_until_the_first_set_then_on_the_window(control_roms):
+    from controller_fmu.firmware_runner import ControllerMachine
+    from controller_fmu.gain_computer import ComputedGainsController
+    table_rom, computed_rom = control_roms
+    pair = ComputedGainsController(ControllerMachine(computed_rom), gain_computer(Variant.THESIS), SAMPLE)
+    table = ControllerMachine(table_rom)
+    # 150 ft deep, 10 ft above the order, pitch 2 deg, 12.3 kn (table row IU 12), c1 = 8.8 (the table
+    # scales its c = 10 gains; the gain computer solves for c1 = 8.8: other orders)
+    adc = [Z + 1800, Z + 572, Z + 12345, Z + 1920, Z, Z + 9000, Z + 10240, Z + 3, Z + 3]
+    first = pair.sample(adc, True)
+    assert not pair.computer.solutions
+    assert first[:2] == table.sample(adc, True)[:2]                  # the table row, as the table ROM
+    while pair.computer.solutions == 0:
+        last = pair.sample(adc, True)
+    # the same pass on the table ROM with the posted set written over the row it selects
+    row = (12 - 1) * 25 + 2 * 5 + 2
+    gains_at = len(table_rom) - 24 * 450 + 24 * row                    # GAINS ends the ROM
+    table.machine.write(gains_at, pair.computer.gains())
+    assert last[:2] == table.sample(adc, True)[:2] != first[:2]

@@ -236,7 +236,7 @@ IU4:    MOV     A,C
         DAD     H               ; 24n
         LXI     D,GAINS
         DAD     D
-        SHLD    GPTR
+GSET:   SHLD    GPTR            ; gain_window.asm patches this for gains from the gain computer
         ; 5. reciprocals of the control weights
         IN      PC1
         MOV     L,A

@@ -79,6 +79,8 @@ MPOST:  LXI     H,POST
         CALL    COPY
         LXI     H,WSEQ          ; then one byte names it
         INR     M
+        MVI     A,1             ; and the window holds a set from now on
+        STA     WVALID
         XRA     A
         STA     WBUSY
 POSTED: EI                      ; posted: wait for the next sample, then look at the inputs again
