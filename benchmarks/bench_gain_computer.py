@@ -49,6 +49,7 @@ def main(argv=None) -> int:
     rng = random.Random(args.seed)
     z = ch.ZERO_WORD
     t_states, steps, rel, bound, bound_rel, rounding = [], [], [], [], [], []
+    restarts = 0
     now, wall = 0, time.perf_counter()
     for _ in range(args.points):
         inputs = (rng.randint(1000, 18000), rng.randint(ch.C_MIN_COUNTS, ch.C_MAX_COUNTS),
@@ -58,7 +59,9 @@ def main(argv=None) -> int:
         gc.advance(now)
         t_states.append(gc.last_solution_t_states)
         left = gc.machine.read(program.cells["counter"], 1)[0]
-        steps.append(program.iterations - left + 1 if left else program.iterations)
+        restarted = gc.machine.read(program.cells["retry"], 1)[0] < 2
+        restarts += restarted
+        steps.append(program.iterations * restarted + (program.iterations - left + 1 if left else program.iterations))
         got = np.array(gc.gain_values())
         want = reference_gains(variant, *inputs[:3], THESIS_SCHEDULE.w1[inputs[3] - 1],
                                THESIS_SCHEDULE.w2[inputs[4] - 1])
@@ -73,7 +76,8 @@ def main(argv=None) -> int:
     rel, bound, bound_rel, rounding = (np.array(x) for x in (rel, bound, bound_rel, rounding))
     print(f"gain computer, {variant.value} model, {args.points} random operating points (seed {args.seed}), "
           f"Newton-Kleinman steps per solution min / mean / max {min(steps)} / {np.mean(steps):.1f} / "
-          f"{max(steps)} (at most {program.iterations}); {wall:.1f} s of wall time")
+          f"{max(steps)} ({restarts} restarts from the reset K after {program.iterations} steps without "
+          f"convergence); {wall:.1f} s of wall time")
     print(f"time to new gains: cold start {t[0]:,} T-states = {t[0] / CLOCK_HZ:.2f} s at 2 MHz; after a "
           f"change min / mean / max {t[1:].min() if len(t) > 1 else t[0]:,} / {t[1:].mean() if len(t) > 1 else t[0]:,.0f} / "
           f"{t.max():,} T-states = {t.max() / CLOCK_HZ:.2f} s at most")

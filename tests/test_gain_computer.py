@@ -151,3 +151,20 @@ def test_the_control_cpu_flies_on_the_table_until_the_first_set_then_on_the_wind
     gains_at = len(table_rom) - 24 * 450 + 24 * row                    # GAINS ends the ROM
     table.machine.write(gains_at, pair.computer.gains())
     assert last[:2] == table.sample(adc, True)[:2] != first[:2]
+
+
+def test_a_warm_start_that_does_not_converge_restarts_from_reset():
+    """K^ negated (not stabilising) before a solution: after 16 steps without convergence the program
+    starts again from the reset K^ and posts what a solution from reset gives."""
+    program, gc = program_for(Variant.THESIS), gain_computer(Variant.THESIS)
+    gc.sample(0, words(9000, 10240, 10240, 3, 3))
+    gc.advance(gc.post_due)
+    for a in program.k_hat():
+        gc.machine.write(a, fp24.fneg(gc.machine.read(a, 3)))
+    w = words(9000, 10240, 10240, 1, 3)
+    t = (gc.clock // SAMPLE + 1) * SAMPLE
+    gc.sample(t, w)
+    gc.advance(gc.post_due)
+    assert gc.machine.read(program.cells["retry"], 1) == b"\x01"           # one restart
+    assert gc.gains() == model_solution(program, fr.fresh_memory(program), w)
+    assert gc.last_solution_t_states > 16 * 400_000                       # the 16 failed steps took time

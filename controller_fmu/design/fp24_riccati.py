@@ -12,7 +12,9 @@ its RAM; `run_program` here executes the same bytes on the fp24 model (controlle
 * **Newton-Kleinman in correction form** from the previous solution K^: A = G^ - R^ K^, solve the
   Lyapunov equation A^T D + D A = -Res(K^), Res = K^ G^ + G^T K^ - K^ R^ K^ + Q, for the 10 unknowns of
   the symmetric D (Gaussian elimination with partial pivoting on a 10 x 11 system), K^ <- K^ + D; until
-  D is below 2^-TOL_BITS of K^ entry by entry, at most MAX_STEPS.
+  D is below 2^-TOL_BITS of K^ entry by entry, at most MAX_STEPS; if that fails, or K^'s diagonal is not
+  positive (NK from a start that does not stabilise can converge to another solution of the ARE), once
+  more from the reset K^.
 
 Op format (7 bytes): opcode, then three little-endian words d, a, b (RAM addresses unless said otherwise).
 """
@@ -44,6 +46,7 @@ class Op(enum.IntEnum):
     DJNZ = 11    # byte (d) -= 1; if not 0 continue at program start + a
     JCONV = 12   # converged: every |correction| (NU cells from d, STRIDE apart) below 2^-TOL_BITS of its
                  # K cell (NU cells from a, 3 apart), judged on exponents; then continue at start + b
+    JNPOS = 13   # (d) <= 0: continue at program start + b
 
 
 OP_SIZE = 7
@@ -254,6 +257,7 @@ def build_program(hat: HatModel, variant: Variant, rom_scales: tuple[float, floa
     # -B^ * scale_I of the posted gains (below), one constant per product
     nbs = {(k, j, i): bld.cell(f"nbs{k}{j}{i}", -hat.b[k // 2][j] * rom_scales[i])
            for k in (1, 3) for j in range(2) for i in range(N)}
+    kreset = [bld.cell(f"kreset{i}{j}", k_start[i][j]) for i, j in PAIRS]  # K^ at reset, for a restart
     kcell = [bld.cell(f"k{i}{j}", k_start[i][j]) for i, j in PAIRS]   # K^, kept between solutions
     kx = [[kcell[_pair(i, j)] for j in range(N)] for i in range(N)]      # K^ as a symmetric view
     lsys = bld.cell("L")                          # the 10 x 11 system of the Newton step
@@ -285,7 +289,8 @@ def build_program(hat: HatModel, variant: Variant, rom_scales: tuple[float, floa
     qm = [[0] * N for _ in range(N)]
     qm[0][0], qm[2][2] = c["w1"], c["w2"]
 
-    counter = bld.cell("counter")
+    counter, retry, always = bld.cell("counter"), bld.cell("retry"), bld.cell("always")
+    bld.op(Op.SETB, retry, 2)
     bld.op(Op.SETB, counter, iterations)
     loop = len(bld.code)
     rk = [[bld.combine(bld.cell(f"rk{i}{j}"), [(1, r[i][k], kx[k][j]) for k in range(N)]) for j in range(N)]
@@ -319,8 +324,18 @@ def build_program(hat: HatModel, variant: Variant, rom_scales: tuple[float, floa
     jconv = len(bld.code)
     bld.op(Op.JCONV, lcell[0][NU], kcell[0], 0)
     bld.op(Op.DJNZ, counter, loop)
-    bld.code[jconv + 5:jconv + 7] = len(bld.code).to_bytes(2, "little")     # the exit: past the loop
-
+    # not converged in `iterations` steps, or converged to a K^ that is not positive definite (another,
+    # not stabilising, solution of the ARE: its diagonal has a negative entry): once more from reset, then
+    # post what there is
+    fail = len(bld.code)
+    bld.op(Op.DJNZ, retry, 0)
+    bld.op(Op.SETB, always, 2)
+    jump_post = len(bld.code)
+    bld.op(Op.DJNZ, always, 0)
+    bld.code[jconv + 5:jconv + 7] = len(bld.code).to_bytes(2, "little")
+    for i in range(N):
+        bld.op(Op.JNPOS, kx[i][i], 0, fail)
+    bld.code[jump_post + 3:jump_post + 5] = len(bld.code).to_bytes(2, "little")
     # posted G(I,J) = F(I,J) * scale_I, F^ = -K^ B^ (F = F^ / u in rows w, q), in the measured-rate form
     # (full: the pitch row plus the w row, u F(2,.) = F^(2,.))
     post = [bld.cell(f"post{n}") for n in range(8)]
@@ -331,6 +346,12 @@ def build_program(hat: HatModel, variant: Variant, rom_scales: tuple[float, floa
             if i in (1, 3):
                 bld.op(Op.DIV, dst, dst, u)
     bld.op(Op.END, 0)
+    bld.code[fail + 3:fail + 5] = len(bld.code).to_bytes(2, "little")
+    for p in range(NU):
+        bld.op(Op.MOV, kcell[p], kreset[p])
+    bld.op(Op.SETB, counter, iterations)
+    bld.op(Op.SETB, always, 2)
+    bld.op(Op.DJNZ, always, loop)
     init = bytearray()
     for addr in range(CELLS + 3 * len(INPUTS), init_end, 3):
         init += bld.init.get(addr, fp24.ZERO)
@@ -378,6 +399,9 @@ def run_program(program: GainProgram, memory: bytearray) -> None:
             memory[d] = (memory[d] - 1) & 0xFF
             if memory[d]:
                 pc = a
+        elif op is Op.JNPOS:
+            if fp24.fsgn(get(d)) <= 0:
+                pc = b
         elif op is Op.JCONV:
             if all((memory[d + STRIDE * p + 2] & 0x7F) + TOL_BITS < (memory[a + 3 * p + 2] & 0x7F)
                    for p in range(NU)):

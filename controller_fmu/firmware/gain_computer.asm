@@ -225,7 +225,7 @@ IFETCH: MOV     A,M             ; opcode, then d, a, b
 INEXT:  LHLD    OPPC
         JMP     IFETCH
 
-OPTAB:  DW      HADD, HSUB, HMUL, HDIV, HMADD, HMSUB, HMOV, HNEG, HPIVOT, HSETB, HDJNZ, HJCONV
+OPTAB:  DW      HADD, HSUB, HMUL, HDIV, HMADD, HMSUB, HMOV, HNEG, HPIVOT, HSETB, HDJNZ, HJCONV, HJNPOS
 
 ; LOAD3: BC = d, DE = b, HL = a.
 LOAD3:  LHLD    OPD
@@ -294,6 +294,16 @@ HDJNZ:  LHLD    OPD
         DCR     M
         JZ      INEXT
         LHLD    OPA
+        LXI     D,PROG
+        DAD     D
+        JMP     IFETCH
+
+; JNPOS: continue at program start + b if (d) <= 0.
+HJNPOS: LHLD    OPD
+        CALL    FSGN
+        DCR     A
+        JZ      INEXT           ; positive: the next op
+        LHLD    OPB
         LXI     D,PROG
         DAD     D
         JMP     IFETCH
