@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     rng = random.Random(args.seed)
     z = ch.ZERO_WORD
     t_states, steps, rel, bound, bound_rel, rounding = [], [], [], [], [], []
-    restarts = 0
+    restarts = rejected = 0
     now, wall = 0, time.perf_counter()
     for _ in range(args.points):
         inputs = (rng.randint(1000, 18000), rng.randint(ch.C_MIN_COUNTS, ch.C_MAX_COUNTS),
@@ -60,6 +60,7 @@ def main(argv=None) -> int:
         t_states.append(gc.last_solution_t_states)
         left = gc.machine.read(program.cells["counter"], 1)[0]
         restarted = gc.machine.read(program.cells["retry"], 1)[0] < 2
+        rejected += gc.machine.read(program.cells["rejected"], 1)[0]
         restarts += restarted
         steps.append(program.iterations * restarted + (program.iterations - left + 1 if left else program.iterations))
         got = np.array(gc.gain_values())
@@ -76,8 +77,8 @@ def main(argv=None) -> int:
     rel, bound, bound_rel, rounding = (np.array(x) for x in (rel, bound, bound_rel, rounding))
     print(f"gain computer, {variant.value} model, {args.points} random operating points (seed {args.seed}), "
           f"Newton-Kleinman steps per solution min / mean / max {min(steps)} / {np.mean(steps):.1f} / "
-          f"{max(steps)} ({restarts} restarts from the reset K after {program.iterations} steps without "
-          f"convergence); {wall:.1f} s of wall time")
+          f"{max(steps)} ({restarts} restarts from the reset K: no convergence in {program.iterations} steps or K not "
+          f"positive definite; {rejected} rejected); {wall:.1f} s of wall time")
     print(f"time to new gains: cold start {t[0]:,} T-states = {t[0] / CLOCK_HZ:.2f} s at 2 MHz; after a "
           f"change min / mean / max {t[1:].min() if len(t) > 1 else t[0]:,} / {t[1:].mean() if len(t) > 1 else t[0]:,.0f} / "
           f"{t.max():,} T-states = {t.max() / CLOCK_HZ:.2f} s at most")

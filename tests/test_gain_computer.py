@@ -168,3 +168,52 @@ def test_a_warm_start_that_does_not_converge_restarts_from_reset():
     assert gc.machine.read(program.cells["retry"], 1) == b"\x01"           # one restart
     assert gc.gains() == model_solution(program, fr.fresh_memory(program), w)
     assert gc.last_solution_t_states > 16 * 400_000                       # the 16 failed steps took time
+
+
+def _k_matrix(gc, program):
+    import numpy as np
+    k = np.zeros((4, 4))
+    for (i, j), a in zip(fr.PAIRS, program.k_hat()):
+        k[i, j] = k[j, i] = fp24.to_float(gc.machine.read(a, 3))
+    return k
+
+
+def test_a_warm_start_that_converges_to_a_wrong_fixed_point_is_not_accepted():
+    """Full model, 1.0 kn -> 4.9 kn (points 462, 463 of the benchmark's sequence): Newton-Kleinman from the
+    1 kn solution converges to an indefinite K^ with a positive diagonal (another ARE solution, not
+    stabilising); the positive-definiteness test sends it back to reset, and what is posted is right."""
+    import numpy as np
+    from controller_fmu.build.gain_computer_rom import reference_gains
+    from controller_fmu.gain_table import THESIS_SCHEDULE
+    program, gc = program_for(Variant.FULL), gain_computer(Variant.FULL)
+    gc.sample(0, words(1022, 12037, 8627, 4, 2))
+    gc.advance(gc.post_due)
+    assert np.linalg.eigvalsh(_k_matrix(gc, program)).min() > 0
+    t = (gc.clock // SAMPLE + 1) * SAMPLE
+    gc.sample(t, words(4951, 11890, 11621, 4, 2))
+    gc.advance(gc.post_due)
+    assert gc.machine.read(program.cells["retry"], 1) == b"\x01"           # restarted once
+    assert gc.machine.read(program.cells["rejected"], 1) == b"\x00"
+    assert np.linalg.eigvalsh(_k_matrix(gc, program)).min() > 0
+    want = reference_gains(Variant.FULL, 4951, 11890, 11621, THESIS_SCHEDULE.w1[3], THESIS_SCHEDULE.w2[1])
+    err = fr.order_error_bound(gc.gain_values(), want)
+    corner = fr.order_error_bound(want, [0.0] * 8)
+    assert max(e / c for e, c in zip(err, corner)) < 3e-4
+
+
+def test_a_solution_that_fails_twice_is_rejected_and_the_previous_set_stays():
+    """The reset K^ negated too: both attempts end on a K^ that is not positive definite; nothing new is
+    posted (the previous set again, REJECTED = 1) and K^ goes back to the (here negated) reset value."""
+    program, gc = program_for(Variant.THESIS), gain_computer(Variant.THESIS)
+    gc.sample(0, words(9000, 10240, 10240, 3, 3))
+    gc.advance(gc.post_due)
+    before = gc.gains()
+    for a in program.k_hat() + [program.cells[f"kreset{i}{j}"] for i, j in fr.PAIRS]:
+        gc.machine.write(a, fp24.fneg(gc.machine.read(a, 3)))
+    t = (gc.clock // SAMPLE + 1) * SAMPLE
+    gc.sample(t, words(9000, 10240, 10240, 1, 3))
+    gc.advance(gc.post_due)
+    assert gc.machine.read(program.cells["rejected"], 1) == b"\x01"
+    assert gc.gains() == before and gc.solutions == 2
+    assert [gc.machine.read(a, 3) for a in program.k_hat()] == \
+        [gc.machine.read(program.cells[f"kreset{i}{j}"], 3) for i, j in fr.PAIRS]

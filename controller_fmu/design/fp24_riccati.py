@@ -290,6 +290,7 @@ def build_program(hat: HatModel, variant: Variant, rom_scales: tuple[float, floa
     qm[0][0], qm[2][2] = c["w1"], c["w2"]
 
     counter, retry, always = bld.cell("counter"), bld.cell("retry"), bld.cell("always")
+    bld.cell("rejected")                          # byte: 1 if the last solution was rejected (not posted)
     bld.op(Op.SETB, retry, 2)
     bld.op(Op.SETB, counter, iterations)
     loop = len(bld.code)
@@ -324,17 +325,43 @@ def build_program(hat: HatModel, variant: Variant, rom_scales: tuple[float, floa
     jconv = len(bld.code)
     bld.op(Op.JCONV, lcell[0][NU], kcell[0], 0)
     bld.op(Op.DJNZ, counter, loop)
-    # not converged in `iterations` steps, or converged to a K^ that is not positive definite (another,
-    # not stabilising, solution of the ARE: its diagonal has a negative entry): once more from reset, then
-    # post what there is
-    fail = len(bld.code)
+    # not converged in `iterations` steps: once more from reset; after the second time judge what there is
+    # (near 1 kn the full model's fp24 floor lies at the 2^-TOL_BITS threshold: right, but not "converged")
     bld.op(Op.DJNZ, retry, 0)
+    no_conv_restart = len(bld.code) - OP_SIZE
+    bld.op(Op.SETB, retry, 1)                     # so that a failed acceptance below rejects, not restarts
+    bld.code[jconv + 5:jconv + 7] = len(bld.code).to_bytes(2, "little")
+    # acceptance: K^ positive definite (LDL^T of a copy, every pivot > 0; Sylvester). A Newton-Kleinman
+    # fixed point solves the ARE, and its only positive semidefinite solution is the stabilising one, so a
+    # wrong fixed point (from a warm start that does not stabilise the new operating point: seen in the
+    # full model after speed changes, an indefinite K^ with a positive diagonal) cannot pass.
+    m = [[bld.cell(f"pd{i}{j}") if j <= i else 0 for j in range(N)] for i in range(N)]
+    pdt = bld.cell("pdt")
+    for p, (i, j) in enumerate(PAIRS):
+        bld.op(Op.MOV, m[j][i], kcell[p])
+    pd_jumps = []
+    for k in range(N):
+        pd_jumps.append(len(bld.code))
+        bld.op(Op.JNPOS, m[k][k], 0, 0)
+        for i in range(k + 1, N):
+            bld.op(Op.DIV, pdt, m[i][k], m[k][k])
+            for j in range(k + 1, i + 1):
+                bld.op(Op.MSUB, m[i][j], pdt, m[j][k])
+    bld.op(Op.SETB, c["rejected"], 0)
     bld.op(Op.SETB, always, 2)
     jump_post = len(bld.code)
     bld.op(Op.DJNZ, always, 0)
-    bld.code[jconv + 5:jconv + 7] = len(bld.code).to_bytes(2, "little")
-    for i in range(N):
-        bld.op(Op.JNPOS, kx[i][i], 0, fail)
+    # not positive definite: once more from reset (first time), else reject: K^ back to reset and the post
+    # cells left as they are (the firmware posts the previous set again; REJECTED says so)
+    pd_fail = len(bld.code)
+    for at in pd_jumps:
+        bld.code[at + 5:at + 7] = pd_fail.to_bytes(2, "little")
+    bld.op(Op.DJNZ, retry, 0)
+    pd_fail_restart = pd_fail
+    bld.op(Op.SETB, c["rejected"], 1)
+    for p in range(NU):
+        bld.op(Op.MOV, kcell[p], kreset[p])
+    bld.op(Op.END, 0)
     bld.code[jump_post + 3:jump_post + 5] = len(bld.code).to_bytes(2, "little")
     # posted G(I,J) = F(I,J) * scale_I, F^ = -K^ B^ (F = F^ / u in rows w, q), in the measured-rate form
     # (full: the pitch row plus the w row, u F(2,.) = F^(2,.))
@@ -346,7 +373,9 @@ def build_program(hat: HatModel, variant: Variant, rom_scales: tuple[float, floa
             if i in (1, 3):
                 bld.op(Op.DIV, dst, dst, u)
     bld.op(Op.END, 0)
-    bld.code[fail + 3:fail + 5] = len(bld.code).to_bytes(2, "little")
+    restart = len(bld.code)
+    for at in (no_conv_restart, pd_fail_restart):
+        bld.code[at + 3:at + 5] = restart.to_bytes(2, "little")
     for p in range(NU):
         bld.op(Op.MOV, kcell[p], kreset[p])
     bld.op(Op.SETB, counter, iterations)
