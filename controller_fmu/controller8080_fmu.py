@@ -13,7 +13,9 @@ ports) travels in the FMU state.
 from __future__ import annotations
 
 import base64
+import json
 import math
+import struct
 import os
 from pathlib import Path
 
@@ -22,6 +24,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 from controller_fmu import channels as ch
 from controller_fmu.cpu import CpuError, Timing
 from controller_fmu.firmware_runner import ControllerMachine, FirmwareError
+from controller_fmu.gain_computer import WINDOW, GainComputer
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from fmu_common import thesis
 from fmu_common.errors import InputError, ProjectError
@@ -29,6 +32,10 @@ from fmu_common.files import read_bounded
 from fmu_common.slave_base import GuardedSlave
 
 _STATE_KEY = "_machine_state"
+_GC_STATE_KEY = "_gain_computer_state"
+_GAIN_SOURCES = ("table", "computed")
+_GC_INPUTS = (("speed", 2), ("c1", 5), ("c2", 6), ("iw1", 7), ("iw2", 8))   # channel, index in the A/D words
+_SAMPLES = struct.Struct("<q")
 _OUTPUT_NAMES = tuple(v.name for v in CONTROLLER_VARIABLES if v.causality.value == "output")
 
 
@@ -44,17 +51,41 @@ class Controller8080(GuardedSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._cpu: ControllerMachine | None = None
+        self._gc: GainComputer | None = None     # gain_source = "computed": the second 8080
+        self._samples = 0                        # samples taken: the common clock is samples * sample T-states
 
     # ----- GuardedSlave -----
     def initialize(self) -> None:
-        image = self._rom_image()
+        if self.gain_source not in _GAIN_SOURCES:
+            raise InputError(f"parameter 'gain_source' = {self.gain_source!r} is unknown; use 'table' or "
+                             f"'computed'")
+        computed = self.gain_source == "computed"
+        image = self._computed_images() if computed else self._rom_image()
         timing = Timing.DATASHEET if self.exact_timing else Timing.EMULATOR
         try:
-            self._cpu = ControllerMachine(image, self.sample_period, timing)
+            self._cpu = ControllerMachine(image[0] if computed else image, self.sample_period, timing)
         except FirmwareError as exc:
             rom = f"parameter 'firmware' = {self.firmware!r}" if self.firmware else \
                 f"bundled ROM {ch.rom_name(ch.GainVariant(self.gains), ch.RateEstimator(self.rate_estimator))!r}"
             raise InputError(f"{rom}: {exc}") from None
+        if computed:
+            self._gc = GainComputer(image[1], image[2])
+            self._sample_t_states = round(self.sample_period * self.clock_frequency)
+
+    def _computed_images(self) -> tuple[bytes, bytes, int]:
+        """gain_source = "computed": the control ROM reading the shared window, the gain computer's ROM
+        and the PC after its post's HLT (resources/gain_computer/, build/gain_computer_rom.py)."""
+        self._rom_image()                        # the same checks of gains and rate_estimator
+        if self.firmware:
+            raise InputError("parameter 'gain_source' = 'computed' needs the bundled ROMs; parameter "
+                             f"'firmware' = {self.firmware!r} must be empty")
+        if self.rate_estimator != ch.RateEstimator.LSQ5.value:
+            raise InputError(f"parameter 'gain_source' = 'computed' is built for rate_estimator 'lsq5' only, "
+                             f"not {self.rate_estimator!r}")
+        base = Path(self.resources) / "gain_computer"
+        symbols = json.loads((base / f"gain_computer_{self.gains}.json").read_text())
+        return ((base / f"controller_computed_{self.gains}.bin").read_bytes(),
+                (base / f"gain_computer_{self.gains}.bin").read_bytes(), symbols["posted_pc"])
 
     def _rom_image(self) -> bytes:
         try:
@@ -86,11 +117,28 @@ class Controller8080(GuardedSlave):
         heading = (ch.HEADING.word(self.heading), ch.ORDERED_HEADING.word(self.ordered_heading))
         switches = (ch.SWITCH_HEADING if self.heading_autopilot else 0) | (ch.SWITCH_TRIM if self.trim_control else 0)
         before = self._cpu.snapshot()
+        gc_before = self._gc.save_state() if self._gc is not None else None
         try:
+            if self._gc is not None:             # the gain computer sees the same A/D words, then the window
+                self._gc.sample(self._samples * self._sample_t_states,
+                                {name: words[k] for name, k in _GC_INPUTS})
+                self._cpu.machine.write(WINDOW, self._gc.window)
             result = self._cpu.sample(words, bool(self.error_limiter), heading=heading, switches=switches)
-        except FirmwareError as exc:
+        except (FirmwareError, CpuError) as exc:
             self._cpu.rollback(before)
+            if gc_before is not None:
+                self._gc.restore_state(gc_before)
             raise ProjectError(f"{exc}; the step is refused and the machine restored") from None
+        if self._gc is not None:
+            now = self._samples * self._sample_t_states
+            self._samples += 1
+            self.gain_computer_busy = self._gc.busy(now)
+            self.gain_solutions = self._gc.solutions
+            self.gain_solution_cycles = self._gc.last_solution_t_states
+            gains = self._gc.gain_values()
+            if gains is not None:
+                (self.gain_stern_1, self.gain_stern_2, self.gain_stern_3, self.gain_stern_4,
+                 self.gain_bow_1, self.gain_bow_2, self.gain_bow_3, self.gain_bow_4) = gains
         self.adc_depth, self.adc_pitch, self.adc_speed = words[0], words[1], words[2]
         self.dac_stern, self.dac_bow = result.stern_word, result.bow_word
         self.stern_plane_order, self.bow_plane_order = result.stern, result.bow
@@ -111,11 +159,15 @@ class Controller8080(GuardedSlave):
         state = super()._save_state()
         if self._cpu is not None:
             state[_STATE_KEY] = base64.b64encode(self._cpu.save()).decode("ascii")
+        if self._gc is not None:
+            state[_GC_STATE_KEY] = base64.b64encode(_SAMPLES.pack(self._samples) + self._gc.save_state()
+                                                    ).decode("ascii")
         return state
 
     def _restore_state(self, state):
         state = dict(state)
         machine = state.pop(_STATE_KEY, None)
+        computer = state.pop(_GC_STATE_KEY, None)
         outputs = {name: state[name] for name in _OUTPUT_NAMES if name in state}
         super()._restore_state(state)
         for name, value in outputs.items():  # outputs have no setter: restore them directly
@@ -125,6 +177,16 @@ class Controller8080(GuardedSlave):
                 self._cpu.restore(base64.b64decode(machine))
             except (CpuError, ValueError) as exc:  # a state made by something else, or damaged
                 raise ProjectError(f"the 8080 machine state is unusable: {exc}") from None
+        if (computer is None) != (self._gc is None) and self._cpu is not None:
+            raise ProjectError("the FMU state's gain_source differs from this instance's "
+                               f"({self.gain_source!r}): no gain computer state to restore, or one too many")
+        if computer is not None and self._gc is not None:
+            try:
+                raw = base64.b64decode(computer)
+                (self._samples,) = _SAMPLES.unpack_from(raw)
+                self._gc.restore_state(raw[_SAMPLES.size:])
+            except (CpuError, ValueError, struct.error) as exc:
+                raise ProjectError(f"the gain computer's state is unusable: {exc}") from None
 
 
 MAX_ROM_IMAGE = 0x8000   # bytes: the ROM window of the memory map (channels.py), 0000H-7FFFH

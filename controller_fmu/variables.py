@@ -115,3 +115,20 @@ CONTROLLER_VARIABLES: tuple[Var, ...] = (
     Var("adc_heading", N, O, ch.ZERO_WORD, "heading A/D word of the last sample (binary angle)",
         fmi3_type="UInt16"),
 )
+
+# appended (issue 21): the gain computer, a second 8080 that solves the Riccati equation (gain_computer.py)
+CONTROLLER_VARIABLES += (
+    Var("gain_source", S, P, "table", "'table': the gains from the ROM's table by speed index (the "
+        "thesis); 'computed': from a second 8080 that solves the Riccati equation in fp24 at the measured "
+        "speed, c1, c2, iw1, iw2 and posts them into a shared window (docs/controller.md 'The gain computer'; "
+        "the table until the first set is posted; bundled ROMs with rate_estimator 'lsq5' only)"),
+    Var("gain_computer_busy", B, O, False, "gain_source 'computed': the gain computer is solving (the control "
+        "CPU flies on the previous set)"),
+    Var("gain_solutions", N, O, 0, "gain_source 'computed': solutions posted since reset", fmi3_type="UInt32"),
+    Var("gain_solution_cycles", N, O, 0, "gain_source 'computed': T-states of the last posted solution, from "
+        "reading the inputs to posting (data-sheet counts at the gain computer's 2 MHz)", fmi3_type="UInt64"),
+    *(Var(f"gain_{plane}_{i}", R, O, 0.0, f"gain_source 'computed': the posted gain G({i},{j}) in use "
+          f"({plane} plane, state {i}: D/A counts per A/D count times c in counts; 0 before the first set "
+          f"and with gain_source 'table')", "1")
+      for j, plane in ((1, "stern"), (2, "bow")) for i in range(1, 5)),
+)

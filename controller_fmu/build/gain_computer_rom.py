@@ -170,3 +170,31 @@ def computed_control_rom(variant: Variant | str, out_dir: Path) -> bytes:
     code = assemble([equ, win, FIRMWARE / "controller.asm", FIRMWARE / "fp24.asm", FIRMWARE / "heading.asm",
                      FIRMWARE / "trim.asm", FIRMWARE / "gain_window.asm", tab], out_dir, name="controller_computed")
     return roms.rom_image(code, ch.GainVariant(variant.value))
+
+
+# Where the controller FMU carries the computed-gains ROMs (a folder of their own: resources/*.bin are the
+# table ROMs the golden record digests, and these add to them without changing any).
+BUNDLE_DIR = "gain_computer"
+
+
+def computed_rom_names(variant: Variant | str) -> tuple[str, str, str]:
+    """The bundled files of a variant's computed-gains mode, relative to resources/: the control ROM
+    (gain_window.asm over the table ROM's code), the gain computer's ROM, and its POSTED address (JSON)."""
+    v = Variant.parse(variant).value
+    return (f"{BUNDLE_DIR}/controller_computed_{v}.bin", f"{BUNDLE_DIR}/gain_computer_{v}.bin",
+            f"{BUNDLE_DIR}/gain_computer_{v}.json")
+
+
+def bundle() -> dict[str, bytes]:
+    """The controller FMU's resources for gain_source = "computed", per gain variant (5-point rates)."""
+    import json
+    files = {}
+    with tempfile.TemporaryDirectory(prefix="computed-rom-") as tmp:
+        for variant in Variant:
+            control, computer, symbols = computed_rom_names(variant)
+            files[control] = computed_control_rom(variant, Path(tmp) / variant.value)
+            image, syms = rom(variant)
+            files[computer] = image
+            files[symbols] = json.dumps({"posted_pc": syms["POSTED"] + 2, "rejected": program_for(variant)
+                                         .cells["rejected"]}, sort_keys=True).encode() + b"\n"
+    return files
