@@ -24,7 +24,8 @@ from pythonfmu.default_experiment import DefaultExperiment
 from controller_fmu import channels as ch
 from controller_fmu.cpu import CpuError, Timing
 from controller_fmu.firmware_runner import ControllerMachine, FirmwareError
-from controller_fmu.gain_computer import WINDOW, GainComputer
+from controller_fmu.gain_computer import INPUTS as GC_CHANNELS
+from controller_fmu.gain_computer import INPUT_INDEX, WINDOW, GainComputer
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from fmu_common import thesis
 from fmu_common.errors import InputError, ProjectError
@@ -34,7 +35,7 @@ from fmu_common.slave_base import GuardedSlave
 _STATE_KEY = "_machine_state"
 _GC_STATE_KEY = "_gain_computer_state"
 _GAIN_SOURCES = ("table", "computed")
-_GC_INPUTS = (("speed", 2), ("c1", 5), ("c2", 6), ("iw1", 7), ("iw2", 8))   # channel, index in the A/D words
+_GC_INPUTS = tuple((c.name, k) for c, k in zip(GC_CHANNELS, INPUT_INDEX))   # channel, index in the A/D words
 _SAMPLES = struct.Struct("<q")
 _OUTPUT_NAMES = tuple(v.name for v in CONTROLLER_VARIABLES if v.causality.value == "output")
 

@@ -31,9 +31,9 @@ WINDOW_SEQ = WINDOW + 48
 WINDOW_BUSY = WINDOW + 49
 WINDOW_VALID = WINDOW + 50        # 1 once a set has been posted
 WINDOW_SIZE = 51
-_INPUTS = (ch.SPEED, ch.C1, ch.C2, ch.IW1, ch.IW2)
+INPUTS = (ch.SPEED, ch.C1, ch.C2, ch.IW1, ch.IW2)
 # where those words sit in the control CPU's nine A/D words (channels.AdcWords order)
-_INPUT_INDEX = tuple(ch.INPUTS.index(c) for c in _INPUTS)
+INPUT_INDEX = tuple(ch.INPUTS.index(c) for c in INPUTS)
 _STATE = struct.Struct("<qqqqqq")
 _MAGIC = b"GC80\x01"
 
@@ -60,7 +60,7 @@ class GainComputer:
         word, as the control CPU reads them) and, unless a solution is still running, wake the gain
         computer: it solves if the clamped inputs differ from its last solution's, else halts again."""
         self.advance(now)
-        for channel in _INPUTS:
+        for channel in INPUTS:
             self.machine.set_input_word(channel.port, words[channel.name])
         if self.post_due >= 0:
             return                                          # busy: it reads them after its next sample
@@ -136,7 +136,7 @@ class ComputedGainsController:
 
     def sample(self, words, limiter: bool):
         now = self.samples * self.sample_t_states
-        self.computer.sample(now, {c.name: words[i] for c, i in zip(_INPUTS, _INPUT_INDEX)})
+        self.computer.sample(now, {c.name: words[i] for c, i in zip(INPUTS, INPUT_INDEX)})
         self.control.machine.write(WINDOW, self.computer.window)
         self.samples += 1
         return self.control.sample(words, limiter)

@@ -124,7 +124,7 @@ CONTROLLER_VARIABLES += (
         "the table until the first set is posted; bundled ROMs with rate_estimator 'lsq5' only)"),
     Var("gain_computer_busy", B, O, False, "gain_source 'computed': the gain computer is solving (the control "
         "CPU flies on the previous set)"),
-    Var("gain_solutions", N, O, 0, "gain_source 'computed': solutions posted since reset", fmi3_type="UInt32"),
+    Var("gain_solutions", N, O, 0, "gain_source 'computed': solutions posted since reset", fmi3_type="UInt64"),
     Var("gain_solution_cycles", N, O, 0, "gain_source 'computed': T-states of the last posted solution, from "
         "reading the inputs to posting (data-sheet counts at the gain computer's 2 MHz)", fmi3_type="UInt64"),
     *(Var(f"gain_{plane}_{i}", R, O, 0.0, f"gain_source 'computed': the posted gain G({i},{j}) in use "

@@ -139,11 +139,19 @@ def test_outputs_are_bit_identical_on_the_thesis_run(fmu_dir, native_fmu, exact_
     assert _side_by_side(fmu_dir, native_fmu, rows, exact_timing=exact_timing) == 800
 
 
+def test_computed_gains_are_bit_identical_on_the_thesis_run(fmu_dir, native_fmu):
+    """gain_source = "computed": both 8080s in both builds, the gain computer's outputs included."""
+    rows = _thesis_inputs(fmu_dir)
+    assert _side_by_side(fmu_dir, native_fmu, rows, gain_source="computed") == 800
+
+
 @pytest.mark.parametrize("parameters", [{"exact_timing": False}, {"exact_timing": True},
                                         {"exact_timing": True, "error_limiter": False, "gains": "full"},
                                         {"rate_estimator": "kalman"}, {"rate_estimator": "kalman", "gains": "full",
                                                                        "exact_timing": True},
-                                        {"sample_period": 0.25, "clock_frequency": 1.0e6}])
+                                        {"sample_period": 0.25, "clock_frequency": 1.0e6},
+                                        {"gain_source": "computed"},
+                                        {"gain_source": "computed", "gains": "full", "exact_timing": True}])
 def test_outputs_are_bit_identical_on_random_inputs(fmu_dir, native_fmu, parameters):
     h = parameters.get("sample_period", 0.5)
     py, nat = Slave(fmu_dir / "Controller8080.fmu", "py"), Slave(native_fmu, "native")

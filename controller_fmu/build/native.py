@@ -101,6 +101,8 @@ def z80_sources() -> Path:
 
 def model_header(guid: str) -> str:
     """controller_model.h: the variable table and every number the C++ controller shares with Python."""
+    from controller_fmu import gain_computer as gcm
+    from controller_fmu.build import gain_computer_rom as gcr
     table = CONTROLLER_VARIABLES
     vr = {v.name: i for i, v in enumerate(table)}
     analog = [c for c in ch.INPUTS if c.name not in ("iw1", "iw2")]
@@ -184,6 +186,19 @@ def model_header(guid: str) -> str:
                     for e in ch.RateEstimator) + "};",
         "#define CTL_N_RATE_ESTIMATORS " + str(len(ch.RateEstimator)),
         "#define CTL_RATE_ESTIMATOR_LIST " + c_string(", ".join(repr(e.value) for e in ch.RateEstimator)),
+        f"#define CTL_N_GAIN_VARIANTS {len(ch.GainVariant)}",
+        "",
+        "/* gain_source = \"computed\": the gain computer (gain_computer.py, build/gain_computer_rom.py) */",
+        f"#define CTL_GC_WINDOW 0x{gcm.WINDOW:04X}",
+        f"#define CTL_GC_WINDOW_SIZE {gcm.WINDOW_SIZE}",
+        f"#define CTL_GC_BANK_SIZE {gcm.WINDOW_BANKS[1] - gcm.WINDOW_BANKS[0]}",
+        f"#define CTL_GC_SEQ_OFFSET {gcm.WINDOW_SEQ - gcm.WINDOW}",
+        f"#define CTL_GC_SOLUTION_BUDGET {gcm.SOLUTION_BUDGET}u",
+        f"#define CTL_GC_BUNDLE_DIR {c_string(gcr.BUNDLE_DIR)}",
+        "static const int CTL_GC_INPUT_INDEX[] = {" + ", ".join(str(k) for k in gcm.INPUT_INDEX) + "};",
+        "/* PC after the HLT that follows a post, per gain variant (CTL_GAIN_VARIANTS order) */",
+        "static const unsigned CTL_GC_POSTED_PC[] = {"
+        + ", ".join(f"0x{gcr.rom(g.value)[1]['POSTED'] + 2:04X}" for g in ch.GainVariant) + "};",
         "",
         "#endif",
     ]

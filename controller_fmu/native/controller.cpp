@@ -42,13 +42,34 @@ struct cpu_state {
     uint8_t memory[0x10000];
 };
 
-struct controller_state {
+// One 8080 with its port latches (cpu.py's Machine8080).
+struct core_state {
     cpu_state cpu;
     uint8_t in_ports[256];
     uint8_t out_ports[256];
     uint64_t total_t_states;
     uint32_t pending_t_states;   // the RST acknowledge, charged to the next run
-    uint32_t datasheet;          // exact_timing at initialisation
+    uint32_t datasheet;          // exact_timing at initialisation (the gain computer: always data sheet)
+};
+
+// gain_source = "computed": the second 8080 and its schedule (controller_fmu/gain_computer.py's
+// GainComputer, field for field), and the common clock's sample count (controller8080_fmu.py).
+struct gain_computer_state {
+    core_state core;
+    int64_t clock;               // T-states: how far the gain computer has run
+    int64_t post_due;            // T-state time the solution in flight posts, -1 for none
+    int64_t solutions;           // solutions posted
+    int64_t last_solution_t_states;
+    int64_t pending_t_states;    // of the solution in flight
+    int64_t samples;             // samples taken by the FMU
+    int64_t sample_t_states;     // round(sample_period * clock_frequency)
+    uint32_t active, started, posted_pc, pad;
+    uint8_t window[CTL_GC_WINDOW_SIZE];
+    uint8_t pending[CTL_GC_WINDOW_SIZE];
+};
+
+struct controller_state : core_state {
+    gain_computer_state gc;
 };
 
 // The i8080 machine over a controller_state: z80.h calls these hooks for every register, bus and tick.
@@ -57,7 +78,7 @@ public:
     using fast_u8 = z80::fast_u8;
     using fast_u16 = z80::fast_u16;
 
-    explicit machine(controller_state &s) : s_(s), cpu_(s.cpu) {}
+    explicit machine(core_state &s) : s_(s), cpu_(s.cpu) {}
 
     uint64_t ticks = 0;
 
@@ -121,7 +142,7 @@ private:
         hi = static_cast<uint8_t>(z80::get_high8(n));
         lo = static_cast<uint8_t>(z80::get_low8(n));
     }
-    controller_state &s_;
+    core_state &s_;
     cpu_state &cpu_;
 };
 
@@ -135,7 +156,7 @@ struct quirk_table {
 const quirk_table QUIRKS;
 
 // Machine8080.run: run until a HLT executes; false (message in why) when the budget is used up first.
-bool run_to_halt(controller_state &s, uint32_t budget, uint32_t *t_states, char *why, size_t size) {
+bool run_to_halt(core_state &s, uint32_t budget, uint32_t *t_states, char *why, size_t size) {
     if (s.cpu.halted) {
         std::snprintf(why, size, "CPU is halted at 0x%04x; deliver an interrupt() first", s.cpu.pc);
         return false;
@@ -160,7 +181,7 @@ bool run_to_halt(controller_state &s, uint32_t budget, uint32_t *t_states, char 
 }
 
 // Machine8080.interrupt(7): accepted only with interrupts enabled and not right after EI.
-bool interrupt(controller_state &s, unsigned n) {
+bool interrupt(core_state &s, unsigned n) {
     cpu_state &cpu = s.cpu;
     if (!cpu.iff || cpu.int_disabled) return false;
     uint16_t sp = static_cast<uint16_t>(cpu.sp - 2);
@@ -222,6 +243,61 @@ void fp24_from_float(double value, uint8_t out[3]) {
 
 unsigned word_at(const uint8_t *ports, unsigned port) { return ports[port] | ports[port + 1] << 8; }
 
+// fp24.to_float: (-1)^sign * mantissa * 2^(exponent - 64 - 16), exact in a double.
+double fp24_to_float(const uint8_t x[3]) {
+    if (x[0] == 0) return 0.0;
+    double m = std::ldexp(static_cast<double>(x[0] << 8 | x[1]), (x[2] & 0x7F) - CTL_FP24_BIAS - 16);
+    return (x[2] & 0x80) ? -m : m;
+}
+
+// GainComputer.advance: post the solution in flight if it ends by `now`.
+void gc_advance(gain_computer_state &g, int64_t now) {
+    if (g.post_due >= 0 && g.post_due <= now) {
+        std::memcpy(g.window, g.pending, CTL_GC_WINDOW_SIZE);
+        g.solutions += 1;
+        g.last_solution_t_states = g.pending_t_states;
+        g.clock = g.post_due;
+        g.post_due = -1;
+    }
+}
+
+// GainComputer.sample: post what ends by `now`, latch the inputs (A/D words, control CPU order), and
+// unless a solution is running wake the gain computer; false with a message in why.
+bool gc_sample(gain_computer_state &g, int64_t now, const int *words, char *why, size_t size) {
+    gc_advance(g, now);
+    for (int k : CTL_GC_INPUT_INDEX) {
+        g.core.in_ports[CTL_FIRST_ADC_PORT + 2 * k] = static_cast<uint8_t>(words[k] & 0xFF);
+        g.core.in_ports[CTL_FIRST_ADC_PORT + 2 * k + 1] = static_cast<uint8_t>(words[k] >> 8);
+    }
+    if (g.post_due >= 0) return true;
+    if (now < g.clock) {
+        std::snprintf(why, size, "gain computer: sample at %lld T-states is before its clock %lld",
+                      static_cast<long long>(now), static_cast<long long>(g.clock));
+        return false;
+    }
+    g.clock = now;
+    if (!g.started) {
+        g.started = 1;
+    } else if (!interrupt(g.core, CTL_SAMPLING_RST)) {
+        std::snprintf(why, size, "gain computer: idle but refuses the sample interrupt");
+        return false;
+    }
+    uint32_t t_states = 0;
+    char inner[192];
+    if (!run_to_halt(g.core, CTL_GC_SOLUTION_BUDGET, &t_states, inner, sizeof inner)) {
+        std::snprintf(why, size, "gain computer stopped without halting: %s", inner);
+        return false;
+    }
+    if (g.core.cpu.pc == g.posted_pc) {
+        g.post_due = now + t_states;
+        g.pending_t_states = t_states;
+        std::memcpy(g.pending, &g.core.cpu.memory[CTL_GC_WINDOW], CTL_GC_WINDOW_SIZE);
+    } else {
+        g.clock = now + t_states;
+    }
+    return true;
+}
+
 // The ROM image named by the parameters into rom (size in *length); false with a message naming the parameter.
 // The file `name` opened for reading if it is a regular file; nullptr if it cannot be opened, or (with
 // *regular false) if it is a folder, FIFO or device. POSIX: opened without blocking and checked on the open
@@ -250,7 +326,46 @@ static FILE *open_regular(const char *name, bool *regular) {
 #endif
 }
 
-bool read_rom(glue_instance *inst, uint8_t *rom, size_t *length) {
+// The ROM file `file` (shown as what + name) into rom; false with a message.
+bool read_file(glue_instance *inst, const char *file, const char *what, const char *name, uint8_t *rom,
+               size_t *length) {
+    bool regular = true;
+    FILE *fp = open_regular(file, &regular);
+    if (!regular) {
+        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s': not a regular file (a "
+                 "folder, FIFO or device); give a ROM image file", what, name);
+        return false;
+    }
+    if (fp == nullptr) {
+        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s': no such ROM image file "
+                 "(or not readable)", what, name);
+        return false;
+    }
+    // one byte more than allowed tells a file that is too long
+    size_t n = std::fread(rom, 1, CTL_ROM_MAX + 1, fp);
+    bool read_error = std::ferror(fp) != 0;
+    std::fclose(fp);
+    if (read_error || n == 0 || n > CTL_ROM_MAX) {
+        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s': %s", what, name,
+                 read_error ? "cannot read it" : n == 0 ? "the ROM image is empty; expected 1..32768 bytes"
+                                                        : "the ROM image is over 32768 bytes");
+        return false;
+    }
+    *length = n;
+    return true;
+}
+
+// gain_source: 0 "table", 1 "computed", -1 unknown (logged)
+int gain_source(glue_instance *inst) {
+    const char *source = glue_values(inst)[CTL_VR_GAIN_SOURCE].s;
+    if (std::strcmp(source, "table") == 0) return 0;
+    if (std::strcmp(source, "computed") == 0) return 1;
+    glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: parameter 'gain_source' = '%s' is "
+             "unknown; use 'table' or 'computed'", source);
+    return -1;
+}
+
+bool read_rom(glue_instance *inst, uint8_t *rom, size_t *length, bool computed) {
     glue_value *v = glue_values(inst);
     const char *firmware = v[CTL_VR_FIRMWARE].s;
     char path[4096];
@@ -278,37 +393,29 @@ bool read_rom(glue_instance *inst, uint8_t *rom, size_t *length) {
                      "the FMU's resources, and the host gave no usable fmuResourceLocation", gains);
             return false;
         }
-        // channels.rom_name: the 5-point ROMs have no suffix, the Kalman ones "_kalman"
-        std::snprintf(path, sizeof path, "%s/controller_%s%s.bin", glue_resources(inst), gains,
-                      CTL_RATE_ESTIMATOR_SUFFIXES[which]);
+        // channels.rom_name: the 5-point ROMs have no suffix, the Kalman ones "_kalman";
+        // gain_source = "computed": gain_computer_rom.computed_rom_names
+        if (computed)
+            std::snprintf(path, sizeof path, "%s/%s/controller_computed_%s.bin", glue_resources(inst),
+                          CTL_GC_BUNDLE_DIR, gains);
+        else
+            std::snprintf(path, sizeof path, "%s/controller_%s%s.bin", glue_resources(inst), gains,
+                          CTL_RATE_ESTIMATOR_SUFFIXES[which]);
         file = path;
+    }
+    if (computed && firmware[0]) {
+        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: parameter 'gain_source' = "
+                 "'computed' needs the bundled ROMs; parameter 'firmware' = '%s' must be empty", firmware);
+        return false;
+    }
+    if (computed && which != 0) {
+        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: parameter 'gain_source' = "
+                 "'computed' is built for rate_estimator 'lsq5' only, not '%s'", estimator);
+        return false;
     }
     const char *what = firmware[0] ? "parameter 'firmware' = '" : "bundled ROM '";
     const char *name = firmware[0] ? firmware : path;
-    bool regular = true;
-    FILE *fp = open_regular(file, &regular);
-    if (!regular) {
-        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s': not a regular file (a "
-                 "folder, FIFO or device); give a ROM image file", what, name);
-        return false;
-    }
-    if (fp == nullptr) {
-        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s': no such ROM image file "
-                 "(or not readable)", what, name);
-        return false;
-    }
-    // one byte more than allowed tells a file that is too long
-    size_t n = std::fread(rom, 1, CTL_ROM_MAX + 1, fp);
-    bool read_error = std::ferror(fp) != 0;
-    std::fclose(fp);
-    if (read_error || n == 0 || n > CTL_ROM_MAX) {
-        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: %s%s': %s", what, name,
-                 read_error ? "cannot read it" : n == 0 ? "the ROM image is empty; expected 1..32768 bytes"
-                                                        : "the ROM image is over 32768 bytes");
-        return false;
-    }
-    *length = n;
-    return true;
+    return read_file(inst, file, what, name, rom, length);
 }
 
 fmi2Status controller_initialize(glue_instance *inst) {
@@ -317,7 +424,8 @@ fmi2Status controller_initialize(glue_instance *inst) {
     size_t length = 0;
     // the scratch buffer holds the ROM while it is checked (no allocation per instance)
     uint8_t *rom = static_cast<uint8_t *>(glue_scratch(inst));
-    if (!read_rom(inst, rom, &length)) return fmi2Error;
+    int source = gain_source(inst);
+    if (source < 0 || !read_rom(inst, rom, &length, source == 1)) return fmi2Error;
     std::memset(&s, 0, sizeof s);
     s.cpu.f = 2;                            // the z80 package's power-on F (bit 1 is always set on the 8080)
     std::memcpy(s.cpu.memory, rom, length);
@@ -341,6 +449,23 @@ fmi2Status controller_initialize(glue_instance *inst) {
     // RATEK: K = 1 / (70 h), written by the host after reset (firmware_runner.ControllerMachine)
     double k = 1.0 / (CTL_DERIVATIVE_DIVISOR * v[CTL_VR_SAMPLE_PERIOD].r);
     fp24_from_float(k, &s.cpu.memory[CTL_RAM_RATE_SCALE]);
+    if (source == 1) {                      // the gain computer: its ROM at 0000H, reset, data-sheet timing
+        gain_computer_state &g = s.gc;
+        const char *gains = v[CTL_VR_GAINS].s;
+        char path[4096];
+        std::snprintf(path, sizeof path, "%s/%s/gain_computer_%s.bin", glue_resources(inst), CTL_GC_BUNDLE_DIR,
+                      gains);
+        if (!read_file(inst, path, "bundled ROM '", path, rom, &length)) return fmi2Error;
+        std::memcpy(g.core.cpu.memory, rom, length);
+        g.core.cpu.f = 2;
+        g.core.cpu.sp = CTL_STACK_TOP;
+        g.core.datasheet = 1;
+        g.post_due = -1;
+        g.active = 1;
+        for (int i = 0; i < CTL_N_GAIN_VARIANTS; ++i)
+            if (std::strcmp(gains, CTL_GAIN_VARIANTS[i]) == 0) g.posted_pc = CTL_GC_POSTED_PC[i];
+        g.sample_t_states = std::llround(v[CTL_VR_SAMPLE_PERIOD].r * v[CTL_VR_CLOCK_FREQUENCY].r);
+    }
     return fmi2OK;
 }
 
@@ -382,8 +507,14 @@ fmi2Status controller_do_step(glue_instance *inst, double t, double h) {
                                                        (v[CTL_VR_TRIM_CONTROL].i ? CTL_SWITCH_TRIM : 0));
     char why[256];
     uint32_t t_states = 0;
-    bool ok;
-    if (!interrupt(s, CTL_SAMPLING_RST)) {
+    bool ok = true;
+    int64_t now = s.gc.samples * s.gc.sample_t_states;
+    if (s.gc.active) {                      // the gain computer sees the same words, then the window
+        ok = gc_sample(s.gc, now, words, why, sizeof why);
+        if (ok) std::memcpy(&s.cpu.memory[CTL_GC_WINDOW], s.gc.window, CTL_GC_WINDOW_SIZE);
+    }
+    if (!ok) {
+    } else if (!interrupt(s, CTL_SAMPLING_RST)) {
         std::snprintf(why, sizeof why, "the ROM did not accept the sampling interrupt (PC=0x%04x, interrupts "
                       "disabled)", s.cpu.pc);
         ok = false;
@@ -418,6 +549,17 @@ fmi2Status controller_do_step(glue_instance *inst, double t, double h) {
     v[CTL_VR_CYCLES].i = static_cast<int>(t_states);
     v[CTL_VR_COMPUTE_TIME].r = t_states / v[CTL_VR_CLOCK_FREQUENCY].r;
     v[CTL_VR_OVERRUN].i = v[CTL_VR_COMPUTE_TIME].r > h;
+    if (s.gc.active) {
+        gain_computer_state &g = s.gc;
+        g.samples += 1;
+        v[CTL_VR_GAIN_COMPUTER_BUSY].i = g.post_due > now;
+        v[CTL_VR_GAIN_SOLUTIONS].i = static_cast<int>(g.solutions);
+        v[CTL_VR_GAIN_SOLUTION_CYCLES].i = static_cast<int>(g.last_solution_t_states);
+        if (g.solutions) {                  // the newest bank: SEQ's low bit
+            const uint8_t *bank = &g.window[(g.window[CTL_GC_SEQ_OFFSET] & 1) ? CTL_GC_BANK_SIZE : 0];
+            for (int k = 0; k < 8; ++k) v[CTL_VR_GAIN_STERN_1 + k].r = fp24_to_float(bank + 3 * k);
+        }
+    }
     return fmi2OK;
 }
 
