@@ -7,7 +7,9 @@ master's controller-first Gauss-Seidel order the plant integrates [t, t+h] with 
 delay is the sampling itself, as on the real machine where the pass takes cycles / clock_frequency.
 Error handling (refused values, fmi2Discard or fmi2Fatal with the reason, no crash of the host):
 fmu_common.slave_base and docs/fmi-behaviour.md. State: the whole machine (registers, 64 KiB memory,
-ports) travels in the FMU state.
+ports) travels in the FMU state, with gain_source = "computed" the gain computer's too (the second 8080 of
+gain_computer.py: before each pass it sees the same A/D words and its shared window is written into the
+control CPU's memory; docs/controller.md "The gain computer").
 """
 
 from __future__ import annotations
@@ -15,8 +17,8 @@ from __future__ import annotations
 import base64
 import json
 import math
-import struct
 import os
+import struct
 from pathlib import Path
 
 from pythonfmu.default_experiment import DefaultExperiment

@@ -12,9 +12,9 @@ its RAM; `run_program` here executes the same bytes on the fp24 model (controlle
 * **Newton-Kleinman in correction form** from the previous solution K^: A = G^ - R^ K^, solve the
   Lyapunov equation A^T D + D A = -Res(K^), Res = K^ G^ + G^T K^ - K^ R^ K^ + Q, for the 10 unknowns of
   the symmetric D (Gaussian elimination with partial pivoting on a 10 x 11 system), K^ <- K^ + D; until
-  D is below 2^-TOL_BITS of K^ entry by entry, at most MAX_STEPS; if that fails, or K^'s diagonal is not
-  positive (NK from a start that does not stabilise can converge to another solution of the ARE), once
-  more from the reset K^.
+  D is below 2^-TOL_BITS of K^ entry by entry, at most MAX_STEPS; accepted only if K^ is positive definite
+  (LDL^T pivots of a copy: NK from a start that does not stabilise can converge to another, indefinite,
+  solution of the ARE); else once more from the reset K^, and a second failure rejects (REJECTED = 1).
 
 Op format (7 bytes): opcode, then three little-endian words d, a, b (RAM addresses unless said otherwise).
 """
@@ -46,7 +46,7 @@ class Op(enum.IntEnum):
     DJNZ = 11    # byte (d) -= 1; if not 0 continue at program start + a
     JCONV = 12   # converged: every |correction| (NU cells from d, STRIDE apart) below 2^-TOL_BITS of its
                  # K cell (NU cells from a, 3 apart), judged on exponents; then continue at start + b
-    JNPOS = 13   # (d) <= 0: continue at program start + b
+    JNPOS = 13   # (d) <= 0: continue at program start + b (the positive-definiteness test's pivots)
 
 
 OP_SIZE = 7
