@@ -272,6 +272,33 @@ def test_replay_from_a_saved_and_a_serialized_state_is_bit_identical(native_fmu)
         x.free()
 
 
+def test_computed_gains_replay_from_a_serialized_state_mid_solution(native_fmu):
+    """gain_source = "computed": the gain computer's RAM, schedule and window travel in the state bytes."""
+    rows = [{"depth": 48.768, "ordered_depth": 45.72, "speed": 6.0 + 0.5 * (k // 6)} for k in range(16)]
+    s = Slave(native_fmu)
+    s.start(gain_source="computed")
+    s.set(**rows[0])
+    s.step(0.0)
+    assert s.get("gain_computer_busy")                                  # solving at the saved state
+    blob = s.fmu.serializeFMUState(s.fmu.getFMUState())
+    first = []
+    for k, row in enumerate(rows[1:], start=1):
+        s.set(**row)
+        s.step(k * 0.5)
+        first.append(s.outputs())
+    other = Slave(native_fmu, "other")
+    other.start(gain_source="computed")
+    other.fmu.setFMUState(other.fmu.deserializeFMUState(blob))
+    again = []
+    for k, row in enumerate(rows[1:], start=1):
+        other.set(**row)
+        other.step(k * 0.5)
+        again.append(other.outputs())
+    assert again == first and s.get("gain_solutions") >= 2
+    for x in (s, other):
+        x.free()
+
+
 def test_damaged_state_bytes_are_refused(native_fmu):
     s = Slave(native_fmu)
     s.start()
