@@ -139,11 +139,19 @@ def test_outputs_are_bit_identical_on_the_thesis_run(fmu_dir, native_fmu, exact_
     assert _side_by_side(fmu_dir, native_fmu, rows, exact_timing=exact_timing) == 800
 
 
+def test_computed_gains_are_bit_identical_on_the_thesis_run(fmu_dir, native_fmu):
+    """gain_source = "computed": both 8080s in both builds, the gain computer's outputs included."""
+    rows = _thesis_inputs(fmu_dir)
+    assert _side_by_side(fmu_dir, native_fmu, rows, gain_source="computed") == 800
+
+
 @pytest.mark.parametrize("parameters", [{"exact_timing": False}, {"exact_timing": True},
                                         {"exact_timing": True, "error_limiter": False, "gains": "full"},
                                         {"rate_estimator": "kalman"}, {"rate_estimator": "kalman", "gains": "full",
                                                                        "exact_timing": True},
-                                        {"sample_period": 0.25, "clock_frequency": 1.0e6}])
+                                        {"sample_period": 0.25, "clock_frequency": 1.0e6},
+                                        {"gain_source": "computed"},
+                                        {"gain_source": "computed", "gains": "full", "exact_timing": True}])
 def test_outputs_are_bit_identical_on_random_inputs(fmu_dir, native_fmu, parameters):
     h = parameters.get("sample_period", 0.5)
     py, nat = Slave(fmu_dir / "Controller8080.fmu", "py"), Slave(native_fmu, "native")
@@ -261,6 +269,33 @@ def test_replay_from_a_saved_and_a_serialized_state_is_bit_identical(native_fmu)
     fresh.step(20.0)
     assert fresh.outputs() != first[0]
     for x in (s, other, fresh):
+        x.free()
+
+
+def test_computed_gains_replay_from_a_serialized_state_mid_solution(native_fmu):
+    """gain_source = "computed": the gain computer's RAM, schedule and window travel in the state bytes."""
+    rows = [{"depth": 48.768, "ordered_depth": 45.72, "speed": 6.0 + 0.5 * (k // 6)} for k in range(16)]
+    s = Slave(native_fmu)
+    s.start(gain_source="computed")
+    s.set(**rows[0])
+    s.step(0.0)
+    assert s.get("gain_computer_busy")                                  # solving at the saved state
+    blob = s.fmu.serializeFMUState(s.fmu.getFMUState())
+    first = []
+    for k, row in enumerate(rows[1:], start=1):
+        s.set(**row)
+        s.step(k * 0.5)
+        first.append(s.outputs())
+    other = Slave(native_fmu, "other")
+    other.start(gain_source="computed")
+    other.fmu.setFMUState(other.fmu.deserializeFMUState(blob))
+    again = []
+    for k, row in enumerate(rows[1:], start=1):
+        other.set(**row)
+        other.step(k * 0.5)
+        again.append(other.outputs())
+    assert again == first and s.get("gain_solutions") >= 2
+    for x in (s, other):
         x.free()
 
 
