@@ -32,6 +32,10 @@ from orchestrator.trainer.session import MAX_LAG_S, Session
 
 ROOT = Path(__file__).resolve().parent.parent
 H = 0.5   # s, the controller's sample period
+DRILLS = ["drill-jam-dive", "drill-jam-rise", "drill-bow-jam", "drill-loss-of-propulsion", "drill-flooding"]
+# the plant's inputs the controller does not feed (it feeds the rudder since its heading autopilot)
+OFFERED = ["command_speed", "stern_plane_jammed", "bow_plane_jammed", "rudder_jammed", "flooding_rate",
+           "main_ballast_blow"]
 
 
 @pytest.fixture(scope="module")
@@ -259,7 +263,7 @@ def test_hello_then_frames_and_simulated_time_advances(served):
             hello = await recv(ws, "hello")
             assert len(hello["session"]) == 32 and hello["sample_period_s"] == H
             assert hello["limits"]["speed_factor_max"] == 50.0
-            assert [e["name"] for e in hello["exercises"]] == ["depth-60ft", "periscope-depth", "turn"]
+            assert [e["name"] for e in hello["exercises"]] == ["depth-60ft", "periscope-depth", "turn", *DRILLS]
             first = await recv(ws)
             assert first["status"]["t_s"] == 0.0 and not first["status"]["running"]
             await ws.send(json.dumps({"type": "speed", "factor": 20}))
@@ -791,8 +795,8 @@ def test_finished_attempts_are_kept_per_trainee_and_listed(pair, tmp_path):
 # ---------------------------------------------------------------- the instructor
 def test_the_instructor_needs_the_token_and_injects_a_casualty_and_ends_a_session(served):
     trainer = served.trainer
-    # offered: the plant's inputs the controller does not feed (today's plant: rudder and propulsion)
-    assert [c["name"] for c in trainer.casualties] == ["rudder_order", "command_speed"]
+    # offered: the plant's inputs the controller does not feed
+    assert [c["name"] for c in trainer.casualties] == OFFERED
 
     async def go():
         async with httpx.AsyncClient(base_url=served.http) as client:
@@ -809,12 +813,12 @@ def test_the_instructor_needs_the_token_and_injects_a_casualty_and_ends_a_sessio
             hello = await recv(trainee, "hello")
             await recv(trainee)
             session = hello["session"]
-            assert [c["name"] for c in (await recv(desk, "hello"))["casualties"]] == ["rudder_order", "command_speed"]
+            assert [c["name"] for c in (await recv(desk, "hello"))["casualties"]] == OFFERED
             while not (listed := (await recv(desk, "sessions"))["sessions"]):
                 pass   # sent before the trainee's session was made
             assert [s["session"] for s in listed] == [session]
             assert listed[0]["sample"]["depth_ft"] == pytest.approx(100.0)
-            await desk.send(json.dumps({"type": "inject", "session": session, "input": "flooding_rate", "value": 1}))
+            await desk.send(json.dumps({"type": "inject", "session": session, "input": "rudder_order", "value": 1}))
             unknown = await recv(desk, "error")
             await desk.send(json.dumps({"type": "inject", "session": session, "input": "command_speed",
                                         "value": 0.0, "at_s": 5.0}))
@@ -838,7 +842,7 @@ def test_the_instructor_needs_the_token_and_injects_a_casualty_and_ends_a_sessio
     assert all(r[-1] == "command_speed=0.0" for r in record[2:] if float(r[0]) > 5.0)
     assert [p.status_code for p in pages] == [403, 403, 200] and "Instructor" in pages[2].text
     assert refused == [403, 403]
-    assert unknown["field"] == "input" and "offered: rudder_order, command_speed" in unknown["message"]
+    assert unknown["field"] == "input" and f"offered: {', '.join(OFFERED)}" in unknown["message"]
     assert status["casualties"] == [{"input": "command_speed", "value": 0.0}]
     # the speed holds until 5 s, then falls, and the trainee's order at 10 s does not bring it back
     before = [s["speed_ftps"] for s in speeds if s["t_s"] <= 5.0]

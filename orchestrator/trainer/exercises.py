@@ -11,8 +11,13 @@ Its score, from the recorded depth and plane angles between the event and the en
 - total: penalty points, lower is better: settle_time_s / 10 s + overshoot_ft / 1 ft + plane_activity_deg_s
   / (1 deg/s); not settled counts as settling at the end plus NOT_SETTLED_PENALTY_S.
 
+A drill (drills.py) is an exercise with a casualty at its event: a hold of the ordered depth scored as
+above on the recovery within drills.RECOVERY_BAND_FT, with the deepest depth (ft), whether the sail broke the
+surface (drills.BROACH_PENALTY points more) and whether the boat went below collapse depth (the attempt fails).
+
 The autopilot's score is that of a headless orchestrator.master.run of the same scenario with the same two
-FMUs (the 8080 in the loop), computed once per exercise and FMU pair (AutopilotScores).
+FMUs (the 8080 in the loop), computed once per exercise and FMU pair (AutopilotScores); a drill's is that of a
+headless Session in autopilot mode, which suffers the same casualty the same way.
 """
 
 from __future__ import annotations
@@ -25,10 +30,11 @@ from pathlib import Path
 import numpy as np
 
 from fmu_common import thesis
-from fmu_common.units import DEG, FT
+from fmu_common.units import DEG, FT, KNOT, LBF
 from orchestrator.fmu_instance import FmuInstance
 from orchestrator.master import run
 from orchestrator.scenario import Change
+from orchestrator.trainer import drills
 
 NOT_SETTLED_PENALTY_S = 100.0
 PERISCOPE_DEPTH_FT = 60.0      # depth of the CG; why: docs/trainer.md, "Exercises"
@@ -48,16 +54,22 @@ class Exercise:
     initial_depth_ft: float = thesis.TRIM_DEPTH_FT
     changes: tuple = ()          # (time s, {scenario command: SI value})
     sea: bool = False            # in a sea, where the plant has one
+    casualty: str | None = None  # a drill: the casualty (drills.CASUALTIES) that starts at event_s
+    initial_speed: float | None = None   # m/s, trimmed there and ordered (None: the base's)
+    plant: tuple = ()            # (plant parameter, SI value) set for the exercise
 
     def scenario(self, base, sea_available: bool):
         """The exercise as a scenario on `base` (the session's free play)."""
         initial = dict(base.initial, ordered_depth=self.initial_depth_ft * FT)
-        plant = dict(base.plant_parameters)
+        speed = base.initial_speed
+        if self.initial_speed is not None:
+            speed = initial["command_speed"] = self.initial_speed
+        plant = dict(base.plant_parameters, **dict(self.plant))
         if self.sea and sea_available:
             plant.update(sea_state=PERISCOPE_SEA_STATE)
         return replace(base, name=f"trainer-{self.name}", description=self.title, duration=self.duration_s,
-                       initial_depth=self.initial_depth_ft * FT, initial=initial, plant_parameters=plant,
-                       changes=tuple(Change(t, values) for t, values in self.changes))
+                       initial_depth=self.initial_depth_ft * FT, initial_speed=speed, initial=initial,
+                       plant_parameters=plant, changes=tuple(Change(t, values) for t, values in self.changes))
 
     def info(self, sea_available: bool) -> dict:
         extra = ""
@@ -65,7 +77,19 @@ class Exercise:
             extra = (f" In sea state {PERISCOPE_SEA_STATE}." if sea_available else
                      " In calm water: this plant FMU has no sea.")
         return {"name": self.name, "title": self.title, "description": self.description + extra,
-                "duration_s": self.duration_s, "tolerance_ft": self.tolerance_ft}
+                "duration_s": self.duration_s, "tolerance_ft": self.tolerance_ft, "casualty": self.casualty,
+                "casualty_at_s": self.event_s if self.casualty else None}
+
+
+def _drill(casualty: str, title: str, recovery: str, plant: tuple = (), state: str = "") -> Exercise:
+    c = drills.CASUALTIES[casualty]
+    return Exercise(f"drill-{casualty}", title,
+                    f"At {drills.DRILL_DEPTH_FT:g} ft and {drills.DRILL_SPEED_KN:g} kn{state}, at {drills.CASUALTY_AT_S:g} s: "
+                    f"{c.title}. {recovery} Recovered: back within {drills.RECOVERY_BAND_FT:g} ft of "
+                    f"{drills.DRILL_DEPTH_FT:g} ft and staying.",
+                    drills.DRILL_DURATION_S, drills.CASUALTY_AT_S, drills.DRILL_DEPTH_FT, drills.RECOVERY_BAND_FT,
+                    False, initial_depth_ft=drills.DRILL_DEPTH_FT, casualty=casualty,
+                    initial_speed=drills.DRILL_SPEED_KN * KNOT, plant=plant)
 
 
 EXERCISES: dict[str, Exercise] = {e.name: e for e in (
@@ -78,6 +102,21 @@ EXERCISES: dict[str, Exercise] = {e.name: e for e in (
     Exercise("turn", "The turn", "At 20 s the rudder goes to 20 deg (thesis Figs. 9): hold 100 ft within 1 ft "
              "through the turn and its 30 % speed loss.", 300.0, 20.0, thesis.TRIM_DEPTH_FT, 1.0, False,
              changes=((20.0, {"rudder": 20.0 * DEG}),)),
+    _drill("jam-dive", "Drill: stern planes jammed at full dive",
+           "Bow planes to full rise, slow down (no backing: the plant has no astern power), blow (key B) if "
+           "the depth keeps going."),
+    _drill("jam-rise", "Drill: stern planes jammed at full rise",
+           "Bow planes to full dive, slow down; do not broach."),
+    _drill("bow-jam", "Drill: bow planes jammed at full dive",
+           "Counter with the stern planes (manual mode)."),
+    _drill("loss-of-propulsion", "Drill: loss of propulsion",
+           "The speed falls and with it the planes' force, which held her heavy weight: hold depth with the "
+           "planes while they bite, blow (key B) if she sinks.",
+           plant=(("initial_excess_weight", drills.DRILL_HEAVY_LBF * LBF),),
+           state=f", {drills.DRILL_HEAVY_LBF:,.0f} lb heavy"),
+    _drill("flooding", "Drill: flooding",
+           f"{drills.DRILL_FLOODING_KG_S:g} kg/s into the engine room: planes up, speed up, blow (key B) "
+           "before the depth runs away."),
 )}
 
 
@@ -106,6 +145,20 @@ def score(exercise: Exercise, time_s: np.ndarray, depth_m: np.ndarray, stern_rad
             "total": settle_for_total / 10.0 + overshoot + activity}
 
 
+def drill_score(exercise: Exercise, time_s: np.ndarray, depth_m: np.ndarray, stern_rad: np.ndarray,
+                bow_rad: np.ndarray, sail_height_ft: float | None) -> dict:
+    """A drill's score: the hold's (recovery time as settle_time_s, largest excursion as overshoot_ft,
+    plane activity) with the deepest depth (ft) and whether the sail broke the surface (calm sea level)."""
+    got = score(exercise, time_s, depth_m, stern_rad, bow_rad)
+    keep = time_s >= exercise.event_s - 1e-9
+    depth_ft = depth_m[keep] / FT
+    broached = sail_height_ft is not None and bool(np.min(depth_ft) < sail_height_ft)
+    got.update(deepest_ft=float(np.max(depth_ft)), surfaced=broached, collapse=False)
+    if broached:
+        got["total"] += drills.BROACH_PENALTY
+    return got
+
+
 def plant_has_sea(plant_fmu: str | Path) -> bool:
     """Does this plant FMU accept a sea (sea_state > 0)? Asked of the FMU itself: a partner's plant may
     refuse one at initialisation or lack the parameter."""
@@ -123,7 +176,8 @@ def plant_has_sea(plant_fmu: str | Path) -> bool:
 class AutopilotScores:
     """The autopilot's score per (exercise, plant, controller), computed once in a background thread."""
 
-    def __init__(self):
+    def __init__(self, judge=None):
+        self.judge = judge           # alarms.Judge: a drill's headless session is lost below collapse depth
         self._lock = threading.Lock()
         self._futures: dict[tuple, Future] = {}
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="autopilot-score")
@@ -133,12 +187,28 @@ class AutopilotScores:
         with self._lock:
             future = self._futures.get(key)
             if future is None:
-                future = self._futures[key] = self._pool.submit(_autopilot, exercise, scenario, plant_fmu,
+                runner = _autopilot if exercise.casualty is None else self._autopilot_drill
+                future = self._futures[key] = self._pool.submit(runner, exercise, scenario, plant_fmu,
                                                                 controller_fmu)
             return future
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+    def _autopilot_drill(self, exercise: Exercise, scenario, plant_fmu: Path, controller_fmu: Path) -> dict:
+        """The 8080's own recovery: a headless Session in autopilot mode suffers the drill's casualty."""
+        from orchestrator.trainer.session import Session
+        session = Session(plant_fmu, controller_fmu, judge=self.judge)
+        try:
+            attempt = Attempt(exercise, None)
+            session.start_exercise(attempt, scenario)
+            session.pause()
+            while not attempt.done:
+                session.single_step()
+            return attempt.score
+        finally:
+            session.close()
 
 
 def _autopilot(exercise: Exercise, scenario, plant_fmu: Path, controller_fmu: Path) -> dict:
@@ -163,13 +233,22 @@ class Attempt:
 
     def update(self, session) -> None:
         self.elapsed_s = session.stepper.time
-        if not self.done and session.lost is not None:   # no score: the attempt failed
+        if not self.done and session.lost is not None:   # no score (a drill: no total): the attempt failed
             self.done = True
             self.failed = f"the boat went {session.lost['reason']} at {session.lost['t_s']:.1f} s"
+            if self.exercise.casualty is not None:
+                self.score = dict(self._score(session), collapse=True, total=None)
         if not self.done and self.elapsed_s >= self.exercise.duration_s - 1e-9:
             self.done = True
-            self.score = score(self.exercise, session.recorded_time(), session.recorded("plant.depth"),
-                               session.recorded("plant.stern_plane"), session.recorded("plant.bow_plane"))
+            self.score = self._score(session)
+
+    def _score(self, session) -> dict:
+        recorded = (session.recorded_time(), session.recorded("plant.depth"), session.recorded("plant.stern_plane"),
+                    session.recorded("plant.bow_plane"))
+        if self.exercise.casualty is None:
+            return score(self.exercise, *recorded)
+        sail = None if session.judge is None else session.judge.depths.sail_height_ft
+        return drill_score(self.exercise, *recorded, sail)
 
     def autopilot_score(self):
         f = self._autopilot

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from orchestrator.fmu_instance import read_fmu
 from orchestrator.scenario import MAX_DURATION
+from orchestrator.trainer import drills
 from orchestrator.trainer.protocol import MAX_FRAME_BYTES, Message, Refused, json_type, quote
 
 
@@ -54,8 +55,16 @@ def _start(v):
     return float(v.start)
 
 
+def named_casualties(inputs: list[dict]) -> list[dict]:
+    """The named casualties (drills.CASUALTIES) this plant can suffer: those whose inputs it offers."""
+    offered = {i["name"] for i in inputs}
+    return [{"name": c.name, "title": c.title, "rate": c.name == "flooding"}
+            for c in drills.CASUALTIES.values() if set(c.needs()) <= offered | {c.order}]
+
+
 def parse(text: str, sessions, inputs: list[dict]) -> Message:
-    """A checked instructor message: inject {session, input, value, at_s?}, clear {session}, end {session}."""
+    """A checked instructor message: inject {session, input, value, at_s?}, casualty {session, name, at_s?,
+    rate_kg_s? (flooding)}, clear {session}, end {session}."""
     import json
     if not isinstance(text, str):
         raise Refused("binary frames are not accepted; send JSON text")
@@ -65,9 +74,10 @@ def parse(text: str, sessions, inputs: list[dict]) -> Message:
         data = json.loads(text)
     except ValueError as exc:
         raise Refused(f"not JSON: {exc}") from None
-    if not isinstance(data, dict) or data.get("type") not in ("inject", "clear", "end"):
-        raise Refused("type: must be inject, clear or end", "type")
-    allowed = {"inject": {"type", "session", "input", "value", "at_s"}}.get(data["type"], {"type", "session"})
+    if not isinstance(data, dict) or data.get("type") not in ("inject", "casualty", "clear", "end"):
+        raise Refused("type: must be inject, casualty, clear or end", "type")
+    allowed = {"inject": {"type", "session", "input", "value", "at_s"},
+               "casualty": {"type", "session", "name", "at_s", "rate_kg_s"}}.get(data["type"], {"type", "session"})
     for name in data:
         if name not in allowed:
             raise Refused(f"{str(name)[:24]}: not a field of a {data['type']!r} message", str(name)[:24])
@@ -83,13 +93,33 @@ def parse(text: str, sessions, inputs: list[dict]) -> Message:
                           f"(offered: {', '.join(by_name) or 'none'})", "input")
         fields["input"] = spec["name"]
         fields["value"] = _value(spec, data.get("value"))
-        at = data.get("at_s")
-        if at is not None and (isinstance(at, bool) or not isinstance(at, (int, float))
-                               or (isinstance(at, float) and not math.isfinite(at)) or not 0 <= at <= MAX_DURATION):
-            raise Refused(f"at_s: {quote(at)} is not a simulated time in 0..{MAX_DURATION:g} s (or null: now)",
-                          "at_s")
-        fields["at_s"] = None if at is None else float(at)
+        fields["at_s"] = _at(data.get("at_s"))
+    elif data["type"] == "casualty":
+        known = {c["name"]: c for c in named_casualties(inputs)}
+        name = data.get("name")
+        if not isinstance(name, str) or name not in known:
+            raise Refused(f"name: {quote(name)} is not a casualty of this plant (known: {', '.join(known) or 'none'})",
+                          "name")
+        casualty = drills.CASUALTIES[name]
+        if "rate_kg_s" in data:
+            if name != "flooding":
+                raise Refused(f"rate_kg_s: only the flooding casualty takes a rate, not {name}", "rate_kg_s")
+            spec = next(i for i in inputs if i["name"] == "flooding_rate")
+            try:
+                rate = _value(dict(spec, name="rate_kg_s"), data["rate_kg_s"])
+            except Refused as exc:
+                raise Refused(exc.message.replace("value: ", "rate_kg_s: ", 1), "rate_kg_s") from None
+            casualty = drills.flooding(rate)
+        fields["casualty"] = casualty
+        fields["at_s"] = _at(data.get("at_s"))
     return Message(data["type"], fields)
+
+
+def _at(at):
+    if at is not None and (isinstance(at, bool) or not isinstance(at, (int, float))
+                           or (isinstance(at, float) and not math.isfinite(at)) or not 0 <= at <= MAX_DURATION):
+        raise Refused(f"at_s: {quote(at)} is not a simulated time in 0..{MAX_DURATION:g} s (or null: now)", "at_s")
+    return None if at is None else float(at)
 
 
 def _value(spec: dict, value):

@@ -96,14 +96,16 @@ def _trainee(name, value):
     return text
 
 
-def _exercise_name(name, value):
-    from orchestrator.trainer.exercises import EXERCISES
-    if value is None:
-        return None
-    if not isinstance(value, str) or value not in EXERCISES:
-        raise Refused(f"{name}: {quote(value)} is not an exercise (known: {', '.join(EXERCISES)}; null leaves one)",
-                      name)
-    return value
+def exercise_name(known):
+    """The check of an exercise's name among `known` (the names this plant can run)."""
+    def check(name, value):
+        if value is None:
+            return None
+        if not isinstance(value, str) or value not in known:
+            raise Refused(f"{name}: {quote(value)} is not an exercise (known: {', '.join(known)}; null leaves one)",
+                          name)
+        return value
+    return check
 
 
 def limits(actuators: ActuatorLimits, depths: DepthLimits) -> dict:
@@ -117,8 +119,9 @@ def limits(actuators: ActuatorLimits, depths: DepthLimits) -> dict:
             "iw_min": s.IW_MIN, "iw_max": s.IW_MAX, "c_min": s.C_MIN, "c_max": s.C_MAX}
 
 
-def schema(plane_limit_deg: float) -> dict[str, dict[str, tuple]]:
-    """type -> {field: (checker, required)}."""
+def schema(plane_limit_deg: float, exercises=None) -> dict[str, dict[str, tuple]]:
+    """type -> {field: (checker, required)}; `exercises`: the names offered (default: every exercise)."""
+    from orchestrator.trainer.exercises import EXERCISES
     plane = _number(-plane_limit_deg, plane_limit_deg)
     return {
         "control": {"action": (_one_of("play", "pause", "step", "reset"), True)},
@@ -132,8 +135,9 @@ def schema(plane_limit_deg: float) -> dict[str, dict[str, tuple]]:
         "weights": {"iw1": (_integer(s.IW_MIN, s.IW_MAX), False), "iw2": (_integer(s.IW_MIN, s.IW_MAX), False),
                     "c1": (_number(s.C_MIN, s.C_MAX), False), "c2": (_number(s.C_MIN, s.C_MAX), False),
                     "error_limiter": (_boolean, False)},
-        "exercise": {"name": (_exercise_name, True)},
+        "exercise": {"name": (exercise_name(tuple(EXERCISES) if exercises is None else tuple(exercises)), True)},
         "trainee": {"name": (_trainee, True)},
+        "blow": {"on": (_boolean, True)},
     }
 
 

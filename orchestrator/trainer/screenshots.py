@@ -1,5 +1,5 @@
 """The screenshots of docs/trainer/: the console at 1280x800 in autopilot and in a manual dive with its
-alarms, and the instructor's page watching that session. Starts the real server on the built FMUs and drives
+alarms, the instructor's page watching that session, and the jam-dive drill recovered from the keyboard. Starts the real server on the built FMUs and drives
 Debian's Chromium through Playwright, as tests/test_trainer_browser.py does.
 
     python -m orchestrator.trainer.screenshots [--out docs/trainer] [--plant F] [--controller F]
@@ -51,6 +51,7 @@ def main(argv=None) -> int:
             with sync_playwright() as pw:
                 browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
                 _shoot(browser, f"http://127.0.0.1:{port}/", instructor, args.out)
+                _shoot_drill(browser, f"http://127.0.0.1:{port}/", args.out)
                 browser.close()
         finally:
             server.terminate()
@@ -89,6 +90,35 @@ def _shoot(browser, url: str, instructor: str, out: Path) -> None:
     desk.wait_for_function("!document.getElementById('watched').hidden", timeout=WAIT_MS)
     desk.screenshot(path=out / "instructor.png", full_page=True)
     print(out / "instructor.png")
+
+
+def _shoot_drill(browser, url: str, out: Path) -> None:
+    """The jam-dive drill at 50x: shot once the trainee's recovery (bow planes full rise, all stop, blow;
+    keys) has the boat coming up, then again with both scores."""
+    page = browser.new_context(viewport=CONSOLE).new_page()
+    page.goto(url)
+    page.wait_for_function("document.getElementById('time-readout').textContent.endsWith(' s')", timeout=WAIT_MS)
+    page.evaluate("window.trainer.send({type: 'speed', factor: 50})")
+    page.click("#tab-exercises")
+    page.select_option("#exercise-select", "drill-jam-dive")
+    page.click("#exercise-start")
+    page.locator("#exercise-start").blur()
+    page.keyboard.press("m")
+    page.wait_for_function("(window.trainer.state.status.named_casualties || []).some(c => c.state === 'jammed')",
+                           timeout=WAIT_MS)
+    for _ in range(40):
+        page.keyboard.press("ArrowUp")
+    page.keyboard.press("x")
+    page.keyboard.press("b")
+    page.wait_for_function("window.trainer.state.last.t_s > 60", timeout=WAIT_MS)
+    page.click("#play-button")
+    page.screenshot(path=out / "drill-jam-dive.png")
+    print(out / "drill-jam-dive.png")
+    page.click("#play-button")
+    page.wait_for_function("(e => e && e.done && e.autopilot_score)(window.trainer.state.status.exercise)",
+                           timeout=WAIT_MS)
+    page.screenshot(path=out / "drill-jam-dive-score.png")
+    print(out / "drill-jam-dive-score.png")
 
 
 if __name__ == "__main__":

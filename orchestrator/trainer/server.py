@@ -83,20 +83,27 @@ class Trainer:
         self.sessions: dict[str, Live] = {}
         self._reserved = 0     # sessions being created (counted against the limit before they exist)
         self.sea = exercises.plant_has_sea(self.plant_fmu)
-        self.scores = exercises.AutopilotScores()
         actuators = served_limits(self.plant_fmu)
         depths = served_depth_limits(self.plant_fmu)
         self.judge = Judge(depths, actuators.plane_limit / DEG, actuators.dead_zone / DEG)
+        self.scores = exercises.AutopilotScores(self.judge)
         self.limits = protocol.limits(actuators, depths)
-        self.schema = protocol.schema(actuators.plane_limit / DEG)
+        self.casualties = instructor.casualty_inputs(self.plant_fmu, self.controller_fmu)
+        possible = {c["name"] for c in instructor.named_casualties(self.casualties)}
+        # a drill whose casualty this plant cannot suffer is not offered
+        self.exercises = {name: e for name, e in exercises.EXERCISES.items()
+                          if e.casualty is None or e.casualty in possible}
+        self.schema = protocol.schema(actuators.plane_limit / DEG, self.exercises)
+        if not any(c["name"] == "main_ballast_blow" for c in self.casualties):
+            del self.schema["blow"]   # this plant has no main ballast blow: the message type is unknown
         self.freed = 0         # sessions closed and freed so far
         self.results = None if results is None else Results(results)   # None: results not kept
         self.token = instructor.new_token()
-        self.casualties = instructor.casualty_inputs(self.plant_fmu, self.controller_fmu)
 
     def hello(self, session: Session) -> dict:
         return {"type": "hello", "session": session.id, "sample_period_s": session.h, "limits": self.limits,
-                "exercises": [e.info(self.sea) for e in exercises.EXERCISES.values()],
+                "blow": "blow" in self.schema,
+                "exercises": [e.info(self.sea) for e in self.exercises.values()],
                 "alarms": self.judge.hello(), "csv_name": csv_name(session.id)}
 
     # ----- the WebSocket -----
@@ -237,7 +244,8 @@ class Trainer:
             return
         await ws.accept()
         await ws.send_text(json.dumps({"type": "hello", "casualties": self.casualties, "limits": self.limits,
-                                       "alarms": self.judge.hello()}))
+                                       "alarms": self.judge.hello(),
+                                       "named_casualties": instructor.named_casualties(self.casualties)}))
         sender = asyncio.create_task(self._instructor_updates(ws))
         try:
             while True:
@@ -260,6 +268,9 @@ class Trainer:
                 elif parsed.type == "inject":
                     f = parsed.fields
                     await live.call(live.session.inject, f["input"], f["value"], f["at_s"])
+                elif parsed.type == "casualty":
+                    f = parsed.fields
+                    await live.call(live.session.inject_casualty, f["casualty"], f["at_s"])
                 else:
                     await live.call(live.session.clear_casualties)
                 await ws.send_text(json.dumps({"type": "done", "reply_to": parsed.type}))

@@ -28,6 +28,7 @@ from orchestrator.connections import default_map
 from orchestrator.fmu_instance import FmuInstance
 from orchestrator.master import Ordering, Stepper
 from orchestrator.scenario import MAX_DURATION, Change, Scenario, trim_scenario
+from orchestrator.trainer import drills
 from orchestrator.trainer.alarms import LOSS, Judge
 from orchestrator.trainer.record import SessionRecord
 
@@ -114,6 +115,11 @@ class Session:
         self.trainee = ""             # the name the page signed in with
         self.casualties: dict[str, object] = {}   # plant input -> value (SI) the instructor holds it at
         self._pending: list[tuple[int, str, object]] = []   # (step, input, value) still to come
+        self.named: list[drills.Active] = []       # named casualties under way (drills.py)
+        self._named_pending: list[tuple[int, drills.Casualty]] = []   # (step, casualty) still to come
+        self.blow = False             # the trainee's emergency main ballast blow (the valves open)
+        self._plane_limit = None      # rad, the served plant's (read when a jam first needs it)
+        self._plant_fmu = plant_fmu
         self.last_sample: dict | None = None       # the latest sample (the instructor's page reads it)
         self.lost = None              # {"reason", "t_s"} once the boat went below collapse depth
         self.record = SessionRecord(record_limit)
@@ -146,12 +152,14 @@ class Session:
         self.h = scenario.sample_period
         self._last_step = int(round(scenario.duration / self.h))
         self.commands = Commands.from_si(scenario.initial, self.commands)
+        self._held: dict = {}   # the plant inputs held over the connected ones (_apply_manual); none yet
         self._col = {name: i for i, name in enumerate(self.stepper.columns)}
         if label is None:
             label = FREE_PLAY if self.exercise is None else f"exercise {self.exercise.exercise.name}"
         self.record.begin(label, scenario)
         self.lost = None
         self.casualties, self._pending = {}, []   # a new start is a sound boat again
+        self.named, self._named_pending, self.blow = [], [], False
         self.last_sample = self.sample()
         self._record(self.last_sample)
         self._apply_manual()
@@ -159,13 +167,21 @@ class Session:
         self.lag_s = 0.0
         if self.exercise is not None:   # a reset during an exercise starts the attempt again
             self.exercise = self.exercise.again()
+            self._arm_drill()
 
     def start_exercise(self, attempt, scenario: Scenario) -> None:
         """Start an exercise (orchestrator.trainer.exercises.Attempt) from t = 0 of its scenario, running."""
         self.exercise = None
         self.start(scenario, f"exercise {attempt.exercise.name}")
         self.exercise = attempt
+        self._arm_drill()
         self.play()
+
+    def _arm_drill(self) -> None:
+        """A drill's casualty (exercises.Exercise.casualty) scheduled at its event."""
+        exercise = self.exercise.exercise
+        if exercise.casualty is not None:
+            self.inject_casualty(drills.CASUALTIES[exercise.casualty], exercise.event_s)
 
     def leave_exercise(self) -> None:
         """Back to free play at t = 0, paused."""
@@ -239,9 +255,11 @@ class Session:
         stepper.deliver(stepper.schedule.get(stepper.n))
         self._note_scheduled(stepper.n)
         self._start_casualties(stepper.n)
+        held = self.held_casualties()   # what the casualties held over this step (the CSV's column)
         stepper.step()
+        self._named_after_step()
         sample = self.last_sample = self.sample()
-        self._record(sample)
+        self._record(sample, held)
         if LOSS in sample["alarms"]:   # below collapse depth: the boat is lost, the run ends here
             self.lost = {"reason": "below collapse depth", "t_s": stepper.time}
             self.pause()
@@ -262,7 +280,7 @@ class Session:
         handlers = {"control": self._control, "speed": self.set_factor, "mode": self.set_mode,
                     "manual": self.set_commands, "orders": self.set_commands, "weights": self._weights,
                     "exercise": lambda name: self._exercise(name, prepare_exercise),
-                    "trainee": self._sign_in}
+                    "trainee": self._sign_in, "blow": self.set_blow}
         return handlers[kind](**fields) or []
 
     def _control(self, action: str) -> list[dict] | None:
@@ -328,27 +346,81 @@ class Session:
         if self.mode == "manual":
             held = {"stern_plane_order": self.commands.stern_plane_deg * DEG,
                     "bow_plane_order": self.commands.bow_plane_deg * DEG}
-        held.update(self.casualties)
+        if self.blow:
+            held["main_ballast_blow"] = True
+        held.update(self.held_casualties())
+        released = self._held.keys() - held.keys()
+        if released:
+            # a released input gets the trainee's command again (commands are set once, not every step), or
+            # its start value: one nothing connects keeps its last value (a connected one is written again
+            # before the next step anyway)
+            commanded = {ep.name: key for key, ep in self.stepper.cmap.commands.items() if ep and ep.role == "plant"}
+            si = self.commands.si()
+            for name in sorted(released):
+                key = commanded.get(name)
+                self.plant.set(name, si[key] if key in si else _start_value(self.plant.variables[name]))
+        self._held = held
         self.stepper.override(held or None)
+
+    def set_blow(self, on: bool) -> None:
+        """The trainee's emergency main ballast blow: the plant's blow valves open (True) or shut."""
+        self.blow = bool(on)
+        self._apply_manual()
+
+    def held_casualties(self) -> dict:
+        """Every plant input a casualty holds (SI): the named ones', then the instructor's raw inputs."""
+        held = {}
+        for active in self.named:
+            held.update(active.holds)
+        held.update(self.casualties)
+        return held
 
     # ----- the instructor's casualties -----
     def inject(self, name: str, value, at_s: float | None = None) -> None:
         """Hold plant input `name` at `value` (SI, its type) from simulated time at_s (None: the next step)."""
-        n = self.stepper.n if at_s is None else max(self.stepper.n, int(math.ceil(at_s / self.h - 1e-9)))
-        self._pending.append((n, name, value))
+        self._pending.append((self._step_at(at_s), name, value))
         self._start_casualties(self.stepper.n)
+
+    def inject_casualty(self, casualty: drills.Casualty, at_s: float | None = None) -> None:
+        """A named casualty (drills.CASUALTIES) from simulated time at_s (None: the next step)."""
+        self._named_pending.append((self._step_at(at_s), casualty))
+        self._start_casualties(self.stepper.n)
+
+    def _step_at(self, at_s: float | None) -> int:
+        return self.stepper.n if at_s is None else max(self.stepper.n, int(math.ceil(at_s / self.h - 1e-9)))
 
     def clear_casualties(self) -> None:
         """Every casualty released (the plant's inputs connected again) and none pending."""
         self.casualties, self._pending = {}, []
+        self.named, self._named_pending = [], []
         self._apply_manual()
 
     def _start_casualties(self, n: int) -> None:
         due = [p for p in self._pending if p[0] <= n]
-        if due:
+        named = [p for p in self._named_pending if p[0] <= n]
+        if due or named:
             self._pending = [p for p in self._pending if p[0] > n]
+            self._named_pending = [p for p in self._named_pending if p[0] > n]
             for _, name, value in due:
                 self.casualties[name] = value
+            for _, casualty in named:
+                if casualty.jam is not None and self._plane_limit is None:
+                    from orchestrator.trainer.limits import served_limits
+                    self._plane_limit = served_limits(self._plant_fmu).plane_limit
+                self.named.append(drills.Active(casualty, n * self.h, self._plane_limit))
+            self._apply_manual()
+
+    def _named_after_step(self) -> None:
+        """A jam's surface watched after each step: stopped at its full angle, it is jammed there."""
+        changed = False
+        row = None
+        for active in self.named:
+            column = active.casualty.surface
+            if column is None or active.jammed_s is not None:
+                continue
+            row = self.stepper.row() if row is None else row
+            changed |= active.after_step(self.stepper.time, float(row[self._col[column]]))
+        if changed:
             self._apply_manual()
 
     def _note_scheduled(self, n: int) -> None:
@@ -409,11 +481,15 @@ class Session:
                 "trainee": self.trainee,
                 "casualties": [{"input": k, "value": v} for k, v in self.casualties.items()],
                 "pending_casualties": [{"input": k, "value": v, "at_s": n * self.h} for n, k, v in self._pending],
+                "named_casualties": [a.status() for a in self.named],
+                "pending_named_casualties": [{"name": c.name, "title": c.title, "at_s": n * self.h}
+                                             for n, c in self._named_pending],
+                "blow": self.blow,
                 "exercise": None if self.exercise is None else self.exercise.status()}
 
     # ----- the record -----
-    def _record(self, sample: dict) -> None:
-        self.record.add(self.stepper.time, self.stepper.row(), sample["alarms"], self.casualties)
+    def _record(self, sample: dict, held: dict | None = None) -> None:
+        self.record.add(self.stepper.time, self.stepper.row(), sample["alarms"], held or {})
 
     def recorded_time(self) -> np.ndarray:
         """s: the times of the current part (as far as the record still holds it)."""
@@ -426,6 +502,15 @@ class Session:
     def csv(self) -> str:
         """The whole session as CSV: every part, in the format of `orchestrator run` (record.py)."""
         return self.record.csv(self.stepper)
+
+
+def _start_value(variable):
+    """A model variable's start value in its type (what a released input goes back to)."""
+    if variable.type == "Boolean":
+        return str(variable.start).lower() in ("true", "1")
+    if variable.type == "Integer":
+        return int(variable.start or 0)
+    return float(variable.start or 0.0)
 
 
 def _int(value):

@@ -40,8 +40,35 @@ function connect() {
   });
 }
 
+// The named casualties (jam dive, jam rise, bow jam, loss of propulsion, flooding at a rate, blow).
+function showNamedCasualties(named) {
+  const select = $("casualty-name");
+  select.replaceChildren(...named.map((c) => new Option(c.title, c.name)));
+  $("casualty-name-button").disabled = named.length === 0;
+  showRate();
+}
+
+function showRate() {
+  const chosen = ((state.hello && state.hello.named_casualties) || []).find((c) => c.name === $("casualty-name").value);
+  const rate = Boolean(chosen && chosen.rate);
+  $("casualty-rate").hidden = !rate;
+  $("casualty-rate-label").hidden = !rate;
+}
+
+$("casualty-name").addEventListener("change", showRate);
+$("casualty-form").addEventListener("submit", (event) => {
+  event.preventDefault();
+  const name = $("casualty-name").value;
+  if (!name || !state.watched) { notice("No session watched, or no casualty chosen.", "error"); return; }
+  const at = $("casualty-name-at").value;
+  const message = { type: "casualty", session: state.watched, name, at_s: at === "" ? null : Number(at) };
+  if (!$("casualty-rate").hidden) message.rate_kg_s = Number($("casualty-rate").value);
+  send(message);
+});
+
 function onHello(hello) {
   state.hello = hello;
+  showNamedCasualties(hello.named_casualties || []);
   const select = $("casualty-input");
   select.replaceChildren(...hello.casualties.map((c) => new Option(`${c.name}${c.unit ? ` (${c.unit})` : ""}`, c.name)));
   $("no-casualties").hidden = hello.casualties.length > 0;
@@ -73,7 +100,8 @@ function onSessions(sessions) {
     const cells = [session.slice(0, 8), status.trainee || "(no name)", status.mode, fmt.seconds(status.t_s),
       sample ? fmt.ft(sample.depth_ft) : "–", status.part + (status.lost ? " — LOST" : ""),
       sample ? sample.alarms.join(", ") || "none" : "–",
-      status.casualties.map((c) => `${c.input} = ${c.value}`).join(", ") || "none"];
+      [...(status.named_casualties || []).map((c) => `${c.title} (${c.state})`),
+       ...status.casualties.map((c) => `${c.input} = ${c.value}`)].join(", ") || "none"];
     for (const text of cells) {
       const td = document.createElement("td");
       td.textContent = text;

@@ -101,7 +101,8 @@ function scoreCells(prefix, score) {
   text(`${prefix}settle`, !score ? "–" : score.settle_time_s === null ? "not settled" : fmt.seconds(score.settle_time_s));
   text(`${prefix}overshoot`, score ? fmt.ft(score.overshoot_ft, 2) : "–");
   text(`${prefix}activity`, score ? `${fmt.fixed(score.plane_activity_deg_s, 2)}°/s` : "–");
-  text(`${prefix}total`, score ? `${fmt.fixed(score.total, 1)} points` : "–");
+  // a drill lost below collapse depth has its measures but no total
+  text(`${prefix}total`, !score ? "–" : score.total === null ? "none: boat lost" : `${fmt.fixed(score.total, 1)} points`);
 }
 
 let exerciseTitles = {};

@@ -3,6 +3,7 @@
 
 import { Alarms } from "./alarms.js";
 import { configureControls, setupControls } from "./controls.js";
+import { setupDrills } from "./drills.js";
 import * as readouts from "./readouts.js";
 import { TREND_WINDOW_S, TRENDS, drawTrend } from "./trends.js";
 import { drawDepthGauge, drawHeadingIndicator, drawPitchIndicator, drawPlaneIndicator, drawSideView,
@@ -111,6 +112,7 @@ function onFrame(frame) {
   alarms.show(frame.samples.length ? frame.samples : state.last ? [state.last] : [{ alarms: [] }]);
   showPrompts(frame.status);
   syncControls();
+  syncDrills();
   draw();   // at once, not on an animation frame: text and drawing always show the same sample
 }
 
@@ -163,6 +165,7 @@ for (const tab of document.querySelectorAll('#tabs [role="tab"]')) {
 }
 
 const syncControls = setupControls({ state, send, notice: readouts.notice });
+const syncDrills = setupDrills({ state, send, notice: readouts.notice });
 $("trend-window").textContent = `${TREND_WINDOW_S} s`;
 waitForSample();
 connect();
