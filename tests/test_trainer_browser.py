@@ -549,24 +549,102 @@ def test_the_instructors_casualty_reaches_the_trainees_tab_and_the_instructor_en
         desk.wait_for_function("s => window.instructor.state.watched === s", arg=session)
         desk.wait_for_function("!document.getElementById('watched').hidden")
         offered = desk.evaluate("[...document.getElementById('casualty-input').options].map(o => o.value)")
-        assert offered == ["rudder_order", "command_speed"]     # what this plant FMU's inputs allow
+        # what this plant FMU's inputs allow (the controller feeds the rudder: its heading autopilot)
+        assert offered == ["command_speed", "stern_plane_jammed", "bow_plane_jammed", "rudder_jammed",
+                           "flooding_rate", "main_ballast_blow"]
         trainer.set_speed_factor_max()
         trainer.play()
-        # a jammed rudder: held at 0.35 rad (20 deg) from 20 s on, whatever the trainee orders
-        desk.select_option("#casualty-input", "rudder_order")
-        desk.fill("#casualty-value", "0.3490658503988659")
+        # a jammed rudder: set at 20 s, when the trainee has it at 20 deg; it stays there after an order to 0
+        trainer.page.keyboard.press("m")
+        for _ in range(20):
+            trainer.page.keyboard.press("a")
+        desk.select_option("#casualty-input", "rudder_jammed")
+        desk.check("#casualty-flag")
         desk.fill("#casualty-at", "20")
         desk.click("#inject-button")
-        trainer.wait_readout("rudder-readout", "Math.abs(x - 20) <= 0.55")
-        assert trainer.number("time-readout") > 20
-        assert trainer.number("rudder-order-readout") == 0          # the trainee ordered nothing
+        trainer.wait_readout("rudder-readout", "Math.abs(x + 20) <= 0.55")
+        trainer.wait_readout("time-readout", "x > 21")
+        for _ in range(20):
+            trainer.page.keyboard.press("d")
+        trainer.wait_readout("rudder-order-readout", "x === 0")
+        trainer.wait_readout("time-readout", "x > 30")
+        assert abs(trainer.number("rudder-readout") + 20) <= 0.55
         desk.wait_for_function("[...document.querySelectorAll('#session-table td')]"
-                               ".some(td => td.textContent.startsWith('rudder_order = 0.349'))")
-        desk.wait_for_function("Number(document.getElementById('rudder-indicator').dataset.actualYPx) < 60")
+                               ".some(td => td.textContent.startsWith('rudder_jammed = true'))")
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
         desk.screenshot(path=ARTIFACTS / "trainer-instructor.png")
         desk.click("#end-button")
         trainer.wait_for("document.getElementById('connection').textContent.includes('code 4003')")
         assert "ended by the instructor" in trainer.text("connection")
+    finally:
+        context.close()
+
+
+# ---------------------------------------------------------------- casualty drills
+def test_a_jam_dive_drill_flown_from_the_keyboard_to_its_score(trainer):
+    trainer.set_speed_factor_max()
+    trainer.tab("exercises")
+    trainer.page.select_option("#exercise-select", "drill-jam-dive")
+    assert "stern planes jammed at full dive" in trainer.text("exercise-description")
+    trainer.page.click("#exercise-start")
+    trainer.page.locator("#exercise-start").blur()
+    trainer.page.keyboard.press("m")
+    trainer.wait_for("document.getElementById('mode-readout').textContent === 'manual'")
+    # the casualty: the stern planes driven to full dive, then jammed there
+    trainer.wait_for("document.getElementById('casualty-readout').textContent.includes('jammed at full dive')"
+                     " && document.getElementById('casualty-readout').textContent.includes('since')")
+    assert trainer.page.is_visible("#casualty-readout")
+    # the recovery, keyed in paused (at 50x the keys would come too late): bow planes to full rise, all
+    # stop, emergency blow; then on
+    trainer.page.keyboard.press(" ")
+    trainer.wait_for("document.getElementById('running-readout').textContent === 'paused'")
+    for _ in range(40):
+        trainer.page.keyboard.press("ArrowUp")
+    trainer.page.keyboard.press("x")
+    trainer.page.keyboard.press("b")
+    trainer.wait_for("document.getElementById('drill-blow-button').getAttribute('aria-pressed') === 'true'")
+    trainer.wait_for("document.getElementById('speed-order-value').textContent === '0.0 ft/s'")
+    trainer.page.keyboard.press(" ")
+    trainer.wait_readout("command-speed-readout", "x === 0")
+    trainer.wait_readout("bow-order-readout", "x === 36")
+    assert trainer.number("stern-plane-readout") == 35.5      # held at the jam
+    trainer.wait_for("(e => e && e.done && e.score && e.autopilot_score)(window.trainer.state.status.exercise)")
+    assert not trainer.page.is_hidden("#drill-score-rows")
+    mine, autopilot = trainer.number("drill-score-deepest"), trainer.number("drill-autopilot-deepest")
+    # blown in time she comes up; the 8080 with its stern planes jammed goes on down to collapse depth
+    assert mine < 1950 and autopilot > 1950
+    assert trainer.text("drill-autopilot-reached") == "collapse depth: boat lost"
+    assert trainer.text("drill-score-reached") in ("neither", "surface (sail out)")
+    assert re.fullmatch(r"\d+\.\d points", trainer.text("score-total"))
+    assert trainer.text("autopilot-score-total") == "none: boat lost"
+    trainer.screenshot("drill")
+    assert trainer.console_errors == []
+
+
+def test_an_instructors_flooding_reaches_the_trainees_instruments(browser, server, trainer):
+    context = browser.new_context(viewport=CONSOLE)
+    desk = context.new_page()
+    try:
+        desk.goto(PRINTED["instructor"])
+        session = trainer.page.evaluate("window.trainer.state.hello.session")
+        desk.wait_for_function("s => document.querySelector(`#session-table tr[data-session='${s}']`)", arg=session)
+        desk.click(f"#session-table tr[data-session='{session}'] .watch-button")
+        desk.wait_for_function("s => window.instructor.state.watched === s", arg=session)
+        names = desk.evaluate("[...document.getElementById('casualty-name').options].map(o => o.value)")
+        assert names == ["jam-dive", "jam-rise", "bow-jam", "loss-of-propulsion", "flooding", "blow"]
+        desk.select_option("#casualty-name", "flooding")
+        desk.fill("#casualty-rate", "20000")
+        desk.fill("#casualty-name-at", "5")
+        desk.click("#casualty-name-button")
+        trainer.set_speed_factor_max()
+        trainer.page.keyboard.press("m")        # nobody at the planes: the water has its way
+        trainer.play()
+        trainer.wait_for("document.getElementById('casualty-readout').textContent.includes('flooding 20000 kg/s')")
+        assert trainer.number("time-readout") >= 5
+        # the engine room is aft: she goes bow up, on the pitch readout and indicator
+        trainer.wait_readout("pitch-readout", "x > 5")
+        desk.wait_for_function("[...document.querySelectorAll('#session-table td')]"
+                               ".some(td => td.textContent.includes('flooding (held)'))")
+        assert trainer.console_errors == []
     finally:
         context.close()

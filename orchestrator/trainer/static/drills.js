@@ -33,8 +33,14 @@ export function setupDrills({ state, send, notice }) {
     send({ type: "blow", on });
   }
   const toggleBlow = () => blow(!(state.status && state.status.blow));
-  const stop = () => send({ type: "manual", command_speed_ftps: 0 });
-  const full = () => send({ type: "manual", command_speed_ftps: state.hello.limits.speed_max_ftps });
+  // a speed order as the helm's slider gives it (controls.js sends it and shows it at once)
+  function speed(ftps) {
+    const slider = $("speed-order");
+    slider.value = String(ftps);
+    slider.dispatchEvent(new Event("input"));
+  }
+  const stop = () => speed(0);
+  const full = () => speed(state.hello.limits.speed_max_ftps);
 
   $("drill-blow-button").addEventListener("click", toggleBlow);
   $("drill-stop-button").addEventListener("click", stop);
