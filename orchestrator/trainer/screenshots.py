@@ -98,18 +98,24 @@ def _shoot_drill(browser, url: str, out: Path) -> None:
     page = browser.new_context(viewport=CONSOLE).new_page()
     page.goto(url)
     page.wait_for_function("document.getElementById('time-readout').textContent.endsWith(' s')", timeout=WAIT_MS)
-    page.evaluate("window.trainer.send({type: 'speed', factor: 50})")
+    page.evaluate("window.trainer.send({type: 'speed', factor: 5})")   # slow until the recovery is keyed in
     page.click("#tab-exercises")
     page.select_option("#exercise-select", "drill-jam-dive")
     page.click("#exercise-start")
     page.locator("#exercise-start").blur()
     page.keyboard.press("m")
+    page.wait_for_function("window.trainer.state.status.mode === 'manual'", timeout=WAIT_MS)
     page.wait_for_function("(window.trainer.state.status.named_casualties || []).some(c => c.state === 'jammed')",
                            timeout=WAIT_MS)
+    page.keyboard.press(" ")   # keyed in paused, as tests/test_trainer_browser.py does: at 50x they come late
+    page.wait_for_function("!window.trainer.state.status.running", timeout=WAIT_MS)
     for _ in range(40):
         page.keyboard.press("ArrowUp")
     page.keyboard.press("x")
     page.keyboard.press("b")
+    page.wait_for_function("document.getElementById('speed-order-value').textContent === '0.0 ft/s'", timeout=WAIT_MS)
+    page.evaluate("window.trainer.send({type: 'speed', factor: 50})")
+    page.keyboard.press(" ")
     page.wait_for_function("window.trainer.state.last.t_s > 60", timeout=WAIT_MS)
     page.click("#play-button")
     page.screenshot(path=out / "drill-jam-dive.png")

@@ -53,9 +53,12 @@ export function setupControls({ state, send, notice }) {
     $(mode === "manual" ? "mode-manual" : "mode-autopilot").checked = true;
     send({ type: "mode", mode });
     if (mode === "manual" && state.last) {
-      // take over at the orders the planes have now, so the switch does not jerk them
-      const orders = { type: "manual", stern_plane_deg: state.last.stern_order_deg,
-                       bow_plane_deg: state.last.bow_order_deg };
+      // take over at the orders the planes have now, so the switch does not jerk them (a saturated
+      // order of the 8080's at the plane limit, where the planes stopped)
+      const limit = state.hello.limits.plane_limit_deg;
+      const held = (deg) => Math.max(-limit, Math.min(limit, deg));
+      const orders = { type: "manual", stern_plane_deg: held(state.last.stern_order_deg),
+                       bow_plane_deg: held(state.last.bow_order_deg) };
       state.manual.stern_plane_deg = orders.stern_plane_deg;
       state.manual.bow_plane_deg = orders.bow_plane_deg;
       send(orders);
