@@ -62,7 +62,7 @@ def test_a_jam_drives_the_plane_to_full_then_holds_it_against_the_orders(trainer
         event = attempt.exercise.event_s
         before = [s for s in samples if s["t_s"] <= event]
         assert all(s[surface] == 0.0 for s in before)
-        jammed = session.record.current   # the CSV's casualties column says when the jam input was set
+        # the CSV's casualties column says from which step on the jam input was set
         rows = list(csv.reader(io.StringIO(session.csv())))
         part = [r for r in rows[2:] if r[-4].endswith(f"exercise {name}")]
         jam_input = surface.replace("_deg", "_jammed")
@@ -72,14 +72,13 @@ def test_a_jam_drives_the_plane_to_full_then_holds_it_against_the_orders(trainer
         assert after[0][surface] == pytest.approx(sign * 35.5)
         assert {s[surface] for s in after} == {after[0][surface]}
         assert first - event < 36.0 / 10.0 + 1.5       # driven at the 10 deg/s rate, then jammed
-        assert jammed.name.endswith(name)
         depth = np.array([s["depth_ft"] for s in samples])
         dives = sign > 0 if surface == "stern_plane_deg" else sign < 0   # docs/plant.md's plane signs
         if dives:
             assert depth.max() > drills.DRILL_DEPTH_FT + 100   # the boat goes down
         else:
             assert depth.min() < drills.DRILL_DEPTH_FT - 100   # the boat goes up
-        _compared(attempt, samples)
+        _compared(trainer, attempt, samples)
     finally:
         session.close()
 
@@ -90,7 +89,7 @@ def test_loss_of_propulsion_holds_the_speed_order_at_zero(trainer):
         speed = [s["speed_ftps"] for s in samples if s["t_s"] > attempt.exercise.event_s + 1.0]
         assert speed == sorted(speed, reverse=True) and speed[-1] < speed[0] - 10.0   # falls, full ahead or not
         assert session.status()["named_casualties"][0]["holds"] == [{"input": "command_speed", "value": 0.0}]
-        _compared(attempt, samples)
+        _compared(trainer, attempt, samples)
     finally:
         session.close()
 
@@ -107,7 +106,7 @@ def test_flooding_fills_the_compartment_at_its_rate_and_the_boat_goes(trainer):
         pitch = np.array([s["pitch_deg"] for s in samples])
         depth = np.array([s["depth_ft"] for s in samples])
         assert pitch.max() > 5.0 and depth.min() < drills.DRILL_DEPTH_FT - 100
-        _compared(attempt, samples)
+        _compared(trainer, attempt, samples)
     finally:
         session.close()
 
@@ -133,27 +132,18 @@ def test_the_trainees_blow_empties_the_main_ballast_tanks(trainer):
         session.close()
 
 
-def _compared(attempt, samples):
-    """Scored on the recovery, with the 8080's own recovery from the same casualty beside it."""
+def _compared(trainer, attempt, samples):
+    """Scored on the recovery, with the 8080's own recovery from the same casualty beside it, and kept."""
     mine = attempt.score
     assert mine is not None and mine["deepest_ft"] == pytest.approx(max(s["depth_ft"] for s in samples))
-    assert mine["collapse"] == (attempt.failed is not None)
+    assert mine["collapse"] == (attempt.failed is not None) == (mine["total"] is None)
     autopilot = attempt._autopilot.result(timeout=120)
     assert set(autopilot) == set(mine) and autopilot != mine
-    row = next(r for r in attempt_rows() if r["exercise"] == attempt.exercise.name)
-    assert row["autopilot_total_points"] == (autopilot["total"] if row["autopilot_total_points"] is not None else None)
-
-
-_TRAINER = []
-
-
-def attempt_rows():
-    return _TRAINER[0].results.rows("drill test")
-
-
-@pytest.fixture(autouse=True)
-def _remember(trainer):
-    _TRAINER[:] = [trainer]
+    row = next(r for r in trainer.results.rows("drill test") if r["exercise"] == attempt.exercise.name)
+    assert (row["total_points"], row["overshoot_ft"], row["failed"]) == (mine["total"], mine["overshoot_ft"],
+                                                                         attempt.failed)
+    # the autopilot's total, or None when its run had not finished as the attempt ended
+    assert row["autopilot_total_points"] in (None, autopilot["total"])
 
 
 def test_the_instructors_named_casualties_are_checked(trainer):

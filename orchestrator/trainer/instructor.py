@@ -106,7 +106,7 @@ def parse(text: str, sessions, inputs: list[dict]) -> Message:
                 raise Refused(f"rate_kg_s: only the flooding casualty takes a rate, not {name}", "rate_kg_s")
             spec = next(i for i in inputs if i["name"] == "flooding_rate")
             try:
-                rate = _value(dict(spec, name="rate_kg_s"), data["rate_kg_s"])
+                rate = _value(dict(spec, name="the flooding rate"), data["rate_kg_s"])
             except Refused as exc:
                 raise Refused(exc.message.replace("value: ", "rate_kg_s: ", 1), "rate_kg_s") from None
             casualty = drills.flooding(rate)
