@@ -2,10 +2,11 @@
 what may be injected (decided by the plant FMU's model description), and the instructor's messages.
 
 Casualty inputs: every input of the plant FMU that the controller does not feed (the default map couples
-equal names: a plant input named like a controller output is the controller's). For today's plant that is
-`rudder_order` and `command_speed` (a jammed rudder, a loss of propulsion); a plant with
-`stern_plane_jammed`, `flooding_rate`, `main_ballast_blow`, ... offers those too, by their names. An injected
+equal names: a plant input named like a controller output is the controller's). For today's pair that is
+`command_speed`, the three jams, `flooding_rate` and `main_ballast_blow`, by their names. An injected
 input is held at its value from the chosen simulated time on, over the orders (session.Session.inject).
+The named casualties (drills.CASUALTIES: jam dive, jam rise, bow jam, loss of propulsion, flooding at a
+rate, blow) are offered where the plant has their inputs (session.Session.inject_casualty).
 """
 
 from __future__ import annotations

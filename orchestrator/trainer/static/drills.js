@@ -83,6 +83,10 @@ function showDrillScore(exercise, hello) {
   const info = exercise && (hello.exercises || []).find((e) => e.name === exercise.name);
   const drill = Boolean(info && info.casualty);
   $("drill-score-rows").hidden = !drill;
+  // a drill's settle time is its time to recover (docs/trainer.md, "Casualty drills")
+  const label = $("score-settle").parentElement.firstElementChild;
+  const wanted = drill ? "time to recover" : "time to settle";
+  if (label.textContent !== wanted) label.textContent = wanted;
   if (!drill) return;
   const set = (id, text) => { if ($(id).textContent !== text) $(id).textContent = text; };
   const mine = exercise.score, autopilot = exercise.autopilot_score;
