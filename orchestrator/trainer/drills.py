@@ -14,8 +14,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fmu_common.units import FT, KNOT
-
 DRILL_DEPTH_FT = 300.0            # the drills start trimmed here: room above and below (our choice)
 DRILL_SPEED_KN = 20.0             # "at high speed": 20 kn, above the 15 kn cruise (our choice)
 DRILL_FLOODING_KG_S = 2000.0      # the flooding drill's rate: 2 t/s, the 2,000 t compartment full in 1,000 s
@@ -95,12 +93,3 @@ class Active:
         return {"name": self.casualty.name, "title": self.casualty.title, "since_s": self.started_s,
                 "state": state, "holds": [{"input": k, "value": v} for k, v in self.holds.items()]}
 
-
-def drill_speed() -> float:
-    """m/s"""
-    return DRILL_SPEED_KN * KNOT
-
-
-def drill_depth() -> float:
-    """m"""
-    return DRILL_DEPTH_FT * FT

@@ -195,7 +195,6 @@ class AutopilotScores:
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
-
     def _autopilot_drill(self, exercise: Exercise, scenario, plant_fmu: Path, controller_fmu: Path) -> dict:
         """The 8080's own recovery: a headless Session in autopilot mode suffers the drill's casualty."""
         from orchestrator.trainer.session import Session
