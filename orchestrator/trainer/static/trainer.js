@@ -4,6 +4,7 @@
 import { Alarms } from "./alarms.js";
 import { configureControls, setupControls } from "./controls.js";
 import { setupLaws } from "./laws.js";
+import { setupDrills } from "./drills.js";
 import * as readouts from "./readouts.js";
 import { TREND_WINDOW_S, TRENDS, drawTrend } from "./trends.js";
 import { drawDepthGauge, drawHeadingIndicator, drawPitchIndicator, drawPlaneIndicator, drawSideView,
@@ -113,6 +114,7 @@ function onFrame(frame) {
   showPrompts(frame.status);
   syncControls();
   syncLaws();
+  syncDrills();
   draw();   // at once, not on an animation frame: text and drawing always show the same sample
 }
 
@@ -166,6 +168,7 @@ for (const tab of document.querySelectorAll('#tabs [role="tab"]')) {
 
 const syncControls = setupControls({ state, send, notice: readouts.notice });
 const syncLaws = setupLaws({ state, send });
+const syncDrills = setupDrills({ state, send, notice: readouts.notice });
 $("trend-window").textContent = `${TREND_WINDOW_S} s`;
 waitForSample();
 connect();
