@@ -296,6 +296,8 @@ class Seaway:
         aw = self.amplitude * self.omega
         # per component A w, A w^2, A w k: the weights of the velocity, acceleration and depth-gradient sums
         self.weights = np.stack([aw, aw * self.omega, aw * self.wavenumber])
+        self.negative_k = -self.wavenumber
+        self._kept = {}   # line_kinematics' buffers (_buffers)
         if len(self.omega) % LANES == 0:   # (blocks, LANES, 3, 1): the weights of _weighted_sums
             self.weights_by_lane = np.ascontiguousarray(self.weights.T).reshape(-1, LANES, 3, 1)
 
@@ -337,6 +339,16 @@ class Seaway:
         """zeta (m, positive up) at along-travel distance s (m)."""
         cos_theta, _ = cos_sin(self.omega * t - self.wavenumber * s + self.phase)
         return float(self._lane_sums(self.amplitude, cos_theta))
+
+    def _buffers(self, kinds: int, stations: int):
+        """line_kinematics' values c (kinds, stations, re/im, n) and a step's product, kept from call to call
+        with the views a step reads (c[:, i, :, None]) and writes (c[:, i]) (numpy's cost is per call)."""
+        key = (kinds, stations)
+        if key not in self._kept:
+            c = np.empty((kinds, stations, 2, len(self.omega)))
+            self._kept[key] = (c, np.empty((kinds, 2, 2, len(self.omega))),
+                               [c[:, i, :, None] for i in range(stations)], [c[:, i] for i in range(stations)])
+        return self._kept[key]
 
     def _weighted_sums(self, c):
         """lane_sums of the weights (3, n) times c (stations, 2, n), as (3, stations, 2)."""
@@ -391,41 +403,40 @@ class Seaway:
                 plan.append((i, False, gap_row[gap]))
             else:
                 plan.append((i, True, len(real)))
-                real.append(-k * (d if wet else 0.0))
+                real.append(self.negative_k * (d if wet else 0.0))
                 imag.append(self.omega * t - k * (s0 + x[i] * along) + self.phase)
             previous_wet = wet
-        magnitude = exp_of(np.array(real))
+        # per row the factors (kind, re/im of the previous value, re/im of the new, n): kind 0 the flow's
+        # e^(-kd) e^(i theta) = rr + i ri, kind 1 (with `phasors`) the surface's e^(i theta), as the rows
+        # (rr, ri) and (-ri, rr), so that a step is one product and one sum for both kinds:
+        # (pr rr + pi (-ri), pr ri + pi rr), the bits of (pr rr - pi ri, pr ri + pi rr)
+        kinds = 2 if phasors else 1
+        factors = np.empty((len(real), kinds, 2, 2, n))
         cos_row, sin_row = cos_sin(np.array(imag))
-        row_re, row_im = magnitude * cos_row, magnitude * sin_row
-        c = np.empty((len(x), 2, n))
-        u = np.empty((len(x), 2, n)) if phasors else None
+        magnitude = exp_of(np.array(real))
+        np.multiply(magnitude, cos_row, out=factors[:, 0, 0, 0])
+        np.multiply(magnitude, sin_row, out=factors[:, 0, 0, 1])
+        if phasors:
+            factors[:, 1, 0, 0], factors[:, 1, 0, 1] = cos_row, sin_row
+        np.negative(factors[:, :, 0, 1], out=factors[:, :, 1, 0])
+        factors[:, :, 1, 1] = factors[:, :, 0, 0]
+        c, product, before, after = self._buffers(kinds, len(x))
         previous = -1
         for i, direct, row in plan:
             if direct:
-                c[i, 0], c[i, 1] = row_re[row], row_im[row]
-                if phasors:
-                    u[i, 0], u[i, 1] = cos_row[row], sin_row[row]
+                after[i][...] = factors[row, :, 0]
             else:
-                _step(c, i, previous, row_re[row], row_im[row])
-                if phasors:
-                    _step(u, i, previous, cos_row[row], sin_row[row])
+                np.multiply(before[previous], factors[row], out=product)
+                np.add(product[:, 0], product[:, 1], out=after[i])
             previous = i
         # the 6 sums per station over the components: (A w, A w^2, A w k) x (re, im)
-        sums = self._weighted_sums(c)
+        sums = self._weighted_sums(c[0])
         uh, wd = sums[0, :, 0], sums[0, :, 1]
         ah, ad = -sums[1, :, 1], sums[1, :, 0]
         # d/d(depth) of each component is -k times it: d(|u|^2/2)/d(depth) = uh duh/dd + wd dwd/dd
         grad_down = -(uh * sums[2, :, 0] + wd * sums[2, :, 1])
-        elevation = self._lane_sums(u[:, 0], self.amplitude) if phasors else None
+        elevation = self._lane_sums(c[1, :, 0], self.amplitude) if phasors else None
         return uh, wd, ah, ad, grad_down, elevation
-
-
-def _step(c, i, previous, rr, ri):
-    """c[i] = c[previous] times the ratio rr + i ri (c: stations x (re, im) x components)."""
-    p = c[previous]
-    a, b = p * rr, p * ri     # (pr rr, pi rr), (pr ri, pi ri)
-    np.subtract(a[0], b[1], out=c[i, 0])
-    np.add(b[0], a[1], out=c[i, 1])
 
 
 # Spacings of the stations that differ by less than this (relative) are taken as one: stations given as

@@ -38,7 +38,7 @@ import numpy as np
 
 from fmu_common.errors import InputError
 from plant_fmu.hull import CROSS_FLOW_CUTOFF, cross_flow_stations, inverse_mass_rows
-from plant_fmu.seaway import Seaway, StationLine, sequential_sum
+from plant_fmu.seaway import Seaway, StationLine
 from plant_fmu.terms import EQUATIONS
 from plant_fmu.vehicle import Vehicle
 
@@ -120,7 +120,11 @@ class HullStrips:
         self.centre_z = float(vehicle.r_b[2])
         self.buoyancy = ((vehicle.rho * vehicle.g) * area * wt).tolist()
         self.semi_height = (0.5 * h).tolist()
-        self.ones = np.ones(len(cf.x))
+        self.wet_all = [1.0] * len(cf.x)
+        # the same constants as floats, for the per-station loop of SeaForces.generalised_force
+        self.x_list, self.cx_list = self.x.tolist(), self.cx.tolist()
+        self.cy_list, self.cz_list = self.cy.tolist(), self.cz.tolist()
+        self.mean_weights_list = self.mean_weights.tolist()
         # no section's top rises above depth - reach |pitch| - top (|sin| <= |angle|): the cheap guard
         self.reach = float(np.max(np.abs(self.x)))
         self.top = abs(self.centre_z) + max(self.semi_height)
@@ -208,30 +212,38 @@ class SeaForces:
         emerging = hull.may_emerge(depth, theta, self.highest)
         uh, wd, ah, ad, grad_down, elevation = sea.line_kinematics(t, hull.line, s0, d0, along, st, emerging)
         # the submerged fraction of each section (1: no water above it) and the buoyancy emerged ones lose
-        wet, lost = hull.ones, None
+        wet, lost = hull.wet_all, None
         if emerging:
-            wet, lost = hull.free_surface(depth, st, ct, sp, cp, self.highest, lambda i: float(elevation[i]))
-            wet = np.array(wet)
-        # NED velocity and acceleration (+ grad(|u|^2/2) downward) into body axes
-        vn, ve = uh * sea.cos_chi, uh * sea.sin_chi
-        an, ae, adown = ah * sea.cos_chi, ah * sea.sin_chi, ad + grad_down
-        ab0 = r00 * an + r01 * ae + r02 * adown
-        ab1 = r10 * an + r11 * ae + r12 * adown
-        ab2 = r20 * an + r21 * ae + r22 * adown
-        vb1 = r10 * vn + r11 * ve + r12 * wd
-        vb2 = r20 * vn + r21 * ve + r22 * wd
-        # no water, no wave force: FK, added mass and suction of a section times its submerged fraction
-        fy, fz = hull.cy * ab1 * wet, hull.cz * ab2 * wet
-        X = sequential_sum((hull.cx * ab0 * wet).tolist())
-        Y = sequential_sum(fy.tolist())
-        Z = sequential_sum(fz.tolist())
-        # each section's force acts at its centre (x, 0, z_c): moment (x, 0, z_c) x (f_x, f_y, f_z)
+            wet, lost = hull.free_surface(depth, st, ct, sp, cp, self.highest, elevation.tolist().__getitem__)
+        # per station in floats (numpy's cost is per call, for 11 numbers each): NED velocity and
+        # acceleration (+ grad(|u|^2/2) downward) into body axes; no water, no wave force: FK, added mass
+        # and suction of a section times its submerged fraction; each section's force acts at its centre
+        # (x, 0, z_c): moment (x, 0, z_c) x (f_x, f_y, f_z); the sums over the stations left to right
+        cos_chi, sin_chi = sea.cos_chi, sea.sin_chi
+        X = Y = Z = M = N = vm = wm = None
+        drag = []
+        for xs, cx, cy, cz, mw, s, uh_i, wd_i, ah_i, ad_i, gd_i in zip(
+                hull.x_list, hull.cx_list, hull.cy_list, hull.cz_list, hull.mean_weights_list, wet,
+                uh.tolist(), wd.tolist(), ah.tolist(), ad.tolist(), grad_down.tolist()):
+            vn, ve = uh_i * cos_chi, uh_i * sin_chi
+            an, ae, adown = ah_i * cos_chi, ah_i * sin_chi, ad_i + gd_i
+            fx = cx * (r00 * an + r01 * ae + r02 * adown) * s
+            fy = cy * (r10 * an + r11 * ae + r12 * adown) * s
+            fz = cz * (r20 * an + r21 * ae + r22 * adown) * s
+            vb1 = r10 * vn + r11 * ve + r12 * wd_i
+            vb2 = r20 * vn + r21 * ve + r22 * wd_i
+            mz, my = xs * fz, xs * fy
+            v1, v2 = mw * vb1 * s, mw * vb2 * s
+            if X is None:
+                X, Y, Z, M, N, vm, wm = fx, fy, fz, mz, my, v1, v2
+            else:
+                X, Y, Z, M, N, vm, wm = X + fx, Y + fy, Z + fz, M + mz, N + my, vm + v1, wm + v2
+            drag.append((vb1, vb2, s))
         K = -zc * Y
-        M = zc * X - sequential_sum((hull.x * fz).tolist())
-        N = sequential_sum((hull.x * fy).tolist())
+        M = zc * X - M
         # relative velocity in the cross-flow drag: the difference to the calm drag, on the CG's line as the
         # calm drag it corrects (so no roll moment), with the flow at the section's centre
-        for (xs, cy, cz), vf, wf, s in zip(hull.drag, vb1.tolist(), vb2.tolist(), wet.tolist()):
+        for (xs, cy, cz), (vf, wf, s) in zip(hull.drag, drag):
             vl, wl = v + xs * r, w - xs * q
             dy, dz = _drag(cy, cz, vl - vf, wl - wf)
             cy0, cz0 = _drag(cy, cz, vl, wl)
@@ -241,8 +253,6 @@ class SeaForces:
             M -= xs * ez
             N += xs * ey
         # and in the linear lift terms, with the hull mean of the orbital velocity (dry sections: none)
-        vm = sequential_sum((hull.mean_weights * vb1 * wet).tolist())
-        wm = sequential_sum((hull.mean_weights * vb2 * wet).tolist())
         Y -= hull.lift["Yv"] * u * vm
         N -= hull.lift["Nv"] * u * vm
         Z -= hull.lift["Zw"] * u * wm
