@@ -2,6 +2,7 @@
 plant, side by side in one run.
 
     python benchmarks/bench_sea.py [--fmus fmus] [--repeat 3] [--sea-state 4] [--direction-deg 0]
+                                   [--baseline OTHER_FMUS]
 
 The loop is thesis-depth-60ft (400 s simulated, 800 steps of 0.5 s) with the native controller
 (fmus/native/Controller8080.fmu), so that the plant's cost is what differs. The four configurations (plant
@@ -11,7 +12,10 @@ whole run and of the stepping loop, the wall time inside the plant's doStep, and
 the run (time.process_time: what the run itself cost, whatever else the machine does). Then per plant the
 ratio sea / calm of the run's wall and CPU time and of the loop: the issue's target is at most 2 for the
 native plant. Each sea run's recorded signals are compared between the two plant builds (a fast wrong run
-is no result). Not a test: numbers vary with load.
+is no result). With --baseline, another build's pythonfmu plant (e.g. of the previous commit: `git archive`
+it to a folder and `python build.py --out`) runs interleaved beside as a fifth and sixth configuration, and
+the line "pythonfmu sea run, baseline / this build" says how much faster this build's Python sea is (its sea
+run is compared with this build's too). Not a test: numbers vary with load.
 """
 
 from __future__ import annotations
@@ -42,8 +46,11 @@ def main() -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--sea-state", type=int, default=4)
     parser.add_argument("--direction-deg", type=float, default=0.0, help="wave_direction (0: head sea)")
+    parser.add_argument("--baseline", type=Path, help="another build's fmus folder: its pythonfmu plant beside")
     args = parser.parse_args()
     plants = {"pythonfmu": args.fmus / "SubmarinePlant.fmu", "native": args.fmus / "native" / "SubmarinePlant.fmu"}
+    if args.baseline is not None:
+        plants["baseline"] = args.baseline / "SubmarinePlant.fmu"
     controller = args.fmus / "native" / "Controller8080.fmu"
     for p in (*plants.values(), controller):
         if not p.is_file():
@@ -67,6 +74,9 @@ def main() -> int:
     median = {key: [statistics.median(v[i] for v in rows) for i in range(4)] for key, rows in samples.items()}
     a, b = sea_results["pythonfmu"], sea_results["native"]
     same = all(np.array_equal(a[k], b[k]) for k in a.signals)
+    if args.baseline is not None:
+        base = sea_results["baseline"]
+        same_as_baseline = all(np.array_equal(a[k], base[k]) for k in a.signals)
     simulated = float(calm.duration)
     print(f"{SCENARIO}, {len(a.time) - 1} steps of 0.5 s ({simulated:g} s), native controller, "
           f"sea state {args.sea_state}, wave_direction {args.direction_deg:g} deg; median of {args.repeat}")
@@ -82,6 +92,11 @@ def main() -> int:
     print(f"native plant: the sea run costs {s[3] / c[3]:.2f}x the calm run's CPU ({s[0] / c[0]:.2f}x wall), "
           f"target <= {TARGET_RATIO:g}x: {'met' if s[3] / c[3] <= TARGET_RATIO else 'NOT met'}")
     print(f"sea runs of both plant builds bit-identical: {same}")
+    if args.baseline is not None:
+        c, s = median[("baseline", "sea")], median[("pythonfmu", "sea")]
+        print(f"pythonfmu sea run, baseline / this build: {c[0] / s[0]:.2f}x wall, {c[3] / s[3]:.2f}x CPU, "
+              f"plant doStep {c[2] / s[2]:.2f}x; bit-identical to the baseline's: {same_as_baseline}")
+        same = same and same_as_baseline
     return 0 if same else 1
 
 

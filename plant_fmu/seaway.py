@@ -355,11 +355,16 @@ class Seaway:
         n = len(self.omega)
         if n % LANES:
             return np.moveaxis(lane_sums(c[:, :, None, :] * self.weights), 2, 0)
-        # components first, so that the reduction runs over whole blocks of contiguous rows
-        rows = np.ascontiguousarray(c.reshape(-1, n).T).reshape(n // LANES, LANES, 1, -1)
+        # components first (a view: the product reads c across), so that the reduction runs over whole
+        # blocks of contiguous rows; then lane 0 + lane 1 + ... (the leading axis)
+        rows = c.reshape(-1, n).T.reshape(n // LANES, LANES, 1, -1)
         out = np.empty((n // LANES, LANES, 3, rows.shape[-1]))
         np.multiply(self.weights_by_lane, rows, out=out)
-        return _across_lanes(np.moveaxis(np.add.reduce(out, axis=0), 0, -1)).reshape(3, c.shape[0], 2)
+        lanes = np.add.reduce(out, axis=0)
+        total = lanes[0] + lanes[1]
+        for lane in range(2, LANES):
+            total += lanes[lane]
+        return total.reshape(3, c.shape[0], 2)
 
     def _lane_sums(self, a, b):
         """lane_sums(a * b), n components."""
