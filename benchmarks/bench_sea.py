@@ -2,7 +2,7 @@
 plant, side by side in one run.
 
     python benchmarks/bench_sea.py [--fmus fmus] [--repeat 3] [--sea-state 4] [--direction-deg 0]
-                                   [--baseline OTHER_FMUS]
+                                   [--baseline OTHER_SOURCE_TREE]
 
 The loop is thesis-depth-60ft (400 s simulated, 800 steps of 0.5 s) with the native controller
 (fmus/native/Controller8080.fmu), so that the plant's cost is what differs. The four configurations (plant
@@ -12,19 +12,25 @@ whole run and of the stepping loop, the wall time inside the plant's doStep, and
 the run (time.process_time: what the run itself cost, whatever else the machine does). Then per plant the
 ratio sea / calm of the run's wall and CPU time and of the loop: the issue's target is at most 2 for the
 native plant. Each sea run's recorded signals are compared between the two plant builds (a fast wrong run
-is no result). With --baseline, another build's pythonfmu plant (e.g. of the previous commit: `git archive`
-it to a folder and `python build.py --out`) runs interleaved beside as a fifth and sixth configuration, and
-the line "pythonfmu sea run, baseline / this build" says how much faster this build's Python sea is (its sea
-run is compared with this build's too). Not a test: numbers vary with load.
+is no result). With --baseline, another source tree's pythonfmu plant (e.g. the previous commit's: `git
+archive` it to a folder, `python build.py` there) runs interleaved beside as a fifth and sixth configuration,
+in a process of its own on that tree's code (pythonfmu units in one process share the interpreter's modules:
+two builds' plants there run the same code), and the line "pythonfmu sea run, baseline / this build" says
+how much faster this build's Python sea is (its sea run is compared with this build's too). Not a test:
+numbers vary with load.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
+import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -46,11 +52,11 @@ def main() -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--sea-state", type=int, default=4)
     parser.add_argument("--direction-deg", type=float, default=0.0, help="wave_direction (0: head sea)")
-    parser.add_argument("--baseline", type=Path, help="another build's fmus folder: its pythonfmu plant beside")
+    parser.add_argument("--baseline", type=Path, help="another source tree, built: its pythonfmu plant beside")
     args = parser.parse_args()
     plants = {"pythonfmu": args.fmus / "SubmarinePlant.fmu", "native": args.fmus / "native" / "SubmarinePlant.fmu"}
     if args.baseline is not None:
-        plants["baseline"] = args.baseline / "SubmarinePlant.fmu"
+        plants["baseline"] = args.baseline / "fmus" / "SubmarinePlant.fmu"
     controller = args.fmus / "native" / "Controller8080.fmu"
     for p in (*plants.values(), controller):
         if not p.is_file():
@@ -64,6 +70,12 @@ def main() -> int:
     sea_results = {}
     for _ in range(args.repeat):
         for label, plant in plants.items():
+            if label == "baseline":
+                for name, (sample, signals) in _baseline_runs(args, plant, controller).items():
+                    samples.setdefault((label, name), []).append(sample)
+                    if name == "sea":
+                        sea_results[label] = signals
+                continue
             for name, scenario in (("calm", calm), ("sea", sea)):
                 cpu = time.process_time()
                 r = run(scenario, plant, controller)
@@ -98,6 +110,42 @@ def main() -> int:
               f"plant doStep {c[2] / s[2]:.2f}x; bit-identical to the baseline's: {same_as_baseline}")
         same = same and same_as_baseline
     return 0 if same else 1
+
+
+# one calm and one sea run of a pythonfmu plant in a process of its own on that source tree's code: prints
+# per run (wall, loop, plant doStep, CPU) and writes the sea run's signals to an .npz
+_BASELINE = """
+import dataclasses, json, math, sys, time
+import numpy as np
+from orchestrator.master import run
+from orchestrator.scenario import load_scenario
+plant, controller, sea_state, direction, out = sys.argv[1:]
+calm = load_scenario(%r)
+sea = dataclasses.replace(calm, plant_parameters={**calm.plant_parameters, "sea_state": int(sea_state),
+                                                  "wave_direction": math.radians(float(direction))})
+samples = {}
+for name, scenario in (("calm", calm), ("sea", sea)):
+    cpu = time.process_time()
+    r = run(scenario, plant, controller)
+    samples[name] = (r.wall_time, r.loop_time, r.fmu_time["plant"], time.process_time() - cpu)
+    if name == "sea":
+        np.savez(out, **r.signals)
+print(json.dumps(samples))
+""" % SCENARIO
+
+
+def _baseline_runs(args, plant: Path, controller: Path) -> dict:
+    """{calm, sea: ((wall, loop, plant doStep, CPU), sea signals)} of the baseline tree's pythonfmu plant."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "sea.npz"
+        done = subprocess.run([sys.executable, "-c", _BASELINE, str(plant), str(controller.resolve()),
+                               str(args.sea_state), str(args.direction_deg), str(out)], cwd=args.baseline,
+                              env={**os.environ, "PYTHONPATH": str(args.baseline.resolve())},
+                              capture_output=True, text=True, check=True)
+        samples = json.loads(done.stdout.splitlines()[-1])
+        with np.load(out) as signals:
+            sea = dict(signals)
+    return {name: (tuple(v), sea) for name, v in samples.items()}
 
 
 if __name__ == "__main__":
