@@ -220,7 +220,7 @@ class SeaForces:
         # and suction of a section times its submerged fraction; each section's force acts at its centre
         # (x, 0, z_c): moment (x, 0, z_c) x (f_x, f_y, f_z); the sums over the stations left to right
         cos_chi, sin_chi = sea.cos_chi, sea.sin_chi
-        X = Y = Z = M = N = vm = wm = None
+        X = Y = Z = xfz = N = vm = wm = None
         drag = []
         for xs, cx, cy, cz, mw, s, uh_i, wd_i, ah_i, ad_i, gd_i in zip(
                 hull.x_list, hull.cx_list, hull.cy_list, hull.cz_list, hull.mean_weights_list, wet,
@@ -234,13 +234,13 @@ class SeaForces:
             vb2 = r20 * vn + r21 * ve + r22 * wd_i
             mz, my = xs * fz, xs * fy
             v1, v2 = mw * vb1 * s, mw * vb2 * s
-            if X is None:
-                X, Y, Z, M, N, vm, wm = fx, fy, fz, mz, my, v1, v2
+            if X is None:   # the first station's terms start the sums (as sequential_sum does)
+                X, Y, Z, xfz, N, vm, wm = fx, fy, fz, mz, my, v1, v2
             else:
-                X, Y, Z, M, N, vm, wm = X + fx, Y + fy, Z + fz, M + mz, N + my, vm + v1, wm + v2
+                X, Y, Z, xfz, N, vm, wm = X + fx, Y + fy, Z + fz, xfz + mz, N + my, vm + v1, wm + v2
             drag.append((vb1, vb2, s))
         K = -zc * Y
-        M = zc * X - M
+        M = zc * X - xfz
         # relative velocity in the cross-flow drag: the difference to the calm drag, on the CG's line as the
         # calm drag it corrects (so no roll moment), with the flow at the section's centre
         for (xs, cy, cz), (vf, wf, s) in zip(hull.drag, drag):
