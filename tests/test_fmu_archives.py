@@ -38,6 +38,11 @@ CONTROLLER = sorted(PYTHONFMU_RUNTIME + FMU_COMMON + PYTHONFMU_FILES + [
     "resources/controller.lst", "resources/controller.sym.json",                        # listing, symbols
     "resources/controller_thesis_kalman.bin", "resources/controller_full_kalman.bin",   # rate_estimator kalman
     "resources/controller_kalman.lst", "resources/controller_kalman.sym.json",
+    # gain_source "computed": the gain computer's module, its ROMs and symbols, the control ROMs that read it
+    "documentation/firmware/gain_computer.asm", "documentation/firmware/gain_window.asm",
+    "resources/controller_fmu/gain_computer.py",
+    *(f"resources/gain_computer/{n}_{v}.{e}" for v in ("thesis", "full")
+      for n, e in (("controller_computed", "bin"), ("gain_computer", "bin"), ("gain_computer", "json"))),
 ])
 
 
