@@ -152,6 +152,19 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+
+def _compare(label, path, table, old, alike, movement, detail, write: bool, moved: list) -> None:
+    """One table against its stored file (old, None: none): say how far apart (detail(table, old) when alike), write it
+    with --write when it moved beyond TOLERANCE, else note the path in `moved`."""
+    far = old is None or not alike(table, old) or movement(table, old) > TOLERANCE
+    what = "no stored table" if old is None else "another design" if not alike(table, old) else detail(table, old)
+    if far and write:
+        table.write_json(path)
+        what += f": wrote {path}"
+    elif far:
+        moved.append(path)
+    print(f"{label}: {what}")
+
 def main(argv: list[str] | None = None) -> int:
     parser = _Parser(prog="python -m controller_fmu.design.stored_tables", description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true",
@@ -167,31 +180,19 @@ def main(argv: list[str] | None = None) -> int:
                 path = table_path(vehicle, variant)
                 table = computed_table(vehicle, variant)
                 old = GainTable.from_json(path) if path.is_file() else None
-                far = old is None or not described_alike(table, old) or movement(table, old) > TOLERANCE
-                what = ("no stored table" if old is None else "another design" if not described_alike(table, old)
-                        else f"largest movement {movement(table, old):.2e} of the scale (tolerance {TOLERANCE:g}), "
-                             f"{entry_movement(table, old):.2e} of an entry")
-                if far and args.write:
-                    table.write_json(path)
-                    what += f": wrote {path}"
-                elif far:
-                    moved.append(path)
-                print(f"{vehicle} {variant.value}: {what}")
+                _compare(f"{vehicle} {variant.value}", path, table, old, described_alike, movement,
+                         lambda new, was: f"largest movement {movement(new, was):.2e} of the scale (tolerance "
+                                          f"{TOLERANCE:g}), {entry_movement(new, was):.2e} of an entry",
+                         args.write, moved)
                 if vehicle == rom_vehicle:
                     print(f"  ROM gains: smallest distance from an fp24 rounding boundary "
                           f"{fp24_margin(roms.rom_gains(table).reshape(-1)):.2e} of the gain")
             path = heading_table_path(vehicle)
             heading = computed_heading_table(vehicle)
             old = HeadingTable.from_json(path) if path.is_file() else None
-            far = old is None or not heading_alike(heading, old) or heading_movement(heading, old) > TOLERANCE
-            what = ("no stored table" if old is None else "another design" if not heading_alike(heading, old)
-                    else f"largest movement {heading_movement(heading, old):.2e} of the scale")
-            if far and args.write:
-                heading.write_json(path)
-                what += f": wrote {path}"
-            elif far:
-                moved.append(path)
-            print(f"{vehicle} heading: {what}")
+            _compare(f"{vehicle} heading", path, heading, old, heading_alike, heading_movement,
+                     lambda new, was: f"largest movement {heading_movement(new, was):.2e} of the scale", args.write,
+                     moved)
             if vehicle == rom_vehicle:
                 print(f"  ROM heading gains: smallest distance from an fp24 rounding boundary "
                       f"{fp24_margin(roms.heading_rom_gains(heading).reshape(-1)):.2e} of the gain")
