@@ -21,9 +21,6 @@
 
 #define MODEL (glue_model_definition)
 
-typedef enum { PHASE_INSTANTIATED, PHASE_INITIALIZATION, PHASE_STEP, PHASE_TERMINATED } glue_phase;
-
-static const char *const PHASE_NAMES[] = {"instantiated", "initialization mode", "step mode", "terminated"};
 
 /* What every instance and every FMU state of this glue begins with. A host may hand one library another
    library's handle (both native FMUs share this glue and its layouts): the tag tells ours from theirs
@@ -209,7 +206,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 /* A call allowed only in the given phases (bit mask of 1 << phase). */
 static int phase_refused(glue_instance *inst, const char *call, unsigned allowed) {
     if (allowed & (1u << inst->phase)) return 0;
-    LOG_ERROR(inst, "%s: not allowed in %s", call, PHASE_NAMES[inst->phase]);
+    LOG_ERROR(inst, "%s: not allowed in %s", call, GLUE_PHASE_NAMES[inst->phase]);
     return 1;
 }
 
@@ -287,22 +284,12 @@ static const glue_variable *lookup(glue_instance *inst, const char *call, fmi2Va
     return &MODEL.variables[vr];
 }
 
-/* May the host set v now? Inputs and tunable parameters always (before terminate); fixed parameters only
-   before the end of initialisation; outputs never. */
+/* May the host set v now? (glue_set_refused) */
 static int set_refused(glue_instance *inst, const char *call, const glue_variable *v) {
-    if (v->causality == GLUE_OUTPUT) {
-        LOG_ERROR(inst, "%s: '%s' is an output; the FMU computes it", call, v->name);
-        return 1;
-    }
-    if (inst->phase == PHASE_TERMINATED) {
-        LOG_ERROR(inst, "%s: '%s' cannot be set after fmi2Terminate", call, v->name);
-        return 1;
-    }
-    if (v->causality == GLUE_PARAMETER && !v->tunable && inst->phase == PHASE_STEP) {
-        LOG_ERROR(inst, "%s: parameter '%s' is fixed: set it before fmi2ExitInitializationMode", call, v->name);
-        return 1;
-    }
-    return 0;
+    char why[256];
+    if (!glue_set_refused(v, inst->phase, "fmi2", why, sizeof why)) return 0;
+    LOG_ERROR(inst, "%s: %s", call, why);
+    return 1;
 }
 
 #define CHECK_ARRAYS(inst, call, nvr, vr, value)                                     \
@@ -438,21 +425,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     glue_instance *inst = instance_of(c, "fmi2DoStep");
     fmi2Status status;
+    char why[256];
     (void)noSetFMUStatePriorToCurrentPoint;
     if (inst == NULL) return fmi2Error;
-    if (inst->phase != PHASE_STEP) {
-        LOG_ERROR(inst, "fmi2DoStep at t = %g s: not allowed in %s%s", currentCommunicationPoint,
-                  PHASE_NAMES[inst->phase], inst->init_failed ? " (fmi2ExitInitializationMode failed, see "
-                  "its message)" : "");
-        return fmi2Error;
-    }
-    if (!isfinite(communicationStepSize) || communicationStepSize <= 0.0) {
-        LOG_ERROR(inst, "fmi2DoStep at t = %g s: communication step %g s must be finite and positive",
-                  currentCommunicationPoint, communicationStepSize);
-        return fmi2Error;
-    }
-    if (!isfinite(currentCommunicationPoint)) {
-        LOG_ERROR(inst, "fmi2DoStep: communication point %g s is not finite", currentCommunicationPoint);
+    if (glue_step_refused(inst->phase, inst->init_failed, currentCommunicationPoint, communicationStepSize,
+                          "fmi2", why, sizeof why)) {
+        LOG_ERROR(inst, "%s", why);
         return fmi2Error;
     }
     status = MODEL.do_step(inst, currentCommunicationPoint, communicationStepSize);
@@ -639,23 +617,16 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
 }
 
 /* Serialized form (native byte order: a state moves between instances of the same build):
-   magic[8] | guid length u32 | guid | build tag u64 | n_variables u32 | state_size u64 | phase u32 | init_failed u32 |
-   time f64 | the values (glue_put_values: Real f64, Integer/Boolean i32, String u32 length + bytes) | state bytes. */
+   magic[8] | guid length u32 | guid | build tag u64 | the core both glues write alike (glue_put_core: counts,
+   phase, flag, time, the values, the model's state bytes). */
 
 static size_t serialize(const glue_saved *saved, unsigned char *out) {
     glue_writer w = {out, 0};
-    uint32_t u;
-    uint64_t size = MODEL.state_size;
+    glue_core core = {saved->phase, saved->init_failed, saved->time, saved->values, saved->state};
     glue_put(&w, SERIAL_MAGIC, sizeof SERIAL_MAGIC);
     glue_put_text(&w, MODEL.guid);
     glue_put(&w, &saved->tag.build, 8);
-    u = (uint32_t)MODEL.n_variables; glue_put(&w, &u, 4);
-    glue_put(&w, &size, 8);
-    u = (uint32_t)saved->phase; glue_put(&w, &u, 4);
-    u = (uint32_t)saved->init_failed; glue_put(&w, &u, 4);
-    glue_put(&w, &saved->time, 8);
-    glue_put_values(&w, saved->values);
-    glue_put(&w, saved->state, MODEL.state_size);
+    glue_put_core(&w, &core);
     return w.n;
 }
 
@@ -691,12 +662,8 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
    set anything, and exitInitializationMode checks it then); a Boolean is 0 or 1 as fmi2SetBoolean stores it;
    the time is finite; the model's own bytes pass its state_refused. */
 static int restored_refused(const glue_saved *saved, char *why, size_t size) {
-    if (!isfinite(saved->time)) {
-        snprintf(why, size, "its time %g is not finite", saved->time);
-        return 1;
-    }
-    return glue_values_refused(saved->values, saved->phase == PHASE_STEP, why, size) ||
-           (MODEL.state_refused != NULL && MODEL.state_refused(saved->state, why, size));
+    glue_core core = {saved->phase, saved->init_failed, saved->time, saved->values, saved->state};
+    return glue_core_refused(&core, why, size);
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
@@ -704,9 +671,10 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     glue_instance *inst = instance_of(c, "fmi2DeSerializeFMUstate");
     glue_reader r;
     glue_saved *saved, *reused = NULL;
+    glue_core core;
     char magic[8], why[512];
-    uint32_t u, phase, failed;
-    uint64_t state_size, build;
+    uint32_t u;
+    uint64_t build;
     size_t guid_length = strlen(MODEL.guid);
     if (inst == NULL) return fmi2Error;
     if (FMUstate == NULL || (serializedState == NULL && size > 0)) {
@@ -738,22 +706,17 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         LOG_ERROR(inst, "fmi2DeSerializeFMUstate: out of memory");
         return fmi2Error;
     }
-    glue_get(&r, &u, 4);
-    glue_get(&r, &state_size, 8);
-    glue_get(&r, &phase, 4);
-    glue_get(&r, &failed, 4);
-    glue_get(&r, &saved->time, 8);
-    if (u != MODEL.n_variables || state_size != MODEL.state_size || phase > PHASE_TERMINATED || failed > 1)
-        r.bad = 1;
-    if (!r.bad) glue_get_values(&r, saved->values);
-    glue_get(&r, saved->state, MODEL.state_size);
+    core.values = saved->values;
+    core.state = saved->state;
+    glue_get_core(&r, &core);
     if (r.bad || r.at != r.n) {
         free_saved(saved);
         LOG_ERROR(inst, "fmi2DeSerializeFMUstate: damaged or truncated state (%zu bytes)", size);
         return fmi2Error;
     }
-    saved->phase = (glue_phase)phase;
-    saved->init_failed = (int)failed;
+    saved->phase = core.phase;
+    saved->init_failed = core.init_failed;
+    saved->time = core.time;
     if (restored_refused(saved, why, sizeof why)) {
         free_saved(saved);
         LOG_ERROR(inst, "fmi2DeSerializeFMUstate: %s; these %zu bytes are no state this %s could be in "

@@ -23,9 +23,6 @@
 #define TIME_VR (MODEL.n_variables)
 #define FIRST_ARRAY_VR (MODEL.n_variables + 1)
 
-typedef enum { PHASE_INSTANTIATED, PHASE_INITIALIZATION, PHASE_STEP, PHASE_TERMINATED } glue_phase;
-
-static const char *const PHASE_NAMES[] = {"instantiated", "initialization mode", "step mode", "terminated"};
 
 struct glue_instance {
     char *name;
@@ -291,7 +288,7 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
 /* A call allowed only in the given phases (bit mask of 1 << phase). */
 static int phase_refused(glue_instance *inst, const char *call, unsigned allowed) {
     if (allowed & (1u << inst->phase)) return 0;
-    LOG_ERROR(inst, "%s: not allowed in %s", call, PHASE_NAMES[inst->phase]);
+    LOG_ERROR(inst, "%s: not allowed in %s", call, GLUE_PHASE_NAMES[inst->phase]);
     return 1;
 }
 
@@ -374,22 +371,12 @@ static const glue_variable *lookup(glue_instance *inst, const char *call, fmi3Va
     return &MODEL.variables[vr];
 }
 
-/* May the host set v now? Inputs and tunable parameters always (before terminate); fixed parameters only
-   before the end of initialisation; outputs never. */
+/* May the host set v now? (glue_set_refused) */
 static int set_refused(glue_instance *inst, const char *call, const glue_variable *v) {
-    if (v->causality == GLUE_OUTPUT) {
-        LOG_ERROR(inst, "%s: '%s' is an output; the FMU computes it", call, v->name);
-        return 1;
-    }
-    if (inst->phase == PHASE_TERMINATED) {
-        LOG_ERROR(inst, "%s: '%s' cannot be set after fmi3Terminate", call, v->name);
-        return 1;
-    }
-    if (v->causality == GLUE_PARAMETER && !v->tunable && inst->phase == PHASE_STEP) {
-        LOG_ERROR(inst, "%s: parameter '%s' is fixed: set it before fmi3ExitInitializationMode", call, v->name);
-        return 1;
-    }
-    return 0;
+    char why[256];
+    if (!glue_set_refused(v, inst->phase, "fmi3", why, sizeof why)) return 0;
+    LOG_ERROR(inst, "%s: %s", call, why);
+    return 1;
 }
 
 /* Every variable is a scalar: one value per value reference. */
@@ -675,6 +662,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Float64 *lastSuccessfulTime) {
     glue_instance *inst = (glue_instance *)instance;
     fmi2Status status;
+    char why[256];
     (void)noSetFMUStatePriorToCurrentPoint;
     if (inst == NULL) return fmi3Error;
     /* no events, never asks to stop, never returns early; the last good time is set below */
@@ -682,19 +670,9 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     if (terminateSimulation) *terminateSimulation = 0;
     if (earlyReturn) *earlyReturn = 0;
     if (lastSuccessfulTime) *lastSuccessfulTime = inst->time;
-    if (inst->phase != PHASE_STEP) {
-        LOG_ERROR(inst, "fmi3DoStep at t = %g s: not allowed in %s%s", currentCommunicationPoint,
-                  PHASE_NAMES[inst->phase], inst->init_failed ? " (fmi3ExitInitializationMode failed, see "
-                  "its message)" : "");
-        return fmi3Error;
-    }
-    if (!isfinite(communicationStepSize) || communicationStepSize <= 0.0) {
-        LOG_ERROR(inst, "fmi3DoStep at t = %g s: communication step %g s must be finite and positive",
-                  currentCommunicationPoint, communicationStepSize);
-        return fmi3Error;
-    }
-    if (!isfinite(currentCommunicationPoint)) {
-        LOG_ERROR(inst, "fmi3DoStep: communication point %g s is not finite", currentCommunicationPoint);
+    if (glue_step_refused(inst->phase, inst->init_failed, currentCommunicationPoint, communicationStepSize,
+                          "fmi3", why, sizeof why)) {
+        LOG_ERROR(inst, "%s", why);
         return fmi3Error;
     }
     status = MODEL.do_step(inst, currentCommunicationPoint, communicationStepSize);
@@ -1008,26 +986,20 @@ fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
 
 /* Serialized form (native byte order: a state moves between instances of the same binary):
    magic[8] "FMI3GLU2" | model identifier length u32 | model identifier | instantiation token length u32 |
-   instantiation token | build tag u64 (glue_build_tag) | n_variables u32 | state_size u64 | phase u32 |
-   init_failed u32 | time f64 | the values (glue_put_values: Float64 f64, integers and Boolean i32, String u32 length + bytes) | state bytes |
-   per array: set flag u32, then its values f64. */
+   instantiation token | build tag u64 (glue_build_tag) | the core both glues write alike (glue_put_core:
+   counts, phase, flag, time, the values, the model's state bytes) | per array: set flag u32, then its values f64. */
 
 static size_t serialize(const glue_saved *saved, unsigned char *out) {
     glue_writer w = {out, 0};
+    glue_core core = {saved->phase, saved->init_failed, saved->time, saved->values, saved->state};
     uint32_t u;
-    uint64_t size = MODEL.state_size, build = glue_build_tag();
+    uint64_t build = glue_build_tag();
     size_t k, at;
     glue_put(&w, SERIAL_MAGIC, sizeof SERIAL_MAGIC);
     glue_put_text(&w, MODEL.model_identifier);
     glue_put_text(&w, MODEL.guid);
     glue_put(&w, &build, 8);
-    u = (uint32_t)MODEL.n_variables; glue_put(&w, &u, 4);
-    glue_put(&w, &size, 8);
-    u = (uint32_t)saved->phase; glue_put(&w, &u, 4);
-    u = (uint32_t)saved->init_failed; glue_put(&w, &u, 4);
-    glue_put(&w, &saved->time, 8);
-    glue_put_values(&w, saved->values);
-    glue_put(&w, saved->state, MODEL.state_size);
+    glue_put_core(&w, &core);
     for (k = 0, at = 0; k < glue_fmi3_n_arrays; at += glue_fmi3_arrays[k].size, ++k) {
         u = (uint32_t)saved->array_set[k]; glue_put(&w, &u, 4);
         glue_put(&w, saved->arrays + at, glue_fmi3_arrays[k].size * sizeof(double));
@@ -1080,12 +1052,9 @@ static void expect_text(glue_reader *r, const char *text) {
    is in step mode), the time be finite, the model's own bytes pass its state_refused; an array the host set
    passed the model's `apply` at exitInitializationMode, so a set array's values must at least be finite. */
 static int restored_refused(const glue_saved *saved, char *why, size_t size) {
+    glue_core core = {saved->phase, saved->init_failed, saved->time, saved->values, saved->state};
     size_t k, i, at;
-    if (!isfinite(saved->time)) {
-        snprintf(why, size, "its time %g is not finite", saved->time);
-        return 1;
-    }
-    if (glue_values_refused(saved->values, saved->phase == PHASE_STEP, why, size)) return 1;
+    if (glue_core_refused(&core, why, size)) return 1;
     for (k = 0, at = 0; k < glue_fmi3_n_arrays; at += glue_fmi3_arrays[k].size, ++k)
         for (i = 0; i < glue_fmi3_arrays[k].size; ++i)
             if (!isfinite(saved->arrays[at + i])) {
@@ -1093,7 +1062,7 @@ static int restored_refused(const glue_saved *saved, char *why, size_t size) {
                          saved->arrays[at + i]);
                 return 1;
             }
-    return MODEL.state_refused != NULL && MODEL.state_refused(saved->state, why, size);
+    return 0;
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
@@ -1101,9 +1070,10 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
     glue_instance *inst = (glue_instance *)instance;
     glue_reader r;
     glue_saved *saved;
+    glue_core core;
     char magic[8], why[512];
-    uint32_t u, phase, failed;
-    uint64_t state_size, build;
+    uint32_t u;
+    uint64_t build;
     size_t k, at;
     if (inst == NULL) return fmi3Error;
     if (FMUState == NULL || (serializedState == NULL && size > 0)) {
@@ -1133,15 +1103,9 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
         LOG_ERROR(inst, "fmi3DeserializeFMUState: out of memory");
         return fmi3Error;
     }
-    glue_get(&r, &u, 4);
-    glue_get(&r, &state_size, 8);
-    glue_get(&r, &phase, 4);
-    glue_get(&r, &failed, 4);
-    glue_get(&r, &saved->time, 8);
-    if (u != MODEL.n_variables || state_size != MODEL.state_size || phase > PHASE_TERMINATED || failed > 1)
-        r.bad = 1;
-    if (!r.bad) glue_get_values(&r, saved->values);
-    glue_get(&r, saved->state, MODEL.state_size);
+    core.values = saved->values;
+    core.state = saved->state;
+    glue_get_core(&r, &core);
     for (k = 0, at = 0; k < glue_fmi3_n_arrays && !r.bad; at += glue_fmi3_arrays[k].size, ++k) {
         glue_get(&r, &u, 4);
         if (u > 1) r.bad = 1;
@@ -1153,8 +1117,9 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
         LOG_ERROR(inst, "fmi3DeserializeFMUState: damaged or truncated state (%zu bytes)", size);
         return fmi3Error;
     }
-    saved->phase = (glue_phase)phase;
-    saved->init_failed = (int)failed;
+    saved->phase = core.phase;
+    saved->init_failed = core.init_failed;
+    saved->time = core.time;
     if (restored_refused(saved, why, sizeof why)) {
         free_saved(saved);
         LOG_ERROR(inst, "fmi3DeserializeFMUState: %s; these %zu bytes are no state this %s could be in "

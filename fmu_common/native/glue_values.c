@@ -14,6 +14,43 @@ const char *glue_causality_name(glue_causality c) {
     return names[c];
 }
 
+const char *const GLUE_PHASE_NAMES[] = {"instantiated", "initialization mode", "step mode", "terminated"};
+
+int glue_set_refused(const glue_variable *v, glue_phase phase, const char *api, char *why, size_t size) {
+    if (v->causality == GLUE_OUTPUT) {
+        snprintf(why, size, "'%s' is an output; the FMU computes it", v->name);
+        return 1;
+    }
+    if (phase == PHASE_TERMINATED) {
+        snprintf(why, size, "'%s' cannot be set after %sTerminate", v->name, api);
+        return 1;
+    }
+    if (v->causality == GLUE_PARAMETER && !v->tunable && phase == PHASE_STEP) {
+        snprintf(why, size, "parameter '%s' is fixed: set it before %sExitInitializationMode", v->name, api);
+        return 1;
+    }
+    return 0;
+}
+
+int glue_step_refused(glue_phase phase, int init_failed, double t, double h, const char *api, char *why,
+                      size_t size) {
+    if (phase != PHASE_STEP) {
+        snprintf(why, size, "%sDoStep at t = %g s: not allowed in %s%s%s%s", api, t, GLUE_PHASE_NAMES[phase],
+                 init_failed ? " (" : "", init_failed ? api : "",
+                 init_failed ? "ExitInitializationMode failed, see its message)" : "");
+        return 1;
+    }
+    if (!isfinite(h) || h <= 0.0) {
+        snprintf(why, size, "%sDoStep at t = %g s: communication step %g s must be finite and positive", api, t, h);
+        return 1;
+    }
+    if (!isfinite(t)) {
+        snprintf(why, size, "%sDoStep: communication point %g s is not finite", api, t);
+        return 1;
+    }
+    return 0;
+}
+
 static const char *unit_suffix(const glue_variable *v, char *buf, size_t size) {
     if (v->unit == NULL || strcmp(v->unit, "1") == 0) return "";
     snprintf(buf, size, " %s", v->unit);
@@ -186,4 +223,42 @@ void glue_get_values(glue_reader *r, glue_value *values) {
             break;
         }
     }
+}
+
+void glue_put_core(glue_writer *w, const glue_core *core) {
+    uint32_t u = (uint32_t)MODEL.n_variables;
+    uint64_t size = MODEL.state_size;
+    glue_put(w, &u, 4);
+    glue_put(w, &size, 8);
+    u = (uint32_t)core->phase; glue_put(w, &u, 4);
+    u = (uint32_t)core->init_failed; glue_put(w, &u, 4);
+    glue_put(w, &core->time, 8);
+    glue_put_values(w, core->values);
+    glue_put(w, core->state, MODEL.state_size);
+}
+
+void glue_get_core(glue_reader *r, glue_core *core) {
+    uint32_t n, phase, failed;
+    uint64_t state_size;
+    glue_get(r, &n, 4);
+    glue_get(r, &state_size, 8);
+    glue_get(r, &phase, 4);
+    glue_get(r, &failed, 4);
+    glue_get(r, &core->time, 8);
+    if (n != MODEL.n_variables || state_size != MODEL.state_size || phase > PHASE_TERMINATED || failed > 1)
+        r->bad = 1;
+    if (r->bad) return;
+    core->phase = (glue_phase)phase;
+    core->init_failed = (int)failed;
+    glue_get_values(r, core->values);
+    glue_get(r, core->state, MODEL.state_size);
+}
+
+int glue_core_refused(const glue_core *core, char *why, size_t size) {
+    if (!isfinite(core->time)) {
+        snprintf(why, size, "its time %g is not finite", core->time);
+        return 1;
+    }
+    return glue_values_refused(core->values, core->phase == PHASE_STEP, why, size) ||
+           (MODEL.state_refused != NULL && MODEL.state_refused(core->state, why, size));
 }

@@ -16,6 +16,21 @@ extern "C" {
 
 const char *glue_causality_name(glue_causality c);
 
+/* Where an instance is in the FMI state machine (the same four phases in FMI 2.0 and 3.0 Co-Simulation),
+   and their names for messages. */
+typedef enum { PHASE_INSTANTIATED, PHASE_INITIALIZATION, PHASE_STEP, PHASE_TERMINATED } glue_phase;
+extern const char *const GLUE_PHASE_NAMES[];
+
+/* Why the host may not set v in `phase` (message into why, naming the variable), or 0: inputs and tunable
+   parameters always (before terminate), fixed parameters only before the end of initialisation, outputs
+   never. `api` ("fmi2", "fmi3") names the calls the message points to. */
+int glue_set_refused(const glue_variable *v, glue_phase phase, const char *api, char *why, size_t size);
+
+/* Why doStep(t, h) may not run (the whole message into why, naming the call), or 0: only in step mode, with a
+   finite positive step from a finite communication point. */
+int glue_step_refused(glue_phase phase, int init_failed, double t, double h, const char *api, char *why,
+                      size_t size);
+
 /* Why a value is refused for variable v (message into why, naming the variable), or 0 when it is acceptable:
    a Real must be finite and within the row's bounds; an integer (of any FMI width) within the row's bounds
    and an int's range (the glue keeps every integer in an int). */
@@ -48,6 +63,25 @@ void glue_put_values(glue_writer *w, const glue_value *values);
 typedef struct { const unsigned char *p; size_t n, at; int bad; } glue_reader;   /* bad: ran short or malformed */
 void glue_get(glue_reader *r, void *out, size_t size);
 void glue_get_values(glue_reader *r, glue_value *values);        /* strings malloc'ed into values */
+
+/* What both glues' serialized states carry alike after their own heads (magic, model, build tag):
+   n_variables u32 | state_size u64 | phase u32 | init_failed u32 | time f64 | the values | the model's state
+   bytes. glue_get_core marks the reader bad when the counts are not this build's or the phase or flag is none
+   a glue writes (values and state are then left unread). */
+typedef struct {
+    glue_phase phase;
+    int init_failed;
+    double time;
+    glue_value *values;   /* n_variables of them */
+    void *state;          /* MODEL.state_size bytes */
+} glue_core;
+void glue_put_core(glue_writer *w, const glue_core *core);
+void glue_get_core(glue_reader *r, glue_core *core);
+
+/* Why a deserialized core is none the glue could have made (message into why), or 0: its time is finite,
+   its values pass glue_values_refused (parameters too once it is in step mode), the model's bytes pass the
+   model's state_refused. */
+int glue_core_refused(const glue_core *core, char *why, size_t size);
 
 #ifdef __cplusplus
 }
