@@ -100,6 +100,25 @@ THESIS_SCHEDULE = Schedule(
 )
 
 
+def _write_json(path: str | Path, text: str, what: str) -> Path:
+    """Write a table file atomically, with ordinary permissions (fmu_common.files)."""
+    path = Path(path)
+    try:
+        atomic_write(path, text)
+    except OSError as exc:
+        raise ProjectError(f"{path}: cannot write the {what}: {exc}") from None
+    return path
+
+
+def _read_json(path: str | Path):
+    """A table file's JSON value (its size bounded by MAX_GAIN_TABLE_FILE), or a GainsError naming the file."""
+    path = Path(path)
+    try:
+        return json.loads(read_text(path, f"{path}: cannot read", GainsError, limit=MAX_GAIN_TABLE_FILE))
+    except json.JSONDecodeError as exc:
+        raise GainsError(f"{path}: not valid JSON: {exc}") from None
+
+
 @dataclass
 class GainTable:
     """FF[IU-1, IW1-1, IW2-1, I-1, J-1] (F(I, J) of eq. 13 at nominal S) with what it was made from."""
@@ -183,23 +202,11 @@ class GainTable:
         return json.dumps(self.to_dict(), indent=1) + "\n"
 
     def write_json(self, path: str | Path) -> Path:
-        """Write atomically, with ordinary permissions (fmu_common.files)."""
-        path = Path(path)
-        text = self.to_json()
-        try:
-            atomic_write(path, text)
-        except OSError as exc:
-            raise ProjectError(f"{path}: cannot write the gain table: {exc}") from None
-        return path
+        return _write_json(path, self.to_json(), "gain table")
 
     @classmethod
     def from_json(cls, path: str | Path) -> "GainTable":
-        path = Path(path)
-        try:
-            data = json.loads(read_text(path, f"{path}: cannot read", GainsError, limit=MAX_GAIN_TABLE_FILE))
-        except json.JSONDecodeError as exc:
-            raise GainsError(f"{path}: not valid JSON: {exc}") from None
-        return cls.from_dict(data, str(path))
+        return cls.from_dict(_read_json(path), str(path))
 
     @classmethod
     def from_dict(cls, data: dict, where: str = "gains") -> "GainTable":
@@ -300,20 +307,12 @@ class HeadingTable:
         return json.dumps(self.to_dict(), indent=1) + "\n"
 
     def write_json(self, path: str | Path) -> Path:
-        path = Path(path)
-        try:
-            atomic_write(path, self.to_json())
-        except OSError as exc:
-            raise ProjectError(f"{path}: cannot write the heading gain table: {exc}") from None
-        return path
+        return _write_json(path, self.to_json(), "heading gain table")
 
     @classmethod
     def from_json(cls, path: str | Path) -> "HeadingTable":
         path = Path(path)
-        try:
-            data = json.loads(read_text(path, f"{path}: cannot read", GainsError, limit=MAX_GAIN_TABLE_FILE))
-        except json.JSONDecodeError as exc:
-            raise GainsError(f"{path}: not valid JSON: {exc}") from None
+        data = _read_json(path)
         if not isinstance(data, dict) or data.get("format") != HEADING_FORMAT:
             got = data.get("format") if isinstance(data, dict) else type(data).__name__
             raise GainsError(f"{path}: format {got!r} is not {HEADING_FORMAT!r}")
