@@ -38,18 +38,24 @@ def _two_dof(vehicle: Vehicle, u_a: float) -> tuple[np.ndarray, np.ndarray, np.n
     return m2, r, d, hydro
 
 
+
+def _inverse_mass(vehicle: Vehicle, m2: np.ndarray, plane: str, coefficients: str) -> np.ndarray:
+    """M2^-1 of a 2-DOF model, or a GainsError naming the coefficients when M2 is singular or not positive
+    (its determinant at most 1e-12 of the size of its terms)."""
+    det = float(np.linalg.det(m2))
+    scale = abs(m2[0, 0] * m2[1, 1]) + abs(m2[0, 1] * m2[1, 0])
+    if not math.isfinite(det) or det <= 1e-12 * scale:
+        raise GainsError(f"vehicle {vehicle.name!r}: {plane} mass matrix is singular or not positive "
+                         f"(DET = {det:.3e}); check {coefficients}")
+    return np.linalg.inv(m2)
+
 def linear_model(vehicle: Vehicle, u_a_ftps: float, variant: Variant | str = Variant.THESIS
                  ) -> tuple[np.ndarray, np.ndarray]:
     """(G, B) of xdot = G x + B u, x = [z ft, w ft/s, theta rad, q rad/s], u = [ds, db] rad, u_a in ft/s."""
     variant = Variant.parse(variant)
     u_a = positive("u_a", u_a_ftps, "ft/s")
     m2, r, d, hydro = _two_dof(vehicle, u_a)
-    det = float(np.linalg.det(m2))
-    scale = abs(m2[0, 0] * m2[1, 1]) + abs(m2[0, 1] * m2[1, 0])
-    if not math.isfinite(det) or det <= 1e-12 * scale:
-        raise GainsError(f"vehicle {vehicle.name!r}: heave/pitch mass matrix is singular or not positive "
-                         f"(DET = {det:.3e}); check m', I'y, Zwdot, Zqdot, Mwdot, Mqdot")
-    inv = np.linalg.inv(m2)
+    inv = _inverse_mass(vehicle, m2, "heave/pitch", "m', I'y, Zwdot, Zqdot, Mwdot, Mqdot")
     a = inv @ r
     b2 = inv @ d
     g = np.zeros((4, 4))
@@ -112,12 +118,7 @@ def lateral_model(vehicle: Vehicle, u_a_ftps: float) -> tuple[np.ndarray, np.nda
     (level flight). The heading autopilot's design model (docs/gains.md section 8)."""
     u_a = positive("u_a", u_a_ftps, "ft/s")
     m2, r, d = _sway_yaw(vehicle, u_a)
-    det = float(np.linalg.det(m2))
-    scale = abs(m2[0, 0] * m2[1, 1]) + abs(m2[0, 1] * m2[1, 0])
-    if not math.isfinite(det) or det <= 1e-12 * scale:
-        raise GainsError(f"vehicle {vehicle.name!r}: sway/yaw mass matrix is singular or not positive "
-                         f"(DET = {det:.3e}); check m', I'z, Yvdot, Yrdot, Nvdot, Nrdot")
-    inv = np.linalg.inv(m2)
+    inv = _inverse_mass(vehicle, m2, "sway/yaw", "m', I'z, Yvdot, Yrdot, Nvdot, Nrdot")
     g = np.zeros((3, 3))
     g[:2, :2] = inv @ r
     g[2, 1] = 1.0                      # psidot = r
