@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 
 from controller_fmu.design import gains
 from controller_fmu.design import riccati
-from controller_fmu.design.linear_model import linear_model
+from controller_fmu.design.linear_model import lateral_model, linear_model
 from controller_fmu.design.riccati import riccati_history, settle_time, steady_gains, steady_riccati
 from controller_fmu.design.tabulate import gain_table
 from controller_fmu.gain_table import (FORMAT, THESIS_SCHEDULE, GainsError, GainTable, Variant, gain_set,
@@ -389,8 +389,11 @@ def test_uncontrollable_vehicle(sub):
 
 def test_degenerate_mass_matrix(sub):
     bad = dataclasses.replace(sub, coef={**sub.coef, "Zwdot": sub.m_prime, "Zqdot": 0.0, "Mwdot": 0.0})
-    with pytest.raises(GainsError, match="singular"):
+    with pytest.raises(GainsError, match="heave/pitch mass matrix is singular.*Zwdot"):
         linear_model(bad, 10.0)
+    no_sway_mass = dataclasses.replace(sub, coef={**sub.coef, "Yvdot": sub.m_prime, "Yrdot": 0.0, "Nvdot": 0.0})
+    with pytest.raises(GainsError, match="sway/yaw mass matrix is singular.*Yvdot"):
+        lateral_model(no_sway_mass, 10.0)
 
 
 def test_bad_gains_file(tmp_path):
