@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from fmu_common.build.model_description import fixed_guid
+from fmu_common.build.model_description import fixed_guid, unit_definitions
 from fmu_common.build.native import FMI_HEADERS, NativeSkipped, c_double, c_string, fmi_headers
 from fmu_common.units import SI_UNITS
 from fmu_common.variables import Causality, Kind, Var
@@ -139,13 +139,7 @@ def model_description(model_name: str, table: tuple[Var, ...], *, token: str, ve
                 raise ValueError(f"variable {var.name!r}: unit {var.unit!r} is not in fmu_common.units.SI_UNITS")
             units.append(var.unit)
     if units:
-        unit_defs = ET.SubElement(root, "UnitDefinitions")
-        for unit in units:
-            base, displays = SI_UNITS[unit]
-            el = ET.SubElement(unit_defs, "Unit", name=unit)
-            ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in base.items()})
-            for name, factor in displays.items():
-                ET.SubElement(el, "DisplayUnit", name=name, factor=repr(factor))
+        root.append(unit_definitions(units))
     categories = ET.SubElement(root, "LogCategories")
     for name, text in (("logStatusWarning", "Log messages with fmi3Warning status."),
                        ("logStatusError", "Log messages with fmi3Error status."),

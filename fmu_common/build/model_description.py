@@ -28,6 +28,19 @@ def fixed_guid(model_name: str, version: str) -> str:
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"urn:submarine-autopilot:{model_name}:{version}")) + "}"
 
 
+def unit_definitions(units) -> ET.Element:
+    """The <UnitDefinitions> of a model description (FMI 2.0 and 3.0 alike): each unit's SI base exponents and
+    its display units, from fmu_common.units.SI_UNITS, in the order given."""
+    unit_defs = ET.Element("UnitDefinitions")
+    for unit in units:
+        base, displays = SI_UNITS[unit]
+        el = ET.SubElement(unit_defs, "Unit", name=unit)
+        ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in base.items()})
+        for name, factor in displays.items():
+            ET.SubElement(el, "DisplayUnit", name=name, factor=repr(factor))
+    return unit_defs
+
+
 def patch_model_description(xml_text: str, table: tuple[Var, ...], version: str) -> str:
     """Return the patched XML text (see module docstring)."""
     root = ET.fromstring(xml_text)
@@ -72,14 +85,7 @@ def patch_model_description(xml_text: str, table: tuple[Var, ...], version: str)
     for old in root.findall("UnitDefinitions"):
         root.remove(old)
     if used_units:
-        unit_defs = ET.Element("UnitDefinitions")
-        for unit in used_units:
-            base, displays = SI_UNITS[unit]
-            el = ET.SubElement(unit_defs, "Unit", name=unit)
-            ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in base.items()})
-            for dname, factor in displays.items():
-                ET.SubElement(el, "DisplayUnit", name=dname, factor=repr(factor))
-        root.append(unit_defs)
+        root.append(unit_definitions(used_units))
 
     structure = root.find("ModelStructure")
     if structure is None:
