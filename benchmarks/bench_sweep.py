@@ -1,6 +1,7 @@
 """The sweep's speed: runs per minute per worker, its overhead against bare runs, scaling to 2 workers.
 
     python benchmarks/bench_sweep.py [--native] [--duration 400] [--iw2 4] [--count K]
+    python benchmarks/bench_sweep.py --spec weights-by-sea-state [--native] [--iw2 2]
 
 All figures from one run of this script, over a grid of iw1 = 1..3 x iw2 = 1..N (default 12 runs; x K
 speeds with --count K, default 10 with --native) of thesis-depth-60ft (400 s), pythonfmu FMUs from fmus/
@@ -12,12 +13,16 @@ speeds with --count K, default 10 with --native) of thesis-depth-60ft (400 s), p
   (T(full) - T(half)) / (runs in full - runs in half), excludes it;
 - overhead = marginal sweep time per run / bare time per run - 1 (goal <= 10 %);
 - scaling = 1-worker / 2-worker time, on wall times and on marginal times (goal >= 1.8x).
+--spec NAME (a bundled sweep of orchestrator/sweeps/, or a spec file) measures that sweep instead, its
+grid's iw2 cut to 1..N (--iw2; its other fields and its duration as the spec has them), e.g.
+weights-by-sea-state with --iw2 2: 60 runs of 600 s in sea states 3-5 (half: 30).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import io
 import sys
 import tempfile
@@ -52,6 +57,16 @@ def _spec(folder: Path, name: str, duration: float, iw2: list[int], count: int) 
     text = SPEC.format(duration=duration, iw2=iw2) + (RANDOM.format(count=count) if count > 1 else "")
     path.write_text(text)
     return sweep.load_spec(path)
+
+
+def _bundled(name: str, iw2: list[int]) -> sweep.Spec:
+    """A bundled sweep spec (or a spec file) with its grid's iw2 replaced (the spec's text says so too, so
+    that a sweep folder records what ran)."""
+    path = Path(name) if name.endswith(".toml") else sweep.SWEEP_DIR / f"{name}.toml"
+    spec = sweep.load_spec(path)
+    if "iw2" not in spec.grid:
+        raise SystemExit(f"bench_sweep: {path}: the spec's [grid] has no iw2 to cut")
+    return dataclasses.replace(spec, grid={**spec.grid, "iw2": iw2}, text=f"{spec.text}\n# bench_sweep: iw2 = {iw2}\n")
 
 
 def _bare(spec: sweep.Spec, plant: Path, controller: Path) -> tuple[float, float]:
@@ -89,6 +104,8 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=400.0, help="simulated seconds per run")
     parser.add_argument("--iw2", type=int, default=4,
                         help="grid iw2 = 1..N, N in 2..5 (3N runs; the half: iw2 = 1..N//2)")
+    parser.add_argument("--spec", help="a bundled sweep (e.g. weights-by-sea-state) or a spec file instead of "
+                        "the 60 ft depth change grid; --duration and --count do not apply")
     parser.add_argument("--count", type=int, help="K speeds (9.5..10.5 kn) per grid point: 3N x K runs "
                         "(default 1; 10 with --native)")
     args = parser.parse_args()
@@ -104,14 +121,19 @@ def main() -> int:
         return 2
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         tmp = Path(tmp)
-        full = _spec(tmp, "full", args.duration, list(range(1, args.iw2 + 1)), count)
-        half = _spec(tmp, "half", args.duration, list(range(1, args.iw2 // 2 + 1)), count)
+        if args.spec:
+            full = _bundled(args.spec, list(range(1, args.iw2 + 1)))
+            half = _bundled(args.spec, list(range(1, args.iw2 // 2 + 1)))
+        else:
+            full = _spec(tmp, "full", args.duration, list(range(1, args.iw2 + 1)), count)
+            half = _spec(tmp, "half", args.duration, list(range(1, args.iw2 // 2 + 1)), count)
         n_full, n_half = len(sweep.expand(full)), len(sweep.expand(half))
         bare, fresh = _bare(full, plant, controller)
         wall = {(w, name): _sweep(spec, tmp / f"{name}-{w}", plant, controller, w)
                 for w in (1, 2) for name, spec in (("half", half), ("full", full))}
     marginal = {w: (wall[w, "full"] - wall[w, "half"]) / (n_full - n_half) for w in (1, 2)}
-    print(f"{full.base.name}: {args.duration:.0f} s simulated per run, {n_full} runs (half: {n_half}); "
+    duration = full.base.duration if args.spec else args.duration
+    print(f"{args.spec or full.base.name}: {duration:.0f} s simulated per run, {n_full} runs (half: {n_half}); "
           f"FMUs {folder.relative_to(ROOT)}/")
     print(f"  bare, one process, reset pair : {bare:7.3f} s/run  ({60 / bare:6.1f} runs/min)")
     print(f"  bare, master.run (fresh pair) : {fresh:7.3f} s/run")
