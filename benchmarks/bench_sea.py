@@ -53,8 +53,15 @@ def main() -> int:
     parser.add_argument("--sea-state", type=int, default=4)
     parser.add_argument("--direction-deg", type=float, default=0.0, help="wave_direction (0: head sea)")
     parser.add_argument("--baseline", type=Path, help="another source tree, built: its pythonfmu plant beside")
+    parser.add_argument("--native-only", action="store_true",
+                        help="the native plant alone (quick; no comparison of the two builds)")
     args = parser.parse_args()
     plants = {"pythonfmu": args.fmus / "SubmarinePlant.fmu", "native": args.fmus / "native" / "SubmarinePlant.fmu"}
+    if args.native_only:
+        if args.baseline is not None:
+            print("--native-only and --baseline: the baseline is a pythonfmu plant", file=sys.stderr)
+            return 2
+        del plants["pythonfmu"]
     if args.baseline is not None:
         plants["baseline"] = args.baseline / "fmus" / "SubmarinePlant.fmu"
     controller = args.fmus / "native" / "Controller8080.fmu"
@@ -84,8 +91,9 @@ def main() -> int:
                 if name == "sea":
                     sea_results[label] = r
     median = {key: [statistics.median(v[i] for v in rows) for i in range(4)] for key, rows in samples.items()}
-    a, b = sea_results["pythonfmu"], sea_results["native"]
-    same = all(np.array_equal(a[k], b[k]) for k in a.signals)
+    b = sea_results["native"]
+    a = sea_results.get("pythonfmu", b)
+    same = None if args.native_only else all(np.array_equal(a[k], b[k]) for k in a.signals)
     if args.baseline is not None:
         base = sea_results["baseline"]
         same_as_baseline = all(np.array_equal(a[k], base[k]) for k in a.signals)
@@ -103,13 +111,14 @@ def main() -> int:
     c, s = median[("native", "calm")], median[("native", "sea")]
     print(f"native plant: the sea run costs {s[3] / c[3]:.2f}x the calm run's CPU ({s[0] / c[0]:.2f}x wall), "
           f"target <= {TARGET_RATIO:g}x: {'met' if s[3] / c[3] <= TARGET_RATIO else 'NOT met'}")
-    print(f"sea runs of both plant builds bit-identical: {same}")
+    if not args.native_only:
+        print(f"sea runs of both plant builds bit-identical: {same}")
     if args.baseline is not None:
         c, s = median[("baseline", "sea")], median[("pythonfmu", "sea")]
         print(f"pythonfmu sea run, baseline / this build: {c[0] / s[0]:.2f}x wall, {c[3] / s[3]:.2f}x CPU, "
               f"plant doStep {c[2] / s[2]:.2f}x; bit-identical to the baseline's: {same_as_baseline}")
         same = same and same_as_baseline
-    return 0 if same else 1
+    return 0 if same in (None, True) else 1
 
 
 # one calm and one sea run of a pythonfmu plant in a process of its own on that source tree's code: prints

@@ -24,8 +24,8 @@ struct PlantSea {
     double chi, cos_chi, sin_chi;             /* direction of travel, clockwise from north */
     double highest;                           /* m: sum of A, no surface the sum makes is higher */
     const PlantHull *hull;
-    double *flow_re, *flow_im;    /* hull->n x components: the complex flow factor of each station */
-    double *phase_re, *phase_im;  /* hull->n x components: e^(i theta) of each station (the elevation) */
+    double *flow_re, *flow_im;    /* components: the complex flow factor of the station being summed */
+    double *phase_re, *phase_im;  /* components: its e^(i theta) (the elevation) */
     /* rows of one evaluation (stations evaluated directly, spacings): the arguments' real parts, then
        e^(x) (cos y, sin y) in row_arg (re) and row_exp (im); cos y, sin y (the phases) */
     double *row_arg, *row_exp, *row_cos, *row_sin;   /* (hull->n + hull->n_gaps) x components */
@@ -66,50 +66,57 @@ static const double ANGLE_LIMIT = 1.0e6;
 #define COMPONENT_LOOPS
 #endif
 
-/* seaway.exp_of on one row of components: e[j] = exp(x[j]) for x[j] <= 0 */
-COMPONENT_LOOPS static void exp_row(const double *restrict x_in, double *restrict e_out)
+/* seaway.exp_of of one x in [EXP_LOWEST, 0] (inlined into the loops over the components, which vectorise) */
+static inline double exp_kernel(double x)
 {
     union { double d; uint64_t u; } round_bits = {ROUND}, kr, two_k;
-    int j;
-    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)   /* a loop of its own: both loops vectorise */
-        e_out[j] = x_in[j] < EXP_LOWEST ? EXP_LOWEST : x_in[j];
-    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
-        const double x = e_out[j];
-        kr.d = x * INV_LN2 + ROUND;
-        const double k = kr.d - ROUND;
-        const double hi = x - k * LN2_HI, lo = k * LN2_LO;
-        const double r = hi - lo, t = r * r;
-        const double c = r - t * (EXP_P[0] + t * (EXP_P[1] + t * (EXP_P[2] + t * (EXP_P[3] + t * EXP_P[4]))));
-        const double e = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
-        /* times 2^k, k from the low bits of kr (ROUND's exponent leaves k there in two's complement) */
-        two_k.u = (kr.u - round_bits.u + 1023u) << 52;
-        e_out[j] = e * two_k.d;
-    }
+    kr.d = x * INV_LN2 + ROUND;
+    const double k = kr.d - ROUND;
+    const double hi = x - k * LN2_HI, lo = k * LN2_LO;
+    const double r = hi - lo, t = r * r;
+    const double c = r - t * (EXP_P[0] + t * (EXP_P[1] + t * (EXP_P[2] + t * (EXP_P[3] + t * EXP_P[4]))));
+    const double e = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
+    /* times 2^k, k from the low bits of kr (ROUND's exponent leaves k there in two's complement) */
+    two_k.u = (kr.u - round_bits.u + 1023u) << 52;
+    return e * two_k.d;
+}
+
+/* seaway.cos_sin of one y, |y| <= ANGLE_LIMIT */
+static inline void cos_sin_kernel(double y, double *co, double *si)
+{
+    const double n = (y * TWO_OVER_PI + ROUND) - ROUND;
+    const double r = ((y - n * PIO2[0]) - n * PIO2[1]) - n * PIO2[2];
+    const double z = r * r;
+    const double s = r + (z * r) * (SIN_S[0] + z * (SIN_S[1] + z * (SIN_S[2] + z * (SIN_S[3] + z * (SIN_S[4]
+                                                                                              + z * SIN_S[5])))));
+    const double c = 1.0 - (0.5 * z - z * (z * (COS_C[0] + z * (COS_C[1] + z * (COS_C[2] + z * (COS_C[3] + z * (
+        COS_C[4] + z * COS_C[5])))))));
+    /* the quadrant q = n mod 4 (0..3, exact), and y's cos, sin from r's: (a, b) = (cos, sin)(q pi / 2) */
+    const double q = n - 4.0 * (((n - 1.5) * 0.25 + ROUND) - ROUND);
+    const double a = fabs(q - 2.0) - 1.0, b = 1.0 - fabs(q - 1.0);
+    *co = a * c - b * s;
+    *si = a * s + b * c;
+}
+
+/* does any |y[j]| exceed ANGLE_LIMIT (left to math.cos, math.sin as the Python)? */
+COMPONENT_LOOPS static int any_big_angle(const double *restrict y)
+{
+    int big = 0;
+    for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j)
+        big |= fabs(y[j]) > ANGLE_LIMIT;
+    return big;
 }
 
 /* seaway.cos_sin on one row of components: y[j], si[j] = cos(y[j]), sin(y[j]) */
 COMPONENT_LOOPS static void cos_sin_row(double *restrict y, double *restrict si)
 {
     double angle[PLANT_SEA_COMPONENTS];
-    int j, big = 0;
-    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
-        big |= fabs(y[j]) > ANGLE_LIMIT;
+    int j;
+    const int big = any_big_angle(y);
     if (big)
         memcpy(angle, y, sizeof angle);
-    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
-        const double n = (y[j] * TWO_OVER_PI + ROUND) - ROUND;
-        const double r = ((y[j] - n * PIO2[0]) - n * PIO2[1]) - n * PIO2[2];
-        const double z = r * r;
-        const double s = r + (z * r) * (SIN_S[0] + z * (SIN_S[1] + z * (SIN_S[2] + z * (SIN_S[3] + z * (SIN_S[4]
-                                                                                                  + z * SIN_S[5])))));
-        const double c = 1.0 - (0.5 * z - z * (z * (COS_C[0] + z * (COS_C[1] + z * (COS_C[2] + z * (COS_C[3] + z * (
-            COS_C[4] + z * COS_C[5])))))));
-        /* the quadrant q = n mod 4 (0..3, exact), and y's cos, sin from r's: (a, b) = (cos, sin)(q pi / 2) */
-        const double q = n - 4.0 * (((n - 1.5) * 0.25 + ROUND) - ROUND);
-        const double a = fabs(q - 2.0) - 1.0, b = 1.0 - fabs(q - 1.0);
-        y[j] = a * c - b * s;
-        si[j] = a * s + b * c;
-    }
+    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
+        cos_sin_kernel(y[j], y + j, si + j);
     if (big)   /* math.cos / math.sin, as the Python */
         for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
             if (fabs(angle[j]) > ANGLE_LIMIT) {
@@ -118,13 +125,51 @@ COMPONENT_LOOPS static void cos_sin_row(double *restrict y, double *restrict si)
             }
 }
 
-/* re, im = e times (co, si) */
-COMPONENT_LOOPS static void times_row(const double *restrict e, const double *restrict co,
-                                      const double *restrict si, double *restrict re, double *restrict im)
+/* One row of factors e^(x) (cos y + i sin y) in one pass: x in re, y in co on entry; on return
+ * re + i im the factor and co + i si = cos y + i sin y (seaway.exp_of, cos_sin, then the products) */
+COMPONENT_LOOPS static void factor_row(double *restrict re, double *restrict im, double *restrict co,
+                                       double *restrict si)
+{
+    int j;
+    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)   /* a loop of its own: both loops vectorise */
+        re[j] = re[j] < EXP_LOWEST ? EXP_LOWEST : re[j];
+    if (any_big_angle(co)) {   /* rare (about 4 days of wave time): the row's phases first, by cos_sin_row */
+        cos_sin_row(co, si);
+        for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+            const double e = exp_kernel(re[j]);
+            re[j] = e * co[j];
+            im[j] = e * si[j];
+        }
+        return;
+    }
+    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+        double c, s;
+        const double e = exp_kernel(re[j]);
+        cos_sin_kernel(co[j], &c, &s);
+        co[j] = c;
+        si[j] = s;
+        re[j] = e * c;
+        im[j] = e * s;
+    }
+}
+
+/* the arguments of a station's direct row: x = -k dd (dd its depth, 0 above the surface), y = w t - k s + eps */
+COMPONENT_LOOPS static void direct_arguments(const PlantSea *sea, double t, double s, double dd, double *restrict x,
+                                             double *restrict y)
 {
     for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
-        re[j] = e[j] * co[j];
-        im[j] = e[j] * si[j];
+        x[j] = -sea->wavenumber[j] * dd;
+        y[j] = sea->omega[j] * t - sea->wavenumber[j] * s + sea->phase[j];
+    }
+}
+
+/* the arguments of a spacing's row (the ratio from station to station): x = k (g st), y = -(k (g along)) */
+COMPONENT_LOOPS static void gap_arguments(const double *restrict k, double gs, double ga, double *restrict x,
+                                          double *restrict y)
+{
+    for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+        x[j] = k[j] * gs;
+        y[j] = -(k[j] * ga);
     }
 }
 
@@ -220,10 +265,10 @@ int plant_sea_create(const PlantParams *params, const char *vehicle_name, const 
     }
     PlantSea *sea = calloc(1, sizeof *sea);
     if (sea) {
-        sea->flow_re = malloc(sizeof(double) * (size_t)hull->n * (size_t)n);
-        sea->flow_im = malloc(sizeof(double) * (size_t)hull->n * (size_t)n);
-        sea->phase_re = malloc(sizeof(double) * (size_t)hull->n * (size_t)n);
-        sea->phase_im = malloc(sizeof(double) * (size_t)hull->n * (size_t)n);
+        sea->flow_re = malloc(sizeof(double) * (size_t)n);
+        sea->flow_im = malloc(sizeof(double) * (size_t)n);
+        sea->phase_re = malloc(sizeof(double) * (size_t)n);
+        sea->phase_im = malloc(sizeof(double) * (size_t)n);
         const size_t rows = (size_t)(hull->n + hull->n_gaps) * (size_t)n;
         sea->row_arg = malloc(sizeof(double) * rows);
         sea->row_exp = malloc(sizeof(double) * rows);
@@ -379,56 +424,71 @@ void plant_surface_add(const PlantHull *hull, const double x[PLANT_N_BODY], doub
     add_force(hull, f, dot);
 }
 
-/* c[i] = c[previous] times the ratio rr + i ri (seaway._step) */
-COMPONENT_LOOPS static void step_row(double *restrict cr, double *restrict ci, const double *restrict pr,
-                                     const double *restrict pi, const double *restrict rr, const double *restrict ri)
-{
-    for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
-        cr[j] = pr[j] * rr[j] - pi[j] * ri[j];
-        ci[j] = pr[j] * ri[j] + pi[j] * rr[j];
-    }
-}
-
 /* One station's flow c (re, im) and its 6 sums over the components (re, im) x (A w, A w^2, A w k) in the
- * lanes' order (seaway.lane_sums): with pr NULL c is given; else c = p times the ratio r (step_row), made
- * and summed in one pass. */
-COMPONENT_LOOPS static void station_sums(const PlantSea *sea, double *restrict cr, double *restrict ci,
-                                         const double *restrict pr, const double *restrict pi,
-                                         const double *restrict rr, const double *restrict ri, double out[6])
+ * lanes' order (seaway.lane_sums); with `step` c is first replaced, in place, by c times the ratio rr + i ri
+ * (the previous station's flow times the spacing's factor), made and summed in one pass. */
+COMPONENT_LOOPS static void station_sums(const PlantSea *sea, double *cr, double *ci, const double *rr,
+                                         const double *ri, int step, double out[6])
 {
-    const double *restrict w[3] = {sea->weight[0], sea->weight[1], sea->weight[2]};
+    const double *w0 = sea->weight[0], *w1 = sea->weight[1], *w2 = sea->weight[2];
     int b, j, l;
 #if defined(__GNUC__)
-    /* the LANES partial sums of a sum side by side in one vector (GCC's vector extension: elementwise IEEE
-       operations; plain C loops here kept the partial sums in memory) */
+    /* the LANES partial sums of each sum side by side in one vector (GCC's vector extension: elementwise
+       IEEE operations), six named accumulators so that they stay in registers (an array of them was kept
+       in memory, each block's sums waiting on a store and a load) */
     typedef double Lanes __attribute__((vector_size(LANES * sizeof(double))));
-    Lanes re, im, wb, sum[6];
-    memset(sum, 0, sizeof sum);   /* never read before the first block sets it; for the compiler */
-    for (j = 0; j < PLANT_SEA_COMPONENTS; j += LANES) {
-        if (pr) {
-            Lanes a, c, e, f;
-            memcpy(&a, pr + j, sizeof a);
-            memcpy(&c, pi + j, sizeof c);
-            memcpy(&e, rr + j, sizeof e);
-            memcpy(&f, ri + j, sizeof f);
-            re = a * e - c * f;
-            im = a * f + c * e;
-            memcpy(cr + j, &re, sizeof re);
-            memcpy(ci + j, &im, sizeof im);
-        } else {
-            memcpy(&re, cr + j, sizeof re);
-            memcpy(&im, ci + j, sizeof im);
-        }
-        for (b = 0; b < 3; ++b) {   /* the first block starts each sum (0 + x would turn -0.0 into +0.0) */
-            memcpy(&wb, w[b] + j, sizeof wb);
-            sum[b] = j == 0 ? re * wb : sum[b] + re * wb;
-            sum[3 + b] = j == 0 ? im * wb : sum[3 + b] + im * wb;
-        }
+    Lanes re, im, a, c, e, f, wb, sum[6];
+#define LOAD_BLOCK(j)                                   \
+    do {                                                \
+        memcpy(&re, cr + (j), sizeof re);               \
+        memcpy(&im, ci + (j), sizeof im);               \
+        if (step) {                                     \
+            a = re;                                     \
+            c = im;                                     \
+            memcpy(&e, rr + (j), sizeof e);             \
+            memcpy(&f, ri + (j), sizeof f);             \
+            re = a * e - c * f;                         \
+            im = a * f + c * e;                         \
+            memcpy(cr + (j), &re, sizeof re);           \
+            memcpy(ci + (j), &im, sizeof im);           \
+        }                                               \
+    } while (0)
+    /* the first block starts each sum (0 + x would turn -0.0 into +0.0) */
+    LOAD_BLOCK(0);
+    memcpy(&wb, w0, sizeof wb);
+    Lanes s0r = re * wb, s0i = im * wb;
+    memcpy(&wb, w1, sizeof wb);
+    Lanes s1r = re * wb, s1i = im * wb;
+    memcpy(&wb, w2, sizeof wb);
+    Lanes s2r = re * wb, s2i = im * wb;
+    for (j = LANES; j < PLANT_SEA_COMPONENTS; j += LANES) {
+        LOAD_BLOCK(j);
+        memcpy(&wb, w0 + j, sizeof wb);
+        s0r += re * wb;
+        s0i += im * wb;
+        memcpy(&wb, w1 + j, sizeof wb);
+        s1r += re * wb;
+        s1i += im * wb;
+        memcpy(&wb, w2 + j, sizeof wb);
+        s2r += re * wb;
+        s2i += im * wb;
     }
+#undef LOAD_BLOCK
+    sum[0] = s0r;
+    sum[1] = s1r;
+    sum[2] = s2r;
+    sum[3] = s0i;
+    sum[4] = s1i;
+    sum[5] = s2i;
 #else
     double sum[6][LANES];
-    if (pr)
-        step_row(cr, ci, pr, pi, rr, ri);
+    if (step)
+        for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+            const double a = cr[j], c = ci[j];
+            cr[j] = a * rr[j] - c * ri[j];
+            ci[j] = a * ri[j] + c * rr[j];
+        }
+    const double *w[3] = {w0, w1, w2};
     for (b = 0; b < 3; ++b)
         for (l = 0; l < LANES; ++l) {
             sum[b][l] = cr[l] * w[b][l];
@@ -448,6 +508,31 @@ COMPONENT_LOOPS static void station_sums(const PlantSea *sea, double *restrict c
     }
 }
 
+/* The surface's elevation above a station: its phases u (re, im), with `step` first replaced in place by u
+ * times the spacing's phase factor co + i si, then sum_j A_j Re u_j in the lanes' order (seaway.lane_sums) */
+COMPONENT_LOOPS static double station_elevation(const double *restrict amplitude, double *restrict ur,
+                                                double *restrict ui, const double *restrict co,
+                                                const double *restrict si, int step)
+{
+    double lane[LANES];
+    int j, l;
+    if (step)
+        for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+            const double a = ur[j], c = ui[j];
+            ur[j] = a * co[j] - c * si[j];
+            ui[j] = a * si[j] + c * co[j];
+        }
+    for (l = 0; l < LANES; ++l)
+        lane[l] = ur[l] * amplitude[l];
+    for (j = LANES; j < PLANT_SEA_COMPONENTS; j += LANES)
+        for (l = 0; l < LANES; ++l)
+            lane[l] += ur[j + l] * amplitude[j + l];
+    double total = lane[0];
+    for (l = 1; l < LANES; ++l)
+        total += lane[l];
+    return total;
+}
+
 /* Seaway.line_kinematics: per station the 6 sums over the components into sums[0..5][station]
  * (re: A w, A w^2, A w k; im: A w, A w^2, A w k), and with elevation non-NULL the surface's elevation (m)
  * above each station. */
@@ -459,7 +544,7 @@ static void line_sums(PlantSea *sea, double t, double s0, double depth, double a
     const double *k = sea->wavenumber;
     const int *order = st > 0.0 ? hull->descending : hull->ascending;
     const int *gap_id = st > 0.0 ? hull->descending_gap : hull->ascending_gap;
-    int previous_wet = 0, rows = 0, step, j;
+    int previous_wet = 0, rows = 0, step;
     int *direct = sea->direct, *row_of = sea->row_of;
     for (int g = 0; g < hull->n_gaps; ++g)
         sea->gap_row[g] = -1;
@@ -474,64 +559,41 @@ static void line_sums(PlantSea *sea, double t, double s0, double depth, double a
             const int id = gap_id[step];
             if (sea->gap_row[id] < 0) {
                 const double gap = hull->gaps[id];
-                double *re = sea->row_arg + (size_t)rows * n, *im = sea->row_cos + (size_t)rows * n;
-                for (j = 0; j < n; ++j) {
-                    re[j] = k[j] * (gap * st);
-                    im[j] = -(k[j] * (gap * along));
-                }
+                gap_arguments(k, gap * st, gap * along, sea->row_arg + (size_t)rows * n, sea->row_cos + (size_t)rows * n);
                 sea->gap_row[id] = rows++;
             }
             row_of[step] = sea->gap_row[id];
         } else {
-            const double s = s0 + hull->x[i] * along;
-            double *re = sea->row_arg + (size_t)rows * n, *im = sea->row_cos + (size_t)rows * n;
-            for (j = 0; j < n; ++j) {
-                re[j] = -k[j] * (wet ? d : 0.0);
-                im[j] = sea->omega[j] * t - k[j] * s + sea->phase[j];
-            }
+            direct_arguments(sea, t, s0 + hull->x[i] * along, wet ? d : 0.0, sea->row_arg + (size_t)rows * n,
+                             sea->row_cos + (size_t)rows * n);
             row_of[step] = rows++;
         }
         previous_wet = wet;
     }
     /* each row's e^(x) (cos y, sin y), into row_arg (re) and row_exp (im) */
-    for (int row = 0; row < rows; ++row) {
-        double *re = sea->row_arg + (size_t)row * n, *im = sea->row_exp + (size_t)row * n;
-        double magnitude[PLANT_SEA_COMPONENTS];
-        exp_row(re, magnitude);
-        cos_sin_row(sea->row_cos + (size_t)row * n, sea->row_sin + (size_t)row * n);
-        times_row(magnitude, sea->row_cos + (size_t)row * n, sea->row_sin + (size_t)row * n, re, im);
-    }
-    int previous = -1;
+    for (int row = 0; row < rows; ++row)
+        factor_row(sea->row_arg + (size_t)row * n, sea->row_exp + (size_t)row * n, sea->row_cos + (size_t)row * n,
+                   sea->row_sin + (size_t)row * n);
+    /* the stations in visiting order, each flow (and phase) row stepped in place from the previous */
+    double *cr = sea->flow_re, *ci = sea->flow_im, *ur = sea->phase_re, *ui = sea->phase_im;
     for (step = 0; step < hull->n; ++step) {
         const int i = order[step];
         const double *re = sea->row_arg + (size_t)row_of[step] * n, *im = sea->row_exp + (size_t)row_of[step] * n;
         const double *co = sea->row_cos + (size_t)row_of[step] * n, *si = sea->row_sin + (size_t)row_of[step] * n;
-        double *restrict cr = sea->flow_re + (size_t)i * n, *restrict ci = sea->flow_im + (size_t)i * n;
-        double *restrict ur = sea->phase_re + (size_t)i * n, *restrict ui = sea->phase_im + (size_t)i * n;
         double out[6];
         if (direct[step]) {
             memcpy(cr, re, sizeof(double) * (size_t)n);
             memcpy(ci, im, sizeof(double) * (size_t)n);
-            station_sums(sea, cr, ci, NULL, NULL, NULL, NULL, out);
             if (elevation) {
                 memcpy(ur, co, sizeof(double) * (size_t)n);
                 memcpy(ui, si, sizeof(double) * (size_t)n);
             }
-        } else {
-            station_sums(sea, cr, ci, sea->flow_re + (size_t)previous * n, sea->flow_im + (size_t)previous * n, re, im,
-                         out);
-            if (elevation)
-                step_row(ur, ui, sea->phase_re + (size_t)previous * n, sea->phase_im + (size_t)previous * n, co, si);
         }
+        station_sums(sea, cr, ci, re, im, !direct[step], out);
         for (int b = 0; b < 6; ++b)
             sums[b][i] = out[b];
-        if (elevation) {
-            double term[PLANT_SEA_COMPONENTS];
-            for (j = 0; j < n; ++j)
-                term[j] = ur[j] * sea->amplitude[j];
-            elevation[i] = lane_sum(term);
-        }
-        previous = i;
+        if (elevation)
+            elevation[i] = station_elevation(sea->amplitude, ur, ui, co, si, !direct[step]);
     }
 }
 
