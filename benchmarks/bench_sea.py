@@ -40,7 +40,9 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from orchestrator.master import run  # noqa: E402
-from orchestrator.scenario import load_scenario  # noqa: E402
+from fmu_common.units import FT  # noqa: E402
+from orchestrator.scenario import bundled_scenarios, load_scenario  # noqa: E402
+from plant_fmu.variables import MAX_SEA_CUTOFF  # noqa: E402
 
 SCENARIO = "thesis-depth-60ft"
 TARGET_RATIO = 2.0   # the native sea run at most twice the calm run (issue 25)
@@ -55,9 +57,17 @@ def main() -> int:
     parser.add_argument("--baseline", type=Path, help="another source tree, built: its pythonfmu plant beside")
     parser.add_argument("--native-only", action="store_true",
                         help="the native plant alone (quick; no comparison of the two builds)")
+    parser.add_argument("--sea-cutoff", type=float, default=0.0,
+                        help="also the sea with this plant sea_cutoff (the approximation), and its error")
+    parser.add_argument("--cutoff-errors", action="store_true",
+                        help="only the --sea-cutoff error over every bundled sea scenario (native pair)")
     args = parser.parse_args()
+    if not (0.0 <= args.sea_cutoff <= MAX_SEA_CUTOFF) or (args.cutoff_errors and args.sea_cutoff == 0.0):
+        print(f"--sea-cutoff {args.sea_cutoff!r} must lie in (0, {MAX_SEA_CUTOFF:g}] with --cutoff-errors, "
+              f"else in [0, {MAX_SEA_CUTOFF:g}]", file=sys.stderr)
+        return 2
     plants = {"pythonfmu": args.fmus / "SubmarinePlant.fmu", "native": args.fmus / "native" / "SubmarinePlant.fmu"}
-    if args.native_only:
+    if args.native_only or args.cutoff_errors:
         if args.baseline is not None:
             print("--native-only and --baseline: the baseline is a pythonfmu plant", file=sys.stderr)
             return 2
@@ -69,56 +79,104 @@ def main() -> int:
         if not p.is_file():
             print(f"{p} is missing: run python build.py", file=sys.stderr)
             return 2
+    if args.cutoff_errors:
+        return _cutoff_errors(args.sea_cutoff, plants["native"], controller)
     calm = load_scenario(SCENARIO)
     sea = dataclasses.replace(calm, plant_parameters={**calm.plant_parameters, "sea_state": args.sea_state,
                                                       "wave_direction": math.radians(args.direction_deg)})
+    configurations = {"calm": calm, "sea": sea}
+    if args.sea_cutoff > 0.0:
+        configurations["cutoff"] = dataclasses.replace(
+            sea, plant_parameters={**sea.plant_parameters, "sea_cutoff": args.sea_cutoff})
     # interleaved, so that a change of load hits every configuration alike; medians of the repeats
     samples: dict[tuple[str, str], list[tuple[float, float, float, float]]] = {}
-    sea_results = {}
+    results = {}
     for _ in range(args.repeat):
         for label, plant in plants.items():
             if label == "baseline":
                 for name, (sample, signals) in _baseline_runs(args, plant, controller).items():
                     samples.setdefault((label, name), []).append(sample)
                     if name == "sea":
-                        sea_results[label] = signals
+                        results[(label, name)] = signals
                 continue
-            for name, scenario in (("calm", calm), ("sea", sea)):
+            for name, scenario in configurations.items():
                 cpu = time.process_time()
                 r = run(scenario, plant, controller)
                 cpu = time.process_time() - cpu
                 samples.setdefault((label, name), []).append((r.wall_time, r.loop_time, r.fmu_time["plant"], cpu))
-                if name == "sea":
-                    sea_results[label] = r
+                if name != "calm":
+                    results[(label, name)] = r.signals
     median = {key: [statistics.median(v[i] for v in rows) for i in range(4)] for key, rows in samples.items()}
-    b = sea_results["native"]
-    a = sea_results.get("pythonfmu", b)
-    same = None if args.native_only else all(np.array_equal(a[k], b[k]) for k in a.signals)
-    if args.baseline is not None:
-        base = sea_results["baseline"]
-        same_as_baseline = all(np.array_equal(a[k], base[k]) for k in a.signals)
     simulated = float(calm.duration)
-    print(f"{SCENARIO}, {len(a.time) - 1} steps of 0.5 s ({simulated:g} s), native controller, "
-          f"sea state {args.sea_state}, wave_direction {args.direction_deg:g} deg; median of {args.repeat}")
-    print(f"{'plant':<10} {'sea':<5} {'x real time (run)':>18} {'x real time (loop)':>19} {'plant doStep ms':>16} "
+    print(f"{SCENARIO}, {round(simulated / 0.5)} steps of 0.5 s ({simulated:g} s), native controller, "
+          f"sea state {args.sea_state}, wave_direction {args.direction_deg:g} deg"
+          f"{f', cutoff: sea_cutoff = {args.sea_cutoff:g}' if args.sea_cutoff else ''}; median of {args.repeat}")
+    print(f"{'plant':<10} {'sea':<6} {'x real time (run)':>18} {'x real time (loop)':>19} {'plant doStep ms':>16} "
           f"{'CPU s (run)':>12}")
     for (label, name), (wall, loop, plant_time, cpu) in median.items():
-        print(f"{label:<10} {name:<5} {simulated / wall:>18.0f} {simulated / loop:>19.0f} {1e3 * plant_time:>16.1f} "
+        print(f"{label:<10} {name:<6} {simulated / wall:>18.0f} {simulated / loop:>19.0f} {1e3 * plant_time:>16.1f} "
               f"{cpu:>12.3f}")
     for label in plants:
-        c, s = median[(label, "calm")], median[(label, "sea")]
-        print(f"{label}: sea / calm: run {s[0] / c[0]:.2f}x wall, {s[3] / c[3]:.2f}x CPU; loop {s[1] / c[1]:.2f}x")
-    c, s = median[("native", "calm")], median[("native", "sea")]
-    print(f"native plant: the sea run costs {s[3] / c[3]:.2f}x the calm run's CPU ({s[0] / c[0]:.2f}x wall), "
-          f"target <= {TARGET_RATIO:g}x: {'met' if s[3] / c[3] <= TARGET_RATIO else 'NOT met'}")
-    if not args.native_only:
-        print(f"sea runs of both plant builds bit-identical: {same}")
+        c = median[(label, "calm")]
+        for name in configurations if label != "baseline" else ("sea",):
+            if name != "calm":
+                s = median[(label, name)]
+                print(f"{label}: {name} / calm: run {s[0] / c[0]:.2f}x wall, {s[3] / c[3]:.2f}x CPU; "
+                      f"loop {s[1] / c[1]:.2f}x")
+    for name in configurations:
+        if name != "calm":
+            c, s = median[("native", "calm")], median[("native", name)]
+            print(f"native plant: the {name} run costs {s[3] / c[3]:.2f}x the calm run's CPU ({s[0] / c[0]:.2f}x "
+                  f"wall), target <= {TARGET_RATIO:g}x: {'met' if s[3] / c[3] <= TARGET_RATIO else 'NOT met'}")
+    same = True
+    if "pythonfmu" in plants:
+        for name in configurations:
+            if name != "calm":
+                equal = _identical(results[("pythonfmu", name)], results[("native", name)])
+                print(f"{name} runs of both plant builds bit-identical: {equal}")
+                same = same and equal
+    if args.sea_cutoff > 0.0:
+        print(f"sea_cutoff = {args.sea_cutoff:g} against the exact sea (native): {_error(results[('native', 'sea')], results[('native', 'cutoff')])}")
     if args.baseline is not None:
         c, s = median[("baseline", "sea")], median[("pythonfmu", "sea")]
+        same_as_baseline = _identical(results[("pythonfmu", "sea")], results[("baseline", "sea")])
         print(f"pythonfmu sea run, baseline / this build: {c[0] / s[0]:.2f}x wall, {c[3] / s[3]:.2f}x CPU, "
               f"plant doStep {c[2] / s[2]:.2f}x; bit-identical to the baseline's: {same_as_baseline}")
         same = same and same_as_baseline
-    return 0 if same in (None, True) else 1
+    return 0 if same else 1
+
+
+def _identical(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def _error(exact: dict, approximate: dict) -> str:
+    """The approximation's largest difference: in depth (ft) and pitch (deg), and over every recorded column
+    relative to that column's largest magnitude in the exact run (the column named)."""
+    depth = float(np.max(np.abs(approximate["plant.depth"] - exact["plant.depth"]))) / FT
+    pitch = math.degrees(float(np.max(np.abs(approximate["plant.pitch"] - exact["plant.pitch"]))))
+    worst, column = 0.0, None
+    for k, e in exact.items():
+        scale = float(np.max(np.abs(e))) if len(e) else 0.0
+        if scale > 0.0:
+            d = float(np.max(np.abs(approximate[k] - e))) / scale
+            if d > worst:
+                worst, column = d, k
+    return f"depth {depth:.2e} ft, pitch {pitch:.2e} deg, largest relative {worst:.2e} ({column})"
+
+
+def _cutoff_errors(cutoff: float, plant: Path, controller: Path) -> int:
+    """The sea_cutoff run against the exact one for every bundled scenario with a sea, on the native pair."""
+    print(f"sea_cutoff = {cutoff:g} against the exact model, native pair, every bundled scenario with a sea")
+    for name in bundled_scenarios():
+        s = load_scenario(name)
+        p = s.plant_parameters
+        if not (s.sea_state or p.get("sea_state", 0) or p.get("significant_wave_height", 0.0)):
+            continue
+        exact = run(s, plant, controller)
+        approximate = run(dataclasses.replace(s, plant_parameters={**p, "sea_cutoff": cutoff}), plant, controller)
+        print(f"  {name}: {_error(exact.signals, approximate.signals)}")
+    return 0
 
 
 # one calm and one sea run of a pythonfmu plant in a process of its own on that source tree's code: prints

@@ -286,7 +286,7 @@ class Seaway:
     (lane_sums), never a BLAS product or numpy's pairwise sum.
     """
 
-    def __init__(self, amplitude, omega, wavenumber, phase, chi: float):
+    def __init__(self, amplitude, omega, wavenumber, phase, chi: float, cutoff: float = 0.0):
         self.amplitude = np.array(amplitude, dtype=float)
         self.omega = np.array(omega, dtype=float)
         self.wavenumber = np.array(wavenumber, dtype=float)
@@ -298,11 +298,16 @@ class Seaway:
         self.weights = np.stack([aw, aw * self.omega, aw * self.wavenumber])
         self.negative_k = -self.wavenumber
         self._kept = {}   # line_kinematics' buffers (_buffers)
+        # the sea_cutoff approximation (kept_components; 0: every component), -ln(cutoff), the first
+        # components as seas of their own (prefix)
+        self.cutoff = cutoff
+        self.cutoff_exponent = -math.log(cutoff) if cutoff > 0.0 else 0.0
+        self._prefixes: dict[int, Seaway] = {}
         if len(self.omega) % LANES == 0:   # (blocks, LANES, 3, 1): the weights of _weighted_sums
             self.weights_by_lane = np.ascontiguousarray(self.weights.T).reshape(-1, LANES, 3, 1)
 
     @classmethod
-    def from_spec(cls, spec: SeaSpec, g: float, n: int = N_COMPONENTS) -> "Seaway":
+    def from_spec(cls, spec: SeaSpec, g: float, n: int = N_COMPONENTS, cutoff: float = 0.0) -> "Seaway":
         wp = 2.0 * math.pi / spec.peak_period
         rng = splitmix64(spec.seed)
         draws = [next(rng) for _ in range(2 * n)]
@@ -318,7 +323,7 @@ class Seaway:
         # scale to the requested H_1/3 = 4 sqrt(m0), m0 = sum A_j^2 / 2 (the cut tails and JONSWAP's gamma)
         scale = (spec.significant_wave_height ** 2 / 16.0) / (0.5 * sequential_sum(a2))
         return cls([math.sqrt(a * scale) for a in a2], w, [wj * wj / g for wj in w],
-                   [2.0 * math.pi * d for d in draws[n:]], spec.wave_direction + math.pi)
+                   [2.0 * math.pi * d for d in draws[n:]], spec.wave_direction + math.pi, cutoff)
 
     @classmethod
     def regular(cls, amplitude: float, period: float, wave_direction: float, g: float,
@@ -369,6 +374,28 @@ class Seaway:
     def _lane_sums(self, a, b):
         """lane_sums(a * b), n components."""
         return lane_products_sums(a, b) if len(self.omega) % LANES == 0 else lane_sums(a * b)
+
+    def kept_components(self, depth_top: float) -> int:
+        """How many components the flow sums with sea_cutoff: the first ones (k grows with the index) whose
+        attenuation e^(-k depth_top) at the hull's shallowest section, depth_top (m), is at least the
+        cutoff, i.e. k depth_top <= -ln(cutoff), rounded up to whole lanes; all of them if depth_top is
+        not below the surface. The C decides by the same operations (plant_fmu/native/seaway.c)."""
+        n = len(self.omega)
+        if not depth_top > 0.0:
+            return n
+        kept = self.wavenumber * depth_top <= self.cutoff_exponent
+        j = n if kept.all() else int(np.argmin(kept))
+        return min(n, max(LANES, -(-j // LANES) * LANES))
+
+    def prefix(self, count: int) -> "Seaway":
+        """The sea of the first `count` components alone (kept from call to call; count = all: this one).
+        Its lane sums are this sea's with the later terms left out (count a multiple of LANES)."""
+        if count == len(self.omega):
+            return self
+        if count not in self._prefixes:
+            self._prefixes[count] = Seaway(self.amplitude[:count], self.omega[:count], self.wavenumber[:count],
+                                           self.phase[:count], self.chi)
+        return self._prefixes[count]
 
     def elevation_bound(self) -> float:
         """sum_j A_j (m): no elevation the sum can give exceeds it (the free surface's guard)."""

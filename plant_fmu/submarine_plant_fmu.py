@@ -51,7 +51,8 @@ class SubmarinePlant(GuardedSlave):
         spec = sea_spec(self.sea_state, self.significant_wave_height, self.peak_period, self.wave_direction,
                         self.wave_seed, self.spectrum, self.jonswap_gamma)
         # calm (spec None): no sea object at all, the calm equations alone
-        self._model = PlantModel.from_vehicle(vehicle, None if spec is None else Seaway.from_spec(spec, vehicle.g))
+        self._model = PlantModel.from_vehicle(
+            vehicle, None if spec is None else Seaway.from_spec(spec, vehicle.g, cutoff=self.sea_cutoff))
         self._actuators = self._actuator_settings(vehicle)
         self._ballast = Ballast(vehicle, self.initial_excess_weight, self.initial_excess_moment)
         state = PlantState(stores=self._ballast.initial_stores())

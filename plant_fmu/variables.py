@@ -41,6 +41,10 @@ MAX_FLOODING_RATE = 2e5
 MAX_EXCESS_WEIGHT = 1e9
 MAX_EXCESS_MOMENT = 1e11
 
+# 1: the largest sea_cutoff accepted. A component attenuated to 1 % of its surface value is left out at
+# most; a larger cutoff would drop components the hull feels (docs/plant.md gives the errors measured).
+MAX_SEA_CUTOFF = 0.01
+
 P, I, O = Causality.PARAMETER, Causality.INPUT, Causality.OUTPUT
 R, B, S, N = Kind.REAL, Kind.BOOLEAN, Kind.STRING, Kind.INTEGER
 
@@ -154,4 +158,11 @@ PLANT_VARIABLES += (
         "buoyancy (positive heavy)", "N", minimum=-MAX_EXCESS_WEIGHT, maximum=MAX_EXCESS_WEIGHT),
     Var("initial_excess_moment", R, P, 0.0, "out-of-trim moment at the start, a longitudinal weight couple "
         "(positive bow heavy)", "N.m", minimum=-MAX_EXCESS_MOMENT, maximum=MAX_EXCESS_MOMENT),
+)
+
+# the sea's cost (docs/plant.md "The sea", cost): appended, so the value references above stay
+PLANT_VARIABLES += (
+    Var("sea_cutoff", R, P, 0.0, "approximation: while no section can emerge, the wave components whose "
+        "attenuation e^(-k d) at the hull's shallowest section is below this are left out of the flow; 0: "
+        "every component (the exact model)", "1", minimum=0.0, maximum=MAX_SEA_CUTOFF),
 )

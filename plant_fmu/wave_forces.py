@@ -210,7 +210,13 @@ class SeaForces:
         s0 = sea.along(north, east) + zc * (r20 * sea.cos_chi + r21 * sea.sin_chi)
         d0 = depth + zc * r22
         emerging = hull.may_emerge(depth, theta, self.highest)
-        uh, wd, ah, ad, grad_down, elevation = sea.line_kinematics(t, hull.line, s0, d0, along, st, emerging)
+        # with sea_cutoff, a hull no section of which can emerge sums only the components it feels: those
+        # attenuated at least to the cutoff at its shallowest section (the first the line visits)
+        flow = sea
+        if sea.cutoff > 0.0 and not emerging:
+            order, _ = hull.line.descending if st > 0.0 else hull.line.ascending
+            flow = sea.prefix(sea.kept_components(d0 - hull.line.x[order[0]] * st))
+        uh, wd, ah, ad, grad_down, elevation = flow.line_kinematics(t, hull.line, s0, d0, along, st, emerging)
         # the submerged fraction of each section (1: no water above it) and the buoyancy emerged ones lose
         wet, lost = hull.wet_all, None
         if emerging:

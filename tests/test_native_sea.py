@@ -84,6 +84,37 @@ def test_the_sea_derivatives_are_the_pythons_bit_for_bit(lib, vehicle_files, nam
         assert python != model.rhs(state, inputs)   # the sea is really there
 
 
+@pytest.mark.parametrize("cutoff", [1e-6, 1e-2])
+@pytest.mark.parametrize("sea", SEAS[:2] + SEAS[3:])
+@pytest.mark.parametrize("name", ["hypothetical-sub", "healey-lienard-sdv"])
+def test_with_sea_cutoff_the_derivatives_are_the_pythons_bit_for_bit(lib, name, sea, cutoff):
+    """The approximation decided and evaluated alike: deep states (components dropped) and shallow ones (the
+    hull may emerge: every component)."""
+    vehicle = load_vehicle(name)
+    code, hs, tp, direction, seed, spectrum = sea
+    seaway = Seaway.from_spec(sea_spec(code, hs, tp, direction, seed, spectrum), vehicle.g, cutoff=cutoff)
+    model, exact = PlantModel.from_vehicle(vehicle, seaway), python_sea_model(vehicle, sea)
+    plant = lib.create(name, sea_state=code, significant_wave_height=hs, peak_period=tp, wave_direction=direction,
+                       wave_seed=seed, spectrum=spectrum, sea_cutoff=cutoff)
+    rng = np.random.default_rng(abs(hash((name, sea, cutoff))) % 2 ** 32)
+    dropped = 0
+    for _ in range(100):
+        state = [7.7 + rng.normal(0, 0.3), *rng.normal(0, 0.1, 2), *rng.normal(0, 0.01, 3),
+                 *rng.uniform(-3000, 3000, 2), rng.uniform(-0.1, 8) * vehicle.length, rng.normal(0, 0.05),
+                 rng.normal(0, 0.3), rng.uniform(-4, 4)]
+        inputs = (*rng.normal(0, 0.1, 3), 7.7)
+        t = float(rng.uniform(0, 2000))
+        python = derivatives(t, state, inputs, model)
+        assert plant.derivatives(state, inputs, t) == python
+        dropped += python != derivatives(t, state, inputs, exact)
+    assert dropped > 0   # the cutoff did leave components out
+
+
+def test_a_sea_cutoff_beyond_its_bound_is_refused_naming_it(lib):
+    with pytest.raises(NativePlantError, match="sea_cutoff"):
+        lib.create("hypothetical-sub", sea_state=4, sea_cutoff=0.5)
+
+
 def test_calm_derivatives_are_untouched_by_the_sea_code(lib):
     plant = lib.create("hypothetical-sub")
     state, inputs = [7.7, 0.1, 0.05, 0.0, 0.01, 0.0, 10.0, 5.0, 30.0, 0.0, 0.02, 0.3], (0.05, 0.0, 0.0, 7.7)
@@ -116,6 +147,19 @@ def test_the_closed_loop_in_sea_state_4_is_bit_identical_with_either_plant(plant
     assert 1.0 < 4 * python["plant.wave_elevation"].std() < 3.0
     calm = run(load_scenario("thesis-depth-60ft"), native_plant_fmu, native_fmu)
     assert np.max(np.abs(python["plant.pitch"] - calm["plant.pitch"])) > 1e-4
+
+
+def test_the_closed_loop_with_sea_cutoff_is_bit_identical_with_either_plant_and_close_to_the_exact(
+        plant_fmu, native_plant_fmu, native_fmu):
+    s = load_scenario("thesis-depth-60ft")
+    sea = dataclasses.replace(s, plant_parameters={"sea_state": 4})
+    cut = dataclasses.replace(s, plant_parameters={"sea_state": 4, "sea_cutoff": 1e-4})
+    python, native = run(cut, plant_fmu, native_fmu), run(cut, native_plant_fmu, native_fmu)
+    for name in python.signals:
+        assert np.array_equal(python[name], native[name]), name
+    exact = run(sea, native_plant_fmu, native_fmu)
+    depth = np.max(np.abs(native["plant.depth"] - exact["plant.depth"]))
+    assert 0.0 < depth < 1e-3 * FT   # changed, by less than a millimetre (docs/plant.md: the measured errors)
 
 
 @pytest.mark.parametrize("build", ["plant_fmu", "native_plant_fmu"])

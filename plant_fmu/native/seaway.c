@@ -23,6 +23,7 @@ struct PlantSea {
     double weight[3][PLANT_SEA_COMPONENTS];   /* A w, A w^2, A w k */
     double chi, cos_chi, sin_chi;             /* direction of travel, clockwise from north */
     double highest;                           /* m: sum of A, no surface the sum makes is higher */
+    double cutoff, cutoff_exponent;           /* sea_cutoff (0: every component), -ln(sea_cutoff) */
     const PlantHull *hull;
     double *flow_re, *flow_im;    /* components: the complex flow factor of the station being summed */
     double *phase_re, *phase_im;  /* components: its e^(i theta) (the elevation) */
@@ -36,8 +37,12 @@ struct PlantSea {
 };
 
 #define LANES 4   /* seaway.LANES */
-#if PLANT_SEA_COMPONENTS % LANES != 0
-#error "the lanes' sums take the components LANES at a time"
+/* the loops over the rows' components run CHUNK at a time (a fixed inner count: GCC -O2 vectorises only loops
+   whose count it knows to be a multiple of the vector's); with sea_cutoff the rows are made for the kept
+   components rounded up to CHUNK (their sums take only the kept ones) */
+#define CHUNK (2 * LANES)
+#if PLANT_SEA_COMPONENTS % CHUNK != 0
+#error "the lanes' sums take the components LANES at a time, the rows CHUNK at a time"
 #endif
 
 /* seaway.py's constants of exp_of and cos_sin (fdlibm's kernels) */
@@ -99,26 +104,28 @@ static inline void cos_sin_kernel(double y, double *co, double *si)
 }
 
 /* does any |y[j]| exceed ANGLE_LIMIT (left to math.cos, math.sin as the Python)? */
-COMPONENT_LOOPS static int any_big_angle(const double *restrict y)
+COMPONENT_LOOPS static int any_big_angle(const double *restrict y, int n)
 {
     int big = 0;
-    for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j)
-        big |= fabs(y[j]) > ANGLE_LIMIT;
+    for (int c = 0; c < n; c += CHUNK)
+        for (int j = c; j < c + CHUNK; ++j)
+            big |= fabs(y[j]) > ANGLE_LIMIT;
     return big;
 }
 
 /* seaway.cos_sin on one row of components: y[j], si[j] = cos(y[j]), sin(y[j]) */
-COMPONENT_LOOPS static void cos_sin_row(double *restrict y, double *restrict si)
+COMPONENT_LOOPS static void cos_sin_row(double *restrict y, double *restrict si, int n)
 {
     double angle[PLANT_SEA_COMPONENTS];
     int j;
-    const int big = any_big_angle(y);
+    const int big = any_big_angle(y, n);
     if (big)
-        memcpy(angle, y, sizeof angle);
-    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
-        cos_sin_kernel(y[j], y + j, si + j);
+        memcpy(angle, y, sizeof(double) * (size_t)n);
+    for (int c = 0; c < n; c += CHUNK)
+        for (j = c; j < c + CHUNK; ++j)
+            cos_sin_kernel(y[j], y + j, si + j);
     if (big)   /* math.cos / math.sin, as the Python */
-        for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
+        for (j = 0; j < n; ++j)
             if (fabs(angle[j]) > ANGLE_LIMIT) {
                 y[j] = cos(angle[j]);
                 si[j] = sin(angle[j]);
@@ -128,49 +135,53 @@ COMPONENT_LOOPS static void cos_sin_row(double *restrict y, double *restrict si)
 /* One row of factors e^(x) (cos y + i sin y) in one pass: x in re, y in co on entry; on return
  * re + i im the factor and co + i si = cos y + i sin y (seaway.exp_of, cos_sin, then the products) */
 COMPONENT_LOOPS static void factor_row(double *restrict re, double *restrict im, double *restrict co,
-                                       double *restrict si)
+                                       double *restrict si, int n)
 {
     int j;
-    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)   /* a loop of its own: both loops vectorise */
-        re[j] = re[j] < EXP_LOWEST ? EXP_LOWEST : re[j];
-    if (any_big_angle(co)) {   /* rare (about 4 days of wave time): the row's phases first, by cos_sin_row */
-        cos_sin_row(co, si);
-        for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+    for (int c = 0; c < n; c += CHUNK)   /* a loop of its own: both loops vectorise */
+        for (j = c; j < c + CHUNK; ++j)
+            re[j] = re[j] < EXP_LOWEST ? EXP_LOWEST : re[j];
+    if (any_big_angle(co, n)) {   /* rare (about 4 days of wave time): the row's phases first, by cos_sin_row */
+        cos_sin_row(co, si, n);
+        for (j = 0; j < n; ++j) {
             const double e = exp_kernel(re[j]);
             re[j] = e * co[j];
             im[j] = e * si[j];
         }
         return;
     }
-    for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
-        double c, s;
-        const double e = exp_kernel(re[j]);
-        cos_sin_kernel(co[j], &c, &s);
-        co[j] = c;
-        si[j] = s;
-        re[j] = e * c;
-        im[j] = e * s;
-    }
+    for (int chunk = 0; chunk < n; chunk += CHUNK)
+        for (j = chunk; j < chunk + CHUNK; ++j) {
+            double c, s;
+            const double e = exp_kernel(re[j]);
+            cos_sin_kernel(co[j], &c, &s);
+            co[j] = c;
+            si[j] = s;
+            re[j] = e * c;
+            im[j] = e * s;
+        }
 }
 
 /* the arguments of a station's direct row: x = -k dd (dd its depth, 0 above the surface), y = w t - k s + eps */
 COMPONENT_LOOPS static void direct_arguments(const PlantSea *sea, double t, double s, double dd, double *restrict x,
-                                             double *restrict y)
+                                             double *restrict y, int n)
 {
-    for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
-        x[j] = -sea->wavenumber[j] * dd;
-        y[j] = sea->omega[j] * t - sea->wavenumber[j] * s + sea->phase[j];
-    }
+    for (int c = 0; c < n; c += CHUNK)
+        for (int j = c; j < c + CHUNK; ++j) {
+            x[j] = -sea->wavenumber[j] * dd;
+            y[j] = sea->omega[j] * t - sea->wavenumber[j] * s + sea->phase[j];
+        }
 }
 
 /* the arguments of a spacing's row (the ratio from station to station): x = k (g st), y = -(k (g along)) */
 COMPONENT_LOOPS static void gap_arguments(const double *restrict k, double gs, double ga, double *restrict x,
-                                          double *restrict y)
+                                          double *restrict y, int n)
 {
-    for (int j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
-        x[j] = k[j] * gs;
-        y[j] = -(k[j] * ga);
-    }
+    for (int c = 0; c < n; c += CHUNK)
+        for (int j = c; j < c + CHUNK; ++j) {
+            x[j] = k[j] * gs;
+            y[j] = -(k[j] * ga);
+        }
 }
 
 /* seaway.lane_sums of one row: the lanes left to right, then lane 0 + lane 1 + ... */
@@ -313,6 +324,8 @@ int plant_sea_create(const PlantParams *params, const char *vehicle_name, const 
     sea->highest = sea->amplitude[0];   /* Seaway.elevation_bound */
     for (j = 1; j < n; ++j)
         sea->highest += sea->amplitude[j];
+    sea->cutoff = params->sea_cutoff;   /* the table's bounds: 0 <= sea_cutoff <= its maximum */
+    sea->cutoff_exponent = sea->cutoff > 0.0 ? -log(sea->cutoff) : 0.0;
     sea->chi = params->wave_direction + PLANT_PI;
     sea->cos_chi = cos(sea->chi);
     sea->sin_chi = sin(sea->chi);
@@ -346,7 +359,7 @@ static double elevation_along(const PlantSea *sea, double t, double s)
     int j;
     for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
         theta[j] = sea->omega[j] * t - sea->wavenumber[j] * s + sea->phase[j];
-    cos_sin_row(theta, si);
+    cos_sin_row(theta, si, PLANT_SEA_COMPONENTS);
     for (j = 0; j < PLANT_SEA_COMPONENTS; ++j)
         theta[j] = sea->amplitude[j] * theta[j];
     return lane_sum(theta);
@@ -428,7 +441,7 @@ void plant_surface_add(const PlantHull *hull, const double x[PLANT_N_BODY], doub
  * lanes' order (seaway.lane_sums); with `step` c is first replaced, in place, by c times the ratio rr + i ri
  * (the previous station's flow times the spacing's factor), made and summed in one pass. */
 COMPONENT_LOOPS static void station_sums(const PlantSea *sea, double *cr, double *ci, const double *rr,
-                                         const double *ri, int step, double out[6])
+                                         const double *ri, int step, int n, double out[6])
 {
     const double *w0 = sea->weight[0], *w1 = sea->weight[1], *w2 = sea->weight[2];
     int b, j, l;
@@ -461,7 +474,7 @@ COMPONENT_LOOPS static void station_sums(const PlantSea *sea, double *cr, double
     Lanes s1r = re * wb, s1i = im * wb;
     memcpy(&wb, w2, sizeof wb);
     Lanes s2r = re * wb, s2i = im * wb;
-    for (j = LANES; j < PLANT_SEA_COMPONENTS; j += LANES) {
+    for (j = LANES; j < n; j += LANES) {
         LOAD_BLOCK(j);
         memcpy(&wb, w0 + j, sizeof wb);
         s0r += re * wb;
@@ -483,7 +496,7 @@ COMPONENT_LOOPS static void station_sums(const PlantSea *sea, double *cr, double
 #else
     double sum[6][LANES];
     if (step)
-        for (j = 0; j < PLANT_SEA_COMPONENTS; ++j) {
+        for (j = 0; j < n; ++j) {
             const double a = cr[j], c = ci[j];
             cr[j] = a * rr[j] - c * ri[j];
             ci[j] = a * ri[j] + c * rr[j];
@@ -494,7 +507,7 @@ COMPONENT_LOOPS static void station_sums(const PlantSea *sea, double *cr, double
             sum[b][l] = cr[l] * w[b][l];
             sum[3 + b][l] = ci[l] * w[b][l];
         }
-    for (j = LANES; j < PLANT_SEA_COMPONENTS; j += LANES)
+    for (j = LANES; j < n; j += LANES)
         for (b = 0; b < 3; ++b)
             for (l = 0; l < LANES; ++l) {
                 sum[b][l] += cr[j + l] * w[b][j + l];
@@ -533,14 +546,28 @@ COMPONENT_LOOPS static double station_elevation(const double *restrict amplitude
     return total;
 }
 
+/* Seaway.kept_components: the first components whose e^(-k d) at depth_top (m) is at least sea_cutoff (k
+ * increases with j), LANES at a time; every component if depth_top is not below the surface */
+static int kept_components(const PlantSea *sea, double depth_top)
+{
+    int j = 0;
+    if (!(depth_top > 0.0))
+        return PLANT_SEA_COMPONENTS;
+    while (j < PLANT_SEA_COMPONENTS && sea->wavenumber[j] * depth_top <= sea->cutoff_exponent)
+        ++j;
+    j = (j + LANES - 1) / LANES * LANES;
+    return j < LANES ? LANES : j;
+}
+
 /* Seaway.line_kinematics: per station the 6 sums over the components into sums[0..5][station]
  * (re: A w, A w^2, A w k; im: A w, A w^2, A w k), and with elevation non-NULL the surface's elevation (m)
  * above each station. */
-static void line_sums(PlantSea *sea, double t, double s0, double depth, double along, double st,
+static void line_sums(PlantSea *sea, double t, double s0, double depth, double along, double st, int count,
                       double *sums[6], double *elevation)
 {
     const PlantHull *hull = sea->hull;
-    const int n = PLANT_SEA_COMPONENTS;
+    const int n = PLANT_SEA_COMPONENTS;   /* the rows' stride; count: the components summed (the first) */
+    const int made = (count + CHUNK - 1) / CHUNK * CHUNK;   /* the components the rows are made for */
     const double *k = sea->wavenumber;
     const int *order = st > 0.0 ? hull->descending : hull->ascending;
     const int *gap_id = st > 0.0 ? hull->descending_gap : hull->ascending_gap;
@@ -559,13 +586,14 @@ static void line_sums(PlantSea *sea, double t, double s0, double depth, double a
             const int id = gap_id[step];
             if (sea->gap_row[id] < 0) {
                 const double gap = hull->gaps[id];
-                gap_arguments(k, gap * st, gap * along, sea->row_arg + (size_t)rows * n, sea->row_cos + (size_t)rows * n);
+                gap_arguments(k, gap * st, gap * along, sea->row_arg + (size_t)rows * n, sea->row_cos + (size_t)rows * n,
+                              made);
                 sea->gap_row[id] = rows++;
             }
             row_of[step] = sea->gap_row[id];
         } else {
             direct_arguments(sea, t, s0 + hull->x[i] * along, wet ? d : 0.0, sea->row_arg + (size_t)rows * n,
-                             sea->row_cos + (size_t)rows * n);
+                             sea->row_cos + (size_t)rows * n, made);
             row_of[step] = rows++;
         }
         previous_wet = wet;
@@ -573,7 +601,7 @@ static void line_sums(PlantSea *sea, double t, double s0, double depth, double a
     /* each row's e^(x) (cos y, sin y), into row_arg (re) and row_exp (im) */
     for (int row = 0; row < rows; ++row)
         factor_row(sea->row_arg + (size_t)row * n, sea->row_exp + (size_t)row * n, sea->row_cos + (size_t)row * n,
-                   sea->row_sin + (size_t)row * n);
+                   sea->row_sin + (size_t)row * n, made);
     /* the stations in visiting order, each flow (and phase) row stepped in place from the previous */
     double *cr = sea->flow_re, *ci = sea->flow_im, *ur = sea->phase_re, *ui = sea->phase_im;
     for (step = 0; step < hull->n; ++step) {
@@ -582,14 +610,14 @@ static void line_sums(PlantSea *sea, double t, double s0, double depth, double a
         const double *co = sea->row_cos + (size_t)row_of[step] * n, *si = sea->row_sin + (size_t)row_of[step] * n;
         double out[6];
         if (direct[step]) {
-            memcpy(cr, re, sizeof(double) * (size_t)n);
-            memcpy(ci, im, sizeof(double) * (size_t)n);
+            memcpy(cr, re, sizeof(double) * (size_t)count);
+            memcpy(ci, im, sizeof(double) * (size_t)count);
             if (elevation) {
-                memcpy(ur, co, sizeof(double) * (size_t)n);
-                memcpy(ui, si, sizeof(double) * (size_t)n);
+                memcpy(ur, co, sizeof(double) * (size_t)count);
+                memcpy(ui, si, sizeof(double) * (size_t)count);
             }
         }
-        station_sums(sea, cr, ci, re, im, !direct[step], out);
+        station_sums(sea, cr, ci, re, im, !direct[step], count, out);
         for (int b = 0; b < 6; ++b)
             sums[b][i] = out[b];
         if (elevation)
@@ -636,7 +664,13 @@ static void generalised_force(PlantSea *sea, double t, const double x[PLANT_N_BO
     const double s0 = (north * sea->cos_chi + east * sea->sin_chi) + zc * (r20 * sea->cos_chi + r21 * sea->sin_chi);
     const double d0 = depth + zc * r22;
     const int emerging = may_emerge(hull, depth, theta, sea->highest);
-    line_sums(sea, t, s0, d0, along, st, sums, emerging ? elevation : NULL);
+    /* with sea_cutoff, a deep hull sums only the components it feels (SeaForces.generalised_force) */
+    int count = PLANT_SEA_COMPONENTS;
+    if (sea->cutoff > 0.0 && !emerging) {
+        const int *order = st > 0.0 ? hull->descending : hull->ascending;
+        count = kept_components(sea, d0 - hull->x[order[0]] * st);
+    }
+    line_sums(sea, t, s0, d0, along, st, count, sums, emerging ? elevation : NULL);
     /* the submerged fraction of each section (1: no water above it) and the buoyancy emerged ones lose */
     if (emerging)
         free_surface(hull, depth, st, ct, sp, cp, sea->highest, elevation, wet, lost);
