@@ -2,7 +2,8 @@
 plant, side by side in one run.
 
     python benchmarks/bench_sea.py [--fmus fmus] [--repeat 3] [--sea-state 4] [--direction-deg 0]
-                                   [--baseline OTHER_SOURCE_TREE]
+                                   [--baseline OTHER_SOURCE_TREE] [--native-only] [--sea-cutoff C]
+    python benchmarks/bench_sea.py --cutoff-errors --sea-cutoff C
 
 The loop is thesis-depth-60ft (400 s simulated, 800 steps of 0.5 s) with the native controller
 (fmus/native/Controller8080.fmu), so that the plant's cost is what differs. The four configurations (plant
@@ -16,8 +17,13 @@ is no result). With --baseline, another source tree's pythonfmu plant (e.g. the 
 archive` it to a folder, `python build.py` there) runs interleaved beside as a fifth and sixth configuration,
 in a process of its own on that tree's code (pythonfmu units in one process share the interpreter's modules:
 two builds' plants there run the same code), and the line "pythonfmu sea run, baseline / this build" says
-how much faster this build's Python sea is (its sea run is compared with this build's too). Not a test:
-numbers vary with load.
+how much faster this build's Python sea is (its sea run is compared with this build's too). --native-only
+leaves the pythonfmu plant out (quick; note that the native calm run then costs less CPU than after pythonfmu
+runs in the same process, so its ratios are higher). --sea-cutoff C adds the sea with the plant parameter
+sea_cutoff = C (the approximation, docs/plant.md) as a third configuration per plant, compares it between
+the builds and prints its largest difference from the exact sea run (depth ft, pitch deg, and relative to
+each recorded column's largest value); --cutoff-errors prints that difference for every bundled scenario
+with a sea instead (the native pair). Not a test: numbers vary with load.
 """
 
 from __future__ import annotations
