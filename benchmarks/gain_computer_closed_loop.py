@@ -1,15 +1,16 @@
-"""Closed loop with gains from the gain computer beside the table: the thesis 60 ft depth change.
+"""Closed loop with gains from the gain computer beside the table: the bundled pairs of issue 21.
 
-    python benchmarks/gain_computer_closed_loop.py [--plant fmus/native/SubmarinePlant.fmu]
-                                                   [--controller fmus/Controller8080.fmu]
+    python benchmarks/gain_computer_closed_loop.py [--plant FMU] [--controller FMU] [PAIR ...]
 
-Runs thesis-depth-60ft (15 kn, a table speed) and the same change at 15.5 kn and at 1.5 kn (between two
-table speeds: the table flies on the 15 kn and 1 kn rows) twice: with the controller FMU (table gains) and
-with the two 8080s in process (ComputedGainsController: the computed-gains control ROM and the gain
-computer, the FMU's A/D words and D/A scaling; Float64Controller of plane_chatter.py gives the FMU
-interface). Prints the largest differences of depth, pitch and planes, and for each run the thesis's cost
-J = integral of (w1 dz^2 + w2 theta^2 + c1 ds^2 + c2 db^2) dt (ft, rad; w1 = 1, w2 = 3000, c = 10) from
-the order change on, which the computed gains minimise for the linear model at the actual speed.
+Runs each bundled pair S and S-computed (the same scenario but `[controller] gain_source = "computed"`)
+through the given FMUs (default the native pair, fmus/native/, else fmus/) and prints, computed minus table:
+the largest differences of depth, pitch and the planes' actual angles over the whole run; the overshoot and
+settling time of both (orchestrator.report.summarize, what `python -m orchestrator compare S S-computed`
+prints beside its overlaid plots); the thesis's cost J = integral of (w1 dz^2 + w2 theta^2 + c1 ds^2 +
+c2 db^2) dt (ft, rad; w1 = 1, w2 = 3000, c = 10) from the first order change on; and the gain computer's
+timing: sets posted, the solution T-states, the interval between sets, from each command change to the first
+set solved for it (from inputs latched at or after the change), and the table run's row changes (table_index).
+PAIR: the table scenarios' names (default: all of PAIRS).
 """
 
 from __future__ import annotations
@@ -17,65 +18,33 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-from plane_chatter import Float64Controller  # noqa: E402
-
-from controller_fmu.build.gain_computer_rom import computed_control_rom, gain_computer  # noqa: E402
-from controller_fmu.firmware_runner import ControllerMachine  # noqa: E402
-from controller_fmu.gain_computer import CLOCK_HZ, ComputedGainsController  # noqa: E402
-from orchestrator.fmu_instance import FmuInstance  # noqa: E402
-from orchestrator.master import run, run_instances  # noqa: E402
+from controller_fmu.gain_computer import CLOCK_HZ  # noqa: E402
+from orchestrator.master import run  # noqa: E402
+from orchestrator.report import summarize  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
 
 FT = 0.3048
-BASE = ROOT / "orchestrator" / "scenarios" / "thesis-depth-60ft.toml"
-CASES = {"thesis-depth-60ft (15 kn)": None, "at 15.5 kn": 15.5 * 1.689, "at 1.5 kn": 1.5 * 1.689}
-CHANGE_S = 100.0
+# the table scenario of each bundled pair; its computed twin is NAME-computed
+PAIRS = ("thesis-speed-change", "speed-change-depth-60ft", "weight-change-15kn", "depth-60ft-12.5kn",
+         "depth-60ft-1.5kn")
+COMPUTED_SUFFIX = "-computed"
 
 
-class DualCpuController(Float64Controller):
-    """The controller FMU's interface around the two 8080s."""
-
-    def __init__(self, controller_fmu: Path, rom_dir: Path):
-        super().__init__(controller_fmu, "lsq5")
-        self.rom_dir = rom_dir
-        self.pair = None
-
-    def initialize(self, start_time=0.0, stop_time=None, parameters=None):
-        super().initialize(start_time, stop_time, parameters)
-        variant = self.values["gains"]
-        image = computed_control_rom(variant, self.rom_dir / variant)
-        self.pair = ComputedGainsController(ControllerMachine(image), gain_computer(variant),
-                                            round(float(self.values["sample_period"]) * CLOCK_HZ))
-
-    def do_step(self, time: float, step: float) -> None:
-        from controller_fmu.controller8080_fmu import adc_words
-        ch, v = self.ch, self.values
-        words = adc_words(v["depth"], v["pitch"], v["speed"], v["ordered_depth"], v["ordered_pitch"], v["c1"],
-                          v["c2"], v["iw1"], v["iw2"])
-        result = self.pair.sample(words, bool(v["error_limiter"]))
-        v["dac_stern"], v["dac_bow"] = result.stern_word, result.bow_word
-        v["stern_plane_order"], v["bow_plane_order"] = ch.STERN.value(result.stern_word), ch.BOW.value(result.bow_word)
+def first_change(scenario) -> float:
+    """s: the first command change of the scenario (the speed or depth order), the start of J."""
+    return min(c.time for c in scenario.changes)
 
 
-def scenario_at(speed_ftps: float | None, tmp: Path):
-    if speed_ftps is None:
-        return load_scenario(BASE)
-    text = BASE.read_text().replace("speed_ftps = 25.34", f"speed_ftps = {speed_ftps:.4f}")
-    path = tmp / f"depth-60ft-{speed_ftps:.3f}.toml"
-    path.write_text(text.replace('name = "thesis-depth-60ft"', f'name = "depth-60ft-u{speed_ftps:.3f}"'))
-    return load_scenario(path)
-
-
-def cost(result) -> float:
+def cost(result, start: float) -> float:
+    """J from `start` (s) on, ft and rad, left-point rule over the recorded samples."""
     t, s = result.time, result.signals
-    keep = t >= CHANGE_S
+    keep = t >= start
     ordered = np.array([result.scenario.commands_at(x)["ordered_depth"] for x in t[keep]])
     dz = (s["plant.depth"][keep] - ordered) / FT
     terms = dz ** 2 + 3000.0 * s["plant.pitch"][keep] ** 2 + 10.0 * (s["plant.stern_plane"][keep] ** 2
@@ -83,29 +52,72 @@ def cost(result) -> float:
     return float(np.sum(terms[:-1] * np.diff(t[keep])))
 
 
+def posts(result) -> tuple[np.ndarray, np.ndarray]:
+    """(s, T-states): when each new set became visible to the control CPU (the step whose gain_solutions
+    grew) and how long its solution took."""
+    t, s = result.time, result.signals
+    new = np.nonzero(np.diff(s["controller.gain_solutions"]))[0] + 1
+    return t[new], s["controller.gain_solution_cycles"][new]
+
+
+def row_changes(result) -> list[tuple[float, int]]:
+    """(s, table_index) each time the table run's pass took another speed row."""
+    t, iu = result.time, result.signals["controller.table_index"]
+    return [(float(t[k]), int(iu[k])) for k in np.nonzero(np.diff(iu))[0] + 1]
+
+
+def _range(values, fmt: str, unit: str) -> str:
+    return f"{format(min(values), fmt)} / {format(float(np.mean(values)), fmt)} / {format(max(values), fmt)} {unit}"
+
+
+def compare_pair(name: str, plant: Path, controller: Path) -> None:
+    table_sc, computed_sc = load_scenario(name), load_scenario(name + COMPUTED_SUFFIX)
+    table, computed = run(table_sc, plant, controller), run(computed_sc, plant, controller)
+    a, b = table.signals, computed.signals
+    diff = {k: float(np.max(np.abs(b[f"plant.{k}"] - a[f"plant.{k}"])))
+            for k in ("depth", "pitch", "stern_plane", "bow_plane")}
+    st, sc = summarize(table), summarize(computed)
+    start = first_change(table_sc)
+
+    def settle(s) -> str:
+        return "n/a" if s.settling_time_s is None else f"{s.settling_time_s:.1f} s"
+
+    print(f"{name} vs {name}{COMPUTED_SUFFIX}:")
+    print(f"  max |computed - table|: depth {diff['depth'] / FT:.3f} ft, pitch {math.degrees(diff['pitch']):.3f} "
+          f"deg, stern {math.degrees(diff['stern_plane']):.2f} deg, bow {math.degrees(diff['bow_plane']):.2f} deg")
+    print(f"  overshoot table / computed {st.overshoot_ft:.2f} / {sc.overshoot_ft:.2f} ft, settling "
+          f"{settle(st)} / {settle(sc)}; J from {start:g} s: table {cost(table, start):,.0f}, computed "
+          f"{cost(computed, start):,.0f}")
+    when, cycles = posts(computed)
+    print(f"  gain computer: {len(when)} sets, the first at {when[0]:g} s ({cycles[0]:,.0f} T-states from reset); "
+          f"solutions min / mean / max {_range(cycles[1:] / CLOCK_HZ, '.3f', 's')}, interval between sets "
+          f"{_range(np.diff(when), '.1f', 's')}")
+    for change in computed_sc.changes:
+        after = np.nonzero(when - cycles / CLOCK_HZ >= change.time)[0]   # latched at or after the change
+        what = ", ".join(sorted(change.values))
+        if after.size:
+            k = after[0]
+            print(f"  {what} at {change.time:g} s: the first set solved after it at {when[k]:g} s, "
+                  f"{when[k] - change.time:g} s later ({cycles[k]:,.0f} T-states = {cycles[k] / CLOCK_HZ:.3f} s "
+                  f"of solution)")
+        else:
+            print(f"  {what} at {change.time:g} s: no set solved after it")
+    rows = row_changes(table)
+    print(f"  table run's speed rows (s, IU): {', '.join(f'{t:g} {iu}' for t, iu in rows[:12])}"
+          f"{' ...' if len(rows) > 12 else ''} ({len(rows)} row changes)")
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    native = ROOT / "fmus" / "native" / "SubmarinePlant.fmu"
-    p.add_argument("--plant", type=Path, default=native if native.exists() else ROOT / "fmus" / "SubmarinePlant.fmu")
-    p.add_argument("--controller", type=Path, default=ROOT / "fmus" / "Controller8080.fmu")
+    native = ROOT / "fmus" / "native"
+    pair_dir = native if (native / "Controller8080.fmu").exists() else ROOT / "fmus"
+    p.add_argument("--plant", type=Path, default=pair_dir / "SubmarinePlant.fmu")
+    p.add_argument("--controller", type=Path, default=pair_dir / "Controller8080.fmu")
+    p.add_argument("pairs", nargs="*", default=list(PAIRS), help="table scenarios (their twins end in -computed)")
     args = p.parse_args(argv)
-    with tempfile.TemporaryDirectory(prefix="gain-computer-loop-") as tmp:
-        tmp = Path(tmp)
-        for label, speed in CASES.items():
-            scenario = scenario_at(speed, tmp)
-            table = run(scenario, args.plant, args.controller)
-            dual = DualCpuController(args.controller, tmp)
-            with FmuInstance(args.plant, "plant") as plant:
-                computed = run_instances(scenario, plant, dual)
-            a, b = table.signals, computed.signals
-            diff = {name: float(np.max(np.abs(a[f"plant.{name}"] - b[f"plant.{name}"]))) for name in
-                    ("depth", "pitch", "stern_plane", "bow_plane")}
-            gc = dual.pair.computer
-            print(f"{label}: max |computed - table| depth {diff['depth'] / FT:.3f} ft, pitch "
-                  f"{math.degrees(diff['pitch']):.3f} deg, stern {math.degrees(diff['stern_plane']):.3f} deg, "
-                  f"bow {math.degrees(diff['bow_plane']):.3f} deg; cost J from {CHANGE_S:g} s: table "
-                  f"{cost(table):.1f}, computed {cost(computed):.1f}; gain computer: {gc.solutions} solutions, "
-                  f"the last took {gc.last_solution_t_states / CLOCK_HZ:.2f} s")
+    print(f"plant {args.plant}, controller {args.controller}")
+    for name in args.pairs:
+        compare_pair(name, args.plant, args.controller)
     return 0
 
 

@@ -27,7 +27,7 @@ from controller_fmu import channels as ch
 from controller_fmu.cpu import CpuError, Timing
 from controller_fmu.firmware_runner import ControllerMachine, FirmwareError
 from controller_fmu.gain_computer import INPUTS as GC_CHANNELS
-from controller_fmu.gain_computer import INPUT_INDEX, WINDOW, GainComputer
+from controller_fmu.gain_computer import INPUT_INDEX, WINDOW, GainComputer, computed_rom_names
 from controller_fmu.variables import CONTROLLER_VARIABLES
 from fmu_common import thesis
 from fmu_common.errors import InputError, ProjectError
@@ -82,13 +82,11 @@ class Controller8080(GuardedSlave):
         if self.firmware:
             raise InputError("parameter 'gain_source' = 'computed' needs the bundled ROMs; parameter "
                              f"'firmware' = {self.firmware!r} must be empty")
-        if self.rate_estimator != ch.RateEstimator.LSQ5.value:
-            raise InputError(f"parameter 'gain_source' = 'computed' is built for rate_estimator 'lsq5' only, "
-                             f"not {self.rate_estimator!r}")
-        base = Path(self.resources) / "gain_computer"
-        symbols = json.loads((base / f"gain_computer_{self.gains}.json").read_text())
-        return ((base / f"controller_computed_{self.gains}.bin").read_bytes(),
-                (base / f"gain_computer_{self.gains}.bin").read_bytes(), symbols["posted_pc"])
+        base = Path(self.resources)
+        control, computer, symbols = computed_rom_names(ch.GainVariant(self.gains),
+                                                        ch.RateEstimator(self.rate_estimator))
+        return ((base / control).read_bytes(), (base / computer).read_bytes(),
+                json.loads((base / symbols).read_text())["posted_pc"])
 
     def _rom_image(self) -> bytes:
         try:

@@ -43,6 +43,7 @@ CONTROLLER = sorted(PYTHONFMU_RUNTIME + FMU_COMMON + PYTHONFMU_FILES + [
     "resources/controller_fmu/gain_computer.py",
     *(f"resources/gain_computer/{n}_{v}.{e}" for v in ("thesis", "full")
       for n, e in (("controller_computed", "bin"), ("gain_computer", "bin"), ("gain_computer", "json"))),
+    *(f"resources/gain_computer/controller_computed_{v}_kalman.bin" for v in ("thesis", "full")),
 ])
 
 

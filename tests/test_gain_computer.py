@@ -123,13 +123,15 @@ def test_state_restores_mid_solution_and_replays_bit_for_bit():
         b.restore_state(b"nonsense")
 
 
-@pytest.fixture(scope="module")
-def control_roms(tmp_path_factory):
+@pytest.fixture(scope="module", params=list(ch.RateEstimator), ids=lambda e: e.value)
+def control_roms(request, tmp_path_factory):
+    """(table ROM, computed-gains ROM) of the thesis gains for one rate estimator."""
     from controller_fmu.build.gain_computer_rom import computed_control_rom
     from controller_fmu.build.roms import build_roms
     out = tmp_path_factory.mktemp("roms")
-    _, table_images = build_roms(out)
-    return table_images[ch.GainVariant.THESIS], computed_control_rom(Variant.THESIS, out / "computed")
+    _, table_images = build_roms(out, request.param)
+    return table_images[ch.GainVariant.THESIS], computed_control_rom(Variant.THESIS, out / "computed",
+                                                                       request.param)
 
 
 def test_the_control_cpu_flies_on_the_table_until_the_first_set_then_on_the_window(control_roms):

@@ -37,10 +37,11 @@ def controller(fmu_dir):
     return fmu_dir / "Controller8080.fmu"
 
 
-def test_computed_gains_fly_the_table_until_posted_then_the_solution(controller):
+@pytest.mark.parametrize("estimator", [e.value for e in ch.RateEstimator])
+def test_computed_gains_fly_the_table_until_posted_then_the_solution(controller, estimator):
     with FmuInstance(controller) as table, FmuInstance(controller) as comp:
-        table.initialize()
-        comp.initialize(parameters={"gain_source": "computed"})
+        table.initialize(parameters={"rate_estimator": estimator})
+        comp.initialize(parameters={"gain_source": "computed", "rate_estimator": estimator})
         t_rows, c_rows = _run(table, 8, **_inputs()), _run(comp, 8, **_inputs())
     first = next(k for k, r in enumerate(c_rows) if r[4] == 1)
     assert first >= 1 and all(r[3] for r in c_rows[:first])               # busy, no set yet

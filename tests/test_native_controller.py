@@ -139,10 +139,11 @@ def test_outputs_are_bit_identical_on_the_thesis_run(fmu_dir, native_fmu, exact_
     assert _side_by_side(fmu_dir, native_fmu, rows, exact_timing=exact_timing) == 800
 
 
-def test_computed_gains_are_bit_identical_on_the_thesis_run(fmu_dir, native_fmu):
+@pytest.mark.parametrize("estimator", ["lsq5", "kalman"])
+def test_computed_gains_are_bit_identical_on_the_thesis_run(fmu_dir, native_fmu, estimator):
     """gain_source = "computed": both 8080s in both builds, the gain computer's outputs included."""
     rows = _thesis_inputs(fmu_dir)
-    assert _side_by_side(fmu_dir, native_fmu, rows, gain_source="computed") == 800
+    assert _side_by_side(fmu_dir, native_fmu, rows, gain_source="computed", rate_estimator=estimator) == 800
 
 
 @pytest.mark.parametrize("parameters", [{"exact_timing": False}, {"exact_timing": True},
@@ -151,7 +152,8 @@ def test_computed_gains_are_bit_identical_on_the_thesis_run(fmu_dir, native_fmu)
                                                                        "exact_timing": True},
                                         {"sample_period": 0.25, "clock_frequency": 1.0e6},
                                         {"gain_source": "computed"},
-                                        {"gain_source": "computed", "gains": "full", "exact_timing": True}])
+                                        {"gain_source": "computed", "gains": "full", "exact_timing": True},
+                                        {"gain_source": "computed", "rate_estimator": "kalman"}])
 def test_outputs_are_bit_identical_on_random_inputs(fmu_dir, native_fmu, parameters):
     h = parameters.get("sample_period", 0.5)
     py, nat = Slave(fmu_dir / "Controller8080.fmu", "py"), Slave(native_fmu, "native")

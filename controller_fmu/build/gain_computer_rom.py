@@ -19,7 +19,8 @@ from controller_fmu.build.roms import FIRMWARE, STATE_LSB, VEHICLE, _db
 from controller_fmu.build.toolchain import AssemblyResult, assemble
 from controller_fmu.design import fp24_riccati as fr
 from controller_fmu.cpu import Timing
-from controller_fmu.gain_computer import WINDOW_BANKS, WINDOW_BUSY, WINDOW_SEQ, WINDOW_VALID, GainComputer
+from controller_fmu.gain_computer import (WINDOW_BANKS, WINDOW_BUSY, WINDOW_SEQ, WINDOW_VALID, GainComputer,
+                                         computed_rom_names)
 from controller_fmu.design.linear_model import linear_model
 from controller_fmu.design.riccati import steady_gains
 from controller_fmu.gain_table import THESIS_SCHEDULE, Variant
@@ -156,43 +157,37 @@ def gain_computer(variant: Variant | str, timing: Timing = Timing.DATASHEET) -> 
     return GainComputer(image, symbols["POSTED"] + 2, timing)
 
 
-def computed_control_rom(variant: Variant | str, out_dir: Path) -> bytes:
+def computed_control_rom(variant: Variant | str, out_dir: Path,
+                         estimator: ch.RateEstimator = ch.RateEstimator.LSQ5) -> bytes:
     """The control ROM that takes its gains from the window once the gain computer has posted a set
-    (gain_window.asm over controller.asm; the table stays for the time before the first set)."""
+    (gain_window.asm over the table ROM's code, with kalman.asm for the Kalman rates; the table stays for
+    the time before the first set)."""
     variant = Variant.parse(variant)
+    kal = estimator is ch.RateEstimator.KALMAN
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     equ, win, tab = (out_dir / n for n in ("controller_equ.asm", "gain_window_equ.asm",
-                                           "controller_tables.asm"))
+                                           f"controller_tables{'_kalman' if kal else ''}.asm"))
     atomic_write(equ, ch.firmware_equates())
     atomic_write(win, window_equates())
-    atomic_write(tab, roms.tables_source())
+    atomic_write(tab, roms.tables_source(estimator))
+    extra = [FIRMWARE / "kalman.asm"] if kal else []
     code = assemble([equ, win, FIRMWARE / "controller.asm", FIRMWARE / "fp24.asm", FIRMWARE / "heading.asm",
-                     FIRMWARE / "trim.asm", FIRMWARE / "gain_window.asm", tab], out_dir, name="controller_computed")
+                     FIRMWARE / "trim.asm", *extra, FIRMWARE / "gain_window.asm", tab], out_dir,
+                    name=f"controller_computed{'_kalman' if kal else ''}")
     return roms.rom_image(code, ch.GainVariant(variant.value))
 
 
-# Where the controller FMU carries the computed-gains ROMs (a folder of their own: resources/*.bin are the
-# table ROMs the golden record digests, and these add to them without changing any).
-BUNDLE_DIR = "gain_computer"
-
-
-def computed_rom_names(variant: Variant | str) -> tuple[str, str, str]:
-    """The bundled files of a variant's computed-gains mode, relative to resources/: the control ROM
-    (gain_window.asm over the table ROM's code), the gain computer's ROM, and its POSTED address (JSON)."""
-    v = Variant.parse(variant).value
-    return (f"{BUNDLE_DIR}/controller_computed_{v}.bin", f"{BUNDLE_DIR}/gain_computer_{v}.bin",
-            f"{BUNDLE_DIR}/gain_computer_{v}.json")
-
-
 def bundle() -> dict[str, bytes]:
-    """The controller FMU's resources for gain_source = "computed", per gain variant (5-point rates)."""
+    """The controller FMU's resources for gain_source = "computed": per gain variant the control ROM for each
+    rate estimator, the gain computer's ROM and its symbols."""
     import json
     files = {}
     with tempfile.TemporaryDirectory(prefix="computed-rom-") as tmp:
         for variant in Variant:
-            control, computer, symbols = computed_rom_names(variant)
-            files[control] = computed_control_rom(variant, Path(tmp) / variant.value)
+            for estimator in ch.RateEstimator:
+                control, computer, symbols = computed_rom_names(ch.GainVariant(variant.value), estimator)
+                files[control] = computed_control_rom(variant, Path(tmp) / variant.value, estimator)
             image, syms = rom(variant)
             files[computer] = image
             files[symbols] = json.dumps({"posted_pc": syms["POSTED"] + 2, "rejected": program_for(variant)

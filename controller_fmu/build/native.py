@@ -194,7 +194,7 @@ def model_header(guid: str) -> str:
         f"#define CTL_GC_BANK_SIZE {gcm.WINDOW_BANKS[1] - gcm.WINDOW_BANKS[0]}",
         f"#define CTL_GC_SEQ_OFFSET {gcm.WINDOW_SEQ - gcm.WINDOW}",
         f"#define CTL_GC_SOLUTION_BUDGET {gcm.SOLUTION_BUDGET}u",
-        f"#define CTL_GC_BUNDLE_DIR {c_string(gcr.BUNDLE_DIR)}",
+        f"#define CTL_GC_BUNDLE_DIR {c_string(gcm.BUNDLE_DIR)}",
         "static const int CTL_GC_INPUT_INDEX[] = {" + ", ".join(str(k) for k in gcm.INPUT_INDEX) + "};",
         "/* PC after the HLT that follows a post, per gain variant (CTL_GAIN_VARIANTS order) */",
         "static const unsigned CTL_GC_POSTED_PC[] = {"

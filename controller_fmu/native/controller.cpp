@@ -394,10 +394,10 @@ bool read_rom(glue_instance *inst, uint8_t *rom, size_t *length, bool computed) 
             return false;
         }
         // channels.rom_name: the 5-point ROMs have no suffix, the Kalman ones "_kalman";
-        // gain_source = "computed": gain_computer_rom.computed_rom_names
+        // gain_source = "computed": gain_computer.computed_rom_names (the same suffixes)
         if (computed)
-            std::snprintf(path, sizeof path, "%s/%s/controller_computed_%s.bin", glue_resources(inst),
-                          CTL_GC_BUNDLE_DIR, gains);
+            std::snprintf(path, sizeof path, "%s/%s/controller_computed_%s%s.bin", glue_resources(inst),
+                          CTL_GC_BUNDLE_DIR, gains, CTL_RATE_ESTIMATOR_SUFFIXES[which]);
         else
             std::snprintf(path, sizeof path, "%s/controller_%s%s.bin", glue_resources(inst), gains,
                           CTL_RATE_ESTIMATOR_SUFFIXES[which]);
@@ -406,11 +406,6 @@ bool read_rom(glue_instance *inst, uint8_t *rom, size_t *length, bool computed) 
     if (computed && firmware[0]) {
         glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: parameter 'gain_source' = "
                  "'computed' needs the bundled ROMs; parameter 'firmware' = '%s' must be empty", firmware);
-        return false;
-    }
-    if (computed && which != 0) {
-        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: parameter 'gain_source' = "
-                 "'computed' is built for rate_estimator 'lsq5' only, not '%s'", estimator);
         return false;
     }
     const char *what = firmware[0] ? "parameter 'firmware' = '" : "bundled ROM '";
