@@ -31,8 +31,8 @@ from orchestrator.scenario import load_scenario  # noqa: E402
 
 FT = 0.3048
 # the table scenario of each bundled pair; its computed twin is NAME-computed
-PAIRS = ("thesis-speed-change", "speed-change-depth-60ft", "weight-change-15kn", "depth-60ft-12.5kn",
-         "depth-60ft-1.5kn")
+PAIRS = ("thesis-speed-change", "speed-change-depth-60ft", "weight-change-15kn", "weight-change-15kn-kalman",
+         "depth-60ft-12.5kn", "depth-60ft-1.5kn")
 COMPUTED_SUFFIX = "-computed"
 
 

@@ -2,6 +2,8 @@
 
     python tests/golden/results.py --record    # rewrite results.json from the checked-out code
                                                # (the scenarios it already holds; all bundled ones if new)
+    python tests/golden/results.py --add S ... # record scenarios S and resources not yet held, leaving
+                                               # every recorded digest as it is (refused if one differs)
 
 Recorded at commit d8db0a4 (before the issue-10 restructuring). What is digested, each through the
 project's own commands so that internal names may change freely:
@@ -57,6 +59,11 @@ plane orders, D/A words and flags included, kept its digest (compared before re-
 Re-recorded when the trim loop got its gain for the vehicle file's pumps (design/trim.py: full flow at 0.25 deg
 beyond the dead band, was 1.0; T_f = 50 s, was 100 s): the four ROMs alone (TALPHA and TKIU); no bundled
 recorded run switches the trim loop on, and every run's digest is unchanged (compared before re-recording).
+Added (issue 21, `--add`): the gain computer's bundled ROMs (resources/gain_computer/: its ROM per gain
+variant, the computed-gains control ROMs for both rate estimators, the POSTED symbols) and two runs with
+gain_source = "computed", speed-change-depth-60ft-computed (thesis gains, 5-point rates: the gain computer
+re-solving as the speed falls) and weight-change-15kn-kalman-computed (the Kalman ROM's computed-gains
+build, a weight change mid-run); nothing recorded before was re-recorded.
 """
 
 from __future__ import annotations
@@ -82,6 +89,7 @@ from controller_fmu.gain_table import GainTable, Variant  # noqa: E402
 RECORD = Path(__file__).with_name("results.json")
 VEHICLES = ("hypothetical-sub", "healey-lienard-sdv")
 VARIANTS = ("thesis", "full")
+GAIN_COMPUTER_DIR = "gain_computer"      # resources/gain_computer/: the ROMs of gain_source = "computed"
 
 
 def _sha(data: bytes) -> str:
@@ -93,11 +101,11 @@ def _run(*args: str, cwd: Path = ROOT) -> None:
 
 
 def fmu_resources(controller_fmu: Path) -> dict[str, str]:
-    """The ROM images and gain tables the controller FMU carries."""
+    """The ROM images and gain tables the controller FMU carries (those of gain_source = "computed" too)."""
     with zipfile.ZipFile(controller_fmu) as z:
         return {name: _sha(z.read(name)) for name in sorted(z.namelist())
-                if name.startswith("resources/") and name.endswith((".bin", ".json"))
-                and "/" not in name[len("resources/"):] and not name.endswith(".sym.json")}
+                if name.rpartition("/")[0] in ("resources", f"resources/{GAIN_COMPUTER_DIR}")
+                and name.endswith((".bin", ".json")) and not name.endswith(".sym.json")}
 
 
 def gain_tables(tmp: Path) -> dict[str, float]:
@@ -192,10 +200,38 @@ def digest_all(fmu_dir: Path, scenarios: list[str] | None = None) -> dict:
                            scenario_runs(fmu_dir, tmp, scenarios or bundled_scenarios())))}
 
 
+def add(scenarios: list[str]) -> int:
+    """Record `scenarios` and the FMU resources not yet in results.json; every recorded digest stays, and a
+    recorded resource that differs now refuses the whole (that is a --record, with its reason above)."""
+    record = json.loads(RECORD.read_text())
+    held = sorted(set(scenarios) & set(record["scenario_runs"]))
+    if held:
+        print(f"results.py: error: already recorded: {', '.join(held)}", file=sys.stderr)
+        return 2
+    with tempfile.TemporaryDirectory() as fmus, tempfile.TemporaryDirectory() as tmp:
+        _run("build.py", "--out", fmus)
+        resources = fmu_resources(Path(fmus) / "Controller8080.fmu")
+        changed = [k for k, v in record["fmu_resources"].items() if resources.get(k) != v]
+        if changed:
+            print(f"results.py: error: recorded resources differ now: {', '.join(changed)}", file=sys.stderr)
+            return 2
+        digests, fingerprints = scenario_runs(Path(fmus), Path(tmp), scenarios)
+    record["fmu_resources"] = resources
+    record["scenario_runs"].update(digests)
+    record["plant_fingerprints"].update(fingerprints)
+    RECORD.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+    print(f"wrote {RECORD}: added {', '.join(scenarios)}")
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--record", action="store_true", help="rewrite results.json")
+    parser.add_argument("--add", nargs="+", metavar="SCENARIO",
+                        help="add these scenarios' runs and any new FMU resources to results.json")
     args = parser.parse_args()
+    if args.add:
+        return add(args.add)
     # the scenarios already recorded (the test's cost stays what it was); every bundled one for a new record
     scenarios = sorted(json.loads(RECORD.read_text())["scenario_runs"]) if RECORD.is_file() else None
     with tempfile.TemporaryDirectory() as fmus:
