@@ -53,11 +53,18 @@ def cost(result, start: float) -> float:
 
 
 def posts(result) -> tuple[np.ndarray, np.ndarray]:
-    """(s, T-states): when each new set became visible to the control CPU (the step whose gain_solutions
-    grew) and how long its solution took."""
+    """(s, T-states): the sample at which the control CPU first flew on each new set, and how long its
+    solution took. A row of the record holds the outputs of the step that ended there, so the step whose
+    gain_solutions grew began one row earlier."""
     t, s = result.time, result.signals
     new = np.nonzero(np.diff(s["controller.gain_solutions"]))[0] + 1
-    return t[new], s["controller.gain_solution_cycles"][new]
+    return t[new - 1], s["controller.gain_solution_cycles"][new]
+
+
+def latched(when: np.ndarray, cycles: np.ndarray, h: float) -> np.ndarray:
+    """s: the sample at which each set's solution read its inputs: the last one at least its T-states
+    before the sample it was first used at."""
+    return np.floor((when - cycles / CLOCK_HZ) / h + 1e-9) * h
 
 
 def row_changes(result) -> list[tuple[float, int]]:
@@ -92,14 +99,15 @@ def compare_pair(name: str, plant: Path, controller: Path) -> None:
     print(f"  gain computer: {len(when)} sets, the first at {when[0]:g} s ({cycles[0]:,.0f} T-states from reset); "
           f"solutions min / mean / max {_range(cycles[1:] / CLOCK_HZ, '.3f', 's')}, interval between sets "
           f"{_range(np.diff(when), '.1f', 's')}")
+    read = latched(when, cycles, computed_sc.sample_period)
     for change in computed_sc.changes:
-        after = np.nonzero(when - cycles / CLOCK_HZ >= change.time)[0]   # latched at or after the change
+        after = np.nonzero(read >= change.time - 1e-9)[0]
         what = ", ".join(sorted(change.values))
         if after.size:
             k = after[0]
-            print(f"  {what} at {change.time:g} s: the first set solved after it at {when[k]:g} s, "
-                  f"{when[k] - change.time:g} s later ({cycles[k]:,.0f} T-states = {cycles[k] / CLOCK_HZ:.3f} s "
-                  f"of solution)")
+            print(f"  {what} at {change.time:g} s: the first set solved after it read its inputs at "
+                  f"{read[k]:g} s ({cycles[k]:,.0f} T-states = {cycles[k] / CLOCK_HZ:.3f} s) and was flown from "
+                  f"{when[k]:g} s, {when[k] - change.time:g} s after the change")
         else:
             print(f"  {what} at {change.time:g} s: no set solved after it")
     rows = row_changes(table)
