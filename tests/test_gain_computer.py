@@ -125,19 +125,48 @@ def test_state_restores_mid_solution_and_replays_bit_for_bit():
 
 @pytest.fixture(scope="module", params=list(ch.RateEstimator), ids=lambda e: e.value)
 def control_roms(request, tmp_path_factory):
-    """(table ROM, computed-gains ROM) of the thesis gains for one rate estimator."""
+    """(table ROM, computed-gains ROM, the computed ROM's symbols) of the thesis gains for one rate
+    estimator."""
+    import json
     from controller_fmu.build.gain_computer_rom import computed_control_rom
     from controller_fmu.build.roms import build_roms
     out = tmp_path_factory.mktemp("roms")
     _, table_images = build_roms(out, request.param)
-    return table_images[ch.GainVariant.THESIS], computed_control_rom(Variant.THESIS, out / "computed",
-                                                                       request.param)
+    computed = computed_control_rom(Variant.THESIS, out / "computed", request.param)
+    stem = "controller_computed" + ("_kalman" if request.param is ch.RateEstimator.KALMAN else "")
+    return (table_images[ch.GainVariant.THESIS], computed,
+            json.loads((out / "computed" / f"{stem}.sym.json").read_text()))
+
+
+def test_the_computed_gains_rom_is_the_table_rom_with_the_window_code_before_its_tables(control_roms):
+    """Byte for byte: the table ROM's code (with kalman.asm for the Kalman one) up to its tables, but for
+    the 3 bytes at GSET (JMP GWIN) and the addresses of the tables, which lie gain_window.asm's 30 bytes
+    further on; then gain_window.asm's code, then the table ROM's tables and gains."""
+    table_rom, computed_rom, sym = control_roms
+    gset, gwin, gwend = sym["GSET"], sym["GWIN"], sym["GWEND"]
+    shift = gwend - gwin
+    assert computed_rom[gset:gset + 3] == bytes((0xC3, gwin & 0xFF, gwin >> 8))       # JMP GWIN
+    assert computed_rom[gwend:] == table_rom[gwin:] and shift == 30
+
+    def word(rom, i):
+        return rom[i] | rom[i + 1] << 8
+
+    moved, i = 0, 0
+    while i < gwin:
+        if gset <= i < gset + 3 or computed_rom[i] == table_rom[i]:
+            i += 1
+            continue
+        # a differing byte is part of a table address: its word (here or from the byte before) moved
+        start = next(j for j in (i - 1, i) if word(table_rom, j) >= gwin
+                     and word(computed_rom, j) == word(table_rom, j) + shift)
+        moved, i = moved + 1, start + 2
+    assert moved > 5                                         # DWTS, DEFK, HGAINS, GAINS ... are referenced
 
 
 def test_the_control_cpu_flies_on_the_table_until_the_first_set_then_on_the_window(control_roms):
     from controller_fmu.firmware_runner import ControllerMachine
     from controller_fmu.gain_computer import ComputedGainsController
-    table_rom, computed_rom = control_roms
+    table_rom, computed_rom, _ = control_roms
     pair = ComputedGainsController(ControllerMachine(computed_rom), gain_computer(Variant.THESIS), SAMPLE)
     table = ControllerMachine(table_rom)
     # 150 ft deep, 10 ft above the order, pitch 2 deg, 12.3 kn (table row IU 12), c1 = 8.8 (the table
