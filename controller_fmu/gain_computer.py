@@ -35,6 +35,7 @@ INPUTS = (ch.SPEED, ch.C1, ch.C2, ch.IW1, ch.IW2)
 # where those words sit in the control CPU's nine A/D words (channels.AdcWords order)
 INPUT_INDEX = tuple(ch.INPUTS.index(c) for c in INPUTS)
 _STATE = struct.Struct("<qqqqqq")
+_MAGIC = b"GC80\x01"
 # Where the controller FMU carries the computed-gains ROMs (a folder of their own: resources/*.bin are the
 # table ROMs, and these add to them without changing any; built by build/gain_computer_rom.bundle).
 BUNDLE_DIR = "gain_computer"
@@ -47,7 +48,6 @@ def computed_rom_names(variant: ch.GainVariant, estimator: ch.RateEstimator) -> 
     v = variant.value
     return (f"{BUNDLE_DIR}/controller_computed_{ch.rom_name(variant, estimator)[len('controller_'):]}",
             f"{BUNDLE_DIR}/gain_computer_{v}.bin", f"{BUNDLE_DIR}/gain_computer_{v}.json")
-_MAGIC = b"GC80\x01"
 
 
 class GainComputer:
