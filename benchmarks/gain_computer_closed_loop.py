@@ -34,6 +34,7 @@ FT = 0.3048
 PAIRS = ("thesis-speed-change", "speed-change-depth-60ft", "weight-change-15kn", "weight-change-15kn-kalman",
          "depth-60ft-12.5kn", "depth-60ft-1.5kn")
 COMPUTED_SUFFIX = "-computed"
+FIRST_SETS = 12          # sets listed after each command change
 
 
 def first_change(scenario) -> float:
@@ -108,6 +109,9 @@ def compare_pair(name: str, plant: Path, controller: Path) -> None:
             print(f"  {what} at {change.time:g} s: the first set solved after it read its inputs at "
                   f"{read[k]:g} s ({cycles[k]:,.0f} T-states = {cycles[k] / CLOCK_HZ:.3f} s) and was flown from "
                   f"{when[k]:g} s, {when[k] - change.time:g} s after the change")
+            later = when[after[:FIRST_SETS]] - change.time
+            print(f"    the first {len(later)} sets after it were flown from (s after the change): "
+                  f"{', '.join(f'{x:g}' for x in later)}")
         else:
             print(f"  {what} at {change.time:g} s: no set solved after it")
     rows = row_changes(table)
