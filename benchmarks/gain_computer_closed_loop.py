@@ -7,10 +7,11 @@ through the given FMUs (default the native pair, fmus/native/, else fmus/) and p
 the largest differences of depth, pitch and the planes' actual angles over the whole run; the overshoot and
 settling time of both (orchestrator.report.summarize, what `python -m orchestrator compare S S-computed`
 prints beside its overlaid plots); the thesis's cost J = integral of (w1 dz^2 + w2 theta^2 + c1 ds^2 +
-c2 db^2) dt (ft, rad; w1 = 1, w2 = 3000, c = 10) from the first order change on; and the gain computer's
-timing: sets posted, the solution T-states, the interval between sets, from each command change to the first
-set solved for it (from inputs latched at or after the change), and the table run's row changes (table_index).
-PAIR: the table scenarios' names (default: all of PAIRS).
+c2 db^2) dt (ft, rad; w1 = 1, w2 = 3000, c = 10) from the first command change on; and the gain computer's
+timing: sets posted, the solution T-states, the interval between sets, for each command change the first
+sets solved from inputs read at or after it and the samples the control CPU first flew on them, and the
+table run's row changes (table_index). PAIR: the table scenarios' names (default: all of PAIRS); an unknown
+one exits 2 with the scenario loader's message.
 """
 
 from __future__ import annotations
@@ -27,9 +28,9 @@ sys.path.insert(0, str(ROOT))
 from controller_fmu.gain_computer import CLOCK_HZ  # noqa: E402
 from orchestrator.master import run  # noqa: E402
 from orchestrator.report import summarize  # noqa: E402
-from orchestrator.scenario import load_scenario  # noqa: E402
+from fmu_common.units import FT  # noqa: E402
+from orchestrator.scenario import ScenarioError, load_scenario  # noqa: E402
 
-FT = 0.3048
 # the table scenario of each bundled pair; its computed twin is NAME-computed
 PAIRS = ("thesis-speed-change", "speed-change-depth-60ft", "weight-change-15kn", "weight-change-15kn-kalman",
          "depth-60ft-12.5kn", "depth-60ft-1.5kn")
@@ -78,8 +79,8 @@ def _range(values, fmt: str, unit: str) -> str:
     return f"{format(min(values), fmt)} / {format(float(np.mean(values)), fmt)} / {format(max(values), fmt)} {unit}"
 
 
-def compare_pair(name: str, plant: Path, controller: Path) -> None:
-    table_sc, computed_sc = load_scenario(name), load_scenario(name + COMPUTED_SUFFIX)
+def compare_pair(table_sc, computed_sc, plant: Path, controller: Path) -> None:
+    name = table_sc.name
     table, computed = run(table_sc, plant, controller), run(computed_sc, plant, controller)
     a, b = table.signals, computed.signals
     diff = {k: float(np.max(np.abs(b[f"plant.{k}"] - a[f"plant.{k}"])))
@@ -127,9 +128,14 @@ def main(argv=None) -> int:
     p.add_argument("--controller", type=Path, default=pair_dir / "Controller8080.fmu")
     p.add_argument("pairs", nargs="*", default=list(PAIRS), help="table scenarios (their twins end in -computed)")
     args = p.parse_args(argv)
+    try:
+        pairs = [(load_scenario(name), load_scenario(name + COMPUTED_SUFFIX)) for name in args.pairs]
+    except ScenarioError as exc:
+        print(f"gain_computer_closed_loop: error: {exc}", file=sys.stderr)
+        return 2
     print(f"plant {args.plant}, controller {args.controller}")
-    for name in args.pairs:
-        compare_pair(name, args.plant, args.controller)
+    for table_sc, computed_sc in pairs:
+        compare_pair(table_sc, computed_sc, args.plant, args.controller)
     return 0
 
 
