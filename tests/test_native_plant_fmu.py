@@ -30,10 +30,13 @@ from plant_fmu.vehicle import VEHICLE_DIR, bundled_vehicles
 ROOT = Path(__file__).resolve().parent.parent
 OUTPUTS = [v.name for v in PLANT_VARIABLES if v.causality.value == "output"]
 VR, KIND = value_references(PLANT_VARIABLES)
-# the bundled runs in calm water that change an order (the native plant refuses a sea so far; a run
-# without a change holds trim: nothing to compare)
+# the bundled runs in calm water that change an order (a run without a change holds trim: nothing to
+# compare); the computed-gains twins of table runs are left to test_native_controller, which compares the two
+# controller builds with computed gains on the thesis run and on random inputs: here they would only repeat
+# the plant's comparison, at 30-60 s each with the Python gain computer
 SCENARIOS = [name for name, path in bundled_scenarios().items()
-             if load_scenario(path).sea_state == 0 and load_scenario(path).changes]
+             if load_scenario(path).sea_state == 0 and load_scenario(path).changes
+             and load_scenario(path).controller_parameters.get("gain_source") != "computed"]
 
 
 @pytest.fixture(scope="module")
