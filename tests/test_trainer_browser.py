@@ -473,9 +473,86 @@ def test_everything_needed_to_fly_is_on_one_screen(browser, server, viewport):
         assert _outside_viewport(trainer.page, FLYING) == []
         if viewport == CONSOLE:
             trainer.screenshot("console")
+        # the 8080 tab with the gain computer's set shown fits as well, the right column without scrolling
+        trainer.tab("autopilot")
+        _computed_gains_posted(trainer)
+        assert _outside_viewport(trainer.page, GAIN_PANEL) == []
+        assert trainer.page.evaluate("(c => c.scrollHeight <= c.clientHeight)(document.getElementById('controls'))")
         assert trainer.console_errors == []
     finally:
         trainer.close()
+
+
+GAIN_PANEL = ("gain-source-table", "gain-source-computed", "gain-source-readout", "gain-busy-readout",
+              "gain-cycles-readout", "gain-posted-readout",
+              *(f"gain-{plane}-{i}" for plane in ("stern", "bow") for i in range(1, 5)))
+
+
+def _step_until(trainer, condition: str, most: int = 40) -> None:
+    """Single steps (the Step button) until the JavaScript condition on the latest sample `s` holds."""
+    for steps in range(most + 1):
+        if trainer.page.evaluate(f"(s => Boolean(s && ({condition})))(window.trainer.state.last)"):
+            return
+        if steps == most:
+            break
+        t = trainer.page.evaluate("window.trainer.state.status.t_s")
+        trainer.page.click("#step-button")
+        trainer.wait_for(f"window.trainer.state.last && window.trainer.state.last.t_s > {t}")
+    raise AssertionError(f"not after {most} steps: {condition}")
+
+
+def _computed_gains_posted(trainer) -> dict:
+    """The computed switch thrown, stepped until the first set is posted: that sample."""
+    trainer.page.check("#gain-source-computed")
+    trainer.wait_for("window.trainer.state.status.gain_source === 'computed' && !window.trainer.state.status.running"
+                     " && window.trainer.state.status.t_s === 0")
+    _step_until(trainer, "s.gain_solutions >= 1")
+    return trainer.page.evaluate("window.trainer.state.last")
+
+
+def _shown_gains(trainer) -> dict:
+    return {plane: [float(trainer.text(f"gain-{plane}-{i}").replace(",", "").replace(MINUS, "-"))
+                    for i in range(1, 5)] for plane in ("stern", "bow")}
+
+
+def test_the_8080_panel_shows_the_gain_computer_solving_and_its_new_set(trainer):
+    """Table mode says the row; switched to computed the panel shows the second 8080 busy from t = 0, then
+    its set (the numbers the server sent), T-states and seconds at 2 MHz; a weight change makes it busy while
+    the table keeps the old set, and the new set arrives some samples later, its changed gains marked."""
+    trainer.tab("autopilot")
+    trainer.wait_for("document.getElementById('gain-source-readout').textContent !== '–'")
+    assert trainer.text("gain-source-readout") == "table, its row chosen at the first pass"   # t = 0
+    _step_until(trainer, "s.t_s > 0", most=1)
+    assert trainer.text("gain-source-readout") == "table, 15 kn row, iw1 3, iw2 3, ÷ c 10.0 / 10.0"
+    assert trainer.text("gain-busy-readout") == "not used (table)" and trainer.text("gain-stern-1") == "–"
+    assert trainer.page.is_checked("#gain-source-table")
+    first = _computed_gains_posted(trainer)
+    assert trainer.page.is_checked("#gain-source-computed")
+    assert trainer.text("gain-source-readout") == "computed: the newest of 1 set posted"
+    assert _shown_gains(trainer) == first["gains"]
+    cycles = first["gain_solution_cycles"]
+    assert trainer.text("gain-cycles-readout") == f"{cycles:,} T-states = {cycles / 2e6:.3f} s at 2 MHz"
+    ago = first["t_s"] - first["gain_posted_s"]
+    assert trainer.text("gain-posted-readout") == f"at {first['gain_posted_s']:.2f} s, {ago:.1f} s ago"
+    trainer.tab("weights")
+    trainer.page.fill("#iw1", "5")
+    trainer.page.click("#weights-button")
+    trainer.wait_for("window.trainer.state.status.weights.iw1 === 5")
+    trainer.tab("autopilot")
+    changed_at = trainer.page.evaluate("window.trainer.state.status.t_s")
+    _step_until(trainer, "s.gain_computer_busy", most=1)
+    assert trainer.text("gain-busy-readout").startswith(f"solving since {changed_at:.1f} s")
+    assert _shown_gains(trainer) == first["gains"]                 # the old set flies meanwhile
+    _step_until(trainer, "s.gain_solutions >= 2")
+    new = trainer.page.evaluate("window.trainer.state.last")
+    assert trainer.text("gain-source-readout") == "computed: the newest of 2 sets posted"
+    assert new["t_s"] - changed_at > 2 * 0.5                       # more than one sample period later
+    assert _shown_gains(trainer) == new["gains"] != first["gains"]
+    marked = trainer.page.evaluate("[...document.querySelectorAll('#gain-table td.changed')].map(e => e.id)")
+    assert marked == [f"gain-{p}-{i}" for p in ("stern", "bow") for i in range(1, 5)
+                      if new["gains"][p][i - 1] != first["gains"][p][i - 1]] != []
+    trainer.screenshot("gain-computer")
+    assert trainer.console_errors == []
 
 
 def test_stacked_notices_leave_the_time_controls_free(trainer):

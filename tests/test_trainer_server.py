@@ -15,6 +15,7 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import httpx
@@ -28,7 +29,7 @@ from orchestrator.report import csv_text
 from orchestrator.scenario import trim_scenario
 from orchestrator.trainer import exercises
 from orchestrator.trainer.server import CLOSE_FULL, CLOSE_IDLE, CLOSE_LIFETIME, Trainer, listen, uvicorn_config
-from orchestrator.trainer.session import MAX_LAG_S, Session
+from orchestrator.trainer.session import MAX_LAG_S, Session, free_play
 
 ROOT = Path(__file__).resolve().parent.parent
 H = 0.5   # s, the controller's sample period
@@ -348,6 +349,11 @@ BAD = [
      "a 401-digit integer is outside 0..800"),
     ('{"type": "weights", "iw1": 1%s}' % ("0" * 400), "iw1", "a 401-digit integer is outside 1..5"),
     ('{"type": "orders", "ordered_depth_ft": -1%s}' % ("0" * 400), "ordered_depth_ft", "a 401-digit integer"),
+    # the gain source: a fixed parameter of the controller, one of two names
+    (json.dumps({"type": "gains", "gain_source": "kalman"}), "gain_source", "'kalman' is not one of table, computed"),
+    (json.dumps({"type": "gains", "gain_source": True}), "gain_source", "True is not one of table, computed"),
+    (json.dumps({"type": "gains"}), "gain_source", "missing"),
+    (json.dumps({"type": "gains", "gain_source": "computed", "iw1": 3}), "iw1", "not a field"),
 ]
 
 
@@ -876,3 +882,64 @@ def test_the_trainee_switches_the_heading_autopilot_and_the_trim_loop_mid_run(pa
         assert len(session.csv().splitlines()) == 2 + 1 + 10 + 120 + 20   # header, units, t = 0, the steps
     finally:
         session.close()
+
+
+# ---------------------------------------------------------------- the gain computer (issue 21)
+def _gain_sample(session, n):
+    return [session.single_step()[0] for _ in range(n)]
+
+
+def test_a_computed_gains_session_shows_the_gain_computer_solving_and_posting(pair):
+    """Switched to computed gains the run starts again at t = 0; the second 8080 solves from the first
+    pass and posts a set, whose gains the sample carries as the FMU outputs them (the same as a headless
+    run of the scenario); a weight change makes it busy again while the planes keep the old set, and the new
+    set arrives later, its post time its start plus its T-states at 2 MHz."""
+    session = Session(*pair)
+    try:
+        table = _gain_sample(session, 3)[-1]
+        assert session.status()["gain_source"] == "table"
+        assert (table["gain_computer_busy"], table["gain_solutions"], table["gains"]) == (False, 0, None)
+        [at_zero] = session.apply("gains", {"gain_source": "computed"}, None)
+        assert at_zero["t_s"] == 0.0 and session.stepper.time == 0.0 and session.status()["gain_source"] == "computed"
+        assert session.status()["part"] == "2 free play"           # a new start: a new part of the record
+        samples = _gain_sample(session, 6)
+        first = next(s for s in samples if s["gain_solutions"] == 1)
+        assert samples[0]["gain_computer_busy"] and samples[0]["gain_solving_since_s"] == 0.0
+        assert all(s["gains"] is None for s in samples[:samples.index(first)])
+        # posted at its start (t = 0) + its T-states at 2 MHz, and first used by the next pass after that
+        assert first["gain_solution_s"] == first["gain_solution_cycles"] / 2e6 == first["gain_posted_s"]
+        assert first["t_s"] - 2 * H < first["gain_posted_s"] <= first["t_s"] - H
+        headless = run(replace(free_play(), duration=first["t_s"],
+                               controller_parameters={"gain_source": "computed"}), *pair)
+        assert first["gains"] == {plane: [float(headless[f"controller.gain_{plane}_{i}"][-1]) for i in range(1, 5)]
+                                  for plane in ("stern", "bow")}
+        assert first["gain_solution_cycles"] == int(headless["controller.gain_solution_cycles"][-1])
+        session.set_commands(iw1=5)                                 # the weight change, before the next pass
+        changed_at = session.stepper.time
+        after = _gain_sample(session, 8)
+        assert after[0]["gain_computer_busy"] and after[0]["gain_solving_since_s"] == changed_at
+        new = next(s for s in after if s["gain_solutions"] == 2)
+        solving = after[:after.index(new)]
+        assert len(solving) >= 2 and all(s["gains"] == first["gains"] for s in solving)   # the old set meanwhile
+        assert new["gains"] != first["gains"]
+        assert new["gain_posted_s"] == changed_at + new["gain_solution_cycles"] / 2e6
+        assert new["gain_posted_s"] - changed_at > H                 # seconds later, not at the next pass
+        [again] = session.apply("gains", {"gain_source": "table"}, None)
+        assert again["t_s"] == 0.0 and again["gains"] is None and session.status()["gain_source"] == "table"
+    finally:
+        session.close()
+
+
+def test_the_hello_offers_the_gain_computer_and_the_switch_answers_with_the_boat_at_t0(served):
+    async def go():
+        async with websockets.connect(served.ws) as ws:
+            hello = await recv(ws, "hello")
+            assert hello["gain_computer"] == {"clock_hz": 2e6}
+            await recv(ws)
+            await reply(ws, {"type": "control", "action": "step"})
+            answer = await reply(ws, {"type": "gains", "gain_source": "computed"})
+            assert answer["reply_to"] == "gains" and answer["status"]["gain_source"] == "computed"
+            assert [s["t_s"] for s in answer["samples"]] == [0.0]
+            stepped = await reply(ws, {"type": "control", "action": "step"})
+            assert stepped["samples"][0]["gain_computer_busy"] is True
+    talk(go())

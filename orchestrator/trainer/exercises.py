@@ -34,7 +34,7 @@ from fmu_common.units import DEG, FT, KNOT, LBF
 from orchestrator.fmu_instance import FmuInstance
 from orchestrator.master import run
 from orchestrator.scenario import Change
-from orchestrator.trainer import drills
+from orchestrator.trainer import drills, gain_computer
 
 NOT_SETTLED_PENALTY_S = 100.0
 PERISCOPE_DEPTH_FT = 60.0      # depth of the CG; why: docs/trainer.md, "Exercises"
@@ -174,7 +174,8 @@ def plant_has_sea(plant_fmu: str | Path) -> bool:
 
 
 class AutopilotScores:
-    """The autopilot's score per (exercise, plant, controller), computed once in a background thread."""
+    """The autopilot's score per (exercise, plant, controller, gain source), computed once in a background
+    thread; the scenario carries the controller's gain_source (gain_computer.configured) if it has one."""
 
     def __init__(self, judge=None):
         self.judge = judge           # alarms.Judge: a drill's headless session is lost below collapse depth
@@ -183,7 +184,8 @@ class AutopilotScores:
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="autopilot-score")
 
     def get(self, exercise: Exercise, scenario, plant_fmu: Path, controller_fmu: Path) -> Future:
-        key = (exercise.name, str(Path(plant_fmu).resolve()), str(Path(controller_fmu).resolve()))
+        key = (exercise.name, str(Path(plant_fmu).resolve()), str(Path(controller_fmu).resolve()),
+               scenario.controller_parameters.get(gain_computer.PARAMETER))
         with self._lock:
             future = self._futures.get(key)
             if future is None:
@@ -198,7 +200,8 @@ class AutopilotScores:
     def _autopilot_drill(self, exercise: Exercise, scenario, plant_fmu: Path, controller_fmu: Path) -> dict:
         """The 8080's own recovery: a headless Session in autopilot mode suffers the drill's casualty."""
         from orchestrator.trainer.session import Session
-        session = Session(plant_fmu, controller_fmu, judge=self.judge)
+        source = scenario.controller_parameters.get(gain_computer.PARAMETER, "table")
+        session = Session(plant_fmu, controller_fmu, judge=self.judge, gain_source=source)
         try:
             attempt = Attempt(exercise, None)
             session.start_exercise(attempt, scenario)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from orchestrator.trainer import session as s
 from orchestrator.trainer.alarms import DepthLimits
+from orchestrator.trainer.gain_computer import GAIN_SOURCES
 from orchestrator.trainer.limits import ActuatorLimits
 
 MAX_FRAME_BYTES = 4096   # the largest valid message is under 200 bytes
@@ -140,6 +141,7 @@ def schema(plane_limit_deg: float, exercises=None) -> dict[str, dict[str, tuple]
         "laws": {"heading_autopilot": (_boolean, False), "trim_control": (_boolean, False),
                  "ordered_heading_deg": (_number(-360.0, 360.0), False)},
         "blow": {"on": (_boolean, True)},
+        "gains": {"gain_source": (_one_of(*GAIN_SOURCES), True)},
     }
 
 

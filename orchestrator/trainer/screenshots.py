@@ -1,5 +1,6 @@
 """The screenshots of docs/trainer/: the console at 1280x800 in autopilot and in a manual dive with its
-alarms, the instructor's page watching that session, and the jam-dive drill recovered from the keyboard. Starts the real server on the built FMUs and drives
+alarms, the instructor's page watching that session, the jam-dive drill recovered from the keyboard, and the 8080
+panel's gain computer solving after a weight change and posting its new set. Starts the real server on the built FMUs and drives
 Debian's Chromium through Playwright, as tests/test_trainer_browser.py does.
 
     python -m orchestrator.trainer.screenshots [--out docs/trainer] [--plant F] [--controller F]
@@ -52,6 +53,7 @@ def main(argv=None) -> int:
                 browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
                 _shoot(browser, f"http://127.0.0.1:{port}/", instructor, args.out)
                 _shoot_drill(browser, f"http://127.0.0.1:{port}/", args.out)
+                _shoot_gain_computer(browser, f"http://127.0.0.1:{port}/", args.out)
                 browser.close()
         finally:
             server.terminate()
@@ -125,6 +127,40 @@ def _shoot_drill(browser, url: str, out: Path) -> None:
                            timeout=WAIT_MS)
     page.screenshot(path=out / "drill-jam-dive-score.png")
     print(out / "drill-jam-dive-score.png")
+
+
+def _shoot_gain_computer(browser, url: str, out: Path) -> None:
+    """Computed gains, stepped: iw1 3 -> 5 after the first set is posted, shot while the gain computer
+    solves (the planes on the old set) and again once the new set is posted."""
+    page = browser.new_context(viewport=CONSOLE).new_page()
+    page.goto(url)
+    page.wait_for_function("document.getElementById('time-readout').textContent.endsWith(' s')", timeout=WAIT_MS)
+    page.click("#tab-autopilot")
+    page.check("#gain-source-computed")
+    page.wait_for_function("window.trainer.state.status.gain_source === 'computed'", timeout=WAIT_MS)
+    step = "#step-button"
+    while not page.evaluate("(window.trainer.state.last || {}).gain_solutions >= 1"):
+        page.click(step)
+        page.wait_for_timeout(50)
+    for _ in range(4):   # a few seconds on the first set
+        page.click(step)
+    page.wait_for_function("window.trainer.state.last.t_s >= 3", timeout=WAIT_MS)
+    page.click("#tab-weights")
+    page.fill("#iw1", "5")
+    page.click("#weights-button")
+    page.wait_for_function("window.trainer.state.status.weights.iw1 === 5", timeout=WAIT_MS)
+    page.click("#tab-autopilot")
+    page.click(step)
+    page.wait_for_function("window.trainer.state.last.gain_computer_busy", timeout=WAIT_MS)
+    page.click(step)
+    page.wait_for_function("window.trainer.state.last.t_s >= 4.5", timeout=WAIT_MS)
+    page.screenshot(path=out / "gain-computer-busy.png")
+    print(out / "gain-computer-busy.png")
+    while not page.evaluate("window.trainer.state.last.gain_solutions >= 2"):
+        page.click(step)
+        page.wait_for_timeout(50)
+    page.screenshot(path=out / "gain-computer-posted.png")
+    print(out / "gain-computer-posted.png")
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ from starlette.websockets import WebSocket, WebSocketDisconnect, WebSocketState
 
 from fmu_common.units import DEG
 from orchestrator.scenario import Scenario
-from orchestrator.trainer import exercises, instructor, protocol
+from orchestrator.trainer import exercises, gain_computer, instructor, protocol
 from orchestrator.trainer.alarms import Judge
 from orchestrator.trainer.limits import served_depth_limits, served_limits
 from orchestrator.trainer.results import Results
@@ -96,6 +96,9 @@ class Trainer:
         self.schema = protocol.schema(actuators.plane_limit / DEG, self.exercises)
         if not any(c["name"] == "main_ballast_blow" for c in self.casualties):
             del self.schema["blow"]   # this plant has no main ballast blow: the message type is unknown
+        self.gain_computer = gain_computer.controller_offers(self.controller_fmu)
+        if not self.gain_computer:
+            del self.schema["gains"]  # a controller without gain_source: the message type is unknown
         self.freed = 0         # sessions closed and freed so far
         self.results = None if results is None else Results(results)   # None: results not kept
         self.token = instructor.new_token()
@@ -103,6 +106,7 @@ class Trainer:
     def hello(self, session: Session) -> dict:
         return {"type": "hello", "session": session.id, "sample_period_s": session.h, "limits": self.limits,
                 "blow": "blow" in self.schema,
+                "gain_computer": {"clock_hz": session.gain_clock_hz} if self.gain_computer else None,
                 "exercises": [e.info(self.sea) for e in self.exercises.values()],
                 "alarms": self.judge.hello(), "csv_name": csv_name(session.id)}
 
@@ -175,10 +179,13 @@ class Trainer:
             self.results.add(session.trainee, attempt.exercise.name, session.id, attempt.score, attempt.failed,
                              attempt.autopilot_score())
 
-    def _prepare_exercise(self, name: str) -> tuple[exercises.Attempt, Scenario]:
-        """An attempt at exercise `name` (the autopilot's score computed beside it) and its scenario."""
+    def _prepare_exercise(self, name: str, gain_source: str = "table") -> tuple[exercises.Attempt, Scenario]:
+        """An attempt at exercise `name` (the autopilot's score computed beside it, with the trainee's gain
+        source) and its scenario."""
         exercise = exercises.EXERCISES[name]
         scenario = exercise.scenario(free_play(), self.sea)
+        if self.gain_computer:
+            scenario = gain_computer.configured(scenario, gain_source)
         future = self.scores.get(exercise, scenario, self.plant_fmu, self.controller_fmu)
         return exercises.Attempt(exercise, future), scenario
 

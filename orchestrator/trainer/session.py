@@ -29,6 +29,7 @@ from orchestrator.fmu_instance import FmuInstance
 from orchestrator.master import Ordering, Stepper
 from orchestrator.scenario import MAX_DURATION, Change, Scenario, trim_scenario
 from orchestrator.trainer import drills
+from orchestrator.trainer import gain_computer as gc
 from orchestrator.trainer.alarms import LOSS, Judge
 from orchestrator.trainer.record import SessionRecord
 
@@ -109,13 +110,14 @@ class Session:
     def __init__(self, plant_fmu: str | Path, controller_fmu: str | Path,
                  clock: Callable[[], float] = time.monotonic, record_limit: int = RECORD_LIMIT,
                  stamp: Callable[[], float] = time.time, judge: Judge | None = None,
-                 on_result: Callable | None = None):
+                 on_result: Callable | None = None, gain_source: str = "table"):
         self.id = secrets.token_hex(16)   # 128 random bits: the CSV's address, never a path
         self.clock, self.stamp = clock, stamp
         self.mode = "autopilot"
         self.factor = 1.0
         self.running = False
         self.error_limiter = True
+        self.gain_source = gain_source   # Controller8080's gain_source (gain_computer.py); fixed: set at start
         self.commands = Commands()
         self.laws = dict.fromkeys(LAWS, False)   # the heading autopilot and the trim loop, as switched now
         self.ordered_heading_deg = 0.0
@@ -142,6 +144,8 @@ class Session:
         except BaseException:
             self.close()
             raise
+        self._offers_gain_source = gc.offered(self.controller.variables)
+        self.gain_clock_hz = gc.clock_hz(self.controller.variables)
         self._fresh = True
         try:
             self.start(free_play())
@@ -159,7 +163,10 @@ class Session:
                 fmu.reset()
         self._fresh = False
         scenario = replace(scenario, error_limiter=self.error_limiter)
+        if self._offers_gain_source:
+            scenario = gc.configured(scenario, self.gain_source)
         self.scenario = scenario
+        self._gain_watch = gc.Watch(self.gain_clock_hz) if self._offers_gain_source else None
         self.stepper = Stepper(_both_laws_wired(scenario), self.plant, self.controller, default_map(),
                                Ordering.GAUSS_SEIDEL)
         self._start_laws(scenario)
@@ -272,6 +279,7 @@ class Session:
         held = self.held_casualties()   # what the casualties held over this step (the CSV's column)
         stepper.step()
         self._named_after_step()
+        self._watch_gain_computer()
         sample = self.last_sample = self.sample()
         self._record(sample, held)
         if LOSS in sample["alarms"]:   # below collapse depth: the boat is lost, the run ends here
@@ -287,14 +295,15 @@ class Session:
         return sample
 
     # ----- the page's messages -----
-    def apply(self, kind: str, fields: dict, prepare_exercise: Callable[[str], tuple]) -> list[dict]:
+    def apply(self, kind: str, fields: dict, prepare_exercise: Callable[[str, str], tuple]) -> list[dict]:
         """Act on a checked message (protocol.schema's `kind` and its fields); the samples it computed (a
-        single step, or the boat at t = 0 after a reset or an exercise's start). prepare_exercise(name) gives
-        (exercises.Attempt, its scenario)."""
+        single step, or the boat at t = 0 after a reset, a new gain source or an exercise's start).
+        prepare_exercise(name, gain_source) gives (exercises.Attempt, its scenario)."""
         handlers = {"control": self._control, "speed": self.set_factor, "mode": self.set_mode,
                     "manual": self.set_commands, "orders": self.set_commands, "weights": self._weights,
                     "exercise": lambda name: self._exercise(name, prepare_exercise),
-                    "trainee": self._sign_in, "laws": self.set_laws, "blow": self.set_blow}
+                    "trainee": self._sign_in, "laws": self.set_laws, "blow": self.set_blow,
+                    "gains": self.set_gain_source}
         return handlers[kind](**fields) or []
 
     def _control(self, action: str) -> list[dict] | None:
@@ -318,11 +327,11 @@ class Session:
         if error_limiter is not None:
             self.set_error_limiter(error_limiter)
 
-    def _exercise(self, name: str | None, prepare_exercise: Callable[[str], tuple]) -> list[dict]:
+    def _exercise(self, name: str | None, prepare_exercise: Callable[[str, str], tuple]) -> list[dict]:
         if name is None:
             self.leave_exercise()
         else:
-            self.start_exercise(*prepare_exercise(name))
+            self.start_exercise(*prepare_exercise(name, self.gain_source))
         return [self.sample()]   # the run (re)started at t = 0
 
     # ----- commands -----
@@ -383,6 +392,24 @@ class Session:
                 "auxiliary_tank_t": get("plant.auxiliary_tank", tons),
                 "trim_pump_order": get("controller.trim_pump_order"),
                 "ballast_pump_order": get("controller.ballast_pump_order")}
+
+    # ----- the gain computer (issue 21) -----
+    def set_gain_source(self, gain_source: str) -> list[dict]:
+        """Controller8080's gain_source is a fixed parameter: another one is a new start of both FMUs, back
+        to t = 0 of free play or of the exercise under way, paused (as a reset); the boat at t = 0."""
+        if gain_source != self.gain_source:
+            self.gain_source = gain_source
+            self.start(self.scenario)
+        return [self.sample()]
+
+    def _watch_gain_computer(self) -> None:
+        """After a step: the pass just made (at the step's start) seen by the gain computer's Watch."""
+        if self._gain_watch is None:
+            return
+        row, col = self.stepper.row(), self._col
+        self._gain_watch.after_pass(self.stepper.time - self.h, bool(row[col["controller.gain_computer_busy"]]),
+                                    int(row[col["controller.gain_solutions"]]),
+                                    int(row[col["controller.gain_solution_cycles"]]))
 
     def set_error_limiter(self, on: bool) -> None:
         """Controller8080's `error_limiter` is a tunable parameter (the firmware reads the switch at every
@@ -524,6 +551,7 @@ class Session:
             "clamp_flags": _int(get("controller.clamp_flags")), "table_index": _int(get("controller.table_index")),
         }
         sample.update(self._laws_sample(get))
+        sample.update(gc.sample_fields(get, self._gain_watch))
         sample["alarms"] = [] if self.judge is None else self.judge.active(sample)
         return sample
 
@@ -533,7 +561,9 @@ class Session:
                 "lag_s": self.lag_s, "slipped_s": self.slipped_s, "t_s": self.stepper.time,
                 "end_s": self.scenario.duration,
                 "weights": {"iw1": c.iw1, "iw2": c.iw2, "c1": c.c1, "c2": c.c2},
-                "error_limiter": self.error_limiter, "lost": self.lost, "part": self.record.current.name,
+                "error_limiter": self.error_limiter,
+                "gain_source": self.gain_source if self._offers_gain_source else None,
+                "lost": self.lost, "part": self.record.current.name,
                 "trainee": self.trainee,
                 "casualties": [{"input": k, "value": v} for k, v in self.casualties.items()],
                 "pending_casualties": [{"input": k, "value": v, "at_s": n * self.h} for n, k, v in self._pending],

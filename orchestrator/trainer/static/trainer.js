@@ -3,6 +3,7 @@
 
 import { Alarms } from "./alarms.js";
 import { configureControls, setupControls } from "./controls.js";
+import { setupGains } from "./gains.js";
 import { setupLaws } from "./laws.js";
 import { setupDrills } from "./drills.js";
 import * as readouts from "./readouts.js";
@@ -114,6 +115,7 @@ function onFrame(frame) {
   showPrompts(frame.status);
   syncControls();
   syncLaws();
+  syncGains();
   syncDrills();
   draw();   // at once, not on an animation frame: text and drawing always show the same sample
 }
@@ -168,6 +170,7 @@ for (const tab of document.querySelectorAll('#tabs [role="tab"]')) {
 
 const syncControls = setupControls({ state, send, notice: readouts.notice });
 const syncLaws = setupLaws({ state, send });
+const syncGains = setupGains({ state, send });
 const syncDrills = setupDrills({ state, send, notice: readouts.notice });
 $("trend-window").textContent = `${TREND_WINDOW_S} s`;
 waitForSample();

@@ -25,6 +25,22 @@ function setData(canvas, values) {
   }
 }
 
+// A round instrument's face, drawn on a cleared canvas: its context, centre and radius (px).
+function dial(canvas) {
+  const ctx = context(canvas);
+  const cx = canvas.width / 2;
+  const cy = canvas.height / 2;
+  const r = Math.min(cx, cy) - 6;
+  ctx.fillStyle = COLORS.dial;
+  ctx.strokeStyle = COLORS.ink;
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  ctx.arc(cx, cy, r, 0, 2 * Math.PI);
+  ctx.fill();
+  ctx.stroke();
+  return { ctx, cx, cy, r };
+}
+
 // Before a run's first sample there is nothing to draw but what starts it.
 export function drawWaiting(canvas, message) {
   const ctx = context(canvas);
@@ -175,19 +191,9 @@ export function gaugeFullScaleFt(limits) {
 
 export function drawDepthGauge(canvas, sample, limits) {
   const fullScaleFt = gaugeFullScaleFt(limits);
-  const ctx = context(canvas);
-  const cx = canvas.width / 2;
-  const cy = canvas.height / 2;
-  const r = Math.min(cx, cy) - 6;
+  const { ctx, cx, cy, r } = dial(canvas);
   const angle = (depthFt) => (135 + GAUGE_SWEEP_DEG * Math.min(Math.max(depthFt / fullScaleFt, 0), 1)) * RAD;
   const rim = (a, k) => [cx + Math.cos(a) * r * k, cy + Math.sin(a) * r * k];
-  ctx.fillStyle = COLORS.dial;
-  ctx.strokeStyle = COLORS.ink;
-  ctx.lineWidth = 2;
-  ctx.beginPath();
-  ctx.arc(cx, cy, r, 0, 2 * Math.PI);
-  ctx.fill();
-  ctx.stroke();
   // from the test depth on, the rim is red (collapse depth: a heavy mark)
   for (const [fromFt, toFt, width] of [[limits.test_depth_ft, fullScaleFt, 4], [limits.collapse_depth_ft, null, 0]]) {
     if (!Number.isFinite(fromFt)) continue;
@@ -239,17 +245,7 @@ export function drawDepthGauge(canvas, sample, limits) {
 // --- heading and speed --------------------------------------------------------------------------------
 
 export function drawHeadingIndicator(canvas, sample) {
-  const ctx = context(canvas);
-  const cx = canvas.width / 2;
-  const cy = canvas.height / 2;
-  const r = Math.min(cx, cy) - 6;
-  ctx.fillStyle = COLORS.dial;
-  ctx.strokeStyle = COLORS.ink;
-  ctx.lineWidth = 2;
-  ctx.beginPath();
-  ctx.arc(cx, cy, r, 0, 2 * Math.PI);
-  ctx.fill();
-  ctx.stroke();
+  const { ctx, cx, cy, r } = dial(canvas);
   // a card that turns: the heading is under the lubber line at the top
   const headingDeg = sample.heading_deg || 0;
   ctx.font = "10px sans-serif";
@@ -280,18 +276,8 @@ export function drawHeadingIndicator(canvas, sample) {
 }
 
 export function drawSpeedIndicator(canvas, sample, fullScaleFtps) {
-  const ctx = context(canvas);
-  const cx = canvas.width / 2;
-  const cy = canvas.height / 2;
-  const r = Math.min(cx, cy) - 6;
+  const { ctx, cx, cy, r } = dial(canvas);
   const angle = (v) => (135 + GAUGE_SWEEP_DEG * Math.min(Math.max(v / fullScaleFtps, 0), 1)) * RAD;
-  ctx.fillStyle = COLORS.dial;
-  ctx.strokeStyle = COLORS.ink;
-  ctx.lineWidth = 2;
-  ctx.beginPath();
-  ctx.arc(cx, cy, r, 0, 2 * Math.PI);
-  ctx.fill();
-  ctx.stroke();
   ctx.font = "10px sans-serif";
   ctx.textAlign = "center";
   ctx.textBaseline = "middle";
@@ -332,17 +318,7 @@ export function drawSpeedIndicator(canvas, sample, fullScaleFtps) {
 export const PITCH_SCALE = 3;
 
 export function drawPitchIndicator(canvas, sample) {
-  const ctx = context(canvas);
-  const cx = canvas.width / 2;
-  const cy = canvas.height / 2;
-  const r = Math.min(cx, cy) - 6;
-  ctx.fillStyle = COLORS.dial;
-  ctx.strokeStyle = COLORS.ink;
-  ctx.lineWidth = 2;
-  ctx.beginPath();
-  ctx.arc(cx, cy, r, 0, 2 * Math.PI);
-  ctx.fill();
-  ctx.stroke();
+  const { ctx, cx, cy, r } = dial(canvas);
   ctx.font = "10px sans-serif";
   ctx.textBaseline = "middle";
   ctx.fillStyle = COLORS.ink;
