@@ -27,9 +27,11 @@ def offered(variables) -> bool:
     return PARAMETER in variables
 
 
-def controller_offers(controller_fmu: Path) -> bool:
-    """The same, from the controller FMU's model description (the server asks once at start)."""
-    return offered({v.name for v in read_fmu(controller_fmu, f"--controller {controller_fmu}").modelVariables})
+def served(controller_fmu: Path) -> dict | None:
+    """The hello's `gain_computer` from the controller FMU's model description (the server reads it once at
+    start): {"clock_hz"} if it has the gain computer's parameter, else None."""
+    variables = {v.name: v for v in read_fmu(controller_fmu, f"--controller {controller_fmu}").modelVariables}
+    return {"clock_hz": clock_hz(variables)} if offered(variables) else None
 
 
 def configured(scenario: Scenario, gain_source: str) -> Scenario:
@@ -81,3 +83,76 @@ def sample_fields(get, watch: Watch | None) -> dict:
     return {"gain_computer_busy": bool(busy), "gain_solutions": solutions, "gain_solution_cycles": cycles,
             "gain_solution_s": cycles / watch.clock_hz if solutions else None,
             "gain_solving_since_s": watch.solving_since_s, "gain_posted_s": watch.posted_s, "gains": gains}
+
+
+# ----- what a trainee waits for: python -m orchestrator.trainer.gain_computer [--plant F] [--controller F]
+def _until_posted(session, most_steps: int) -> dict:
+    """Single steps until a set newer than the one in use is posted; that sample."""
+    posted = session.last_sample["gain_solutions"]
+    for _ in range(most_steps):
+        sample = session.single_step()[0]
+        if sample["gain_solutions"] > posted:
+            return sample
+    raise RuntimeError(f"no new set within {most_steps} steps")
+
+
+def measure(plant_fmu: Path, controller_fmu: Path, speed_change_s: float = 60.0) -> list[str]:
+    """A computed-gains session from free play: the first set, a weight change (iw1 3 -> 5) and a speed
+    order of 15 ft/s (from 25.34), as the trainer's session sees them; then the wall time per step of that
+    speed change against the same in table mode, side by side in one process."""
+    import time
+
+    from orchestrator.trainer.session import Session
+    lines = []
+    session = Session(plant_fmu, controller_fmu, gain_source="computed")
+    try:
+        first = _until_posted(session, 20)
+        lines.append(f"first set (from reset at t = 0): {first['gain_solution_cycles']:,} T-states = "
+                     f"{first['gain_solution_s']:.3f} s, posted at {first['gain_posted_s']:.3f} s, in use from the "
+                     f"sample at {first['t_s']:.1f} s")
+        session.set_commands(iw1=5)
+        changed = session.stepper.time
+        new = _until_posted(session, 20)
+        lines.append(f"iw1 3 -> 5 at {changed:.1f} s: {new['gain_solution_cycles']:,} T-states = "
+                     f"{new['gain_solution_s']:.3f} s, posted {new['gain_posted_s'] - changed:.3f} s after the change, "
+                     f"in use from the sample at {new['t_s']:.1f} s")
+    finally:
+        session.close()
+    per_step = {}
+    for source in GAIN_SOURCES:
+        session = Session(plant_fmu, controller_fmu, gain_source=source)
+        try:
+            session.set_commands(command_speed_ftps=15.0)
+            steps = int(round(speed_change_s / session.h))
+            began = time.perf_counter()
+            samples = [session.single_step()[0] for _ in range(steps)]
+            per_step[source] = (time.perf_counter() - began) / steps
+        finally:
+            session.close()
+        if source == "computed":
+            took = [s["gain_solution_s"] for s in samples if s["gain_solution_s"] is not None]
+            busy = sum(bool(s["gain_computer_busy"]) for s in samples) * session.h
+            lines.append(f"speed order 25.34 -> 15 ft/s, {speed_change_s:g} s: {samples[-1]['gain_solutions']} sets "
+                         f"posted, each {min(took):.3f}-{max(took):.3f} s; busy {busy:g} s of {speed_change_s:g} s; "
+                         f"speed {samples[-1]['speed_ftps']:.2f} ft/s at the end")
+    lines.append(f"wall time per step over that speed change: table {per_step['table'] * 1e3:.2f} ms, computed "
+                 f"{per_step['computed'] * 1e3:.2f} ms ({per_step['computed'] / per_step['table']:.2f}x); a session "
+                 f"keeps pace at up to about {0.5 / per_step['computed']:.0f}x with computed gains")
+    return lines
+
+
+def main(argv=None) -> int:
+    import argparse
+    root = Path(__file__).resolve().parents[2]
+    parser = argparse.ArgumentParser(description="what a trainee waits for with computed gains")
+    parser.add_argument("--plant", type=Path, default=root / "fmus" / "SubmarinePlant.fmu")
+    parser.add_argument("--controller", type=Path, default=root / "fmus" / "Controller8080.fmu")
+    args = parser.parse_args(argv)
+    print(f"plant {args.plant}, controller {args.controller}")
+    for line in measure(args.plant, args.controller):
+        print(line)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -96,8 +96,8 @@ class Trainer:
         self.schema = protocol.schema(actuators.plane_limit / DEG, self.exercises)
         if not any(c["name"] == "main_ballast_blow" for c in self.casualties):
             del self.schema["blow"]   # this plant has no main ballast blow: the message type is unknown
-        self.gain_computer = gain_computer.controller_offers(self.controller_fmu)
-        if not self.gain_computer:
+        self.gain_computer = gain_computer.served(self.controller_fmu)   # the hello's; None: no gain computer
+        if self.gain_computer is None:
             del self.schema["gains"]  # a controller without gain_source: the message type is unknown
         self.freed = 0         # sessions closed and freed so far
         self.results = None if results is None else Results(results)   # None: results not kept
@@ -106,7 +106,7 @@ class Trainer:
     def hello(self, session: Session) -> dict:
         return {"type": "hello", "session": session.id, "sample_period_s": session.h, "limits": self.limits,
                 "blow": "blow" in self.schema,
-                "gain_computer": {"clock_hz": session.gain_clock_hz} if self.gain_computer else None,
+                "gain_computer": self.gain_computer,
                 "exercises": [e.info(self.sea) for e in self.exercises.values()],
                 "alarms": self.judge.hello(), "csv_name": csv_name(session.id)}
 
@@ -184,7 +184,7 @@ class Trainer:
         source) and its scenario."""
         exercise = exercises.EXERCISES[name]
         scenario = exercise.scenario(free_play(), self.sea)
-        if self.gain_computer:
+        if self.gain_computer is not None:
             scenario = gain_computer.configured(scenario, gain_source)
         future = self.scores.get(exercise, scenario, self.plant_fmu, self.controller_fmu)
         return exercises.Attempt(exercise, future), scenario

@@ -145,7 +145,7 @@ class Session:
             self.close()
             raise
         self._offers_gain_source = gc.offered(self.controller.variables)
-        self.gain_clock_hz = gc.clock_hz(self.controller.variables)
+        self._gain_clock_hz = gc.clock_hz(self.controller.variables)
         self._fresh = True
         try:
             self.start(free_play())
@@ -166,7 +166,7 @@ class Session:
         if self._offers_gain_source:
             scenario = gc.configured(scenario, self.gain_source)
         self.scenario = scenario
-        self._gain_watch = gc.Watch(self.gain_clock_hz) if self._offers_gain_source else None
+        self._gain_watch = gc.Watch(self._gain_clock_hz) if self._offers_gain_source else None
         self.stepper = Stepper(_both_laws_wired(scenario), self.plant, self.controller, default_map(),
                                Ordering.GAUSS_SEIDEL)
         self._start_laws(scenario)
