@@ -943,3 +943,30 @@ def test_the_hello_offers_the_gain_computer_and_the_switch_answers_with_the_boat
             stepped = await reply(ws, {"type": "control", "action": "step"})
             assert stepped["samples"][0]["gain_computer_busy"] is True
     talk(go())
+
+
+@pytest.mark.parametrize("build", ["pythonfmu", "native"])
+def test_a_gain_source_the_controller_refuses_is_refused_naming_it_and_the_session_goes_on(pair, tmp_path, build,
+                                                                                         request):
+    """A controller on its own ROM (parameter firmware) cannot run computed gains: the switch is refused
+    naming gain_source and the controller's reason, and the run starts again with the table. The pythonfmu
+    build logs the refusal at initialisation, the native one fails exitInitializationMode: both are seen."""
+    import zipfile
+
+    from orchestrator.trainer.protocol import Refused
+    controller = pair[1] if build == "pythonfmu" else request.getfixturevalue("native_fmu")
+    rom = tmp_path / "controller_thesis.bin"
+    with zipfile.ZipFile(controller) as fmu:
+        rom.write_bytes(fmu.read("resources/controller_thesis.bin"))
+    session = Session(pair[0], controller)
+    try:
+        session.start(replace(free_play(), controller_parameters={"firmware": str(rom)}))
+        session.single_step()
+        with pytest.raises(Refused) as refused:
+            session.apply("gains", {"gain_source": "computed"}, None)
+        assert refused.value.field == "gain_source"
+        assert "'firmware'" in refused.value.message and "started again with 'table'" in refused.value.message
+        assert session.status()["gain_source"] == "table" and session.stepper.time == 0.0
+        assert session.single_step()[0]["gain_solutions"] == 0   # on its own ROM again, stepping
+    finally:
+        session.close()

@@ -167,6 +167,10 @@ class Trainer:
                 continue
             try:
                 samples = await live.call(live.session.apply, parsed.type, parsed.fields, self._prepare_exercise)
+            except protocol.Refused as exc:   # refused by an FMU, the session started again as it was
+                log.warning("session %s: refused a message: %s", live.session.id, exc.message)
+                await ws.send_text(json.dumps({"type": "error", "message": exc.message, "field": exc.field}))
+                samples = [await live.call(live.session.sample)]
             except Exception as exc:   # an FMU refused or failed: the session cannot go on
                 log.error("session %s stopped: %s", live.session.id, exc)
                 await ws.close(code=CLOSE_FAILED, reason=f"simulation stopped: {exc}"[:120])

@@ -396,10 +396,22 @@ class Session:
     # ----- the gain computer (issue 21) -----
     def set_gain_source(self, gain_source: str) -> list[dict]:
         """Controller8080's gain_source is a fixed parameter: another one is a new start of both FMUs, back
-        to t = 0 of free play or of the exercise under way, paused (as a reset); the boat at t = 0."""
+        to t = 0 of free play or of the exercise under way, paused (as a reset); the boat at t = 0. One the
+        controller refuses raises protocol.Refused after a new start with the source it had."""
         if gain_source != self.gain_source:
-            self.gain_source = gain_source
-            self.start(self.scenario)
+            previous, self.gain_source = self.gain_source, gain_source
+            try:
+                self.start(self.scenario)
+                # our FMUs log a refused parameter at initialisation and fail their first step with it
+                why = "; ".join(self.controller.errors())
+            except Exception as exc:
+                why = str(exc)
+            if why:   # refused (computed gains on another ROM or rate estimator): back to the source it had
+                self.gain_source = previous
+                self.start(self.scenario)
+                from orchestrator.trainer.protocol import Refused   # (protocol imports this module)
+                raise Refused(f"gain_source: the controller cannot run {gain_source!r} ({why}); the run started "
+                              f"again with {previous!r}", "gain_source")
         return [self.sample()]
 
     def _watch_gain_computer(self) -> None:
