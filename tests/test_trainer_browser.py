@@ -627,6 +627,8 @@ def test_the_instructors_casualty_reaches_the_trainees_tab_and_the_instructor_en
         desk.click(f"#session-table tr[data-session='{session}'] .watch-button")
         desk.wait_for_function("s => window.instructor.state.watched === s", arg=session)
         desk.wait_for_function("!document.getElementById('watched').hidden")
+        row = f"#session-table tr[data-session='{session}'] td"
+        assert desk.locator(row).nth(2).text_content() == "autopilot, table gains"   # mode and gain source
         offered = desk.evaluate("[...document.getElementById('casualty-input').options].map(o => o.value)")
         # what this plant FMU's inputs allow (the controller feeds the rudder: its heading autopilot)
         assert offered == ["command_speed", "stern_plane_jammed", "bow_plane_jammed", "rudder_jammed",

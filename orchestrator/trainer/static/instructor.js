@@ -97,7 +97,8 @@ function onSessions(sessions) {
     const tr = document.createElement("tr");
     tr.dataset.session = session;
     if (session === state.watched) tr.className = "watched";
-    const cells = [session.slice(0, 8), status.trainee || "(no name)", status.mode, fmt.seconds(status.t_s),
+    const mode = status.gain_source ? `${status.mode}, ${status.gain_source} gains` : status.mode;
+    const cells = [session.slice(0, 8), status.trainee || "(no name)", mode, fmt.seconds(status.t_s),
       sample ? fmt.ft(sample.depth_ft) : "–", status.part + (status.lost ? " — LOST" : ""),
       sample ? sample.alarms.join(", ") || "none" : "–",
       [...(status.named_casualties || []).map((c) => `${c.title} (${c.state})`),
