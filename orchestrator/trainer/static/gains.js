@@ -14,7 +14,8 @@ function text(id, value) {
   if (element.textContent !== value) element.textContent = value;
 }
 
-// a posted fp24 gain, exactly (16-bit mantissa: at most 8 significant digits at these magnitudes)
+// a posted fp24 gain to 8 significant digits: more than its 16-bit mantissa holds (about 5), so two
+// different gains never read alike
 function gain(value) {
   if (!Number.isFinite(value)) return "–";
   const digits = Math.abs(value).toLocaleString("en-US", { maximumSignificantDigits: 8 });
