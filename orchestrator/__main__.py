@@ -22,10 +22,15 @@ the outputs appear together at the end or not at all.
 
 from __future__ import annotations
 
-import argparse
-import hashlib
-import math
 import os
+
+# Before numpy is first imported: OpenBLAS starting its pool of threads took 70 ms of the command's start-up
+# (benchmarks/bench_wait.py), and nothing here multiplies matrices large enough to use it (a sweep's workers,
+# which inherit this, are one process per core anyway). A value the user set wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse
+import math
 import signal
 import sys
 import threading
@@ -324,6 +329,7 @@ def _compare(args, flag) -> int:
         names = [r.scenario.name for r in results]
         stem = f"compare_{'_'.join(names)}"
         if len(stem) > 200:  # a file name has at most 255 bytes
+            import hashlib
             stem = f"{stem[:190]}-{hashlib.sha256(stem.encode()).hexdigest()[:8]}"
         flag.phase(f"while writing the comparison of {', '.join(names)} (their runs had finished)")
         write_comparison(results, out.staging / f"{stem}.png")
@@ -342,13 +348,14 @@ def _run(args, flag) -> int:
         if plots:
             plots.start(result, out.staging)   # drawn in two other processes while this one writes the CSV
         staged = [write_csv(result, out.staging / f"{scenario.name}.csv", thesis_units=not args.si_only)]
+        summary = summarize(result).lines()   # while the PNGs are still being drawn
         if plots:
             staged += plots.wait()
         lines = [args.pair, f"{scenario.name}: {scenario.description}",
                  f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
                  f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
                  f"sample period {scenario.sample_period} s",
-                 *("  " + line for line in summarize(result).lines()),
+                 *("  " + line for line in summary),
                  *(f"  wrote {args.out / path.name}" for path in staged)]
         _commit_and_print(out, lines, flag)
     return 0

@@ -10,7 +10,7 @@ import numpy as np
 from fmu_common.files import atomic_write
 from orchestrator.connections import SIGNAL_ROLES
 from orchestrator.master import Result
-from orchestrator.report.signals import (_TO_DEG, _TO_FT, _TO_FTPS, NA, ordered_depth, plane_limit,
+from orchestrator.report.signals import (_TO_DEG, _TO_FT, _TO_FTPS, NA, command_series, ordered_depth, plane_limit,
                                          plane_or_order, signal)
 
 @dataclass(frozen=True)
@@ -185,7 +185,7 @@ def heading_figure(result: Result):
     fig = Figure(figsize=(7, 5.5))
     top, bottom = fig.subplots(2, 1, sharex=True)
     top.plot(result.time, heading * _TO_DEG, color="black", linewidth=1.1, label="heading")
-    ordered = np.array([sc.commands_at(x).get("ordered_heading", 0.0) for x in result.time])
+    ordered = command_series(sc, "ordered_heading", result.time, 0.0)
     top.plot(result.time, ordered * _TO_DEG, color="tab:blue", linewidth=0.9, drawstyle="steps-post",
              label="ordered heading")
     top.set_ylabel("heading (deg)", fontsize=8)

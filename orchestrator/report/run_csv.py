@@ -63,7 +63,20 @@ def write_csv_to(result: Result, fh, thesis_units: bool = True) -> None:
             columns.append((f"{role}[{unit}]", unit, None if values is None else values * k))
 
     n = len(result.time)
-    texts = [[""] * n if values is None else _float_texts(values) for _, _, values in columns]
+    # a column equal bit for bit to one before it (a role column and its variable's thesis-unit column, the
+    # plant's u and speed...) shares its texts: a third of the columns of a run of our FMUs, and the float
+    # reprs are most of the file's cost
+    known: dict[bytes, list[str]] = {}
+    texts = []
+    for _, _, values in columns:
+        if values is None:
+            texts.append([""] * n)
+            continue
+        column = np.asarray(values, dtype=np.float64)
+        key = column.tobytes()
+        if key not in known:
+            known[key] = _float_texts(column)
+        texts.append(known[key])
     w = csv.writer(fh)
     w.writerow([c[0] for c in columns])
     w.writerow([c[1] for c in columns])

@@ -10,10 +10,12 @@ import numpy as np
 from fmu_common.units import THESIS_UNITS
 from orchestrator.connections import Endpoint
 from orchestrator.master import Result
+from orchestrator.scenario import Scenario
 
 # display factors (SI -> thesis unit) of the plots and role columns
 _TO_FT, _TO_FTPS, _TO_DEG = THESIS_UNITS["m"][1], THESIS_UNITS["m/s"][1], THESIS_UNITS["rad"][1]
 NA = "n/a"
+_ABSENT = object()   # command_series: no default given
 _VEHICLE_DIR = Path(__file__).resolve().parents[2] / "plant_fmu" / "vehicles"
 
 # CSV role columns: role, column unit, factor from SI
@@ -38,8 +40,21 @@ def ordered_depth(result: Result) -> np.ndarray | None:
     """The ordered depth (m) at each communication point, as delivered; None if the map delivers none."""
     if result.cmap.commands.get("ordered_depth") is None:
         return None
-    sc = result.scenario
-    return np.array([sc.commands_at(t)["ordered_depth"] for t in result.time])
+    return command_series(result.scenario, "ordered_depth", result.time)
+
+
+def command_series(scenario: Scenario, key: str, times: np.ndarray, default=_ABSENT) -> np.ndarray:
+    """scenario.commands_at(t)[key] (or .get(key, default)) for every t of `times`, as float64: the same
+    values, chosen by the same comparison, without a dict per sample (8,001 of them took 10 ms a call)."""
+    times = np.asarray(times, dtype=np.float64)
+    first = scenario.initial.get(key, default)
+    if first is _ABSENT:   # commands_at(t)[key] fails until a change sets it: its own error, where it fails
+        return np.array([scenario.commands_at(t)[key] for t in times], dtype=np.float64)
+    values = np.full(len(times), first, dtype=np.float64)
+    for change in scenario.changes:   # in their order: a later change overrides, as in commands_at
+        if key in change.values:
+            values[change.time <= times + 1e-9] = change.values[key]
+    return values
 
 
 def plane_limit(result: Result) -> float | None:

@@ -11,7 +11,7 @@ from fmu_common.units import FT, LB
 from orchestrator.master import Result
 from orchestrator.report.measures import (LIMIT_MARGIN, PLANE_MEAN_WINDOW_S, PLANE_TRIM_BAND, reversals, rms,
                                           rms_rate, time_above, time_within_for_good, trailing_mean)
-from orchestrator.report.signals import (_TO_DEG, NA, ordered_depth, plane_limit, plane_or_order,
+from orchestrator.report.signals import (_TO_DEG, NA, command_series, ordered_depth, plane_limit, plane_or_order,
                                          sail_height, signal)
 
 NOT_SETTLED = "not settled within the run"
@@ -254,7 +254,7 @@ def _steady_measures(result: Result, stern, bow) -> dict:
     pitch = signal(result, "pitch")
     if pitch is not None:
         delivered = result.cmap.commands.get("ordered_pitch") is not None
-        ordered_pitch = np.array([sc.commands_at(x)["ordered_pitch"] if delivered else 0.0 for x in tw])
+        ordered_pitch = command_series(sc, "ordered_pitch", tw) if delivered else np.zeros(len(tw))
         out["pitch_rms_error_deg"] = rms(pitch[keep] - ordered_pitch) * _TO_DEG
     span = tw[-1] - tw[0]
     for which, plane in (("stern", stern), ("bow", bow)):
@@ -311,7 +311,7 @@ def _turn_measures(result: Result) -> dict:
     pitch = signal(result, "pitch")
     if pitch is not None:
         delivered = result.cmap.commands.get("ordered_pitch") is not None
-        ordered_pitch = np.array([sc.commands_at(x)["ordered_pitch"] if delivered else 0.0 for x in t[after]])
+        ordered_pitch = command_series(sc, "ordered_pitch", t[after]) if delivered else np.zeros(len(t[after]))
         out["turn_pitch_excursion_deg"] = float(np.max(np.abs(pitch[after] - ordered_pitch))) * _TO_DEG
     return out
 
