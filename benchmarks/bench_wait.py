@@ -6,15 +6,17 @@ by side in one run.
 
 Each repeat (interleaved, so load drifts hit every line alike) measures in fresh processes: the bare
 interpreter (`python -c pass`), the command's start-up (`import orchestrator.__main__`), the whole command
-with and without plots, and the phases of one run in a process of their own (the simulation; the CSV; the
-PNGs drawn here, serially, matplotlib's import apart; the PNGs drawn beside the CSV by report.PlotProcess, from
-start() to wait(), the process forked before the run as the command does). Each line: the median wall time
+with and without plots, and the phases of one run in a process of their own (the command's imports; the
+simulation; the CSV; the PNGs drawn here, serially, matplotlib's import apart, in the command's two shares,
+then the overview made from them; the PNGs drawn beside the CSV by report.PlotProcess, from start() to
+wait(), the process forked before the run as the command does). Each line: the median wall time
 and the median CPU time (user + system, the process and the children it reaped). --baseline-tree DIR adds
 the whole command run from another checkout (e.g. `git archive main | tar -x -C DIR`) with the same FMUs.
 
 A loaded machine stretches wall times and not CPU times, so the quiet-machine estimate is made from CPU
-times: start-up + simulation + the longest of (the CSV, each drawing share, the CSV and both shares on two
-cores) + the rest of the whole command's own CPU time (exit, summary). Not a test: numbers vary with load.
+times: start-up + simulation + the longest of (the CSV, each drawing share, the first with the overview, the
+CSV and all of the drawing on two cores) + the rest of the whole command's own CPU time (checking the
+inputs, the summary, exit). Not a test: numbers vary with load.
 """
 
 from __future__ import annotations
@@ -42,9 +44,10 @@ def lap(name, out={}, last=[t0, c0]):
     out[name] = [t - last[0], c - last[1]]
     last[:] = [t, c]
     return out
+import orchestrator.__main__   # the command's imports, and what it sets before them
 from orchestrator.connections import default_map
 from orchestrator.master import run
-from orchestrator.report import PlotProcess, write_csv, write_plots
+from orchestrator.report import PlotProcess, write_csv, write_overview, write_plots
 from orchestrator.scenario import load_scenario
 scenario_name, duration, plant, controller, out = sys.argv[1:6]
 out = Path(out)
@@ -64,6 +67,8 @@ lap("matplotlib import")
 for k in range(2):
     write_plots(result, out / "here", (k, 2))
     lap(f"plots here, share {k + 1} of 2")
+write_overview(result, out / "here")
+lap("overview, from the PNGs")
 print(json.dumps(lap("end")))
 """
 
@@ -127,6 +132,7 @@ def main() -> int:
         print(f"{name:<44} {wall:7.3f} {cpu:7.3f}")
     cpu = {name.removeprefix("  phase: "): c for name, (_, c) in med.items()}
     csv_s, share = cpu["csv"], [cpu[f"plots here, share {k} of 2"] for k in (1, 2)]
+    share[0] += cpu["overview, from the PNGs"]   # share 1's process writes it, after both shares
     drawing = max(csv_s, *share, (csv_s + sum(share)) / 2)
     start_up = cpu["start-up (import orchestrator.__main__)"]
     rest = max(0.0, cpu["whole command, --no-plots"] - start_up - cpu["simulation"] - csv_s)

@@ -1,6 +1,6 @@
 """report.PlotProcess: a run's PNGs drawn in two forked processes write the same files as write_plots in
 this one; a drawing error reaches the caller; leaving the block early leaves no drawing process and no
-file written after it."""
+file written after it. write_plots' shares, and the overview made from the five thesis plots' pixels."""
 
 from __future__ import annotations
 
@@ -9,11 +9,13 @@ import time
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from fmu_common.units import DEG, FT
 from orchestrator.connections import default_map
 from orchestrator.master import Ordering, Result
-from orchestrator.report import PlotProcess, write_plots
+from orchestrator.report import THESIS_PLOTS, PlotProcess, write_plots
+from orchestrator.report.plots import OVERVIEW_LOAD
 from orchestrator.scenario import parse_toml
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="PlotProcess draws here without os.fork")
@@ -57,16 +59,35 @@ def test_two_drawing_processes_write_the_files_write_plots_writes(tmp_path):
     assert sorted(p.name for p in (tmp_path / "beside").iterdir()) == sorted(p.name for p in here)
 
 
-def test_the_shares_draw_each_png_once(tmp_path):
+def test_the_shares_draw_each_figure_once_and_leave_the_overview_to_the_caller(tmp_path):
     n = 3
     r = _result(100.0)
     names = []
     for k in range(n):
         paths = write_plots(r, tmp_path / str(k), (k, n))
         names += [p.name for p in (tmp_path / str(k)).iterdir()]
-    assert sorted(names) == sorted(p.name for p in paths)   # every PNG, none twice
-    # by axes: the overview (5) alone, then the five one-axes plots 3 and 2
-    assert [len(list((tmp_path / str(k)).iterdir())) for k in range(n)] == [1, 3, 2]
+    overview = paths[len(THESIS_PLOTS)]
+    assert overview.name == "hand-made_overview.png" and overview.name not in names
+    assert sorted(names) == sorted(p.name for p in paths if p != overview)   # every other PNG, none twice
+    # by axes, share 0 starting with the overview's load (OVERVIEW_LOAD, one axes): the one-axes plots 1, 2, 2
+    assert OVERVIEW_LOAD == 1.0
+    assert [len(list((tmp_path / str(k)).iterdir())) for k in range(n)] == [1, 2, 2]
+
+
+def test_the_overview_is_the_five_thesis_plots_as_drawn_under_the_runs_title(tmp_path):
+    paths = write_plots(_result(100.0), tmp_path)
+    with Image.open(paths[len(THESIS_PLOTS)]) as png:
+        overview = np.asarray(png)
+    panels = []
+    for path in paths[:len(THESIS_PLOTS)]:
+        with Image.open(path) as png:
+            rgba = np.asarray(png)
+        assert rgba.shape == (360, 630, 4) and rgba[..., 3].min() == 255   # opaque: RGB loses nothing
+        panels.append(rgba[..., :3])
+    title = overview.shape[0] - 5 * 360
+    assert overview.shape[1:] == (630, 3) and title > 0
+    assert np.array_equal(overview[title:], np.vstack(panels))   # pixel for pixel, in the thesis's order
+    assert overview[:title].min() < 100   # the strip above holds dark text (the run's name and description)
 
 
 def test_a_drawing_error_is_raised_in_the_caller_as_itself(tmp_path):

@@ -14,16 +14,17 @@ no half-written file.
 
 We say "bow plane" throughout (CONVENTIONS: δb, bow / fairwater planes): the thesis's "fairwater plane".
 
-The modules, by concern: signals (a run's signals through the roles; plane limit, sail height), run_csv (the
-run CSV, csv_cell), plots (the thesis's five plots, overviews), plot_process (the PNGs drawn beside the
-run, in two processes), measures (RMS, reversals, time above a
-level), summary (Summary, summarize, compare). The names below are the package's interface.
+The modules, by concern: signals (a run's signals through the roles, its commands per sample; plane limit,
+sail height), run_csv (the run CSV, csv_cell), plots (the thesis's five plots, a run's overview made from
+them, the overview figure of several runs), plot_process (the PNGs drawn beside the run, in two processes),
+measures (RMS, reversals, time above a level), summary (Summary, summarize, compare). The names below are the
+package's interface.
 """
 
 from orchestrator.report.measures import LIMIT_MARGIN, REVERSAL_HYSTERESIS, reversals, rms, rms_rate, time_above
 from orchestrator.report.plot_process import PlotProcess
 from orchestrator.report.plots import (THESIS_PLOTS, PlotSpec, overview_figure, thesis_figures, write_comparison,
-                                       write_plots)
+                                       write_overview, write_plots)
 from orchestrator.report.run_csv import csv_cell, csv_text, write_csv, write_csv_to
 from orchestrator.report.signals import (NA, ROLE_COLUMNS, ordered_depth, plane_limit, plane_or_order, sail_height,
                                          signal)
@@ -33,4 +34,4 @@ __all__ = ["COMPARE_ROWS", "LIMIT_MARGIN", "NA", "NOT_SETTLED", "PlotProcess", "
            "THESIS_PLOTS", "PlotSpec", "Summary", "_fmt", "compare_lines", "csv_cell", "csv_text",
            "ordered_depth", "overview_figure", "plane_limit", "plane_or_order", "reversals", "rms", "rms_rate", "sail_height",
            "signal", "summarize", "thesis_figures", "time_above", "write_comparison", "write_csv",
-           "write_csv_to", "write_plots"]
+           "write_csv_to", "write_overview", "write_plots"]

@@ -1,7 +1,7 @@
 """A run's PNGs drawn beside the run instead of after it: in a process forked before the run, which imports
 matplotlib (0.4 s) while the run is simulated and, once given the result, draws half of the PNGs while a
-second process forked from it draws the other half (plots.write_plots' shares), while this process writes
-the CSV. Without os.fork (Windows) the PNGs are drawn here, after the run, as before.
+second process forked from it draws the other half (plots.write_plots' shares), then the overview from them,
+while this process writes the CSV. Without os.fork (Windows) the PNGs are drawn here, after the run, as before.
 
     with PlotProcess() as plots:        # forks now: before any FMU is loaded
         result = run(...)
@@ -26,7 +26,7 @@ from multiprocessing.connection import Pipe
 from pathlib import Path
 
 from fmu_common.errors import ProjectError
-from orchestrator.report.plots import write_plots
+from orchestrator.report.plots import write_overview, write_plots
 
 _SHARES = 2   # drawing processes: the machines we run on have 2 cores or more; a third adds nothing
 
@@ -170,7 +170,8 @@ def _end_helpers(signum, frame) -> None:
 
 
 def _draw_in_shares(result, out_dir: Path) -> list[Path]:
-    """Shares 1.. in forked helpers, share 0 here; an error of a helper is raised here too."""
+    """Shares 1.. in forked helpers, share 0 here, then the overview here; an error of a helper is raised
+    here too."""
     helpers = []
     for k in range(1, _SHARES):
         read, write = os.pipe()
@@ -204,6 +205,7 @@ def _draw_in_shares(result, out_dir: Path) -> list[Path]:
                                 RuntimeError(f"a plotting helper process ended without drawing ({_how(status)})"))
     if failures:
         raise failures[0]
+    write_overview(result, out_dir)   # from the five thesis plots, now that all are written
     return paths
 
 

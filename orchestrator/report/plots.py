@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +42,7 @@ def _plane(result: Result, spec: PlotSpec) -> tuple[np.ndarray | None, bool]:
 
 
 _STYLES = ("-", "--", ":", "-.")
+_THESIS_SIZE, _THESIS_DPI = (7, 4), 90   # in, dots per inch: a thesis plot's PNG is 630 x 360 pixels
 # Fixed margins (figure fractions) that fit the titles and labels: tight_layout measured every text and
 # took a third of the plotting time.
 _MARGINS = dict(left=0.11, right=0.97, bottom=0.12, top=0.86)
@@ -107,7 +109,7 @@ def thesis_figure(result: Result, spec: PlotSpec):
     from matplotlib.figure import Figure
 
     sc = result.scenario
-    fig = Figure(figsize=(7, 4))
+    fig = Figure(figsize=_THESIS_SIZE)
     ax = fig.subplots()
     _draw(ax, [result], spec, several=False)
     ax.set_title(f"{_caption(spec, sc.thesis_figure)}\n{sc.name}", fontsize=9)
@@ -134,25 +136,62 @@ def overview_figure(results: list[Result], title: str):
 
 
 def write_plots(result: Result, out_dir: Path, share: tuple[int, int] = (0, 1)) -> list[Path]:
-    """The thesis's five plots as PNG, one figure each, plus an overview with all five (and the heading figure
-    of a steered run, the tank figure of a run out of trim or trimming); their paths.
+    """The thesis's five plots as PNG, one figure each, and the overview with all five (write_overview); the
+    heading figure of a steered run, the tank figure of a run out of trim or trimming; their paths.
 
-    share = (k, n): make and save only the k-th of n shares of the PNGs, split by their number of axes
-    (the cost is about the same per axes), for n processes drawing at once (report.PlotProcess); the paths
+    share = (k, n): draw only the k-th of n shares of the figures, split by their number of axes (the cost is
+    about the same per axes), for n processes drawing at once (report.PlotProcess); the overview is then the
+    caller's to write, with write_overview once every share is written (share 0's load counts it). The paths
     returned are all of them."""
     sc = result.scenario
-    # each PNG: path, number of axes, the function that makes its figure, dpi
-    pngs = [(out_dir / f"{_thesis_stem(result, spec)}.png", 1, lambda spec=spec: thesis_figure(result, spec), 90)
-            for spec in THESIS_PLOTS]
-    pngs.append((out_dir / f"{sc.name}_overview.png", len(THESIS_PLOTS),
-                 lambda: overview_figure([result], f"{sc.name}: {sc.description}"), 80))
+    # each figure: path, number of axes, the function that makes it, dpi
+    drawn = [(out_dir / f"{_thesis_stem(result, spec)}.png", 1, lambda spec=spec: thesis_figure(result, spec),
+              _THESIS_DPI) for spec in THESIS_PLOTS]
     if _steered(result):
-        pngs.append((out_dir / f"{sc.name}_heading.png", 2, lambda: heading_figure(result), 90))
+        drawn.append((out_dir / f"{sc.name}_heading.png", 2, lambda: heading_figure(result), 90))
     if _trimming(result):
-        pngs.append((out_dir / f"{sc.name}_tanks.png", 2, lambda: tank_figure(result), 90))
-    for path, _, figure, dpi in _share(pngs, *share):
+        drawn.append((out_dir / f"{sc.name}_tanks.png", 2, lambda: tank_figure(result), 90))
+    for path, _, figure, dpi in _share(drawn, *share):
         _save_png(figure(), path, dpi)
-    return [path for path, *_ in pngs]
+    overview = overview_path(result, out_dir)
+    if share[1] == 1:
+        write_overview(result, out_dir)
+    paths = [path for path, *_ in drawn]
+    return paths[:len(THESIS_PLOTS)] + [overview] + paths[len(THESIS_PLOTS):]
+
+
+def overview_path(result: Result, out_dir: Path) -> Path:
+    return out_dir / f"{result.scenario.name}_overview.png"
+
+
+def write_overview(result: Result, out_dir: Path) -> Path:
+    """The run's overview PNG: its five thesis plots' PNGs, as write_plots wrote them into out_dir, one above the
+    other under the run's name and description. Their pixels as drawn: drawing the five again as axes of one
+    figure had cost as much CPU as three of the plots (docs/orchestrator.md, "What a user waits for")."""
+    from PIL import Image
+
+    sc = result.scenario
+    panels = []
+    for spec in THESIS_PLOTS:
+        with Image.open(out_dir / f"{_thesis_stem(result, spec)}.png") as png:
+            panels.append(np.asarray(png.convert("RGB")))   # opaque: the alpha channel is 255 throughout
+    title = _title_strip(f"{sc.name}: {sc.description}", panels[0].shape[1])
+    image = Image.fromarray(np.vstack([title, *panels]))
+    return atomic_write(overview_path(result, out_dir), lambda tmp: image.save(tmp, format="png"))
+
+
+def _title_strip(text: str, width: int) -> np.ndarray:
+    """The overview's title as RGB pixels, `width` wide, in the thesis plots' font and resolution."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    lines = textwrap.wrap(text, 105) or [""]   # about the width of a thesis plot at 9 points
+    fig = Figure(figsize=(width / _THESIS_DPI, 0.16 + 0.17 * len(lines)), dpi=_THESIS_DPI)
+    fig.text(0.5, 0.5, "\n".join(lines), ha="center", va="center", fontsize=9)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    strip = np.asarray(canvas.buffer_rgba())[:, :width, :3]
+    return np.pad(strip, ((0, 0), (0, width - strip.shape[1]), (0, 0)), constant_values=255)
 
 
 def _save_png(fig, path: Path, dpi: int) -> Path:
@@ -162,8 +201,8 @@ def _save_png(fig, path: Path, dpi: int) -> Path:
 
 def _share(pngs: list, k: int, n: int) -> list:
     """The PNGs of share k of n: the ones with the most axes first, each to the share with the fewest axes so
-    far (the same split in every process)."""
-    load = [0] * n
+    far (the same split in every process); share 0 starts with the overview's load when n > 1."""
+    load = [OVERVIEW_LOAD if j == 0 and n > 1 else 0.0 for j in range(n)]
     mine = set()
     for i in sorted(range(len(pngs)), key=lambda i: -pngs[i][1]):
         j = load.index(min(load))
@@ -171,6 +210,10 @@ def _share(pngs: list, k: int, n: int) -> list:
         if j == k:
             mine.add(i)
     return [png for i, png in enumerate(pngs) if i in mine]
+
+
+# the overview's cost (write_overview: read five PNGs, write one five times their size) in axes drawn
+OVERVIEW_LOAD = 1.0
 
 
 def heading_figure(result: Result):
