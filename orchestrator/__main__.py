@@ -30,11 +30,12 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
+import hashlib
 import math
 import signal
 import sys
 import threading
-from contextlib import contextmanager, nullcontext
+from contextlib import closing, contextmanager, nullcontext
 from pathlib import Path
 
 from fmu_common.errors import InputError, ProjectError
@@ -329,7 +330,6 @@ def _compare(args, flag) -> int:
         names = [r.scenario.name for r in results]
         stem = f"compare_{'_'.join(names)}"
         if len(stem) > 200:  # a file name has at most 255 bytes
-            import hashlib
             stem = f"{stem[:190]}-{hashlib.sha256(stem.encode()).hexdigest()[:8]}"
         flag.phase(f"while writing the comparison of {', '.join(names)} (their runs had finished)")
         write_comparison(results, out.staging / f"{stem}.png")
@@ -340,24 +340,27 @@ def _compare(args, flag) -> int:
 
 
 def _run(args, flag) -> int:
-    scenario = load_scenario(args.scenario, args.duration, "--duration")
-    cmap, out = _checked_inputs(args, [scenario])
-    with out, PlotProcess() if not args.no_plots else nullcontext() as plots:   # forked before the FMUs load
-        result = _run_one(scenario, args, cmap, flag)
-        flag.phase(f"while writing the outputs of {scenario.name} (its run had finished)")
-        if plots:
-            plots.start(result, out.staging)   # drawn in two other processes while this one writes the CSV
-        staged = [write_csv(result, out.staging / f"{scenario.name}.csv", thesis_units=not args.si_only)]
-        summary = summarize(result).lines()   # while the PNGs are still being drawn
-        if plots:
-            staged += plots.wait()
-        lines = [args.pair, f"{scenario.name}: {scenario.description}",
-                 f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
-                 f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
-                 f"sample period {scenario.sample_period} s",
-                 *("  " + line for line in summary),
-                 *(f"  wrote {args.out / path.name}" for path in staged)]
-        _commit_and_print(out, lines, flag)
+    # forked first, before any FMU is loaded: begun after the inputs were checked, matplotlib's import there
+    # had outlasted the run here (a bad input ends the process with the block)
+    with PlotProcess() if not args.no_plots else nullcontext() as plots:
+        scenario = load_scenario(args.scenario, args.duration, "--duration")
+        cmap, out = _checked_inputs(args, [scenario])
+        with out, closing(plots) if plots else nullcontext():   # drawing ended before a failure clears out
+            result = _run_one(scenario, args, cmap, flag)
+            flag.phase(f"while writing the outputs of {scenario.name} (its run had finished)")
+            if plots:
+                plots.start(result, out.staging)   # drawn in two other processes while this one writes the CSV
+            staged = [write_csv(result, out.staging / f"{scenario.name}.csv", thesis_units=not args.si_only)]
+            summary = summarize(result).lines()   # while the PNGs are still being drawn
+            if plots:
+                staged += plots.wait()
+            lines = [args.pair, f"{scenario.name}: {scenario.description}",
+                     f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
+                     f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
+                     f"sample period {scenario.sample_period} s",
+                     *("  " + line for line in summary),
+                     *(f"  wrote {args.out / path.name}" for path in staged)]
+            _commit_and_print(out, lines, flag)
     return 0
 
 

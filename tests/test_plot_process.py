@@ -139,3 +139,13 @@ def test_without_fork_the_pngs_are_drawn_in_this_process(tmp_path, monkeypatch):
         assert not list(tmp_path.iterdir())   # drawn at wait(), here
         paths = plots.wait()
     assert len(paths) == 6 and all(p.is_file() for p in paths)
+
+
+def test_close_inside_the_block_ends_the_drawing_and_leaving_after_it_is_harmless(tmp_path):
+    with PlotProcess() as plots:
+        pid = plots._pid
+        plots.start(_result(), tmp_path / "out")
+        plots.close()
+        with pytest.raises(ProcessLookupError):
+            os.killpg(pid, 0)   # ended and reaped before the block is left
+        plots.close()           # a second close, then the block's exit: nothing left to end

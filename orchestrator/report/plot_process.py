@@ -10,7 +10,8 @@ while this process writes the CSV. Without os.fork (Windows) the PNGs are drawn 
         paths = plots.wait()            # the PNGs' paths; a drawing error is raised here
 
 Leaving the block before wait() (an error, Ctrl-C) ends both drawing processes and reaps them before anything
-else happens, so nothing writes into out_dir after it. A process that is told nothing (the run failed)
+else happens, so nothing writes into out_dir after it; close() does the same inside the block (the command
+ends them so before its output folder is cleared). A process that is told nothing (the run failed)
 exits when this one closes its end of the pipe or ends, kill -9 too.
 """
 
@@ -112,9 +113,13 @@ class PlotProcess:
         self._conn.close()
         return _how(ended[1])
 
-    def __exit__(self, *exc) -> None:
+    def close(self) -> None:
+        """End the drawing processes and reap them, if they still run (leaving the block does it too)."""
         if self._pid is not None:
             self._reap()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def _how(status: int) -> str:
