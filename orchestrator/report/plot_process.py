@@ -27,7 +27,7 @@ from multiprocessing.connection import Pipe
 from pathlib import Path
 
 from fmu_common.errors import ProjectError
-from orchestrator.report.plots import write_overview, write_plots
+from orchestrator.report.plots import overview_title, write_overview, write_plots
 
 _SHARES = 2   # drawing processes: the machines we run on have 2 cores or more; a third adds nothing
 
@@ -198,6 +198,7 @@ def _draw_in_shares(result, out_dir: Path) -> list[Path]:
         _helpers.append(pid)
     try:
         paths = write_plots(result, out_dir, (0, _SHARES))
+        title = overview_title(result)   # while the helpers draw
     finally:
         failures = []
         for pid, read in helpers:
@@ -210,7 +211,7 @@ def _draw_in_shares(result, out_dir: Path) -> list[Path]:
                                 RuntimeError(f"a plotting helper process ended without drawing ({_how(status)})"))
     if failures:
         raise failures[0]
-    write_overview(result, out_dir)   # from the five thesis plots, now that all are written
+    write_overview(result, out_dir, title)   # from the five thesis plots, now that all are written
     return paths
 
 

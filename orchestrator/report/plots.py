@@ -43,6 +43,9 @@ def _plane(result: Result, spec: PlotSpec) -> tuple[np.ndarray | None, bool]:
 
 _STYLES = ("-", "--", ":", "-.")
 _THESIS_SIZE, _THESIS_DPI = (7, 4), 90   # in, dots per inch: a thesis plot's PNG is 630 x 360 pixels
+# zlib level of every PNG: 3 wrote a run's PNGs in 40 % less time than the default 6, 0.4-3 % larger (the pixels
+# are the same at any level)
+_PNG = {"compress_level": 3}
 # Fixed margins (figure fractions) that fit the titles and labels: tight_layout measured every text and
 # took a third of the plotting time.
 _MARGINS = dict(left=0.11, right=0.97, bottom=0.12, top=0.86)
@@ -164,29 +167,31 @@ def overview_path(result: Result, out_dir: Path) -> Path:
     return out_dir / f"{result.scenario.name}_overview.png"
 
 
-def write_overview(result: Result, out_dir: Path) -> Path:
+def write_overview(result: Result, out_dir: Path, title: np.ndarray | None = None) -> Path:
     """The run's overview PNG: its five thesis plots' PNGs, as write_plots wrote them into out_dir, one above the
-    other under the run's name and description. Their pixels as drawn: drawing the five again as axes of one
-    figure had cost as much CPU as three of the plots (docs/orchestrator.md, "What a user waits for")."""
+    other under overview_title (made now if not given). Their pixels as drawn: drawing the five again as axes
+    of one figure had cost as much CPU as three of the plots (docs/orchestrator.md, "What a user waits for")."""
     from PIL import Image
 
-    sc = result.scenario
     panels = []
     for spec in THESIS_PLOTS:
         with Image.open(out_dir / f"{_thesis_stem(result, spec)}.png") as png:
             panels.append(np.asarray(png.convert("RGB")))   # opaque: the alpha channel is 255 throughout
-    title = _title_strip(f"{sc.name}: {sc.description}", panels[0].shape[1])
+    title = overview_title(result) if title is None else title
     image = Image.fromarray(np.vstack([title, *panels]))
-    return atomic_write(overview_path(result, out_dir), lambda tmp: image.save(tmp, format="png"))
+    return atomic_write(overview_path(result, out_dir), lambda tmp: image.save(tmp, format="png", **_PNG))
 
 
-def _title_strip(text: str, width: int) -> np.ndarray:
-    """The overview's title as RGB pixels, `width` wide, in the thesis plots' font and resolution."""
+def overview_title(result: Result) -> np.ndarray:
+    """The overview's title, the run's name and description, as RGB pixels as wide as a thesis plot, in its
+    font and resolution."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    lines = textwrap.wrap(text, 105) or [""]   # about the width of a thesis plot at 9 points
-    fig = Figure(figsize=(width / _THESIS_DPI, 0.16 + 0.17 * len(lines)), dpi=_THESIS_DPI)
+    sc = result.scenario
+    width = _THESIS_SIZE[0] * _THESIS_DPI
+    lines = textwrap.wrap(f"{sc.name}: {sc.description}", 105) or [""]   # a thesis plot's width at 9 points
+    fig = Figure(figsize=(_THESIS_SIZE[0], 0.16 + 0.17 * len(lines)), dpi=_THESIS_DPI)
     fig.text(0.5, 0.5, "\n".join(lines), ha="center", va="center", fontsize=9)
     canvas = FigureCanvasAgg(fig)
     canvas.draw()
@@ -195,7 +200,7 @@ def _title_strip(text: str, width: int) -> np.ndarray:
 
 
 def _save_png(fig, path: Path, dpi: int) -> Path:
-    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"))
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png", pil_kwargs=_PNG))
     return path
 
 
