@@ -13,10 +13,10 @@ wait(), the process forked before the run as the command does). Each line: the m
 and the median CPU time (user + system, the process and the children it reaped). --baseline-tree DIR adds
 the whole command run from another checkout (e.g. `git archive main | tar -x -C DIR`) with the same FMUs.
 
-A loaded machine stretches wall times and not CPU times, so the quiet-machine estimate is made from CPU
-times: start-up + simulation + the longest of (the CSV, each drawing share, the first with the overview, the
-CSV and all of the drawing on two cores) + the rest of the whole command's own CPU time (checking the
-inputs, the summary, exit). Not a test: numbers vary with load.
+A loaded machine stretches wall times far more than CPU times, so the quiet-machine estimate is made from CPU
+times: start-up + the longer of (the simulation, matplotlib's import beside it) + the longest of (the CSV,
+the longer drawing share and then the overview, the CSV and all of the drawing on two cores) + the rest of
+the whole command's own CPU time (checking the inputs, the summary, exit). Not a test: numbers vary with load.
 """
 
 from __future__ import annotations
@@ -132,14 +132,16 @@ def main() -> int:
         print(f"{name:<44} {wall:7.3f} {cpu:7.3f}")
     cpu = {name.removeprefix("  phase: "): c for name, (_, c) in med.items()}
     csv_s, share = cpu["csv"], [cpu[f"plots here, share {k} of 2"] for k in (1, 2)]
-    share[0] += cpu["overview, from the PNGs"]   # share 1's process writes it, after both shares
-    drawing = max(csv_s, *share, (csv_s + sum(share)) / 2)
+    overview = cpu["overview, from the PNGs"]   # made after both shares, in share 1's process
+    drawing = max(csv_s, max(share) + overview, (csv_s + sum(share) + overview) / 2)
     start_up = cpu["start-up (import orchestrator.__main__)"]
+    # the drawing begins once both the run and the drawing process's matplotlib import are done
+    simulation = max(cpu["simulation"], cpu["matplotlib import"])
     rest = max(0.0, cpu["whole command, --no-plots"] - start_up - cpu["simulation"] - csv_s)
-    estimate = start_up + cpu["simulation"] + drawing + rest
+    estimate = start_up + simulation + drawing + rest
     print(f"quiet-machine estimate of the whole command with plots: {estimate:.2f} s = start-up {start_up:.2f} + "
-          f"simulation {cpu['simulation']:.2f} + CSV beside the two drawing shares on 2 cores {drawing:.2f} + "
-          f"the rest {rest:.2f} (CPU times)")
+          f"the longer of the simulation and matplotlib's import {simulation:.2f} + the CSV beside the PNGs on "
+          f"2 cores {drawing:.2f} + the rest {rest:.2f} (CPU times)")
     return 0
 
 
