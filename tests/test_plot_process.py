@@ -69,8 +69,9 @@ def test_the_shares_draw_each_figure_once_and_leave_the_overview_to_the_caller(t
     overview = paths[len(THESIS_PLOTS)]
     assert overview.name == "hand-made_overview.png" and overview.name not in names
     assert sorted(names) == sorted(p.name for p in paths if p != overview)   # every other PNG, none twice
-    # by axes, share 0 starting with the overview's load (OVERVIEW_LOAD, one axes): the one-axes plots 1, 2, 2
-    assert OVERVIEW_LOAD == 1.0
+    # by axes, share 0 starting with the overview's load (OVERVIEW_LOAD, under one axes): the one-axes plots
+    # 1, 2, 2
+    assert 0 < OVERVIEW_LOAD < 1
     assert [len(list((tmp_path / str(k)).iterdir())) for k in range(n)] == [1, 2, 2]
 
 

@@ -170,7 +170,8 @@ def overview_path(result: Result, out_dir: Path) -> Path:
 def write_overview(result: Result, out_dir: Path, title: np.ndarray | None = None) -> Path:
     """The run's overview PNG: its five thesis plots' PNGs, as write_plots wrote them into out_dir, one above the
     other under overview_title (made now if not given). Their pixels as drawn: drawing the five again as axes
-    of one figure had cost as much CPU as three of the plots (docs/orchestrator.md, "What a user waits for")."""
+    of one figure had cost 0.42 s of CPU, as much as three and a half of the plots (docs/orchestrator.md,
+    "What a user waits for")."""
     from PIL import Image
 
     panels = []
@@ -217,8 +218,9 @@ def _share(pngs: list, k: int, n: int) -> list:
     return [png for i, png in enumerate(pngs) if i in mine]
 
 
-# the overview's cost (write_overview: read five PNGs, write one five times their size) in axes drawn
-OVERVIEW_LOAD = 1.0
+# the overview's cost (write_overview: read five PNGs, write one five times their size) in axes drawn: 0.066 s
+# against 0.11 s a thesis plot (benchmarks/bench_wait.py)
+OVERVIEW_LOAD = 0.6
 
 
 def heading_figure(result: Result):
