@@ -151,8 +151,9 @@ def test_a_run_csv_holds_plain_numbers_or_empty_cells():
 
 
 def test_each_run_csv_cell_is_csv_cell_of_its_value():
-    """The run CSV formats whole columns at once (and a column of few distinct values once per value):
-    every cell must still be csv_cell(float(value)), with -0.0 apart from 0.0, nan, inf, a float32 and an
+    """The run CSV formats whole columns at once (a column of few distinct values once per value, a column
+    equal bit for bit to an earlier one not again): every cell must still be csv_cell(float(value)), with -0.0
+    apart from 0.0 (in a column and between two columns that compare equal), nan, inf, a float32 and an
     integer column, and CSV quoting of a header that needs it."""
     import csv
     import io
@@ -164,6 +165,8 @@ def test_each_run_csv_cell_is_csv_cell_of_its_value():
     signals = {"depth": rng.normal(50.0, 3.0, len(t)) * FT, "pitch": few,
                "cycles": np.arange(len(t), dtype=np.int64) % 3 * 11_111, "stern_plane": rng.random(len(t),
                dtype=np.float32), "wave,elevation": np.where(t > 100.0, -0.0, 0.0)}
+    signals["depth_again"] = signals["depth"].copy()                       # the same bits: its texts shared
+    signals["zero"], signals["minus_zero"] = np.zeros(len(t)), np.full(len(t), -0.0)   # equal, not the same bits
     r = _result(sc, signals)
     rows = list(csv.reader(io.StringIO(csv_text(r, thesis_units=False))))
     assert rows[0] == ["time", *(f"plant.{name}" for name in signals)]
@@ -172,6 +175,7 @@ def test_each_run_csv_cell_is_csv_cell_of_its_value():
         assert row == [csv_cell(float(t[i])), *(csv_cell(float(v[i])) for v in signals.values())]
     assert {row[2] for row in rows[2:]} == {"0.0", "-0.0", "nan", "inf", "-inf", "1e-300", "5e-324",
                                              "0.30000000000000004"}
+    assert {row[-2] for row in rows[2:]} == {"0.0"} and {row[-1] for row in rows[2:]} == {"-0.0"}
 
 
 def test_a_window_after_the_run_gives_n_a_not_nan():
