@@ -22,14 +22,20 @@ the outputs appear together at the end or not at all.
 
 from __future__ import annotations
 
+import os
+
+# Before numpy is first imported: OpenBLAS starting its pool of threads took 70 ms of the command's start-up
+# (benchmarks/bench_wait.py), and nothing here multiplies matrices large enough to use it (a sweep's workers,
+# which inherit this, are one process per core anyway). A value the user set wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import hashlib
 import math
-import os
 import signal
 import sys
 import threading
-from contextlib import contextmanager, nullcontext
+from contextlib import closing, contextmanager, nullcontext
 from pathlib import Path
 
 from fmu_common.errors import InputError, ProjectError
@@ -334,23 +340,27 @@ def _compare(args, flag) -> int:
 
 
 def _run(args, flag) -> int:
-    scenario = load_scenario(args.scenario, args.duration, "--duration")
-    cmap, out = _checked_inputs(args, [scenario])
-    with out, PlotProcess() if not args.no_plots else nullcontext() as plots:   # forked before the FMUs load
-        result = _run_one(scenario, args, cmap, flag)
-        flag.phase(f"while writing the outputs of {scenario.name} (its run had finished)")
-        if plots:
-            plots.start(result, out.staging)   # drawn in two other processes while this one writes the CSV
-        staged = [write_csv(result, out.staging / f"{scenario.name}.csv", thesis_units=not args.si_only)]
-        if plots:
-            staged += plots.wait()
-        lines = [args.pair, f"{scenario.name}: {scenario.description}",
-                 f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
-                 f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
-                 f"sample period {scenario.sample_period} s",
-                 *("  " + line for line in summarize(result).lines()),
-                 *(f"  wrote {args.out / path.name}" for path in staged)]
-        _commit_and_print(out, lines, flag)
+    # forked first, before any FMU is loaded: begun after the inputs were checked, matplotlib's import there
+    # had outlasted the run here (a bad input ends the process with the block)
+    with PlotProcess() if not args.no_plots else nullcontext() as plots:
+        scenario = load_scenario(args.scenario, args.duration, "--duration")
+        cmap, out = _checked_inputs(args, [scenario])
+        with out, closing(plots) if plots else nullcontext():   # drawing ended before a failure clears out
+            result = _run_one(scenario, args, cmap, flag)
+            flag.phase(f"while writing the outputs of {scenario.name} (its run had finished)")
+            if plots:
+                plots.start(result, out.staging)   # drawn in two other processes while this one writes the CSV
+            staged = [write_csv(result, out.staging / f"{scenario.name}.csv", thesis_units=not args.si_only)]
+            summary = summarize(result).lines()   # while the PNGs are still being drawn
+            if plots:
+                staged += plots.wait()
+            lines = [args.pair, f"{scenario.name}: {scenario.description}",
+                     f"  {scenario.duration:.0f} s simulated in {result.wall_time:.2f} s wall "
+                     f"({scenario.duration / result.wall_time:.0f}x real time), {result.ordering.value}, "
+                     f"sample period {scenario.sample_period} s",
+                     *("  " + line for line in summary),
+                     *(f"  wrote {args.out / path.name}" for path in staged)]
+            _commit_and_print(out, lines, flag)
     return 0
 
 

@@ -1,7 +1,7 @@
 """A run's PNGs drawn beside the run instead of after it: in a process forked before the run, which imports
 matplotlib (0.4 s) while the run is simulated and, once given the result, draws half of the PNGs while a
-second process forked from it draws the other half (plots.write_plots' shares), while this process writes
-the CSV. Without os.fork (Windows) the PNGs are drawn here, after the run, as before.
+second process forked from it draws the other half (plots.write_plots' shares), then the overview from them,
+while this process writes the CSV. Without os.fork (Windows) the PNGs are drawn here, after the run, as before.
 
     with PlotProcess() as plots:        # forks now: before any FMU is loaded
         result = run(...)
@@ -10,7 +10,8 @@ the CSV. Without os.fork (Windows) the PNGs are drawn here, after the run, as be
         paths = plots.wait()            # the PNGs' paths; a drawing error is raised here
 
 Leaving the block before wait() (an error, Ctrl-C) ends both drawing processes and reaps them before anything
-else happens, so nothing writes into out_dir after it. A process that is told nothing (the run failed)
+else happens, so nothing writes into out_dir after it; close() does the same inside the block (the command
+ends them so before its output folder is cleared). A process that is told nothing (the run failed)
 exits when this one closes its end of the pipe or ends, kill -9 too.
 """
 
@@ -26,7 +27,7 @@ from multiprocessing.connection import Pipe
 from pathlib import Path
 
 from fmu_common.errors import ProjectError
-from orchestrator.report.plots import write_plots
+from orchestrator.report.plots import overview_title, write_overview, write_plots
 
 _SHARES = 2   # drawing processes: the machines we run on have 2 cores or more; a third adds nothing
 
@@ -112,9 +113,13 @@ class PlotProcess:
         self._conn.close()
         return _how(ended[1])
 
-    def __exit__(self, *exc) -> None:
+    def close(self) -> None:
+        """End the drawing processes and reap them, if they still run (leaving the block does it too)."""
         if self._pid is not None:
             self._reap()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def _how(status: int) -> str:
@@ -170,7 +175,8 @@ def _end_helpers(signum, frame) -> None:
 
 
 def _draw_in_shares(result, out_dir: Path) -> list[Path]:
-    """Shares 1.. in forked helpers, share 0 here; an error of a helper is raised here too."""
+    """Shares 1.. in forked helpers, share 0 here, then the overview here; an error of a helper is raised
+    here too."""
     helpers = []
     for k in range(1, _SHARES):
         read, write = os.pipe()
@@ -192,6 +198,7 @@ def _draw_in_shares(result, out_dir: Path) -> list[Path]:
         _helpers.append(pid)
     try:
         paths = write_plots(result, out_dir, (0, _SHARES))
+        title = overview_title(result)   # while the helpers draw
     finally:
         failures = []
         for pid, read in helpers:
@@ -204,6 +211,7 @@ def _draw_in_shares(result, out_dir: Path) -> list[Path]:
                                 RuntimeError(f"a plotting helper process ended without drawing ({_how(status)})"))
     if failures:
         raise failures[0]
+    write_overview(result, out_dir, title)   # from the five thesis plots, now that all are written
     return paths
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -10,7 +11,7 @@ import numpy as np
 from fmu_common.files import atomic_write
 from orchestrator.connections import SIGNAL_ROLES
 from orchestrator.master import Result
-from orchestrator.report.signals import (_TO_DEG, _TO_FT, _TO_FTPS, NA, ordered_depth, plane_limit,
+from orchestrator.report.signals import (_TO_DEG, _TO_FT, _TO_FTPS, NA, command_series, ordered_depth, plane_limit,
                                          plane_or_order, signal)
 
 @dataclass(frozen=True)
@@ -41,6 +42,10 @@ def _plane(result: Result, spec: PlotSpec) -> tuple[np.ndarray | None, bool]:
 
 
 _STYLES = ("-", "--", ":", "-.")
+_THESIS_SIZE, _THESIS_DPI = (7, 4), 90   # in, dots per inch: a thesis plot's PNG is 630 x 360 pixels
+# zlib level of every PNG: 3 wrote a run's PNGs in 40 % less time than the default 6, 0.4-3 % larger (the pixels
+# are the same at any level)
+_PNG = {"compress_level": 3}
 # Fixed margins (figure fractions) that fit the titles and labels: tight_layout measured every text and
 # took a third of the plotting time.
 _MARGINS = dict(left=0.11, right=0.97, bottom=0.12, top=0.86)
@@ -107,7 +112,7 @@ def thesis_figure(result: Result, spec: PlotSpec):
     from matplotlib.figure import Figure
 
     sc = result.scenario
-    fig = Figure(figsize=(7, 4))
+    fig = Figure(figsize=_THESIS_SIZE)
     ax = fig.subplots()
     _draw(ax, [result], spec, several=False)
     ax.set_title(f"{_caption(spec, sc.thesis_figure)}\n{sc.name}", fontsize=9)
@@ -134,36 +139,76 @@ def overview_figure(results: list[Result], title: str):
 
 
 def write_plots(result: Result, out_dir: Path, share: tuple[int, int] = (0, 1)) -> list[Path]:
-    """The thesis's five plots as PNG, one figure each, plus an overview with all five (and the heading figure
-    of a steered run, the tank figure of a run out of trim or trimming); their paths.
+    """The thesis's five plots as PNG, one figure each, and the overview with all five (write_overview); the
+    heading figure of a steered run, the tank figure of a run out of trim or trimming; their paths.
 
-    share = (k, n): make and save only the k-th of n shares of the PNGs, split by their number of axes
-    (the cost is about the same per axes), for n processes drawing at once (report.PlotProcess); the paths
+    share = (k, n): draw only the k-th of n shares of the figures, split by their number of axes (the cost is
+    about the same per axes), for n processes drawing at once (report.PlotProcess); the overview is then the
+    caller's to write, with write_overview once every share is written (share 0's load counts it). The paths
     returned are all of them."""
     sc = result.scenario
-    # each PNG: path, number of axes, the function that makes its figure, dpi
-    pngs = [(out_dir / f"{_thesis_stem(result, spec)}.png", 1, lambda spec=spec: thesis_figure(result, spec), 90)
-            for spec in THESIS_PLOTS]
-    pngs.append((out_dir / f"{sc.name}_overview.png", len(THESIS_PLOTS),
-                 lambda: overview_figure([result], f"{sc.name}: {sc.description}"), 80))
+    # each figure: path, number of axes, the function that makes it, dpi
+    drawn = [(out_dir / f"{_thesis_stem(result, spec)}.png", 1, lambda spec=spec: thesis_figure(result, spec),
+              _THESIS_DPI) for spec in THESIS_PLOTS]
     if _steered(result):
-        pngs.append((out_dir / f"{sc.name}_heading.png", 2, lambda: heading_figure(result), 90))
+        drawn.append((out_dir / f"{sc.name}_heading.png", 2, lambda: heading_figure(result), 90))
     if _trimming(result):
-        pngs.append((out_dir / f"{sc.name}_tanks.png", 2, lambda: tank_figure(result), 90))
-    for path, _, figure, dpi in _share(pngs, *share):
+        drawn.append((out_dir / f"{sc.name}_tanks.png", 2, lambda: tank_figure(result), 90))
+    for path, _, figure, dpi in _share(drawn, *share):
         _save_png(figure(), path, dpi)
-    return [path for path, *_ in pngs]
+    overview = overview_path(result, out_dir)
+    if share[1] == 1:
+        write_overview(result, out_dir)
+    paths = [path for path, *_ in drawn]
+    return paths[:len(THESIS_PLOTS)] + [overview] + paths[len(THESIS_PLOTS):]
+
+
+def overview_path(result: Result, out_dir: Path) -> Path:
+    return out_dir / f"{result.scenario.name}_overview.png"
+
+
+def write_overview(result: Result, out_dir: Path, title: np.ndarray | None = None) -> Path:
+    """The run's overview PNG: its five thesis plots' PNGs, as write_plots wrote them into out_dir, one above the
+    other under overview_title (made now if not given). Their pixels as drawn: drawing the five again as axes
+    of one figure had cost 0.42 s of CPU, as much as three and a half of the plots (docs/orchestrator.md,
+    "What a user waits for")."""
+    from PIL import Image
+
+    panels = []
+    for spec in THESIS_PLOTS:
+        with Image.open(out_dir / f"{_thesis_stem(result, spec)}.png") as png:
+            panels.append(np.asarray(png.convert("RGB")))   # opaque: the alpha channel is 255 throughout
+    title = overview_title(result) if title is None else title
+    image = Image.fromarray(np.vstack([title, *panels]))
+    return atomic_write(overview_path(result, out_dir), lambda tmp: image.save(tmp, format="png", **_PNG))
+
+
+def overview_title(result: Result) -> np.ndarray:
+    """The overview's title, the run's name and description, as RGB pixels as wide as a thesis plot, in its
+    font and resolution."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    sc = result.scenario
+    width = _THESIS_SIZE[0] * _THESIS_DPI
+    lines = textwrap.wrap(f"{sc.name}: {sc.description}", 105) or [""]   # a thesis plot's width at 9 points
+    fig = Figure(figsize=(_THESIS_SIZE[0], 0.16 + 0.17 * len(lines)), dpi=_THESIS_DPI)
+    fig.text(0.5, 0.5, "\n".join(lines), ha="center", va="center", fontsize=9)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    strip = np.asarray(canvas.buffer_rgba())[:, :width, :3]
+    return np.pad(strip, ((0, 0), (0, width - strip.shape[1]), (0, 0)), constant_values=255)
 
 
 def _save_png(fig, path: Path, dpi: int) -> Path:
-    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"))
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png", pil_kwargs=_PNG))
     return path
 
 
 def _share(pngs: list, k: int, n: int) -> list:
     """The PNGs of share k of n: the ones with the most axes first, each to the share with the fewest axes so
-    far (the same split in every process)."""
-    load = [0] * n
+    far (the same split in every process); share 0 starts with the overview's load when n > 1."""
+    load = [OVERVIEW_LOAD if j == 0 and n > 1 else 0.0 for j in range(n)]
     mine = set()
     for i in sorted(range(len(pngs)), key=lambda i: -pngs[i][1]):
         j = load.index(min(load))
@@ -171,6 +216,11 @@ def _share(pngs: list, k: int, n: int) -> list:
         if j == k:
             mine.add(i)
     return [png for i, png in enumerate(pngs) if i in mine]
+
+
+# the overview's cost (write_overview: read five PNGs, write one five times their size) in axes drawn: 0.066 s
+# against 0.11 s a thesis plot (benchmarks/bench_wait.py)
+OVERVIEW_LOAD = 0.6
 
 
 def heading_figure(result: Result):
@@ -185,7 +235,7 @@ def heading_figure(result: Result):
     fig = Figure(figsize=(7, 5.5))
     top, bottom = fig.subplots(2, 1, sharex=True)
     top.plot(result.time, heading * _TO_DEG, color="black", linewidth=1.1, label="heading")
-    ordered = np.array([sc.commands_at(x).get("ordered_heading", 0.0) for x in result.time])
+    ordered = command_series(sc, "ordered_heading", result.time, 0.0)
     top.plot(result.time, ordered * _TO_DEG, color="tab:blue", linewidth=0.9, drawstyle="steps-post",
              label="ordered heading")
     top.set_ylabel("heading (deg)", fontsize=8)
