@@ -6,7 +6,7 @@
                                [--ordering gauss-seidel|jacobi] [--duration S] [--no-plots] [--si-only]
     python -m orchestrator sweep SPEC.toml [--out DIR] [--save-run RUN_ID] [--workers N | --scheduler ADDR]
     python -m orchestrator trainer [--port 8000] [--host 127.0.0.1] [--plant FMU] [--controller FMU]
-                                   [--max-sessions N] [--out DIR]
+                                   [--max-sessions N] [--out DIR] [--gain-source table|computed]
 
 SCENARIO is a bundled name (see `list`), a scenario .toml file or a thesis card deck (.cards). A run writes
 DIR/<scenario>.csv (SI columns and thesis-unit columns, a units row), the thesis's five plots and an
@@ -117,6 +117,10 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--controller", type=Path, help=f"controller FMU ({_DEFAULT_HELP})")
     t.add_argument("--max-sessions", type=_positive, default=4,
                    help="concurrent sessions (browser tabs) at most (default 4)")
+    t.add_argument("--gain-source", choices=("table", "computed"), default="table",
+                   help="the gains a new session's 8080 flies: the ROM's table or the gain computer's "
+                        "(a second 8080 solving the Riccati equation; docs/controller.md); the trainee can "
+                        "switch in the 8080 tab (default table)")
     t.add_argument("--out", type=Path, default=Path("out/trainer"),
                    help="folder of the trainer's output: results.sqlite, the exercise results per trainee "
                         "(default out/trainer)")
@@ -146,7 +150,8 @@ def _trainer(args) -> int:
         raise InputError(f"--host {args.host} --port {args.port}: cannot listen there "
                          f"({exc.strerror or exc})") from None
     try:
-        trainer = Trainer(args.plant, args.controller, args.max_sessions, results=_results_file(args.out))
+        trainer = Trainer(args.plant, args.controller, args.max_sessions, results=_results_file(args.out),
+                          gain_source=args.gain_source)
     except BaseException:
         sock.close()
         raise

@@ -23,6 +23,7 @@ import pytest
 import uvicorn
 import websockets
 
+from fmu_common.errors import InputError
 from fmu_common.units import FT, KNOT
 from orchestrator.master import run
 from orchestrator.report import csv_text
@@ -970,3 +971,29 @@ def test_a_gain_source_the_controller_refuses_is_refused_naming_it_and_the_sessi
         assert session.single_step()[0]["gain_solutions"] == 0   # on its own ROM again, stepping
     finally:
         session.close()
+
+
+def test_a_trainer_started_with_computed_gains_starts_every_session_with_them(pair):
+    """`python -m orchestrator trainer --gain-source computed`: a new session's 8080 flies the gain computer's
+    gains from its first pass (the trainee may still switch back); a source the trainer does not know is
+    refused naming it, before anything is served."""
+    with pytest.raises(InputError, match="gain source 'kalman' is none of table, computed"):
+        Trainer(*pair, gain_source="kalman")
+    s = Served(Trainer(*pair, gain_source="computed"))
+    try:
+        async def go():
+            async with websockets.connect(s.ws) as ws:
+                await recv(ws, "hello")
+                await recv(ws)
+                stepped = await reply(ws, {"type": "control", "action": "step"})
+                assert stepped["status"]["gain_source"] == "computed"
+                assert stepped["samples"][0]["gain_computer_busy"] is True   # solving from the first pass
+        talk(go())
+    finally:
+        s.stop()
+
+
+def test_the_trainer_command_refuses_an_unknown_gain_source():
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "trainer", "--gain-source", "kalman"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert done.returncode == 2 and "--gain-source" in done.stderr and "'kalman'" in done.stderr

@@ -27,6 +27,7 @@ from starlette.routing import Mount, Route, WebSocketRoute
 from starlette.staticfiles import StaticFiles
 from starlette.websockets import WebSocket, WebSocketDisconnect, WebSocketState
 
+from fmu_common.errors import InputError
 from fmu_common.units import DEG
 from orchestrator.scenario import Scenario
 from orchestrator.trainer import exercises, gain_computer, instructor, protocol
@@ -75,7 +76,8 @@ class Trainer:
 
     def __init__(self, plant_fmu: Path, controller_fmu: Path, max_sessions: int = MAX_SESSIONS,
                  lifetime_s: float = LIFETIME_S, idle_s: float = IDLE_S, clock=time.monotonic,
-                 frame_period_s: float = FRAME_PERIOD_S, results: Path | None = None):
+                 frame_period_s: float = FRAME_PERIOD_S, results: Path | None = None,
+                 gain_source: str = "table"):
         # absolute: fmpy changes the process's folder while it loads a binary (fmu_instance._LOADING)
         self.plant_fmu, self.controller_fmu = Path(plant_fmu).resolve(), Path(controller_fmu).resolve()
         self.max_sessions, self.lifetime_s, self.idle_s = max_sessions, lifetime_s, idle_s
@@ -99,6 +101,12 @@ class Trainer:
         self.gain_computer = gain_computer.served(self.controller_fmu)   # the hello's; None: no gain computer
         if self.gain_computer is None:
             del self.schema["gains"]  # a controller without gain_source: the message type is unknown
+            if gain_source != "table":
+                raise InputError(f"gain source {gain_source!r}: the controller {self.controller_fmu.name} has no "
+                                 f"parameter {gain_computer.PARAMETER!r}: it flies its own gains only")
+        if gain_source not in gain_computer.GAIN_SOURCES:
+            raise InputError(f"gain source {gain_source!r} is none of {', '.join(gain_computer.GAIN_SOURCES)}")
+        self.gain_source = gain_source   # what a new session starts with; the trainee may switch it
         self.freed = 0         # sessions closed and freed so far
         self.results = None if results is None else Results(results)   # None: results not kept
         self.token = instructor.new_token()
@@ -124,7 +132,7 @@ class Trainer:
         try:
             session = await loop.run_in_executor(
                 executor, lambda: Session(self.plant_fmu, self.controller_fmu, judge=self.judge,
-                                          on_result=self._keep_result))
+                                          on_result=self._keep_result, gain_source=self.gain_source))
         except Exception as exc:
             self._reserved -= 1
             executor.shutdown(wait=False)
