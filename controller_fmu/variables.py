@@ -121,7 +121,8 @@ CONTROLLER_VARIABLES += (
     Var("gain_source", S, P, "table", "'table': the gains from the ROM's table by speed index (the "
         "thesis); 'computed': from a second 8080 that solves the Riccati equation in fp24 at the measured "
         "speed, c1, c2, iw1, iw2 and posts them into a shared window (docs/controller.md 'The gain computer'; "
-        "the table until the first set is posted; the bundled ROMs, either rate_estimator)"),
+        "no gains, so zero depth/pitch plane orders, until the first set is posted: that ROM has no table; "
+        "the bundled ROMs, either rate_estimator)"),
     Var("gain_computer_busy", B, O, False, "gain_source 'computed': the gain computer is solving (the control "
         "CPU flies on the previous set)"),
     Var("gain_solutions", N, O, 0, "gain_source 'computed': solutions posted since reset", fmi3_type="UInt64"),

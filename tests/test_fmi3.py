@@ -445,6 +445,24 @@ def test_a_gain_table_that_does_not_fit_fp24_is_refused_naming_the_entry(control
     assert "'gain_table' is fixed" in c.refused(c.slave.setFloat64, [gains], list(table.reshape(-1)))
 
 
+def test_a_gain_table_with_computed_gains_is_refused_as_that_rom_has_no_table(controller3, unit):
+    """gain_source = "computed" runs a control ROM without a gain table (gain_window.asm): a gain_table set
+    would land on its code, so it is refused by name; not set, the computed ROM runs."""
+    from controller_fmu import channels as ch
+    from controller_fmu.build.roms import table_for
+    table = table_for(ch.GainVariant.THESIS).measured_gains()
+    c = unit(controller3, "controller")
+    c.slave.setFloat64([c.vr["gain_table"]], list(table.reshape(-1)))
+    c.slave.setString([c.vr["gain_source"]], ["computed"])
+    c.slave.enterInitializationMode()
+    said = c.refused(c.slave.exitInitializationMode)
+    assert "'gain_table'" in said and "'gain_source' = 'computed'" in said and "no gain table" in said
+    c.slave.reset()
+    c.slave.setString([c.vr["gain_source"]], ["computed"])
+    c.start()
+    c.slave.doStep(0.0, 0.5)
+
+
 def test_a_gain_table_set_through_our_master_runs_the_firmware_on_it(controller3, native_fmu):
     """FmuInstance.initialize(parameters={"gain_table": array}) on the 'thesis' ROM gives the 'full' ROM's
     orders; a table of the wrong size is an FmuCallError naming the variable and the FMU's reason."""

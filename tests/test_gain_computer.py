@@ -4,6 +4,8 @@ FDIV and whole solutions bit for bit against the fp24 model, its schedule in emu
 from __future__ import annotations
 
 import random
+import tempfile
+from pathlib import Path
 
 import pytest
 
@@ -125,61 +127,58 @@ def test_state_restores_mid_solution_and_replays_bit_for_bit():
 
 @pytest.fixture(scope="module", params=list(ch.RateEstimator), ids=lambda e: e.value)
 def control_roms(request, tmp_path_factory):
-    """(table ROM, computed-gains ROM, the computed ROM's symbols) of the thesis gains for one rate
-    estimator."""
+    """(table ROM, computed-gains ROM, the computed ROM's symbols, the table ROM's symbols) of the thesis
+    gains for one rate estimator."""
     import json
     from controller_fmu.build.gain_computer_rom import computed_control_rom
     from controller_fmu.build.roms import build_roms
     out = tmp_path_factory.mktemp("roms")
-    _, table_images = build_roms(out, request.param)
+    code, table_images = build_roms(out, request.param)
     computed = computed_control_rom(Variant.THESIS, out / "computed", request.param)
     stem = "controller_computed" + ("_kalman" if request.param is ch.RateEstimator.KALMAN else "")
     return (table_images[ch.GainVariant.THESIS], computed,
-            json.loads((out / "computed" / f"{stem}.sym.json").read_text()))
+            json.loads((out / "computed" / f"{stem}.sym.json").read_text()), code.symbols)
 
 
-def test_the_computed_gains_rom_is_the_table_rom_with_the_window_code_before_its_tables(control_roms):
-    """Byte for byte: the table ROM's code (with kalman.asm for the Kalman one) up to its tables, but for
-    the 3 bytes at GSET (JMP GWIN) and the addresses of the tables, which lie gain_window.asm's 30 bytes
-    further on; then gain_window.asm's code, then the table ROM's tables and gains."""
-    table_rom, computed_rom, sym = control_roms
-    gset, gwin, gwend = sym["GSET"], sym["GWIN"], sym["GWEND"]
-    shift = gwend - gwin
+def test_the_computed_gains_rom_is_the_table_rom_without_its_table_and_with_the_window_code(control_roms):
+    """Byte for byte: the table ROM up to its table (code, kalman.asm for the Kalman one, constants), but for
+    the 3 bytes at GSET (JMP GWIN); then gain_window.asm's code where the table began, then GZERO, 24 zero
+    bytes (8 fp24 zeros), and the image ends: no gain table, for either gain variant."""
+    from controller_fmu.build.gain_computer_rom import computed_control_rom
+    table_rom, computed_rom, sym, table_sym = control_roms
+    gset, gwin, gzero = sym["GSET"], sym["GWIN"], sym["GZERO"]
+    assert gwin == sym["GAINS"] == table_sym["GAINS"] and len(table_rom) == table_sym["GEND"]
+    assert "GEND" not in sym
     assert computed_rom[gset:gset + 3] == bytes((0xC3, gwin & 0xFF, gwin >> 8))       # JMP GWIN
-    assert computed_rom[gwend:] == table_rom[gwin:] and shift == 30
-
-    def word(rom, i):
-        return rom[i] | rom[i + 1] << 8
-
-    moved, i = 0, 0
-    while i < gwin:
-        if gset <= i < gset + 3 or computed_rom[i] == table_rom[i]:
-            i += 1
-            continue
-        # a differing byte is part of a table address: its word (here or from the byte before) moved
-        start = next(j for j in (i - 1, i) if word(table_rom, j) >= gwin
-                     and word(computed_rom, j) == word(table_rom, j) + shift)
-        moved, i = moved + 1, start + 2
-    assert moved > 5                                         # DWTS, DEFK, HGAINS, GAINS ... are referenced
+    assert table_rom[gset] == 0x22                                                     # was SHLD GPTR
+    assert computed_rom[:gset] + computed_rom[gset + 3:gwin] == table_rom[:gset] + table_rom[gset + 3:gwin]
+    assert computed_rom[gzero:] == bytes(24) and gzero - gwin == 30
+    assert len(computed_rom) == len(table_rom) - 24 * 450 + 30 + 24
+    with tempfile.TemporaryDirectory() as tmp:            # no table: the full variant's image is the same
+        assert computed_control_rom(Variant.FULL, Path(tmp), ch.RateEstimator(
+            "kalman" if "KRATE" in sym else "lsq5")) == computed_rom
 
 
-def test_the_control_cpu_flies_on_the_table_until_the_first_set_then_on_the_window(control_roms):
+def test_the_control_cpu_gives_zero_orders_until_the_first_set_then_flies_on_the_window(control_roms):
     from controller_fmu.firmware_runner import ControllerMachine
     from controller_fmu.gain_computer import ComputedGainsController
-    table_rom, computed_rom, _ = control_roms
+    table_rom, computed_rom, _, table_sym = control_roms
     pair = ComputedGainsController(ControllerMachine(computed_rom), gain_computer(Variant.THESIS), SAMPLE)
     table = ControllerMachine(table_rom)
     # 150 ft deep, 10 ft above the order, pitch 2 deg, 12.3 kn (table row IU 12), c1 = 8.8 (the table
     # scales its c = 10 gains; the gain computer solves for c1 = 8.8: other orders)
     adc = [Z + 1800, Z + 572, Z + 12345, Z + 1920, Z, Z + 9000, Z + 10240, Z + 3, Z + 3]
+    zero = ControllerMachine(table_rom)                  # the table ROM with zeros over the selected row
+    row = (12 - 1) * 25 + 2 * 5 + 2
+    gains_at = table_sym["GAINS"] + 24 * row
+    zero.machine.write(gains_at, bytes(24))
     first = pair.sample(adc, True)
     assert not pair.computer.solutions
-    assert first[:2] == table.sample(adc, True)[:2]                  # the table row, as the table ROM
+    assert first[:2] == zero.sample(adc, True)[:2] != table.sample(adc, True)[:2]   # zero gains: zero orders
+    assert first[:2] == (Z, Z)                                        # the D/A words of a zero order
     while pair.computer.solutions == 0:
         last = pair.sample(adc, True)
     # the same pass on the table ROM with the posted set written over the row it selects
-    row = (12 - 1) * 25 + 2 * 5 + 2
-    gains_at = len(table_rom) - 24 * 450 + 24 * row                    # GAINS ends the ROM
     table.machine.write(gains_at, pair.computer.gains())
     assert last[:2] == table.sample(adc, True)[:2] != first[:2]
 

@@ -1,5 +1,5 @@
 """Controller8080.fmu with gain_source = "computed": the second 8080 inside the FMU (fmpy, the built FMU),
-its outputs, the table until the first set, the window's set in use, state and replay bit for bit."""
+its outputs, zero orders (no gains) until the first set, the window's set in use, state and replay bit for bit."""
 
 from __future__ import annotations
 
@@ -38,14 +38,15 @@ def controller(fmu_dir):
 
 
 @pytest.mark.parametrize("estimator", [e.value for e in ch.RateEstimator])
-def test_computed_gains_fly_the_table_until_posted_then_the_solution(controller, estimator):
+def test_computed_gains_give_zero_orders_until_posted_then_the_solution(controller, estimator):
     with FmuInstance(controller) as table, FmuInstance(controller) as comp:
         table.initialize(parameters={"rate_estimator": estimator})
         comp.initialize(parameters={"gain_source": "computed", "rate_estimator": estimator})
         t_rows, c_rows = _run(table, 8, **_inputs()), _run(comp, 8, **_inputs())
     first = next(k for k, r in enumerate(c_rows) if r[4] == 1)
     assert first >= 1 and all(r[3] for r in c_rows[:first])               # busy, no set yet
-    assert c_rows[0][:2] == t_rows[0][:2]                                 # the table meanwhile
+    # no table in the computed ROM: zero orders meanwhile (10 ft off the order, the table's are not zero)
+    assert all(r[:2] == (0.0, 0.0) for r in c_rows[:first]) and all(r[:2] != (0.0, 0.0) for r in t_rows[:first])
     assert c_rows[first][:2] != t_rows[first][:2]                         # c1 = 8.8: its own gains
     posted = c_rows[first]
     assert not posted[3] and posted[5] > 1_000_000                         # T-states of the solution

@@ -502,10 +502,16 @@ def _step_until(trainer, condition: str, most: int = 40) -> None:
 
 
 def _computed_gains_posted(trainer) -> dict:
-    """The computed switch thrown, stepped until the first set is posted: that sample."""
+    """The computed switch thrown, stepped until the first set is posted: that sample. Before it the panel
+    says the planes get zero orders (the computed-gains ROM has no table)."""
     trainer.page.check("#gain-source-computed")
     trainer.wait_for("window.trainer.state.status.gain_source === 'computed' && !window.trainer.state.status.running"
                      " && window.trainer.state.status.t_s === 0")
+    _step_until(trainer, "s.t_s > 0", most=1)
+    assert trainer.page.evaluate("window.trainer.state.last.gain_solutions") == 0
+    trainer.wait_for("document.getElementById('gain-source-readout').textContent.startsWith('computed')")
+    assert trainer.text("gain-source-readout") == "computed: zero plane orders (no gains) until the first set"
+    assert trainer.text("gain-table-note") == "No set posted yet: the depth and pitch law gives the planes zero orders."
     _step_until(trainer, "s.gain_solutions >= 1")
     return trainer.page.evaluate("window.trainer.state.last")
 

@@ -159,23 +159,31 @@ def gain_computer(variant: Variant | str, timing: Timing = Timing.DATASHEET) -> 
 
 def computed_control_rom(variant: Variant | str, out_dir: Path,
                          estimator: ch.RateEstimator = ch.RateEstimator.LSQ5) -> bytes:
-    """The control ROM that takes its gains from the window once the gain computer has posted a set
-    (gain_window.asm over the table ROM's code, with kalman.asm for the Kalman rates; the table stays for
-    the time before the first set)."""
+    """The control ROM that takes its gains from the window once the gain computer has posted a set: the
+    table ROM's code and constants (with kalman.asm for the Kalman rates), then gain_window.asm and its
+    24 zero bytes (GZERO, the gains before the first set) where the table ROM's gain table starts; no
+    table. The image is the same for both gain variants (the gain computer's ROM differs); `variant`
+    names the file."""
     variant = Variant.parse(variant)
     kal = estimator is ch.RateEstimator.KALMAN
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     equ, win, tab = (out_dir / n for n in ("controller_equ.asm", "gain_window_equ.asm",
-                                           f"controller_tables{'_kalman' if kal else ''}.asm"))
+                                           f"controller_tables_computed{'_kalman' if kal else ''}.asm"))
     atomic_write(equ, ch.firmware_equates())
     atomic_write(win, window_equates())
-    atomic_write(tab, roms.tables_source(estimator))
+    atomic_write(tab, roms.tables_source(estimator, gain_table=False))
     extra = [FIRMWARE / "kalman.asm"] if kal else []
     code = assemble([equ, win, FIRMWARE / "controller.asm", FIRMWARE / "fp24.asm", FIRMWARE / "heading.asm",
-                     FIRMWARE / "trim.asm", *extra, FIRMWARE / "gain_window.asm", tab], out_dir,
-                    name=f"controller_computed{'_kalman' if kal else ''}")
-    return roms.rom_image(code, ch.GainVariant(variant.value))
+                     FIRMWARE / "trim.asm", *extra, tab, FIRMWARE / "gain_window.asm"], out_dir,
+                     name=f"controller_computed{'_kalman' if kal else ''}")
+    s = code.symbols
+    # the window code starts where the table ROM's table does and ends the image (no GEND: no table)
+    if not s["GAINS"] == s["GWIN"] < s["GZERO"] == s["GWEND"] - 24 == code.origin + len(code.image) - 24:
+        raise RuntimeError("the computed-gains control ROM does not end GAINS, GWIN .. GZERO, GWEND")
+    if len(code.image) > roms.ROM_LIMIT:
+        raise RuntimeError(f"computed-gains control ROM of {len(code.image)} bytes is above the ROM")
+    return code.image
 
 
 def bundle() -> dict[str, bytes]:

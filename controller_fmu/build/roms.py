@@ -93,8 +93,10 @@ def _db(label: str, values: list[float], comment: str) -> list[str]:
 FIRMWARE_DERIVATIVE_WEIGHTS = (26, -27, -40, -13, 54)
 
 
-def tables_source(estimator: ch.RateEstimator = ch.RateEstimator.LSQ5) -> str:
-    """controller_tables.asm: the constants (the gains follow as a blob); the Kalman ROM adds its gains."""
+def tables_source(estimator: ch.RateEstimator = ch.RateEstimator.LSQ5, gain_table: bool = True) -> str:
+    """controller_tables.asm: the constants (the gains follow as a blob); the Kalman ROM adds its gains.
+    gain_table=False (the computed-gains ROM, gain_computer_rom.py): GAINS ends the constants and no GEND,
+    as no table follows."""
     if tuple(ch.DERIVATIVE_WEIGHTS) != FIRMWARE_DERIVATIVE_WEIGHTS:
         raise RuntimeError(f"channels.DERIVATIVE_WEIGHTS {ch.DERIVATIVE_WEIGHTS} differ from the weights "
                            f"controller.asm's RATE hard-codes {FIRMWARE_DERIVATIVE_WEIGHTS}")
@@ -112,6 +114,9 @@ def tables_source(estimator: ch.RateEstimator = ch.RateEstimator.LSQ5) -> str:
     if estimator is ch.RateEstimator.KALMAN:
         for label, values in kalman.rom_constants().items():
             lines += _db(label, values, f"Kalman filter (design/kalman.py): {label}")
+    if not gain_table:
+        # step 4 still assembles LXI D,GAINS (its row is not used): GAINS stays where the table would start
+        return "\n".join(lines + ["; no gain table in this ROM: gain_window.asm follows", "GAINS:"]) + "\n"
     # The gain table goes in as a blob (table_blob): assembling 10,800 DB bytes takes seconds.
     lines += ["; GAINS follows as a blob appended by roms.rom_image",
               "GAINS:",

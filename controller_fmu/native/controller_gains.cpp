@@ -35,6 +35,12 @@ extern "C" fmi2Status controller_load_gains(glue_instance *inst, const double *f
                  v[CTL_VR_FIRMWARE].s);
         return fmi2Error;
     }
+    if (std::strcmp(v[CTL_VR_GAIN_SOURCE].s, "computed") == 0) {   // that ROM has no table (gain_window.asm)
+        glue_log(inst, fmi2Error, "logStatusError", "fmi2ExitInitializationMode: parameter 'gain_table' goes into "
+                 "the table ROM; with 'gain_source' = 'computed' the control ROM has no gain table: leave "
+                 "gain_table at its start value");
+        return fmi2Error;
+    }
     int which = 0;   // the rate estimator initialize accepted
     for (int i = 0; i < CTL_N_RATE_ESTIMATORS; ++i)
         if (std::strcmp(v[CTL_VR_RATE_ESTIMATOR].s, CTL_RATE_ESTIMATORS[i]) == 0) which = i;

@@ -56,7 +56,7 @@ export function setupGains({ state, send }) {
     if (!computed) text("gain-source-readout", `table, ${row}`);
     else {
       text("gain-source-readout", posted ? `computed: the newest of ${posted} ${posted === 1 ? "set" : "sets"} posted`
-        : `table until the first set: ${row}`);
+        : "computed: zero plane orders (no gains) until the first set");
     }
     if (!computed) text("gain-busy-readout", "not used (table)");
     else if (s.gain_computer_busy) {
@@ -85,8 +85,9 @@ export function setupGains({ state, send }) {
     }
     text("gain-table-note", !computed
       ? "Table: the ROM row above is in use; its gains are no FMU output, so none are shown."
-      : s.gain_computer_busy ? "Solving: the planes fly on this set until the new one is posted."
-        : gains ? "Bold: changed by the last post." : "No set posted yet.");
+      : !gains ? "No set posted yet: the depth and pitch law gives the planes zero orders."
+        : s.gain_computer_busy ? "Solving: the planes fly on this set until the new one is posted."
+          : "Bold: changed by the last post.");
   };
 }
 
