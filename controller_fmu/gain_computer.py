@@ -42,8 +42,8 @@ BUNDLE_DIR = "gain_computer"
 
 
 def computed_rom_names(variant: ch.GainVariant, estimator: ch.RateEstimator) -> tuple[str, str, str]:
-    """The bundled files of gain_source = "computed", relative to resources/: the control ROM (gain_window.asm
-    over the table ROM's code, suffixed as channels.rom_name), the gain computer's ROM and its POSTED
+    """The bundled files of gain_source = "computed", relative to resources/: the control ROM (the table ROM's
+    code and constants with gain_window.asm, no gain table; suffixed as channels.rom_name), the gain computer's ROM and its POSTED
     address (JSON); those two are the same for both rate estimators."""
     v = variant.value
     return (f"{BUNDLE_DIR}/controller_computed_{ch.rom_name(variant, estimator)[len('controller_'):]}",

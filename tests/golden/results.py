@@ -4,6 +4,8 @@
                                                # (the scenarios it already holds; all bundled ones if new)
     python tests/golden/results.py --add S ... # record scenarios S and resources not yet held, leaving
                                                # every recorded digest as it is (refused if one differs)
+    python tests/golden/results.py --rerecord E ...  # re-record the recorded entries E (scenarios or
+                                               # resources/... names) alone (refused if another differs)
 
 Recorded at commit d8db0a4 (before the issue-10 restructuring). What is digested, each through the
 project's own commands so that internal names may change freely:
@@ -64,6 +66,15 @@ variant, the computed-gains control ROMs for both rate estimators, the POSTED sy
 gain_source = "computed", speed-change-depth-60ft-computed (thesis gains, 5-point rates: the gain computer
 re-solving as the speed falls) and weight-change-15kn-kalman-computed (the Kalman ROM's computed-gains
 build, a weight change mid-run); nothing recorded before was re-recorded.
+Re-recorded (issue 21, `--rerecord`) when the computed-gains control ROMs lost their gain table
+(gain_window.asm after the constants, 8 fp24 zeros as the gains before the first set; 3,300 and 3,465
+bytes, were 14,076 and 14,241): the four resources/gain_computer/controller_computed_*.bin, and in
+speed-change-depth-60ft-computed and weight-change-15kn-kalman-computed the controller's `cycles` and
+`compute_time` alone: a pass takes 132 T-states fewer before the first set (zero gains: the window's
+LXI/SHLD path and FMUL's zero shortcut) and 6 fewer after it (measured with ControllerMachine on the old
+and new ROMs in trim at 15 kn). Every other column, the plane orders included, kept its digest: both runs
+start in trim, where the table's row and zero gains both give zero orders (compared before re-recording);
+the table ROMs, the gain computer's ROMs and every table run are unchanged.
 """
 
 from __future__ import annotations
@@ -224,12 +235,49 @@ def add(scenarios: list[str]) -> int:
     return 0
 
 
+def rerecord(names: list[str]) -> int:
+    """Re-record the named scenarios and FMU resources, which must be recorded already; every other
+    recorded digest stays, and a recorded resource not named that differs now refuses the whole (the
+    scenarios not named are not run: test_results_unchanged compares them)."""
+    record = json.loads(RECORD.read_text())
+    unknown = [n for n in names if n not in record["scenario_runs"] and n not in record["fmu_resources"]]
+    if unknown:
+        print(f"results.py: error: not recorded (use --add): {', '.join(unknown)}", file=sys.stderr)
+        return 2
+    with tempfile.TemporaryDirectory() as fmus, tempfile.TemporaryDirectory() as tmp:
+        _run("build.py", "--out", fmus)
+        resources = fmu_resources(Path(fmus) / "Controller8080.fmu")
+        changed = [k for k, v in record["fmu_resources"].items() if resources.get(k) != v and k not in names]
+        if changed:
+            print(f"results.py: error: recorded resources not named differ now: {', '.join(changed)}",
+                  file=sys.stderr)
+            return 2
+        missing = [n for n in names if n in record["fmu_resources"] and n not in resources]
+        if missing:
+            print(f"results.py: error: no longer in the FMU: {', '.join(missing)}", file=sys.stderr)
+            return 2
+        scenarios = [n for n in names if n in record["scenario_runs"]]
+        digests, fingerprints = scenario_runs(Path(fmus), Path(tmp), scenarios)
+    for name in names:
+        if name in record["fmu_resources"]:
+            record["fmu_resources"][name] = resources[name]
+    record["scenario_runs"].update(digests)
+    record["plant_fingerprints"].update(fingerprints)
+    RECORD.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+    print(f"wrote {RECORD}: re-recorded {', '.join(names)}")
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--record", action="store_true", help="rewrite results.json")
     parser.add_argument("--add", nargs="+", metavar="SCENARIO",
                         help="add these scenarios' runs and any new FMU resources to results.json")
+    parser.add_argument("--rerecord", nargs="+", metavar="ENTRY",
+                        help="re-record these recorded scenarios and resources (resources/... names) alone")
     args = parser.parse_args()
+    if args.rerecord:
+        return rerecord(args.rerecord)
     if args.add:
         return add(args.add)
     # the scenarios already recorded (the test's cost stays what it was); every bundled one for a new record
