@@ -25,7 +25,8 @@ function setData(canvas, values) {
   }
 }
 
-// A round instrument's face, drawn on a cleared canvas: its context, centre and radius (px).
+// A round instrument's face, drawn on a cleared canvas: its context, centre and radius (px), and rim(a, k),
+// the point at angle a (rad, clockwise from 3 o'clock) and k radii from the centre.
 function dial(canvas) {
   const ctx = context(canvas);
   const cx = canvas.width / 2;
@@ -38,7 +39,22 @@ function dial(canvas) {
   ctx.arc(cx, cy, r, 0, 2 * Math.PI);
   ctx.fill();
   ctx.stroke();
-  return { ctx, cx, cy, r };
+  const rim = (a, k) => [cx + Math.cos(a) * r * k, cy + Math.sin(a) * r * k];
+  return { ctx, cx, cy, r, rim };
+}
+
+// A dial's order as a yellow bug on the rim (radius bugPx) and its value as the needle from the centre.
+function bugAndNeedle({ ctx, cx, cy, rim }, bugAngle, needleAngle, bugPx) {
+  ctx.fillStyle = "#d4a000";
+  ctx.beginPath();
+  ctx.arc(...rim(bugAngle, 0.9), bugPx, 0, 2 * Math.PI);
+  ctx.fill();
+  ctx.strokeStyle = COLORS.needle;
+  ctx.lineWidth = 3;
+  ctx.beginPath();
+  ctx.moveTo(cx, cy);
+  ctx.lineTo(...rim(needleAngle, 0.85));
+  ctx.stroke();
 }
 
 // Before a run's first sample there is nothing to draw but what starts it.
@@ -191,9 +207,9 @@ export function gaugeFullScaleFt(limits) {
 
 export function drawDepthGauge(canvas, sample, limits) {
   const fullScaleFt = gaugeFullScaleFt(limits);
-  const { ctx, cx, cy, r } = dial(canvas);
+  const face = dial(canvas);
+  const { ctx, cx, cy, r, rim } = face;
   const angle = (depthFt) => (135 + GAUGE_SWEEP_DEG * Math.min(Math.max(depthFt / fullScaleFt, 0), 1)) * RAD;
-  const rim = (a, k) => [cx + Math.cos(a) * r * k, cy + Math.sin(a) * r * k];
   // from the test depth on, the rim is red (collapse depth: a heavy mark)
   for (const [fromFt, toFt, width] of [[limits.test_depth_ft, fullScaleFt, 4], [limits.collapse_depth_ft, null, 0]]) {
     if (!Number.isFinite(fromFt)) continue;
@@ -221,17 +237,8 @@ export function drawDepthGauge(canvas, sample, limits) {
   }
   // the ordered depth as a yellow bug on the rim
   const orderAngle = angle(sample.ordered_depth_ft);
-  ctx.fillStyle = "#d4a000";
-  ctx.beginPath();
-  ctx.arc(...rim(orderAngle, 0.9), 5, 0, 2 * Math.PI);
-  ctx.fill();
   const needleAngle = angle(sample.depth_ft);
-  ctx.strokeStyle = COLORS.needle;
-  ctx.lineWidth = 3;
-  ctx.beginPath();
-  ctx.moveTo(cx, cy);
-  ctx.lineTo(...rim(needleAngle, 0.85));
-  ctx.stroke();
+  bugAndNeedle(face, orderAngle, needleAngle, 5);
   const offScale = sample.depth_ft > fullScaleFt;
   ctx.fillStyle = offScale ? COLORS.limit : COLORS.ink;
   ctx.font = "bold 13px sans-serif";
@@ -245,7 +252,7 @@ export function drawDepthGauge(canvas, sample, limits) {
 // --- heading and speed --------------------------------------------------------------------------------
 
 export function drawHeadingIndicator(canvas, sample) {
-  const { ctx, cx, cy, r } = dial(canvas);
+  const { ctx, cx, cy, r, rim } = dial(canvas);
   // a card that turns: the heading is under the lubber line at the top
   const headingDeg = sample.heading_deg || 0;
   ctx.font = "10px sans-serif";
@@ -257,10 +264,10 @@ export function drawHeadingIndicator(canvas, sample) {
     const a = (d - headingDeg - 90) * RAD;
     const inner = d % 30 === 0 ? 0.8 : 0.88;
     ctx.beginPath();
-    ctx.moveTo(cx + Math.cos(a) * r * inner, cy + Math.sin(a) * r * inner);
-    ctx.lineTo(cx + Math.cos(a) * r * 0.97, cy + Math.sin(a) * r * 0.97);
+    ctx.moveTo(...rim(a, inner));
+    ctx.lineTo(...rim(a, 0.97));
     ctx.stroke();
-    if (d % 90 === 0) ctx.fillText("NESW"[d / 90], cx + Math.cos(a) * r * 0.66, cy + Math.sin(a) * r * 0.66);
+    if (d % 90 === 0) ctx.fillText("NESW"[d / 90], ...rim(a, 0.66));
   }
   ctx.strokeStyle = COLORS.needle;
   ctx.lineWidth = 3;
@@ -276,7 +283,8 @@ export function drawHeadingIndicator(canvas, sample) {
 }
 
 export function drawSpeedIndicator(canvas, sample, fullScaleFtps) {
-  const { ctx, cx, cy, r } = dial(canvas);
+  const face = dial(canvas);
+  const { ctx, cx, cy, r, rim } = face;
   const angle = (v) => (135 + GAUGE_SWEEP_DEG * Math.min(Math.max(v / fullScaleFtps, 0), 1)) * RAD;
   ctx.font = "10px sans-serif";
   ctx.textAlign = "center";
@@ -286,23 +294,13 @@ export function drawSpeedIndicator(canvas, sample, fullScaleFtps) {
   for (let v = 0; v <= fullScaleFtps; v += 5) {
     const a = angle(v);
     ctx.beginPath();
-    ctx.moveTo(cx + Math.cos(a) * r * 0.84, cy + Math.sin(a) * r * 0.84);
-    ctx.lineTo(cx + Math.cos(a) * r * 0.95, cy + Math.sin(a) * r * 0.95);
+    ctx.moveTo(...rim(a, 0.84));
+    ctx.lineTo(...rim(a, 0.95));
     ctx.stroke();
-    if (v % 10 === 0) ctx.fillText(`${v}`, cx + Math.cos(a) * r * 0.68, cy + Math.sin(a) * r * 0.68);
+    if (v % 10 === 0) ctx.fillText(`${v}`, ...rim(a, 0.68));
   }
-  const bug = angle(sample.command_speed_ftps);
-  ctx.fillStyle = "#d4a000";
-  ctx.beginPath();
-  ctx.arc(cx + Math.cos(bug) * r * 0.9, cy + Math.sin(bug) * r * 0.9, 4, 0, 2 * Math.PI);
-  ctx.fill();
   const a = angle(sample.speed_ftps);
-  ctx.strokeStyle = COLORS.needle;
-  ctx.lineWidth = 3;
-  ctx.beginPath();
-  ctx.moveTo(cx, cy);
-  ctx.lineTo(cx + Math.cos(a) * r * 0.85, cy + Math.sin(a) * r * 0.85);
-  ctx.stroke();
+  bugAndNeedle(face, angle(sample.command_speed_ftps), a, 4);
   ctx.fillStyle = COLORS.ink;
   ctx.font = "bold 12px sans-serif";
   ctx.fillText(`${fixed(sample.speed_ftps / KNOT_FTPS, 1)} kn`, cx, cy + r * 0.42);
@@ -318,7 +316,7 @@ export function drawSpeedIndicator(canvas, sample, fullScaleFtps) {
 export const PITCH_SCALE = 3;
 
 export function drawPitchIndicator(canvas, sample) {
-  const { ctx, cx, cy, r } = dial(canvas);
+  const { ctx, cx, cy, r, rim } = dial(canvas);
   ctx.font = "10px sans-serif";
   ctx.textBaseline = "middle";
   ctx.fillStyle = COLORS.ink;
@@ -326,12 +324,12 @@ export function drawPitchIndicator(canvas, sample) {
   for (let p = -25; p <= 25; p += 5) {    // ticks on the right-hand rim, bow up above the horizontal
     const a = -p * PITCH_SCALE * RAD;
     ctx.beginPath();
-    ctx.moveTo(cx + Math.cos(a) * r * 0.86, cy + Math.sin(a) * r * 0.86);
-    ctx.lineTo(cx + Math.cos(a) * r * 0.97, cy + Math.sin(a) * r * 0.97);
+    ctx.moveTo(...rim(a, 0.86));
+    ctx.lineTo(...rim(a, 0.97));
     ctx.stroke();
     if (p % 10 === 0) {
       ctx.textAlign = "right";
-      ctx.fillText(`${p > 0 ? "+" : ""}${p}°`, cx + Math.cos(a) * r * 0.82, cy + Math.sin(a) * r * 0.82);
+      ctx.fillText(`${p > 0 ? "+" : ""}${p}°`, ...rim(a, 0.82));
     }
   }
   const bug = -sample.ordered_pitch_deg * PITCH_SCALE * RAD;
