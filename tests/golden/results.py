@@ -211,60 +211,37 @@ def digest_all(fmu_dir: Path, scenarios: list[str] | None = None) -> dict:
                            scenario_runs(fmu_dir, tmp, scenarios or bundled_scenarios())))}
 
 
-def add(scenarios: list[str]) -> int:
-    """Record `scenarios` and the FMU resources not yet in results.json; every recorded digest stays, and a
-    recorded resource that differs now refuses the whole (that is a --record, with its reason above)."""
+def update(names: list[str], adding: bool) -> int:
+    """--add (adding): record the scenarios `names` and the FMU resources not yet in results.json; --rerecord:
+    re-record the named scenarios and resources (resources/... names), which must be recorded already. Every
+    other recorded digest stays (the scenarios not named are not run: test_results_unchanged compares them),
+    and a recorded resource not named that differs now refuses the whole (that is a --record, with its reason
+    above)."""
     record = json.loads(RECORD.read_text())
-    held = sorted(set(scenarios) & set(record["scenario_runs"]))
-    if held:
-        print(f"results.py: error: already recorded: {', '.join(held)}", file=sys.stderr)
-        return 2
-    with tempfile.TemporaryDirectory() as fmus, tempfile.TemporaryDirectory() as tmp:
-        _run("build.py", "--out", fmus)
-        resources = fmu_resources(Path(fmus) / "Controller8080.fmu")
-        changed = [k for k, v in record["fmu_resources"].items() if resources.get(k) != v]
-        if changed:
-            print(f"results.py: error: recorded resources differ now: {', '.join(changed)}", file=sys.stderr)
-            return 2
-        digests, fingerprints = scenario_runs(Path(fmus), Path(tmp), scenarios)
-    record["fmu_resources"] = resources
-    record["scenario_runs"].update(digests)
-    record["plant_fingerprints"].update(fingerprints)
-    RECORD.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
-    print(f"wrote {RECORD}: added {', '.join(scenarios)}")
-    return 0
-
-
-def rerecord(names: list[str]) -> int:
-    """Re-record the named scenarios and FMU resources, which must be recorded already; every other
-    recorded digest stays, and a recorded resource not named that differs now refuses the whole (the
-    scenarios not named are not run: test_results_unchanged compares them)."""
-    record = json.loads(RECORD.read_text())
-    unknown = [n for n in names if n not in record["scenario_runs"] and n not in record["fmu_resources"]]
-    if unknown:
-        print(f"results.py: error: not recorded (use --add): {', '.join(unknown)}", file=sys.stderr)
+    recorded = set(record["scenario_runs"]) | set(record["fmu_resources"])
+    wrong = [n for n in names if (n in recorded) == adding]
+    if wrong:
+        why = "already recorded" if adding else "not recorded (use --add)"
+        print(f"results.py: error: {why}: {', '.join(wrong)}", file=sys.stderr)
         return 2
     with tempfile.TemporaryDirectory() as fmus, tempfile.TemporaryDirectory() as tmp:
         _run("build.py", "--out", fmus)
         resources = fmu_resources(Path(fmus) / "Controller8080.fmu")
         changed = [k for k, v in record["fmu_resources"].items() if resources.get(k) != v and k not in names]
-        if changed:
-            print(f"results.py: error: recorded resources not named differ now: {', '.join(changed)}",
-                  file=sys.stderr)
-            return 2
         missing = [n for n in names if n in record["fmu_resources"] and n not in resources]
-        if missing:
-            print(f"results.py: error: no longer in the FMU: {', '.join(missing)}", file=sys.stderr)
-            return 2
-        scenarios = [n for n in names if n in record["scenario_runs"]]
+        for problem, keys in (("recorded resources not named differ now", changed),
+                              ("no longer in the FMU", missing)):
+            if keys:
+                print(f"results.py: error: {problem}: {', '.join(keys)}", file=sys.stderr)
+                return 2
+        scenarios = [n for n in names if n not in record["fmu_resources"]]
         digests, fingerprints = scenario_runs(Path(fmus), Path(tmp), scenarios)
-    for name in names:
-        if name in record["fmu_resources"]:
-            record["fmu_resources"][name] = resources[name]
+    record["fmu_resources"].update({k: v for k, v in resources.items()
+                                    if k in names or k not in record["fmu_resources"]})
     record["scenario_runs"].update(digests)
     record["plant_fingerprints"].update(fingerprints)
     RECORD.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
-    print(f"wrote {RECORD}: re-recorded {', '.join(names)}")
+    print(f"wrote {RECORD}: {'added' if adding else 're-recorded'} {', '.join(names)}")
     return 0
 
 
@@ -276,10 +253,8 @@ def main() -> int:
     parser.add_argument("--rerecord", nargs="+", metavar="ENTRY",
                         help="re-record these recorded scenarios and resources (resources/... names) alone")
     args = parser.parse_args()
-    if args.rerecord:
-        return rerecord(args.rerecord)
-    if args.add:
-        return add(args.add)
+    if args.rerecord or args.add:
+        return update(args.rerecord or args.add, adding=bool(args.add))
     # the scenarios already recorded (the test's cost stays what it was); every bundled one for a new record
     scenarios = sorted(json.loads(RECORD.read_text())["scenario_runs"]) if RECORD.is_file() else None
     with tempfile.TemporaryDirectory() as fmus:
