@@ -59,6 +59,15 @@ def python_sea_model(vehicle, sea):
     return PlantModel.from_vehicle(vehicle, Seaway.from_spec(spec, vehicle.g))
 
 
+def _random_point(rng, depths_m):
+    """(state, inputs, t) near 7.7 m/s: small velocities and angles, any horizontal position, the depth uniform
+    over depths_m (m), pitch of either sign, any heading; planes and rudder small, the ordered speed 7.7 m/s."""
+    state = [7.7 + rng.normal(0, 0.3), *rng.normal(0, 0.1, 2), *rng.normal(0, 0.01, 3),
+             *rng.uniform(-3000, 3000, 2), rng.uniform(*depths_m), rng.normal(0, 0.05),
+             rng.normal(0, 0.3), rng.uniform(-4, 4)]
+    return state, (*rng.normal(0, 0.1, 3), 7.7), float(rng.uniform(0, 2000))
+
+
 def native_sea_plant(lib, name, sea):
     code, hs, tp, direction, seed, spectrum = sea
     return lib.create(name, sea_state=code, significant_wave_height=hs, peak_period=tp, wave_direction=direction,
@@ -74,11 +83,7 @@ def test_the_sea_derivatives_are_the_pythons_bit_for_bit(lib, vehicle_files, nam
     length = vehicle.length
     for _ in range(150):
         # depths from broaching (bow or stern above the surface) to deep; pitch of either sign, any heading
-        state = [7.7 + rng.normal(0, 0.3), *rng.normal(0, 0.1, 2), *rng.normal(0, 0.01, 3),
-                 *rng.uniform(-3000, 3000, 2), rng.uniform(-0.1 * length, 2 * length), rng.normal(0, 0.05),
-                 rng.normal(0, 0.3), rng.uniform(-4, 4)]
-        inputs = (*rng.normal(0, 0.1, 3), 7.7)
-        t = float(rng.uniform(0, 2000))
+        state, inputs, t = _random_point(rng, (-0.1 * length, 2 * length))
         python = derivatives(t, state, inputs, model)
         assert plant.derivatives(state, inputs, t) == python
         assert python != model.rhs(state, inputs)   # the sea is really there
@@ -99,11 +104,7 @@ def test_with_sea_cutoff_the_derivatives_are_the_pythons_bit_for_bit(lib, name, 
     rng = np.random.default_rng(abs(hash((name, sea, cutoff))) % 2 ** 32)
     dropped = 0
     for _ in range(100):
-        state = [7.7 + rng.normal(0, 0.3), *rng.normal(0, 0.1, 2), *rng.normal(0, 0.01, 3),
-                 *rng.uniform(-3000, 3000, 2), rng.uniform(-0.1, 8) * vehicle.length, rng.normal(0, 0.05),
-                 rng.normal(0, 0.3), rng.uniform(-4, 4)]
-        inputs = (*rng.normal(0, 0.1, 3), 7.7)
-        t = float(rng.uniform(0, 2000))
+        state, inputs, t = _random_point(rng, (-0.1 * vehicle.length, 8 * vehicle.length))
         python = derivatives(t, state, inputs, model)
         assert plant.derivatives(state, inputs, t) == python
         dropped += python != derivatives(t, state, inputs, exact)
