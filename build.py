@@ -19,6 +19,9 @@ bundled vehicles and those given with --native-vehicle FILE.toml (repeatable; se
 parameter as the file's name without .toml); a vehicle file path given at run time is refused. With both
 native FMUs built it writes the same system descriptions of the native pair beside them, in fmus/native/:
 FMUs any FMI 2.0 host loads, with no Python.
+
+Last it compiles the master's coupling loop in C (orchestrator/native/coupling.c) into build/coupling/, or says
+why not (the master then steps in Python).
 """
 
 from __future__ import annotations
@@ -106,6 +109,16 @@ def build_fmi3(out: Path, version: str, vehicles: tuple[Path, ...]) -> list[Path
     return built
 
 
+def build_coupling_loop() -> None:
+    """The master's C coupling loop (orchestrator/coupling.py), into build/coupling/; where it cannot be
+    compiled the master runs its Python loop: the reason printed."""
+    from orchestrator import coupling
+    try:
+        print(f"built {coupling.build()} (the master's C coupling loop)")
+    except ProjectError as exc:
+        print(f"skipped the master's C coupling loop ({coupling.SOURCE.name}): {exc}; the Python loop runs")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "fmus", help="output folder (default: fmus/)")
@@ -138,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"wrote {path}")
                 outputs.append(path)
         outputs += build_fmi3(args.out, version, tuple(args.native_vehicle))
+        build_coupling_loop()
     except ProjectError as exc:
         print(f"build.py: error: {exc}", file=sys.stderr)
         return 1

@@ -233,10 +233,21 @@ class Transfer:
         self._failed = failed
 
     def __call__(self) -> None:
-        for function, args, what, c_name in self._calls:
+        for k, (function, args, _, _) in enumerate(self._calls):
             status = function(*args)
             if status > fmi2Warning:   # fmi3Warning too: 1
-                raise self._failed(what, FMICallException(c_name, status))
+                raise self.failure(k, status)
+
+    def failure(self, k: int, status: int) -> FmuCallError:
+        """The FmuCallError of call k (of native_calls()) returning `status`."""
+        _, _, what, c_name = self._calls[k]
+        return self._failed(what, FMICallException(c_name, status))
+
+    def native_calls(self) -> list[tuple[int, int, int, int, int]]:
+        """Each call's C function, component, value references, count and values buffer as addresses and
+        a count, for a loop in C that makes the same calls (orchestrator/coupling.py)."""
+        return [(ctypes.cast(function, ctypes.c_void_p).value, args[0].value, ctypes.addressof(args[1]),
+                 args[2].value, ctypes.addressof(args[3])) for function, args, _, _ in self._calls]
 
 
 class FmuInstance:
@@ -433,9 +444,21 @@ class FmuInstance:
         length.value = step
         status = function(*args)
         if status > fmi2Warning:
-            self.time = time
-            raise self._failed("doStep", FMICallException(f"{self._PREFIX}DoStep", status))
+            raise self.step_failed(time, status)
         self.time = time + step
+
+    def step_failed(self, time: float, status: int) -> FmuCallError:
+        """The FmuCallError of a doStep from `time` returning `status`; the instance's time is then `time`."""
+        self.time = time
+        return self._failed("doStep", FMICallException(f"{self._PREFIX}DoStep", status))
+
+    def native_step(self) -> tuple[int, int, bool]:
+        """(the address of fmi2DoStep or fmi3DoStep, the component's, whether FMI 3.0), for a loop in C that
+        calls doStep as do_step does (orchestrator/coupling.py)."""
+        if self._step is None:
+            self._step = self._step_call()
+        function, args, _, _ = self._step
+        return ctypes.cast(function, ctypes.c_void_p).value, args[0].value, self._PREFIX == "fmi3"
 
     def _step_call(self) -> tuple:
         """(untyped fmi2DoStep, its arguments, the c_double of the time, the one of the step)."""

@@ -31,6 +31,7 @@ import numpy as np
 
 from fmu_common.errors import InputError, ProjectError
 
+from orchestrator import coupling
 from orchestrator.connections import (OPTIONAL_COMMANDS, OPTIONAL_OPTIONS, SIGNAL_ROLES, ConnectionMap, Endpoint, check_inputs,
                                       default_map, option_targets, resolve, resolve_signals, units_of)
 from orchestrator.fmu_instance import FmuInstance
@@ -68,6 +69,7 @@ class Result:
     loop_time: float = 0.0      # s, the stepping loop alone
     fmu_time: dict[str, float] = field(default_factory=dict)  # s inside each FMU's doStep
     io_time: float = 0.0        # s inside both FMUs' get/set in the loop and the copies between them
+    loop: str = "python"        # which loop stepped: "c" (orchestrator/coupling.py) or "python" (Stepper.step)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
@@ -137,6 +139,16 @@ class _Side:
     def slot(self, name: str) -> tuple:
         return self.slots[self.names.index(name)]
 
+    @property
+    def inputs(self):
+        """The Transfer that sets the connected inputs (None without any)."""
+        return self._inputs
+
+    @property
+    def copies(self) -> tuple:
+        """(to buffer, index, from buffer, index) of each input copied element by element before its set."""
+        return self._copies
+
     def connect_inputs(self, links: list[tuple["_Side", str, str]]) -> None:
         """links: (source side, source output name, this FMU's input name)."""
         if not links:
@@ -176,12 +188,15 @@ class Stopped(ProjectError):
 
 def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
         cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL,
-        should_stop=None, progress=None) -> Result:
+        should_stop=None, progress=None, loop: str = "auto") -> Result:
     """Run `scenario` with the two FMUs; FmuCallError names the FMU, the call and the time on failure.
 
-    `should_stop()` (e.g. a signal flag) is asked between steps; when true the FMUs are terminated and
-    freed and Stopped is raised (a signal handler must not raise: it would fire inside an FMU's Python).
-    `progress(t)` (orchestrator.progress.Progress.update) is told the simulated time after each step."""
+    `should_stop()` (e.g. a signal flag) is asked between steps (the C loop's segments: within
+    coupling.SEGMENT_BUDGET of wall time); when true the FMUs are terminated and freed and Stopped is
+    raised (a signal handler must not raise: it would fire inside an FMU's Python). `progress(t)`
+    (orchestrator.progress.Progress.update) is told the simulated time after each step (segment). `loop`:
+    "auto" the C loop where it loads (unless $ORCHESTRATOR_LOOP=python), "c" or "python" (coupling.choose);
+    both give the same bits."""
     ordering = Ordering.parse(ordering)
     cmap = cmap or default_map()
     h = scenario.sample_period
@@ -191,15 +206,16 @@ def run(scenario: Scenario, plant_fmu: str | Path, controller_fmu: str | Path,
                          f"of sample periods ({h} s)")
     start_wall = wallclock.perf_counter()
     with FmuInstance(plant_fmu, "plant") as plant, FmuInstance(controller_fmu, "controller") as ctrl:
-        return run_instances(scenario, plant, ctrl, cmap, ordering, should_stop, start_wall, progress)
+        return run_instances(scenario, plant, ctrl, cmap, ordering, should_stop, start_wall, progress, loop)
 
 
 def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
                   cmap: ConnectionMap | None = None, ordering: Ordering | str = Ordering.GAUSS_SEIDEL,
-                  should_stop=None, start_wall: float | None = None, progress=None) -> Result:
+                  should_stop=None, start_wall: float | None = None, progress=None, loop: str = "auto") -> Result:
     """run() with two instantiated FMUs, fresh or reset (FmuInstance.reset), which stay open: a sweep
-    worker reuses them for many runs. Errors, `should_stop` and `progress` as in run()."""
+    worker reuses them for many runs. Errors, `should_stop`, `progress` and `loop` as in run()."""
     start_wall = wallclock.perf_counter() if start_wall is None else start_wall
+    coupling.choose(loop)   # a bad `loop` refused before the FMUs initialise
     stepper = Stepper(scenario, plant, ctrl, cmap, ordering)
     h = scenario.sample_period
     n_steps = int(round(scenario.duration / h))
@@ -210,23 +226,38 @@ def run_instances(scenario: Scenario, plant: FmuInstance, ctrl: FmuInstance,
     records[0] = view
     times = np.arange(n_steps + 1) * h
     step, deliver = stepper.step, stepper.deliver
+    segments = coupling.loop_for(stepper, records, loop)
+    loop = "python" if segments is None else "c"
     loop_start = wallclock.perf_counter()
-    for n in range(n_steps):
-        if should_stop is not None and should_stop():
-            raise Stopped(scenario, n * h)
-        commands = deliveries.get(n)
-        if commands:
-            deliver(commands)
-        step()
-        records[n + 1] = view
-        if progress is not None:
-            progress((n + 1) * h)
+    if segments is not None:   # the same steps in segments: deliveries, should_stop and progress between them
+        ends = sorted(n for n in deliveries if 0 < n < n_steps) + [n_steps]
+        n = 0
+        while n < n_steps:
+            if should_stop is not None and should_stop():
+                raise Stopped(scenario, n * h)
+            commands = deliveries.get(n)
+            if commands:
+                deliver(commands)
+            n = segments.run(n, next(end for end in ends if end > n))
+            if progress is not None:
+                progress(n * h)
+    else:
+        for n in range(n_steps):
+            if should_stop is not None and should_stop():
+                raise Stopped(scenario, n * h)
+            commands = deliveries.get(n)
+            if commands:
+                deliver(commands)
+            step()
+            records[n + 1] = view
+            if progress is not None:
+                progress((n + 1) * h)
     loop_time = wallclock.perf_counter() - loop_start
     signals = {column: stepper.outputs.column(records, buf, i)
                for column, (buf, i) in zip(stepper.columns, stepper.slots)}
     return Result(times, signals, stepper.units(), scenario,
                   stepper.ordering, {role: str(ep) for role, ep in stepper.roles.items()}, stepper.cmap,
-                  wallclock.perf_counter() - start_wall, loop_time, stepper.fmu_time(), stepper.io_time)
+                  wallclock.perf_counter() - start_wall, loop_time, stepper.fmu_time(), stepper.io_time, loop)
 
 
 class Stepper:
