@@ -1,19 +1,23 @@
-"""The thesis 60 ft depth change through our master: native pair vs pythonfmu pair, side by side in one run.
+"""The thesis 60 ft depth change through our master: native pair vs pythonfmu pair, C loop vs Python loop, side by
+side in one run.
 
     python benchmarks/bench_native_pair.py [--fmus fmus] [--repeat 5] [--ordering gauss-seidel|jacobi] [--fmi3]
 
-Per pairing (pythonfmu pair, the two mixed pairs, native pair; --fmi3 adds the FMI 3.0 pair of fmus/fmi3/)
+Per pairing (pythonfmu pair, the two mixed pairs, native pair; --fmi3 adds the FMI 3.0 pair of fmus/fmi3/) and
+per loop (the master's coupling loop in C, orchestrator/coupling.py, and the Python loop, Stepper.step)
 --repeat runs of orchestrator.master.run on thesis-depth-60ft (800 steps of 0.5 s), interleaved (one run of
-each pairing, then the next round, each round starting at the next pairing), so that a change of the
-machine's load hits every pairing alike; each figure is the median over the rounds. Per run: the whole run (load, initialise, step), the stepping loop, the
-time inside each FMU's doStep and inside the get/set calls, what is left of the loop for the master itself,
-and the setup (run less loop). The ratio is pythonfmu pair / pairing, on the whole run and on the loop. Each
-pairing's recorded signals are compared with the pythonfmu pair's (a fast wrong run is no result). The sums
-include whatever the machine's load preempted; the median of the steps of one run (Stepper.step less its
+each pairing and loop, then the next round, each round starting at the next one), so that a change of the
+machine's load hits every one alike; each figure is the median over the rounds. Per run: the whole run (load,
+initialise, step), the stepping loop, the time inside each FMU's doStep and inside the get/set calls, what is
+left of the loop for the master itself, and the setup (run less loop). The ratio is the pythonfmu pair's in
+the Python loop / this one's, on the whole run and on the loop. Each run's recorded signals are compared with
+the pythonfmu pair's in the Python loop (a fast wrong run is no result). The sums include whatever the
+machine's load preempted; the median of the steps of one run in the Python loop (Stepper.step less its
 doSteps, and the recording) does not.
 
-Then, on the native pair: a run on a reset pair (what a sweep worker does: fmi2Reset, the run's parameters
-set again), its setup against a fresh pair's, and bit-identity with it. With --fmi3: the FMI 3.0 pair / the
+Per pairing the C loop's and the Python loop's get/set + the master's own work a step, and their ratio. Then, on
+the native pair: a run on a reset pair (what a sweep worker does: fmi2Reset, the run's parameters set again,
+in the C loop where it loads), its setup against a fresh pair's, and bit-identity with it. With --fmi3: the FMI 3.0 pair / the
 FMI 2.0 native pair (the median of the rounds' ratios), and what setting a user gain table (the 'full' table
 on the controller's 'thesis' ROM, gain_table) adds to the controller's initialisation. Not a test: numbers
 vary with load.
@@ -33,6 +37,7 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
+from orchestrator import coupling  # noqa: E402
 from orchestrator.fmu_instance import FmuInstance  # noqa: E402
 from orchestrator.master import Stepper, run, run_instances  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
@@ -134,47 +139,65 @@ def main() -> int:
                 ("pythonfmu plant + native ctrl", py_plant, nat_ctrl), ("native pair", nat_plant, nat_ctrl)]
     if args.fmi3:
         pairings.append(("FMI 3.0 native pair", fmi3_plant, fmi3_ctrl))
-    runs: dict[str, list[dict]] = {label: [] for label, *_ in pairings}
+    loops = ("c", "python")
+    if coupling.unavailable():
+        print(f"{coupling.unavailable()}: the Python loop alone", file=sys.stderr)
+        loops = ("python",)
+    cases = [(f"{label}, {loop} loop", plant, controller, loop) for label, plant, controller in pairings
+             for loop in loops]
+    runs: dict[str, list[dict]] = {label: [] for label, *_ in cases}
     last = {}
     for r in range(args.repeat):
-        k = r % len(pairings)   # each round starts at another pairing: none always follows the same one
-        for label, plant, controller in pairings[k:] + pairings[:k]:
-            last[label] = run(scenario, plant, controller, ordering=args.ordering)
+        k = r % len(cases)   # each round starts at another case: none always follows the same one
+        for label, plant, controller, loop in cases[k:] + cases[:k]:
+            last[label] = run(scenario, plant, controller, ordering=args.ordering, loop=loop)
             runs[label].append(figures(last[label]))
-    reference = last["pythonfmu pair"]
+    baseline = "pythonfmu pair, python loop"
+    reference = last[baseline]
     steps = len(reference.time) - 1
     load = os.getloadavg()[0]
     print(f"{SCENARIO}, {steps} steps, {args.ordering}, median of {args.repeat} interleaved rounds; ms per run; "
           f"load average {load:.1f} on {os.cpu_count()} CPUs")
-    print(f"{'pairing':<31} {'run':>7} {'loop':>7} {'plant':>7} {'ctrl':>7} {'get/set':>8} {'master':>7} "
+    print(f"{'pairing, loop':<42} {'run':>7} {'loop':>7} {'plant':>7} {'ctrl':>7} {'get/set':>8} {'master':>7} "
           f"{'setup':>7} {'ratio run':>10} {'ratio loop':>11}")
-    ref_run, ref_loop = median(runs["pythonfmu pair"], "run"), median(runs["pythonfmu pair"], "loop")
-    for label, *_ in pairings:
+    ref_run, ref_loop = median(runs[baseline], "run"), median(runs[baseline], "loop")
+    for label, *_ in cases:
         f = {k: median(runs[label], k) for k in runs[label][0]}
-        print(f"{label:<31} {f['run'] * 1e3:7.1f} {f['loop'] * 1e3:7.1f} {f['plant'] * 1e3:7.1f} "
+        print(f"{label:<42} {f['run'] * 1e3:7.1f} {f['loop'] * 1e3:7.1f} {f['plant'] * 1e3:7.1f} "
               f"{f['ctrl'] * 1e3:7.1f} {f['io'] * 1e3:8.1f} {f['master'] * 1e3:7.1f} {f['setup'] * 1e3:7.1f} "
               f"{ref_run / f['run']:9.1f}x {ref_loop / f['loop']:10.1f}x"
-              f"{'' if same_signals(reference, last[label]) else '  SIGNALS DIFFER'}")
-    for label in ("pythonfmu pair", "native pair"):
-        print(f"get/set + the master's own work, {label}: {median(runs[label], 'overhead') / steps * 1e6:.1f} us "
-              f"per step (get/set {median(runs[label], 'io') / steps * 1e6:.1f}, master "
-              f"{median(runs[label], 'master') / steps * 1e6:.1f}); "
-              f"{median(runs[label], 'overhead') / median(runs[label], 'loop'):.0%} of the loop")
+              f"{'' if same_signals(reference, last[label]) else '  SIGNALS DIFFER'}"
+              f"{'' if last[label].loop == label.split(', ')[1].split()[0] else '  RAN IN ANOTHER LOOP'}")
+    for pairing in ("pythonfmu pair", "native pair") + (("FMI 3.0 native pair",) if args.fmi3 else ()):
+        for loop in loops:
+            label = f"{pairing}, {loop} loop"
+            print(f"get/set + the master's own work, {label}: {median(runs[label], 'overhead') / steps * 1e6:.1f} "
+                  f"us per step (get/set {median(runs[label], 'io') / steps * 1e6:.1f}, master "
+                  f"{median(runs[label], 'master') / steps * 1e6:.1f}); "
+                  f"{median(runs[label], 'overhead') / median(runs[label], 'loop'):.0%} of the loop")
+        if len(loops) == 2:
+            ratio = statistics.median(p["overhead"] / c["overhead"] for c, p in
+                                      zip(runs[f"{pairing}, c loop"], runs[f"{pairing}, python loop"]))
+            print(f"  {pairing}: the Python loop's get/set + own work / the C loop's: {ratio:.1f} (median of the "
+                  f"rounds' ratios)")
 
     for label, plant, controller in (pairings[0], pairings[3]):   # the pythonfmu and the native pair
         stepping, recording = per_step_overhead(scenario, plant, controller, args.ordering)
-        print(f"  {label}, median of the steps: {stepping * 1e6:.1f} us get/set and stepping work + "
-              f"{recording * 1e6:.1f} us recording = {(stepping + recording) * 1e6:.1f} us per step")
+        print(f"  {label}, Python loop, median of the steps: {stepping * 1e6:.1f} us get/set and stepping work "
+              f"+ {recording * 1e6:.1f} us recording = {(stepping + recording) * 1e6:.1f} us per step")
 
+    native = f"native pair, {loops[0]} loop"
     reused, result = reused_runs(scenario, nat_plant, nat_ctrl, args.ordering, args.repeat)
-    print(f"native pair reset and reused (a sweep worker's run): setup {median(reused, 'setup') * 1e3:.1f} ms "
-          f"(fresh pair: {median(runs['native pair'], 'setup') * 1e3:.1f} ms), run {median(reused, 'run') * 1e3:.1f} "
-          f"ms; {'bit-identical to a fresh pair' if same_signals(result, last['native pair']) else 'SIGNALS DIFFER'}")
+    print(f"native pair reset and reused (a sweep worker's run, {result.loop} loop): setup "
+          f"{median(reused, 'setup') * 1e3:.1f} ms (fresh pair: {median(runs[native], 'setup') * 1e3:.1f} ms), run "
+          f"{median(reused, 'run') * 1e3:.1f} ms; "
+          f"{'bit-identical to a fresh pair' if same_signals(result, last[native]) else 'SIGNALS DIFFER'}")
     if args.fmi3:
-        ratio = {k: statistics.median(a[k] / b[k] for a, b in zip(runs["FMI 3.0 native pair"], runs["native pair"]))
-                 for k in ("run", "loop", "setup")}
-        print(f"FMI 3.0 pair / FMI 2.0 native pair: {ratio['run']:.2f} (run), {ratio['loop']:.2f} (loop), "
-              f"{ratio['setup']:.2f} (setup)")
+        for loop in loops:
+            a_runs, b_runs = runs[f"FMI 3.0 native pair, {loop} loop"], runs[f"native pair, {loop} loop"]
+            ratio = {k: statistics.median(a[k] / b[k] for a, b in zip(a_runs, b_runs)) for k in ("run", "loop", "setup")}
+            print(f"FMI 3.0 pair / FMI 2.0 native pair, {loop} loop: {ratio['run']:.2f} (run), {ratio['loop']:.2f} "
+                  f"(loop), {ratio['setup']:.2f} (setup)")
         plain, with_table = gain_table_cost(fmi3_ctrl, args.repeat)
         print(f"FMI 3.0 controller initialisation: {plain * 1e3:.2f} ms, with a user gain table (3,600 values) "
               f"{with_table * 1e3:.2f} ms: the table adds {(with_table - plain) * 1e3:.2f} ms")
