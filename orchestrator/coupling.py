@@ -27,7 +27,8 @@ from pathlib import Path
 from fmu_common.errors import InputError, ProjectError
 
 SOURCE = Path(__file__).resolve().parent / "native" / "coupling.c"
-FLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-Wall", "-Wextra")
+# -ffp-contract=off: t_n = n * h and t_n + h rounded as Python rounds them, never fused
+FLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra")
 LOOP_VARIABLE = "ORCHESTRATOR_LOOP"   # "python": the Python loop; "c" or unset: the C loop where it loads
 LOOPS = ("auto", "c", "python")
 SEGMENT_BUDGET = 0.05   # s of wall time a segment may take: should_stop is heard within this (and a step)
@@ -153,8 +154,8 @@ def _kind(ctype: type) -> int | None:
     return None
 
 
-def _same_kind_class(a: int, b: int) -> bool:
-    """Whether ctypes' `to[j] = frm[i]` between these kinds is one coupling.c does: Real to Real, Integer or
+def _copied_in_c(a: int, b: int) -> bool:
+    """Whether ctypes' `to[j] = frm[i]` between these kinds is one coupling.c makes: Real to Real, Integer or
     Boolean to Integer or Boolean (the maps connect nothing else: connections.resolve)."""
     return (a in _FLOAT.values()) == (b in _FLOAT.values())
 
@@ -208,7 +209,7 @@ class CouplingLoop:
         copies = []
         for to, j, frm, i in side.copies:
             to_kind, from_kind = _kind(type(to)._type_), _kind(type(frm)._type_)
-            if to_kind is None or from_kind is None or not _same_kind_class(to_kind, from_kind):
+            if to_kind is None or from_kind is None or not _copied_in_c(to_kind, from_kind):
                 raise Unsupported(f"{side.role}: a copy from {type(frm)._type_.__name__} to "
                                    f"{type(to)._type_.__name__} is not made by the C loop")
             copies.append((ctypes.addressof(to) + j * ctypes.sizeof(type(to)._type_),
@@ -228,9 +229,8 @@ class CouplingLoop:
         communication point reached. The Stepper's n, each FMU's time, busy and the io time follow as
         Stepper.step leaves them; a failed call raises the FmuCallError Stepper.step would."""
         c, stepper = self._args, self._stepper
-        fmus = [side.fmu for side in self._sides]
-        for args, fmu in zip((c.ctrl, c.plant), fmus):
-            args.time = fmu.time
+        for args, side in zip((c.ctrl, c.plant), self._sides):
+            args.time = side.fmu.time
         reached = self._run(ctypes.byref(c), n0, n1)
         for args, side in zip((c.ctrl, c.plant), self._sides):
             side.fmu.time = args.time

@@ -184,8 +184,9 @@ int64_t coupling_run(coupling *c, int64_t n0, int64_t n1)
     side *ctrl = &c->ctrl, *plant = &c->plant;
     double start = now();
     for (int64_t n = n0; n < n1; n++) {
-        double t = (double)n * c->h, t0, t1, t2, t3, t4, t5;
+        double t = (double)n * c->h, t0, t1, t2, t3, t5;
         if (!c->jacobi) {
+            double t4;
             t0 = now();
             if (write_inputs(c, ctrl, n)) return -1;      /* the plant's outputs at t */
             t1 = now();
