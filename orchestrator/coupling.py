@@ -160,6 +160,15 @@ def _copied_in_c(a: int, b: int) -> bool:
     return (a in _FLOAT.values()) == (b in _FLOAT.values())
 
 
+def copy_row(to: ctypes.Array, j: int, frm: ctypes.Array, i: int) -> tuple | None:
+    """coupling.c's element_copy of `to[j] = frm[i]` (addresses and kinds), or None if it makes no such copy."""
+    to_kind, from_kind = _kind(type(to)._type_), _kind(type(frm)._type_)
+    if to_kind is None or from_kind is None or not _copied_in_c(to_kind, from_kind):
+        return None
+    return (ctypes.addressof(to) + j * ctypes.sizeof(type(to)._type_),
+            ctypes.addressof(frm) + i * ctypes.sizeof(type(frm)._type_), to_kind, from_kind)
+
+
 class Unsupported(ProjectError):
     """The C loop does not make one of this run's copies: the Python loop runs it."""
 
@@ -206,14 +215,9 @@ class CouplingLoop:
     def _fill(self, args: _SideArgs, side) -> None:
         do_step, component, fmi3 = side.fmu.native_step()
         args.fmi3, args.do_step, args.component = fmi3, do_step, component
-        copies = []
-        for to, j, frm, i in side.copies:
-            to_kind, from_kind = _kind(type(to)._type_), _kind(type(frm)._type_)
-            if to_kind is None or from_kind is None or not _copied_in_c(to_kind, from_kind):
-                raise Unsupported(f"{side.role}: a copy from {type(frm)._type_.__name__} to "
-                                   f"{type(to)._type_.__name__} is not made by the C loop")
-            copies.append((ctypes.addressof(to) + j * ctypes.sizeof(type(to)._type_),
-                           ctypes.addressof(frm) + i * ctypes.sizeof(type(frm)._type_), to_kind, from_kind))
+        copies = [copy_row(*copy) for copy in side.copies]
+        if None in copies:
+            raise Unsupported(f"{side.role}: a copy of its inputs is not one the C loop makes")
         args.copies, args.n_copies = self._array(_Copy, copies)
         sets = side.inputs.native_calls() if side.inputs is not None else []
         args.sets, args.n_sets = self._array(_Call, sets)

@@ -4,6 +4,8 @@ and the Python loop wherever the library cannot be built."""
 
 from __future__ import annotations
 
+import ctypes
+import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -228,3 +230,31 @@ def test_a_changed_source_builds_a_library_of_its_own(tmp_path, monkeypatch):
     assert path.parent == tmp_path / "build" / "coupling" and path.is_file() and path.name != built.name
     assert [p.name for p in path.parent.iterdir()] == [path.name]   # written under a temporary name, renamed
     assert coupling.build() == path and path.stat().st_mtime_ns == coupling.build().stat().st_mtime_ns
+
+
+_REALS = (ctypes.c_double, ctypes.c_float)
+_INTEGERS = (ctypes.c_int8, ctypes.c_uint8, ctypes.c_int16, ctypes.c_uint16, ctypes.c_int32, ctypes.c_uint32,
+             ctypes.c_int64, ctypes.c_uint64, ctypes.c_int, ctypes.c_long, ctypes.c_bool)   # FMI 2.0 and 3.0 types
+
+
+def test_the_element_copies_convert_as_ctypes_assignment_does():
+    """Every copy the C loop makes (Real to Real, Integer or Boolean to Integer or Boolean, FMI 2.0 and 3.0
+    types) against ctypes' `to[j] = frm[i]`, byte for byte, on values that round, overflow, wrap and truncate."""
+    copy = ctypes.CDLL(str(coupling.build())).coupling_copy
+    copy.argtypes, copy.restype = [ctypes.POINTER(coupling._Copy), ctypes.c_int32], None
+    reals = (0.1, -0.0, 1 / 3, 1e300, -1e300, 3.4028235677973366e38, 1e-46, math.inf, -math.inf, math.nan)
+    integers = (0, 1, -1, 2, 127, 128, 255, 256, -129, 65535, -32769, 2**31, -2**31 - 1, 2**32 + 5, 2**63 - 1,
+                -2**63, 2**64 - 1)
+    cases = [(a, b, reals) for a in _REALS for b in _REALS] + [(a, b, integers) for a in _INTEGERS for b in _INTEGERS]
+    for to_type, from_type, values in cases:
+        n = len(values)
+        frm = (from_type * (n + 1))(*[from_type(v).value for v in values])   # stored as ctypes stores them
+        if from_type is ctypes.c_bool:
+            ctypes.memset(ctypes.addressof(frm) + n, 2, 1)   # a true other than 1
+        by_python, by_c = (to_type * (n + 1))(), (to_type * (n + 1))()
+        for i in range(n + 1):
+            by_python[i] = frm[i]
+        rows = [coupling.copy_row(by_c, i, frm, i) for i in range(n + 1)]
+        copy((coupling._Copy * len(rows))(*(coupling._Copy(*row) for row in rows)), len(rows))
+        assert bytes(by_c) == bytes(by_python), (to_type.__name__, from_type.__name__)
+    assert coupling.copy_row((ctypes.c_int32 * 1)(), 0, (ctypes.c_double * 1)(), 0) is None   # Real to Integer

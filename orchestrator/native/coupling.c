@@ -118,6 +118,13 @@ static void copy_element(const element_copy *c)
     }
 }
 
+/* The element copies of one _Side.write_inputs (exported: the tests compare it with ctypes' assignment). */
+void coupling_copy(const element_copy *copies, int32_t n)
+{
+    for (int32_t k = 0; k < n; k++)
+        copy_element(&copies[k]);
+}
+
 static int transfer(int fmi3, const transfer_call *call)
 {
     if (fmi3)   /* nValues = nValueReferences: scalars */
@@ -138,8 +145,7 @@ static int fail(coupling *c, int64_t n, const side *s, int call, int index, int 
 /* _Side.write_inputs: the copies, then one Set per type. 0, or -1 with the failure noted. */
 static int write_inputs(coupling *c, side *s, int64_t n)
 {
-    for (int32_t k = 0; k < s->n_copies; k++)
-        copy_element(&s->copies[k]);
+    coupling_copy(s->copies, s->n_copies);
     for (int32_t k = 0; k < s->n_sets; k++) {
         int status = transfer(s->fmi3, &s->sets[k]);
         if (status > WARNING)
