@@ -15,8 +15,10 @@ inputs ([hold]) at t = 0. Before anything steps, the map is checked against both
 (connections.resolve), every input must be connected, commanded or held (connections.check_inputs), and
 the signal roles the report reads are found (connections.resolve_signals); Result.roles keeps them.
 
-Stepper is that loop one step at a time: run_instances drives one to the end, the trainer
-(orchestrator/trainer/session.py) paces one against the wall clock.
+Stepper is that loop one step at a time: the trainer (orchestrator/trainer/session.py) paces one against the
+wall clock. run_instances drives one to the end, through the same loop in C (orchestrator/coupling.py: the
+same calls in the same order, segment by segment between the command deliveries) where it loads, else
+through Stepper.step; both give the same bits, and Result.loop says which ran.
 """
 
 from __future__ import annotations
