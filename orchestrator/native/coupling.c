@@ -20,8 +20,8 @@
 #include <string.h>
 #include <time.h>
 
-enum { F64, F32, BOOL8, I8, U8, I16, U16, I32, U32, I64, U64 };   /* coupling.py KINDS, in order */
-enum { CALL_SET, CALL_DO_STEP, CALL_GET };                      /* coupling.py failure kinds */
+enum { F64, F32, BOOL8, I8, U8, I16, U16, I32, U32, I64, U64 };   /* coupling.py's _FLOAT, _BOOL, _INTEGER */
+enum { CALL_SET, CALL_DO_STEP, CALL_GET };                      /* coupling.py's _CALL_KINDS */
 #define WARNING 1                                               /* fmi2Warning = fmi3Warning */
 
 typedef struct {            /* one Get or Set of one FMI type: Transfer's call */
