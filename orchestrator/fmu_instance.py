@@ -233,13 +233,13 @@ class Transfer:
         self._failed = failed
 
     def __call__(self) -> None:
-        for k, (function, args, _, _) in enumerate(self._calls):
+        for function, args, what, c_name in self._calls:   # no enumerate: the Python loop's hot path
             status = function(*args)
             if status > fmi2Warning:   # fmi3Warning too: 1
-                raise self.failure(k, status)
+                raise self._failed(what, FMICallException(c_name, status))
 
     def failure(self, k: int, status: int) -> FmuCallError:
-        """The FmuCallError of call k (of native_calls()) returning `status`."""
+        """The FmuCallError of call k (of native_calls()) returning `status`, as __call__ raises it."""
         _, _, what, c_name = self._calls[k]
         return self._failed(what, FMICallException(c_name, status))
 
