@@ -66,7 +66,7 @@ def _assert_same_bits(a, b) -> None:
     assert np.array_equal(a.time, b.time)
 
 
-# the depth order at 100 s, delivered mid-run: two segments
+# the depth order at 100 s, delivered mid-run: two segments at least
 DEPTH = ("thesis-depth-60ft", 130.0)
 FAN_OUT = """[connections]
 "controller.depth" = "plant.measured_depth"
