@@ -3,7 +3,8 @@ plant, side by side in one run.
 
     python benchmarks/bench_sea.py [--fmus fmus] [--repeat 3] [--sea-state 4] [--direction-deg 0]
                                    [--baseline OTHER_SOURCE_TREE] [--native-only] [--sea-cutoff C]
-    python benchmarks/bench_sea.py --cutoff-errors --sea-cutoff C
+                                   [--integration-step H]
+    python benchmarks/bench_sea.py --errors [--sea-cutoff C] [--integration-step H]
 
 The loop is thesis-depth-60ft (400 s simulated, 800 steps of 0.5 s) with the native controller
 (fmus/native/Controller8080.fmu), so that the plant's cost is what differs. The four configurations (plant
@@ -22,8 +23,16 @@ leaves the pythonfmu plant out (quick; note that the native calm run then costs 
 runs in the same process, so its ratios are higher). --sea-cutoff C adds the sea with the plant parameter
 sea_cutoff = C (the approximation, docs/plant.md) as a third configuration per plant, compares it between
 the builds and prints its largest difference from the exact sea run (depth ft, pitch deg, and relative to
-each recorded column's largest value); --cutoff-errors prints that difference for every bundled scenario
-with a sea instead (the native pair). Not a test: numbers vary with load.
+each recorded column's largest value). --integration-step H does the same for the other approximation a user
+can choose, a longer RK4 step (the plant parameter integration_step = H s instead of its default): fewer
+evaluations of the sea, and of everything else; its ratios are to the calm run at the default settings and
+to the calm run at that step ("calm-step"). With --baseline, each approximation's Python sea run is also
+compared with the baseline's exact one.
+--errors prints, instead, for every bundled scenario with a sea (the native pair), each approximation's
+largest difference from the exact run and the change of the run's RMS depth and pitch errors (the figures
+the sweeps rank weights by), beside the same for the exact model integrated more finely (integration_step
+halved): the closed loop's own sensitivity, the yardstick (in a sea its quantised A/D inputs turn any
+difference into another trajectory, feet apart at periscope depth). Not a test: numbers vary with load.
 """
 
 from __future__ import annotations
@@ -47,8 +56,9 @@ import numpy as np  # noqa: E402
 
 from orchestrator.master import run  # noqa: E402
 from fmu_common.units import FT  # noqa: E402
+from orchestrator.report.summary import summarize  # noqa: E402
 from orchestrator.scenario import bundled_scenarios, load_scenario  # noqa: E402
-from plant_fmu.variables import MAX_SEA_CUTOFF  # noqa: E402
+from plant_fmu.variables import DEFAULT_STEP, MAX_SEA_CUTOFF  # noqa: E402
 
 SCENARIO = "thesis-depth-60ft"
 TARGET_RATIO = 2.0   # the native sea run at most twice the calm run (issue 25)
@@ -65,15 +75,30 @@ def main() -> int:
                         help="the native plant alone (quick; no comparison of the two builds)")
     parser.add_argument("--sea-cutoff", type=float, default=0.0,
                         help="also the sea with this plant sea_cutoff (the approximation), and its error")
-    parser.add_argument("--cutoff-errors", action="store_true",
-                        help="only the --sea-cutoff error over every bundled sea scenario (native pair)")
+    parser.add_argument("--integration-step", type=float, default=None, metavar="H",
+                        help=f"also the sea with this plant integration_step (s; the plant's default is "
+                             f"{DEFAULT_STEP:g} s), and its error")
+    parser.add_argument("--errors", action="store_true",
+                        help="only the approximations' errors over every bundled sea scenario (native pair)")
     args = parser.parse_args()
-    if not (0.0 <= args.sea_cutoff <= MAX_SEA_CUTOFF) or (args.cutoff_errors and args.sea_cutoff == 0.0):
-        print(f"--sea-cutoff {args.sea_cutoff!r} must lie in (0, {MAX_SEA_CUTOFF:g}] with --cutoff-errors, "
-              f"else in [0, {MAX_SEA_CUTOFF:g}]", file=sys.stderr)
+    if not (0.0 <= args.sea_cutoff <= MAX_SEA_CUTOFF):
+        print(f"--sea-cutoff {args.sea_cutoff!r} must lie in [0, {MAX_SEA_CUTOFF:g}]", file=sys.stderr)
+        return 2
+    if args.integration_step is not None and not (math.isfinite(args.integration_step)
+                                                  and 0.0 < args.integration_step <= 0.5):
+        print(f"--integration-step {args.integration_step!r} s must lie in (0, 0.5] (0.5 s: one RK4 step per "
+              f"communication step of the scenario)", file=sys.stderr)
+        return 2
+    approximations = {}   # configuration name: the plant parameters that make it
+    if args.sea_cutoff > 0.0:
+        approximations["cutoff"] = {"sea_cutoff": args.sea_cutoff}
+    if args.integration_step is not None:
+        approximations["step"] = {"integration_step": args.integration_step}
+    if args.errors and not approximations:
+        print("--errors needs --sea-cutoff C > 0 or --integration-step H", file=sys.stderr)
         return 2
     plants = {"pythonfmu": args.fmus / "SubmarinePlant.fmu", "native": args.fmus / "native" / "SubmarinePlant.fmu"}
-    if args.native_only or args.cutoff_errors:
+    if args.native_only or args.errors:
         if args.baseline is not None:
             print("--native-only and --baseline: the baseline is a pythonfmu plant", file=sys.stderr)
             return 2
@@ -85,15 +110,18 @@ def main() -> int:
         if not p.is_file():
             print(f"{p} is missing: run python build.py", file=sys.stderr)
             return 2
-    if args.cutoff_errors:
-        return _cutoff_errors(args.sea_cutoff, plants["native"], controller)
+    if args.errors:
+        return _approximation_errors(approximations, plants["native"], controller)
     calm = load_scenario(SCENARIO)
     sea = dataclasses.replace(calm, plant_parameters={**calm.plant_parameters, "sea_state": args.sea_state,
                                                       "wave_direction": math.radians(args.direction_deg)})
     configurations = {"calm": calm, "sea": sea}
-    if args.sea_cutoff > 0.0:
-        configurations["cutoff"] = dataclasses.replace(
-            sea, plant_parameters={**sea.plant_parameters, "sea_cutoff": args.sea_cutoff})
+    for name, parameters in approximations.items():
+        configurations[name] = dataclasses.replace(sea, plant_parameters={**sea.plant_parameters, **parameters})
+    if "step" in approximations:   # the calm run at that step too: "the same run in calm water"
+        configurations["calm-step"] = dataclasses.replace(
+            calm, plant_parameters={**calm.plant_parameters, **approximations["step"]})
+    seas = [name for name in configurations if not name.startswith("calm")]
     # interleaved, so that a change of load hits every configuration alike; medians of the repeats
     samples: dict[tuple[str, str], list[tuple[float, float, float, float]]] = {}
     results = {}
@@ -110,44 +138,51 @@ def main() -> int:
                 r = run(scenario, plant, controller)
                 cpu = time.process_time() - cpu
                 samples.setdefault((label, name), []).append((r.wall_time, r.loop_time, r.fmu_time["plant"], cpu))
-                if name != "calm":
+                if name in seas:
                     results[(label, name)] = r.signals
     median = {key: [statistics.median(v[i] for v in rows) for i in range(4)] for key, rows in samples.items()}
     simulated = float(calm.duration)
     print(f"{SCENARIO}, {round(simulated / 0.5)} steps of 0.5 s ({simulated:g} s), native controller, "
           f"sea state {args.sea_state}, wave_direction {args.direction_deg:g} deg"
-          f"{f', cutoff: sea_cutoff = {args.sea_cutoff:g}' if args.sea_cutoff else ''}; median of {args.repeat}")
-    print(f"{'plant':<10} {'sea':<6} {'x real time (run)':>18} {'x real time (loop)':>19} {'plant doStep ms':>16} "
+          f"{''.join(f', {n}: {_described(p)}' for n, p in approximations.items())}; median of {args.repeat}")
+    print(f"{'plant':<10} {'sea':<9} {'x real time (run)':>18} {'x real time (loop)':>19} {'plant doStep ms':>16} "
           f"{'CPU s (run)':>12}")
     for (label, name), (wall, loop, plant_time, cpu) in median.items():
-        print(f"{label:<10} {name:<6} {simulated / wall:>18.0f} {simulated / loop:>19.0f} {1e3 * plant_time:>16.1f} "
+        print(f"{label:<10} {name:<9} {simulated / wall:>18.0f} {simulated / loop:>19.0f} {1e3 * plant_time:>16.1f} "
               f"{cpu:>12.3f}")
+    def against(label: str, name: str) -> list[str]:   # the calm runs a sea run is compared with
+        return ["calm", "calm-step"] if name == "step" else ["calm"]
+
     for label in plants:
-        c = median[(label, "calm")]
-        for name in configurations if label != "baseline" else ("sea",):
-            if name != "calm":
-                s = median[(label, name)]
-                print(f"{label}: {name} / calm: run {s[0] / c[0]:.2f}x wall, {s[3] / c[3]:.2f}x CPU; "
+        for name in seas if label != "baseline" else ("sea",):
+            for calm_name in against(label, name):
+                c, s = median[(label, calm_name)], median[(label, name)]
+                print(f"{label}: {name} / {calm_name}: run {s[0] / c[0]:.2f}x wall, {s[3] / c[3]:.2f}x CPU; "
                       f"loop {s[1] / c[1]:.2f}x")
-    for name in configurations:
-        if name != "calm":
-            c, s = median[("native", "calm")], median[("native", name)]
-            print(f"native plant: the {name} run costs {s[3] / c[3]:.2f}x the calm run's CPU ({s[0] / c[0]:.2f}x "
-                  f"wall), target <= {TARGET_RATIO:g}x: {'met' if s[3] / c[3] <= TARGET_RATIO else 'NOT met'}")
+    for name in seas:
+        for calm_name in against("native", name):
+            c, s = median[("native", calm_name)], median[("native", name)]
+            print(f"native plant: the {name} run costs {s[3] / c[3]:.2f}x the {calm_name} run's CPU "
+                  f"({s[0] / c[0]:.2f}x wall), target <= {TARGET_RATIO:g}x: "
+                  f"{'met' if s[3] / c[3] <= TARGET_RATIO else 'NOT met'}")
     same = True
     if "pythonfmu" in plants:
-        for name in configurations:
-            if name != "calm":
-                equal = _identical(results[("pythonfmu", name)], results[("native", name)])
-                print(f"{name} runs of both plant builds bit-identical: {equal}")
-                same = same and equal
-    if args.sea_cutoff > 0.0:
-        print(f"sea_cutoff = {args.sea_cutoff:g} against the exact sea (native): {_error(results[('native', 'sea')], results[('native', 'cutoff')])}")
+        for name in seas:
+            equal = _identical(results[("pythonfmu", name)], results[("native", name)])
+            print(f"{name} runs of both plant builds bit-identical: {equal}")
+            same = same and equal
+    for name, parameters in approximations.items():
+        print(f"{_described(parameters)} against the exact sea (native): "
+              f"{_error(results[('native', 'sea')], results[('native', name)])}")
     if args.baseline is not None:
         c, s = median[("baseline", "sea")], median[("pythonfmu", "sea")]
         same_as_baseline = _identical(results[("pythonfmu", "sea")], results[("baseline", "sea")])
         print(f"pythonfmu sea run, baseline / this build: {c[0] / s[0]:.2f}x wall, {c[3] / s[3]:.2f}x CPU, "
               f"plant doStep {c[2] / s[2]:.2f}x; bit-identical to the baseline's: {same_as_baseline}")
+        for name, parameters in approximations.items():
+            s = median[("pythonfmu", name)]
+            print(f"pythonfmu sea run with {_described(parameters)}, baseline's exact sea run / it: "
+                  f"{c[0] / s[0]:.2f}x wall, {c[3] / s[3]:.2f}x CPU")
         same = same and same_as_baseline
     return 0 if same else 1
 
@@ -171,17 +206,36 @@ def _error(exact: dict, approximate: dict) -> str:
     return f"depth {depth:.2e} ft, pitch {pitch:.2e} deg, largest relative {worst:.2e} ({column})"
 
 
-def _cutoff_errors(cutoff: float, plant: Path, controller: Path) -> int:
-    """The sea_cutoff run against the exact one for every bundled scenario with a sea, on the native pair."""
-    print(f"sea_cutoff = {cutoff:g} against the exact model, native pair, every bundled scenario with a sea")
+def _described(parameters: dict) -> str:
+    return ", ".join(f"{k} = {v:g}{' s' if k == 'integration_step' else ''}" for k, v in parameters.items())
+
+
+def _rms_change(exact, other) -> str:
+    """The change of the run's RMS depth (ft) and pitch (deg) errors, relative to the exact run's."""
+    a, b = summarize(exact), summarize(other)
+    parts = []
+    for field, unit in (("depth_rms_error_ft", "ft"), ("pitch_rms_error_deg", "deg")):
+        x, y = getattr(a, field), getattr(b, field)
+        parts.append(f"{field} {x:.4g} -> {y:.4g} {unit} ({(y - x) / x:+.2%})" if x else f"{field} n/a")
+    return ", ".join(parts)
+
+
+def _approximation_errors(approximations: dict[str, dict], plant: Path, controller: Path) -> int:
+    """Each approximation's run against the exact one for every bundled scenario with a sea, native pair,
+    beside the exact model with half the integration step (the loop's own sensitivity)."""
+    refined = {"integration_step": DEFAULT_STEP / 2.0}
+    print(f"against the exact model at the default settings, native pair, every bundled scenario with a sea: "
+          f"{'; '.join(_described(p) for p in approximations.values())}; yardstick: {_described(refined)}")
     for name in bundled_scenarios():
         s = load_scenario(name)
         p = s.plant_parameters
         if not (s.sea_state or p.get("sea_state", 0) or p.get("significant_wave_height", 0.0)):
             continue
         exact = run(s, plant, controller)
-        approximate = run(dataclasses.replace(s, plant_parameters={**p, "sea_cutoff": cutoff}), plant, controller)
-        print(f"  {name}: {_error(exact.signals, approximate.signals)}")
+        for parameters in (*approximations.values(), refined):
+            other = run(dataclasses.replace(s, plant_parameters={**p, **parameters}), plant, controller)
+            print(f"  {name}, {_described(parameters)}: {_error(exact.signals, other.signals)}; "
+                  f"{_rms_change(exact, other)}", flush=True)
     return 0
 
 
