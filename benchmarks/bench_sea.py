@@ -17,7 +17,8 @@ native plant. Each sea run's recorded signals are compared between the two plant
 is no result). With --baseline, another source tree's pythonfmu plant (e.g. the previous commit's: `git
 archive` it to a folder, `python build.py` there) runs interleaved beside as a fifth and sixth configuration,
 in a process of its own on that tree's code (pythonfmu units in one process share the interpreter's modules:
-two builds' plants there run the same code), and the line "pythonfmu sea run, baseline / this build" says
+two builds' plants there run the same code) with that tree's own native controller (an older master may
+refuse this build's), and the line "pythonfmu sea run, baseline / this build" says
 how much faster this build's Python sea is (its sea run is compared with this build's too). --native-only
 leaves the pythonfmu plant out (quick; note that the native calm run then costs less CPU than after pythonfmu
 runs in the same process, so its ratios are higher). --sea-cutoff C adds the sea with the plant parameter
@@ -262,13 +263,19 @@ print(json.dumps(samples))
 
 
 def _baseline_runs(args, plant: Path, controller: Path) -> dict:
-    """{calm, sea: ((wall, loop, plant doStep, CPU), sea signals)} of the baseline tree's pythonfmu plant."""
+    """{calm, sea: ((wall, loop, plant doStep, CPU), sea signals)} of the baseline tree's pythonfmu plant,
+    with the baseline's own native controller where it has one (an older master may refuse this build's
+    controller: inputs it does not know), else this build's."""
+    own = args.baseline / "fmus" / "native" / "Controller8080.fmu"
+    controller = own if own.is_file() else controller
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "sea.npz"
         done = subprocess.run([sys.executable, "-c", _BASELINE, str(plant), str(controller.resolve()),
                                str(args.sea_state), str(args.direction_deg), str(out)], cwd=args.baseline,
                               env={**os.environ, "PYTHONPATH": str(args.baseline.resolve())},
-                              capture_output=True, text=True, check=True)
+                              capture_output=True, text=True)
+        if done.returncode != 0:
+            raise SystemExit(f"the baseline's runs failed ({args.baseline}):\n{done.stderr[-2000:]}")
         samples = json.loads(done.stdout.splitlines()[-1])
         with np.load(out) as signals:
             sea = dict(signals)
