@@ -213,6 +213,12 @@ class CouplingLoop:
         self._records = records
 
     def _fill(self, args: _SideArgs, side) -> None:
+        # a stand-in with an FmuInstance's interface in Python (benchmarks/plane_chatter.py's float64
+        # controller: its Transfers call Python functions) has no C functions to call
+        transfers = [t for t in (side.inputs, side.outputs) if t is not None]
+        if not hasattr(side.fmu, "native_step") or not all(t.calls_c() for t in transfers):
+            raise Unsupported(f"{side.role}: {type(side.fmu).__name__} is not an FMU whose C functions the C "
+                              f"loop can call")
         do_step, component, fmi3 = side.fmu.native_step()
         args.fmi3, args.do_step, args.component = fmi3, do_step, component
         copies = [copy_row(*copy) for copy in side.copies]

@@ -243,6 +243,11 @@ class Transfer:
         _, _, what, c_name = self._calls[k]
         return self._failed(what, FMICallException(c_name, status))
 
+    def calls_c(self) -> bool:
+        """Whether every call is a C function (a ctypes function pointer), as native_calls() needs: not so
+        for a stand-in's Transfer of Python functions (benchmarks/plane_chatter.py's float64 controller)."""
+        return all(isinstance(function, ctypes._CFuncPtr) for function, _, _, _ in self._calls)
+
     def native_calls(self) -> list[tuple[int, int, int, int, int]]:
         """Each call's C function, component, value references, count and values buffer as addresses and
         a count, for a loop in C that makes the same calls (orchestrator/coupling.py)."""

@@ -199,6 +199,20 @@ def test_the_switch_chooses_the_python_loop(native_plant_fmu, native_fmu, monkey
         run(scenario, native_plant_fmu, native_fmu, loop="fast")
 
 
+def test_a_stand_in_in_python_takes_the_python_loop(native_plant_fmu, native_fmu):
+    """An instance with an FmuInstance's interface in Python (plane_chatter's float64 controller, whose
+    Transfers call Python functions) has no C functions: the Python loop runs it; loop="c" names why not."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from plane_chatter import Float64Controller
+    scenario = _short("thesis-depth-60ft", 20.0)
+    with FmuInstance(native_plant_fmu, "plant") as plant:
+        assert run_instances(scenario, plant, Float64Controller(native_fmu, "lsq5")).loop == "python"
+        plant.reset()
+        with pytest.raises(ProjectError, match="controller: Float64Controller is not an FMU whose C functions"):
+            run_instances(scenario, plant, Float64Controller(native_fmu, "lsq5"), loop="c")
+
+
 def _changed_source(tmp_path: Path) -> Path:
     """coupling.c with one more comment line: another source, so another library to build."""
     source = tmp_path / "coupling.c"
