@@ -151,17 +151,18 @@ def main() -> int:
     for (label, name), (wall, loop, plant_time, cpu) in median.items():
         print(f"{label:<10} {name:<9} {simulated / wall:>18.0f} {simulated / loop:>19.0f} {1e3 * plant_time:>16.1f} "
               f"{cpu:>12.3f}")
-    def against(label: str, name: str) -> list[str]:   # the calm runs a sea run is compared with
+
+    def against(name: str) -> list[str]:   # the calm runs a sea run is compared with
         return ["calm", "calm-step"] if name == "step" else ["calm"]
 
     for label in plants:
         for name in seas if label != "baseline" else ("sea",):
-            for calm_name in against(label, name):
+            for calm_name in against(name):
                 c, s = median[(label, calm_name)], median[(label, name)]
                 print(f"{label}: {name} / {calm_name}: run {s[0] / c[0]:.2f}x wall, {s[3] / c[3]:.2f}x CPU; "
                       f"loop {s[1] / c[1]:.2f}x")
     for name in seas:
-        for calm_name in against("native", name):
+        for calm_name in against(name):
             c, s = median[("native", calm_name)], median[("native", name)]
             print(f"native plant: the {name} run costs {s[3] / c[3]:.2f}x the {calm_name} run's CPU "
                   f"({s[0] / c[0]:.2f}x wall), target <= {TARGET_RATIO:g}x: "
