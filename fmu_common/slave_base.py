@@ -26,14 +26,21 @@ So here:
   debug logging it is the only way a user of `fmpy simulate` sees why;
 - before each deliberate raise one reference to each object the wrapper over-releases is kept for good
   (`_PINNED`): a small leak per failed instance instead of a crash. No other exception leaves a method
-  pythonfmu calls: an unexpected one becomes a logged fmi2Fatal the same way.
+  pythonfmu calls: an unexpected one becomes a logged fmi2Fatal the same way;
+- in a Python host (fmpy), the wrapper's interpreter guard is released when that interpreter ends
+  (`_release_guard_at_exit`): a host that exits with the library still loaded (fmpy after fmi2Fatal does
+  not free the instance) would otherwise have the guard freed twice at exit and could abort ("corrupted
+  double-linked list": orchestrator.fmu_instance.release_pythonfmu_state has the whole story).
 """
 
 from __future__ import annotations
 
+import atexit
+import ctypes
 import math
 import sys
 from abc import abstractmethod
+from pathlib import Path
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
@@ -45,6 +52,38 @@ from fmu_common.variables import Var, register
 # reference per deliberate raise lives here until the process ends.
 _PINNED: list[tuple] = []
 _MAX_ECHOES = 10
+
+
+_GUARDED_BINARIES: set[Path] = set()   # the binaries whose guard is released at exit
+
+
+def _release_guard_at_exit(resources: str | None) -> None:
+    """At the end of a Python host's interpreter, call this FMU binary's finalizePythonInterpreter (what its
+    own unload destructor does), so that the C++ static destructor and the ELF destructor that both run at
+    exit() find the guard already released (pythonfmu 0.7.0's double release; the whole story in
+    orchestrator.fmu_instance.release_pythonfmu_state, which our master calls after each free).
+
+    Only where it is safe: on Linux (the bug is the ELF destructor's; Windows has DllMain) and where Python
+    was started as a program (sys.orig_argv not empty), so that the guard never took over the interpreter and
+    releasing it never runs Py_Finalize; in a host without Python, pythonfmu's own Py_Initialize leaves
+    orig_argv empty and nothing is registered. A binary already gone (our master removes its unpacked folder
+    after releasing the guard itself) is left alone."""
+    if not (sys.platform.startswith("linux") and sys.orig_argv and resources):
+        return
+    for binary in sorted((Path(resources).parent / "binaries").glob("linux64/*.so")):
+        if binary not in _GUARDED_BINARIES:
+            _GUARDED_BINARIES.add(binary)
+            atexit.register(_release_guard, binary)
+
+
+def _release_guard(binary: Path) -> None:
+    try:
+        library = ctypes.CDLL(str(binary))   # the library loaded from this file: the same handle
+        release = library.finalizePythonInterpreter
+    except (OSError, AttributeError):
+        return   # removed already, or not a pythonfmu binary with that guard
+    release.argtypes, release.restype = [], None
+    release()
 
 
 class FmuRefusal(Exception):
@@ -63,6 +102,7 @@ class GuardedSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        _release_guard_at_exit(self.resources)
         self._refused: dict[str, str] = {}
         self._init_error: str | None = None
         self._fatal: str | None = None

@@ -7,7 +7,9 @@ from __future__ import annotations
 import contextlib
 import csv
 import math
+import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -71,6 +73,23 @@ def test_fmpy_simulate_fails_with_the_fmus_message(fmu_dir, tmp_path, fmu, start
     assert f"{fmu} '{fmu}': error: {said.format(rom=rom)}" in done.stderr
     assert "fmi2DoStep failed with status 4 (fatal)" in done.stderr
     assert not out.exists()                     # no two-row CSV that looks like a result
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind not installed")
+def test_fmpy_exiting_after_a_fatal_status_releases_the_pythonfmu_guard_once(fmu_dir, tmp_path):
+    """fmpy exits after fmi2Fatal without freeing the instance, the pythonfmu library still loaded: its
+    interpreter guard used to be released twice at exit (valgrind: an invalid read in
+    finalizePythonInterpreter on every such run; now and then glibc's abort, "corrupted double-linked list",
+    exit -6). fmu_common.slave_base releases it once when the Python host's interpreter ends."""
+    rom = tmp_path / "nops.bin"
+    rom.write_bytes(bytes(256))
+    done = subprocess.run(["valgrind", "--error-limit=no", sys.executable, "-m", "fmpy.cli", "simulate",
+                           str(fmu_dir / "Controller8080.fmu"), "--start-values", "firmware", str(rom),
+                           "--output-file", str(tmp_path / "out.csv")], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=600, env={**os.environ, "PYTHONMALLOC": "malloc"})
+    assert done.returncode == 1, done.stderr[-3000:]
+    assert "ERROR SUMMARY" in done.stderr      # valgrind ran to the process's end
+    assert "finalizePythonInterpreter" not in done.stderr, done.stderr[-3000:]
 
 
 def test_our_master_fails_with_the_fmus_message_and_exit_1(fmu_dir, tmp_path):
