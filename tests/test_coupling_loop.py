@@ -18,6 +18,7 @@ from orchestrator.connections import load_map
 from orchestrator.fmu_instance import FmuCallError, FmuInstance
 from orchestrator.master import Stopped, run, run_instances
 from orchestrator.scenario import load_scenario
+from tests.test_master_reuse import FAN_OUT   # one output feeding two inputs: element copies
 
 
 @pytest.fixture(scope="module")
@@ -68,13 +69,6 @@ def _assert_same_bits(a, b) -> None:
 
 # the depth order at 100 s, delivered mid-run: two segments at least
 DEPTH = ("thesis-depth-60ft", 130.0)
-FAN_OUT = """[connections]
-"controller.depth" = "plant.measured_depth"
-"controller.pitch" = "plant.measured_pitch"
-"controller.speed" = "plant.speed"
-"plant.stern_plane_order" = "controller.stern_plane_order"
-"plant.bow_plane_order" = "controller.stern_plane_order"
-"""
 
 
 @pytest.mark.parametrize("pair", ["native", "fmi3", "pythonfmu"], indirect=True)
